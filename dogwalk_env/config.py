@@ -1,0 +1,175 @@
+"""Environment configuration: one frozen, validated dataclass of every tunable of the simulator.
+
+``dogwalk_env.parallel_env(**overrides)`` accepts any field of :class:`EnvConfig` as a keyword.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields
+from typing import Any, Final
+
+import numpy as np
+
+from dogwalk_env import sensors
+
+
+def _check(name: str, value: Any, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if lo is not None and (value <= lo if lo_open else value < lo):
+        raise ValueError(f"{name} must be {'>' if lo_open else '>='} {lo}, got {value!r}")
+    if hi is not None and value > hi:
+        raise ValueError(f"{name} must be <= {hi}, got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class EnvConfig:
+    """Simulator, sensor and reward parameters (SI units unless the name says otherwise).
+
+    Timing:
+        dt: Control step (s); the paper's controllers run at 10 Hz or faster.
+        substeps: Physics steps per control step (physics step = dt / substeps; 10 gives 0.01 s).
+    Cameras (both robots, pinhole; MODEL_FACTS section 3):
+        camera_width, camera_height: Resolution (px). 640 x 480 as the authors' simulation.
+        camera_hfov_deg: Horizontal field of view (deg). Not stated by the authors; 80 deg is a
+            documented choice (f = 381 px) that sees about +-1.07 m across at 1.3 m range.
+        tag_detection_range: Largest camera-to-tag distance at which the AprilTag is decoded (m).
+        safe_area: Half-extent of the safe area Omega_S in normalised image coordinates (x, y);
+            the rest of the image is the integration area Omega_I. The default is the authors'
+            edge bands x < 200, x > 440, y < 140, y > 340 of a 640 x 480 image (MODEL_FACTS 3).
+    Sonar and LiDAR: beam counts, apertures (deg) and ranges (m); see :mod:`dogwalk_env.sensors`.
+    Noise (used when ``sensor_noise=True``): standard deviations, and the per-frame tag dropout rate.
+    Episode:
+        formation_grace: A tag may be out of view this long before the formation counts as broken (s).
+        success_radius: ASV distance to the target that counts as arrival (m).
+        waypoint_radius: The ASV planner moves to the next waypoint within this distance (m).
+    Reward weights: see :meth:`dogwalk_env.env.DogWalkParallelEnv.step`.
+    """
+
+    dt: float = 0.1
+    substeps: int = 10
+    camera_width: int = 640
+    camera_height: int = 480
+    camera_hfov_deg: float = 80.0
+    tag_detection_range: float = 4.0
+    safe_area: tuple[float, float] = (120.0 / 320.0, 100.0 / 240.0)
+    sonar_beams: int = sensors.SONAR_BEAMS
+    sonar_hfov_deg: float = math.degrees(sensors.SONAR_HFOV)
+    sonar_vfov_deg: float = math.degrees(sensors.SONAR_VFOV)
+    sonar_min_range: float = sensors.SONAR_RANGE[0]
+    sonar_max_range: float = sensors.SONAR_RANGE[1]
+    lidar_beams: int = sensors.LIDAR_BEAMS
+    lidar_max_range: float = sensors.LIDAR_RANGE
+    # Noise levels (estimates for a pool-test setup; documented choices).
+    pixel_noise_px: float = 2.0
+    tag_dropout: float = 0.02
+    tag_yaw_noise: float = 0.02
+    sonar_range_noise: float = 0.03
+    sonar_bearing_noise: float = 0.02
+    lidar_range_noise: float = 0.01
+    pose_xy_noise: float = 0.02
+    pose_yaw_noise: float = 0.01
+    velocity_noise: float = 0.01
+    depth_noise: float = 0.01
+    attitude_noise: float = 0.005
+    rate_noise: float = 0.01
+    formation_grace: float = 2.0
+    success_radius: float = 0.3
+    waypoint_radius: float = 0.3
+    reward_progress: float = 1.0
+    reward_formation: float = -0.01
+    reward_tag_lost: float = -0.05
+    reward_collision: float = -10.0
+    reward_formation_break: float = -10.0
+    reward_success: float = 10.0
+    reward_effort: float = -0.001
+    trail_length: int = 5000
+
+    def __post_init__(self) -> None:
+        _check("dt", self.dt, lo=0.0, hi=1.0, lo_open=True)
+        for name, lo in (("substeps", 1), ("camera_width", 16), ("camera_height", 16), ("sonar_beams", 2),
+                         ("lidar_beams", 4), ("trail_length", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
+                raise ValueError(f"{name} must be an integer >= {lo}, got {value!r}")
+        if self.dt / self.substeps > 0.05:
+            raise ValueError(f"physics step dt/substeps must be <= 0.05 s for stability, got {self.dt / self.substeps}")
+        _check("camera_hfov_deg", self.camera_hfov_deg, lo=1.0, hi=170.0)
+        _check("tag_detection_range", self.tag_detection_range, lo=0.0, lo_open=True)
+        if len(self.safe_area) != 2:
+            raise ValueError(f"safe_area must be a pair (x, y), got {self.safe_area!r}")
+        for i, v in enumerate(self.safe_area):
+            _check(f"safe_area[{i}]", v, lo=0.0, hi=1.0, lo_open=True)
+        _check("sonar_hfov_deg", self.sonar_hfov_deg, lo=1.0, hi=360.0)
+        _check("sonar_vfov_deg", self.sonar_vfov_deg, lo=0.0, hi=180.0)
+        _check("sonar_min_range", self.sonar_min_range, lo=0.0)
+        _check("sonar_max_range", self.sonar_max_range, lo=self.sonar_min_range, lo_open=True)
+        _check("lidar_max_range", self.lidar_max_range, lo=0.0, lo_open=True)
+        for f in ("pixel_noise_px", "tag_yaw_noise", "sonar_range_noise", "sonar_bearing_noise", "lidar_range_noise",
+                  "pose_xy_noise", "pose_yaw_noise", "velocity_noise", "depth_noise", "attitude_noise", "rate_noise"):
+            _check(f, getattr(self, f), lo=0.0)
+        _check("tag_dropout", self.tag_dropout, lo=0.0, hi=1.0)
+        _check("formation_grace", self.formation_grace, lo=0.0)
+        _check("success_radius", self.success_radius, lo=0.0, lo_open=True)
+        _check("waypoint_radius", self.waypoint_radius, lo=0.0, lo_open=True)
+        for f in fields(self):
+            if f.name.startswith("reward_"):
+                _check(f.name, getattr(self, f.name))
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names accepted as keyword overrides."""
+        return tuple(f.name for f in fields(cls))
+
+    def replace(self, **changes: Any) -> EnvConfig:
+        """A validated copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def focal_px(self) -> float:
+        """Camera focal length (px): f = (W/2) / tan(HFOV/2)."""
+        return sensors.focal_length(float(self.camera_width), math.radians(self.camera_hfov_deg))
+
+
+# ---------------------------------------------------------------------------------------------------
+# Packed sensor parameters for the compiled step (indices into one float64 array).
+# ---------------------------------------------------------------------------------------------------
+S_WIDTH, S_HEIGHT, S_FX, S_FY, S_CX, S_CY, S_TAG_RANGE, S_SAFE_X, S_SAFE_Y = range(9)
+S_SONAR_BEAMS, S_SONAR_HFOV, S_SONAR_VFOV, S_SONAR_RMIN, S_SONAR_RMAX, S_LIDAR_BEAMS, S_LIDAR_RMAX = range(9, 16)
+S_NOISE = 16  # start of the noise standard deviations, in NOISE order below
+NOISE_NAMES: Final[tuple[str, ...]] = (
+    "pixel_noise_px",
+    "tag_yaw_noise",
+    "sonar_range_noise",
+    "sonar_bearing_noise",
+    "lidar_range_noise",
+    "pose_xy_noise",
+    "pose_yaw_noise",
+    "velocity_noise",
+    "depth_noise",
+    "attitude_noise",
+    "rate_noise",
+    "tag_dropout",
+)
+SENSOR_SIZE: Final[int] = S_NOISE + len(NOISE_NAMES)
+
+
+def pack_sensors(config: EnvConfig) -> np.ndarray:
+    """Sensor parameters as one float64 array for the compiled step."""
+    out = np.zeros(SENSOR_SIZE)
+    f = config.focal_px
+    out[S_WIDTH], out[S_HEIGHT] = config.camera_width, config.camera_height
+    out[S_FX] = out[S_FY] = f  # square pixels
+    out[S_CX], out[S_CY] = 0.5 * config.camera_width, 0.5 * config.camera_height
+    out[S_TAG_RANGE] = config.tag_detection_range
+    out[S_SAFE_X], out[S_SAFE_Y] = config.safe_area
+    out[S_SONAR_BEAMS] = config.sonar_beams
+    out[S_SONAR_HFOV] = math.radians(config.sonar_hfov_deg)
+    out[S_SONAR_VFOV] = math.radians(config.sonar_vfov_deg)
+    out[S_SONAR_RMIN], out[S_SONAR_RMAX] = config.sonar_min_range, config.sonar_max_range
+    out[S_LIDAR_BEAMS], out[S_LIDAR_RMAX] = config.lidar_beams, config.lidar_max_range
+    for i, name in enumerate(NOISE_NAMES):
+        out[S_NOISE + i] = getattr(config, name)
+    return out

@@ -1,0 +1,274 @@
+"""The compiled tank step: both vehicles' physics, every onboard sensor, collisions, observations.
+
+One tank is one float64 state array of shape ``[2, STATE_DIM]`` (row 0 the ASV, row 1 the AUV) holding
+Fossen's ``eta`` (NED), ``nu`` (FRD), the thrusters' actual thrust and the autopilot integrators.
+:func:`physics_step` advances it by one control step and :func:`sense` reads the sensors. Both are
+per-tank kernels with no Python objects, so the single env and a batched env share them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+import numba as nb
+import numpy as np
+
+from dogwalk_env.config import (
+    S_CX,
+    S_CY,
+    S_FX,
+    S_FY,
+    S_HEIGHT,
+    S_LIDAR_BEAMS,
+    S_LIDAR_RMAX,
+    S_NOISE,
+    S_SAFE_X,
+    S_SAFE_Y,
+    S_SONAR_BEAMS,
+    S_SONAR_HFOV,
+    S_SONAR_RMAX,
+    S_SONAR_RMIN,
+    S_SONAR_VFOV,
+    S_TAG_RANGE,
+    S_WIDTH,
+)
+from dogwalk_env.geometry import _rect_rect_distance, footprint_clearance, wall_clearance, wrap_angle
+from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL
+from dogwalk_env.physics.actuation import vehicle_step
+from dogwalk_env.physics.vehicles import MAX_THRUSTERS
+from dogwalk_env.sensors import ASV_CAMERA_AXES, AUV_CAMERA_AXES, lidar_wall_distance, sonar_nearest, tag_measurement
+
+ASV, AUV = 0, 1
+# State row layout.
+ETA, NU, THRUST, INTEGRAL = 0, 6, 12, 12 + MAX_THRUSTERS
+STATE_DIM: Final[int] = INTEGRAL + 6
+
+# Mounts in the FLU body frame (m). Estimates from the vehicles' geometry: the ASV camera and tag sit
+# under the hull (draft 0.1 m), the AUV camera and tag on top of the frame (height 0.254 m); the sonar is
+# at the front bottom of the BlueROV2, as in the paper (Section IV-B.2).
+ASV_CAMERA_OFFSET: Final[np.ndarray] = np.array([0.0, 0.0, -0.08])
+ASV_TAG_OFFSET: Final[np.ndarray] = np.array([0.0, 0.0, -0.10])
+AUV_CAMERA_OFFSET: Final[np.ndarray] = np.array([0.0, 0.0, 0.12])
+AUV_TAG_OFFSET: Final[np.ndarray] = np.array([0.0, 0.0, 0.127])
+SONAR_OFFSET: Final[np.ndarray] = np.array([0.2, 0.0, -0.1])
+
+_SIGN = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])  # FLU/z-up <-> FRD/NED (physics.fossen.FLU_FROM_FRD)
+
+# Noise vector (standard normals, then two uniforms for tag dropout).
+(N_ASV_PX, N_ASV_PY, N_AUV_PX, N_AUV_PY, N_ASV_TAGYAW, N_AUV_TAGYAW, N_SONAR_R, N_SONAR_B, N_LIDAR, N_POSE_X,
+ N_POSE_Y, N_POSE_YAW, N_VEL_U, N_VEL_V, N_VEL_R, N_DEPTH, N_ROLL, N_PITCH, N_RATE_P, N_RATE_Q, N_RATE_R) = range(21)
+N_NORMALS: Final[int] = 21
+N_DROP_ASV, N_DROP_AUV = 21, 22
+NOISE_DIM: Final[int] = 23
+# Offsets of the noise standard deviations in the packed sensor array (config.NOISE_NAMES order).
+_SD_PIXEL, _SD_TAGYAW, _SD_SONAR_R, _SD_SONAR_B, _SD_LIDAR, _SD_POSE_XY, _SD_POSE_YAW = range(S_NOISE, S_NOISE + 7)
+_SD_VEL, _SD_DEPTH, _SD_ATT, _SD_RATE, _P_DROPOUT = range(S_NOISE + 7, S_NOISE + 12)
+
+# Observation layouts (fields and their order are documented in env.py).
+ASV_OBS_DIM: Final[int] = 15
+AUV_OBS_DIM: Final[int] = 12
+
+# Aux (ground truth for infos, rewards and episode ends).
+(X_ASV_POSE, X_ASV_VEL, X_AUV_POSE, X_AUV_VEL) = (0, 6, 12, 18)
+(X_ASV_SEES, X_AUV_SEES, X_ASV_PIX, X_AUV_PIX, X_ASV_SAFE, X_AUV_SAFE) = (24, 25, 26, 28, 30, 31)
+(X_AUV_CLEAR, X_ASV_CLEAR, X_AUV_WALL, X_ASV_WALL, X_ASV_COLL, X_AUV_COLL) = (32, 33, 34, 35, 36, 37)
+(X_SONAR_R, X_SONAR_B, X_DW, X_AUV_FLOOR) = (38, 39, 40, 41)
+AUX_DIM: Final[int] = 42
+
+#: Collision codes in aux[X_*_COLL].
+COLLISION_NAMES: Final[tuple[str, ...]] = ("none", "wall", "floor", "surface", "obstacle", "robot")
+
+
+@nb.njit(cache=True)
+def physics_step(
+    state: np.ndarray,
+    actions: np.ndarray,
+    mode: int,
+    p_asv: np.ndarray,
+    p_auv: np.ndarray,
+    n_substeps: int,
+    dt: float,
+    current_world: np.ndarray,
+) -> np.ndarray:
+    """Advance both vehicles by one control step.
+
+    Args:
+        state: [2, STATE_DIM] tank state (not modified).
+        actions: [2, 6] normalised commands in the FLU body frame, Fossen DoF order
+            (surge, sway, heave, roll, pitch, yaw); the ASV uses entries 0, 1 and 5.
+        mode: physics.MODE_VELOCITY or physics.MODE_WRENCH.
+        p_asv, p_auv: Packed vehicle parameters.
+        n_substeps, dt: Physics steps per control step and their length (s).
+        current_world: Ocean current in the tank frame (m/s, z up).
+    """
+    out = np.empty_like(state)
+    current_ned = current_world * _SIGN[0:3]
+    for k in range(2):
+        p = p_asv if k == ASV else p_auv
+        command = actions[k] * _SIGN
+        eta, nu, thrust, integral = vehicle_step(
+            p, state[k, ETA:NU], state[k, NU:THRUST], state[k, THRUST:INTEGRAL], state[k, INTEGRAL:STATE_DIM],
+            command, mode, n_substeps, dt, current_ned,
+        )
+        out[k, ETA:NU] = eta
+        out[k, NU:THRUST] = nu
+        out[k, THRUST:INTEGRAL] = thrust
+        out[k, INTEGRAL:STATE_DIM] = integral
+    return out
+
+
+@nb.njit(cache=True)
+def world_pose(state: np.ndarray, k: int) -> np.ndarray:
+    """Pose [x, y, z, roll, pitch, yaw] of robot k in the tank frame (z up, yaw CCW)."""
+    pose = state[k, ETA:NU] * _SIGN
+    pose[3] = wrap_angle(pose[3])
+    pose[4] = wrap_angle(pose[4])
+    pose[5] = wrap_angle(pose[5])
+    return pose
+
+
+@nb.njit(cache=True)
+def _robot_collision(
+    pose: np.ndarray, hull_l: float, hull_w: float, z_lo: float, z_hi: float, obstacles: np.ndarray,
+    length: float, width: float, depth: float, is_auv: bool,
+) -> tuple[float, float, int]:
+    """(obstacle clearance, wall clearance, collision code) of one robot; roll and pitch are ignored."""
+    clear = footprint_clearance(pose[0], pose[1], pose[5], 0.5 * hull_l, 0.5 * hull_w, z_lo, z_hi, obstacles)
+    wall = wall_clearance(pose[0], pose[1], pose[5], 0.5 * hull_l, 0.5 * hull_w, length, width)
+    code = 0
+    if wall <= 0.0:
+        code = 1
+    elif is_auv and z_lo <= -depth:
+        code = 2
+    elif is_auv and z_hi >= 0.0:
+        code = 3
+    elif clear <= 0.0:
+        code = 4
+    return clear, wall, code
+
+
+@nb.njit(cache=True)
+def sense(
+    state: np.ndarray,
+    sp: np.ndarray,
+    obstacles: np.ndarray,
+    tank: np.ndarray,
+    waypoint: np.ndarray,
+    target: np.ndarray,
+    noise: np.ndarray,
+    noisy: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Read every onboard sensor of both robots.
+
+    Args:
+        state: [2, STATE_DIM] tank state.
+        sp: Packed sensor parameters (config.pack_sensors).
+        obstacles: [n, 8] packed obstacles.
+        tank: [length, width, depth] (m).
+        waypoint, target: The ASV planner's current waypoint and the final target, tank frame (m).
+        noise: [NOISE_DIM] standard normals and two uniforms, drawn by the env's generator.
+        noisy: Apply the noise (False: ideal sensors, ``noise`` is ignored).
+
+    Returns:
+        (ASV observation float32 [ASV_OBS_DIM], AUV observation float32 [AUV_OBS_DIM], aux float64 [AUX_DIM]).
+    """
+    length, width, depth = tank[0], tank[1], tank[2]
+    asv = world_pose(state, ASV)
+    auv = world_pose(state, AUV)
+    asv_vel = state[ASV, NU:THRUST] * _SIGN
+    auv_vel = state[AUV, NU:THRUST] * _SIGN
+    aux = np.zeros(AUX_DIM)
+    aux[X_ASV_POSE : X_ASV_POSE + 6] = asv
+    aux[X_ASV_VEL : X_ASV_VEL + 6] = asv_vel
+    aux[X_AUV_POSE : X_AUV_POSE + 6] = auv
+    aux[X_AUV_VEL : X_AUV_VEL + 6] = auv_vel
+    fx, fy, cx, cy = sp[S_FX], sp[S_FY], sp[S_CX], sp[S_CY]
+    w_px, h_px, tag_range = sp[S_WIDTH], sp[S_HEIGHT], sp[S_TAG_RANGE]
+    n = 1.0 if noisy else 0.0
+
+    # Cameras (paper eq. IBVS): each robot sees the other's tag.
+    obs_asv = np.zeros(ASV_OBS_DIM, dtype=np.float32)
+    obs_auv = np.zeros(AUV_OBS_DIM, dtype=np.float32)
+    for k in range(2):
+        if k == ASV:
+            u, v, seen, rel_yaw = tag_measurement(
+                asv, ASV_CAMERA_OFFSET, ASV_CAMERA_AXES, auv, AUV_TAG_OFFSET, fx, fy, cx, cy, w_px, h_px, tag_range,
+                obstacles)
+        else:
+            u, v, seen, rel_yaw = tag_measurement(
+                auv, AUV_CAMERA_OFFSET, AUV_CAMERA_AXES, asv, ASV_TAG_OFFSET, fx, fy, cx, cy, w_px, h_px, tag_range,
+                obstacles)
+        xn = (u - cx) / cx
+        yn = (v - cy) / cy
+        in_safe = seen and abs(xn) <= sp[S_SAFE_X] and abs(yn) <= sp[S_SAFE_Y]
+        aux[X_ASV_SEES + k] = 1.0 if seen else 0.0
+        aux[X_ASV_PIX + 2 * k] = xn
+        aux[X_ASV_PIX + 2 * k + 1] = yn
+        aux[X_ASV_SAFE + k] = 1.0 if in_safe else 0.0
+        detected = seen and not (noisy and noise[N_DROP_ASV + k] < sp[_P_DROPOUT])
+        obs = obs_asv if k == ASV else obs_auv
+        if detected:
+            i_px = N_ASV_PX + 2 * k
+            obs[0] = min(max(xn + n * noise[i_px] * sp[_SD_PIXEL] / cx, -1.0), 1.0)
+            obs[1] = min(max(yn + n * noise[i_px + 1] * sp[_SD_PIXEL] / cy, -1.0), 1.0)
+            obs[2] = 1.0
+            obs[3] = wrap_angle(rel_yaw + n * noise[N_ASV_TAGYAW + k] * sp[_SD_TAGYAW])
+
+    # AUV forward imaging sonar -> nearest return (d_O, bearing).
+    s_range, s_bearing, _ = sonar_nearest(
+        auv, SONAR_OFFSET, int(sp[S_SONAR_BEAMS]), sp[S_SONAR_HFOV], sp[S_SONAR_VFOV], sp[S_SONAR_RMIN],
+        sp[S_SONAR_RMAX], obstacles, length, width)
+    aux[X_SONAR_R] = s_range
+    aux[X_SONAR_B] = s_bearing
+    half_fov = 0.5 * sp[S_SONAR_HFOV]
+    obs_auv[4] = min(max(s_range + n * noise[N_SONAR_R] * sp[_SD_SONAR_R], sp[S_SONAR_RMIN]), sp[S_SONAR_RMAX])
+    obs_auv[5] = min(max(s_bearing + n * noise[N_SONAR_B] * sp[_SD_SONAR_B], -half_fov), half_fov)
+    # AUV proprioception: pressure depth (m, positive down), IMU roll, pitch and body rates (FLU).
+    obs_auv[6] = -auv[2] + n * noise[N_DEPTH] * sp[_SD_DEPTH]
+    obs_auv[7] = auv[3] + n * noise[N_ROLL] * sp[_SD_ATT]
+    obs_auv[8] = auv[4] + n * noise[N_PITCH] * sp[_SD_ATT]
+    for i in range(3):
+        obs_auv[9 + i] = auv_vel[3 + i] + n * noise[N_RATE_P + i] * sp[_SD_RATE]
+
+    # ASV 2D LiDAR: signed nearest-wall distance d_W and the localisation pose estimate.
+    lidar_rmax = sp[S_LIDAR_RMAX]
+    d_w, _ = lidar_wall_distance(asv[0], asv[1], asv[5], int(sp[S_LIDAR_BEAMS]), lidar_rmax, length, width)
+    aux[X_DW] = d_w
+    d_w_meas = abs(d_w) + n * noise[N_LIDAR] * sp[_SD_LIDAR]
+    obs_asv[4] = math.copysign(min(max(d_w_meas, 0.0), lidar_rmax), d_w)
+    px = asv[0] + n * noise[N_POSE_X] * sp[_SD_POSE_XY]
+    py = asv[1] + n * noise[N_POSE_Y] * sp[_SD_POSE_XY]
+    pyaw = wrap_angle(asv[5] + n * noise[N_POSE_YAW] * sp[_SD_POSE_YAW])
+    obs_asv[5] = px
+    obs_asv[6] = py
+    obs_asv[7] = pyaw
+    obs_asv[8] = asv_vel[0] + n * noise[N_VEL_U] * sp[_SD_VEL]
+    obs_asv[9] = asv_vel[1] + n * noise[N_VEL_V] * sp[_SD_VEL]
+    obs_asv[10] = asv_vel[5] + n * noise[N_VEL_R] * sp[_SD_VEL]
+    # Planner waypoint and target in the ASV body frame, from the pose estimate.
+    c, s = math.cos(pyaw), math.sin(pyaw)
+    for i, goal in ((0, waypoint), (1, target)):
+        dx = goal[0] - px
+        dy = goal[1] - py
+        obs_asv[11 + 2 * i] = c * dx + s * dy
+        obs_asv[12 + 2 * i] = -s * dx + c * dy
+
+    # Collisions (hull boxes, roll and pitch ignored).
+    auv_lo = auv[2] - 0.5 * AUV_HULL[2]
+    auv_hi = auv[2] + 0.5 * AUV_HULL[2]
+    clear, wall, code = _robot_collision(auv, AUV_HULL[0], AUV_HULL[1], auv_lo, auv_hi, obstacles, length, width,
+                                         depth, True)
+    aux[X_AUV_CLEAR], aux[X_AUV_WALL], aux[X_AUV_COLL] = clear, wall, code
+    aux[X_AUV_FLOOR] = auv_lo + depth
+    clear, wall, code = _robot_collision(asv, ASV_HULL[0], ASV_HULL[1], -ASV_DRAFT, ASV_HULL[2] - ASV_DRAFT,
+                                         obstacles, length, width, depth, False)
+    aux[X_ASV_CLEAR], aux[X_ASV_WALL], aux[X_ASV_COLL] = clear, wall, code
+    if auv_hi > -ASV_DRAFT:
+        gap = _rect_rect_distance(
+            asv[0], asv[1], math.cos(asv[5]), math.sin(asv[5]), 0.5 * ASV_HULL[0], 0.5 * ASV_HULL[1],
+            auv[0], auv[1], math.cos(auv[5]), math.sin(auv[5]), 0.5 * AUV_HULL[0], 0.5 * AUV_HULL[1])
+        if gap <= 0.0:
+            aux[X_ASV_COLL] = 5
+            aux[X_AUV_COLL] = 5
+    return obs_asv, obs_auv, aux

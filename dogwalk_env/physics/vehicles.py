@@ -1,0 +1,317 @@
+"""Vehicle parameter sets: BlueROV2 Heavy (AUV, 6 DoF) and MallARD (ASV, planar 3 DoF).
+
+Constants carry their source (see ``shared/reference/MODEL_FACTS.md``). Parameters are stored as
+given by the sources, in Fossen's FRD body frame with positive damping and added-mass magnitudes;
+derived quantities (M, M^-1, the allocation pseudo-inverse, the wrench limits) are computed by
+:class:`VehicleModel`, never stored as defaults.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Final
+
+import numpy as np
+
+from dogwalk_env.hulls import ASV_HULL, AUV_HULL
+from dogwalk_env.physics.fossen import GRAVITY, FLU_FROM_FRD, mass_matrix_rigid_body
+
+#: Degrees of freedom in Fossen's order.
+DOF_NAMES: Final[tuple[str, ...]] = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+#: Most thrusters of any vehicle; the packed arrays are padded to this.
+MAX_THRUSTERS: Final[int] = 8
+#: Fresh-water density of a test tank (kg/m^3).
+RHO_FRESH: Final[float] = 1000.0
+
+
+def _vec(values: object, n: int, name: str) -> np.ndarray:
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class VehicleModel:
+    """Parameters of one Fossen vehicle, in the FRD body frame at the body origin (CO).
+
+    Attributes:
+        name: Human-readable name.
+        mass: Rigid-body mass m (kg).
+        inertia: Principal moments of inertia [I_x, I_y, I_z] about the CG (kg m^2).
+        r_g: Centre of gravity in the body frame (m).
+        r_b: Centre of buoyancy in the body frame (m); negative z is above the CO (FRD).
+        added_mass: Diagonal added-mass magnitudes [X_udot .. N_rdot] (kg, kg m^2), positive.
+        damping_linear: Linear damping magnitudes [X_u .. N_r] (N s/m, N m s/rad).
+        damping_quadratic: Quadratic damping magnitudes [X_u|u| .. N_r|r|] (N s^2/m^2, N m s^2/rad^2).
+        weight: W = m g (N).
+        buoyancy: B = rho g displaced volume (N).
+        thruster_matrix: Allocation matrix T (6 x n) with tau = T f, f thrust per thruster (N).
+        thrust_min: Most negative thrust per thruster (N), <= 0.
+        thrust_max: Most positive thrust per thruster (N), >= 0.
+        thruster_time_constant: First-order thrust lag (s).
+        controlled_dofs: Indices (Fossen order) of the DoFs the action commands.
+        max_velocity: Velocity-mode scale per controlled DoF (m/s or rad/s): action 1.0 commands this.
+        autopilot_bandwidth: Velocity-loop gain per DoF (1/s): the tracking time constant is its inverse.
+        autopilot_integral: Integral gain per DoF (1/s^2), rejects current and model mismatch.
+        hull: Bounding box (length, beam, height) (m) for collisions.
+    """
+
+    name: str
+    mass: float
+    inertia: np.ndarray
+    r_g: np.ndarray
+    r_b: np.ndarray
+    added_mass: np.ndarray
+    damping_linear: np.ndarray
+    damping_quadratic: np.ndarray
+    weight: float
+    buoyancy: float
+    thruster_matrix: np.ndarray
+    thrust_min: np.ndarray
+    thrust_max: np.ndarray
+    thruster_time_constant: float
+    controlled_dofs: tuple[int, ...]
+    max_velocity: np.ndarray
+    autopilot_bandwidth: np.ndarray
+    autopilot_integral: np.ndarray
+    hull: tuple[float, float, float]
+    # Derived in __post_init__.
+    mass_matrix: np.ndarray = field(init=False, repr=False)
+    mass_matrix_inv: np.ndarray = field(init=False, repr=False)
+    allocation: np.ndarray = field(init=False, repr=False)
+    wrench_max: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.mass <= 0:
+            raise ValueError(f"mass must be > 0 kg, got {self.mass}")
+        for name in ("inertia", "r_g", "r_b"):
+            object.__setattr__(self, name, _vec(getattr(self, name), 3, name))
+        for name in ("added_mass", "damping_linear", "damping_quadratic", "autopilot_bandwidth", "autopilot_integral"):
+            arr = _vec(getattr(self, name), 6, name)
+            if np.any(arr < 0):
+                raise ValueError(f"{name} must be >= 0 (magnitudes), got {arr}")
+            object.__setattr__(self, name, arr)
+        if np.any(self.inertia <= 0):
+            raise ValueError(f"inertia must be > 0, got {self.inertia}")
+        t = np.asarray(self.thruster_matrix, dtype=np.float64)
+        if t.ndim != 2 or t.shape[0] != 6 or not 1 <= t.shape[1] <= MAX_THRUSTERS:
+            raise ValueError(f"thruster_matrix must be 6 x n with 1 <= n <= {MAX_THRUSTERS}, got {t.shape}")
+        n = t.shape[1]
+        object.__setattr__(self, "thruster_matrix", t)
+        f_min = _vec(self.thrust_min, n, "thrust_min")
+        f_max = _vec(self.thrust_max, n, "thrust_max")
+        if np.any(f_min > 0) or np.any(f_max < 0):
+            raise ValueError("thrust_min must be <= 0 and thrust_max >= 0 for every thruster")
+        object.__setattr__(self, "thrust_min", f_min)
+        object.__setattr__(self, "thrust_max", f_max)
+        if self.thruster_time_constant <= 0:
+            raise ValueError(f"thruster_time_constant must be > 0 s, got {self.thruster_time_constant}")
+        dofs = tuple(int(i) for i in self.controlled_dofs)
+        if not dofs or any(i not in range(6) for i in dofs) or len(set(dofs)) != len(dofs):
+            raise ValueError(f"controlled_dofs must be distinct indices in 0..5, got {self.controlled_dofs}")
+        object.__setattr__(self, "controlled_dofs", dofs)
+        vmax = _vec(self.max_velocity, len(dofs), "max_velocity")
+        if np.any(vmax <= 0):
+            raise ValueError(f"max_velocity must be > 0, got {vmax}")
+        object.__setattr__(self, "max_velocity", vmax)
+
+        m = mass_matrix_rigid_body(self.mass, self.inertia, self.r_g) + np.diag(self.added_mass)
+        object.__setattr__(self, "mass_matrix", m)
+        object.__setattr__(self, "mass_matrix_inv", np.linalg.inv(m))
+        alloc = np.linalg.pinv(t)  # least-norm allocation f = T^+ tau, as MallARD's cmd2thruster.py
+        object.__setattr__(self, "allocation", alloc)
+        # Largest wrench each controlled DoF can produce alone with every thruster within its limits:
+        # this is what a normalised wrench action of 1.0 asks for.
+        wmax = np.zeros(6)
+        for i in dofs:
+            f = alloc[:, i]
+            ratios = np.where(f > 0, f / f_max, np.where(f < 0, f / f_min, 0.0))
+            # Symmetric bound: the weaker of +e_i and -e_i, so +-1 are equally achievable.
+            neg = np.where(-f > 0, -f / f_max, np.where(-f < 0, -f / f_min, 0.0))
+            wmax[i] = 1.0 / max(ratios.max(), neg.max())
+        object.__setattr__(self, "wrench_max", wmax)
+
+    @property
+    def n_thrusters(self) -> int:
+        """Number of thrusters."""
+        return int(self.thruster_matrix.shape[1])
+
+    @property
+    def planar(self) -> bool:
+        """True for a surface craft restricted to surge, sway and yaw."""
+        return set(self.controlled_dofs) == {0, 1, 5}
+
+    def replace(self, **changes: object) -> VehicleModel:
+        """A copy with some parameters changed (derived quantities recomputed)."""
+        return dataclasses.replace(self, **changes)
+
+
+def bluerov2_heavy(*, water_density: float = RHO_FRESH) -> VehicleModel:
+    """BlueROV2 Heavy, parameters of von Benzon et al., JMSE 10(12):1898 (2022) [vB].
+
+    Allocation matrix of the eight T200 thrusters from Wu (2018, Flinders PhD thesis) as transcribed
+    by OsloMet-OceanLab/BlueROV2; thrust limits +-40 N per thruster (Wu p. 39ff, and the saturation of
+    the vB-based input map). See MODEL_FACTS section 1.
+    """
+    mass = 13.5  # kg [vB]
+    displaced_volume = 0.0134  # m^3 [vB]
+    return VehicleModel(
+        name="BlueROV2 Heavy",
+        mass=mass,
+        inertia=np.array([0.26, 0.23, 0.37]),  # kg m^2 [vB]
+        r_g=np.zeros(3),  # [vB]
+        r_b=np.array([0.0, 0.0, -0.01]),  # CB 1 cm above the CO [vB]
+        added_mass=np.array([6.3567, 7.1206, 18.6863, 0.1858, 0.1348, 0.2215]),  # [vB]
+        damping_linear=np.array([13.7, 0.0, 33.0, 0.0, 0.8, 0.0]),  # [vB]
+        damping_quadratic=np.array([141.0, 217.0, 190.0, 1.192, 0.470, 1.500]),  # [vB]
+        weight=mass * GRAVITY,
+        buoyancy=water_density * GRAVITY * displaced_volume,
+        thruster_matrix=np.array(
+            [  # [Wu] rows X, Y, Z, K, M, N; columns thrusters 1..8
+                [0.707, 0.707, -0.707, -0.707, 0.0, 0.0, 0.0, 0.0],
+                [-0.707, 0.707, -0.707, 0.707, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, -1.0, 1.0, 1.0, -1.0],
+                [0.06, -0.06, 0.06, -0.06, -0.218, -0.218, 0.218, 0.218],
+                [0.06, 0.06, -0.06, -0.06, 0.12, -0.12, 0.12, -0.12],
+                [-0.1888, 0.1888, 0.1888, -0.1888, 0.0, 0.0, 0.0, 0.0],
+            ]
+        ),
+        thrust_min=np.full(8, -40.0),  # N [Wu]
+        thrust_max=np.full(8, 40.0),  # N [Wu]
+        thruster_time_constant=0.1,  # s; propeller lag as PythonVehicleSimulator's vehicles (estimate)
+        controlled_dofs=(0, 1, 2, 3, 4, 5),
+        # Thrust-drag balance with 4 x 40 N (MODEL_FACTS 1): surge ~0.85, sway ~0.72, heave ~0.83 m/s.
+        # The velocity mode commands at most ~60 % of it so combined motions stay achievable.
+        max_velocity=np.array([0.5, 0.45, 0.5, 0.5, 0.5, 1.0]),
+        autopilot_bandwidth=np.array([4.0, 4.0, 4.0, 6.0, 6.0, 4.0]),  # 1/s: ~0.25 s tracking (choice)
+        autopilot_integral=np.array([2.0, 2.0, 2.0, 2.0, 2.0, 2.0]),  # 1/s^2 (choice)
+        hull=AUV_HULL,
+    )
+
+
+def mallard() -> VehicleModel:
+    """MallARD ASV, planar surge/sway/yaw; parameters of EEEManchester/MallARD_Sim_2 (MODEL_FACTS 2).
+
+    The Gazebo model has no added mass and quadratic damping only (freefloating_gazebo ``damping`` tag,
+    density 1). Its allocation is given in the ROS (FLU) body frame; it is converted to FRD here.
+    """
+    mass = 10.5 + 4 * 0.3 + 0.16 + 0.27  # chassis + 4 thrusters + ballast + LiDAR (kg) [MallARD_Sim_2]
+    a_flu = np.array(
+        [  # [X; Y; N] = A f from cmd2thruster.py (FLU body frame)
+            [1.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, -1.0, -1.0],
+            [0.2075, -0.2075, 0.2375, -0.2375],
+        ]
+    )
+    t_flu = np.zeros((6, 4))
+    t_flu[0], t_flu[1], t_flu[5] = a_flu
+    t_frd = FLU_FROM_FRD[:, None] * t_flu
+    return VehicleModel(
+        name="MallARD",
+        mass=mass,
+        inertia=np.array([0.17, 0.25, 0.40]),  # kg m^2 [MallARD_Sim_2]
+        r_g=np.zeros(3),
+        r_b=np.zeros(3),
+        added_mass=np.zeros(6),  # none in the Gazebo model
+        damping_linear=np.zeros(6),
+        damping_quadratic=np.array([120.0, 120.0, 120.0, 2.0, 2.0, 2.0]),  # [MallARD_Sim_2]
+        # Floating at its waterline: heave, roll and pitch are not simulated (planar reduction), so
+        # weight and buoyancy balance exactly (the model's 1.2 x weight only sets the draft).
+        weight=mass * GRAVITY,
+        buoyancy=mass * GRAVITY,
+        thruster_matrix=t_frd,
+        thrust_min=np.full(4, -7.0),  # N [MallARD_Sim_2 control_thrusters.urdf]
+        thrust_max=np.full(4, 10.0),  # N
+        thruster_time_constant=0.1,  # s (estimate, as the AUV)
+        controlled_dofs=(0, 1, 5),
+        # Thrust-drag balance: surge sqrt(2*10/120) = 0.41 m/s forward, sqrt(14/120) = 0.34 back; yaw
+        # ~1.9 rad/s (MODEL_FACTS 2). The velocity mode commands at most ~75 % of the weaker direction.
+        max_velocity=np.array([0.25, 0.25, 0.8]),
+        autopilot_bandwidth=np.array([4.0, 4.0, 0.0, 0.0, 0.0, 4.0]),
+        autopilot_integral=np.array([2.0, 2.0, 0.0, 0.0, 0.0, 2.0]),
+        hull=ASV_HULL,
+    )
+
+
+# ---------------------------------------------------------------------------------------------------
+# Packing for the compiled step: one flat float64 array per vehicle, read by offset in actuation.py.
+# ---------------------------------------------------------------------------------------------------
+_LAYOUT: Final[tuple[tuple[str, int], ...]] = (
+    ("M", 36),
+    ("M_INV", 36),
+    ("D_LIN", 6),
+    ("D_QUAD", 6),
+    ("WB", 2),
+    ("R_G", 3),
+    ("R_B", 3),
+    ("MASK", 6),
+    ("KV", 6),
+    ("KI", 6),
+    ("VMAX", 6),
+    ("WMAX", 6),
+    ("T_THR", 1),
+    ("T", 6 * MAX_THRUSTERS),
+    ("T_PINV", MAX_THRUSTERS * 6),
+    ("F_MIN", MAX_THRUSTERS),
+    ("F_MAX", MAX_THRUSTERS),
+)
+
+
+def _offsets() -> dict[str, int]:
+    out, pos = {}, 0
+    for name, size in _LAYOUT:
+        out[name] = pos
+        pos += size
+    out["SIZE"] = pos
+    return out
+
+
+OFFSETS: Final[dict[str, int]] = _offsets()
+
+
+def pack(model: VehicleModel) -> np.ndarray:
+    """The model as one flat float64 array for the compiled step (layout: :data:`OFFSETS`)."""
+    n = model.n_thrusters
+    t = np.zeros((6, MAX_THRUSTERS))
+    t[:, :n] = model.thruster_matrix
+    t_pinv = np.zeros((MAX_THRUSTERS, 6))
+    t_pinv[:n] = model.allocation
+    f_min = np.zeros(MAX_THRUSTERS)
+    f_max = np.zeros(MAX_THRUSTERS)
+    f_min[:n], f_max[:n] = model.thrust_min, model.thrust_max
+    mask = np.zeros(6)
+    vmax = np.zeros(6)
+    for j, i in enumerate(model.controlled_dofs):
+        mask[i] = 1.0
+        vmax[i] = model.max_velocity[j]
+    if model.planar:
+        mask[:] = 0.0
+        mask[[0, 1, 5]] = 1.0
+    else:
+        mask[:] = 1.0  # a 6-DoF body moves in every DoF, commanded or not
+    parts = {
+        "M": model.mass_matrix.ravel(),
+        "M_INV": model.mass_matrix_inv.ravel(),
+        "D_LIN": model.damping_linear,
+        "D_QUAD": model.damping_quadratic,
+        "WB": np.array([model.weight, model.buoyancy]),
+        "R_G": model.r_g,
+        "R_B": model.r_b,
+        "MASK": mask,
+        "KV": model.autopilot_bandwidth,
+        "KI": model.autopilot_integral,
+        "VMAX": vmax,
+        "WMAX": model.wrench_max,
+        "T_THR": np.array([model.thruster_time_constant]),
+        "T": t.ravel(),
+        "T_PINV": t_pinv.ravel(),
+        "F_MIN": f_min,
+        "F_MAX": f_max,
+    }
+    out = np.concatenate([np.asarray(parts[name], dtype=np.float64) for name, _ in _LAYOUT])
+    assert out.shape == (OFFSETS["SIZE"],)
+    return out

@@ -1,0 +1,288 @@
+"""Noiseless sensor kernels: downward/upward tag camera, forward imaging sonar, 2D wall LiDAR.
+
+Noise, range bins and dropouts are added by the env; these kernels return the ideal measurement.
+Frames and obstacle packing follow COMMON.md and dogwalk_env.geometry. Poses are
+[x, y, z, roll, pitch, yaw] in the world frame (z up, yaw CCW from +x).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+import numba as nb
+import numpy as np
+
+from dogwalk_env.geometry import (
+    OBS_HX,
+    OBS_HY,
+    OBS_SHAPE,
+    OBS_X,
+    OBS_Y,
+    OBS_YAW,
+    OBS_ZMAX,
+    OBS_ZMIN,
+    SHAPE_CYLINDER,
+    _box_interval_local,
+    _circle_interval,
+    _rotate,
+    _rotate_transpose,
+    _segment_blocked_xyz,
+    ray_walls_2d,
+    wrap_angle,
+)
+
+_TWO_PI = 2.0 * math.pi
+# Angular padding (rad) of an obstacle's beam span so round-off never drops a grazing beam.
+_SPAN_PAD = 1e-9
+
+# --------------------------------------------------------------------------------------------------
+# Cameras (COMMON.md): columns are the camera axes x_c (image right), y_c (image down) and z_c
+# (optical axis) expressed in the FLU body frame. Both image tops point to the robot's forward axis.
+# --------------------------------------------------------------------------------------------------
+# ASV camera looks down: x_c = (0,-1,0) (starboard), y_c = (-1,0,0) (aft), z_c = (0,0,-1).
+ASV_CAMERA_AXES: Final[np.ndarray] = np.array(
+    [[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]
+)
+# AUV camera looks up: x_c = (0,1,0) (port), y_c = (-1,0,0) (aft), z_c = (0,0,1).
+AUV_CAMERA_AXES: Final[np.ndarray] = np.array(
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+)
+ASV_CAMERA_AXES.setflags(write=False)
+AUV_CAMERA_AXES.setflags(write=False)
+
+# --------------------------------------------------------------------------------------------------
+# Imaging sonar defaults (MODEL_FACTS section 4: Oculus M-series, up to 130 deg x 20 deg).
+# --------------------------------------------------------------------------------------------------
+SONAR_HFOV: Final[float] = math.radians(130.0)  # horizontal aperture, Oculus M-series manual
+SONAR_VFOV: Final[float] = math.radians(20.0)  # vertical aperture, Oculus M-series manual
+# Documented choice: the Oculus forms 512 beams; 64 keeps the ray cast cheap (~2 deg resolution).
+SONAR_BEAMS: Final[int] = 64
+# Documented choice for a 5 m tank (the Oculus reaches tens of metres): (r_min, r_max) in m.
+SONAR_RANGE: Final[tuple[float, float]] = (0.1, 4.0)
+
+# --------------------------------------------------------------------------------------------------
+# 2D LiDAR defaults (estimate: Hokuyo / RPLidar class scanners, 1 deg resolution, ~10 m indoor range).
+# --------------------------------------------------------------------------------------------------
+LIDAR_BEAMS: Final[int] = 360
+LIDAR_RANGE: Final[float] = 10.0
+
+
+@nb.njit(cache=True)
+def focal_length(width_px: float, hfov_rad: float) -> float:
+    """Pinhole focal length in pixels, f = (W/2) / tan(HFOV/2) (MODEL_FACTS section 3)."""
+    return 0.5 * width_px / math.tan(0.5 * hfov_rad)
+
+
+@nb.njit(cache=True)
+def tag_measurement(
+    obs_pose: np.ndarray,
+    cam_offset_body: np.ndarray,
+    cam_axes: np.ndarray,
+    tgt_pose: np.ndarray,
+    tag_offset_body: np.ndarray,
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+    width: float,
+    height: float,
+    max_range: float,
+    obstacles: np.ndarray,
+) -> tuple[float, float, bool, float]:
+    """Pixel of the target's tag in the observer's pinhole camera.
+
+    Camera at obs position + R_obs @ cam_offset_body; tag at tgt position + R_tgt @ tag_offset_body.
+    X_c = cam_axes.T @ R_obs.T @ (tag - cam); u = cx + fx X_c/Z_c, v = cy + fy Y_c/Z_c (COMMON.md).
+    detected iff Z_c > 0, (u, v) in [0, width) x [0, height), |tag - cam| <= max_range and the
+    segment cam -> tag is not blocked by an obstacle. The pixel is returned even when the tag is out
+    of range or occluded; when Z_c <= 0 (behind the camera) u = v = -1.0.
+    rel_yaw = wrap_angle(yaw_tgt - yaw_obs): the yaw an AprilTag pose gives for a tag whose x axis is
+    the target's forward axis, for near-level robots.
+
+    Returns (u_px, v_px, detected, rel_yaw).
+    """
+    roll_o, pitch_o, yaw_o = obs_pose[3], obs_pose[4], obs_pose[5]
+    rel_yaw = wrap_angle(tgt_pose[5] - yaw_o)
+    ox, oy, oz = _rotate(roll_o, pitch_o, yaw_o, cam_offset_body[0], cam_offset_body[1], cam_offset_body[2])
+    cam_x = obs_pose[0] + ox
+    cam_y = obs_pose[1] + oy
+    cam_z = obs_pose[2] + oz
+    tx, ty, tz = _rotate(
+        tgt_pose[3], tgt_pose[4], tgt_pose[5], tag_offset_body[0], tag_offset_body[1], tag_offset_body[2]
+    )
+    tag_x = tgt_pose[0] + tx
+    tag_y = tgt_pose[1] + ty
+    tag_z = tgt_pose[2] + tz
+    wx = tag_x - cam_x
+    wy = tag_y - cam_y
+    wz = tag_z - cam_z
+    bx, by, bz = _rotate_transpose(roll_o, pitch_o, yaw_o, wx, wy, wz)
+    # cam_axes.T @ b: the camera coordinates are the dot products with the axis columns.
+    xc = cam_axes[0, 0] * bx + cam_axes[1, 0] * by + cam_axes[2, 0] * bz
+    yc = cam_axes[0, 1] * bx + cam_axes[1, 1] * by + cam_axes[2, 1] * bz
+    zc = cam_axes[0, 2] * bx + cam_axes[1, 2] * by + cam_axes[2, 2] * bz
+    if zc <= 0.0:
+        return -1.0, -1.0, False, rel_yaw
+    u = cx + fx * xc / zc
+    v = cy + fy * yc / zc
+    if u < 0.0 or u >= width or v < 0.0 or v >= height:
+        return u, v, False, rel_yaw
+    if wx * wx + wy * wy + wz * wz > max_range * max_range:
+        return u, v, False, rel_yaw
+    if _segment_blocked_xyz(cam_x, cam_y, cam_z, tag_x, tag_y, tag_z, obstacles):
+        return u, v, False, rel_yaw
+    return u, v, True, rel_yaw
+
+
+@nb.njit(cache=True)
+def sonar_nearest(
+    pose: np.ndarray,
+    mount_offset_body: np.ndarray,
+    n_beams: int,
+    hfov: float,
+    vfov: float,
+    r_min: float,
+    r_max: float,
+    obstacles: np.ndarray,
+    length: float,
+    width: float,
+) -> tuple[float, float, np.ndarray]:
+    """Forward multibeam imaging sonar (Oculus M-series style, MODEL_FACTS section 4).
+
+    The head is stabilised: it sits at position + Rz(yaw) @ mount_offset_body and its beams lie in
+    the horizontal plane rotated by yaw only (roll and pitch are ignored). Beam i has bearing
+    b_i = -hfov/2 + hfov * i/(n_beams-1) from the heading, CCW positive (positive = left); a single
+    beam looks straight ahead. Each beam is ray-cast against the obstacle footprints, keeping a hit at
+    distance t only if the obstacle's [z_min, z_max] overlaps the vertical aperture
+    [z_s - t tan(vfov/2), z_s + t tan(vfov/2)], and against the walls (always in aperture). The floor
+    and the surface are not modelled. Beam range = nearest hit clipped to [r_min, r_max]
+    (r_max = nothing seen).
+
+    Returns (range, bearing, ranges[n_beams]) of the nearest beam (first index on ties); bearing is
+    0.0 when nothing is seen within r_max.
+    """
+    if n_beams < 1:
+        raise ValueError("sonar_nearest: n_beams must be >= 1")
+    yaw = pose[5]
+    c, s = math.cos(yaw), math.sin(yaw)
+    sx = pose[0] + c * mount_offset_body[0] - s * mount_offset_body[1]
+    sy = pose[1] + s * mount_offset_body[0] + c * mount_offset_body[1]
+    sz = pose[2] + mount_offset_body[2]
+    tan_half_v = math.tan(0.5 * vfov)
+    step = hfov / (n_beams - 1) if n_beams > 1 else 0.0
+    b0 = -0.5 * hfov if n_beams > 1 else 0.0
+
+    # Beam directions by repeated rotation through `step` (angle addition; round-off ~1e-14 over
+    # 64 beams) instead of cos/sin per beam. The walls are always in the aperture.
+    dxs = np.empty(n_beams)
+    dys = np.empty(n_beams)
+    ranges = np.empty(n_beams)
+    cs_step, sn_step = math.cos(step), math.sin(step)
+    dx, dy = math.cos(yaw + b0), math.sin(yaw + b0)
+    for i in range(n_beams):
+        dxs[i] = dx
+        dys[i] = dy
+        ranges[i] = ray_walls_2d(sx, sy, dx, dy, length, width)
+        dx, dy = cs_step * dx - sn_step * dy, sn_step * dx + cs_step * dy
+
+    # Obstacles outer, beams inner, so each obstacle's frame is set up once and only the beams inside
+    # its bounding circle's angular span are cast (same interval maths as ray_obstacle_2d).
+    for k in range(obstacles.shape[0]):
+        row = obstacles[k]
+        is_cyl = row[OBS_SHAPE] == SHAPE_CYLINDER
+        hx, hy = row[OBS_HX], row[OBS_HY]
+        rad = hx if is_cyl else math.sqrt(hx * hx + hy * hy)  # bounding circle
+        rx = row[OBS_X] - sx
+        ry = row[OBS_Y] - sy
+        dist = math.sqrt(rx * rx + ry * ry)
+        if dist - rad >= r_max:
+            continue  # every hit would be clipped to r_max anyway
+        # Vertical aperture can only reach t_far * tan(vfov/2) within the useful range.
+        reach = min(dist + rad, r_max) * tan_half_v
+        if row[OBS_ZMAX] < sz - reach or row[OBS_ZMIN] > sz + reach:
+            continue
+        ck, sk = math.cos(row[OBS_YAW]), math.sin(row[OBS_YAW])
+        # Origin relative to the obstacle: world frame for a circle, box frame for a box.
+        lx = -(ck * rx + sk * ry)
+        ly = -(-sk * rx + ck * ry)
+        # Inside the bounding circle (or a single beam): cast every beam once. Otherwise cast only the
+        # bearings b with |b - beta| <= alpha, tried at beta and beta -+ 2 pi (wrap-around).
+        full = dist <= rad or n_beams == 1
+        beta = 0.0
+        alpha = 0.0
+        if not full:
+            beta = wrap_angle(math.atan2(ry, rx) - yaw)
+            alpha = math.asin(rad / dist) + _SPAN_PAD
+        for j in range(1 if full else 3):
+            if full:
+                i_lo, i_hi = 0, n_beams - 1
+            else:
+                centre = beta + (j - 1) * _TWO_PI
+                i_lo = max(0, int(math.ceil((centre - alpha - b0) / step)))
+                i_hi = min(n_beams - 1, int(math.floor((centre + alpha - b0) / step)))
+            for i in range(i_lo, i_hi + 1):
+                if is_cyl:
+                    s_in, s_out = _circle_interval(-rx, -ry, dxs[i], dys[i], hx)
+                else:
+                    s_in, s_out = _box_interval_local(
+                        lx, ly, ck * dxs[i] + sk * dys[i], -sk * dxs[i] + ck * dys[i], hx, hy
+                    )
+                if s_in > s_out or s_out < 0.0:
+                    continue
+                t = max(s_in, 0.0)
+                if t < ranges[i]:
+                    half = t * tan_half_v
+                    if row[OBS_ZMAX] >= sz - half and row[OBS_ZMIN] <= sz + half:
+                        ranges[i] = t
+
+    best_r = np.inf
+    best_b = 0.0
+    for i in range(n_beams):
+        r = min(max(ranges[i], r_min), r_max)
+        ranges[i] = r
+        if r < best_r:
+            best_r = r
+            best_b = b0 + step * i
+    if best_r >= r_max:
+        best_b = 0.0
+    return best_r, best_b, ranges
+
+
+@nb.njit(cache=True)
+def lidar_wall_distance(
+    x: float, y: float, yaw: float, n_beams: int, r_max: float, length: float, width: float
+) -> tuple[float, np.ndarray]:
+    """2D LiDAR at the ASV (surface plane) ray-cast against the four tank walls.
+
+    Beam i has bearing b_i = -pi + 2 pi i/n_beams from the heading (CCW positive); ranges are clipped
+    to r_max. d_W is the nearest range, signed per paper Fig. 3(b) / ERRATA item 4: NEGATIVE when the
+    nearest beam's bearing is in [0, pi] (wall on the left; b = -pi counts as pi), POSITIVE for a
+    bearing in (-pi, 0) (wall on the right). If no beam sees a wall within r_max, d_W = +r_max.
+
+    Returns (d_w, ranges[n_beams]); the nearest beam is the first index on ties.
+    """
+    if n_beams < 1:
+        raise ValueError("lidar_wall_distance: n_beams must be >= 1")
+    step = 2.0 * math.pi / n_beams
+    # Rotate the beam direction by the step with the angle-addition formula instead of calling
+    # cos/sin per beam; the round-off after 360 steps is ~1e-13, far below any beam's effect.
+    cs, ss = math.cos(step), math.sin(step)
+    dx = math.cos(yaw - math.pi)
+    dy = math.sin(yaw - math.pi)
+    ranges = np.empty(n_beams)
+    best_r = np.inf
+    best_i = 0
+    for i in range(n_beams):
+        r = min(ray_walls_2d(x, y, dx, dy, length, width), r_max)
+        ranges[i] = r
+        if r < best_r:
+            best_r = r
+            best_i = i
+        dx, dy = cs * dx - ss * dy, ss * dx + cs * dy
+    if best_r >= r_max:
+        return r_max, ranges
+    bearing = -math.pi + step * best_i
+    if -math.pi < bearing < 0.0:
+        return best_r, ranges
+    return -best_r, ranges

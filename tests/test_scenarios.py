@@ -1,0 +1,621 @@
+"""Tests for dogwalk_env.scenarios: loading, validation, packing, built-in geometry, random generator.
+
+Geometric expectations are computed here from the hull sizes (dogwalk_env.hulls), not read back from
+the module under test, so a wrong clearance or side in the module makes these tests fail.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from dogwalk_env import scenarios
+from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL, footprint_radius
+from dogwalk_env.scenarios import (
+    ASVStart,
+    AUVStart,
+    Box,
+    Cylinder,
+    Scenario,
+    ScenarioError,
+    Tank,
+    corridor_exists,
+    from_yaml,
+    load,
+    names,
+    random_scenario,
+)
+
+R_AUV = 0.5 * math.hypot(AUV_HULL[0], AUV_HULL[1])  # circumscribed footprint radius (m)
+R_ASV = 0.5 * math.hypot(ASV_HULL[0], ASV_HULL[1])
+HALF_BEAM_AUV = 0.5 * AUV_HULL[1]  # half of the AUV's straight-line swept width (m)
+BUILTINS = ["empty", "case1", "case2", "case3", "obscured_tank"]
+
+
+def test_hull_radii_match_hulls_module() -> None:
+    assert footprint_radius(AUV_HULL) == pytest.approx(R_AUV)
+    assert footprint_radius(ASV_HULL) == pytest.approx(R_ASV)
+
+
+# --------------------------------------------------------------------------------------------------
+# Built-ins and loading
+# --------------------------------------------------------------------------------------------------
+def test_names_lists_builtins_and_their_files() -> None:
+    assert names() == BUILTINS
+    folder = Path(scenarios.__file__).parent
+    assert sorted(p.stem for p in folder.glob("*.yaml")) == sorted(BUILTINS)
+    names().append("mutated")  # a fresh list each call
+    assert names() == BUILTINS
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_builtin_loads_validates_and_documents(name: str) -> None:
+    scenario = load(name)
+    assert isinstance(scenario, Scenario)
+    assert scenario.name == name
+    assert len(scenario.description) > 40  # intent documented
+    text = (Path(scenarios.__file__).parent / f"{name}.yaml").read_text()
+    assert text.lstrip().startswith("#")  # and commented in the file
+    assert load(scenario) is scenario  # Scenario passes through
+    assert corridor_exists(scenario)
+    # Re-validating the same data from a dict gives an equal object.
+    assert Scenario.from_dict(scenario.to_dict()) == scenario
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_yaml_round_trip(name: str) -> None:
+    scenario = load(name)
+    text = yaml.safe_dump(scenario.to_dict(), sort_keys=False)
+    assert Scenario.from_dict(yaml.safe_load(text)) == scenario
+
+
+def test_round_trip_with_box_current_and_multi_waypoints(tmp_path: Path) -> None:
+    scenario = load("case2").replace(
+        obstacles=(Box(x=3.0, y=1.0, size_x=0.6, size_y=0.8, z_min=-2.5, z_max=-0.5, yaw=0.3),),
+        path=((2.5, 2.5), (4.4, 2.0)),
+        current=(0.05, -0.02, 0.0),
+    )
+    path = tmp_path / "mine.yml"
+    path.write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
+    assert load(path) == scenario
+    assert load(str(path)) == scenario
+    assert from_yaml(path) == scenario
+
+
+def test_load_user_yaml_file(tmp_path: Path) -> None:
+    path = tmp_path / "user.yaml"
+    path.write_text(
+        """
+name: mine
+tank: {length: 6.0, width: 3.0, depth: 2.0}
+obstacles:
+  - {shape: box, x: 3.0, y: 1.0, size_x: 0.6, size_y: 0.8, z_min: -2.0, z_max: -0.5, yaw: 0.5}
+  - {shape: cylinder, x: 4.5, y: 2.0, radius: 0.3, z_min: -2.0, z_max: 0.0}
+asv: {x: 0.6, y: 1.5}
+auv: {x: 0.6, y: 1.5, z: -1.0}
+path: [[3.0, 2.4], [5.5, 1.0]]
+time_limit: 60
+"""
+    )
+    scenario = load(path)
+    assert scenario.name == "mine"
+    assert scenario.tank == Tank(length=6.0, width=3.0, depth=2.0)
+    assert [o.shape for o in scenario.obstacles] == ["box", "cylinder"]
+    assert scenario.asv == ASVStart(x=0.6, y=1.5, yaw=0.0)
+    assert scenario.auv.yaw == 0.0
+    assert scenario.target == (5.5, 1.0)
+    assert scenario.time_limit == 60.0 and isinstance(scenario.time_limit, float)
+    assert scenario.current == (0.0, 0.0, 0.0)
+    assert scenario.description == ""
+
+
+def test_missing_file_names_the_path(tmp_path: Path) -> None:
+    missing = tmp_path / "nope.yaml"
+    with pytest.raises(FileNotFoundError, match="nope.yaml"):
+        load(missing)
+    with pytest.raises(FileNotFoundError, match="nope.yaml"):
+        from_yaml(str(missing))
+
+
+def test_unknown_name_lists_builtins() -> None:
+    with pytest.raises(ScenarioError) as info:
+        load("case4")
+    for name in BUILTINS:
+        assert name in str(info.value)
+
+
+def test_file_errors_name_the_source(tmp_path: Path) -> None:
+    data = load("case2").to_dict()
+    data["tank"]["depth"] = -1.0
+    path = tmp_path / "broken.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ScenarioError, match="tank.depth") as info:
+        load(path)
+    assert "broken.yaml" in str(info.value)
+    assert info.value.field == "tank.depth"
+
+
+def test_yaml_duplicate_key_and_syntax_error(tmp_path: Path) -> None:
+    path = tmp_path / "dup.yaml"
+    path.write_text(yaml.safe_dump(load("case1").to_dict()) + "time_limit: 5.0\n")
+    with pytest.raises(ScenarioError, match="duplicate key 'time_limit'"):
+        load(path)
+    path.write_text("name: [unclosed\n")
+    with pytest.raises(ScenarioError, match="dup.yaml"):
+        load(path)
+
+
+# --------------------------------------------------------------------------------------------------
+# Refusals: each mutation of a valid dict must be refused with the field named
+# --------------------------------------------------------------------------------------------------
+def _set_obstacle(**fields: Any) -> Callable[[dict], None]:
+    def mutate(d: dict) -> None:
+        d["obstacles"][0].update(fields)
+
+    return mutate
+
+
+def _del(*keys: Any) -> Callable[[dict], None]:
+    def mutate(d: dict) -> None:
+        target = d
+        for k in keys[:-1]:
+            target = target[k]
+        del target[keys[-1]]
+
+    return mutate
+
+
+def _put(value: Any, *keys: Any) -> Callable[[dict], None]:
+    def mutate(d: dict) -> None:
+        target = d
+        for k in keys[:-1]:
+            target = target[k]
+        target[keys[-1]] = value
+
+    return mutate
+
+
+def _move_robots(x: float, y: float) -> Callable[[dict], None]:
+    def mutate(d: dict) -> None:
+        d["asv"].update(x=x, y=y)
+        d["auv"].update(x=x, y=y)
+
+    return mutate
+
+
+def _put_auv_xy(x: float, y: float) -> Callable[[dict], None]:
+    return lambda d: d["auv"].update(x=x, y=y)
+
+
+def _append_obstacle(obstacle: dict) -> Callable[[dict], None]:
+    return lambda d: d["obstacles"].append(obstacle)
+
+
+_BOX = {
+    "shape": "box", "x": 3.5, "y": 3.0, "size_x": 0.4, "size_y": 0.4, "z_min": -2.5, "z_max": -0.5, "yaw": 0.0,
+}
+
+# (id, mutation of case2's dict, text the message must contain). case2: cylinder (2.5, 1.65) r 0.55,
+# z [-2.5, -0.6], robots at (0.6, 2.0), AUV z -1.5, path [[4.4, 2.0]].
+REFUSALS: list[tuple[str, Callable[[dict], None], str]] = [
+    ("unknown top key", _put(1, "colour"), "colour"),
+    ("unknown tank key", _put(1.0, "tank", "height"), "tank.height"),
+    ("unknown obstacle key", _set_obstacle(yaw=0.2), "obstacles[0].yaw"),  # cylinders have no yaw
+    ("unknown asv key", _put(0.0, "asv", "z"), "asv.z"),
+    ("missing top key", _del("time_limit"), "time_limit"),
+    ("missing tank key", _del("tank", "depth"), "tank.depth"),
+    ("missing auv z", _del("auv", "z"), "auv.z"),
+    ("missing obstacle radius", _del("obstacles", 0, "radius"), "obstacles[0].radius"),
+    ("missing shape", _del("obstacles", 0, "shape"), "obstacles[0].shape"),
+    ("bad shape", _set_obstacle(shape="sphere"), "obstacles[0].shape"),
+    ("bool is not a number", _put(True, "tank", "length"), "tank.length"),
+    ("string is not a number", _set_obstacle(radius="0.5"), "obstacles[0].radius"),
+    ("yaml exponent string", _put("1e2", "time_limit"), "time_limit"),
+    ("nan", _put(float("nan"), "asv", "x"), "asv.x"),
+    ("inf", _put(float("inf"), "time_limit"), "time_limit"),
+    ("negative radius", _set_obstacle(radius=-0.2), "obstacles[0].radius"),
+    ("zero tank width", _put(0.0, "tank", "width"), "tank.width"),
+    ("negative tank depth", _put(-2.5, "tank", "depth"), "tank.depth"),
+    ("zero box side", _append_obstacle({**_BOX, "size_x": 0.0}), "obstacles[1].size_x"),
+    ("box string yaw", _append_obstacle({**_BOX, "yaw": "north"}), "obstacles[1].yaw"),
+    ("cylinder crosses wall", _set_obstacle(x=4.7), "obstacles[0]"),
+    ("cylinder crosses y=0", _set_obstacle(y=0.4), "obstacles[0]"),
+    # Unrotated this box spans x [4.55, 4.75]; rotated by 45 deg its corners reach x = 5.004 > 5.
+    ("rotated box corner outside", _append_obstacle({**_BOX, "x": 4.65, "size_x": 0.2, "size_y": 0.8,
+                                                     "yaw": math.pi / 4}), "obstacles[1]"),
+    ("z_min above z_max", _set_obstacle(z_min=-0.5, z_max=-0.6), "obstacles[0].z_min"),
+    ("z_min equal z_max", _set_obstacle(z_min=-0.6, z_max=-0.6), "obstacles[0].z_min"),
+    ("z_min below floor", _set_obstacle(z_min=-2.6), "obstacles[0].z_min"),
+    ("z_max above surface", _set_obstacle(z_max=0.1), "obstacles[0].z_max"),
+    ("obstacles not a list", _put({"shape": "cylinder"}, "obstacles"), "obstacles"),
+    ("obstacles null", _put(None, "obstacles"), "obstacles"),
+    ("obstacle not a mapping", _put([1, 2], "obstacles", 0), "obstacles[0]"),
+    ("tank not a mapping", _put([5, 4, 2.5], "tank"), "tank"),
+    ("asv crosses wall x", _put(0.3, "asv", "x"), "asv.x"),
+    ("asv crosses wall y", _put(3.7, "asv", "y"), "asv.y"),
+    ("auv crosses wall y", _put(0.3, "auv", "y"), "auv.y"),
+    ("auv crosses far wall x", _put(4.7, "auv", "x"), "auv.x"),
+    ("auv too deep", _put(-2.4, "auv", "z"), "auv.z"),  # floor at -2.5, half height 0.127
+    ("auv too shallow", _put(-0.1, "auv", "z"), "auv.z"),
+    ("auv above surface", _put(0.5, "auv", "z"), "auv.z"),
+    ("auv inside obstacle", _put(2.5, "auv", "x"), "auv"),
+    # Centre (2.5, 1.65) r 0.55: the AUV 0.55 + 0.9 R_AUV from the centre touches with its hull.
+    ("auv hull touches obstacle", _put_auv_xy(2.5 - 0.55 - 0.9 * R_AUV, 1.65), "auv"),
+    ("both on obstacle", _move_robots(2.5, 1.65), "auv"),
+    # A surface buoy (z [-0.3, 0]) next to the start: only the ASV is in its z-range.
+    ("asv touches surface obstacle", _append_obstacle({"shape": "cylinder", "x": 1.2, "y": 2.0, "radius": 0.3,
+                                                       "z_min": -0.3, "z_max": 0.0}), "asv"),
+    ("path empty", _put([], "path"), "path"),
+    ("path not a list", _put("4.4, 2.0", "path"), "path"),
+    ("waypoint triple", _put([[4.4, 2.0, 0.0]], "path"), "path[0]"),
+    ("waypoint string", _put(["4.4, 2.0"], "path"), "path[0]"),
+    ("waypoint string coord", _put([[4.4, "2.0"]], "path"), "path[0][1]"),
+    ("waypoint near wall", _put([[4.8, 2.0]], "path"), "path[0]"),
+    ("second waypoint outside", _put([[3.0, 2.0], [4.4, -1.0]], "path"), "path[1]"),
+    ("target inside obstacle", _put([[2.5, 1.65]], "path"), "path[0]"),
+    ("time_limit zero", _put(0.0, "time_limit"), "time_limit"),
+    ("time_limit negative", _put(-5.0, "time_limit"), "time_limit"),
+    ("current length", _put([0.1, 0.0], "current"), "current"),
+    ("current nan", _put([0.0, float("nan"), 0.0], "current"), "current[1]"),
+    ("current bool", _put([0.0, 0.0, False], "current"), "current[2]"),
+    ("name empty", _put("", "name"), "name"),
+    ("name not str", _put(3, "name"), "name"),
+    ("description not str", _put(["x"], "description"), "description"),
+]
+
+
+@pytest.mark.parametrize(("mutate", "needle"), [r[1:] for r in REFUSALS], ids=[r[0] for r in REFUSALS])
+def test_refusals_name_the_field(mutate: Callable[[dict], None], needle: str) -> None:
+    data = copy.deepcopy(load("case2").to_dict())
+    mutate(data)
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_dict(data, source="case2-mutated")
+    message = str(info.value)
+    assert needle in message
+    assert "case2-mutated" in message
+    assert isinstance(info.value, ValueError)
+
+
+ACCEPTED: list[tuple[str, Callable[[dict], None]]] = [
+    ("surface-piercing z_max = 0 away from the ASV", _set_obstacle(z_max=0.0)),
+    ("obstacle touching the floor and a wall", _set_obstacle(y=0.55)),
+    ("waypoint over a submerged obstacle", _put([[2.5, 1.65], [4.4, 2.0]], "path")),
+    ("submerged top just below the ASV draft", _append_obstacle(
+        {"shape": "cylinder", "x": 1.2, "y": 2.0, "radius": 0.3, "z_min": -0.3, "z_max": -0.11})),
+    ("rotated box that fits", _append_obstacle({**_BOX, "x": 4.65, "size_x": 0.2, "size_y": 0.8})),
+    ("robots at the exact wall clearance", _move_robots(max(R_AUV, R_ASV), 2.0)),
+    ("AUV at its deepest", _put(-2.5 + 0.5 * AUV_HULL[2], "auv", "z")),
+    ("empty obstacles", _put([], "obstacles")),
+    ("integers accepted", _put(120, "time_limit")),
+]
+
+
+@pytest.mark.parametrize("mutate", [a[1] for a in ACCEPTED], ids=[a[0] for a in ACCEPTED])
+def test_valid_edge_cases_are_accepted(mutate: Callable[[dict], None]) -> None:
+    data = copy.deepcopy(load("case2").to_dict())
+    mutate(data)
+    Scenario.from_dict(data)
+
+
+def test_code_built_objects_are_validated() -> None:
+    with pytest.raises(ScenarioError, match="radius"):
+        Cylinder(x=1.0, y=1.0, radius=0.0, z_min=-1.0, z_max=0.0)
+    with pytest.raises(ScenarioError, match="size_y"):
+        Box(x=1.0, y=1.0, size_x=0.5, size_y=-0.5, z_min=-1.0, z_max=0.0)
+    with pytest.raises(ScenarioError, match="length"):
+        Tank(length=True, width=4.0, depth=2.5)  # type: ignore[arg-type]
+    base = load("case1")
+    with pytest.raises(ScenarioError, match=r"obstacles\[0\]"):
+        base.replace(obstacles=(Cylinder(x=0.1, y=2.0, radius=0.5, z_min=-2.5, z_max=-0.9),))
+    with pytest.raises(ScenarioError, match="time_limit"):
+        base.replace(time_limit=-1.0)
+    with pytest.raises(ScenarioError, match="colour"):
+        base.replace(colour="red")
+    with pytest.raises(ScenarioError, match="auv.z"):
+        base.replace(auv=AUVStart(x=0.6, y=2.0, z=-3.0))
+    with pytest.raises(ScenarioError, match=r"obstacles\[0\]"):
+        base.replace(obstacles=("cylinder",))
+    # Lists in code are normalised to tuples of floats.
+    changed = base.replace(path=[[4, 2]], obstacles=[])
+    assert changed.path == ((4.0, 2.0),) and changed.obstacles == ()
+    assert base.time_limit == 120.0  # the original is untouched
+
+
+def test_error_pickles() -> None:
+    import pickle
+
+    err = ScenarioError("tank.length", "must be > 0", "x.yaml")
+    back = pickle.loads(pickle.dumps(err))
+    assert str(back) == str(err) == "x.yaml: tank.length: must be > 0"
+
+
+# --------------------------------------------------------------------------------------------------
+# Packing and footprint geometry
+# --------------------------------------------------------------------------------------------------
+def test_obstacle_array_layout() -> None:
+    yaw = 0.7
+    scenario = load("case1").replace(
+        obstacles=(
+            Cylinder(x=2.5, y=1.75, radius=0.2, z_min=-2.5, z_max=-0.9),
+            Box(x=3.5, y=3.0, size_x=0.6, size_y=0.4, z_min=-2.0, z_max=-0.5, yaw=yaw),
+        )
+    )
+    arr = scenario.obstacle_array()
+    assert arr.dtype == np.float64 and arr.shape == (2, 8)
+    np.testing.assert_array_equal(arr[0], [0.0, 2.5, 1.75, 0.2, 0.2, -2.5, -0.9, 0.0])
+    np.testing.assert_array_equal(arr[1], [1.0, 3.5, 3.0, 0.3, 0.2, -2.0, -0.5, yaw])
+    arr[:] = 0.0  # a fresh array each call
+    assert scenario.obstacle_array()[0, 1] == 2.5
+    empty = load("empty").obstacle_array()
+    assert empty.shape == (0, 8) and empty.dtype == np.float64
+    assert scenario.obstacles[0].shape == "cylinder" and scenario.obstacles[1].shape == "box"
+
+
+def test_box_corners_and_distance() -> None:
+    box = Box(x=1.0, y=2.0, size_x=0.6, size_y=0.2, z_min=-1.0, z_max=0.0, yaw=math.pi / 2)
+    # Rotated 90 deg CCW: its own x axis points along world +y, so it spans x [0.9, 1.1], y [1.7, 2.3].
+    corners = np.array(box.corners())
+    np.testing.assert_allclose(np.sort(corners[:, 0]), [0.9, 0.9, 1.1, 1.1], atol=1e-12)
+    np.testing.assert_allclose(np.sort(corners[:, 1]), [1.7, 1.7, 2.3, 2.3], atol=1e-12)
+    assert box.footprint_distance(1.5, 2.0) == pytest.approx(0.4)
+    assert box.footprint_distance(1.0, 2.5) == pytest.approx(0.2)
+    assert box.footprint_distance(1.4, 2.7) == pytest.approx(0.5)  # diagonal from corner (1.1, 2.3)
+    assert box.footprint_distance(1.0, 2.0) == pytest.approx(-0.1)
+    # An asymmetric yaw catches a rotation applied the wrong way round.
+    yaw = math.pi / 6
+    tilted = Box(x=2.0, y=1.0, size_x=0.8, size_y=0.4, z_min=-1.0, z_max=0.0, yaw=yaw)
+    along, across = np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])
+    centre = np.array([2.0, 1.0])
+    np.testing.assert_allclose(tilted.corners()[0], centre + 0.4 * along + 0.2 * across, atol=1e-12)
+    assert tilted.footprint_distance(*(centre + 0.7 * along)) == pytest.approx(0.3)
+    assert tilted.footprint_distance(*(centre + 0.5 * across)) == pytest.approx(0.3)
+    assert tilted.footprint_distance(*(centre + 0.35 * along)) == pytest.approx(-0.05)
+    cyl = Cylinder(x=1.0, y=1.0, radius=0.5, z_min=-1.0, z_max=0.0)
+    assert cyl.footprint_distance(4.0, 5.0) == pytest.approx(4.5)
+
+
+# --------------------------------------------------------------------------------------------------
+# Built-in geometry (paper Section V)
+# --------------------------------------------------------------------------------------------------
+def _single(name: str) -> tuple[Scenario, Cylinder, float]:
+    scenario = load(name)
+    assert len(scenario.obstacles) == 1
+    (cyl,) = scenario.obstacles
+    assert isinstance(cyl, Cylinder)
+    return scenario, cyl, scenario.auv.y
+
+
+@pytest.mark.parametrize("name", ["empty", "case1", "case2", "case3"])
+def test_single_obstacle_layout(name: str) -> None:
+    s = load(name)
+    assert s.tank == Tank(length=5.0, width=4.0, depth=2.5)
+    assert s.auv.z == -1.5
+    assert (s.asv.x, s.asv.y) == (s.auv.x, s.auv.y)  # ASV directly above the AUV
+    assert s.asv.yaw == s.auv.yaw == 0.0 and s.auv.x == pytest.approx(0.6)
+    assert s.path == ((4.4, s.auv.y),)
+    assert s.time_limit == 120.0
+    for obstacle in s.obstacles:
+        assert obstacle.z_max < -ASV_DRAFT  # submerged: the ASV passes over
+
+
+def _corridor_overlap(cyl: Cylinder, y0: float) -> float:
+    """How far (m) the cylinder reaches into the AUV's straight swept beam |y - y0| <= half beam."""
+    return HALF_BEAM_AUV - (abs(cyl.y - y0) - cyl.radius)
+
+
+@pytest.mark.parametrize("name", ["case1", "case2"])
+def test_case1_case2_obstacle_right_and_in_corridor(name: str) -> None:
+    s, cyl, y0 = _single(name)
+    assert cyl.y < y0  # right of travel (+x)
+    assert _corridor_overlap(cyl, y0) > 0.0
+    assert cyl.z_min <= s.auv.z - 0.5 * AUV_HULL[2] and cyl.z_max >= s.auv.z + 0.5 * AUV_HULL[2]
+    left_shift = cyl.y + cyl.radius + R_AUV - y0
+    right_shift = y0 - (cyl.y - cyl.radius - R_AUV)
+    assert 0.0 < left_shift < right_shift  # avoiding left (lambda = 1) is the shorter way
+    # The left pass keeps the AUV hull well off the left wall.
+    assert s.tank.width - (cyl.y + cyl.radius + 2 * R_AUV) > 0.5
+
+
+def test_case_sizes_small_vs_large() -> None:
+    r1 = _single("case1")[1].radius
+    r2 = _single("case2")[1].radius
+    r3 = _single("case3")[1].radius
+    assert r1 <= 0.25 and r2 >= 0.5 and r3 >= 0.5
+    # Case 1's left detour is short compared with Case 2's.
+    _, c1, y1 = _single("case1")
+    _, c2, y2 = _single("case2")
+    assert c1.y + c1.radius + R_AUV - y1 < 0.5 * (c2.y + c2.radius + R_AUV - y2) + 0.1
+
+
+def test_case3_obstacle_left_near_wall() -> None:
+    s, cyl, y0 = _single("case3")
+    assert cyl.y > y0  # left of travel (+x)
+    assert _corridor_overlap(cyl, y0) > 0.0
+    left_pass_y = cyl.y + cyl.radius + R_AUV  # AUV centre needed to pass on the left
+    assert s.tank.width - left_pass_y < 0.4  # within ~0.35 m of the left wall
+    assert s.tank.width - left_pass_y < min(R_AUV, R_ASV)  # the hull would scrape the wall
+    right_pass_y = cyl.y - cyl.radius - R_AUV
+    assert right_pass_y - R_AUV > 1.0  # roomy on the right
+
+
+def _project(points: np.ndarray, x: float, y: float) -> tuple[float, int, float]:
+    """(arc length of the nearest point, segment index, signed lateral offset: + = left of travel)."""
+    best: tuple[float, float, int, float] | None = None
+    s0 = 0.0
+    for k in range(len(points) - 1):
+        a, b = points[k], points[k + 1]
+        d = b - a
+        length = float(np.hypot(*d))
+        u = d / length
+        t = float(np.clip(np.dot([x, y] - a, u), 0.0, length))
+        foot = a + t * u
+        dist = float(np.hypot(*([x, y] - foot)))
+        lateral = float(u[0] * (y - a[1]) - u[1] * (x - a[0]))  # 2D cross product
+        if best is None or dist < best[0]:
+            best = (dist, s0 + t, k, lateral)
+        s0 += length
+    assert best is not None
+    return best[1], best[2], best[3]
+
+
+def _room(tank: Tank, x: float, y: float, direction: np.ndarray) -> float:
+    """Distance from (x, y) along ``direction`` (unit) to the tank wall."""
+    ts = []
+    for pos, d, size in ((x, direction[0], tank.length), (y, direction[1], tank.width)):
+        if d > 1e-12:
+            ts.append((size - pos) / d)
+        elif d < -1e-12:
+            ts.append(-pos / d)
+    return min(ts)
+
+
+def test_obscured_tank_layout() -> None:
+    s = load("obscured_tank")
+    assert s.tank == Tank(length=12.0, width=6.0, depth=2.5)
+    assert s.time_limit == 300.0 and len(s.path) >= 2 and len(s.obstacles) == 4
+    assert (s.asv.x, s.asv.y) == (s.auv.x, s.auv.y) and s.auv.z == -1.5
+    points = np.array([(s.auv.x, s.auv.y), *s.path])
+    first = points[1] - points[0]
+    assert s.auv.yaw == pytest.approx(math.atan2(first[1], first[0]))
+    for x, y in points:  # the path keeps >= 0.9 m from the walls
+        assert min(x, s.tank.length - x, y, s.tank.width - y) >= 0.9 - 1e-9
+    a, b, c, d = s.obstacles
+    arcs, sides = [], []
+    for obstacle in s.obstacles:
+        assert isinstance(obstacle, Cylinder) and obstacle.z_max < -ASV_DRAFT
+        arc, _, lateral = _project(points, obstacle.x, obstacle.y)
+        arcs.append(arc)
+        sides.append(lateral)
+        assert HALF_BEAM_AUV - (abs(lateral) - obstacle.radius) > 0.0  # in the AUV's straight corridor
+    assert all(later - earlier >= 2.5 for earlier, later in zip(arcs, arcs[1:]))  # order A..D, separated
+    assert a.radius < b.radius and c.radius < d.radius and max(a.radius, c.radius) <= 0.25
+    assert sides[1] > 0.0  # B left of travel (paper)
+    assert sides[3] < 0.0  # D right of travel (paper)
+    assert sides[0] < 0.0 and sides[2] > 0.0  # design choice: A right (like Case 1), C left (mirrored)
+    # B like Case 3 (the pass on its own side, left, hugs a wall) and D like Case 2 (the pass on the far
+    # side from it, left, is roomy; its own side, right, is near a wall too, see obscured_tank.yaml).
+    for obstacle, own_side in ((b, 1.0), (d, -1.0)):
+        _, seg, _ = _project(points, obstacle.x, obstacle.y)
+        u = (points[seg + 1] - points[seg]) / np.hypot(*(points[seg + 1] - points[seg]))
+        towards = own_side * np.array([-u[1], u[0]])  # from the path towards the obstacle's side
+        gap_own = _room(s.tank, obstacle.x, obstacle.y, towards) - obstacle.radius
+        gap_other = _room(s.tank, obstacle.x, obstacle.y, -towards) - obstacle.radius
+        assert gap_own - R_AUV < 0.4  # the AUV would pass within ~0.35 m of the wall
+        assert gap_other - 2 * R_AUV > 1.0  # the other way round is roomy
+    assert corridor_exists(s)
+
+
+# --------------------------------------------------------------------------------------------------
+# Feasibility and the random generator
+# --------------------------------------------------------------------------------------------------
+def _blocked(obstacles: tuple[Cylinder | Box, ...]) -> Scenario:
+    return load("empty").replace(obstacles=obstacles)
+
+
+def test_corridor_blocked_wall_to_wall() -> None:
+    wall = Box(x=2.5, y=2.0, size_x=0.4, size_y=4.0, z_min=-2.5, z_max=-0.3)
+    scenario = Scenario(
+        name="blocked",
+        tank=Tank(length=5.0, width=4.0, depth=2.5),
+        obstacles=(wall,),
+        asv=ASVStart(x=0.6, y=2.0),
+        auv=AUVStart(x=0.6, y=2.0, z=-1.5),
+        path=((4.4, 2.0),),
+        time_limit=120.0,
+    )
+    assert not corridor_exists(scenario)
+    assert not corridor_exists(scenario, margin=0.0)
+    # The same wall below the AUV's z-extent does not block it.
+    low = Box(x=2.5, y=2.0, size_x=0.4, size_y=4.0, z_min=-2.5, z_max=-1.5 - 0.5 * AUV_HULL[2] - 0.01)
+    assert corridor_exists(scenario.replace(obstacles=(low,)))
+
+
+@pytest.mark.parametrize(
+    ("gap", "margin", "expected"),
+    [
+        (2 * (R_AUV + 0.1) - 0.1, 0.1, False),  # gap narrower than the inflated hull disk
+        (2 * (R_AUV + 0.1) + 0.15, 0.1, True),
+        (2 * R_AUV + 0.15, 0.0, True),
+        (2 * R_AUV + 0.15, 0.1, False),  # the margin closes it
+    ],
+)
+def test_corridor_gap_between_obstacles(gap: float, margin: float, expected: bool) -> None:
+    # Two boxes standing on the side walls leave a gap of width ``gap`` centred on y = 2.0.
+    h = 0.5 * (4.0 - gap)
+    obstacles = (
+        Box(x=2.5, y=0.5 * h, size_x=0.4, size_y=h, z_min=-2.5, z_max=-0.3),
+        Box(x=2.5, y=4.0 - 0.5 * h, size_x=0.4, size_y=h, z_min=-2.5, z_max=-0.3),
+    )
+    assert corridor_exists(_blocked(obstacles), margin=margin) is expected
+
+
+def test_random_same_seed_same_scenario() -> None:
+    assert random_scenario(7) == random_scenario(7)
+    assert random_scenario(np.random.default_rng(7)) == random_scenario(7)
+    distinct = {random_scenario(seed) for seed in range(10)}
+    assert len(distinct) == 10
+
+
+def test_random_leaves_global_rng_alone() -> None:
+    np.random.seed(123)
+    before = np.random.get_state()[1].copy()
+    random_scenario(3)
+    np.testing.assert_array_equal(np.random.get_state()[1], before)
+
+
+def test_random_feasible_over_50_seeds() -> None:
+    crossing = 0
+    for seed in range(50):  # bounded loop: 50 seeds
+        s = random_scenario(seed)
+        assert s.tank == Tank(length=5.0, width=4.0, depth=2.5) and s.name == "random"
+        assert 1 <= len(s.obstacles) <= 3 and 1 <= len(s.path) <= 2
+        assert corridor_exists(s, margin=0.1)
+        assert (s.asv.x, s.asv.y) == (s.auv.x, s.auv.y)
+        # Start near one end, target near the other.
+        assert min(s.auv.x, s.tank.length - s.auv.x) <= 1.0
+        assert abs(s.target[0] - s.auv.x) >= s.tank.length - 2.0
+        points = np.array([(s.auv.x, s.auv.y), *s.path])
+        hit = False
+        for o in s.obstacles:
+            assert o.z_min == -s.tank.depth and -1.2 <= o.z_max <= -0.3
+            if isinstance(o, Cylinder):
+                assert 0.15 <= o.radius <= 0.6
+            else:
+                assert 0.3 <= o.size_x <= 1.0 and 0.3 <= o.size_y <= 1.0
+            _, _, lateral = _project(points, o.x, o.y)
+            hit |= abs(lateral) < HALF_BEAM_AUV  # centre inside the straight corridor
+            for k in range(len(points) - 1):  # footprint crossing the swept beam of some segment
+                a, b = points[k], points[k + 1]
+                ts = np.linspace(0.0, 1.0, 200)
+                xs, ys = a[0] + ts * (b[0] - a[0]), a[1] + ts * (b[1] - a[1])
+                hit |= bool(np.any(o.footprint_distance(xs, ys) < HALF_BEAM_AUV))
+        crossing += hit
+    assert crossing >= 20  # many scenarios need avoidance
+
+
+def test_random_options() -> None:
+    assert len(random_scenario(1, n_obstacles=2).obstacles) == 2
+    assert random_scenario(1, n_obstacles=0).obstacles == ()
+    big = Tank(length=8.0, width=5.0, depth=3.0)
+    s = random_scenario(2, tank=big, name="big", n_obstacles=(3, 3))
+    assert s.tank == big and s.name == "big" and len(s.obstacles) == 3
+    assert all(o.z_min == -3.0 for o in s.obstacles)
+    with pytest.raises(ValueError):
+        random_scenario(1, n_obstacles=(3, 1))
+    with pytest.raises(ValueError):
+        random_scenario(1, tank=Tank(length=5.0, width=4.0, depth=1.0))
+    with pytest.raises(TypeError):
+        random_scenario(1.5)  # type: ignore[arg-type]
+
+
+def test_random_gives_up_with_runtime_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(scenarios, "corridor_exists", lambda *args, **kwargs: False)
+    with pytest.raises(RuntimeError, match="attempts"):
+        random_scenario(0)
