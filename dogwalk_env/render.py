@@ -261,12 +261,17 @@ def _to_rgb(canvas: np.ndarray) -> np.ndarray:
 
 
 def _blend(old: np.ndarray, colour: Colour, alpha: float) -> np.ndarray:
-    """Packed pixels moved a fraction ``alpha`` of the way towards ``colour``."""
-    out = np.zeros_like(old)
-    for k in range(3):
-        channel = ((old >> (8 * k)) & 0xFF).astype(np.float32)
-        out |= (channel + np.float32(alpha) * (colour[k] - channel)).astype(_CANVAS_DTYPE) << (8 * k)
-    return out
+    """Packed pixels moved a fraction ``alpha`` of the way towards ``colour``.
+
+    Fixed point in 1/256 steps on the red+blue and the green bytes at once (each product < 2**32).
+    """
+    a = np.uint32(round(256 * min(max(alpha, 0.0), 1.0)))
+    ia = np.uint32(256) - a
+    c = np.uint32(_pack(colour))
+    rb_mask, g_mask = np.uint32(0x00FF00FF), np.uint32(0x0000FF00)
+    rb = (((old & rb_mask) * ia + (c & rb_mask) * a) >> np.uint32(8)) & rb_mask
+    g = (((old & g_mask) * ia + (c & g_mask) * a) >> np.uint32(8)) & g_mask
+    return rb | g
 
 
 def _fill_spans(canvas: np.ndarray, clip: Clip, r0: int, left: np.ndarray, right: np.ndarray, colour: Colour) -> None:
@@ -292,18 +297,17 @@ def _rows_between(v_lo: float, v_hi: float, clip: Clip) -> tuple[int, int]:
 
 def _fill_convex_polygon(canvas: np.ndarray, clip: Clip, pts: np.ndarray, colour: Colour) -> None:
     """Fill a convex polygon with pixel vertices [k, 2] (u, v), either winding (scanline spans)."""
-    pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-    if len(pts) < 3 or not np.all(np.isfinite(pts)):
+    if len(pts) < 3 or not np.isfinite(pts).all():
         return
     r0, r1 = _rows_between(pts[:, 1].min(), pts[:, 1].max(), clip)
     if r0 >= r1:
         return
     centres = np.arange(r0, r1) + 0.5
-    a, b = pts, np.roll(pts, -1, axis=0)
-    dv = b[:, 1] - a[:, 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (centres[None, :] - a[:, 1, None]) / dv[:, None]  # where each row centre crosses each edge
-    crosses = (t >= 0.0) & (t <= 1.0)  # False for horizontal edges (t = +-inf or NaN)
+    a, b = pts, np.concatenate((pts[1:], pts[:1]))
+    dv = (b[:, 1] - a[:, 1])[:, None]
+    # Parameter along each edge where each row centre crosses it; -1 (no crossing) on horizontal edges.
+    t = np.divide(centres[None, :] - a[:, 1, None], dv, out=np.full((len(a), len(centres)), -1.0), where=dv != 0)
+    crosses = (t >= 0.0) & (t <= 1.0)
     u = a[:, 0, None] + t * (b[:, 0] - a[:, 0])[:, None]
     # A convex polygon meets each row in one span: between the leftmost and rightmost edge crossing.
     left = np.where(crosses, u, np.inf).min(axis=0)
@@ -324,18 +328,27 @@ def _fill_disc(canvas: np.ndarray, clip: Clip, centre: np.ndarray, radius: float
     _fill_spans(canvas, clip, r0, cu - half, cu + half, colour)
 
 
-def _clip_segments(p0: np.ndarray, p1: np.ndarray, clip: Clip) -> tuple[np.ndarray, np.ndarray]:
-    """Liang-Barsky clip of pixel segments [n, 2] to the clip box; returns the surviving parts."""
+def _fill_rect(canvas: np.ndarray, clip: Clip, u0: float, v0: float, u1: float, v1: float, colour: Colour) -> None:
+    """Fill the axis-aligned pixel rectangle [u0, u1] x [v0, v1] (pixel centres inside)."""
+    r0, r1 = _rows_between(min(v0, v1), max(v0, v1), clip)
+    c0, c1 = _rows_between(min(u0, u1), max(u0, u1), (clip[2], clip[3], 0, 0))
+    if r0 < r1 and c0 < c1:
+        canvas[r0:r1, c0:c1] = _pack(colour)
+
+
+def _clip_segments(p0: np.ndarray, p1: np.ndarray, clip: Clip) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Liang-Barsky clip of pixel segments to the clip box.
+
+    Returns the kept segments' indices and their clipped end points as (index [m], p0 [m, 2], p1 [m, 2]).
+    """
     lo = np.array([clip[2], clip[0]], dtype=np.float64)  # u >= col0, v >= row0
     hi = np.array([clip[3], clip[1]], dtype=np.float64)
-    if np.all(p0 >= lo) and np.all(p0 < hi) and np.all(p1 >= lo) and np.all(p1 < hi):
-        return p0, p1  # common case: nothing to clip
-    keep = np.all(np.isfinite(p0), axis=1) & np.all(np.isfinite(p1), axis=1)
-    p0, p1 = p0[keep], p1[keep]
+    if (p0 >= lo).all() and (p0 < hi).all() and (p1 >= lo).all() and (p1 < hi).all():
+        return np.arange(len(p0)), p0, p1  # common case: all inside (NaN fails the test)
     d = p1 - p0
     t0 = np.zeros(len(p0))
     t1 = np.ones(len(p0))
-    ok = np.ones(len(p0), dtype=bool)
+    ok = np.isfinite(p0).all(axis=1) & np.isfinite(p1).all(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         for axis in (0, 1):
             for p, q in ((-d[:, axis], p0[:, axis] - lo[axis]), (d[:, axis], hi[axis] - p0[:, axis])):
@@ -344,20 +357,20 @@ def _clip_segments(p0: np.ndarray, p1: np.ndarray, clip: Clip) -> tuple[np.ndarr
                 r = q / p
                 t0 = np.where(~parallel & (p < 0), np.maximum(t0, r), t0)
                 t1 = np.where(~parallel & (p > 0), np.minimum(t1, r), t1)
-    ok &= t0 <= t1
-    return p0[ok] + t0[ok, None] * d[ok], p0[ok] + t1[ok, None] * d[ok]
+    keep = np.flatnonzero(ok & (t0 <= t1))
+    return keep, p0[keep] + t0[keep, None] * d[keep], p0[keep] + t1[keep, None] * d[keep]
 
 
-def _stamp(
-    canvas: np.ndarray, clip: Clip, rows: np.ndarray, cols: np.ndarray, colour: Colour, alpha: float | None
-) -> None:
-    """Write ``colour`` (opaque or blended) at integer pixel positions, dropping those outside ``clip``."""
+def _stamp(canvas: np.ndarray, clip: Clip, rows: np.ndarray, cols: np.ndarray, values: Any, alpha: float | None) -> None:
+    """Write packed ``values`` (or blend colour tuple ``values``) at integer pixels, dropping those outside."""
     inside = (rows >= clip[0]) & (rows < clip[1]) & (cols >= clip[2]) & (cols < clip[3])
     rows, cols = rows[inside], cols[inside]
-    if alpha is None:
-        canvas[rows, cols] = _pack(colour)
-    else:  # repeated pixels all read the same old value, so each is blended once
-        canvas[rows, cols] = _blend(canvas[rows, cols], colour, alpha)
+    if alpha is not None:  # repeated pixels all read the same old value, so each is blended once
+        canvas[rows, cols] = _blend(canvas[rows, cols], values, alpha)
+    elif np.ndim(values):
+        canvas[rows, cols] = values[inside]  # repeated pixels: the later segment wins
+    else:
+        canvas[rows, cols] = values
 
 
 def _draw_segments(
@@ -365,47 +378,84 @@ def _draw_segments(
     clip: Clip,
     p0: np.ndarray,
     p1: np.ndarray,
-    colour: Colour,
+    colour: Colour | np.ndarray,
     thickness: int = 1,
     alpha: float | None = None,
 ) -> None:
-    """Draw pixel segments p0[i] -> p1[i] ([n, 2]) by sampling at <= 1 px steps with a square pen."""
+    """Draw pixel segments p0[i] -> p1[i] ([n, 2]) sampled at <= 1 px steps, later segments on top.
+
+    ``colour`` is one RGB tuple or packed colours [n] (one per segment, opaque only). A thick line
+    stacks ``thickness`` pixels across its major axis.
+    """
     p0 = np.asarray(p0, dtype=np.float64).reshape(-1, 2)
     p1 = np.asarray(p1, dtype=np.float64).reshape(-1, 2)
     if len(p0) == 0:
         return
-    p0, p1 = _clip_segments(p0, p1, clip)
-    if len(p0) == 0:
+    keep, p0, p1 = _clip_segments(p0, p1, clip)
+    if len(keep) == 0:
         return
     d = p1 - p0
-    n = np.ceil(np.abs(d).max(axis=1)).astype(np.int64) + 1  # samples per segment
+    absd = np.abs(d)
+    n = np.ceil(absd.max(axis=1)).astype(np.int64) + 1  # samples per segment
     seg = np.repeat(np.arange(len(n)), n)
-    k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
-    t = k / np.maximum(n - 1, 1)[seg]
+    t = (np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n)) / np.maximum(n - 1, 1)[seg]
     cols = np.floor(p0[seg, 0] + t * d[seg, 0]).astype(np.int64)
     rows = np.floor(p0[seg, 1] + t * d[seg, 1]).astype(np.int64)
+    values: Any = colour if alpha is not None else _pack(colour) if isinstance(colour, tuple) else colour[keep][seg]
     if thickness > 1:
         off = np.arange(thickness) - thickness // 2
-        rows = (rows[:, None, None] + off[None, :, None] + np.zeros_like(off)[None, None, :]).ravel()
-        cols = (cols[:, None, None] + np.zeros_like(off)[None, :, None] + off[None, None, :]).ravel()
-    _stamp(canvas, clip, rows, cols, colour, alpha)
+        across_rows = (absd[:, 0] >= absd[:, 1])[seg, None]  # mostly horizontal: thicken along v
+        rows = (rows[:, None] + np.where(across_rows, off, 0)).ravel()
+        cols = (cols[:, None] + np.where(across_rows, 0, off)).ravel()
+        if np.ndim(values):
+            values = np.repeat(values, thickness)
+    _stamp(canvas, clip, rows, cols, values, alpha)
+
+
+def _polyline_segments(pts: np.ndarray, closed: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end points [k-1 or k, 2] of the segments of a polyline through pts [k, 2]."""
+    pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+    if len(pts) < 2:
+        return pts[:0], pts[:0]
+    if closed:
+        return pts, np.concatenate((pts[1:], pts[:1]))
+    return pts[:-1], pts[1:]
 
 
 def _draw_polyline(
     canvas: np.ndarray, clip: Clip, pts: np.ndarray, colour: Colour, thickness: int = 1, closed: bool = False
 ) -> None:
     """Draw a polyline through pixel points [k, 2]; ``closed`` joins the last point to the first."""
-    pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-    if len(pts) < 2:
-        return
-    ends = np.roll(pts, -1, axis=0) if closed else pts[1:]
-    _draw_segments(canvas, clip, pts[: len(ends)], ends, colour, thickness)
+    _draw_segments(canvas, clip, *_polyline_segments(pts, closed), colour, thickness)
+
+
+class _Lines:
+    """Segments of several colours collected in painting order and drawn in one vectorised call."""
+
+    def __init__(self) -> None:
+        self._p0: list[np.ndarray] = []
+        self._p1: list[np.ndarray] = []
+        self._colours: list[np.ndarray] = []
+
+    def add(self, p0: np.ndarray, p1: np.ndarray, colour: Colour) -> None:
+        p0 = np.asarray(p0, dtype=np.float64).reshape(-1, 2)
+        self._p0.append(p0)
+        self._p1.append(np.asarray(p1, dtype=np.float64).reshape(-1, 2))
+        self._colours.append(np.full(len(p0), _pack(colour), dtype=_CANVAS_DTYPE))
+
+    def polyline(self, pts: np.ndarray, colour: Colour, closed: bool = False) -> None:
+        self.add(*_polyline_segments(pts, closed), colour)
+
+    def draw(self, canvas: np.ndarray, clip: Clip, thickness: int) -> None:
+        if self._p0:
+            p0, p1 = np.concatenate(self._p0), np.concatenate(self._p1)
+            _draw_segments(canvas, clip, p0, p1, np.concatenate(self._colours), thickness)
 
 
 def _draw_dots(canvas: np.ndarray, clip: Clip, pts: np.ndarray, radius: float, colour: Colour) -> None:
     """Stamp small filled discs of ``radius`` pixels at pixel points [k, 2]."""
     pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    pts = pts[np.isfinite(pts).all(axis=1)]
     if len(pts) == 0:
         return
     reach = int(np.ceil(radius))
@@ -413,7 +463,7 @@ def _draw_dots(canvas: np.ndarray, clip: Clip, pts: np.ndarray, radius: float, c
     disc = du * du + dv * dv <= radius * radius
     cols = (np.floor(pts[:, 0]).astype(np.int64)[:, None] + du[disc][None, :]).ravel()
     rows = (np.floor(pts[:, 1]).astype(np.int64)[:, None] + dv[disc][None, :]).ravel()
-    _stamp(canvas, clip, rows, cols, colour, None)
+    _stamp(canvas, clip, rows, cols, _pack(colour), None)
 
 
 def text_mask(text: str) -> np.ndarray:
@@ -483,12 +533,6 @@ def _convex_hull(pts: np.ndarray) -> np.ndarray:
     return np.asarray(half(p)[:-1] + half(p[::-1])[:-1], dtype=np.float64)
 
 
-def _hull_world(pose: np.ndarray, hull: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """World corners [8, 3] of a robot's hull box, and the rotation matrix."""
-    rot = _rotation(pose[3], pose[4], pose[5])
-    return pose[:3] + (_BOX_CORNERS * np.asarray(hull)) @ rot.T, rot
-
-
 def _box_corners_xy(row: np.ndarray) -> np.ndarray:
     """World xy corners [4, 2] of a box obstacle row (COMMON.md packing)."""
     c, s = np.cos(row[7]), np.sin(row[7])
@@ -506,27 +550,32 @@ def _x_half_extent(row: np.ndarray) -> float:
 # ---------------------------------------------------------------------------------------------------
 # Picture
 # ---------------------------------------------------------------------------------------------------
-def _draw_robot(
-    canvas: np.ndarray,
-    lay: RenderLayout,
-    pose: np.ndarray,
-    hull: tuple[float, float, float],
-    colour: Colour,
-    edge: Colour,
-    edge_width: int,
-    fill: bool = True,
-) -> None:
-    """Robot hull as the projection of its oriented box in both views, plus a heading tick ahead of the bow."""
-    corners, rot = _hull_world(pose, hull)
+def _robot_shapes(
+    pose: np.ndarray, hull: tuple[float, float, float], axes: list[int], to_px: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixel outline of a robot's oriented hull box projected on ``axes``, and its heading tick ends.
+
+    The tick runs ahead of the bow so it never covers the hull.
+    """
+    rot = _rotation(pose[3], pose[4], pose[5])
+    corners = pose[:3] + (_BOX_CORNERS * np.asarray(hull)) @ rot.T
     bow = pose[:3] + rot[:, 0] * (0.5 * hull[0])
     tip = bow + rot[:, 0] * (_HEADING_TICK_FRAC * hull[0])
-    for rows, to_px, axes in ((lay.top_rows, lay.top_px, [0, 1]), (lay.side_rows, lay.side_px, [0, 2])):
-        clip = (rows[0], rows[1], 0, lay.width)
-        outline = _convex_hull(to_px(corners[:, axes]))
-        if fill:
-            _fill_convex_polygon(canvas, clip, outline, colour)
-        _draw_polyline(canvas, clip, outline, edge, edge_width, closed=True)
-        _draw_segments(canvas, clip, to_px(bow[axes]), to_px(tip[axes]), HEADING_COLOUR, lay.line_width)
+    return _convex_hull(to_px(corners[:, axes])), to_px(bow[axes]), to_px(tip[axes])
+
+
+def _draw_robots(canvas: np.ndarray, clip: Clip, frame: RenderFrame, axes: list[int], to_px: Any, lw: int) -> None:
+    """Both robots in one view: AUV, then the ASV above it, then the AUV outline so it shows through."""
+    auv, auv_bow, auv_tip = _robot_shapes(frame.auv_pose, AUV_HULL, axes, to_px)
+    asv, asv_bow, asv_tip = _robot_shapes(frame.asv_pose, ASV_HULL, axes, to_px)
+    _fill_convex_polygon(canvas, clip, auv, AUV_COLOUR)
+    _fill_convex_polygon(canvas, clip, asv, ASV_COLOUR)
+    lines = _Lines()
+    lines.polyline(asv, HULL_EDGE_COLOUR, closed=True)
+    lines.add(asv_bow, asv_tip, HEADING_COLOUR)
+    lines.polyline(auv, AUV_COLOUR, closed=True)
+    lines.add(auv_bow, auv_tip, HEADING_COLOUR)
+    lines.draw(canvas, clip, lw)
 
 
 def _background(lay: RenderLayout) -> np.ndarray:
@@ -568,46 +617,30 @@ def render_rgb(frame: RenderFrame, width: int = 800) -> np.ndarray:
     top: Clip = (lay.top_rows[0], lay.top_rows[1], 0, lay.width)
     side: Clip = (lay.side_rows[0], lay.side_rows[1], 0, lay.width)
     auv_z = float(frame.auv_pose[2])
+    top_thin, side_thin = _Lines(), _Lines()  # 1 px: obstacle edges, path
+    top_lines, side_lines = _Lines(), _Lines()  # line-width px: walls, trails, footprints
 
-    # --- obstacles, lowest top first so taller ones stay visible where they overlap
-    obstacles = frame.obstacles[np.argsort(frame.obstacles[:, 6], kind="stable")]
-    for row in obstacles:
+    # --- obstacles, lowest top first so taller ones cover them; edges all drawn on top afterwards
+    for row in frame.obstacles[np.argsort(frame.obstacles[:, 6], kind="stable")]:
         colour = OBSTACLE_BLOCKING_COLOUR if row[6] > auv_z else OBSTACLE_BELOW_COLOUR
-        if row[0] == 0:  # vertical cylinder: dark rim one pixel wide, then the fill
+        if row[0] == 0:  # vertical cylinder: a dark disc, then the fill one pixel smaller
             centre, radius = lay.top_px(row[1:3]), row[3] * lay.scale
             _fill_disc(canvas, top, centre, radius, OBSTACLE_EDGE_COLOUR)
             _fill_disc(canvas, top, centre, radius - 1.0, colour)
         else:  # box
             poly = lay.top_px(_box_corners_xy(row))
             _fill_convex_polygon(canvas, top, poly, colour)
-            _draw_polyline(canvas, top, poly, OBSTACLE_EDGE_COLOUR, 1, closed=True)
+            top_thin.polyline(poly, OBSTACLE_EDGE_COLOUR, closed=True)
         ex = _x_half_extent(row)
-        rect = np.array([[row[1] - ex, row[5]], [row[1] + ex, row[5]], [row[1] + ex, row[6]], [row[1] - ex, row[6]]])
-        rect = lay.side_px(rect)
-        _fill_convex_polygon(canvas, side, rect, colour)
-        _draw_polyline(canvas, side, rect, OBSTACLE_EDGE_COLOUR, 1, closed=True)
+        (u0, v0), (u1, v1) = lay.side_px(np.array([[row[1] - ex, row[5]], [row[1] + ex, row[6]]]))
+        _fill_rect(canvas, side, u0, v0, u1, v1, colour)
+        side_thin.polyline(np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]]), OBSTACLE_EDGE_COLOUR, closed=True)
 
-    # --- tank walls; side view: end walls and floor, then the surface line
-    corners = np.array([[0.0, 0.0], [length, 0.0], [length, tank_w], [0.0, tank_w]])
-    _draw_polyline(canvas, top, lay.top_px(corners), WALL_COLOUR, lw, closed=True)
-    walls = lay.side_px(np.array([[0.0, 0.0], [0.0, -depth], [length, -depth], [length, 0.0]]))
-    _draw_polyline(canvas, side, walls, WALL_COLOUR, lw)
-    _draw_segments(canvas, side, walls[0], walls[3], SURFACE_COLOUR, lw)
-
-    # --- planned path, waypoints, target bullseye
-    if len(frame.path):
-        path_px = lay.top_px(frame.path)
-        _draw_polyline(canvas, top, path_px, PATH_COLOUR, 1)
-        _draw_dots(canvas, top, path_px[:-1], 1.5 * lw, PATH_COLOUR)
-        ring = 4.0 * lw  # outer radius (px); then white at 0.6 and a centre at 0.3 of it
-        _fill_disc(canvas, top, path_px[-1], ring, TARGET_COLOUR)
-        _fill_disc(canvas, top, path_px[-1], 0.6 * ring, PATH_COLOUR)
-        _fill_disc(canvas, top, path_px[-1], 0.3 * ring, TARGET_COLOUR)
-
-    # --- trails
-    _draw_polyline(canvas, top, lay.top_px(frame.asv_trail), ASV_TRAIL_COLOUR, lw)
-    _draw_polyline(canvas, top, lay.top_px(frame.auv_trail[:, :2]), AUV_TRAIL_COLOUR, lw)
-    _draw_polyline(canvas, side, lay.side_px(frame.auv_trail[:, [0, 2]]), AUV_TRAIL_COLOUR, lw)
+    # --- planned path (thin), drawn under everything but the obstacles
+    path_px = lay.top_px(frame.path)
+    top_thin.polyline(path_px, PATH_COLOUR)
+    top_thin.draw(canvas, top, 1)
+    side_thin.draw(canvas, side, 1)
 
     # --- sonar fan: translucent rays, bright endpoints where a beam returned
     if len(frame.sonar_bearings):
@@ -621,15 +654,31 @@ def render_rgb(frame: RenderFrame, width: int = 800) -> np.ndarray:
         _draw_dots(canvas, top, ends_px[~hit], 0.5 * lw, SONAR_RAY_COLOUR)
         _draw_dots(canvas, top, ends_px[hit], 1.5 * lw, SONAR_HIT_COLOUR)
 
-    # --- camera footprints: green when that robot sees the other's tag
+    # --- walls, trails, camera footprints (green when that robot sees the other's tag)
+    corners = np.array([[0.0, 0.0], [length, 0.0], [length, tank_w], [0.0, tank_w]])
+    top_lines.polyline(lay.top_px(corners), WALL_COLOUR, closed=True)
+    walls = lay.side_px(np.array([[0.0, 0.0], [0.0, -depth], [length, -depth], [length, 0.0]]))
+    side_lines.polyline(walls, WALL_COLOUR)  # end walls and floor
+    side_lines.add(walls[0], walls[3], SURFACE_COLOUR)
+    top_lines.polyline(lay.top_px(frame.asv_trail), ASV_TRAIL_COLOUR)
+    top_lines.polyline(lay.top_px(frame.auv_trail[:, :2]), AUV_TRAIL_COLOUR)
+    side_lines.polyline(lay.side_px(frame.auv_trail[:, [0, 2]]), AUV_TRAIL_COLOUR)
     for poly, seen in ((frame.asv_footprint, frame.asv_sees_tag), (frame.auv_footprint, frame.auv_sees_tag)):
-        colour = FOOTPRINT_SEEN_COLOUR if seen else FOOTPRINT_UNSEEN_COLOUR
-        _draw_polyline(canvas, top, lay.top_px(poly), colour, lw, closed=True)
+        top_lines.polyline(lay.top_px(poly), FOOTPRINT_SEEN_COLOUR if seen else FOOTPRINT_UNSEEN_COLOUR, closed=True)
+    top_lines.draw(canvas, top, lw)
+    side_lines.draw(canvas, side, lw)
 
-    # --- robots: AUV, the ASV above it, then the AUV outline again so it shows through the ASV
-    _draw_robot(canvas, lay, frame.auv_pose, AUV_HULL, AUV_COLOUR, HULL_EDGE_COLOUR, 1)
-    _draw_robot(canvas, lay, frame.asv_pose, ASV_HULL, ASV_COLOUR, HULL_EDGE_COLOUR, 1)
-    _draw_robot(canvas, lay, frame.auv_pose, AUV_HULL, AUV_COLOUR, AUV_COLOUR, lw, fill=False)
+    # --- waypoints and the target bullseye
+    if len(path_px):
+        _draw_dots(canvas, top, path_px[:-1], 1.5 * lw, PATH_COLOUR)
+        ring = 4.0 * lw  # outer radius (px); then white at 0.6 and a centre at 0.3 of it
+        _fill_disc(canvas, top, path_px[-1], ring, TARGET_COLOUR)
+        _fill_disc(canvas, top, path_px[-1], 0.6 * ring, PATH_COLOUR)
+        _fill_disc(canvas, top, path_px[-1], 0.3 * ring, TARGET_COLOUR)
+
+    # --- robots, in both views
+    _draw_robots(canvas, top, frame, [0, 1], lay.top_px, lw)
+    _draw_robots(canvas, side, frame, [0, 2], lay.side_px, lw)
 
     # --- status bar: "t=12.3s  running  asv tag:yes  auv tag:no"
     bar: Clip = (lay.bar_rows[0], lay.bar_rows[1], 0, lay.width)

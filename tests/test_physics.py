@@ -141,7 +141,9 @@ def test_velocity_autopilot_tracks_each_commanded_dof(name):
         command = np.zeros(6)
         command[dof] = 0.8
         _, nus = _run(model, command, 8.0, mode=MODE_VELOCITY)
-        assert nus[-1][dof] == pytest.approx(0.8 * model.max_velocity[j], rel=0.02), (name, dof)
+        # Roll and pitch rates sweep the restoring moment through a full turn: the 0.1 s thruster lag
+        # leaves a few per cent of tracking error there.
+        assert nus[-1][dof] == pytest.approx(0.8 * model.max_velocity[j], rel=0.05 if dof in (3, 4) else 0.01), (name, dof)
 
 
 def test_velocity_autopilot_rejects_a_current():
