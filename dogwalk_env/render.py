@@ -382,7 +382,7 @@ def _draw_segments(
     thickness: int = 1,
     alpha: float | None = None,
 ) -> None:
-    """Draw pixel segments p0[i] -> p1[i] ([n, 2]) sampled at <= 1 px steps, later segments on top.
+    """Draw pixel segments p0[i] -> p1[i] ([n, 2]), one pixel per step, later segments on top.
 
     ``colour`` is one RGB tuple or packed colours [n] (one per segment, opaque only). A thick line
     stacks ``thickness`` pixels across its major axis.
@@ -394,13 +394,16 @@ def _draw_segments(
     keep, p0, p1 = _clip_segments(p0, p1, clip)
     if len(keep) == 0:
         return
-    d = p1 - p0
-    absd = np.abs(d)
-    n = np.ceil(absd.max(axis=1)).astype(np.int64) + 1  # samples per segment
-    seg = np.repeat(np.arange(len(n)), n)
-    t = (np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n)) / np.maximum(n - 1, 1)[seg]
-    cols = np.floor(p0[seg, 0] + t * d[seg, 0]).astype(np.int64)
-    rows = np.floor(p0[seg, 1] + t * d[seg, 1]).astype(np.int64)
+    # Integer DDA between the end pixels: the major axis advances exactly one pixel per sample, so the
+    # line has no gaps (sampling floats and flooring skips pixels when samples land on pixel edges).
+    start = np.floor(p0).astype(np.int64)
+    step = np.floor(p1).astype(np.int64) - start
+    absd = np.abs(step)
+    m = absd.max(axis=1)  # samples per segment minus one
+    seg = np.repeat(np.arange(len(m)), m + 1)
+    frac = (np.arange(len(seg)) - np.repeat(np.cumsum(m + 1) - (m + 1), m + 1)) / np.maximum(m, 1)[seg]
+    cols = start[seg, 0] + np.rint(frac * step[seg, 0]).astype(np.int64)
+    rows = start[seg, 1] + np.rint(frac * step[seg, 1]).astype(np.int64)
     values: Any = colour if alpha is not None else _pack(colour) if isinstance(colour, tuple) else colour[keep][seg]
     if thickness > 1:
         off = np.arange(thickness) - thickness // 2
