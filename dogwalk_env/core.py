@@ -272,3 +272,52 @@ def sense(
             aux[X_ASV_COLL] = 5
             aux[X_AUV_COLL] = 5
     return obs_asv, obs_auv, aux
+
+
+#: Status codes of :func:`step`.
+STATUS_OK, STATUS_NONFINITE, STATUS_PITCH = 0, 1, 2
+
+
+@nb.njit(cache=True)
+def check_state(state: np.ndarray, pitch_limit: float) -> tuple[int, int]:
+    """(status, robot) of a state: non-finite values, or a pitch beyond the Euler-angle limit."""
+    for k in range(state.shape[0]):
+        for i in range(state.shape[1]):
+            if not np.isfinite(state[k, i]):
+                return STATUS_NONFINITE, k
+        if abs(state[k, ETA + 4]) > pitch_limit:
+            return STATUS_PITCH, k
+    return STATUS_OK, -1
+
+
+@nb.njit(cache=True)
+def step(
+    state: np.ndarray,
+    actions: np.ndarray,
+    mode: int,
+    p_asv: np.ndarray,
+    p_auv: np.ndarray,
+    n_substeps: int,
+    dt: float,
+    current_world: np.ndarray,
+    pitch_limit: float,
+    sp: np.ndarray,
+    obstacles: np.ndarray,
+    tank: np.ndarray,
+    waypoint: np.ndarray,
+    target: np.ndarray,
+    noise: np.ndarray,
+    noisy: bool,
+) -> tuple[np.ndarray, int, int, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`physics_step` then :func:`sense` in one call.
+
+    Returns (new state, status, robot the status refers to, ASV obs, AUV obs, aux). When the status is
+    not STATUS_OK the observations are empty and the caller must keep the old state.
+    """
+    new_state = physics_step(state, actions, mode, p_asv, p_auv, n_substeps, dt, current_world)
+    status, robot = check_state(new_state, pitch_limit)
+    if status != STATUS_OK:
+        empty = np.zeros(0, dtype=np.float32)
+        return new_state, status, robot, empty, empty, np.zeros(0)
+    obs_asv, obs_auv, aux = sense(new_state, sp, obstacles, tank, waypoint, target, noise, noisy)
+    return new_state, status, robot, obs_asv, obs_auv, aux

@@ -232,7 +232,9 @@ class DogWalkParallelEnv(ParallelEnv):
         self._current = np.array(scenario.current, dtype=np.float64)
         seg = np.linalg.norm(np.diff(self._path, axis=0), axis=1)
         # Remaining path length after waypoint i (for the progress reward).
-        self._rest = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]]) if len(seg) else np.zeros(1)
+        rest = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]]) if len(seg) else np.zeros(1)
+        self._path_list = [tuple(map(float, p)) for p in self._path]
+        self._rest_list = [float(r) for r in rest]
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         """Start an episode at the scenario's start poses; ``seed`` seeds the one generator of the env."""
@@ -250,12 +252,14 @@ class DogWalkParallelEnv(ParallelEnv):
         self._time = 0.0
         self._steps = 0
         self._waypoint = 0
-        self._unseen = np.zeros(2)
+        self._unseen_asv = self._unseen_auv = 0.0
+        self._noise_block = np.empty((0, core.NOISE_DIM))
+        self._noise_row = 0
         self._outcome: str | None = None
         self._trail = {a: deque(maxlen=self.config.trail_length) for a in AGENTS}
         obs, aux = self._sense()
         self._last_aux = aux
-        self._dist_to_go = self._distance_to_go(aux, self._waypoint)
+        self._dist_to_go = self._distance_to_go(aux[core.X_ASV_POSE], aux[core.X_ASV_POSE + 1], self._waypoint)
         self._advance_waypoint(obs["asv"])
         self._record_trail(aux)
         infos = self._infos(aux, {k: 0.0 for k in self._reward_names()}, "none", "none")
@@ -274,39 +278,45 @@ class DogWalkParallelEnv(ParallelEnv):
             )
         command = self._decode_actions(actions)
         cfg = self.config
-        new_state = core.physics_step(
+        noisy = self.sensor_noise
+        new_state, status, robot, obs_asv, obs_auv, aux = core.step(
             self._state, command, self._mode, self._p_asv, self._p_auv, cfg.substeps, cfg.dt / cfg.substeps,
-            self._current,
+            self._current, PITCH_LIMIT, self._sensor_params, self._obstacles, self._tank,
+            self._path[self._waypoint], self._target, self._next_noise() if noisy else _NO_NOISE, noisy,
         )
-        self._check_state(new_state)
+        if status != core.STATUS_OK:
+            self._raise_physics_error(new_state, status, robot)
         self._state = new_state
         self._time += cfg.dt
         self._steps += 1
-        obs, aux = self._sense()
+        obs = {"asv": obs_asv, "auv": obs_auv}
         self._last_aux = aux
 
         # Formation constraint (ERRATA 5): time each robot has been without the other's tag in view.
-        seen = aux[core.X_ASV_SEES : core.X_ASV_SEES + 2] > 0.5
-        self._unseen = np.where(seen, 0.0, self._unseen + cfg.dt)
-        asv_xy = aux[core.X_ASV_POSE : core.X_ASV_POSE + 2]
+        seen_asv = aux[core.X_ASV_SEES] > 0.5
+        seen_auv = aux[core.X_AUV_SEES] > 0.5
+        self._unseen_asv = 0.0 if seen_asv else self._unseen_asv + cfg.dt
+        self._unseen_auv = 0.0 if seen_auv else self._unseen_auv + cfg.dt
         coll_asv, coll_auv = int(aux[core.X_ASV_COLL]), int(aux[core.X_AUV_COLL])
         collided = coll_asv != 0 or coll_auv != 0
-        broken = self.terminate_on_formation_break and bool(np.any(self._unseen > cfg.formation_grace))
-        arrived = bool(np.hypot(*(asv_xy - self._target)) <= cfg.success_radius and seen[0])
+        broken = self.terminate_on_formation_break and max(self._unseen_asv, self._unseen_auv) > cfg.formation_grace
+        x, y = aux[core.X_ASV_POSE], aux[core.X_ASV_POSE + 1]
+        arrived = seen_asv and math.hypot(x - self._target[0], y - self._target[1]) <= cfg.success_radius
         timeout = self._time >= self.scenario.time_limit - 1e-9
 
-        dist = self._distance_to_go(aux, self._waypoint)
+        dist = self._distance_to_go(x, y, self._waypoint)
+        n_out = (seen_asv and aux[core.X_ASV_SAFE] < 0.5) + (seen_auv and aux[core.X_AUV_SAFE] < 0.5)
+        effort = float((command * command).sum())
         terms = {
             "progress": cfg.reward_progress * (self._dist_to_go - dist),
-            "formation": cfg.reward_formation * float(np.sum(seen & (aux[core.X_ASV_SAFE : core.X_ASV_SAFE + 2] < 0.5)))
-            + cfg.reward_tag_lost * float(np.sum(~seen)),
-            "effort": cfg.reward_effort * float(np.sum(command * command)),
+            "formation": cfg.reward_formation * n_out + cfg.reward_tag_lost * ((not seen_asv) + (not seen_auv)),
+            "effort": cfg.reward_effort * effort,
             "collision": cfg.reward_collision if collided else 0.0,
             "formation_break": cfg.reward_formation_break if (broken and not collided) else 0.0,
             "success": cfg.reward_success if (arrived and not collided and not broken) else 0.0,
         }
-        self._advance_waypoint(obs["asv"])
-        self._dist_to_go = self._distance_to_go(aux, self._waypoint)
+        self._advance_waypoint(obs_asv)
+        self._dist_to_go = self._distance_to_go(x, y, self._waypoint)
         reward = float(sum(terms.values()))
 
         terminated = collided or broken or arrived
@@ -321,9 +331,9 @@ class DogWalkParallelEnv(ParallelEnv):
             self._outcome = "timeout"
         self._record_trail(aux)
         infos = self._infos(aux, terms, core.COLLISION_NAMES[coll_asv], core.COLLISION_NAMES[coll_auv])
-        rewards = {a: reward for a in self.agents}
-        terminations = {a: terminated for a in self.agents}
-        truncations = {a: truncated for a in self.agents}
+        rewards = {"asv": reward, "auv": reward}
+        terminations = {"asv": terminated, "auv": terminated}
+        truncations = {"asv": truncated, "auv": truncated}
         if terminated or truncated:
             self.agents = []
         if self.render_mode == "human":
@@ -334,16 +344,18 @@ class DogWalkParallelEnv(ParallelEnv):
         """Validate and clip the actions; [2, 6] commands in Fossen DoF order (FLU)."""
         if not isinstance(actions, Mapping):
             raise ValueError(f"actions must be a dict {{agent: action}} for agents {self.agents}, got {type(actions).__name__}")
-        unknown = [k for k in actions if k not in self.agents]
-        if unknown:
-            raise ValueError(f"unknown agent key(s) {unknown} in actions; live agents are {self.agents}")
+        if len(actions) != 2 or "asv" not in actions or "auv" not in actions:
+            unknown = [k for k in actions if k not in self.agents]
+            if unknown:
+                raise ValueError(f"unknown agent key(s) {unknown} in actions; live agents are {self.agents}")
+            missing = [a for a in self.agents if a not in actions]
+            raise ValueError(f"missing action for agent {missing[0]!r}; every live agent {self.agents} needs one")
         command = np.zeros((2, 6))
         for k, agent in enumerate(AGENTS):
-            if agent not in actions:
-                raise ValueError(f"missing action for agent {agent!r}; every live agent {self.agents} needs one")
             dofs = ACTION_DOFS[agent]
+            raw = actions[agent]
             try:
-                a = np.asarray(actions[agent], dtype=np.float64)
+                a = np.asarray(raw, dtype=np.float64)
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"action for agent {agent!r} must be a numeric array of shape ({len(dofs)},): {exc}") from None
             if a.shape != (len(dofs),):
@@ -351,41 +363,47 @@ class DogWalkParallelEnv(ParallelEnv):
                     f"action for agent {agent!r} must have shape ({len(dofs)},) for "
                     f"({', '.join(n for n, _ in dofs)}), got shape {a.shape}"
                 )
-            bad = np.flatnonzero(~np.isfinite(a))
-            if bad.size:
-                i = int(bad[0])
-                raise ValueError(
-                    f"action for agent {agent!r} element {i} ({dofs[i][0]}) is {a[i]}; actions must be finite, in [-1, 1]"
-                )
-            for i, (_, dof) in enumerate(dofs):
-                command[k, dof] = min(max(a[i], -1.0), 1.0)
+            row = command[k]
+            for i, value in enumerate(a.tolist()):
+                if not math.isfinite(value):
+                    raise ValueError(
+                        f"action for agent {agent!r} element {i} ({dofs[i][0]}) is {value}; "
+                        "actions must be finite, in [-1, 1]"
+                    )
+                row[dofs[i][1]] = -1.0 if value < -1.0 else (1.0 if value > 1.0 else value)
         return command
 
-    def _check_state(self, state: np.ndarray) -> None:
-        for k, agent in enumerate(AGENTS):
-            row = state[k]
-            if not np.all(np.isfinite(row)):
-                raise PhysicsError(
-                    f"the {agent} state became non-finite at t={self._time:.2f} s (eta={row[:6]}, nu={row[6:12]}); "
-                    "the previous state is kept"
-                )
-            if abs(row[core.ETA + 4]) > PITCH_LIMIT:
-                raise PhysicsError(
-                    f"the {agent} pitched to {math.degrees(row[core.ETA + 4]):.1f} deg at t={self._time:.2f} s: the zyx "
-                    "Euler-angle kinematics (Fossen 2021, eq. 2.28) are singular at +-90 deg; the previous state is kept"
-                )
+    def _raise_physics_error(self, new_state: np.ndarray, status: int, robot: int) -> None:
+        agent = AGENTS[robot]
+        row = new_state[robot]
+        if status == core.STATUS_NONFINITE:
+            raise PhysicsError(
+                f"the {agent} state became non-finite at t={self._time:.2f} s (eta={row[:6]}, nu={row[6:12]}); "
+                "the previous state is kept"
+            )
+        raise PhysicsError(
+            f"the {agent} pitched to {math.degrees(row[core.ETA + 4]):.1f} deg at t={self._time:.2f} s: the zyx "
+            "Euler-angle kinematics (Fossen 2021, eq. 2.28) are singular at +-90 deg; the previous state is kept"
+        )
+
+    def _next_noise(self) -> np.ndarray:
+        """The next row of sensor noise, drawn from the env's generator in blocks (same sequence)."""
+        if self._noise_row >= len(self._noise_block):
+            block = np.empty((_NOISE_BLOCK, core.NOISE_DIM))
+            block[:, : core.N_NORMALS] = self._noise_rng.standard_normal((_NOISE_BLOCK, core.N_NORMALS))
+            block[:, core.N_NORMALS :] = self._noise_rng.random((_NOISE_BLOCK, core.NOISE_DIM - core.N_NORMALS))
+            self._noise_block = block
+            self._noise_row = 0
+        row = self._noise_block[self._noise_row]
+        self._noise_row += 1
+        return row
 
     # ------------------------------------------------------------------------------------- internals
     def _sense(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        if self.sensor_noise:
-            noise = np.empty(core.NOISE_DIM)
-            noise[: core.N_NORMALS] = self._noise_rng.standard_normal(core.N_NORMALS)
-            noise[core.N_NORMALS :] = self._noise_rng.random(core.NOISE_DIM - core.N_NORMALS)
-        else:
-            noise = _NO_NOISE
+        noisy = self.sensor_noise
         obs_asv, obs_auv, aux = core.sense(
             self._state, self._sensor_params, self._obstacles, self._tank, self._path[self._waypoint], self._target,
-            noise, self.sensor_noise,
+            self._next_noise() if noisy else _NO_NOISE, noisy,
         )
         return {"asv": obs_asv, "auv": obs_auv}, aux
 
@@ -397,9 +415,10 @@ class DogWalkParallelEnv(ParallelEnv):
                 self._waypoint += 1
                 # The observation already given keeps the old waypoint; the next one shows the new one.
 
-    def _distance_to_go(self, aux: np.ndarray, waypoint: int) -> float:
-        xy = aux[core.X_ASV_POSE : core.X_ASV_POSE + 2]
-        return float(np.hypot(*(self._path[waypoint] - xy)) + self._rest[waypoint])
+    def _distance_to_go(self, x: float, y: float, waypoint: int) -> float:
+        """Path length left for the ASV at (x, y) heading for ``waypoint``."""
+        wx, wy = self._path_list[waypoint]
+        return math.hypot(wx - x, wy - y) + self._rest_list[waypoint]
 
     def _reward_names(self) -> tuple[str, ...]:
         return ("progress", "formation", "effort", "collision", "formation_break", "success")
@@ -525,3 +544,4 @@ class DogWalkParallelEnv(ParallelEnv):
 
 
 _NO_NOISE: Final[np.ndarray] = np.zeros(core.NOISE_DIM)  # writable: numba compiles one specialisation
+_NOISE_BLOCK: Final[int] = 256  # noise rows drawn per generator call

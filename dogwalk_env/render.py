@@ -66,6 +66,7 @@ _LINE_WIDTH_PER_PX = 1.0 / 400.0  # one line-width unit per 400 px of image widt
 _SONAR_RAY_ALPHA = 0.35  # translucency of the sonar rays over the water
 _HEADING_TICK_FRAC = 0.5  # heading tick length as a fraction of the hull length, drawn ahead of the bow
 _HIT_TOLERANCE = 1e-6  # relative: a range below r_max (1 - tol) is a sonar return
+_MAX_SONAR_RAYS = 32  # rays drawn (every k-th beam) so 512-beam sonars stay cheap; all endpoints are drawn
 _FONT_W, _FONT_H = 3, 5  # bitmap glyph size in font pixels
 _FONT_ADVANCE = _FONT_W + 1  # one blank font-pixel column between glyphs
 
@@ -361,16 +362,23 @@ def _clip_segments(p0: np.ndarray, p1: np.ndarray, clip: Clip) -> tuple[np.ndarr
     return keep, p0[keep] + t0[keep, None] * d[keep], p0[keep] + t1[keep, None] * d[keep]
 
 
-def _stamp(canvas: np.ndarray, clip: Clip, rows: np.ndarray, cols: np.ndarray, values: Any, alpha: float | None) -> None:
-    """Write packed ``values`` (or blend colour tuple ``values``) at integer pixels, dropping those outside."""
+def _stamp(
+    canvas: np.ndarray, clip: Clip, rows: np.ndarray, cols: np.ndarray, values: Any, alpha: float | None
+) -> None:
+    """Write packed ``values`` (or blend towards colour tuple ``values``) at integer pixels inside ``clip``.
+
+    Repeated pixels: the last one written wins (opaque), or all read the same old value so each is
+    blended once.
+    """
     inside = (rows >= clip[0]) & (rows < clip[1]) & (cols >= clip[2]) & (cols < clip[3])
-    rows, cols = rows[inside], cols[inside]
-    if alpha is not None:  # repeated pixels all read the same old value, so each is blended once
-        canvas[rows, cols] = _blend(canvas[rows, cols], values, alpha)
+    flat = canvas.reshape(-1)  # a view: the canvas is C-contiguous; flat indexing is ~2x faster
+    index = rows[inside] * canvas.shape[1] + cols[inside]
+    if alpha is not None:
+        flat[index] = _blend(flat[index], values, alpha)
     elif np.ndim(values):
-        canvas[rows, cols] = values[inside]  # repeated pixels: the later segment wins
+        flat[index] = values[inside]
     else:
-        canvas[rows, cols] = values
+        flat[index] = values
 
 
 def _draw_segments(
@@ -396,20 +404,23 @@ def _draw_segments(
         return
     # Integer DDA between the end pixels: the major axis advances exactly one pixel per sample, so the
     # line has no gaps (sampling floats and flooring skips pixels when samples land on pixel edges).
-    start = np.floor(p0).astype(np.int64)
-    step = np.floor(p1).astype(np.int64) - start
+    start = np.floor(p0)
+    step = np.floor(p1) - start
     absd = np.abs(step)
     m = absd.max(axis=1)  # samples per segment minus one
-    seg = np.repeat(np.arange(len(m)), m + 1)
-    frac = (np.arange(len(seg)) - np.repeat(np.cumsum(m + 1) - (m + 1), m + 1)) / np.maximum(m, 1)[seg]
-    cols = start[seg, 0] + np.rint(frac * step[seg, 0]).astype(np.int64)
-    rows = start[seg, 1] + np.rint(frac * step[seg, 1]).astype(np.int64)
-    values: Any = colour if alpha is not None else _pack(colour) if isinstance(colour, tuple) else colour[keep][seg]
+    count = (m + 1).astype(np.int64)
+    k = np.arange(int(count.sum()), dtype=np.float64) - np.repeat(np.cumsum(count) - count, count)
+    slope = step / np.maximum(m, 1.0)[:, None]
+    cols = (np.repeat(start[:, 0], count) + np.rint(k * np.repeat(slope[:, 0], count))).astype(np.int64)
+    rows = (np.repeat(start[:, 1], count) + np.rint(k * np.repeat(slope[:, 1], count))).astype(np.int64)
+    values: Any = colour
+    if alpha is None:
+        values = _pack(colour) if isinstance(colour, tuple) else np.repeat(colour[keep], count)
     if thickness > 1:
         off = np.arange(thickness) - thickness // 2
-        across_rows = (absd[:, 0] >= absd[:, 1])[seg, None]  # mostly horizontal: thicken along v
-        rows = (rows[:, None] + np.where(across_rows, off, 0)).ravel()
-        cols = (cols[:, None] + np.where(across_rows, 0, off)).ravel()
+        across_rows = np.repeat(absd[:, 0] >= absd[:, 1], count)[:, None]  # mostly horizontal: thicken in v
+        rows = (rows[:, None] + across_rows * off).ravel()
+        cols = (cols[:, None] + ~across_rows * off).ravel()
         if np.ndim(values):
             values = np.repeat(values, thickness)
     _stamp(canvas, clip, rows, cols, values, alpha)
@@ -651,8 +662,9 @@ def render_rgb(frame: RenderFrame, width: int = 800) -> np.ndarray:
         ranges = np.clip(ranges, 0.0, frame.sonar_max_range)
         directions = np.stack([np.cos(frame.sonar_bearings), np.sin(frame.sonar_bearings)], axis=1)
         ends_px = lay.top_px(frame.sonar_origin[:2] + ranges[:, None] * directions)
-        origin_px = np.broadcast_to(lay.top_px(frame.sonar_origin[:2]), ends_px.shape)
-        _draw_segments(canvas, top, origin_px, ends_px, SONAR_RAY_COLOUR, 1, alpha=_SONAR_RAY_ALPHA)
+        rays = ends_px[:: -(-len(ends_px) // _MAX_SONAR_RAYS)]  # ceil division: at most _MAX_SONAR_RAYS
+        origin_px = np.broadcast_to(lay.top_px(frame.sonar_origin[:2]), rays.shape)
+        _draw_segments(canvas, top, origin_px, rays, SONAR_RAY_COLOUR, 1, alpha=_SONAR_RAY_ALPHA)
         hit = ranges < frame.sonar_max_range * (1.0 - _HIT_TOLERANCE)
         _draw_dots(canvas, top, ends_px[~hit], 0.5 * lw, SONAR_RAY_COLOUR)
         _draw_dots(canvas, top, ends_px[hit], 1.5 * lw, SONAR_HIT_COLOUR)

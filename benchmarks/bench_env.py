@@ -1,0 +1,98 @@
+"""Env steps per second of dogwalk_env beside PettingZoo MPE's simple_spread_v3, in the same run.
+
+Random actions (drawn before timing), resets excluded from the timed total. Prints both figures and
+their ratio; ``--json FILE`` writes one record per row:
+``{name, n_envs, env_steps_per_s, peer, peer_env_steps_per_s, ratio}``.
+
+    python benchmarks/bench_env.py --steps 20000 --json bench.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+
+def _time_steps(make_env: Callable[[], Any], steps: int, seed: int) -> float:
+    """Steps per second of a ParallelEnv under pre-drawn random actions, resets not timed."""
+    env = make_env()
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    bank = []
+    for _ in range(min(steps, 2000)):
+        bank.append({a: _sample(env.action_space(a), rng) for a in env.possible_agents})
+    # Warm-up (JIT compilation, caches).
+    for i in range(200):
+        env.step({a: bank[i][a] for a in env.agents})
+        if not env.agents:
+            env.reset()
+    env.reset(seed=seed)
+    elapsed = 0.0
+    done = 0
+    while done < steps:
+        t0 = time.perf_counter()
+        while done < steps and env.agents:
+            env.step({a: bank[done % len(bank)][a] for a in env.agents})
+            done += 1
+        elapsed += time.perf_counter() - t0
+        if not env.agents:
+            env.reset()
+    env.close()
+    return done / elapsed
+
+
+def _sample(space: Any, rng: np.random.Generator) -> Any:
+    if hasattr(space, "n"):  # Discrete
+        return int(rng.integers(space.n))
+    return rng.uniform(space.low, space.high).astype(space.dtype)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=20000, help="timed steps per env (default 20000)")
+    parser.add_argument("--repeats", type=int, default=3, help="alternating repeats; the best of each is kept")
+    parser.add_argument("--scenario", default="obscured_tank")
+    parser.add_argument("--json", default=None, help="write the records to this file")
+    args = parser.parse_args(argv)
+
+    import dogwalk_env
+
+    try:
+        from mpe2 import simple_spread_v3
+    except ImportError as exc:  # pragma: no cover - the bench extra installs it
+        raise SystemExit("the MPE peer needs mpe2: pip install 'dogwalk-env[bench]'") from exc
+
+    ours_make = lambda: dogwalk_env.parallel_env(scenario=args.scenario, sensor_noise=True)  # noqa: E731
+    peer_make = lambda: simple_spread_v3.parallel_env(continuous_actions=True)  # noqa: E731
+    ours, peer = [], []
+    for r in range(args.repeats):  # alternate so both see the same machine load
+        ours.append(_time_steps(ours_make, args.steps, seed=r))
+        peer.append(_time_steps(peer_make, args.steps, seed=r))
+    best_ours, best_peer = max(ours), max(peer)
+    record = {
+        "name": f"dogwalk_env parallel_env({args.scenario}, all sensors, noise on)",
+        "n_envs": 1,
+        "env_steps_per_s": round(best_ours, 1),
+        "peer": "mpe2 simple_spread_v3 (continuous actions)",
+        "peer_env_steps_per_s": round(best_peer, 1),
+        "ratio": round(best_ours / best_peer, 2),
+    }
+    print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
+    print(f"{'env':<60} {'steps/s':>10}")
+    print(f"{record['name']:<60} {best_ours:>10.0f}")
+    print(f"{record['peer']:<60} {best_peer:>10.0f}")
+    print(f"ratio: {record['ratio']:.2f}x  (repeats: ours {[round(x) for x in ours]}, peer {[round(x) for x in peer]})")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump([record], fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
