@@ -65,6 +65,16 @@ NOISE_DIM: Final[int] = 23
 _SD_PIXEL, _SD_TAGYAW, _SD_SONAR_R, _SD_SONAR_B, _SD_LIDAR, _SD_POSE_XY, _SD_POSE_YAW = range(S_NOISE, S_NOISE + 7)
 _SD_VEL, _SD_DEPTH, _SD_ATT, _SD_RATE, _P_DROPOUT = range(S_NOISE + 7, S_NOISE + 12)
 
+#: Saturation of the velocity-like readings (m/s and rad/s), far above what the thrusters can reach.
+VELOCITY_LIMIT: Final[float] = 5.0
+RATE_LIMIT: Final[float] = 10.0
+
+
+@nb.njit(cache=True)
+def _clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else (hi if x > hi else x)
+
+
 # Observation layouts (fields and their order are documented in env.py).
 ASV_OBS_DIM: Final[int] = 15
 AUV_OBS_DIM: Final[int] = 12
@@ -225,11 +235,11 @@ def sense(
     obs_auv[4] = min(max(s_range + n * noise[N_SONAR_R] * sp[_SD_SONAR_R], sp[S_SONAR_RMIN]), sp[S_SONAR_RMAX])
     obs_auv[5] = min(max(s_bearing + n * noise[N_SONAR_B] * sp[_SD_SONAR_B], -half_fov), half_fov)
     # AUV proprioception: pressure depth (m, positive down), IMU roll, pitch and body rates (FLU).
-    obs_auv[6] = -auv[2] + n * noise[N_DEPTH] * sp[_SD_DEPTH]
-    obs_auv[7] = auv[3] + n * noise[N_ROLL] * sp[_SD_ATT]
-    obs_auv[8] = auv[4] + n * noise[N_PITCH] * sp[_SD_ATT]
+    obs_auv[6] = _clip(-auv[2] + n * noise[N_DEPTH] * sp[_SD_DEPTH], 0.0, depth)
+    obs_auv[7] = wrap_angle(auv[3] + n * noise[N_ROLL] * sp[_SD_ATT])
+    obs_auv[8] = wrap_angle(auv[4] + n * noise[N_PITCH] * sp[_SD_ATT])
     for i in range(3):
-        obs_auv[9 + i] = auv_vel[3 + i] + n * noise[N_RATE_P + i] * sp[_SD_RATE]
+        obs_auv[9 + i] = _clip(auv_vel[3 + i] + n * noise[N_RATE_P + i] * sp[_SD_RATE], -RATE_LIMIT, RATE_LIMIT)
 
     # ASV 2D LiDAR: signed nearest-wall distance d_W and the localisation pose estimate.
     lidar_rmax = sp[S_LIDAR_RMAX]
@@ -237,15 +247,16 @@ def sense(
     aux[X_DW] = d_w
     d_w_meas = abs(d_w) + n * noise[N_LIDAR] * sp[_SD_LIDAR]
     obs_asv[4] = math.copysign(min(max(d_w_meas, 0.0), lidar_rmax), d_w)
-    px = asv[0] + n * noise[N_POSE_X] * sp[_SD_POSE_XY]
-    py = asv[1] + n * noise[N_POSE_Y] * sp[_SD_POSE_XY]
+    # Localisation against the tank map never places the ASV outside the map.
+    px = _clip(asv[0] + n * noise[N_POSE_X] * sp[_SD_POSE_XY], 0.0, length)
+    py = _clip(asv[1] + n * noise[N_POSE_Y] * sp[_SD_POSE_XY], 0.0, width)
     pyaw = wrap_angle(asv[5] + n * noise[N_POSE_YAW] * sp[_SD_POSE_YAW])
     obs_asv[5] = px
     obs_asv[6] = py
     obs_asv[7] = pyaw
-    obs_asv[8] = asv_vel[0] + n * noise[N_VEL_U] * sp[_SD_VEL]
-    obs_asv[9] = asv_vel[1] + n * noise[N_VEL_V] * sp[_SD_VEL]
-    obs_asv[10] = asv_vel[5] + n * noise[N_VEL_R] * sp[_SD_VEL]
+    obs_asv[8] = _clip(asv_vel[0] + n * noise[N_VEL_U] * sp[_SD_VEL], -VELOCITY_LIMIT, VELOCITY_LIMIT)
+    obs_asv[9] = _clip(asv_vel[1] + n * noise[N_VEL_V] * sp[_SD_VEL], -VELOCITY_LIMIT, VELOCITY_LIMIT)
+    obs_asv[10] = _clip(asv_vel[5] + n * noise[N_VEL_R] * sp[_SD_VEL], -RATE_LIMIT, RATE_LIMIT)
     # Planner waypoint and target in the ASV body frame, from the pose estimate.
     c, s = math.cos(pyaw), math.sin(pyaw)
     for i, goal in ((0, waypoint), (1, target)):

@@ -190,19 +190,34 @@ class DogWalkParallelEnv(ParallelEnv):
 
     # ----------------------------------------------------------------------------------------- spaces
     def _make_observation_space(self, agent: str) -> spaces.Box:
-        cfg = self.config
-        lo = np.full(sum(n for _, n in OBSERVATION_LAYOUT[agent]), -np.inf, dtype=np.float32)
-        hi = -lo
+        """Finite bounds: every reading saturates as its sensor does (see core.sense)."""
+        cfg, tank = self.config, self.scenario.tank
         f = _FIELDS[agent]
-        lo[f["tag_pixel"]], hi[f["tag_pixel"]] = -1.0, 1.0
-        lo[f["tag_detected"]], hi[f["tag_detected"]] = 0.0, 1.0
-        lo[f["tag_yaw"]], hi[f["tag_yaw"]] = -np.pi, np.pi
+        lo = np.zeros(sum(n for _, n in OBSERVATION_LAYOUT[agent]), dtype=np.float32)
+        hi = np.zeros_like(lo)
+
+        def bound(name: str, low: Any, high: Any) -> None:
+            lo[f[name]], hi[f[name]] = low, high
+
+        bound("tag_pixel", -1.0, 1.0)
+        bound("tag_detected", 0.0, 1.0)
+        bound("tag_yaw", -np.pi, np.pi)
         if agent == "asv":
-            lo[f["wall_distance"]], hi[f["wall_distance"]] = -cfg.lidar_max_range, cfg.lidar_max_range
+            reach = math.hypot(tank.length, tank.width)
+            bound("wall_distance", -cfg.lidar_max_range, cfg.lidar_max_range)
+            bound("pose", [0.0, 0.0, -np.pi], [tank.length, tank.width, np.pi])
+            v, r = core.VELOCITY_LIMIT, core.RATE_LIMIT
+            bound("velocity", [-v, -v, -r], [v, v, r])
+            bound("waypoint", -reach, reach)
+            bound("target", -reach, reach)
         else:
-            lo[f["sonar_range"]], hi[f["sonar_range"]] = cfg.sonar_min_range, cfg.sonar_max_range
             half = math.radians(cfg.sonar_hfov_deg) / 2
-            lo[f["sonar_bearing"]], hi[f["sonar_bearing"]] = -half, half
+            bound("sonar_range", cfg.sonar_min_range, cfg.sonar_max_range)
+            bound("sonar_bearing", -half, half)
+            bound("depth", 0.0, tank.depth)
+            bound("roll", -np.pi, np.pi)
+            bound("pitch", -np.pi, np.pi)
+            bound("angular_rates", -core.RATE_LIMIT, core.RATE_LIMIT)
         return spaces.Box(lo, hi, dtype=np.float32)
 
     def observation_space(self, agent: str) -> spaces.Box:

@@ -61,7 +61,7 @@ _STATUS_COLOURS: dict[str, Colour] = {"success": (90, 230, 110), "collision": (2
 # ---------------------------------------------------------------------------------------------------
 _MIN_WIDTH = 64  # below this the margins and font no longer fit
 _MARGIN_FRAC = 0.04  # margin around the tank as a fraction of the image width
-_MIN_MARGIN = 8
+_MIN_MARGIN = 8  # pixels: room for the 2 px walls and a robot hull poking past them
 _LINE_WIDTH_PER_PX = 1.0 / 400.0  # one line-width unit per 400 px of image width (2 px at 800)
 _SONAR_RAY_ALPHA = 0.35  # translucency of the sonar rays over the water
 _HEADING_TICK_FRAC = 0.5  # heading tick length as a fraction of the hull length, drawn ahead of the bow
@@ -112,6 +112,7 @@ class RenderFrame:
     """Everything one picture shows; world frame, SI units (m, rad, s).
 
     Array fields are converted to float64 NumPy arrays (no copy when they already are) and shape-checked.
+    Each robot is drawn as its hull box (dogwalk_env.hulls) centred on its pose.
     """
 
     tank: tuple[float, float, float]  # length, width, depth (m)
@@ -173,13 +174,14 @@ class RenderFrame:
             raise ValueError(f"time must be finite, got {self.time}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RenderLayout:
-    """Where the world lands in the image; one scale (pixels per metre) for both views."""
+    """Where the world lands in the image (derived by :func:`render_layout`); one scale for both views."""
 
     width: int
     height: int
     margin: int  # pixels left/right of the tank and above/below it in the top view
+    side_gap: int  # rows of air above the surface and of ground below the floor in the side view
     scale: float  # pixels per metre
     tank: tuple[float, float, float]
     top_rows: tuple[int, int]  # [start, stop) image rows of the top view
@@ -196,16 +198,11 @@ class RenderLayout:
         return np.stack([u, v], axis=-1)
 
     def side_px(self, xz: np.ndarray) -> np.ndarray:
-        """World (x, z) [..., 2] -> side-view pixel (u, v) [..., 2]; z = 0 (surface) is row side_rows[0] + gap."""
+        """World (x, z) [..., 2] -> side-view pixel (u, v) [..., 2]; z grows upwards in the picture."""
         xz = np.asarray(xz, dtype=np.float64)
         u = self.margin + xz[..., 0] * self.scale
-        v = self.side_rows[0] + self._side_gap + (-xz[..., 1]) * self.scale
+        v = self.side_rows[0] + self.side_gap - xz[..., 1] * self.scale
         return np.stack([u, v], axis=-1)
-
-    @property
-    def _side_gap(self) -> int:
-        """Rows of air above the surface (and of ground below the floor) in the side view."""
-        return max(_MIN_MARGIN, self.margin // 2)
 
 
 def render_layout(tank: tuple[float, float, float], width: int = 800) -> RenderLayout:
@@ -218,7 +215,7 @@ def render_layout(tank: tuple[float, float, float], width: int = 800) -> RenderL
         raise ValueError(f"tank must be (length, width, depth) with each in (0, inf) m, got {tank!r}")
     margin = max(_MIN_MARGIN, round(_MARGIN_FRAC * width))
     scale = (width - 2 * margin) / length
-    gap = max(_MIN_MARGIN, margin // 2)
+    gap = max(_MIN_MARGIN, margin // 2)  # enough air to show the ASV hull above the surface
     top_h = 2 * margin + int(np.ceil(tank_w * scale))
     side_h = 2 * gap + int(np.ceil(depth * scale))
     font_scale = max(1, width // 400)
@@ -227,6 +224,7 @@ def render_layout(tank: tuple[float, float, float], width: int = 800) -> RenderL
         width=width,
         height=top_h + side_h + bar_h,
         margin=margin,
+        side_gap=gap,
         scale=scale,
         tank=(length, tank_w, depth),
         top_rows=(0, top_h),
@@ -429,6 +427,9 @@ def _draw_segments(
 def _polyline_segments(pts: np.ndarray, closed: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Start and end points [k-1 or k, 2] of the segments of a polyline through pts [k, 2]."""
     pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+    if len(pts) > 2:  # drop points in the same pixel as their predecessor: long trails cost their pixels only
+        cells = np.floor(pts)
+        pts = pts[np.concatenate(([True], np.any(cells[1:] != cells[:-1], axis=1)))]
     if len(pts) < 2:
         return pts[:0], pts[:0]
     if closed:

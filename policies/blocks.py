@@ -1,0 +1,304 @@
+"""Building blocks of the paper's controllers (Section IV), each small and testable alone.
+
+Every block works on plain floats taken from one robot's own observation; none knows about the other
+robot or the env. Commands are normalised velocity-mode actions (1.0 = the DoF's speed limit).
+
+Image conventions (COMMON.md, env docstring): tag pixels are normalised, x_n = (u - cx)/cx,
+y_n = (v - cy)/cy. ASV down camera: +x_n = the ASV's starboard (right), +y_n = aft. AUV up camera:
++x_n = the AUV's LEFT, +y_n = aft. Body frame FLU: +sway = left, +yaw = CCW.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+ZONE_SAFE: Final[str] = "safe"  # Omega_S
+ZONE_INTEGRATION: Final[str] = "integration"  # Omega_I
+ZONE_LOST: Final[str] = "lost"  # tag not in view (formation constraint at risk, ERRATA 5)
+
+
+def clip(x: float, limit: float) -> float:
+    """x clipped to [-limit, limit]."""
+    return limit if x > limit else (-limit if x < -limit else x)
+
+
+def sign(x: float) -> float:
+    """Sign of x with sign(0) = 0 (so Algorithm I never turns on d_W = 0)."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+def wrap(a: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def classify_zone(x_n: float, y_n: float, detected: bool, safe: tuple[float, float]) -> str:
+    """Omega_S (|x_n| <= safe_x and |y_n| <= safe_y), Omega_I (the rest of the image) or lost."""
+    if not detected:
+        return ZONE_LOST
+    if abs(x_n) <= safe[0] and abs(y_n) <= safe[1]:
+        return ZONE_SAFE
+    return ZONE_INTEGRATION
+
+
+def visual_axis(error: float, safe_half: float, xi_max: float) -> float:
+    """One image axis of the visual connection Xi (paper eq. IBVS, per-axis zones as in MODEL_FACTS 3).
+
+    Inside the safe band the command grows linearly with the tag's offset, reaching Xi_max at the band
+    edge (continuous; gain xi_max / safe_half); outside it, in Omega_I, it saturates at Xi_max.
+    The sign is that of the offset: move the camera toward the tag.
+    """
+    if abs(error) > safe_half:
+        return math.copysign(xi_max, error)
+    return xi_max * error / safe_half
+
+
+class VisualConnection:
+    """V u: drive the other robot's tag to the image centre (IBVS / VET, paper eq. IBVS a-b).
+
+    Per image axis (MODEL_FACTS 3): linear in Omega_S, saturated at Xi_max in Omega_I, plus an optional
+    damping on the tag's pixel velocity inside Omega_S. Yaw: align with the other robot's heading from
+    the tag's relative yaw, capped. While the tag is lost the last translation command is held (the tag
+    left the image on that side), and yaw alignment stops.
+
+    Args:
+        camera: "down" (ASV: +x_n starboard) or "up" (AUV: +x_n the robot's left).
+        safe: Omega_S half-extents (x_n, y_n).
+        xi_max: Xi_max (surge, sway), normalised.
+        damping: Gain on the normalised pixel velocity (1/s) in Omega_S.
+        yaw_gain, yaw_max: Relative-yaw alignment gain and cap.
+        dt: Control step (s).
+    """
+
+    def __init__(self, camera: str, safe: tuple[float, float], xi_max: tuple[float, float], damping: float,
+                 yaw_gain: float, yaw_max: float, dt: float) -> None:
+        if camera not in ("down", "up"):
+            raise ValueError(f"camera must be 'down' or 'up', got {camera!r}")
+        # Image x -> body sway: down camera +x_n is starboard (-sway), up camera +x_n is left (+sway).
+        self._sway_sign = -1.0 if camera == "down" else 1.0
+        self.safe = (float(safe[0]), float(safe[1]))
+        self.xi_max = (float(xi_max[0]), float(xi_max[1]))
+        self.damping = float(damping)
+        self.yaw_gain = float(yaw_gain)
+        self.yaw_max = float(yaw_max)
+        self.dt = float(dt)
+        self.reset()
+
+    def reset(self) -> None:
+        self._last = (0.0, 0.0)
+        self._prev_px: tuple[float, float] | None = None
+
+    def command(self, x_n: float, y_n: float, detected: bool, rel_yaw: float) -> tuple[float, float, float]:
+        """(surge, sway, yaw) toward the tag; both cameras have +y_n = aft, so surge = -Xi(y_n)."""
+        if not detected:
+            self._prev_px = None
+            return self._last[0], self._last[1], 0.0
+        cx = visual_axis(x_n, self.safe[0], self.xi_max[1])
+        cy = visual_axis(y_n, self.safe[1], self.xi_max[0])
+        if self.damping > 0.0 and self._prev_px is not None:
+            vx = (x_n - self._prev_px[0]) / self.dt
+            vy = (y_n - self._prev_px[1]) / self.dt
+            # Damping only inside the safe band; Omega_I stays saturated at Xi_max (eq. IBVS).
+            if abs(x_n) <= self.safe[0]:
+                cx = clip(cx + self.damping * vx, self.xi_max[1])
+            if abs(y_n) <= self.safe[1]:
+                cy = clip(cy + self.damping * vy, self.xi_max[0])
+        self._prev_px = (x_n, y_n)
+        surge, sway = -cy, self._sway_sign * cx
+        self._last = (surge, sway)
+        return surge, sway, clip(self.yaw_gain * rel_yaw, self.yaw_max)
+
+
+class PathFollower:
+    """P u^S: PD toward the planner's current waypoint (Groves 2019), from the LiDAR pose estimate.
+
+    The waypoint comes in the ASV body frame (forward, left); the translation command is
+    K_p e - K_d v, scaled so its norm is at most P u^S_max; the heading turns toward the waypoint
+    bearing at a capped rate (held within ``yaw_min_dist`` of the waypoint).
+    """
+
+    def __init__(self, kp: float, kd: float, p_max: float, yaw_kp: float, yaw_max: float,
+                 yaw_min_dist: float) -> None:
+        self.kp, self.kd, self.p_max = float(kp), float(kd), float(p_max)
+        self.yaw_kp, self.yaw_max, self.yaw_min_dist = float(yaw_kp), float(yaw_max), float(yaw_min_dist)
+
+    def command(self, wp_fwd: float, wp_left: float, u: float, v: float) -> tuple[float, float, float]:
+        """(surge, sway, yaw) from the waypoint (m, body frame) and the body velocity (m/s)."""
+        sx = self.kp * wp_fwd - self.kd * u
+        sy = self.kp * wp_left - self.kd * v
+        n = math.hypot(sx, sy)
+        if n > self.p_max:
+            sx, sy = sx * self.p_max / n, sy * self.p_max / n
+        yaw = 0.0
+        if math.hypot(wp_fwd, wp_left) > self.yaw_min_dist:
+            yaw = clip(self.yaw_kp * math.atan2(wp_left, wp_fwd), self.yaw_max)
+        return sx, sy, yaw
+
+
+def depth_attitude_hold(depth: float, roll: float, pitch: float, depth_ref: float, depth_kp: float,
+                        attitude_kp: float) -> tuple[float, float, float]:
+    """P u^U: (heave, roll, pitch) commands holding depth_ref (m, positive down) and roll = pitch = 0.
+
+    Heave +1 is up, so too deep (depth > ref) gives a positive command; the pitch action and the
+    pitch observation share the same sign (nose down), so both attitude terms are -K angle.
+    """
+    return (clip(depth_kp * (depth - depth_ref), 1.0), clip(-attitude_kp * roll, 1.0),
+            clip(-attitude_kp * pitch, 1.0))
+
+
+def obstacle_repulsion(d_o: float, d_safe: float, alpha: float, o_max: tuple[float, float],
+                       lam: float) -> tuple[float, float]:
+    """O u^U (eq. level_1_0 read per ERRATA 1-2): (surge, sway) when d_O <= d^U_S, else (0, 0).
+
+    Surge: -min(alpha/d_O, Xi_max|x), away from the obstacle ahead (ERRATA 2). Sway: lambda *
+    min(alpha/d_O, Xi_max|y); FLU +sway is left, so lambda = +1 avoids left and -1 right (ERRATA 1).
+    """
+    if d_o > d_safe:
+        return 0.0, 0.0
+    mag = alpha / max(d_o, 1e-6)
+    return -min(mag, o_max[0]), lam * min(mag, o_max[1])
+
+
+class WeightingTimer:
+    """The ASV's weighting mechanism (eqs. level_1_1, level_1_2; ERRATA 6), evaluated at ``rate_hz``.
+
+    k(t) = 1 while the AUV tag is in Omega_I, 0 in Omega_S (a lost tag keeps the last k). Two readings:
+      - "window": the integral of k over the last t_o seconds (sampled every dt) reaches t_o, i.e. the
+        tag has been in Omega_I for the whole window;
+      - "counter" (authors' ROS code): a counter rises 1 per second in Omega_I, capped at t_o, and falls
+        1 per 0.5 s outside; weighted while the counter is at t_o.
+    ``update`` returns True when K_P = beta K_V is in force. The decision changes only at the
+    evaluation instants (every 1/rate_hz s), so the ASV returns to K_P = K_V at the first evaluation
+    after the tag is back in Omega_S.
+    """
+
+    def __init__(self, t_o: float, dt: float, rate_hz: float, mode: str) -> None:
+        if mode not in ("window", "counter"):
+            raise ValueError(f"mode must be 'window' or 'counter', got {mode!r}")
+        self.t_o, self.dt, self.mode = float(t_o), float(dt), mode
+        self.n_window = max(1, round(t_o / dt))
+        self.eval_every = max(1, round(1.0 / (rate_hz * dt)))
+        self._buf = [0] * self.n_window
+        self.reset()
+
+    def reset(self) -> None:
+        for i in range(self.n_window):
+            self._buf[i] = 0
+        self._i = 0
+        self._sum = 0
+        self._count = 0.0
+        self._step = 0
+        self._k = 0
+        self.weighted = False
+
+    @property
+    def integral(self) -> float:
+        """Current value compared with t_o: the window integral (s) or the counter."""
+        return self._sum * self.dt if self.mode == "window" else self._count
+
+    def update(self, zone: str) -> bool:
+        """Feed one control step's zone; returns whether K_P = beta K_V."""
+        if zone == ZONE_INTEGRATION:
+            self._k = 1
+        elif zone == ZONE_SAFE:
+            self._k = 0
+        k = self._k
+        if self.mode == "window":
+            self._sum += k - self._buf[self._i]
+            self._buf[self._i] = k
+            self._i = (self._i + 1) % self.n_window
+        else:
+            # +1 per second in Omega_I (cap t_o), -1 per 0.5 s outside (MODEL_FACTS 3).
+            self._count = min(self.t_o, self._count + self.dt) if k else max(0.0, self._count - 2.0 * self.dt)
+        self._step += 1
+        if self._step % self.eval_every == 0:
+            self.weighted = self.integral >= self.t_o - 1e-9
+        return self.weighted
+
+
+class LevelTwoIndicator:
+    """Algorithm I (ASV): while |d_W| <= d^S_S and the AUV tag is in Omega_I, add
+    sign(d_W) * C u_psi to the yaw command for t_1 (ERRATA 4: d_W > 0 is a wall on the right, so
+    mu = +1 turns CCW, to the left, away from it).
+
+    After each turn the loop may fire again only once ``cooldown`` has passed (a documented addition:
+    back-to-back turns would spin the ASV and could swing the AUV tag out of the image).
+    ``step`` returns the yaw increment for this control step.
+    """
+
+    def __init__(self, d_wall_safe: float, turn_rate: float, t_1: float, cooldown: float, dt: float) -> None:
+        self.d_wall_safe, self.turn_rate = float(d_wall_safe), float(turn_rate)
+        self.n_turn = max(1, round(t_1 / dt))
+        self.n_cool = max(0, round(cooldown / dt))
+        self.reset()
+
+    def reset(self) -> None:
+        self._left = 0  # control steps of the current turn left
+        self._cool = 0
+        self.mu = 0.0
+        self.fired = 0
+
+    @property
+    def turning(self) -> bool:
+        return self._left > 0
+
+    def step(self, d_w: float, tag_in_integration: bool) -> float:
+        if self._left == 0:
+            if self._cool > 0:
+                self._cool -= 1
+            elif abs(d_w) <= self.d_wall_safe and tag_in_integration and d_w != 0.0:
+                self.mu = sign(d_w)
+                self._left = self.n_turn
+                self.fired += 1
+        if self._left > 0:
+            self._left -= 1
+            if self._left == 0:
+                self._cool = self.n_cool
+            return self.mu * self.turn_rate
+        return 0.0
+
+
+class LambdaDetector:
+    """The AUV's Level 2 cue (eq. level_2_0 read per ERRATA 3).
+
+    Keeps the tag's relative yaw (the ASV heading relative to the AUV) over the last t_1; when
+    |psi_t - psi_{t-t_1}| >= threshold, lambda = sign of that change: the ASV turned CCW (left) gives
+    lambda = +1 (avoid left), CW gives -1. Samples without a detected tag are skipped.
+    """
+
+    def __init__(self, t_1: float, threshold: float, dt: float, lam0: int) -> None:
+        self.n = max(1, round(t_1 / dt))
+        self.threshold = float(threshold)
+        self.lam0 = float(lam0)
+        self._yaw = [0.0] * (self.n + 1)
+        self._ok = [False] * (self.n + 1)
+        self.reset()
+
+    def reset(self) -> None:
+        for i in range(self.n + 1):
+            self._yaw[i] = 0.0
+            self._ok[i] = False
+        self._i = 0
+        self.lam = self.lam0
+        self.flips = 0
+        self.last_change = 0.0
+
+    def update(self, rel_yaw: float, detected: bool) -> bool:
+        """Feed one sample; returns True when this sample detected a turn (lambda set)."""
+        n1 = self.n + 1
+        self._yaw[self._i] = rel_yaw
+        self._ok[self._i] = detected
+        old = (self._i + 1) % n1  # the sample t_1 ago
+        self._i = old
+        if not (detected and self._ok[old]):
+            return False
+        change = wrap(rel_yaw - self._yaw[old])
+        self.last_change = change
+        if abs(change) >= self.threshold:
+            lam = 1.0 if change > 0.0 else -1.0
+            if lam != self.lam:
+                self.flips += 1
+            self.lam = lam
+            return True
+        return False

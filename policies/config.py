@@ -1,0 +1,135 @@
+"""Parameters of the dog walking controller and the VET/IBVS baseline (paper Section IV).
+
+One frozen, keyword-only dataclass, validated in ``__post_init__``. Values the paper gives are marked
+"paper"; the rest are documented choices (see docs/controllers.md for how they were chosen).
+All commands are in the env's normalised velocity-mode units: 1.0 is the robot's speed limit in that
+DoF (ASV 0.25 m/s, 0.8 rad/s; AUV 0.5 m/s surge, 0.45 m/s sway, 1.0 rad/s yaw; see env docstring).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields
+from typing import Any, Final
+
+#: Readings of the weighting mechanism (ERRATA 6).
+WEIGHTING_MODES: Final[tuple[str, ...]] = ("window", "counter")
+
+
+def _num(name: str, value: Any, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
+         hi_open: bool = False) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if lo is not None and (value <= lo if lo_open else value < lo):
+        raise ValueError(f"{name} must be {'>' if lo_open else '>='} {lo}, got {value!r}")
+    if hi is not None and (value >= hi if hi_open else value > hi):
+        raise ValueError(f"{name} must be {'<' if hi_open else '<='} {hi}, got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class DogWalkingConfig:
+    """Every parameter of the controllers. Units: s, m, rad; commands normalised to [-1, 1].
+
+    Path following P u^S (eq. control_inputs_sub a; PD after Groves 2019):
+        path_kp: Proportional gain, normalised command per metre of waypoint error.
+        path_kd: Derivative gain on the measured body velocity (normalised per m/s).
+        p_max: P u^S_max per translational axis; P u^S_max = V u^S_max (paper, balanced weights).
+        path_yaw_kp: Heading gain toward the waypoint bearing (normalised per rad).
+        path_yaw_max: Largest heading command of P u^S (normalised); kept below the Level 2 cue.
+        path_yaw_min_dist: No heading change within this distance of the waypoint (m).
+    Visual connection V u (eq. IBVS; MODEL_FACTS 3: per-axis zones):
+        asv_xi_max: Xi^S_max (surge, sway) of the ASV, normalised; equal to p_max (paper).
+        auv_xi_max: Xi^U_max (surge, sway) of the AUV, normalised.
+        vis_damping: Pixel-velocity damping in Omega_S (normalised command per normalised px/s).
+        asv_yaw_gain, auv_yaw_gain: Yaw alignment gain on the tag's relative yaw (normalised per rad).
+        asv_yaw_max, auv_yaw_max: Largest yaw alignment command (normalised).
+    AUV hold P u^U:
+        depth_ref: Depth to hold (m, positive down); paper 1.5 m (z = -1.5 m).
+        depth_kp, attitude_kp: Gains (normalised per m / per rad); roll and pitch held at 0 (paper).
+    Level 1 (eqs. level_1_0 .. level_1_2):
+        alpha: Repulsion coefficient of eq. level_1_0 (normalised command x m).
+        d_safe: d^U_S, the AUV's safe distance to an obstacle (m).
+        o_max: Xi^U_max|x, Xi^U_max|y of the repulsion; equal to auv_xi_max (paper: the two cancel).
+        beta: Weighting coefficient 0 < beta < 1 (K_P = beta K_V).
+        t_o: Interval time of the weighting (s); paper 4 s.
+        weighting_rate_hz: Rate at which eq. level_1_1 is evaluated; paper 1 Hz.
+        weighting_mode: "window" (eq. level_1_1 as written, ERRATA 6) or "counter" (authors' code).
+        lam0: Initial lambda; paper +1 (left).
+    Level 2 (Algorithm I, eq. level_2_0):
+        d_wall_safe: d^S_S, the ASV's safe distance to a wall (m).
+        turn_rate: C u^S_psi, the Level 2 yaw rate (normalised, > 0).
+        t_1: Duration of the turn and the AUV's detection window (s).
+        turn_cooldown: Time after a turn before Algorithm I may fire again (s); documented choice.
+        yaw_change_threshold: V psi^S_1, the relative-yaw change that flips lambda (rad).
+        level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
+    """
+
+    # --- path following
+    path_kp: float = 1.0  # saturates beyond 0.5 m of error (with p_max 0.5)
+    path_kd: float = 0.5
+    p_max: float = 0.5  # 0.125 m/s: paper's Case 1 obstacle at t ~ 11 s after a 1.9 m run
+    path_yaw_kp: float = 0.5
+    path_yaw_max: float = 0.12  # 0.096 rad/s
+    path_yaw_min_dist: float = 0.5
+    # --- visual connection
+    asv_xi_max: tuple[float, float] = (0.5, 0.5)
+    auv_xi_max: tuple[float, float] = (0.5, 0.5)
+    vis_damping: float = 0.0
+    asv_yaw_gain: float = 0.1
+    asv_yaw_max: float = 0.06
+    auv_yaw_gain: float = 0.3
+    auv_yaw_max: float = 0.1  # 0.1 rad/s
+    # --- AUV hold
+    depth_ref: float = 1.5
+    depth_kp: float = 2.0
+    attitude_kp: float = 1.0
+    # --- Level 1
+    alpha: float = 0.3
+    d_safe: float = 0.7
+    o_max: tuple[float, float] = (0.5, 0.5)
+    beta: float = 0.2
+    t_o: float = 4.0
+    weighting_rate_hz: float = 1.0
+    weighting_mode: str = "window"
+    lam0: int = 1
+    # --- Level 2
+    d_wall_safe: float = 1.2
+    turn_rate: float = 0.6  # 0.48 rad/s
+    t_1: float = 1.0
+    turn_cooldown: float = 3.0
+    yaw_change_threshold: float = 0.3
+    level2_hold: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("path_kp", "path_kd", "path_yaw_kp", "vis_damping", "asv_yaw_gain", "auv_yaw_gain",
+                     "depth_kp", "attitude_kp", "alpha", "path_yaw_min_dist", "turn_cooldown", "level2_hold"):
+            _num(name, getattr(self, name), lo=0.0)
+        for name in ("p_max", "path_yaw_max", "asv_yaw_max", "auv_yaw_max", "turn_rate"):
+            _num(name, getattr(self, name), lo=0.0, hi=1.0, lo_open=True)
+        for name in ("asv_xi_max", "auv_xi_max", "o_max"):
+            pair = getattr(self, name)
+            if not isinstance(pair, tuple) or len(pair) != 2:
+                raise ValueError(f"{name} must be a tuple (surge, sway), got {pair!r}")
+            for i, v in enumerate(pair):
+                _num(f"{name}[{i}]", v, lo=0.0, hi=1.0, lo_open=True)
+        _num("depth_ref", self.depth_ref, lo=0.0, lo_open=True)
+        _num("d_safe", self.d_safe, lo=0.0, lo_open=True)
+        _num("beta", self.beta, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        _num("t_o", self.t_o, lo=0.0, lo_open=True)
+        _num("weighting_rate_hz", self.weighting_rate_hz, lo=0.0, lo_open=True)
+        if self.weighting_mode not in WEIGHTING_MODES:
+            raise ValueError(f"weighting_mode must be one of {WEIGHTING_MODES}, got {self.weighting_mode!r}")
+        if self.lam0 not in (1, -1) or isinstance(self.lam0, bool):
+            raise ValueError(f"lam0 must be 1 (left) or -1 (right), got {self.lam0!r}")
+        _num("d_wall_safe", self.d_wall_safe, lo=0.0, lo_open=True)
+        _num("t_1", self.t_1, lo=0.0, lo_open=True)
+        _num("yaw_change_threshold", self.yaw_change_threshold, lo=0.0, hi=math.pi, lo_open=True)
+
+    def replace(self, **changes: Any) -> DogWalkingConfig:
+        """A validated copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
