@@ -1,0 +1,215 @@
+"""The ``dogwalk`` command line (also ``python -m dogwalk_env``).
+
+Commands:
+    dogwalk scenarios                 the built-in scenarios, one line each
+    dogwalk evaluate [options]        policies x scenarios x episodes -> table, JSON, comparison plots
+    dogwalk show --out FILE [opts]    one episode as a Fig. 4/5-like PNG, or a GIF/MP4 animation
+
+Bad input (option, policy, scenario name or file, output suffix) ends with one line on stderr naming the
+problem and exit status 1 (2 for a malformed command line, as argparse does). ``DOGWALK_DEBUG=1``
+re-raises instead, with the traceback. See ``docs/cli.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import NoReturn
+
+from dogwalk_env import __version__, evaluation
+from dogwalk_env.scenarios import ScenarioError, load, names
+
+PROG = "dogwalk"
+SHOW_SUFFIXES = (".png", ".gif", ".mp4")
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line (no usage block), exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _int_at_least(lo: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {text!r}") from None
+        if value < lo:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {text!r}")
+        return value
+
+    parse.__name__ = f"integer >= {lo}"
+    return parse
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
+                   help="base seed: episode i uses seed S + i (default 0)")
+    p.add_argument("--noise", action="store_true", help="turn on sensor noise and tag dropout")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``dogwalk``."""
+    parser = _Parser(prog=PROG, description="Evaluate, compare and show ASV-AUV 'dog walking' controllers.")
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="{scenarios,evaluate,show}", required=True)
+
+    p = sub.add_parser("scenarios", help="list the built-in scenarios")
+    p.set_defaults(func=_cmd_scenarios)
+
+    p = sub.add_parser(
+        "evaluate", help="run policies on scenarios and print the comparison table",
+        description="Run every policy on every scenario for N episodes and print a policy x scenario table.",
+    )
+    p.add_argument("--policy", action="append", metavar="NAME_OR_PATH",
+                   help=f"registered policy name or model path; repeatable (default: "
+                        f"{' '.join(evaluation.DEFAULT_POLICIES)})")
+    p.add_argument("--scenario", action="append", metavar="NAME_OR_FILE",
+                   help=f"built-in name, 'random' (seeded random tanks) or a YAML file; repeatable (default: "
+                        f"{' '.join(evaluation.DEFAULT_SCENARIOS)})")
+    p.add_argument("--episodes", type=_int_at_least(1), default=1, metavar="N",
+                   help="episodes per policy and scenario (default 1)")
+    _add_common(p)
+    p.add_argument("--json", metavar="FILE", help="write {'meta', 'episodes', 'summary'} as JSON")
+    p.add_argument("--plots", metavar="DIR", help="write one comparison figure per scenario (episode 0)")
+    p.add_argument("--workers", type=_int_at_least(1), default=1, metavar="K",
+                   help="run episodes in K processes; results are identical to K = 1 (default 1)")
+    p.set_defaults(func=_cmd_evaluate)
+
+    p = sub.add_parser(
+        "show", help="draw one episode (PNG) or animate it (GIF/MP4)",
+        description="Run one episode (episode 0 of seed S) and draw it (.png) or animate it (.gif, .mp4).",
+    )
+    p.add_argument("--policy", default="dog_walking", metavar="NAME_OR_PATH", help="policy (default dog_walking)")
+    p.add_argument("--scenario", default="case1", metavar="NAME_OR_FILE", help="scenario (default case1)")
+    _add_common(p)
+    p.add_argument("--out", required=True, metavar="FILE", help="output file ending in .png, .gif or .mp4")
+    p.set_defaults(func=_cmd_show)
+    return parser
+
+
+# ---------------------------------------------------------------------------------------------------
+# Commands
+# ---------------------------------------------------------------------------------------------------
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    rows = []
+    for name in names():
+        sc = load(name)
+        tank = sc.tank
+        rows.append((name, f"{len(sc.obstacles)} obstacle(s)", f"{tank.length:g}x{tank.width:g}x{tank.depth:g} m",
+                     f"{sc.time_limit:g} s", " ".join(sc.description.split())))
+    rows.append((evaluation.RANDOM, "1-3 obstacle(s)", "5x4x2.5 m", "120 s",
+                 "seeded random cluttered tank, feasible by construction; tank i of seed S is the same for every policy"))
+    widths = [max(len(r[c]) for r in rows) for c in range(4)]
+    for r in rows:
+        print("  ".join(v.ljust(w) for v, w in zip(r[:4], widths)) + "  " + _shorten(r[4], 90))
+    return 0
+
+
+def _shorten(text: str, width: int) -> str:
+    return text if len(text) <= width else text[: width - 3].rstrip() + "..."
+
+
+def _safe_name(label: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", label).strip("_") or "scenario"
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    plotting = None
+    if args.plots:
+        from dogwalk_env import plotting
+
+        plotting._figure((1.0, 1.0))  # fail before running anything if matplotlib is missing
+    ev = evaluation.evaluate(
+        policies=args.policy or evaluation.DEFAULT_POLICIES,
+        scenarios=args.scenario or evaluation.DEFAULT_SCENARIOS,
+        episodes=args.episodes,
+        seed=args.seed,
+        noise=args.noise,
+        workers=args.workers,
+        keep_first_traces=bool(args.plots),
+    )
+    print(evaluation.format_table(ev.summary))
+    if args.json:
+        evaluation.write_json(args.json, ev)
+        print(f"wrote {args.json}", file=sys.stderr)
+    if plotting is not None:
+        out_dir = Path(args.plots)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        sources = {s.scenario: s.source for s in ev.specs}
+        for label, source in sources.items():
+            idx = [s.index for s in ev.specs if s.scenario == label and s.episode == 0]
+            results = [ev.traces[i] for i in idx]
+            scenario = evaluation.scenario_for(source, args.seed, 0)
+            fig = plotting.comparison_figure(results, scenario)
+            path = plotting.save_figure(fig, out_dir / f"{_safe_name(label)}.png")
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    suffix = out.suffix.lower()
+    if suffix not in SHOW_SUFFIXES:
+        raise evaluation.EvaluationError(f"--out must end in {', '.join(SHOW_SUFFIXES)}, got {args.out!r}")
+    from dogwalk_env import plotting
+
+    if suffix == ".png":
+        plotting._figure((1.0, 1.0))  # fail early if matplotlib is missing
+    policy = evaluation.resolve_policy(args.policy)
+    src = evaluation.resolve_scenario(args.scenario)
+    scenario = evaluation.scenario_for(src.source, args.seed, 0)
+    evaluation.check_policy_builds(policy, scenario)
+    factory = evaluation.policy_factory(policy)
+    if suffix == ".png":
+        from policies.rollout import rollout
+
+        result = rollout(factory, scenario, seed=args.seed, sensor_noise=args.noise)
+        plotting.save_figure(plotting.episode_figure(result, scenario), out)
+        print(f"wrote {out}: {result.policy} on {result.scenario}, {result.outcome} at t = {result.time_s:.1f} s")
+    else:
+        n = plotting.write_animation(plotting.render_frames(factory, scenario, args.seed, args.noise), out)
+        print(f"wrote {out}: {n} frames")
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------------
+# Entry point
+# ---------------------------------------------------------------------------------------------------
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, KeyError) and exc.args:
+        text = str(exc.args[0])
+    elif isinstance(exc, OSError) and exc.filename and exc.strerror:
+        text = f"{exc.strerror}: {exc.filename}"
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``dogwalk``; returns the exit status (0 ok, 1 bad input or failure, 2 bad command line)."""
+    from dogwalk_env.env import PhysicsError
+    from dogwalk_env.plotting import VizDependencyError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except (ScenarioError, evaluation.EvaluationError, VizDependencyError, PhysicsError, KeyError, OSError,
+            ValueError, RuntimeError) as exc:
+        if os.environ.get("DOGWALK_DEBUG"):
+            raise
+        print(f"{PROG} {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
