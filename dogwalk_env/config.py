@@ -46,6 +46,9 @@ class EnvConfig:
         success_radius: ASV distance to the target that counts as arrival (m).
         waypoint_radius: The ASV planner moves to the next waypoint within this distance (m).
     Reward weights: see :meth:`dogwalk_env.env.DogWalkParallelEnv.step`.
+    Other:
+        trail_length: Past positions kept for rendering.
+        random_obstacles: (min, max) obstacles per tank for ``scenario="random"``.
     """
 
     dt: float = 0.1
@@ -86,6 +89,7 @@ class EnvConfig:
     reward_success: float = 10.0
     reward_effort: float = -0.001
     trail_length: int = 5000
+    random_obstacles: tuple[int, int] = (1, 3)
 
     def __post_init__(self) -> None:
         _check("dt", self.dt, lo=0.0, hi=1.0, lo_open=True)
@@ -114,6 +118,11 @@ class EnvConfig:
         _check("formation_grace", self.formation_grace, lo=0.0)
         _check("success_radius", self.success_radius, lo=0.0, lo_open=True)
         _check("waypoint_radius", self.waypoint_radius, lo=0.0, lo_open=True)
+        lo_hi = tuple(self.random_obstacles)
+        if len(lo_hi) != 2 or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in lo_hi) \
+                or not 0 <= lo_hi[0] <= lo_hi[1] <= 10:
+            raise ValueError(f"random_obstacles must be (min, max) integers with 0 <= min <= max <= 10, got {self.random_obstacles!r}")
+        object.__setattr__(self, "random_obstacles", (int(lo_hi[0]), int(lo_hi[1])))
         for f in fields(self):
             if f.name.startswith("reward_"):
                 _check(f.name, getattr(self, f.name))

@@ -167,7 +167,9 @@ class DogWalkParallelEnv(ParallelEnv):
         self.terminate_on_formation_break = bool(terminate_on_formation_break)
         self.render_mode = render_mode
         self._random_scenarios = isinstance(scenario, str) and scenario == "random"
-        self.scenario: Scenario = random_scenario(0) if self._random_scenarios else load(scenario)
+        self.scenario: Scenario = (
+            random_scenario(0, n_obstacles=self.config.random_obstacles) if self._random_scenarios else load(scenario)
+        )
         self.vehicles = {"asv": mallard(), "auv": bluerov2_heavy()}
         self._p_asv = pack(self.vehicles["asv"])
         self._p_auv = pack(self.vehicles["auv"])
@@ -257,7 +259,7 @@ class DogWalkParallelEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
             self._noise_rng, self._scenario_rng = self._rng.spawn(2)
         if self._random_scenarios:
-            self._set_scenario(random_scenario(self._scenario_rng))
+            self._set_scenario(random_scenario(self._scenario_rng, n_obstacles=self.config.random_obstacles))
         sc = self.scenario
         state = np.zeros((2, core.STATE_DIM))
         state[core.ASV, core.ETA : core.NU] = np.array([sc.asv.x, sc.asv.y, 0.0, 0.0, 0.0, sc.asv.yaw]) * core._SIGN
@@ -302,8 +304,8 @@ class DogWalkParallelEnv(ParallelEnv):
         if status != core.STATUS_OK:
             self._raise_physics_error(new_state, status, robot)
         self._state = new_state
-        self._time += cfg.dt
         self._steps += 1
+        self._time = self._steps * cfg.dt  # no drift from repeated addition
         obs = {"asv": obs_asv, "auv": obs_auv}
         self._last_aux = aux
 

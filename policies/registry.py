@@ -7,6 +7,7 @@ the action sizes); they never see its state.
 from __future__ import annotations
 
 import importlib
+from pathlib import Path
 from collections.abc import Callable
 from typing import Any
 
@@ -19,6 +20,7 @@ _REGISTRY: dict[str, str | PolicyFactory] = {
     "dog_walking": "policies.dog_walking:make_dog_walking",
     "ibvs": "baselines.ibvs:make_ibvs",
     "random": "policies.registry:make_random",
+    "learned_auv": "policies.learned:make_learned_auv",
 }
 
 
@@ -42,11 +44,17 @@ def policy_names() -> list[str]:
 
 
 def make_policy(name: str, env: Any) -> MultiAgentPolicy:
-    """A fresh policy for ``env``. Unknown names raise ``KeyError`` listing the known ones."""
+    """A fresh policy for ``env``: a registered name, or the path of a trained ``model.zip`` (paired with
+    the scripted partner recorded in its config). Unknown names raise ``KeyError`` listing the known ones."""
+    if name not in _REGISTRY and (name.endswith(".zip") or Path(name).is_file()):
+        from policies.learned import make_learned
+
+        return make_learned(name)(env)
     try:
         factory = _REGISTRY[name]
     except KeyError:
-        raise KeyError(f"unknown policy {name!r}; known policies: {', '.join(policy_names())}") from None
+        raise KeyError(f"unknown policy {name!r}; known policies: {', '.join(policy_names())} "
+                       "(or the path of a trained model.zip)") from None
     if isinstance(factory, str):
         module, func = factory.split(":")
         factory = getattr(importlib.import_module(module), func)

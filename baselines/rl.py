@@ -1,0 +1,318 @@
+"""Reinforcement learning with stable-baselines3: train one robot with the other one scripted.
+
+``train(TrainConfig(...))`` builds vectorised :class:`dogwalk_env.single_agent.SingleAgentEnv`s, trains
+PPO or SAC, evaluates on held-out seeds every ``eval_every`` steps, writes checkpoints with the full
+config beside them, a CSV learning curve and a PNG plot of it. ``train(..., resume=DIR)`` continues from
+the last checkpoint. torch and stable-baselines3 come with the ``rl`` extra.
+
+Output directory::
+
+    DIR/config.json            the TrainConfig (and what was resumed)
+    DIR/model.zip              the latest model (also what `dogwalk evaluate --policy DIR/model.zip` loads)
+    DIR/checkpoints/step_N.zip periodic checkpoints
+    DIR/learning_curve.csv     timesteps, wall_s, eval_success_rate, eval_return, eval_length
+    DIR/learning_curve.png     the curve (needs matplotlib)
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Evaluation seeds start here, far from the training seeds (held out).
+EVAL_SEED_OFFSET = 1_000_000
+ALGORITHMS = ("ppo", "sac")
+
+
+def require_rl() -> None:
+    """Raise a clear ImportError when the ``rl`` extra is missing."""
+    missing = [m for m in ("torch", "stable_baselines3") if _missing(m)]
+    if missing:
+        raise ImportError(
+            f"{' and '.join(missing)} not installed: training needs the rl extra: "
+            "pip install torch==2.13.0 && pip install 'dogwalk-env[rl]'"
+        )
+
+
+def _missing(module: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(module) is None
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainConfig:
+    """Everything a training run depends on (saved as ``config.json``).
+
+    Attributes:
+        agent: The learner, ``"auv"`` or ``"asv"``.
+        algo: ``"ppo"`` or ``"sac"``.
+        partner: Scripted controller of the other robot (a registered policy name).
+        scenarios: Scenario names/paths, or ``"random"`` (random single-obstacle tanks); sub-env i uses
+            ``scenarios[i % len(scenarios)]``.
+        n_obstacles: Obstacles per random tank (min, max).
+        timesteps: Total environment steps to train for.
+        n_envs: Parallel environments (SubprocVecEnv when > 1).
+        seed: Seeds the learner, the envs (env i gets seed + i) and nothing else.
+        sensor_noise: Train with sensor noise.
+        eval_every: Evaluate (and checkpoint) every this many steps.
+        eval_episodes: Held-out episodes per evaluation (seeds EVAL_SEED_OFFSET + k).
+        net_arch: Hidden layer sizes of the policy and value networks.
+        learning_rate, n_steps, batch_size, gamma: Algorithm hyperparameters (SB3 meanings).
+        out: Output directory.
+    """
+
+    agent: str = "auv"
+    algo: str = "ppo"
+    partner: str = "dog_walking"
+    scenarios: tuple[str, ...] = ("random",)
+    n_obstacles: tuple[int, int] = (1, 1)
+    timesteps: int = 200_000
+    n_envs: int = 2
+    seed: int = 0
+    sensor_noise: bool = False
+    eval_every: int = 20_000
+    eval_episodes: int = 10
+    net_arch: tuple[int, ...] = (64, 64)
+    learning_rate: float = 3e-4
+    n_steps: int = 1024
+    batch_size: int = 256
+    gamma: float = 0.99
+    out: str = "runs/auv_ppo"
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.agent not in ("auv", "asv"):
+            raise ValueError(f"agent must be 'auv' or 'asv', got {self.agent!r}")
+        if self.algo not in ALGORITHMS:
+            raise ValueError(f"algo must be one of {ALGORITHMS}, got {self.algo!r}")
+        for name in ("timesteps", "n_envs", "eval_every", "eval_episodes", "n_steps", "batch_size"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if not self.scenarios:
+            raise ValueError("scenarios must name at least one scenario (or 'random')")
+        lo, hi = self.n_obstacles
+        if not 0 <= lo <= hi:
+            raise ValueError(f"n_obstacles must be (min, max) with 0 <= min <= max, got {self.n_obstacles}")
+        object.__setattr__(self, "scenarios", tuple(self.scenarios))
+        object.__setattr__(self, "net_arch", tuple(int(n) for n in self.net_arch))
+        object.__setattr__(self, "n_obstacles", (int(lo), int(hi)))
+
+    def to_json(self) -> dict[str, Any]:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> TrainConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown TrainConfig field(s) {unknown}; known: {sorted(known)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+
+
+def make_env(config: TrainConfig, index: int) -> Any:
+    """Sub-env ``index`` of a run (a :class:`SingleAgentEnv`, with SB3's Monitor)."""
+    from stable_baselines3.common.monitor import Monitor
+
+    from dogwalk_env.scenarios import Scenario, random_scenario
+    from dogwalk_env.single_agent import SingleAgentEnv
+
+    scenario: str | Scenario = config.scenarios[index % len(config.scenarios)]
+    kwargs: dict[str, Any] = {}
+    if scenario == "random":
+        kwargs["random_obstacles"] = config.n_obstacles
+    env = SingleAgentEnv(agent=config.agent, partner=config.partner, scenario=scenario,
+                         sensor_noise=config.sensor_noise, **kwargs)
+    return Monitor(env)
+
+
+def _vec_env(config: TrainConfig) -> Any:
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    fns = [lambda i=i: make_env(config, i) for i in range(config.n_envs)]
+    venv = SubprocVecEnv(fns) if config.n_envs > 1 else DummyVecEnv(fns)
+    venv.seed(config.seed)
+    return venv
+
+
+def evaluate_model(model: Any, config: TrainConfig, episodes: int, seed_offset: int = EVAL_SEED_OFFSET) -> dict[str, float]:
+    """Deterministic episodes on held-out seeds: success rate, mean return and length."""
+    env = make_env(config, 0)
+    successes, returns, lengths = 0, [], []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=seed_offset + k)
+        total, steps = 0.0, 0
+        for steps in range(1, 100_000):
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, term, trunc, info = env.step(action)
+            total += reward
+            if term or trunc:
+                successes += info.get("outcome") == "success"
+                break
+        returns.append(total)
+        lengths.append(steps)
+    env.close()
+    return {
+        "eval_success_rate": successes / episodes,
+        "eval_return": float(np.mean(returns)),
+        "eval_length": float(np.mean(lengths)),
+    }
+
+
+def _callback(config: TrainConfig, out: Path, wall_offset: float) -> Any:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _Tracker(BaseCallback):
+        """Periodic held-out evaluation, checkpoints, the CSV curve and a tqdm bar on a terminal."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_eval = 0
+            self.last_checkpoint = -1
+            self.start = time.perf_counter()
+            self.bar: Any = None
+
+        def _on_training_start(self) -> None:
+            self.next_eval = (self.num_timesteps // config.eval_every + 1) * config.eval_every
+            if sys.stderr.isatty():
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=config.timesteps, initial=self.num_timesteps, unit="step", file=sys.stderr)
+
+        def _on_step(self) -> bool:
+            if self.bar is not None:
+                self.bar.n = self.num_timesteps
+                self.bar.refresh()
+            if self.num_timesteps >= self.next_eval:
+                self.next_eval += config.eval_every
+                self.checkpoint()
+            return True
+
+        def checkpoint(self) -> None:
+            if self.num_timesteps == self.last_checkpoint:
+                return
+            self.last_checkpoint = self.num_timesteps
+            stats = evaluate_model(self.model, config, config.eval_episodes)
+            row = {"timesteps": self.num_timesteps,
+                   "wall_s": round(wall_offset + time.perf_counter() - self.start, 2), **stats}
+            path = out / "learning_curve.csv"
+            new = not path.exists()
+            with path.open("a", newline="") as fh:
+                writer = csv.DictWriter(fh, fieldnames=list(row))
+                if new:
+                    writer.writeheader()
+                writer.writerow(row)
+            (out / "checkpoints").mkdir(exist_ok=True)
+            self.model.save(out / "checkpoints" / f"step_{self.num_timesteps}.zip")
+            self.model.save(out / "model.zip")
+
+        def _on_training_end(self) -> None:
+            if self.bar is not None:
+                self.bar.close()
+
+    return _Tracker()
+
+
+def _algo_class(algo: str) -> Any:
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[algo]
+
+
+def train(config: TrainConfig | None = None, resume: str | Path | None = None) -> Path:
+    """Train (or resume) and return the output directory. See the module docstring for its layout."""
+    require_rl()
+    import torch
+
+    if resume is not None:
+        out = Path(resume)
+        cfg_path = out / "config.json"
+        if not cfg_path.exists():
+            raise FileNotFoundError(f"cannot resume: {cfg_path} does not exist")
+        saved = TrainConfig.from_json(json.loads(cfg_path.read_text()))
+        config = dataclasses.replace(saved, timesteps=config.timesteps) if config is not None else saved
+        checkpoints = sorted((out / "checkpoints").glob("step_*.zip"), key=lambda p: int(p.stem.split("_")[1]))
+        if not checkpoints:
+            raise FileNotFoundError(f"cannot resume: no checkpoints in {out / 'checkpoints'}")
+    else:
+        if config is None:
+            config = TrainConfig()
+        out = Path(config.out)
+        out.mkdir(parents=True, exist_ok=True)
+        checkpoints = []
+    (out / "config.json").write_text(json.dumps(config.to_json(), indent=2))
+    torch.set_num_threads(1)  # small MLPs: threads only add overhead on 2 cores
+    venv = _vec_env(config)
+    algo = _algo_class(config.algo)
+    wall_offset = 0.0
+    if checkpoints:
+        model = algo.load(checkpoints[-1], env=venv, device="cpu")
+        curve = out / "learning_curve.csv"
+        if curve.exists():
+            rows = list(csv.DictReader(curve.open()))
+            wall_offset = float(rows[-1]["wall_s"]) if rows else 0.0
+    else:
+        kwargs: dict[str, Any] = {
+            "learning_rate": config.learning_rate,
+            "gamma": config.gamma,
+            "policy_kwargs": {"net_arch": list(config.net_arch)},
+            "seed": config.seed,
+            "device": "cpu",
+            "verbose": 0,
+        }
+        if config.algo == "ppo":
+            kwargs.update(n_steps=config.n_steps, batch_size=config.batch_size)
+        else:
+            kwargs.update(batch_size=config.batch_size)
+        model = algo("MlpPolicy", venv, **kwargs)
+    remaining = max(config.timesteps - model.num_timesteps, 0)
+    tracker = _callback(config, out, wall_offset)
+    if remaining:
+        model.learn(total_timesteps=remaining, callback=tracker, reset_num_timesteps=False)
+    tracker.init_callback(model)
+    tracker.num_timesteps = model.num_timesteps
+    tracker.checkpoint()  # final evaluation and model.zip (skipped if the last step was just checkpointed)
+    venv.close()
+    plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
+    return out
+
+
+def plot_learning_curve(csv_path: Path, png_path: Path) -> bool:
+    """Plot success rate and return against timesteps; False (and nothing written) without matplotlib."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    rows = list(csv.DictReader(Path(csv_path).open()))
+    if not rows:
+        return False
+    steps = [int(r["timesteps"]) for r in rows]
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
+    ax1.plot(steps, [float(r["eval_success_rate"]) for r in rows], marker="o")
+    ax1.set_ylabel("held-out success rate")
+    ax1.set_ylim(-0.05, 1.05)
+    ax2.plot(steps, [float(r["eval_return"]) for r in rows], marker="o", color="tab:orange")
+    ax2.set_ylabel("held-out return")
+    ax2.set_xlabel("timesteps")
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=100)
+    plt.close(fig)
+    return True
+
+
+def parse_scenarios(values: Sequence[str] | None) -> tuple[str, ...]:
+    """CLI helper: the --scenario values, default ("random",)."""
+    return tuple(values) if values else ("random",)

@@ -1,0 +1,96 @@
+"""A single-agent Gymnasium view of the ParallelEnv: one learner, the other robot scripted.
+
+The learner sees only its own agent's observation and the scripted partner only its own, as in the
+multi-agent env; the team reward is the learner's reward. Typical use: train the dog (``agent="auv"``)
+with the dog walking walker as its partner.
+
+    env = SingleAgentEnv(agent="auv", partner="dog_walking", scenario="random")
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import dogwalk_env
+from dogwalk_env.env import AGENTS
+
+
+class SingleAgentEnv(gym.Env):
+    """``gymnasium.Env`` for one agent of :class:`dogwalk_env.DogWalkParallelEnv`.
+
+    Args:
+        agent: The learning agent, ``"auv"`` or ``"asv"``.
+        partner: The other agent's controller: a registered policy name (``"dog_walking"``, ``"ibvs"``,
+            ``"random"``) whose controller for the other agent is used, or a factory
+            ``env -> MultiAgentPolicy``.
+        normalize_observations: Scale every observation entry from its Box bounds to [-1, 1] (the
+            bounds are finite: each reading saturates like its sensor), a fixed, stateless normalisation.
+        **env_kwargs: Arguments of :func:`dogwalk_env.parallel_env` (scenario, control, sensor_noise, ...).
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+
+    def __init__(
+        self,
+        agent: str = "auv",
+        partner: str | Callable[[Any], Any] = "dog_walking",
+        normalize_observations: bool = True,
+        **env_kwargs: Any,
+    ) -> None:
+        if agent not in AGENTS:
+            raise ValueError(f"agent must be one of {list(AGENTS)}, got {agent!r}")
+        from policies.registry import make_policy
+
+        self.agent = agent
+        self.partner_agent = AGENTS[1 - AGENTS.index(agent)]
+        self.par_env = dogwalk_env.parallel_env(**env_kwargs)
+        self.render_mode = self.par_env.render_mode
+        policy = make_policy(partner, self.par_env) if isinstance(partner, str) else partner(self.par_env)
+        self.partner_name = partner if isinstance(partner, str) else getattr(policy, "name", "custom")
+        self.partner = policy.controllers[self.partner_agent]
+        self.normalize_observations = bool(normalize_observations)
+        raw = self.par_env.observation_space(agent)
+        self._lo = raw.low.astype(np.float64)
+        self._span = (raw.high - raw.low).astype(np.float64)
+        if self.normalize_observations:
+            self.observation_space = gym.spaces.Box(-1.0, 1.0, raw.shape, dtype=np.float32)
+        else:
+            self.observation_space = raw
+        self.action_space = self.par_env.action_space(agent)
+        self._partner_obs: np.ndarray | None = None
+
+    def _obs(self, raw: np.ndarray) -> np.ndarray:
+        if not self.normalize_observations:
+            return raw
+        return np.clip(2.0 * (raw - self._lo) / self._span - 1.0, -1.0, 1.0).astype(np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        obs, infos = self.par_env.reset(seed=seed, options=options)
+        self.partner.reset(seed)
+        self._partner_obs = obs[self.partner_agent]
+        return self._obs(obs[self.agent]), infos[self.agent]
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        if self._partner_obs is None:
+            raise RuntimeError("step() called before reset(); call reset() first")
+        actions = {self.agent: action, self.partner_agent: self.partner.act(self._partner_obs)}
+        obs, rewards, terms, truncs, infos = self.par_env.step(actions)
+        self._partner_obs = obs[self.partner_agent]
+        info = dict(infos[self.agent])
+        info["partner_record"] = self.partner.record
+        return self._obs(obs[self.agent]), float(rewards[self.agent]), bool(terms[self.agent]), bool(truncs[self.agent]), info
+
+    def observation(self, raw: np.ndarray) -> np.ndarray:
+        """Map a raw observation of the learning agent to what the learner sees."""
+        return self._obs(raw)
+
+    def render(self) -> np.ndarray | None:
+        return self.par_env.render()
+
+    def close(self) -> None:
+        self.par_env.close()
