@@ -4,6 +4,7 @@ Commands:
     dogwalk scenarios                 the built-in scenarios, one line each
     dogwalk evaluate [options]        policies x scenarios x episodes -> table, JSON, comparison plots
     dogwalk show --out FILE [opts]    one episode as a Fig. 4/5-like PNG, or a GIF/MP4 animation
+    dogwalk train --agent auv ...     train a learned agent with stable-baselines3 (the rl extra)
 
 Bad input (option, policy, scenario name or file, output suffix) ends with one line on stderr naming the
 problem and exit status 1 (2 for a malformed command line, as argparse does). ``DOGWALK_DEBUG=1``
@@ -48,9 +49,8 @@ def _int_at_least(lo: int) -> Callable[[str], int]:
     return parse
 
 
-def _add_common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
-                   help="base seed: episode i uses seed S + i (default 0)")
+def _add_common(p: argparse.ArgumentParser, seed_help: str) -> None:
+    p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S", help=seed_help)
     p.add_argument("--noise", action="store_true", help="turn on sensor noise and tag dropout")
 
 
@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``dogwalk``."""
     parser = _Parser(prog=PROG, description="Evaluate, compare and show ASV-AUV 'dog walking' controllers.")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="{scenarios,evaluate,show}", required=True)
+    sub = parser.add_subparsers(dest="command", metavar="{scenarios,evaluate,show,train}", required=True)
 
     p = sub.add_parser("scenarios", help="list the built-in scenarios")
     p.set_defaults(func=_cmd_scenarios)
@@ -75,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
                         f"{' '.join(evaluation.DEFAULT_SCENARIOS)})")
     p.add_argument("--episodes", type=_int_at_least(1), default=1, metavar="N",
                    help="episodes per policy and scenario (default 1)")
-    _add_common(p)
+    _add_common(p, "base seed: episode i uses seed S + i, and random tank i is fixed by (S, i) (default 0)")
     p.add_argument("--json", metavar="FILE", help="write {'meta', 'episodes', 'summary'} as JSON")
     p.add_argument("--plots", metavar="DIR", help="write one comparison figure per scenario (episode 0)")
     p.add_argument("--workers", type=_int_at_least(1), default=1, metavar="K",
@@ -88,9 +88,35 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--policy", default="dog_walking", metavar="NAME_OR_PATH", help="policy (default dog_walking)")
     p.add_argument("--scenario", default="case1", metavar="NAME_OR_FILE", help="scenario (default case1)")
-    _add_common(p)
+    _add_common(p, "episode seed; a random tank is the one of 'evaluate --seed S' episode 0 (default 0)")
     p.add_argument("--out", required=True, metavar="FILE", help="output file ending in .png, .gif or .mp4")
     p.set_defaults(func=_cmd_show)
+
+    p = sub.add_parser(
+        "train", help="train one robot with stable-baselines3, the other scripted",
+        description="Vectorised SB3 training of one agent beside a scripted partner, with held-out evaluation, "
+                    "checkpoints, a CSV learning curve and its plot (needs the rl extra).",
+    )
+    p.add_argument("--agent", choices=("auv", "asv"), default="auv", help="the learner (default auv)")
+    p.add_argument("--algo", choices=("ppo", "sac"), default="ppo", help="algorithm (default ppo)")
+    p.add_argument("--partner", default="dog_walking", metavar="NAME",
+                   help="scripted controller of the other robot (default dog_walking)")
+    p.add_argument("--scenario", action="append", metavar="NAME_OR_FILE|random",
+                   help="training scenario(s), repeatable (default: random single-obstacle tanks)")
+    p.add_argument("--obstacles", type=_int_at_least(0), nargs=2, default=(1, 1), metavar=("MIN", "MAX"),
+                   help="obstacles per random tank (default 1 1)")
+    p.add_argument("--timesteps", type=_int_at_least(1), default=200_000, metavar="N", help="total steps")
+    p.add_argument("--envs", type=_int_at_least(1), default=2, metavar="K", help="parallel envs (default 2)")
+    p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S", help="seed (default 0)")
+    p.add_argument("--noise", action="store_true", help="train with sensor noise")
+    p.add_argument("--eval-every", type=_int_at_least(1), default=20_000, metavar="N",
+                   help="held-out evaluation and checkpoint period in steps (default 20000)")
+    p.add_argument("--eval-episodes", type=_int_at_least(1), default=10, metavar="N",
+                   help="held-out episodes per evaluation (default 10)")
+    p.add_argument("--out", default="runs/train", metavar="DIR", help="output directory (default runs/train)")
+    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint "
+                   "(its saved config is used; --timesteps sets the new total)")
+    p.set_defaults(func=_cmd_train)
     return parser
 
 
@@ -166,16 +192,40 @@ def _cmd_show(args: argparse.Namespace) -> int:
     src = evaluation.resolve_scenario(args.scenario)
     scenario = evaluation.scenario_for(src.source, args.seed, 0)
     evaluation.check_policy_builds(policy, scenario)
-    factory = evaluation.policy_factory(policy)
     if suffix == ".png":
         from policies.rollout import rollout
 
-        result = rollout(factory, scenario, seed=args.seed, sensor_noise=args.noise)
+        result = rollout(policy, scenario, seed=args.seed, sensor_noise=args.noise)
         plotting.save_figure(plotting.episode_figure(result, scenario), out)
         print(f"wrote {out}: {result.policy} on {result.scenario}, {result.outcome} at t = {result.time_s:.1f} s")
     else:
-        n = plotting.write_animation(plotting.render_frames(factory, scenario, args.seed, args.noise), out)
+        n = plotting.write_animation(plotting.render_frames(policy, scenario, args.seed, args.noise), out)
         print(f"wrote {out}: {n} frames")
+    return 0
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from baselines import rl
+
+    rl.require_rl()
+    from policies.registry import policy_names
+
+    if args.partner not in policy_names():
+        raise KeyError(f"unknown partner {args.partner!r}; known policies: {', '.join(policy_names())}")
+    scenarios = rl.parse_scenarios(args.scenario)
+    for sc in scenarios:
+        if sc != evaluation.RANDOM:
+            load(sc)  # a bad name or file fails here, with the core's message
+    if args.resume:
+        out = rl.train(rl.TrainConfig(timesteps=args.timesteps), resume=args.resume)
+    else:
+        config = rl.TrainConfig(
+            agent=args.agent, algo=args.algo, partner=args.partner, scenarios=scenarios,
+            n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs, seed=args.seed,
+            sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes, out=args.out,
+        )
+        out = rl.train(config)
+    print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0
 
 
@@ -197,14 +247,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     from dogwalk_env.env import PhysicsError
     from dogwalk_env.plotting import VizDependencyError
 
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help, --version (0) or a malformed command line (2)
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return int(args.func(args))
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
     except (ScenarioError, evaluation.EvaluationError, VizDependencyError, PhysicsError, KeyError, OSError,
-            ValueError, RuntimeError) as exc:
+            ValueError, RuntimeError, ImportError) as exc:
         if os.environ.get("DOGWALK_DEBUG"):
             raise
         print(f"{PROG} {args.command}: error: {_one_line(exc)}", file=sys.stderr)

@@ -52,6 +52,12 @@ def _registry() -> Any:
     return registry
 
 
+def _learned_loader_available() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("policies.learned") is not None
+
+
 def resolve_policy(value: str) -> str:
     """Check a ``--policy`` value (a registered name or a model path) and return it.
 
@@ -63,7 +69,7 @@ def resolve_policy(value: str) -> str:
     if value in reg.policy_names():
         return value
     if os.path.exists(value):
-        if hasattr(reg, "load_policy"):  # hook for learned agents (the rl extra), not there yet
+        if _learned_loader_available():  # registry.make_policy loads model paths (policies/learned.py)
             return value
         raise EvaluationError(
             f"policy {value!r} is a file: loading learned policies needs the rl extra "
@@ -75,32 +81,27 @@ def resolve_policy(value: str) -> str:
     )
 
 
-def policy_factory(value: str) -> str | Callable[[Any], Any]:
-    """What :func:`policies.rollout.rollout` takes for a resolved ``--policy`` value."""
-    reg = _registry()
-    if value in reg.policy_names():
-        return value
-    loader = getattr(reg, "load_policy")
-    return lambda env: loader(value, env)
-
-
 def check_policy_builds(value: str, scenario: Scenario) -> None:
-    """Build the policy once for ``scenario`` so a broken module fails before any episode runs.
+    """Build the policy once for ``scenario`` so a broken module or model fails before any episode runs.
 
     Raises:
-        EvaluationError: the policy's module cannot be imported or its factory fails.
+        EvaluationError: the policy's module cannot be imported, or a model file cannot be loaded.
     """
     import dogwalk_env
 
     env = dogwalk_env.parallel_env(scenario=scenario)
-    factory = policy_factory(value)
+    is_file = value not in _registry().policy_names()
     try:
-        if isinstance(factory, str):
-            _registry().make_policy(factory, env)
-        else:
-            factory(env)
+        _registry().make_policy(value, env)
     except ImportError as exc:
+        if is_file:
+            raise EvaluationError(f"loading the learned policy {value!r} needs the rl extra "
+                                  f"(pip install 'dogwalk-env[rl]'): {exc}") from None
         raise EvaluationError(f"policy {value!r} is registered but its module cannot be imported: {exc}") from None
+    except Exception as exc:  # a user's model file can fail in many ways (zip, torch, config): name it
+        if not is_file:
+            raise
+        raise EvaluationError(f"cannot load the learned policy {value!r}: {exc}") from None
     finally:
         env.close()
 
@@ -221,7 +222,7 @@ def run_episode(spec: EpisodeSpec, keep_trace: bool = False) -> tuple[int, dict[
     from policies.rollout import rollout
 
     scenario = scenario_for(spec.source, spec.base_seed, spec.episode)
-    result = rollout(policy_factory(spec.policy), scenario, seed=spec.seed, sensor_noise=spec.noise)
+    result = rollout(spec.policy, scenario, seed=spec.seed, sensor_noise=spec.noise)
     return spec.index, episode_record(spec, result), (result if keep_trace else None)
 
 

@@ -203,6 +203,8 @@ def episode_figure(result: Any, scenario: Scenario, config: EnvConfig | None = N
     twin = ax.twinx()
     if np.any(np.isfinite(kr)):
         twin.plot(tr, kr, color="tab:green", lw=1.2, label="K_P / K_V (ASV)")
+        # Balanced weighting (1.0) sits in the lower half, clear of lambda's +-1 levels.
+        twin.set_ylim(0.0, max(2.5, 1.1 * float(np.nanmax(kr))))
     twin.set_ylabel("K_P / K_V")
     if not (np.any(np.isfinite(lam)) or np.any(np.isfinite(kr))):
         ax.text(0.5, 0.5, f"{result.policy} reports no lambda or K_P/K_V", transform=ax.transAxes,
@@ -231,7 +233,7 @@ def comparison_figure(results: Sequence[Any], scenario: Scenario) -> Any:
         _draw_trajectories(ax, res)
         ax.set_title(f"{res.policy}: {res.outcome} at t = {res.time_s:.1f} s", fontsize=9)
     _legend(axes[-1])
-    fig.suptitle(f"{scenario.name} (seed {results[0].seed})", fontsize=10)
+    fig.suptitle(f"{scenario.name}: episode 0, seed {results[0].seed}", fontsize=10)
     return fig
 
 

@@ -1,0 +1,245 @@
+"""Tests for the ``dogwalk`` command line: end to end by subprocess, figures, animations, bad input.
+
+Episodes run on a copy of the ``empty`` tank with a 4.8 s time limit (48 control steps) and the
+``random`` policy or stand-ins registered here, so nothing depends on a good controller.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from dogwalk_env import cli, plotting
+from dogwalk_env.scenarios import load, names
+from policies import registry
+from policies.base import Controller, ControllerRecord, MultiAgentPolicy
+from policies.rollout import rollout
+
+SHORT_LIMIT_S = 4.8  # s: 48 steps at dt = 0.1 s, not a whole number of animation frames
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+TIMEOUT_S = 120  # per subprocess, a cap on a hung run
+
+
+class LevelController(Controller):
+    """Zero velocity command; reports level 0 for the first 10 steps, then ``level``."""
+
+    def __init__(self, agent, fields, dt, size, level):  # noqa: ANN001 -- test stand-in
+        super().__init__(agent, fields, dt)
+        self.size, self.level, self.k = size, level, 0
+
+    def reset(self, seed=None):  # noqa: ANN001
+        self.k = 0
+
+    def act(self, observation):  # noqa: ANN001
+        self.record = ControllerRecord(level=self.level if self.k >= 10 else 0,
+                                       lam=1.0 if self.agent == "auv" else float("nan"),
+                                       k_ratio=1.5 if self.agent == "asv" else float("nan"))
+        self.k += 1
+        return np.zeros(self.size, dtype=np.float32)
+
+
+def _make_levels(env):  # noqa: ANN001
+    levels = {"asv": 1, "auv": 2}
+    return MultiAgentPolicy({a: LevelController(a, env.observation_fields(a), env.config.dt,
+                                                env.action_space(a).shape[0], levels[a])
+                             for a in env.possible_agents}, name="test_levels")
+
+
+registry.register("test_levels", _make_levels)
+
+
+@pytest.fixture(scope="module")
+def short_yaml(tmp_path_factory: pytest.TempPathFactory) -> str:
+    data = load("empty").to_dict()
+    data["name"], data["time_limit"] = "short", SHORT_LIMIT_S
+    path = tmp_path_factory.mktemp("scenarios") / "short.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return str(path)
+
+
+def _run(*args: str, module: bool = False) -> subprocess.CompletedProcess:
+    exe = [sys.executable, "-m", "dogwalk_env"] if module else [str(Path(sys.executable).with_name("dogwalk"))]
+    if not module and not Path(exe[0]).exists():
+        exe = [sys.executable, "-m", "dogwalk_env"]
+    return subprocess.run([*exe, *args], capture_output=True, text=True, timeout=TIMEOUT_S, check=False)
+
+
+# --------------------------------------------------------------------------------------- end to end
+def test_scenarios_lists_builtins() -> None:
+    proc = _run("scenarios", module=True)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert [ln.split()[0] for ln in lines] == [*names(), "random"]
+
+
+def test_evaluate_end_to_end(short_yaml: str, tmp_path: Path) -> None:
+    out = tmp_path / "res.json"
+    proc = _run("evaluate", "--policy", "random", "--scenario", "empty", "--scenario", short_yaml,
+                "--episodes", "2", "--json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert "success [95% CI]" in lines[0]
+    rows = [ln.split()[:3] for ln in lines[2:]]
+    assert rows == [["random", "empty", "2"], ["random", "short", "2"]]
+    assert "\r" not in proc.stderr and "ep/s" not in proc.stderr  # no progress bar: stderr is not a terminal
+    doc = json.loads(out.read_text())
+    assert set(doc) == {"meta", "episodes", "summary"}
+    assert len(doc["episodes"]) == 4 and len(doc["summary"]) == 2
+    ep = doc["episodes"][2]
+    assert (ep["policy"], ep["scenario"], ep["seed"]) == ("random", "short", 0)
+    assert ep["outcome"] in {"success", "collision", "formation_broken", "timeout"}
+    assert ep["success"] == (ep["outcome"] == "success")
+    assert 0 < ep["time_s"] <= SHORT_LIMIT_S + 1e-9
+    assert isinstance(ep["levels_used"], list) and ep["noise"] is False
+    # The record matches an in-process rollout of the same seed (episode 1 of seed 0 uses seed 1).
+    direct = rollout("random", short_yaml, seed=1).summary()
+    rec = doc["episodes"][3]
+    for key in ("outcome", "time_s", "asv_path_m", "auv_path_m", "min_clearance_m", "levels_used"):
+        assert rec[key] == direct[key], key
+    row = doc["summary"][1]
+    n = row["episodes"]
+    outcomes = [e["outcome"] for e in doc["episodes"][2:]]
+    assert row["success_rate"] == pytest.approx(outcomes.count("success") / n)
+    assert row["collision_rate"] == pytest.approx(outcomes.count("collision") / n)
+    assert row["formation_break_rate"] == pytest.approx(outcomes.count("formation_broken") / n)
+    assert row["timeout_rate"] == pytest.approx(outcomes.count("timeout") / n)
+    lo, hi = row["success_ci95"]
+    assert 0.0 <= lo <= row["success_rate"] <= hi <= 1.0
+
+
+def test_workers_2_equals_workers_1(short_yaml: str, tmp_path: Path) -> None:
+    docs = []
+    for k in ("1", "2"):
+        out = tmp_path / f"w{k}.json"
+        proc = _run("evaluate", "--policy", "random", "--scenario", short_yaml, "--scenario", "random",
+                    "--episodes", "3", "--seed", "4", "--noise", "--workers", k, "--json", str(out))
+        assert proc.returncode == 0, proc.stderr
+        docs.append(json.loads(out.read_text()))
+    assert docs[0]["episodes"] == docs[1]["episodes"]
+    assert docs[0]["summary"] == docs[1]["summary"]
+    assert [e["seed"] for e in docs[0]["episodes"]] == [4, 5, 6, 4, 5, 6]
+    assert all(e["noise"] for e in docs[0]["episodes"])
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(importlib.util.find_spec("policies.dog_walking") is None
+                    or importlib.util.find_spec("baselines.ibvs") is None,
+                    reason="policies/dog_walking.py or baselines/ibvs.py not written yet")
+def test_default_policies_end_to_end() -> None:
+    proc = _run("evaluate", "--scenario", "case1", "--episodes", "1")
+    assert proc.returncode == 0, proc.stderr
+    rows = [ln.split()[:3] for ln in proc.stdout.splitlines()[2:]]
+    assert rows == [["dog_walking", "case1", "1"], ["ibvs", "case1", "1"]]
+
+
+# --------------------------------------------------------------------------------------- figures
+def test_show_png(short_yaml: str, tmp_path: Path) -> None:
+    out = tmp_path / "fig" / "episode.png"
+    proc = _run("show", "--policy", "random", "--scenario", short_yaml, "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    data = out.read_bytes()
+    assert data[:8] == PNG_SIGNATURE
+    import matplotlib.image
+
+    img = matplotlib.image.imread(str(out))
+    assert img.shape[0] > 300 and img.shape[1] > 400
+    assert img.shape[0] > img.shape[1]  # the time series sit beneath the top view
+    assert float(np.std(img[..., :3])) > 0.05  # not a blank canvas
+
+
+def test_show_gif_frames(short_yaml: str, tmp_path: Path) -> None:
+    out = tmp_path / "anim.gif"
+    proc = _run("show", "--policy", "random", "--scenario", short_yaml, "--seed", "2", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    import imageio.v3 as iio
+
+    frames = iio.imread(out, index=None)
+    # One frame at reset, one every FRAME_EVERY_S of simulated time, and the last step.
+    steps = round(rollout("random", short_yaml, seed=2).time_s / 0.1)
+    every = round(plotting.FRAME_EVERY_S / 0.1)
+    assert frames.shape[0] == 1 + steps // every + (1 if steps % every else 0)
+    assert frames.shape[0] >= 3
+    assert frames.shape[2] == math.ceil(800 / plotting.ANIMATION_SHRINK)  # the env's 800 px frames, shrunk
+    assert not np.array_equal(frames[0], frames[-1])  # the robots moved / the clock advanced
+
+
+def test_step_levels_and_episode_figure(short_yaml: str) -> None:
+    res = rollout("test_levels", short_yaml, seed=0)
+    levels = plotting.step_levels(res)
+    assert len(levels) == len(res.times) - 1
+    assert levels[:10].tolist() == [0] * 10 and set(levels[10:].tolist()) == {2}  # max(ASV 1, AUV 2)
+    fig = plotting.episode_figure(res, load(short_yaml))
+    top = fig.axes[0]
+    colours = [tuple(np.round(c[:3], 3)) for coll in top.collections for c in coll.get_colors()]
+    import matplotlib.colors as mcolors
+
+    purple = tuple(np.round(mcolors.to_rgb(plotting.LEVEL_COLOURS[2]), 3))
+    green = tuple(np.round(mcolors.to_rgb(plotting.LEVEL_COLOURS[0]), 3))
+    assert colours.count(purple) == 2 * (len(levels) - 10) and colours.count(green) == 2 * 10
+
+
+def test_evaluate_plots_in_process(short_yaml: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    rc = cli.main(["evaluate", "--policy", "random", "--policy", "test_levels", "--scenario", short_yaml,
+                   "--scenario", "empty", "--plots", str(tmp_path / "plots")])
+    assert rc == 0
+    for name in ("short", "empty"):
+        assert (tmp_path / "plots" / f"{name}.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert "test_levels" in capsys.readouterr().out
+
+
+# ------------------------------------------------------------------------------------- bad input
+def _one_line_error(proc: subprocess.CompletedProcess, rc: int, *needles: str) -> None:
+    assert proc.returncode == rc, (proc.returncode, proc.stdout, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+
+
+def test_bad_option_values() -> None:
+    _one_line_error(_run("evaluate", "--episodes", "0"), 2, "--episodes", "'0'")
+    _one_line_error(_run("evaluate", "--workers", "two"), 2, "--workers", "'two'")
+    _one_line_error(_run("evaluate", "--bogus"), 2, "--bogus")
+    _one_line_error(_run("show", "--policy", "random"), 2, "--out")
+
+
+def test_bad_policy_and_scenario(tmp_path: Path) -> None:
+    _one_line_error(_run("evaluate", "--policy", "nosuch", "--scenario", "empty"), 1,
+                    "unknown policy 'nosuch'", "random", "dog_walking")
+    missing = tmp_path / "missing.yaml"
+    _one_line_error(_run("evaluate", "--policy", "random", "--scenario", str(missing)), 1, "not found", str(missing))
+    _one_line_error(_run("evaluate", "--policy", "random", "--scenario", "nosuch"), 1, "unknown scenario 'nosuch'")
+    bad = load("empty").to_dict()
+    bad["obstacles"] = [{"shape": "cylinder", "x": 2.5, "y": 1.0, "radus": 0.2, "z_min": -2.5, "z_max": -0.9}]
+    bad_file = tmp_path / "bad.yaml"
+    bad_file.write_text(yaml.safe_dump(bad), encoding="utf-8")
+    _one_line_error(_run("show", "--policy", "random", "--scenario", str(bad_file), "--out", str(tmp_path / "x.png")),
+                    1, str(bad_file), "obstacles[0].radus")
+    model = tmp_path / "agent.zip"
+    model.write_bytes(b"PK")
+    _one_line_error(_run("evaluate", "--policy", str(model), "--scenario", "empty"), 1, str(model))
+
+
+def test_bad_outputs_in_process(tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch) -> None:
+    def err(argv: list[str]) -> str:
+        assert cli.main(argv) == 1
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1
+        return lines[0]
+
+    assert ".png" in err(["show", "--policy", "random", "--scenario", "empty", "--out", str(tmp_path / "x.jpg")])
+    if importlib.util.find_spec("imageio_ffmpeg") is None:
+        assert "imageio-ffmpeg" in err(["show", "--policy", "random", "--out", str(tmp_path / "x.mp4")])
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)  # as if matplotlib were not installed
+    msg = err(["show", "--policy", "random", "--scenario", "empty", "--out", str(tmp_path / "x.png")])
+    assert "pip install 'dogwalk-env[viz]'" in msg
+    assert not (tmp_path / "x.png").exists()
+    assert cli.main(["--version"]) == 0
