@@ -42,16 +42,18 @@ def classify_zone(x_n: float, y_n: float, detected: bool, safe: tuple[float, flo
     return ZONE_INTEGRATION
 
 
-def visual_axis(error: float, safe_half: float, xi_max: float) -> float:
+def visual_axis(error: float, safe_half: float, xi_max: float, rho: float = 1.0) -> float:
     """One image axis of the visual connection Xi (paper eq. IBVS, per-axis zones as in MODEL_FACTS 3).
 
-    Inside the safe band the command grows linearly with the tag's offset, reaching Xi_max at the band
-    edge (continuous; gain xi_max / safe_half); outside it, in Omega_I, it saturates at Xi_max.
-    The sign is that of the offset: move the camera toward the tag.
+    Inside the safe band the command grows linearly with the tag's offset, reaching rho * Xi_max at
+    the band edge (gain rho * xi_max / safe_half); outside it, in Omega_I, it is Xi_max. rho = 1 is
+    continuous; rho < 1 makes the tether slack inside Omega_S and taut (a step to Xi_max) at its edge,
+    as the authors' code does with its constant "danger" command. The sign is that of the offset:
+    move the camera toward the tag.
     """
     if abs(error) > safe_half:
         return math.copysign(xi_max, error)
-    return xi_max * error / safe_half
+    return rho * xi_max * error / safe_half
 
 
 class VisualConnection:
@@ -69,10 +71,11 @@ class VisualConnection:
         damping: Gain on the normalised pixel velocity (1/s) in Omega_S.
         yaw_gain, yaw_max: Relative-yaw alignment gain and cap.
         dt: Control step (s).
+        rho: Fraction of Xi_max reached at the edge of Omega_S (see :func:`visual_axis`).
     """
 
     def __init__(self, camera: str, safe: tuple[float, float], xi_max: tuple[float, float], damping: float,
-                 yaw_gain: float, yaw_max: float, dt: float) -> None:
+                 yaw_gain: float, yaw_max: float, dt: float, rho: float = 1.0) -> None:
         if camera not in ("down", "up"):
             raise ValueError(f"camera must be 'down' or 'up', got {camera!r}")
         # Image x -> body sway: down camera +x_n is starboard (-sway), up camera +x_n is left (+sway).
@@ -83,6 +86,7 @@ class VisualConnection:
         self.yaw_gain = float(yaw_gain)
         self.yaw_max = float(yaw_max)
         self.dt = float(dt)
+        self.rho = float(rho)
         self.reset()
 
     def reset(self) -> None:
@@ -94,8 +98,8 @@ class VisualConnection:
         if not detected:
             self._prev_px = None
             return self._last[0], self._last[1], 0.0
-        cx = visual_axis(x_n, self.safe[0], self.xi_max[1])
-        cy = visual_axis(y_n, self.safe[1], self.xi_max[0])
+        cx = visual_axis(x_n, self.safe[0], self.xi_max[1], self.rho)
+        cy = visual_axis(y_n, self.safe[1], self.xi_max[0], self.rho)
         if self.damping > 0.0 and self._prev_px is not None:
             vx = (x_n - self._prev_px[0]) / self.dt
             vy = (y_n - self._prev_px[1]) / self.dt
@@ -114,26 +118,47 @@ class PathFollower:
     """P u^S: PD toward the planner's current waypoint (Groves 2019), from the LiDAR pose estimate.
 
     The waypoint comes in the ASV body frame (forward, left); the translation command is
-    K_p e - K_d v, scaled so its norm is at most P u^S_max; the heading turns toward the waypoint
-    bearing at a capped rate (held within ``yaw_min_dist`` of the waypoint).
+    K_p e - K_d v, saturated per axis at P u^S_max (the same box as V u^S's Xi_max, so that
+    P u^S_max = V u^S_max axis by axis, paper Sec. IV-A). The heading is held along the planned
+    segment (from the previous waypoint, or the start pose, to the current one) at a capped rate, so
+    the body-frame lateral error is the cross-track error and the ASV keeps to its planned path.
+    The segment is rebuilt from the ASV's own pose estimate when the planner's waypoint moves.
     """
 
     def __init__(self, kp: float, kd: float, p_max: float, yaw_kp: float, yaw_max: float,
-                 yaw_min_dist: float) -> None:
+                 heading: str = "segment", wp_jump: float = 0.2) -> None:
+        if heading not in ("segment", "waypoint"):
+            raise ValueError(f"heading must be 'segment' or 'waypoint', got {heading!r}")
+        self.heading = heading
         self.kp, self.kd, self.p_max = float(kp), float(kd), float(p_max)
-        self.yaw_kp, self.yaw_max, self.yaw_min_dist = float(yaw_kp), float(yaw_max), float(yaw_min_dist)
+        self.yaw_kp, self.yaw_max = float(yaw_kp), float(yaw_max)
+        self.wp_jump = float(wp_jump)  # a waypoint move larger than this (m) is a new segment
+        self.reset()
 
-    def command(self, wp_fwd: float, wp_left: float, u: float, v: float) -> tuple[float, float, float]:
-        """(surge, sway, yaw) from the waypoint (m, body frame) and the body velocity (m/s)."""
-        sx = self.kp * wp_fwd - self.kd * u
-        sy = self.kp * wp_left - self.kd * v
-        n = math.hypot(sx, sy)
-        if n > self.p_max:
-            sx, sy = sx * self.p_max / n, sy * self.p_max / n
-        yaw = 0.0
-        if math.hypot(wp_fwd, wp_left) > self.yaw_min_dist:
-            yaw = clip(self.yaw_kp * math.atan2(wp_left, wp_fwd), self.yaw_max)
-        return sx, sy, yaw
+    def reset(self) -> None:
+        self._seg_start: tuple[float, float] | None = None
+        self._wp: tuple[float, float] = (0.0, 0.0)
+        self.heading_ref = 0.0
+
+    def command(self, wp_fwd: float, wp_left: float, u: float, v: float, x: float, y: float,
+                yaw: float) -> tuple[float, float, float]:
+        """(surge, sway, yaw) from the waypoint (m, body frame), body velocity (m/s) and pose estimate."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        wx, wy = x + c * wp_fwd - s * wp_left, y + s * wp_fwd + c * wp_left
+        if self._seg_start is None:
+            self._seg_start = (x, y)
+        elif math.hypot(wx - self._wp[0], wy - self._wp[1]) > self.wp_jump:
+            self._seg_start = self._wp
+        self._wp = (wx, wy)
+        if self.heading == "segment":
+            dx, dy = wx - self._seg_start[0], wy - self._seg_start[1]
+        else:
+            dx, dy = wx - x, wy - y
+        if math.hypot(dx, dy) > 0.5:  # no heading change on top of the waypoint (m)
+            self.heading_ref = math.atan2(dy, dx)
+        sx = clip(self.kp * wp_fwd - self.kd * u, self.p_max)
+        sy = clip(self.kp * wp_left - self.kd * v, self.p_max)
+        return sx, sy, clip(self.yaw_kp * wrap(self.heading_ref - yaw), self.yaw_max)
 
 
 def depth_attitude_hold(depth: float, roll: float, pitch: float, depth_ref: float, depth_kp: float,
@@ -158,6 +183,49 @@ def obstacle_repulsion(d_o: float, d_safe: float, alpha: float, o_max: tuple[flo
         return 0.0, 0.0
     mag = alpha / max(d_o, 1e-6)
     return -min(mag, o_max[0]), lam * min(mag, o_max[1])
+
+
+#: States of the AUV's avoidance memory (:class:`AvoidanceMemory`).
+AVOID_OFF: Final[int] = 0  # no obstacle within d^U_S, and none for longer than t_hold
+AVOID_ACTIVE: Final[int] = 1  # the sonar reports d_O <= d^U_S: eq. level_1_0
+AVOID_HOLD: Final[int] = 2  # the obstacle left the sonar's view less than t_hold ago
+
+
+class AvoidanceMemory:
+    """Avoidance memory for the forward sonar's blind sides (a documented addition to eq. level_1_0).
+
+    The sonar sees only +-65 deg ahead, so while the AUV is abeam of an obstacle d_O jumps back above
+    d^U_S, O u^U drops to 0 and V u^U pulls the AUV sideways toward the ASV, into the obstacle. Once
+    the repulsion has been active, this keeps the lateral avoidance (toward lambda's side, saturated
+    at Xi^U_max|y) for ``t_hold`` after the sonar last reported d_O <= d^U_S, and drops the backward
+    surge term so the AUV moves on past the obstacle (docs/controllers.md). ``t_hold = 0`` gives eq.
+    level_1_0 alone.
+    """
+
+    def __init__(self, t_hold: float, dt: float) -> None:
+        self.n_hold = max(0, round(t_hold / dt))
+        self.reset()
+
+    def reset(self) -> None:
+        self._left = 0  # control steps of the hold left
+        self.state = AVOID_OFF
+
+    def update(self, d_o: float, d_safe: float) -> int:
+        """Feed one sonar reading; returns AVOID_ACTIVE, AVOID_HOLD or AVOID_OFF."""
+        if d_o <= d_safe:
+            self._left = self.n_hold
+            self.state = AVOID_ACTIVE
+        elif self._left > 0:
+            self._left -= 1
+            self.state = AVOID_HOLD
+        else:
+            self.state = AVOID_OFF
+        return self.state
+
+
+def held_repulsion(o_max: tuple[float, float], lam: float) -> tuple[float, float]:
+    """O u^U while the avoidance memory holds: no surge term, sway lambda * Xi^U_max|y (saturated)."""
+    return 0.0, lam * o_max[1]
 
 
 class WeightingTimer:

@@ -35,12 +35,13 @@ class DogWalkingConfig:
         path_kp: Proportional gain, normalised command per metre of waypoint error.
         path_kd: Derivative gain on the measured body velocity (normalised per m/s).
         p_max: P u^S_max per translational axis; P u^S_max = V u^S_max (paper, balanced weights).
-        path_yaw_kp: Heading gain toward the waypoint bearing (normalised per rad).
+        path_yaw_kp: Heading gain toward the planned segment's direction (normalised per rad).
+        path_heading: "segment" (hold the planned segment's direction) or "waypoint" (face the waypoint).
         path_yaw_max: Largest heading command of P u^S (normalised); kept below the Level 2 cue.
-        path_yaw_min_dist: No heading change within this distance of the waypoint (m).
     Visual connection V u (eq. IBVS; MODEL_FACTS 3: per-axis zones):
         asv_xi_max: Xi^S_max (surge, sway) of the ASV, normalised; equal to p_max (paper).
         auv_xi_max: Xi^U_max (surge, sway) of the AUV, normalised.
+        asv_rho, auv_rho: Fraction of Xi_max that V u reaches at the edge of Omega_S (1 = continuous).
         vis_damping: Pixel-velocity damping in Omega_S (normalised command per normalised px/s).
         asv_yaw_gain, auv_yaw_gain: Yaw alignment gain on the tag's relative yaw (normalised per rad).
         asv_yaw_max, auv_yaw_max: Largest yaw alignment command (normalised).
@@ -51,6 +52,8 @@ class DogWalkingConfig:
         alpha: Repulsion coefficient of eq. level_1_0 (normalised command x m).
         d_safe: d^U_S, the AUV's safe distance to an obstacle (m).
         o_max: Xi^U_max|x, Xi^U_max|y of the repulsion; equal to auv_xi_max (paper: the two cancel).
+        avoid_hold: t_hold, how long the lateral avoidance is kept after the sonar last saw d_O <= d^U_S
+            (s; documented addition for the sonar's blind sides, 0 = eq. level_1_0 alone).
         beta: Weighting coefficient 0 < beta < 1 (K_P = beta K_V).
         t_o: Interval time of the weighting (s); paper 4 s.
         weighting_rate_hz: Rate at which eq. level_1_1 is evaluated; paper 1 Hz.
@@ -66,28 +69,31 @@ class DogWalkingConfig:
     """
 
     # --- path following
-    path_kp: float = 1.0  # saturates beyond 0.5 m of error (with p_max 0.5)
+    path_kp: float = 1.0  # saturates beyond 0.5 m of error; tuned (docs/controllers.md: 2.5 fails case 3/obscured)
     path_kd: float = 0.5
     p_max: float = 0.5  # 0.125 m/s: paper's Case 1 obstacle at t ~ 11 s after a 1.9 m run
     path_yaw_kp: float = 0.5
+    path_heading: str = "waypoint"  # tuned: "segment" makes the ASV stiff laterally (case 1 side collision)
     path_yaw_max: float = 0.12  # 0.096 rad/s
-    path_yaw_min_dist: float = 0.5
     # --- visual connection
     asv_xi_max: tuple[float, float] = (0.5, 0.5)
     auv_xi_max: tuple[float, float] = (0.5, 0.5)
+    asv_rho: float = 0.6  # step to Xi_max at the Omega_S edge (authors' "danger" constant, MODEL_FACTS 3)
+    auv_rho: float = 0.6
     vis_damping: float = 0.0
     asv_yaw_gain: float = 0.1
     asv_yaw_max: float = 0.06
     auv_yaw_gain: float = 0.3
-    auv_yaw_max: float = 0.1  # 0.1 rad/s
+    auv_yaw_max: float = 0.05  # 0.05 rad/s: slow, so the AUV's own turn never looks like a Level 2 cue
     # --- AUV hold
     depth_ref: float = 1.5
     depth_kp: float = 2.0
     attitude_kp: float = 1.0
     # --- Level 1
-    alpha: float = 0.3
-    d_safe: float = 0.7
+    alpha: float = 0.4  # alpha / d_safe > Xi_max: the repulsion is saturated whenever active
+    d_safe: float = 0.6  # sonar-to-surface; 0.7 needs detours beyond the image, 0.5 works too
     o_max: tuple[float, float] = (0.5, 0.5)
+    avoid_hold: float = 6.0
     beta: float = 0.2
     t_o: float = 4.0
     weighting_rate_hz: float = 1.0
@@ -97,15 +103,15 @@ class DogWalkingConfig:
     d_wall_safe: float = 1.2
     turn_rate: float = 0.6  # 0.48 rad/s
     t_1: float = 1.0
-    turn_cooldown: float = 3.0
+    turn_cooldown: float = 15.0  # 3 s: repeated yanks spin both robots (case 3 timeout)
     yaw_change_threshold: float = 0.3
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
         for name in ("path_kp", "path_kd", "path_yaw_kp", "vis_damping", "asv_yaw_gain", "auv_yaw_gain",
-                     "depth_kp", "attitude_kp", "alpha", "path_yaw_min_dist", "turn_cooldown", "level2_hold"):
+                     "depth_kp", "attitude_kp", "alpha", "avoid_hold", "turn_cooldown", "level2_hold"):
             _num(name, getattr(self, name), lo=0.0)
-        for name in ("p_max", "path_yaw_max", "asv_yaw_max", "auv_yaw_max", "turn_rate"):
+        for name in ("asv_rho", "auv_rho", "p_max", "path_yaw_max", "asv_yaw_max", "auv_yaw_max", "turn_rate"):
             _num(name, getattr(self, name), lo=0.0, hi=1.0, lo_open=True)
         for name in ("asv_xi_max", "auv_xi_max", "o_max"):
             pair = getattr(self, name)
@@ -118,6 +124,8 @@ class DogWalkingConfig:
         _num("beta", self.beta, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
         _num("t_o", self.t_o, lo=0.0, lo_open=True)
         _num("weighting_rate_hz", self.weighting_rate_hz, lo=0.0, lo_open=True)
+        if self.path_heading not in ("segment", "waypoint"):
+            raise ValueError(f"path_heading must be 'segment' or 'waypoint', got {self.path_heading!r}")
         if self.weighting_mode not in WEIGHTING_MODES:
             raise ValueError(f"weighting_mode must be one of {WEIGHTING_MODES}, got {self.weighting_mode!r}")
         if self.lam0 not in (1, -1) or isinstance(self.lam0, bool):

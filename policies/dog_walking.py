@@ -20,7 +20,10 @@ import numpy as np
 
 from policies.base import Controller, ControllerRecord, MultiAgentPolicy
 from policies.blocks import (
+    AVOID_ACTIVE,
+    AVOID_HOLD,
     ZONE_INTEGRATION,
+    AvoidanceMemory,
     LambdaDetector,
     LevelTwoIndicator,
     PathFollower,
@@ -29,11 +32,12 @@ from policies.blocks import (
     classify_zone,
     clip,
     depth_attitude_hold,
+    held_repulsion,
     obstacle_repulsion,
 )
 from policies.config import DogWalkingConfig
 
-_ASV_FIELDS = ("tag_pixel", "tag_detected", "tag_yaw", "wall_distance", "velocity", "waypoint")
+_ASV_FIELDS = ("tag_pixel", "tag_detected", "tag_yaw", "wall_distance", "pose", "velocity", "waypoint")
 _AUV_FIELDS = ("tag_pixel", "tag_detected", "tag_yaw", "sonar_range", "depth", "roll", "pitch")
 
 
@@ -64,14 +68,15 @@ class ASVController(Controller):
         self.use_weighting, self.use_level2 = bool(weighting), bool(level2)
         self._ix = _index(fields, _ASV_FIELDS)
         self.path = PathFollower(cfg.path_kp, cfg.path_kd, cfg.p_max, cfg.path_yaw_kp, cfg.path_yaw_max,
-                                 cfg.path_yaw_min_dist)
+                                 cfg.path_heading)
         self.visual = VisualConnection("down", self.safe, cfg.asv_xi_max, cfg.vis_damping, cfg.asv_yaw_gain,
-                                       cfg.asv_yaw_max, dt)
+                                       cfg.asv_yaw_max, dt, cfg.asv_rho)
         self.weighting = WeightingTimer(cfg.t_o, dt, cfg.weighting_rate_hz, cfg.weighting_mode)
         self.indicator = LevelTwoIndicator(cfg.d_wall_safe, cfg.turn_rate, cfg.t_1, cfg.turn_cooldown, dt)
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
+        self.path.reset()
         self.visual.reset()
         self.weighting.reset()
         self.indicator.reset()
@@ -83,8 +88,9 @@ class ASVController(Controller):
         detected = o[ix["tag_detected"]] > 0.5
         zone = classify_zone(px, py, detected, self.safe)
         iv = ix["velocity"]
-        iw = ix["waypoint"]
-        p_surge, p_sway, p_yaw = self.path.command(float(o[iw]), float(o[iw + 1]), float(o[iv]), float(o[iv + 1]))
+        iw, ip = ix["waypoint"], ix["pose"]
+        p_surge, p_sway, p_yaw = self.path.command(float(o[iw]), float(o[iw + 1]), float(o[iv]), float(o[iv + 1]),
+                                                   float(o[ip]), float(o[ip + 1]), float(o[ip + 2]))
         v_surge, v_sway, v_yaw = self.visual.command(px, py, detected, float(o[ix["tag_yaw"]]))
         # Eq. level_1_1: K_V = 1, K_P = beta while the weighting is in force.
         weighted = self.use_weighting and self.weighting.update(zone)
@@ -120,14 +126,16 @@ class AUVController(Controller):
         self.use_level2 = bool(level2)
         self._ix = _index(fields, _AUV_FIELDS)
         self.visual = VisualConnection("up", self.safe, cfg.auv_xi_max, cfg.vis_damping, cfg.auv_yaw_gain,
-                                       cfg.auv_yaw_max, dt)
+                                       cfg.auv_yaw_max, dt, cfg.auv_rho)
         self.detector = LambdaDetector(cfg.t_1, cfg.yaw_change_threshold, dt, cfg.lam0)
+        self.memory = AvoidanceMemory(cfg.avoid_hold, dt)
         self._hold_steps = max(1, round(cfg.level2_hold / dt))
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
         self.visual.reset()
         self.detector.reset()
+        self.memory.reset()
         self._level2_left = 0
         self.record = ControllerRecord(level=0, lam=float(self.cfg.lam0), zone="safe")
 
@@ -146,8 +154,14 @@ class AUVController(Controller):
         lam = self.detector.lam
         v_surge, v_sway, v_yaw = self.visual.command(px, py, detected, rel_yaw)
         d_o = float(o[ix["sonar_range"]])
-        o_surge, o_sway = obstacle_repulsion(d_o, cfg.d_safe, cfg.alpha, cfg.o_max, lam)
-        avoiding = d_o <= cfg.d_safe
+        state = self.memory.update(d_o, cfg.d_safe)
+        if state == AVOID_ACTIVE:  # eq. level_1_0 (ERRATA 1-2)
+            o_surge, o_sway = obstacle_repulsion(d_o, cfg.d_safe, cfg.alpha, cfg.o_max, lam)
+        elif state == AVOID_HOLD:  # the obstacle is abeam, out of the sonar's view
+            o_surge, o_sway = held_repulsion(cfg.o_max, lam)
+        else:
+            o_surge, o_sway = 0.0, 0.0
+        avoiding = state in (AVOID_ACTIVE, AVOID_HOLD)
         heave, roll, pitch = depth_attitude_hold(float(o[ix["depth"]]), float(o[ix["roll"]]), float(o[ix["pitch"]]),
                                                  cfg.depth_ref, cfg.depth_kp, cfg.attitude_kp)
         action = np.array((clip(o_surge + v_surge, 1.0), clip(o_sway + v_sway, 1.0), heave, roll, pitch,
@@ -159,7 +173,8 @@ class AUVController(Controller):
         elif avoiding:
             level = 1
         self.record = ControllerRecord(level=level, lam=lam, zone=zone, avoiding=avoiding,
-                                       extra={"d_o": d_o, "yaw_change": self.detector.last_change})
+                                       extra={"d_o": d_o, "yaw_change": self.detector.last_change,
+                                              "hold": float(state == AVOID_HOLD)})
         return action
 
 

@@ -1,0 +1,120 @@
+"""The paper's outcome table (ERRATA, "What the paper reports") on the built-in scenarios.
+
+Fixed seeds, env defaults, built-in scenarios unchanged. Every rollout is capped by the scenario's
+time limit (rollout's own step cap). Known disagreements with the paper are strict xfails with the
+reason, so they show up in every run and flip to failures the day they are fixed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from policies.rollout import EpisodeResult, rollout
+
+SEED = 0
+NOISE_SEEDS = (0, 1, 2, 3, 4)
+_CACHE: dict[tuple[str, str, int, bool], EpisodeResult] = {}
+
+
+def _run(policy: str, scenario: str, seed: int = SEED, noise: bool = False) -> EpisodeResult:
+    key = (policy, scenario, seed, noise)
+    if key not in _CACHE:
+        _CACHE[key] = rollout(policy, scenario, seed=seed, sensor_noise=noise)
+    return _CACHE[key]
+
+
+def _levels(r: EpisodeResult, agent: str) -> set[int]:
+    return {rec.level for rec in r.records[agent]}
+
+
+# ------------------------------------------------------------------------------------ baseline
+@pytest.mark.slow
+def test_baseline_reaches_the_target_in_case1() -> None:
+    r = _run("ibvs", "case1")
+    assert r.outcome == "success"
+    assert 1 in _levels(r, "auv")  # the AUV's own repulsion avoids the small obstacle
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "Known gap (docs/controllers.md): with the tuned compliant path follower the baseline ASV drifts "
+    "left with the AUV and both get round the obstacle; a laterally stiff ASV gets stuck here but then "
+    "collides sideways in case 1, because the forward sonar (+-65 deg) loses the obstacle while abeam."))
+def test_baseline_is_stuck_in_case2() -> None:
+    r = _run("ibvs", "case2")
+    assert r.outcome in ("timeout", "formation_broken")
+
+
+@pytest.mark.slow
+def test_baseline_does_not_reach_the_target_in_case3() -> None:
+    assert _run("ibvs", "case3").outcome != "success"
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "Known gap (docs/controllers.md): the baseline AUV, fixed at lambda = +1, is pushed left into the "
+    "wall (its sonar sees the wall as an obstacle, and the lateral term ignores the bearing): a "
+    "collision, where the paper reports 'stuck'."))
+def test_baseline_is_stuck_not_collided_in_case3() -> None:
+    assert _run("ibvs", "case3").outcome in ("timeout", "formation_broken")
+
+
+# ---------------------------------------------------------------------------------- dog walking
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["case1", "case2", "case3", "obscured_tank"])
+def test_dog_walking_reaches_the_target(scenario: str) -> None:
+    r = _run("dog_walking", scenario)
+    assert r.outcome == "success", f"{scenario}: {r.outcome} at t = {r.time_s:.1f} s"
+    assert r.min_clearance_m > 0.0
+
+
+@pytest.mark.slow
+def test_dog_walking_case1_uses_level1() -> None:
+    r = _run("dog_walking", "case1")
+    assert 1 in r.levels_used
+    # The avoidance starts when the AUV meets the obstacle, not at the start (paper: t ~ 11 s).
+    first = next(i for i, rec in enumerate(r.records["auv"]) if rec.level == 1)
+    assert 5.0 < r.times[first] < 20.0
+
+
+@pytest.mark.slow
+def test_dog_walking_case3_level2_flips_lambda_before_the_auv_passes() -> None:
+    r = _run("dog_walking", "case3")
+    assert 2 in _levels(r, "asv") and 2 in _levels(r, "auv")
+    lams = np.array([rec.lam for rec in r.records["auv"]])
+    assert lams[0] == 1.0
+    flip = int(np.argmax(lams == -1.0))
+    assert lams[flip] == -1.0
+    obstacle_x = 2.5  # case3.yaml cylinder centre
+    passed = int(np.argmax(r.auv_poses[:, 0] > obstacle_x))
+    assert r.auv_poses[passed, 0] > obstacle_x
+    assert flip < passed
+    # It passed on the right (the roomy side), -y of the cylinder at y = 2.75 - 0.55.
+    assert r.auv_poses[passed, 1] < 2.2
+
+
+@pytest.mark.slow
+def test_dog_walking_obscured_tank_uses_levels_0_1_2() -> None:
+    r = _run("dog_walking", "obscured_tank")
+    assert {0, 1, 2} <= set(r.levels_used)
+    lams = [rec.lam for rec in r.records["auv"]]
+    assert -1.0 in lams  # B flips lambda to the right
+
+
+@pytest.mark.slow
+def test_dog_walking_beats_baseline_where_the_paper_says() -> None:
+    for scenario in ("case3",):
+        assert _run("dog_walking", scenario).success and not _run("ibvs", scenario).success
+
+
+# --------------------------------------------------------------------------------------- noise
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["case1", "case2", "case3", "obscured_tank"])
+def test_dog_walking_with_sensor_noise(scenario: str) -> None:
+    results = [_run("dog_walking", scenario, seed, noise=True) for seed in NOISE_SEEDS]
+    outcomes = [r.outcome for r in results]
+    rate = sum(o == "success" for o in outcomes) / len(outcomes)
+    print(f"{scenario}: noisy success rate {rate:.2f} over seeds {NOISE_SEEDS}: {outcomes}")
+    assert "collision" not in outcomes and "formation_broken" not in outcomes
+    assert rate >= 0.8  # measured 5/5 in every scenario (docs/controllers.md)
