@@ -131,7 +131,8 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
         rows.append((name, f"{len(sc.obstacles)} obstacle(s)", f"{tank.length:g}x{tank.width:g}x{tank.depth:g} m",
                      f"{sc.time_limit:g} s", " ".join(sc.description.split())))
     rows.append((evaluation.RANDOM, "1-3 obstacle(s)", "5x4x2.5 m", "120 s",
-                 "seeded random cluttered tank, feasible by construction; tank i of seed S is the same for every policy"))
+                 "seeded random cluttered tank, feasible by construction; tank i of seed S is the same for every "
+                 "policy; random:K or random:MIN-MAX sets the obstacle count"))
     widths = [max(len(r[c]) for r in rows) for c in range(4)]
     for r in rows:
         print("  ".join(v.ljust(w) for v, w in zip(r[:4], widths)) + "  " + _shorten(r[4], 90))

@@ -114,6 +114,24 @@ class ScenarioSource:
     source: str  # a built-in name, "random", or an absolute path to a YAML file
 
 
+def parse_random(value: str) -> tuple[int, int] | None:
+    """Obstacle counts of a random-family value: ``random`` (1-3), ``random:K`` or ``random:MIN-MAX``;
+    None for any other value. Raises EvaluationError for a malformed count."""
+    if value == RANDOM:
+        return (1, 3)
+    if not value.startswith(RANDOM + ":"):
+        return None
+    spec = value[len(RANDOM) + 1 :]
+    try:
+        lo, _, hi = spec.partition("-")
+        counts = (int(lo), int(hi) if hi else int(lo))
+    except ValueError:
+        counts = (-1, -1)
+    if not 0 <= counts[0] <= counts[1] <= 10:
+        raise EvaluationError(f"bad random scenario {value!r}: use random, random:K or random:MIN-MAX with 0 <= MIN <= MAX <= 10")
+    return counts
+
+
 def resolve_scenario(value: str) -> ScenarioSource:
     """Check a ``--scenario`` value (built-in name, ``random`` or a YAML path) and load it once.
 
@@ -121,8 +139,8 @@ def resolve_scenario(value: str) -> ScenarioSource:
         ScenarioError: unknown name or invalid file (naming the file and the field).
         FileNotFoundError: the YAML file does not exist.
     """
-    if value == RANDOM:
-        return ScenarioSource(label=RANDOM, source=RANDOM)
+    if parse_random(value) is not None:
+        return ScenarioSource(label=value, source=value)
     if value in names():
         return ScenarioSource(label=value, source=value)
     scenario = load(value)
@@ -142,15 +160,16 @@ def resolve_scenarios(values: Iterable[str]) -> list[ScenarioSource]:
     return out
 
 
-def random_tank(seed: int, episode: int) -> Scenario:
+def random_tank(seed: int, episode: int, n_obstacles: tuple[int, int] = (1, 3)) -> Scenario:
     """Tank ``episode`` of a random-scenario run with seed ``seed`` (the same for every policy)."""
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(episode)]))
-    return random_scenario(rng, name=RANDOM)
+    return random_scenario(rng, n_obstacles=n_obstacles, name=RANDOM)
 
 
 def scenario_for(source: str, seed: int, episode: int) -> Scenario:
     """The scenario an episode runs on."""
-    return random_tank(seed, episode) if source == RANDOM else load(source)
+    counts = parse_random(source)
+    return random_tank(seed, episode, counts) if counts is not None else load(source)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -187,6 +187,21 @@ def test_random_tanks_feasible_and_deterministic() -> None:
     assert random_tank(4, 0).to_dict() != random_tank(3, 0).to_dict()
 
 
+@pytest.mark.parametrize("value, counts", [("random", (1, 3)), ("random:1", (1, 1)), ("random:0-2", (0, 2))])
+def test_random_family_obstacle_counts(value: str, counts: tuple[int, int]) -> None:
+    assert evaluation.parse_random(value) == counts
+    assert evaluation.resolve_scenario(value).label == value
+    for i in range(6):  # step cap: 6 tanks
+        n = len(evaluation.scenario_for(value, 5, i).obstacles)
+        assert counts[0] <= n <= counts[1]
+
+
+@pytest.mark.parametrize("value", ["random:", "random:x", "random:3-1", "random:11"])
+def test_bad_random_family_is_refused(value: str) -> None:
+    with pytest.raises(EvaluationError, match="random:K or random:MIN-MAX"):
+        evaluation.parse_random(value)
+
+
 def test_random_tanks_are_the_same_for_every_policy() -> None:
     SEEN.clear()
     ev = evaluation.evaluate(["test_hold", "test_probe"], ["random"], episodes=3, seed=11, workers=1)
