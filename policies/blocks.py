@@ -194,16 +194,19 @@ AVOID_HOLD: Final[int] = 2  # the obstacle left the sonar's view less than t_hol
 class AvoidanceMemory:
     """Avoidance memory for the forward sonar's blind sides (a documented addition to eq. level_1_0).
 
-    The sonar sees only +-65 deg ahead, so while the AUV is abeam of an obstacle d_O jumps back above
-    d^U_S, O u^U drops to 0 and V u^U pulls the AUV sideways toward the ASV, into the obstacle. Once
-    the repulsion has been active, this keeps the lateral avoidance (toward lambda's side, saturated
-    at Xi^U_max|y) for ``t_hold`` after the sonar last reported d_O <= d^U_S, and drops the backward
-    surge term so the AUV moves on past the obstacle (docs/controllers.md). ``t_hold = 0`` gives eq.
-    level_1_0 alone.
+    The sonar sees only +-65 deg ahead, so while the AUV is abeam of an obstacle d_O rises above
+    d^U_S, O u^U drops to 0 and V u^U pulls the AUV sideways toward the ASV, into the obstacle. The
+    memory is started by the repulsion (d_O <= d^U_S); it stays engaged while the sonar still reports
+    a return within ``d_hold`` (the obstacle beside the bow), and then for ``t_hold`` after the last
+    such return, the time to pass an obstacle that is abeam and out of view. While it holds, the
+    lateral avoidance stays on (toward lambda's side, saturated at Xi^U_max|y) and the backward surge
+    term is dropped, so the AUV moves on past the obstacle (docs/controllers.md). ``t_hold = 0`` and
+    ``d_hold = d^U_S`` give eq. level_1_0 alone.
     """
 
-    def __init__(self, t_hold: float, dt: float) -> None:
+    def __init__(self, t_hold: float, d_hold: float, dt: float) -> None:
         self.n_hold = max(0, round(t_hold / dt))
+        self.d_hold = float(d_hold)
         self.reset()
 
     def reset(self) -> None:
@@ -212,10 +215,11 @@ class AvoidanceMemory:
 
     def update(self, d_o: float, d_safe: float) -> int:
         """Feed one sonar reading; returns AVOID_ACTIVE, AVOID_HOLD or AVOID_OFF."""
-        if d_o <= d_safe:
-            self._left = self.n_hold
-            self.state = AVOID_ACTIVE
-        elif self._left > 0:
+        if d_o <= d_safe:  # eq. level_1_0 applies
+            self._left, self.state = self.n_hold, AVOID_ACTIVE
+        elif self.state != AVOID_OFF and d_o <= self.d_hold:  # engaged, the obstacle still beside the bow
+            self._left, self.state = self.n_hold, AVOID_HOLD
+        elif self._left > 0:  # out of the sonar's view: t_hold to get past it
             self._left -= 1
             self.state = AVOID_HOLD
         else:

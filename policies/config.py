@@ -36,7 +36,8 @@ class DogWalkingConfig:
         path_kd: Derivative gain on the measured body velocity (normalised per m/s).
         p_max: P u^S_max per translational axis; P u^S_max = V u^S_max (paper, balanced weights).
         path_yaw_kp: Heading gain toward the planned segment's direction (normalised per rad).
-        path_heading: "segment" (hold the planned segment's direction) or "waypoint" (face the waypoint).
+        path_heading: "segment" (hold the planned segment's direction, so the lateral error is the
+            cross-track error: laterally stiff, default) or "waypoint" (face the waypoint: compliant).
         path_yaw_max: Largest heading command of P u^S (normalised); kept below the Level 2 cue.
     Visual connection V u (eq. IBVS; MODEL_FACTS 3: per-axis zones):
         asv_xi_max: Xi^S_max (surge, sway) of the ASV, normalised; equal to p_max (paper).
@@ -54,6 +55,7 @@ class DogWalkingConfig:
         o_max: Xi^U_max|x, Xi^U_max|y of the repulsion; equal to auv_xi_max (paper: the two cancel).
         avoid_hold: t_hold, how long the lateral avoidance is kept after the sonar last saw d_O <= d^U_S
             (s; documented addition for the sonar's blind sides, 0 = eq. level_1_0 alone).
+        d_hold: Sonar range (m, >= d_safe) within which a return keeps an engaged avoidance memory on.
         beta: Weighting coefficient 0 < beta < 1 (K_P = beta K_V).
         t_o: Interval time of the weighting (s); paper 4 s.
         weighting_rate_hz: Rate at which eq. level_1_1 is evaluated; paper 1 Hz.
@@ -69,11 +71,11 @@ class DogWalkingConfig:
     """
 
     # --- path following
-    path_kp: float = 1.0  # saturates beyond 0.5 m of error; tuned (docs/controllers.md: 2.5 fails case 3/obscured)
+    path_kp: float = 2.5  # saturates beyond 0.2 m of cross-track error: laterally stiff (docs/controllers.md)
     path_kd: float = 0.5
     p_max: float = 0.5  # 0.125 m/s: paper's Case 1 obstacle at t ~ 11 s after a 1.9 m run
     path_yaw_kp: float = 0.5
-    path_heading: str = "waypoint"  # tuned: "segment" makes the ASV stiff laterally (case 1 side collision)
+    path_heading: str = "segment"  # track the planned segment (Groves 2019): body lateral error = cross-track
     path_yaw_max: float = 0.12  # 0.096 rad/s
     # --- visual connection
     asv_xi_max: tuple[float, float] = (0.5, 0.5)
@@ -93,14 +95,15 @@ class DogWalkingConfig:
     alpha: float = 0.4  # alpha / d_safe > Xi_max: the repulsion is saturated whenever active
     d_safe: float = 0.6  # sonar-to-surface; 0.7 needs detours beyond the image, 0.5 works too
     o_max: tuple[float, float] = (0.5, 0.5)
-    avoid_hold: float = 6.0
+    avoid_hold: float = 8.0  # time to pass an obstacle abeam (~0.7 m at ~0.09 m/s, docs/controllers.md)
+    d_hold: float = 1.0  # above the 0.6-0.85 m the sonar reads while the AUV slides past, below the walls' >= 1.2 m
     beta: float = 0.2
     t_o: float = 4.0
     weighting_rate_hz: float = 1.0
     weighting_mode: str = "window"
     lam0: int = 1
     # --- Level 2
-    d_wall_safe: float = 1.2
+    d_wall_safe: float = 1.3  # paths keep 1.6 m from side walls; a small-obstacle pull (<= 0.2 m) stays outside
     turn_rate: float = 0.6  # 0.48 rad/s
     t_1: float = 1.0
     turn_cooldown: float = 15.0  # 3 s: repeated yanks spin both robots (case 3 timeout)
@@ -121,6 +124,7 @@ class DogWalkingConfig:
                 _num(f"{name}[{i}]", v, lo=0.0, hi=1.0, lo_open=True)
         _num("depth_ref", self.depth_ref, lo=0.0, lo_open=True)
         _num("d_safe", self.d_safe, lo=0.0, lo_open=True)
+        _num("d_hold", self.d_hold, lo=self.d_safe)
         _num("beta", self.beta, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
         _num("t_o", self.t_o, lo=0.0, lo_open=True)
         _num("weighting_rate_hz", self.weighting_rate_hz, lo=0.0, lo_open=True)

@@ -3,7 +3,8 @@
 Each controller reads only its own agent's observation, by field name, and keeps only its own
 timers. Levels (paper Sec. IV-C):
   Level 0: the visual connection V u on both robots (eq. IBVS).
-  Level 1: the AUV's obstacle repulsion O u^U (eq. level_1_0, ERRATA 1-2); the ASV's weighting
+  Level 1: the AUV's obstacle repulsion O u^U (eq. level_1_0, ERRATA 1-2) with an avoidance memory
+           for the sonar's blind sides (documented addition, blocks.AvoidanceMemory); the ASV's weighting
            K_P = beta K_V after the AUV tag stays in Omega_I for t_o (eqs. level_1_1-2, ERRATA 6).
   Level 2: the ASV's Algorithm I turn away from a near wall (ERRATA 4); the AUV reads the turn from
            the tag's relative yaw and sets lambda (eq. level_2_0, ERRATA 3).
@@ -128,7 +129,7 @@ class AUVController(Controller):
         self.visual = VisualConnection("up", self.safe, cfg.auv_xi_max, cfg.vis_damping, cfg.auv_yaw_gain,
                                        cfg.auv_yaw_max, dt, cfg.auv_rho)
         self.detector = LambdaDetector(cfg.t_1, cfg.yaw_change_threshold, dt, cfg.lam0)
-        self.memory = AvoidanceMemory(cfg.avoid_hold, dt)
+        self.memory = AvoidanceMemory(cfg.avoid_hold, cfg.d_hold, dt)
         self._hold_steps = max(1, round(cfg.level2_hold / dt))
         self.reset()
 

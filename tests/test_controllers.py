@@ -11,6 +11,9 @@ import pytest
 import dogwalk_env
 from baselines.ibvs import make_ibvs
 from policies.blocks import (
+    AVOID_ACTIVE,
+    AVOID_HOLD,
+    AVOID_OFF,
     ZONE_INTEGRATION,
     ZONE_LOST,
     ZONE_SAFE,
@@ -18,9 +21,11 @@ from policies.blocks import (
     LevelTwoIndicator,
     PathFollower,
     VisualConnection,
+    AvoidanceMemory,
     WeightingTimer,
     classify_zone,
     depth_attitude_hold,
+    held_repulsion,
     obstacle_repulsion,
     visual_axis,
 )
@@ -42,7 +47,8 @@ def test_config_defaults_hold_paper_values() -> None:
 
 
 @pytest.mark.parametrize("field,value", [("beta", 1.0), ("beta", 0.0), ("t_o", -1.0), ("lam0", 0),
-                                         ("weighting_mode", "x"), ("asv_xi_max", (0.5, 2.0)), ("alpha", float("nan"))])
+                                         ("weighting_mode", "x"), ("asv_xi_max", (0.5, 2.0)), ("alpha", float("nan")),
+                                         ("avoid_hold", -1.0), ("d_hold", 0.5)])
 def test_config_rejects_bad_values_naming_the_field(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field):
         DogWalkingConfig(**{field: value})
@@ -113,6 +119,22 @@ def test_path_follower_segment_heading_follows_the_new_segment() -> None:
     assert pf.heading_ref == pytest.approx(-math.pi / 2)
 
 
+def test_segment_path_follower_is_laterally_stiff() -> None:
+    """Tracking the planned segment (Groves 2019): the heading stays on the segment when the ASV is
+    pulled off it, so the body lateral error is the cross-track error, corrected at path_kp per metre
+    whatever the along-track distance. Facing the waypoint instead zeroes the lateral error (compliant)."""
+    for along in (1.0, 3.0):
+        stiff = PathFollower(kp=2.0, kd=0.0, p_max=0.5, yaw_kp=0.5, yaw_max=0.1, heading="segment")
+        stiff.command(along + 0.5, 0.0, 0.0, 0.0, 0.5, 2.0, 0.0)  # on the line y = 2, heading +x
+        # Pulled 0.2 m left of the line: waypoint 0.2 m to the right, heading held along +x.
+        surge, sway, yaw = stiff.command(along, -0.2, 0.0, 0.0, 1.0, 2.2, 0.0)
+        assert sway == pytest.approx(-0.4) and surge == 0.5
+        assert stiff.heading_ref == pytest.approx(0.0) and yaw == pytest.approx(0.0)
+    compliant = PathFollower(kp=2.0, kd=0.0, p_max=0.5, yaw_kp=0.5, yaw_max=1.0, heading="waypoint")
+    compliant.command(3.0, -0.2, 0.0, 0.0, 1.0, 2.2, 0.0)
+    assert compliant.heading_ref == pytest.approx(math.atan2(-0.2, 3.0))  # turns to face it instead
+
+
 def test_depth_attitude_hold_signs() -> None:
     heave, roll, pitch = depth_attitude_hold(2.0, 0.1, -0.1, 1.5, 2.0, 1.0)
     assert heave > 0  # too deep -> up (+heave)
@@ -128,6 +150,55 @@ def test_obstacle_repulsion_signs_per_errata_1_and_2() -> None:
     assert surge == pytest.approx(-0.2) and sway == pytest.approx(-0.2)  # right for lambda = -1
     assert obstacle_repulsion(0.1, 0.6, 0.4, (0.5, 0.3), 1.0) == (-0.5, 0.3)  # min{alpha/d, Xi_max}
     assert obstacle_repulsion(0.61, 0.6, 0.4, (0.5, 0.5), 1.0) == (0.0, 0.0)  # beyond d^U_S
+
+
+def test_avoidance_memory_holds_after_the_obstacle_leaves_the_sonar() -> None:
+    d_s, d_hold, t_hold = 0.6, 1.0, 2.0
+    mem = AvoidanceMemory(t_hold, d_hold, DT)
+    # A return within d_hold does not engage the memory before the repulsion has fired.
+    assert all(mem.update(0.8, d_s) == AVOID_OFF for _ in range(30))
+    assert mem.update(0.55, d_s) == AVOID_ACTIVE  # eq. level_1_0
+    # Sliding past: the return stays within d_hold, the memory stays engaged however long that takes.
+    assert all(mem.update(0.8, d_s) == AVOID_HOLD for _ in range(100))
+    # Abeam, out of the sonar's view (the next return is a far wall): held for exactly t_hold.
+    states = [mem.update(3.0, d_s) for _ in range(40)]
+    n = round(t_hold / DT)
+    assert states[:n] == [AVOID_HOLD] * n and set(states[n:]) == {AVOID_OFF}
+    # Once released, a return within d_hold no longer re-engages it.
+    assert mem.update(0.8, d_s) == AVOID_OFF
+    # t_hold = 0 and d_hold = d_S: eq. level_1_0 alone.
+    bare = AvoidanceMemory(0.0, d_s, DT)
+    assert [bare.update(d, d_s) for d in (0.5, 0.7, 0.5, 3.0)] == [AVOID_ACTIVE, AVOID_OFF, AVOID_ACTIVE, AVOID_OFF]
+
+
+def test_held_repulsion_is_lateral_only_and_saturated() -> None:
+    assert held_repulsion((0.5, 0.4), 1.0) == (0.0, 0.4)
+    assert held_repulsion((0.5, 0.4), -1.0) == (0.0, -0.4)
+
+
+@pytest.mark.parametrize("lam0", [1, -1])
+def test_auv_controller_keeps_avoiding_while_the_obstacle_is_abeam(lam0: int) -> None:
+    env = dogwalk_env.parallel_env(scenario="case1")
+    f = env.observation_fields("auv")
+    cfg = DogWalkingConfig(lam0=lam0, avoid_hold=1.0)
+    auv = AUVController(f, DT, SAFE, cfg)
+    obs = np.zeros(env.observation_space("auv").shape, dtype=np.float32)
+    obs[f["tag_detected"]] = 1.0  # ASV tag centred: V u^U = 0
+    obs[f["depth"]] = cfg.depth_ref
+
+    def act(d_o: float) -> np.ndarray:
+        obs[f["sonar_range"]] = d_o
+        return auv.act(obs)
+
+    a = act(0.4)  # active: back off and sway to lambda's side, both saturated (alpha / d > Xi_max)
+    assert a[0] == pytest.approx(-cfg.o_max[0]) and a[1] == pytest.approx(lam0 * cfg.o_max[1])
+    assert auv.record.level == 1 and auv.record.avoiding
+    for _ in range(10):  # abeam: no surge term, the lateral avoidance held
+        a = act(4.0)
+        assert a[0] == pytest.approx(0.0) and a[1] == pytest.approx(lam0 * cfg.o_max[1])
+        assert auv.record.avoiding and auv.record.extra["hold"] == 1.0
+    a = act(4.0)  # t_hold = 1 s is over
+    assert a[0] == a[1] == 0.0 and not auv.record.avoiding and auv.record.level == 0
 
 
 @pytest.mark.parametrize("mode", ["window", "counter"])

@@ -2,7 +2,7 @@
 
 Fixed seeds, env defaults, built-in scenarios unchanged. Every rollout is capped by the scenario's
 time limit (rollout's own step cap). Known disagreements with the paper are strict xfails with the
-reason, so they show up in every run and flip to failures the day they are fixed.
+reason, so they show up in every run and flip to failures the day they are fixed (none at present).
 """
 
 from __future__ import annotations
@@ -37,27 +37,19 @@ def test_baseline_reaches_the_target_in_case1() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "Known gap (docs/controllers.md): with the tuned compliant path follower the baseline ASV drifts "
-    "left with the AUV and both get round the obstacle; a laterally stiff ASV gets stuck here but then "
-    "collides sideways in case 1, because the forward sonar (+-65 deg) loses the obstacle while abeam."))
-def test_baseline_is_stuck_in_case2() -> None:
-    r = _run("ibvs", "case2")
-    assert r.outcome in ("timeout", "formation_broken")
-
-
-@pytest.mark.slow
-def test_baseline_does_not_reach_the_target_in_case3() -> None:
-    assert _run("ibvs", "case3").outcome != "success"
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "Known gap (docs/controllers.md): the baseline AUV, fixed at lambda = +1, is pushed left into the "
-    "wall (its sonar sees the wall as an obstacle, and the lateral term ignores the bearing): a "
-    "collision, where the paper reports 'stuck'."))
-def test_baseline_is_stuck_not_collided_in_case3() -> None:
-    assert _run("ibvs", "case3").outcome in ("timeout", "formation_broken")
+@pytest.mark.parametrize("scenario", ["case2", "case3"])
+def test_baseline_is_stuck_in_case2_and_case3(scenario: str) -> None:
+    """Paper: 'stuck, neither robot reaches the target' -- a timeout or a broken formation, never a
+    success or a collision. The AUV stays in front of the obstacle at the Omega_S/Omega_I boundary."""
+    r = _run("ibvs", scenario)
+    assert r.outcome in ("timeout", "formation_broken"), f"{scenario}: {r.outcome} at t = {r.time_s:.1f} s"
+    assert r.min_clearance_m > 0.0
+    obstacle_x, radius = 2.5, 0.55  # case2.yaml / case3.yaml cylinder
+    assert np.max(r.auv_poses[:, 0]) < obstacle_x  # never got past the obstacle's centre
+    assert np.max(r.asv_poses[:, 0]) < obstacle_x + radius + 1.0  # nor did the ASV reach the target x = 4.4
+    # Stuck at the avoidance: the AUV's repulsion is on for the last 30 s.
+    tail = r.records["auv"][-300:]
+    assert all(rec.avoiding for rec in tail)
 
 
 # ---------------------------------------------------------------------------------- dog walking
@@ -104,7 +96,7 @@ def test_dog_walking_obscured_tank_uses_levels_0_1_2() -> None:
 
 @pytest.mark.slow
 def test_dog_walking_beats_baseline_where_the_paper_says() -> None:
-    for scenario in ("case3",):
+    for scenario in ("case2", "case3"):
         assert _run("dog_walking", scenario).success and not _run("ibvs", scenario).success
 
 
@@ -118,3 +110,4 @@ def test_dog_walking_with_sensor_noise(scenario: str) -> None:
     print(f"{scenario}: noisy success rate {rate:.2f} over seeds {NOISE_SEEDS}: {outcomes}")
     assert "collision" not in outcomes and "formation_broken" not in outcomes
     assert rate >= 0.8  # measured 5/5 in every scenario (docs/controllers.md)
+    assert all(r.min_clearance_m > 0.0 for r in results)
