@@ -13,8 +13,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from dogwalk_env.config import EnvConfig
-from dogwalk_env.env import AGENTS, OUTCOMES, DogWalkParallelEnv, PhysicsError
+from dogwalk_env._jit_cache import package_cache
+
+with package_cache():  # compiled kernels are cached per source version (see _jit_cache)
+    from dogwalk_env import batched, core, geometry, physics, sensors  # noqa: F401  (compile-cached modules)
+    from dogwalk_env.config import EnvConfig
+    from dogwalk_env.env import AGENTS, OUTCOMES, DogWalkParallelEnv, PhysicsError
 from dogwalk_env.scenarios import Scenario, ScenarioError
 
 __version__ = "0.1.0"

@@ -37,7 +37,7 @@ from dogwalk_env.geometry import _rect_rect_distance, footprint_clearance, wall_
 from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL
 from dogwalk_env.physics.actuation import vehicle_step
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
-from dogwalk_env.sensors import ASV_CAMERA_AXES, AUV_CAMERA_AXES, lidar_wall_distance, sonar_nearest, tag_measurement
+from dogwalk_env.sensors import ASV_CAMERA_AXES, AUV_CAMERA_AXES, lidar_nearest_wall, sonar_nearest, tag_measurement
 
 ASV, AUV = 0, 1
 # State row layout.
@@ -243,7 +243,7 @@ def sense(
 
     # ASV 2D LiDAR: signed nearest-wall distance d_W and the localisation pose estimate.
     lidar_rmax = sp[S_LIDAR_RMAX]
-    d_w, _ = lidar_wall_distance(asv[0], asv[1], asv[5], int(sp[S_LIDAR_BEAMS]), lidar_rmax, length, width)
+    d_w = lidar_nearest_wall(asv[0], asv[1], asv[5], int(sp[S_LIDAR_BEAMS]), lidar_rmax, length, width)
     aux[X_DW] = d_w
     d_w_meas = abs(d_w) + n * noise[N_LIDAR] * sp[_SD_LIDAR]
     obs_asv[4] = math.copysign(min(max(d_w_meas, 0.0), lidar_rmax), d_w)
@@ -332,3 +332,156 @@ def step(
         return new_state, status, robot, empty, empty, np.zeros(0)
     obs_asv, obs_auv, aux = sense(new_state, sp, obstacles, tank, waypoint, target, noise, noisy)
     return new_state, status, robot, obs_asv, obs_auv, aux
+
+
+# --------------------------------------------------------------------------------------------------
+# Episode logic (rewards, formation timers, waypoint planner, episode ends), shared by the single and
+# the batched env so both score a step with the same code.
+# --------------------------------------------------------------------------------------------------
+#: Reward terms in the order they are summed (the order of ``infos[agent]["reward_terms"]``).
+REWARD_TERMS: Final[tuple[str, ...]] = ("progress", "formation", "effort", "collision", "formation_break", "success")
+R_PROGRESS, R_FORMATION, R_EFFORT, R_COLLISION, R_BREAK, R_SUCCESS = range(6)
+#: Outcome codes of :func:`episode_step`: an index into env.OUTCOMES, or OUTCOME_RUNNING.
+OUTCOME_RUNNING, OUTCOME_SUCCESS, OUTCOME_COLLISION, OUTCOME_FORMATION_BROKEN, OUTCOME_TIMEOUT = -1, 0, 1, 2, 3
+# Packed episode parameters (pack_episode).
+(E_DT, E_GRACE, E_SUCCESS_RADIUS, E_WAYPOINT_RADIUS, E_TERMINATE_BREAK, E_W_PROGRESS, E_W_FORMATION, E_W_TAG_LOST,
+ E_W_EFFORT, E_W_COLLISION, E_W_BREAK, E_W_SUCCESS) = range(12)
+EPISODE_SIZE: Final[int] = 12
+#: Slack (s) on the time limit so that accumulated dt round-off never adds a step.
+TIME_LIMIT_SLACK: Final[float] = 1e-9
+#: Index of the ASV's waypoint field (forward, left) in its observation (env.OBSERVATION_LAYOUT).
+OBS_ASV_WAYPOINT: Final[int] = 11
+
+
+def pack_episode(config: object, terminate_on_formation_break: bool) -> np.ndarray:
+    """Episode parameters of an :class:`dogwalk_env.config.EnvConfig` as one float64 array."""
+    out = np.zeros(EPISODE_SIZE)
+    out[E_DT] = config.dt  # type: ignore[attr-defined]
+    out[E_GRACE] = config.formation_grace  # type: ignore[attr-defined]
+    out[E_SUCCESS_RADIUS] = config.success_radius  # type: ignore[attr-defined]
+    out[E_WAYPOINT_RADIUS] = config.waypoint_radius  # type: ignore[attr-defined]
+    out[E_TERMINATE_BREAK] = 1.0 if terminate_on_formation_break else 0.0
+    for i, name in enumerate(("progress", "formation", "tag_lost", "effort", "collision", "formation_break",
+                              "success")):
+        out[E_W_PROGRESS + i] = getattr(config, "reward_" + name)
+    return out
+
+
+def path_tables(path: np.ndarray) -> np.ndarray:
+    """Remaining path length after each waypoint of a [n, 2] path (for the progress reward)."""
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    return np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]]) if len(seg) else np.zeros(1)
+
+
+@nb.njit(cache=True)
+def distance_to_go(x: float, y: float, path: np.ndarray, rest: np.ndarray, waypoint: int) -> float:
+    """Path length left for the ASV at (x, y) heading for ``waypoint``."""
+    return math.hypot(path[waypoint, 0] - x, path[waypoint, 1] - y) + rest[waypoint]
+
+
+@nb.njit(cache=True)
+def advance_waypoint(obs_asv: np.ndarray, waypoint: int, n_path: int, radius: float) -> int:
+    """The ASV's onboard planner: the next waypoint once the pose estimate is within ``radius`` of it.
+
+    The observation already given keeps the old waypoint; the next one shows the new one.
+    """
+    if waypoint < n_path - 1:
+        wx = float(obs_asv[OBS_ASV_WAYPOINT])
+        wy = float(obs_asv[OBS_ASV_WAYPOINT + 1])
+        if math.hypot(wx, wy) <= radius:
+            return waypoint + 1
+    return waypoint
+
+
+@nb.njit(cache=True)
+def _sum_squares(command: np.ndarray) -> float:
+    """sum(command**2) of a [2, 6] array in NumPy's pairwise order (so it equals ``(c * c).sum()``)."""
+    r = np.empty(8)
+    for k in range(8):
+        v = command[k // 6, k % 6]
+        r[k] = v * v
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for k in range(8, 12):
+        v = command[k // 6, k % 6]
+        res += v * v
+    return res
+
+
+@nb.njit(cache=True)
+def episode_start(aux: np.ndarray, obs_asv: np.ndarray, path: np.ndarray, rest: np.ndarray,
+                  ep: np.ndarray) -> tuple[int, float]:
+    """(waypoint, distance to go) after a reset's first reading."""
+    dist = distance_to_go(aux[X_ASV_POSE], aux[X_ASV_POSE + 1], path, rest, 0)
+    return advance_waypoint(obs_asv, 0, path.shape[0], ep[E_WAYPOINT_RADIUS]), dist
+
+
+@nb.njit(cache=True)
+def episode_step(
+    aux: np.ndarray,
+    command: np.ndarray,
+    obs_asv: np.ndarray,
+    path: np.ndarray,
+    rest: np.ndarray,
+    ep: np.ndarray,
+    time_limit: float,
+    time: float,
+    unseen_asv: float,
+    unseen_auv: float,
+    waypoint: int,
+    dist_to_go: float,
+) -> tuple[np.ndarray, float, int, float, float, float, int, float]:
+    """Score one step and decide whether the episode ends (env docstring: Rewards, Episode end).
+
+    Args:
+        aux: :func:`sense`'s ground truth after the step; command: the [2, 6] clipped commands.
+        obs_asv: the ASV observation after the step (its planner reads the waypoint from it).
+        path, rest: [n, 2] waypoints and the path length left after each (:func:`path_tables`).
+        ep: :func:`pack_episode`; time_limit: the scenario's (s).
+        time, unseen_asv, unseen_auv, waypoint, dist_to_go: the episode state before the step.
+
+    Returns:
+        (reward terms [6] in REWARD_TERMS order, reward, outcome code, and the new time, unseen_asv,
+        unseen_auv, waypoint, dist_to_go).
+    """
+    dt = ep[E_DT]
+    time = (math.floor(time / dt + 0.5) + 1.0) * dt  # a whole number of steps: no drift from adding dt
+    # Formation constraint (ERRATA 5): time each robot has been without the other's tag in view.
+    seen_asv = aux[X_ASV_SEES] > 0.5
+    seen_auv = aux[X_AUV_SEES] > 0.5
+    unseen_asv = 0.0 if seen_asv else unseen_asv + dt
+    unseen_auv = 0.0 if seen_auv else unseen_auv + dt
+    collided = int(aux[X_ASV_COLL]) != 0 or int(aux[X_AUV_COLL]) != 0
+    broken = ep[E_TERMINATE_BREAK] > 0.5 and max(unseen_asv, unseen_auv) > ep[E_GRACE]
+    x, y = aux[X_ASV_POSE], aux[X_ASV_POSE + 1]
+    n_path = path.shape[0]
+    target_x, target_y = path[n_path - 1, 0], path[n_path - 1, 1]
+    arrived = seen_asv and math.hypot(x - target_x, y - target_y) <= ep[E_SUCCESS_RADIUS]
+    timeout = time >= time_limit - TIME_LIMIT_SLACK
+
+    dist = distance_to_go(x, y, path, rest, waypoint)
+    # One formation penalty per tag that is in view but outside Omega_S.
+    n_out = (1 if (seen_asv and aux[X_ASV_SAFE] < 0.5) else 0) + (1 if (seen_auv and aux[X_AUV_SAFE] < 0.5) else 0)
+    n_lost = (0 if seen_asv else 1) + (0 if seen_auv else 1)
+    terms = np.zeros(6)
+    terms[R_PROGRESS] = ep[E_W_PROGRESS] * (dist_to_go - dist)
+    terms[R_FORMATION] = ep[E_W_FORMATION] * n_out + ep[E_W_TAG_LOST] * n_lost
+    terms[R_EFFORT] = ep[E_W_EFFORT] * _sum_squares(command)
+    terms[R_COLLISION] = ep[E_W_COLLISION] if collided else 0.0
+    terms[R_BREAK] = ep[E_W_BREAK] if (broken and not collided) else 0.0
+    terms[R_SUCCESS] = ep[E_W_SUCCESS] if (arrived and not collided and not broken) else 0.0
+    waypoint = advance_waypoint(obs_asv, waypoint, n_path, ep[E_WAYPOINT_RADIUS])
+    dist_to_go = distance_to_go(x, y, path, rest, waypoint)
+    reward = 0.0
+    for k in range(6):
+        reward += terms[k]
+
+    outcome = OUTCOME_RUNNING
+    if collided:
+        outcome = OUTCOME_COLLISION
+    elif broken:
+        outcome = OUTCOME_FORMATION_BROKEN
+    elif arrived:
+        outcome = OUTCOME_SUCCESS
+    elif timeout:
+        outcome = OUTCOME_TIMEOUT
+    return terms, reward, outcome, time, unseen_asv, unseen_auv, waypoint, dist_to_go

@@ -175,6 +175,7 @@ class DogWalkParallelEnv(ParallelEnv):
         self._p_auv = pack(self.vehicles["auv"])
         self._sensor_params = pack_sensors(self.config)
         self._mode = CONTROL_MODES[control]
+        self._episode_params = core.pack_episode(self.config, self.terminate_on_formation_break)
 
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
@@ -247,11 +248,7 @@ class DogWalkParallelEnv(ParallelEnv):
         self._path = np.array(scenario.path, dtype=np.float64).reshape(-1, 2)
         self._target = self._path[-1].copy()
         self._current = np.array(scenario.current, dtype=np.float64)
-        seg = np.linalg.norm(np.diff(self._path, axis=0), axis=1)
-        # Remaining path length after waypoint i (for the progress reward).
-        rest = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]]) if len(seg) else np.zeros(1)
-        self._path_list = [tuple(map(float, p)) for p in self._path]
-        self._rest_list = [float(r) for r in rest]
+        self._rest = core.path_tables(self._path)  # path length left after each waypoint
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         """Start an episode at the scenario's start poses; ``seed`` seeds the one generator of the env."""
@@ -276,10 +273,10 @@ class DogWalkParallelEnv(ParallelEnv):
         self._trail = {a: deque(maxlen=self.config.trail_length) for a in AGENTS}
         obs, aux = self._sense()
         self._last_aux = aux
-        self._dist_to_go = self._distance_to_go(aux[core.X_ASV_POSE], aux[core.X_ASV_POSE + 1], self._waypoint)
-        self._advance_waypoint(obs["asv"])
+        self._waypoint, self._dist_to_go = core.episode_start(
+            aux, obs["asv"], self._path, self._rest, self._episode_params)
         self._record_trail(aux)
-        infos = self._infos(aux, {k: 0.0 for k in self._reward_names()}, "none", "none")
+        infos = self._infos(aux, dict.fromkeys(core.REWARD_TERMS, 0.0), "none", "none")
         if self.render_mode == "human":
             self.render()
         return obs, infos
@@ -305,47 +302,19 @@ class DogWalkParallelEnv(ParallelEnv):
             self._raise_physics_error(new_state, status, robot)
         self._state = new_state
         self._steps += 1
-        self._time = self._steps * cfg.dt  # no drift from repeated addition
         obs = {"asv": obs_asv, "auv": obs_auv}
         self._last_aux = aux
-
-        # Formation constraint (ERRATA 5): time each robot has been without the other's tag in view.
-        seen_asv = aux[core.X_ASV_SEES] > 0.5
-        seen_auv = aux[core.X_AUV_SEES] > 0.5
-        self._unseen_asv = 0.0 if seen_asv else self._unseen_asv + cfg.dt
-        self._unseen_auv = 0.0 if seen_auv else self._unseen_auv + cfg.dt
+        # Rewards, episode ends and the ASV planner: one compiled kernel shared with the batched env.
+        (terms_arr, reward, code, self._time, self._unseen_asv, self._unseen_auv, self._waypoint,
+         self._dist_to_go) = core.episode_step(
+            aux, command, obs_asv, self._path, self._rest, self._episode_params, self.scenario.time_limit,
+            self._time, self._unseen_asv, self._unseen_auv, self._waypoint, self._dist_to_go)
+        terms = dict(zip(core.REWARD_TERMS, terms_arr.tolist()))
         coll_asv, coll_auv = int(aux[core.X_ASV_COLL]), int(aux[core.X_AUV_COLL])
-        collided = coll_asv != 0 or coll_auv != 0
-        broken = self.terminate_on_formation_break and max(self._unseen_asv, self._unseen_auv) > cfg.formation_grace
-        x, y = aux[core.X_ASV_POSE], aux[core.X_ASV_POSE + 1]
-        arrived = seen_asv and math.hypot(x - self._target[0], y - self._target[1]) <= cfg.success_radius
-        timeout = self._time >= self.scenario.time_limit - 1e-9
-
-        dist = self._distance_to_go(x, y, self._waypoint)
-        n_out = (seen_asv and aux[core.X_ASV_SAFE] < 0.5) + (seen_auv and aux[core.X_AUV_SAFE] < 0.5)
-        effort = float((command * command).sum())
-        terms = {
-            "progress": cfg.reward_progress * (self._dist_to_go - dist),
-            "formation": cfg.reward_formation * n_out + cfg.reward_tag_lost * ((not seen_asv) + (not seen_auv)),
-            "effort": cfg.reward_effort * effort,
-            "collision": cfg.reward_collision if collided else 0.0,
-            "formation_break": cfg.reward_formation_break if (broken and not collided) else 0.0,
-            "success": cfg.reward_success if (arrived and not collided and not broken) else 0.0,
-        }
-        self._advance_waypoint(obs_asv)
-        self._dist_to_go = self._distance_to_go(x, y, self._waypoint)
-        reward = float(sum(terms.values()))
-
-        terminated = collided or broken or arrived
-        truncated = timeout and not terminated
-        if collided:
-            self._outcome = "collision"
-        elif broken:
-            self._outcome = "formation_broken"
-        elif arrived:
-            self._outcome = "success"
-        elif truncated:
-            self._outcome = "timeout"
+        terminated = code in (core.OUTCOME_SUCCESS, core.OUTCOME_COLLISION, core.OUTCOME_FORMATION_BROKEN)
+        truncated = code == core.OUTCOME_TIMEOUT
+        if code != core.OUTCOME_RUNNING:
+            self._outcome = OUTCOMES[code]
         self._record_trail(aux)
         infos = self._infos(aux, terms, core.COLLISION_NAMES[coll_asv], core.COLLISION_NAMES[coll_auv])
         rewards = {"asv": reward, "auv": reward}
@@ -423,22 +392,6 @@ class DogWalkParallelEnv(ParallelEnv):
             self._next_noise() if noisy else _NO_NOISE, noisy,
         )
         return {"asv": obs_asv, "auv": obs_auv}, aux
-
-    def _advance_waypoint(self, obs_asv: np.ndarray) -> None:
-        """The ASV's onboard planner: next waypoint once the pose estimate is within waypoint_radius."""
-        if self._waypoint < len(self._path) - 1:
-            wp = obs_asv[_FIELDS["asv"]["waypoint"]]
-            if math.hypot(float(wp[0]), float(wp[1])) <= self.config.waypoint_radius:
-                self._waypoint += 1
-                # The observation already given keeps the old waypoint; the next one shows the new one.
-
-    def _distance_to_go(self, x: float, y: float, waypoint: int) -> float:
-        """Path length left for the ASV at (x, y) heading for ``waypoint``."""
-        wx, wy = self._path_list[waypoint]
-        return math.hypot(wx - x, wy - y) + self._rest_list[waypoint]
-
-    def _reward_names(self) -> tuple[str, ...]:
-        return ("progress", "formation", "effort", "collision", "formation_break", "success")
 
     def _infos(self, aux: np.ndarray, terms: dict[str, float], coll_asv: str, coll_auv: str) -> dict[str, dict]:
         infos = {}

@@ -250,39 +250,89 @@ def sonar_nearest(
 
 
 @nb.njit(cache=True)
+def _lidar_beam(x: float, y: float, yaw: float, step: float, i: int, r_max: float, length: float,
+                width: float) -> float:
+    """Range of LiDAR beam i (bearing -pi + step i from the heading), clipped to r_max.
+
+    The direction is computed from the beam's own angle, so any subset of beams gives the same values
+    as the full scan (the fast path of :func:`lidar_nearest_wall` relies on it).
+    """
+    a = (yaw - math.pi) + step * i
+    return min(ray_walls_2d(x, y, math.cos(a), math.sin(a), length, width), r_max)
+
+
+@nb.njit(cache=True)
+def _lidar_signed(best_r: float, best_i: int, step: float, r_max: float) -> float:
+    """d_W from the nearest beam: negative when its bearing is in [0, pi] (wall on the left)."""
+    if best_r >= r_max:
+        return r_max
+    bearing = -math.pi + step * best_i
+    if -math.pi < bearing < 0.0:
+        return best_r
+    return -best_r
+
+
+@nb.njit(cache=True)
 def lidar_wall_distance(
     x: float, y: float, yaw: float, n_beams: int, r_max: float, length: float, width: float
 ) -> tuple[float, np.ndarray]:
-    """2D LiDAR at the ASV (surface plane) ray-cast against the four tank walls.
+    """2D LiDAR at the ASV (surface plane) ray-cast against the four tank walls (full scan).
 
     Beam i has bearing b_i = -pi + 2 pi i/n_beams from the heading (CCW positive); ranges are clipped
     to r_max. d_W is the nearest range, signed per paper Fig. 3(b) / ERRATA item 4: NEGATIVE when the
     nearest beam's bearing is in [0, pi] (wall on the left; b = -pi counts as pi), POSITIVE for a
     bearing in (-pi, 0) (wall on the right). If no beam sees a wall within r_max, d_W = +r_max.
+    The env uses :func:`lidar_nearest_wall` (the same d_W from a few beams); this full scan is kept
+    for rendering and as its reference.
 
     Returns (d_w, ranges[n_beams]); the nearest beam is the first index on ties.
     """
     if n_beams < 1:
         raise ValueError("lidar_wall_distance: n_beams must be >= 1")
     step = 2.0 * math.pi / n_beams
-    # Rotate the beam direction by the step with the angle-addition formula instead of calling
-    # cos/sin per beam; the round-off after 360 steps is ~1e-13, far below any beam's effect.
-    cs, ss = math.cos(step), math.sin(step)
-    dx = math.cos(yaw - math.pi)
-    dy = math.sin(yaw - math.pi)
     ranges = np.empty(n_beams)
     best_r = np.inf
     best_i = 0
     for i in range(n_beams):
-        r = min(ray_walls_2d(x, y, dx, dy, length, width), r_max)
+        r = _lidar_beam(x, y, yaw, step, i, r_max, length, width)
         ranges[i] = r
         if r < best_r:
             best_r = r
             best_i = i
-        dx, dy = cs * dx - ss * dy, ss * dx + cs * dy
-    if best_r >= r_max:
-        return r_max, ranges
-    bearing = -math.pi + step * best_i
-    if -math.pi < bearing < 0.0:
-        return best_r, ranges
-    return -best_r, ranges
+    return _lidar_signed(best_r, best_i, step, r_max), ranges
+
+
+#: Beams cast per wall by lidar_nearest_wall: the two bracketing the wall normal plus one either side.
+_LIDAR_WINDOW = 4
+
+
+@nb.njit(cache=True)
+def lidar_nearest_wall(
+    x: float, y: float, yaw: float, n_beams: int, r_max: float, length: float, width: float
+) -> float:
+    """d_W of :func:`lidar_wall_distance` (bit for bit) from 4 beams per wall instead of all of them.
+
+    Along a beam at angle theta from a wall's normal that wall is d / cos(theta) away, so the nearest
+    beam overall is one of the two bracketing some wall's normal: any beam a whole step further from
+    every normal is longer by a relative 3/8 step^2 (1e-4 at 360 beams), far above round-off, so
+    casting one extra beam either side is a safe margin. Ties keep the lowest index, as the full scan.
+    An ASV on or outside a wall (all beams facing it read 0) falls back to the full scan.
+    """
+    if n_beams < 4 * _LIDAR_WINDOW or not (0.0 < x < length and 0.0 < y < width):
+        return lidar_wall_distance(x, y, yaw, n_beams, r_max, length, width)[0]
+    step = 2.0 * math.pi / n_beams
+    best_r = np.inf
+    best_i = n_beams
+    for w in range(4):  # wall normals at 0, pi/2, pi, 3 pi/2 from world +x
+        f = (0.5 * math.pi * w - (yaw - math.pi)) / step
+        f -= n_beams * math.floor(f / n_beams)
+        i0 = int(math.floor(f)) - 1
+        for k in range(_LIDAR_WINDOW):
+            i = (i0 + k) % n_beams
+            r = _lidar_beam(x, y, yaw, step, i, r_max, length, width)
+            if r < best_r or (r == best_r and i < best_i):
+                best_r = r
+                best_i = i
+    return _lidar_signed(best_r, best_i, step, r_max)
+
+

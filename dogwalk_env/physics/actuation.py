@@ -19,11 +19,11 @@ import numba as nb
 import numpy as np
 
 from dogwalk_env.physics.fossen import (
-    acceleration_into,
-    coriolis_into,
-    gvect_into,
-    kinematics_into,
-    relative_velocity_into,
+    acceleration_cs_into,
+    coriolis_sym_into,
+    gvect_cs_into,
+    kinematics_cs_into,
+    relative_velocity_cs_into,
 )
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS, OFFSETS
 
@@ -49,6 +49,12 @@ _T_PINV = OFFSETS["T_PINV"]
 _F_MIN = OFFSETS["F_MIN"]
 _F_MAX = OFFSETS["F_MAX"]
 _NT = MAX_THRUSTERS
+
+# vehicle_step's one work array: eta, nu, thrust, integral (returned), then scratch: 10 vectors of 6,
+# f_cmd (_NT) and the symmetric part of M (36).
+_SCRATCH = 18 + _NT
+_SYM = _SCRATCH + 60 + _NT
+_MEM_SIZE = _SYM + 36
 
 #: Bound on the autopilot's integrated velocity error (m or rad), an anti-windup clamp.
 INTEGRAL_LIMIT: Final[float] = 0.5
@@ -119,11 +125,26 @@ def vehicle_step(
     Returns:
         New (eta, nu, thrust, integral); the inputs are not modified.
     """
-    eta = eta.copy()
-    nu = nu.copy()
-    thrust = thrust.copy()
-    integral = integral.copy()
+    # One allocation per control step: the four returned vectors (fresh, sharing no memory with the
+    # inputs) and every scratch vector; the substeps allocate nothing.
+    mem = np.empty(_MEM_SIZE)
+    eta_in, nu_in, thrust_in, integral_in = eta, nu, thrust, integral
+    eta = mem[0:6]
+    nu = mem[6:12]
+    thrust = mem[12 : 12 + _NT]
+    integral = mem[12 + _NT : 18 + _NT]
+    for i in range(6):
+        eta[i] = eta_in[i]
+        nu[i] = nu_in[i]
+        integral[i] = integral_in[i]
+    for i in range(_NT):
+        thrust[i] = thrust_in[i]
     m = p[_M : _M + 36].reshape((6, 6))
+    # C(nu) needs only 0.5 (M + M^T) (fossen.symmetric_part), formed once per control step.
+    m_sym = mem[_SYM : _SYM + 36].reshape((6, 6))
+    for i in range(6):
+        for j in range(6):
+            m_sym[i, j] = 0.5 * (m[i, j] + m[j, i])
     m_inv = p[_M_INV : _M_INV + 36].reshape((6, 6))
     d_lin = p[_D_LIN : _D_LIN + 6]
     d_quad = p[_D_QUAD : _D_QUAD + 6]
@@ -133,11 +154,24 @@ def vehicle_step(
     r_b = p[_R_B : _R_B + 3]
     mask = p[_MASK : _MASK + 6]
     lag = dt / p[_T_THR]
-    buf = np.empty((8, 6))  # scratch rows, allocated once per control step
+    buf = mem[_SCRATCH : _SCRATCH + 60].reshape((10, 6))
     tau_cmd, acc_d, ff, tau, nu_r, nu_dot, eta_dot, g = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7]
-    work = np.empty((2, 6))
-    f_cmd = np.empty(_NT)
+    work = buf[8:10]
+    f_cmd = mem[_SCRATCH + 60 : _SCRATCH + 60 + _NT]
     for _ in range(n_substeps):
+        # sin/cos of the Euler angles, shared by g(eta), R^T v_c and J(eta) within the substep (eta is
+        # updated only at its end). A planar craft keeps roll = pitch = 0 exactly (mask), where
+        # cos = 1 and sin = 0 exactly, so those calls are skipped without changing a bit.
+        phi, theta = eta[3], eta[4]
+        if phi == 0.0:
+            cphi, sphi = 1.0, 0.0
+        else:
+            cphi, sphi = np.cos(phi), np.sin(phi)
+        if theta == 0.0:
+            cth, sth = 1.0, 0.0
+        else:
+            cth, sth = np.cos(theta), np.sin(theta)
+        cpsi, spsi = np.cos(eta[5]), np.sin(eta[5])
         if mode == MODE_VELOCITY:
             # Model-based velocity autopilot (onboard; it knows its own model but not the current):
             # tau = M (Kv e + Ki int e) + C(nu) nu + D(nu) nu + g(eta), e = nu_d - nu.
@@ -147,8 +181,8 @@ def vehicle_step(
                     err = command[i] * p[_VMAX + i] - nu[i]
                     integral[i] = min(max(integral[i] + err * dt, -INTEGRAL_LIMIT), INTEGRAL_LIMIT)
                     acc_d[i] = p[_KV + i] * err + p[_KI + i] * integral[i]
-            coriolis_into(m, nu, ff)
-            gvect_into(weight, buoyancy, eta[4], eta[3], r_g, r_b, g)
+            coriolis_sym_into(m_sym, nu, ff)
+            gvect_cs_into(weight, buoyancy, sth, cth, sphi, cphi, r_g, r_b, g)
             for i in range(6):
                 acc = ff[i] + (d_lin[i] + d_quad[i] * abs(nu[i])) * nu[i] + g[i]
                 for j in range(6):
@@ -164,11 +198,12 @@ def vehicle_step(
             thrust[i] += lag * (f_cmd[i] - thrust[i])  # first-order thruster lag
             for j in range(6):
                 tau[j] += p[_T + _NT * j + i] * thrust[i]
-        relative_velocity_into(eta, nu, current_ned, nu_r)
-        acceleration_into(m, m_inv, d_lin, d_quad, weight, buoyancy, r_g, r_b, eta, nu_r, tau, work, nu_dot)
+        relative_velocity_cs_into(cphi, sphi, cth, sth, cpsi, spsi, nu, current_ned, nu_r)
+        acceleration_cs_into(m_sym, m_inv, d_lin, d_quad, weight, buoyancy, r_g, r_b, sth, cth, sphi, cphi, nu_r,
+                             tau, work, nu_dot)
         for i in range(6):
             nu[i] = (nu[i] + dt * nu_dot[i]) * mask[i]
-        kinematics_into(eta, nu, eta_dot)
+        kinematics_cs_into(cphi, sphi, cth, sth, cpsi, spsi, nu, eta_dot)
         for i in range(6):
             eta[i] += dt * eta_dot[i] * mask[i]
     return eta, nu, thrust, integral

@@ -109,8 +109,15 @@ def gvect_into(
     weight: float, buoyancy: float, theta: float, phi: float, r_g: np.ndarray, r_b: np.ndarray, out: np.ndarray
 ) -> None:
     """Write the restoring forces g(eta) (Fossen 2021, eq. 4.6; W, B in N, r_g, r_b in m) into ``out``."""
-    sth, cth = np.sin(theta), np.cos(theta)
-    sphi, cphi = np.sin(phi), np.cos(phi)
+    gvect_cs_into(weight, buoyancy, np.sin(theta), np.cos(theta), np.sin(phi), np.cos(phi), r_g, r_b, out)
+
+
+@nb.njit(cache=True)
+def gvect_cs_into(
+    weight: float, buoyancy: float, sth: float, cth: float, sphi: float, cphi: float, r_g: np.ndarray,
+    r_b: np.ndarray, out: np.ndarray,
+) -> None:
+    """:func:`gvect_into` from precomputed sin/cos of theta and phi (the integrator shares them)."""
     w, b = weight, buoyancy
     out[0] = (w - b) * sth
     out[1] = -(w - b) * cth * sphi
@@ -138,14 +145,30 @@ def damping(d_lin: np.ndarray, d_quad: np.ndarray, nu_r: np.ndarray) -> np.ndarr
 def coriolis_into(m: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
     """Write C(nu) nu into ``out`` without forming C. With a = M11 nu1 + M12 nu2 and
     b = M21 nu1 + M22 nu2 (eq. 3.46), C(nu) nu = [nu2 x a, nu1 x a + nu2 x b] (= ``m2c(m, nu) @ nu``)."""
+    coriolis_sym_into(symmetric_part(m), nu, out)
+
+
+@nb.njit(cache=True)
+def symmetric_part(m: np.ndarray) -> np.ndarray:
+    """0.5 (M + M^T), the part of M that C(nu) depends on (eq. 3.46)."""
+    ms = np.empty((6, 6))
+    for i in range(6):
+        for j in range(6):
+            ms[i, j] = 0.5 * (m[i, j] + m[j, i])
+    return ms
+
+
+@nb.njit(cache=True)
+def coriolis_sym_into(ms: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
+    """:func:`coriolis_into` from the precomputed symmetric part ``ms`` of M (see :func:`symmetric_part`)."""
     a0 = a1 = a2 = b0 = b1 = b2 = 0.0
     for j in range(6):
-        a0 += 0.5 * (m[0, j] + m[j, 0]) * nu[j]
-        a1 += 0.5 * (m[1, j] + m[j, 1]) * nu[j]
-        a2 += 0.5 * (m[2, j] + m[j, 2]) * nu[j]
-        b0 += 0.5 * (m[3, j] + m[j, 3]) * nu[j]
-        b1 += 0.5 * (m[4, j] + m[j, 4]) * nu[j]
-        b2 += 0.5 * (m[5, j] + m[j, 5]) * nu[j]
+        a0 += ms[0, j] * nu[j]
+        a1 += ms[1, j] * nu[j]
+        a2 += ms[2, j] * nu[j]
+        b0 += ms[3, j] * nu[j]
+        b1 += ms[4, j] * nu[j]
+        b2 += ms[5, j] * nu[j]
     out[0] = nu[4] * a2 - nu[5] * a1
     out[1] = nu[5] * a0 - nu[3] * a2
     out[2] = nu[3] * a1 - nu[4] * a0
@@ -165,9 +188,15 @@ def coriolis(m: np.ndarray, nu: np.ndarray) -> np.ndarray:
 @nb.njit(cache=True)
 def kinematics_into(eta: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
     """Write eta_dot = J(eta) nu, J = diag(R_zyx, T_zyx) (Fossen 2021, eq. 2.40), into ``out``."""
-    cphi, sphi = np.cos(eta[3]), np.sin(eta[3])
-    cth, sth = np.cos(eta[4]), np.sin(eta[4])
-    cpsi, spsi = np.cos(eta[5]), np.sin(eta[5])
+    kinematics_cs_into(np.cos(eta[3]), np.sin(eta[3]), np.cos(eta[4]), np.sin(eta[4]), np.cos(eta[5]),
+                       np.sin(eta[5]), nu, out)
+
+
+@nb.njit(cache=True)
+def kinematics_cs_into(
+    cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, nu: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`kinematics_into` from precomputed cos/sin of the Euler angles."""
     u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
     out[0] = cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w
     out[1] = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w
@@ -188,9 +217,16 @@ def kinematics(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
 @nb.njit(cache=True)
 def relative_velocity_into(eta: np.ndarray, nu: np.ndarray, current_ned: np.ndarray, out: np.ndarray) -> None:
     """Write nu_r = nu - [R^T v_c, 0] for an irrotational current v_c in NED (eq. 10.3) into ``out``."""
-    cphi, sphi = np.cos(eta[3]), np.sin(eta[3])
-    cth, sth = np.cos(eta[4]), np.sin(eta[4])
-    cpsi, spsi = np.cos(eta[5]), np.sin(eta[5])
+    relative_velocity_cs_into(np.cos(eta[3]), np.sin(eta[3]), np.cos(eta[4]), np.sin(eta[4]), np.cos(eta[5]),
+                              np.sin(eta[5]), nu, current_ned, out)
+
+
+@nb.njit(cache=True)
+def relative_velocity_cs_into(
+    cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, nu: np.ndarray,
+    current_ned: np.ndarray, out: np.ndarray,
+) -> None:
+    """:func:`relative_velocity_into` from precomputed cos/sin of the Euler angles."""
     cx, cy, cz = current_ned[0], current_ned[1], current_ned[2]
     for i in range(6):
         out[i] = nu[i]
@@ -227,10 +263,34 @@ def acceleration_into(
     """Write nu_dot = M^-1 (tau - C(nu_r) nu_r - D(nu_r) nu_r - g(eta)) (Fossen 2021, eq. 10.6) into
     ``out``; ``work`` is a (2, 6) scratch buffer. nu_c_dot = 0 for a constant current (as PythonVehicleSimulator).
     """
+    acceleration_cs_into(symmetric_part(m), m_inv, d_lin, d_quad, weight, buoyancy, r_g, r_b, np.sin(eta[4]),
+                         np.cos(eta[4]), np.sin(eta[3]), np.cos(eta[3]), nu_r, tau, work, out)
+
+
+@nb.njit(cache=True)
+def acceleration_cs_into(
+    ms: np.ndarray,
+    m_inv: np.ndarray,
+    d_lin: np.ndarray,
+    d_quad: np.ndarray,
+    weight: float,
+    buoyancy: float,
+    r_g: np.ndarray,
+    r_b: np.ndarray,
+    sth: float,
+    cth: float,
+    sphi: float,
+    cphi: float,
+    nu_r: np.ndarray,
+    tau: np.ndarray,
+    work: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """:func:`acceleration_into` from the symmetric part of M and precomputed sin/cos of theta, phi."""
     c = work[0]
     g = work[1]
-    coriolis_into(m, nu_r, c)
-    gvect_into(weight, buoyancy, eta[4], eta[3], r_g, r_b, g)
+    coriolis_sym_into(ms, nu_r, c)
+    gvect_cs_into(weight, buoyancy, sth, cth, sphi, cphi, r_g, r_b, g)
     for j in range(6):
         g[j] = tau[j] - c[j] - (d_lin[j] + d_quad[j] * abs(nu_r[j])) * nu_r[j] - g[j]
     for i in range(6):

@@ -1,0 +1,213 @@
+"""The batched env: same trajectories as the single env, auto-reset, seeding, action checks, SB3 VecEnv."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dogwalk_env
+from dogwalk_env import core
+from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
+from dogwalk_env.scenarios import load, random_scenario
+from dogwalk_env.sensors import lidar_nearest_wall, lidar_wall_distance
+
+MAX_STEPS = 400  # step cap for every loop in this file
+AGENTS = ("asv", "auv")
+
+
+def _random_actions(env: BatchedDogWalkEnv, rng: np.random.Generator, scale: float) -> dict[str, np.ndarray]:
+    return {a: scale * rng.uniform(-1, 1, (env.n_envs, env.action_space(a).shape[0])) for a in AGENTS}
+
+
+def _compare_with_single(scenario, noise: bool, n: int, steps: int, scale: float) -> int:
+    """Step a batch and n single envs side by side; returns the number of auto-resets seen."""
+    seed = 11
+    batch = BatchedDogWalkEnv(n, scenario=scenario, sensor_noise=noise)
+    obs, infos = batch.reset(seed=seed)
+    singles = [dogwalk_env.parallel_env(scenario=scenario if not isinstance(scenario, list) else scenario[i],
+                                        sensor_noise=noise) for i in range(n)]
+    for i, env in enumerate(singles):
+        o, info = env.reset(seed=tank_seed(seed, i))
+        for a in AGENTS:
+            assert o[a].tobytes() == obs[a][i].tobytes()
+            assert info[a]["true_pose"].tobytes() == infos["true_pose"][a][i].tobytes()
+    rng = np.random.default_rng(3)
+    resets = 0
+    for _ in range(steps):
+        acts = _random_actions(batch, rng, scale)
+        obs, rew, term, trunc, infos = batch.step(acts)
+        for i, env in enumerate(singles):
+            o, r, te, tr, info = env.step({a: acts[a][i] for a in AGENTS})
+            ended = bool(infos["_final_obs"][i])
+            assert ended == (not env.agents)
+            src_obs = infos["final_obs"] if ended else obs
+            final = infos["final_info"]
+            for a in AGENTS:
+                assert o[a].tobytes() == src_obs[a][i].tobytes()
+                assert info[a]["true_pose"].tobytes() == final["true_pose"][a][i].tobytes()
+                assert abs(r[a] - rew[a][i]) <= 1e-12
+                assert te[a] == term[a][i] and tr[a] == trunc[a][i]
+                assert info[a]["clearance"] == final["clearance"][a][i]
+                assert info[a]["tag_visible"] == final["tag_visible"][a][i]
+            for k, name in enumerate(core.REWARD_TERMS):
+                assert abs(info["asv"]["reward_terms"][name] - final["reward_terms"][name][i]) <= 1e-12
+            assert info["asv"]["outcome"] == BatchedDogWalkEnv.outcome_names(final["outcome"])[i]
+            assert info["asv"]["waypoint_index"] == final["waypoint_index"][i]
+            if ended:
+                resets += 1
+                o, info = env.reset()  # the single env continues its own generators, as tank i does
+                for a in AGENTS:
+                    assert o[a].tobytes() == obs[a][i].tobytes()
+                assert infos["time"][i] == 0.0 and infos["outcome"][i] == -1
+    return resets
+
+
+@pytest.mark.parametrize("noise", [False, True])
+def test_batched_equals_single_env_fixed_scenario(noise):
+    resets = _compare_with_single("obscured_tank", noise, n=3, steps=300, scale=1.0)
+    assert resets >= 1  # full-scale random actions end episodes early: auto-reset is exercised
+
+
+def test_batched_equals_single_env_random_family_with_noise():
+    resets = _compare_with_single("random", True, n=3, steps=300, scale=1.0)
+    assert resets >= 1
+
+
+def test_batched_equals_single_env_list_of_scenarios():
+    scenarios = [load("case1"), load("case2"), random_scenario(4, n_obstacles=5)]
+    _compare_with_single(scenarios, True, n=3, steps=60, scale=0.3)
+
+
+def test_auto_reset_on_time_limit_restarts_the_episode():
+    sc = load("empty").replace(time_limit=2.0)
+    env = BatchedDogWalkEnv(4, scenario=sc)
+    obs0, _ = env.reset(seed=0)
+    zero = {a: np.zeros((4, env.action_space(a).shape[0])) for a in AGENTS}
+    for step in range(1, MAX_STEPS):
+        obs, rew, term, trunc, infos = env.step(zero)
+        if infos["_final_obs"].any():
+            break
+    assert step == 20  # 2.0 s at dt = 0.1 s
+    assert trunc["asv"].all() and not term["asv"].any()
+    assert (infos["final_info"]["outcome"] == dogwalk_env.OUTCOMES.index("timeout")).all()
+    assert np.allclose(infos["final_info"]["time"], 2.0) and (infos["time"] == 0.0).all()
+    # Noiseless and deterministic: the new episode starts exactly where the first one did.
+    for a in AGENTS:
+        assert obs[a].tobytes() == obs0[a].tobytes()
+        assert not np.array_equal(infos["final_obs"][a], obs[a])
+    obs, *_ = env.step(zero)
+    assert (env.time == 0.1).all()
+
+
+def test_reward_terms_sum_to_reward():
+    env = BatchedDogWalkEnv(8, scenario="case2", sensor_noise=True)
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        _, rew, _, _, infos = env.step(_random_actions(env, rng, 1.0))
+        total = sum(infos["final_info"]["reward_terms"].values())
+        np.testing.assert_allclose(total, rew["asv"], atol=1e-12)
+
+
+def _trace(seed, noise=True, steps=40):
+    env = BatchedDogWalkEnv(4, scenario="random", sensor_noise=noise)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(9)
+    out = [obs["asv"], obs["auv"]]
+    for _ in range(steps):
+        obs, rew, *_ = env.step(_random_actions(env, rng, 0.5))
+        out += [obs["asv"], obs["auv"], rew["asv"][:, None]]
+    return np.concatenate([x.ravel().astype(np.float64) for x in out])
+
+
+def test_seeding_is_deterministic_and_seed_dependent():
+    a, b, c = _trace(5), _trace(5), _trace(6)
+    assert a.tobytes() == b.tobytes()
+    assert not np.array_equal(a, c)
+
+
+def test_tanks_have_independent_noise_streams():
+    env = BatchedDogWalkEnv(3, scenario="case1", sensor_noise=True)
+    obs, _ = env.reset(seed=0)
+    assert not np.array_equal(obs["asv"][0], obs["asv"][1])
+    # reset() without a seed continues each tank's generator: a new, different draw.
+    again, _ = env.reset()
+    assert not np.array_equal(again["asv"][0], obs["asv"][0])
+    # The constructor's seed is used by a first reset without one.
+    e1 = BatchedDogWalkEnv(2, scenario="case1", sensor_noise=True, seed=0)
+    assert e1.reset()[0]["asv"].tobytes() == obs["asv"][:2].tobytes()
+
+
+def test_action_validation_names_tank_agent_and_element():
+    env = BatchedDogWalkEnv(3, scenario="case1")
+    env.reset(seed=0)
+    good = {a: np.zeros((3, env.action_space(a).shape[0])) for a in AGENTS}
+    bad = dict(good, auv=good["auv"].copy())
+    bad["auv"][2, 4] = np.nan
+    with pytest.raises(ValueError, match=r"'auv': tank 2 element 4 \(pitch\)"):
+        env.step(bad)
+    with pytest.raises(ValueError, match=r"shape \(3, 3\)"):
+        env.step(dict(good, asv=np.zeros(3)))
+    with pytest.raises(ValueError, match="missing actions for agent 'auv'"):
+        env.step({"asv": good["asv"]})
+    with pytest.raises(ValueError, match="unknown agent"):
+        env.step(dict(good, dog=good["auv"]))
+    with pytest.raises(RuntimeError, match="before reset"):
+        BatchedDogWalkEnv(1).step(good)
+    with pytest.raises(ValueError, match="n_envs"):
+        BatchedDogWalkEnv(0)
+
+
+def test_actions_are_clipped_like_the_single_env():
+    env = BatchedDogWalkEnv(1, scenario="case1")
+    env.reset(seed=0)
+    big = {a: np.full((1, env.action_space(a).shape[0]), 5.0) for a in AGENTS}
+    one = {a: np.ones((1, env.action_space(a).shape[0])) for a in AGENTS}
+    o_big = env.step(big)[0]
+    env.reset(seed=0)
+    o_one = env.step(one)[0]
+    assert o_big["auv"].tobytes() == o_one["auv"].tobytes()
+
+
+def test_fast_lidar_equals_full_scan():
+    rng = np.random.default_rng(0)
+    for k in range(3000):
+        length, width = rng.uniform(1.0, 8.0, 2)
+        x, y = rng.uniform(0.0, length), rng.uniform(0.0, width)
+        yaw = rng.uniform(-4.0, 4.0) if k % 4 else rng.integers(-8, 8) * np.pi / 4  # exact diagonals too
+        n = int(rng.choice([360, 361, 90, 16]))
+        r_max = float(rng.choice([10.0, 1.0]))
+        assert lidar_nearest_wall(x, y, yaw, n, r_max, length, width) == \
+            lidar_wall_distance(x, y, yaw, n, r_max, length, width)[0]
+
+
+def test_sb3_vec_env_conventions_and_ppo_smoke():
+    from stable_baselines3 import PPO
+
+    from dogwalk_env.vec_env import DogWalkVecEnv
+
+    sc = load("empty").replace(time_limit=1.0)
+    venv = DogWalkVecEnv(4, learner="auv", scenario=sc, sensor_noise=True)
+    venv.seed(3)
+    obs = venv.reset()
+    assert obs.shape == (4, 12) and obs.dtype == np.float32
+    assert venv.observation_space.contains(obs[0])
+    for step in range(1, MAX_STEPS):
+        venv.step_async(np.zeros((4, 6), np.float32))
+        obs, rew, dones, infos = venv.step_wait()
+        assert rew.shape == (4,) and dones.shape == (4,) and len(infos) == 4
+        if dones.any():
+            break
+    assert step == 10 and dones.all()
+    assert all(info["TimeLimit.truncated"] and info["outcome"] == "timeout" for info in infos)
+    assert infos[0]["terminal_observation"].shape == (12,)
+    calls = []
+
+    def partner(o: np.ndarray) -> np.ndarray:
+        calls.append(o.shape)
+        return np.zeros((o.shape[0], 3))
+
+    venv = DogWalkVecEnv(4, learner="auv", partner=partner, scenario="case1", seed=0)
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(256)
+    assert calls and calls[0] == (4, 15)
