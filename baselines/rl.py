@@ -124,7 +124,7 @@ def make_env(config: TrainConfig, index: int) -> Any:
     """Sub-env ``index`` of a run (a :class:`SingleAgentEnv`, with SB3's Monitor)."""
     from stable_baselines3.common.monitor import Monitor
 
-    from dogwalk_env.scenarios import Scenario, random_scenario
+    from dogwalk_env.scenarios import Scenario
     from dogwalk_env.single_agent import SingleAgentEnv
 
     scenario: str | Scenario = config.scenarios[index % len(config.scenarios)]

@@ -460,7 +460,7 @@ class DogWalkParallelEnv(ParallelEnv):
         from dogwalk_env.render import RenderFrame
         from dogwalk_env.sensors import sonar_nearest
 
-        aux, cfg, sp = self._last_aux, self.config, self._sensor_params
+        aux, cfg = self._last_aux, self.config
         asv = aux[core.X_ASV_POSE : core.X_ASV_POSE + 6]
         auv = aux[core.X_AUV_POSE : core.X_AUV_POSE + 6]
         hfov = math.radians(cfg.sonar_hfov_deg)

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import write_short_scenario
 
 from dogwalk_env import cli, plotting
 from dogwalk_env.scenarios import load, names
@@ -58,11 +59,7 @@ registry.register("test_levels", _make_levels)
 
 @pytest.fixture(scope="module")
 def short_yaml(tmp_path_factory: pytest.TempPathFactory) -> str:
-    data = load("empty").to_dict()
-    data["name"], data["time_limit"] = "short", SHORT_LIMIT_S
-    path = tmp_path_factory.mktemp("scenarios") / "short.yaml"
-    path.write_text(yaml.safe_dump(data), encoding="utf-8")
-    return str(path)
+    return write_short_scenario(tmp_path_factory.mktemp("scenarios"), SHORT_LIMIT_S)
 
 
 def _run(*args: str, module: bool = False) -> subprocess.CompletedProcess:

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-import yaml
+from conftest import write_short_scenario
 
 from dogwalk_env import evaluation
 from dogwalk_env.evaluation import (
@@ -74,11 +74,7 @@ registry.register("test_probe", _hold_factory("test_probe", {"asv": 2, "auv": 0}
 
 @pytest.fixture(scope="module")
 def short_yaml(tmp_path_factory: pytest.TempPathFactory) -> str:
-    data = load("empty").to_dict()
-    data["name"], data["time_limit"] = "short", SHORT_LIMIT_S
-    path = tmp_path_factory.mktemp("scenarios") / "short.yaml"
-    path.write_text(yaml.safe_dump(data), encoding="utf-8")
-    return str(path)
+    return write_short_scenario(tmp_path_factory.mktemp("scenarios"), SHORT_LIMIT_S)
 
 
 # ------------------------------------------------------------------------------------------ Wilson

@@ -15,7 +15,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env  # n
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv  # noqa: E402
 
 from baselines.rl import TrainConfig, train  # noqa: E402
-from dogwalk_env.scenarios import load  # noqa: E402
+from conftest import write_short_scenario  # noqa: E402
 from dogwalk_env.single_agent import SingleAgentEnv  # noqa: E402
 from policies.rollout import rollout  # noqa: E402
 
@@ -57,12 +57,7 @@ def test_wrapper_in_dummy_and_subproc_vec_envs_agree():
 
 @pytest.mark.slow
 def test_training_run_saves_reloads_resumes_and_evaluates(tmp_path):
-    short = tmp_path / "short.yaml"
-    import yaml
-
-    data = load("case1").to_dict()
-    data["time_limit"] = 8.0
-    short.write_text(yaml.safe_dump(data))
+    short = write_short_scenario(tmp_path, 8.0, base="case1")
     out = tmp_path / "run"
     config = TrainConfig(agent="auv", algo="ppo", scenarios=(str(short),), timesteps=1024, n_envs=2, n_steps=256,
                          batch_size=64, eval_every=512, eval_episodes=1, out=str(out), seed=3)
@@ -97,12 +92,7 @@ def test_dogwalk_train_cli_end_to_end(tmp_path):
     import subprocess
     import sys
 
-    short = tmp_path / "short.yaml"
-    import yaml
-
-    data = load("empty").to_dict()
-    data["time_limit"] = 5.0
-    short.write_text(yaml.safe_dump(data))
+    short = write_short_scenario(tmp_path, 5.0)
     out = tmp_path / "cli_run"
     cmd = [sys.executable, "-m", "dogwalk_env", "train", "--agent", "auv", "--scenario", str(short), "--timesteps",
            "512", "--envs", "1", "--eval-every", "256", "--eval-episodes", "1", "--out", str(out)]
