@@ -99,6 +99,10 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if not (0.0 < self.gamma < 1.0):
+            raise ValueError(f"gamma must be in (0, 1), got {self.gamma!r}")
+        if not (0.0 < self.learning_rate < 1.0):
+            raise ValueError(f"learning_rate must be in (0, 1), got {self.learning_rate!r}")
         if not self.scenarios:
             raise ValueError("scenarios must name at least one scenario (or 'random')")
         lo, hi = self.n_obstacles

@@ -9,7 +9,8 @@ Rows (``--json FILE`` writes them as ``{name, n_envs, env_steps_per_s, peer, pee
 - SB3 PPO ``learn()`` timesteps/s with :class:`dogwalk_env.vec_env.DogWalkVecEnv` vs ``SubprocVecEnv``
   of single envs (a minimal single-agent Gymnasium wrapper, the same zero-action partner).
 
-Threads: numba and torch both get ``--threads`` (default 2) so the peers share the same cores.
+Threads: numba and torch both get ``--threads`` (default 2) so the peers share the same cores; numba
+uses its workqueue threading layer unless NUMBA_THREADING_LAYER says otherwise (see below).
 
     NUMBA_NUM_THREADS=2 python benchmarks/bench_batched.py --json bench_batched.json
 """
@@ -25,6 +26,11 @@ from typing import Any
 
 _THREADS_DEFAULT = "2"
 os.environ.setdefault("NUMBA_NUM_THREADS", _THREADS_DEFAULT)  # must precede the numba import
+# numba's default OpenMP layer spin-waits between parallel regions. With anything else on the 2 cores
+# (torch's own OpenMP pool for the VMAS and PPO rows, another job) the spinning threads starve each
+# other: 43k instead of 290k env-steps/s at N = 1024 with one busy core. numba's workqueue layer
+# sleeps instead, and is as fast on idle cores. Override with NUMBA_THREADING_LAYER=omp to compare.
+os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 
 import numpy as np  # noqa: E402
 
@@ -125,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
 
     numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
     torch.set_num_threads(args.threads)
+    load_start = os.getloadavg()
     records = []
     for n in (int(s) for s in args.sizes.split(",")):
         steps = _STEPS.get(n, max(10, 40_000 // n))
@@ -151,7 +158,9 @@ def main(argv: list[str] | None = None) -> int:
         })
         print(f"PPO N={args.ppo_envs}: ours {ours:.0f}  subproc {peer:.0f}  ratio {ours / peer:.2f}", flush=True)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, threads {args.threads}, "
-          f"python {platform.python_version()}, torch {torch.__version__}, numba {numba.__version__}")
+          f"python {platform.python_version()}, torch {torch.__version__}, numba {numba.__version__} "
+          f"({numba.threading_layer()} threading layer); load average before {load_start[0]:.2f}, "
+          f"after {os.getloadavg()[0]:.2f} (1 min)")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(records, fh, indent=2)

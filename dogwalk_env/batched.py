@@ -157,6 +157,7 @@ def batch_step(
     noise_slot_out = noise_slot.copy()
     noise_row_out = noise_row.copy()
     zero_noise = np.zeros(core.NOISE_DIM)
+    work = np.empty((n, core.step_work_size(sp)))  # per-tank scratch: the step allocates nothing
     for i in nb.prange(n):
         s = slot[i]
         npth = n_path[i, s]
@@ -165,29 +166,25 @@ def batch_step(
         obs = obstacles[i, s, : n_obs[i, s]]
         wp = waypoint[i]
         noise = noise_blocks[i, noise_slot[i], noise_row[i]] if noisy else zero_noise
-        new_state, st, robot, o_asv, o_auv, aux = core.step(
+        # The step's results go straight into the final_* rows (they are the step's observations).
+        st, robot = core.step_into(
             state[i], commands[i], mode, p_asv, p_auv, n_substeps, dt_sub, currents[i, s], pitch_limit, sp, obs,
-            tanks[i, s], path[wp], path[npth - 1], noise, noisy)
+            tanks[i, s], path[wp], path[npth - 1], noise, noisy, state_out[i], f_asv[i], f_auv[i], f_aux[i], work[i])
         if st != core.STATUS_OK:
             status[i] = st
             status_robot[i] = robot
             continue
-        tm, rw, oc, t_new, un_asv, un_auv, wp_new, d_new = core.episode_step(
-            aux, commands[i], o_asv, path, rest, ep, time_limits[i, s], time[i], unseen[i, 0], unseen[i, 1], wp,
-            dist[i])
-        terms[i] = tm
+        rw, oc, t_new, un_asv, un_auv, wp_new, d_new = core.episode_step_into(
+            f_aux[i], commands[i], f_asv[i], path, rest, ep, time_limits[i, s], time[i], unseen[i, 0], unseen[i, 1],
+            wp, dist[i], terms[i])
         reward[i] = rw
         outcome[i] = oc
-        f_asv[i] = o_asv
-        f_auv[i] = o_auv
-        f_aux[i] = aux
         f_time[i] = t_new
         f_waypoint[i] = wp_new
         if oc == core.OUTCOME_RUNNING:
-            state_out[i] = new_state
-            obs_asv[i] = o_asv
-            obs_auv[i] = o_auv
-            aux_out[i] = aux
+            obs_asv[i] = f_asv[i]
+            obs_auv[i] = f_auv[i]
+            aux_out[i] = f_aux[i]
             time_out[i] = t_new
             unseen_out[i, 0] = un_asv
             unseen_out[i, 1] = un_auv
@@ -213,13 +210,15 @@ def batch_step(
             noise_row_out)
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _decode(actions_asv: np.ndarray, actions_auv: np.ndarray, asv_dofs: np.ndarray,
             auv_dofs: np.ndarray) -> np.ndarray:
-    """[N, 2, 6] clipped commands in Fossen DoF order from the per-agent action arrays (finite, checked)."""
+    """[N, 2, 6] clipped commands in Fossen DoF order from the per-agent action arrays (finite, checked).
+
+    Serial: ~10 ns per tank, less than waking the thread pool."""
     n = actions_asv.shape[0]
     out = np.zeros((n, 2, 6))
-    for i in nb.prange(n):
+    for i in range(n):
         for j in range(asv_dofs.shape[0]):
             out[i, 0, asv_dofs[j]] = min(max(actions_asv[i, j], -1.0), 1.0)
         for j in range(auv_dofs.shape[0]):

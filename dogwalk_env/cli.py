@@ -80,6 +80,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", metavar="DIR", help="write one comparison figure per scenario (episode 0)")
     p.add_argument("--workers", type=_int_at_least(1), default=1, metavar="K",
                    help="run episodes in K processes; results are identical to K = 1 (default 1)")
+    p.add_argument("--no-batch", action="store_true",
+                   help="run every episode in its own single env, even for policies with batched controllers "
+                        "(dog_walking, ibvs), which otherwise run as one batched env; results are identical")
     p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser(
@@ -113,6 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="held-out evaluation and checkpoint period in steps (default 20000)")
     p.add_argument("--eval-episodes", type=_int_at_least(1), default=10, metavar="N",
                    help="held-out episodes per evaluation (default 10)")
+    p.add_argument("--gamma", type=float, default=0.99, metavar="G", help="discount factor (default 0.99)")
+    p.add_argument("--learning-rate", type=float, default=3e-4, metavar="LR", help="learning rate (default 3e-4)")
     p.add_argument("--out", default="runs/train", metavar="DIR", help="output directory (default runs/train)")
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint "
                    "(its saved config is used; --timesteps sets the new total)")
@@ -161,6 +166,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         noise=args.noise,
         workers=args.workers,
         keep_first_traces=bool(args.plots),
+        batch=not args.no_batch,
     )
     print(evaluation.format_table(ev.summary))
     if args.json:
@@ -224,6 +230,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             agent=args.agent, algo=args.algo, partner=args.partner, scenarios=scenarios,
             n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs, seed=args.seed,
             sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes, out=args.out,
+            gamma=args.gamma, learning_rate=args.learning_rate,
         )
         out = rl.train(config)
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")

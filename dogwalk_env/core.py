@@ -35,14 +35,15 @@ from dogwalk_env.config import (
 )
 from dogwalk_env.geometry import _rect_rect_distance, footprint_clearance, wall_clearance, wrap_angle
 from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL
-from dogwalk_env.physics.actuation import vehicle_step
+from dogwalk_env.physics.actuation import ROW_SIZE, vehicle_step_into
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
-from dogwalk_env.sensors import ASV_CAMERA_AXES, AUV_CAMERA_AXES, lidar_nearest_wall, sonar_nearest, tag_measurement
+from dogwalk_env.sensors import ASV_CAMERA_AXES, AUV_CAMERA_AXES, lidar_nearest_wall, sonar_nearest_fast, tag_measurement
 
 ASV, AUV = 0, 1
 # State row layout.
 ETA, NU, THRUST, INTEGRAL = 0, 6, 12, 12 + MAX_THRUSTERS
 STATE_DIM: Final[int] = INTEGRAL + 6
+assert STATE_DIM == ROW_SIZE  # a state row is physics.actuation's vehicle row
 
 # Mounts in the FLU body frame (m). Estimates from the vehicles' geometry: the ASV camera and tag sit
 # under the hull (draft 0.1 m), the AUV camera and tag on top of the frame (height 0.254 m); the sonar is
@@ -90,6 +91,10 @@ AUX_DIM: Final[int] = 42
 COLLISION_NAMES: Final[tuple[str, ...]] = ("none", "wall", "floor", "surface", "obstacle", "robot")
 
 
+#: Scratch floats of :func:`physics_step_into`: thruster commands, the current and one command in NED/FRD.
+PHYSICS_WORK: Final[int] = MAX_THRUSTERS + 9
+
+
 @nb.njit(cache=True)
 def physics_step(
     state: np.ndarray,
@@ -113,29 +118,55 @@ def physics_step(
         current_world: Ocean current in the tank frame (m/s, z up).
     """
     out = np.empty_like(state)
-    current_ned = current_world * _SIGN[0:3]
+    physics_step_into(state, actions, mode, p_asv, p_auv, n_substeps, dt, current_world, out, np.empty(PHYSICS_WORK))
+    return out
+
+
+@nb.njit(cache=True)
+def physics_step_into(
+    state: np.ndarray,
+    actions: np.ndarray,
+    mode: int,
+    p_asv: np.ndarray,
+    p_auv: np.ndarray,
+    n_substeps: int,
+    dt: float,
+    current_world: np.ndarray,
+    out: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    """:func:`physics_step` into the [2, STATE_DIM] array ``out`` (``work``: PHYSICS_WORK scratch floats)."""
+    # The current and the commands in Fossen's frames (elementwise sign flips, exact).
+    current_ned = work[MAX_THRUSTERS : MAX_THRUSTERS + 3]
+    command = work[MAX_THRUSTERS + 3 : MAX_THRUSTERS + 9]
+    for j in range(3):
+        current_ned[j] = current_world[j] * _SIGN[j]
     for k in range(2):
         p = p_asv if k == ASV else p_auv
-        command = actions[k] * _SIGN
-        eta, nu, thrust, integral = vehicle_step(
+        for j in range(6):
+            command[j] = actions[k, j] * _SIGN[j]
+        vehicle_step_into(
             p, state[k, ETA:NU], state[k, NU:THRUST], state[k, THRUST:INTEGRAL], state[k, INTEGRAL:STATE_DIM],
-            command, mode, n_substeps, dt, current_ned,
+            command, mode, n_substeps, dt, current_ned, out[k], work[0:MAX_THRUSTERS],
         )
-        out[k, ETA:NU] = eta
-        out[k, NU:THRUST] = nu
-        out[k, THRUST:INTEGRAL] = thrust
-        out[k, INTEGRAL:STATE_DIM] = integral
-    return out
 
 
 @nb.njit(cache=True)
 def world_pose(state: np.ndarray, k: int) -> np.ndarray:
     """Pose [x, y, z, roll, pitch, yaw] of robot k in the tank frame (z up, yaw CCW)."""
-    pose = state[k, ETA:NU] * _SIGN
+    pose = np.empty(6)
+    world_pose_into(state, k, pose)
+    return pose
+
+
+@nb.njit(cache=True)
+def world_pose_into(state: np.ndarray, k: int, pose: np.ndarray) -> None:
+    """:func:`world_pose` into ``pose`` [6]."""
+    for j in range(6):
+        pose[j] = state[k, ETA + j] * _SIGN[j]
     pose[3] = wrap_angle(pose[3])
     pose[4] = wrap_angle(pose[4])
     pose[5] = wrap_angle(pose[5])
-    return pose
 
 
 @nb.njit(cache=True)
@@ -156,6 +187,10 @@ def _robot_collision(
     elif clear <= 0.0:
         code = 4
     return clear, wall, code
+
+
+#: Scratch floats that :func:`sense_into` needs per sonar beam (beam directions).
+SENSE_WORK_PER_BEAM: Final[int] = 2
 
 
 @nb.njit(cache=True)
@@ -183,23 +218,53 @@ def sense(
     Returns:
         (ASV observation float32 [ASV_OBS_DIM], AUV observation float32 [AUV_OBS_DIM], aux float64 [AUX_DIM]).
     """
+    obs_asv = np.empty(ASV_OBS_DIM, dtype=np.float32)
+    obs_auv = np.empty(AUV_OBS_DIM, dtype=np.float32)
+    aux = np.empty(AUX_DIM)
+    sense_into(state, sp, obstacles, tank, waypoint, target, noise, noisy, obs_asv, obs_auv, aux,
+               np.empty(SENSE_WORK_PER_BEAM * int(sp[S_SONAR_BEAMS])))
+    return obs_asv, obs_auv, aux
+
+
+@nb.njit(cache=True)
+def sense_into(
+    state: np.ndarray,
+    sp: np.ndarray,
+    obstacles: np.ndarray,
+    tank: np.ndarray,
+    waypoint: np.ndarray,
+    target: np.ndarray,
+    noise: np.ndarray,
+    noisy: bool,
+    obs_asv: np.ndarray,
+    obs_auv: np.ndarray,
+    aux: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    """:func:`sense` into ``obs_asv``, ``obs_auv`` and ``aux`` (every entry written); ``work`` is scratch
+    of SENSE_WORK_PER_BEAM floats per sonar beam. Allocates nothing."""
     length, width, depth = tank[0], tank[1], tank[2]
-    asv = world_pose(state, ASV)
-    auv = world_pose(state, AUV)
-    asv_vel = state[ASV, NU:THRUST] * _SIGN
-    auv_vel = state[AUV, NU:THRUST] * _SIGN
-    aux = np.zeros(AUX_DIM)
-    aux[X_ASV_POSE : X_ASV_POSE + 6] = asv
-    aux[X_ASV_VEL : X_ASV_VEL + 6] = asv_vel
-    aux[X_AUV_POSE : X_AUV_POSE + 6] = auv
-    aux[X_AUV_VEL : X_AUV_VEL + 6] = auv_vel
+    for j in range(AUX_DIM):
+        aux[j] = 0.0
+    for j in range(ASV_OBS_DIM):
+        obs_asv[j] = 0.0
+    for j in range(AUV_OBS_DIM):
+        obs_auv[j] = 0.0
+    # Poses and velocities live in aux (views, no copies).
+    asv = aux[X_ASV_POSE : X_ASV_POSE + 6]
+    auv = aux[X_AUV_POSE : X_AUV_POSE + 6]
+    asv_vel = aux[X_ASV_VEL : X_ASV_VEL + 6]
+    auv_vel = aux[X_AUV_VEL : X_AUV_VEL + 6]
+    world_pose_into(state, ASV, asv)
+    world_pose_into(state, AUV, auv)
+    for j in range(6):
+        asv_vel[j] = state[ASV, NU + j] * _SIGN[j]
+        auv_vel[j] = state[AUV, NU + j] * _SIGN[j]
     fx, fy, cx, cy = sp[S_FX], sp[S_FY], sp[S_CX], sp[S_CY]
     w_px, h_px, tag_range = sp[S_WIDTH], sp[S_HEIGHT], sp[S_TAG_RANGE]
     n = 1.0 if noisy else 0.0
 
     # Cameras (paper eq. IBVS): each robot sees the other's tag.
-    obs_asv = np.zeros(ASV_OBS_DIM, dtype=np.float32)
-    obs_auv = np.zeros(AUV_OBS_DIM, dtype=np.float32)
     for k in range(2):
         if k == ASV:
             u, v, seen, rel_yaw = tag_measurement(
@@ -226,9 +291,9 @@ def sense(
             obs[3] = wrap_angle(rel_yaw + n * noise[N_ASV_TAGYAW + k] * sp[_SD_TAGYAW])
 
     # AUV forward imaging sonar -> nearest return (d_O, bearing).
-    s_range, s_bearing, _ = sonar_nearest(
+    s_range, s_bearing = sonar_nearest_fast(
         auv, SONAR_OFFSET, int(sp[S_SONAR_BEAMS]), sp[S_SONAR_HFOV], sp[S_SONAR_VFOV], sp[S_SONAR_RMIN],
-        sp[S_SONAR_RMAX], obstacles, length, width)
+        sp[S_SONAR_RMAX], obstacles, length, width, work)
     aux[X_SONAR_R] = s_range
     aux[X_SONAR_B] = s_bearing
     half_fov = 0.5 * sp[S_SONAR_HFOV]
@@ -282,7 +347,6 @@ def sense(
         if gap <= 0.0:
             aux[X_ASV_COLL] = 5
             aux[X_AUV_COLL] = 5
-    return obs_asv, obs_auv, aux
 
 
 #: Status codes of :func:`step`.
@@ -325,13 +389,59 @@ def step(
     Returns (new state, status, robot the status refers to, ASV obs, AUV obs, aux). When the status is
     not STATUS_OK the observations are empty and the caller must keep the old state.
     """
-    new_state = physics_step(state, actions, mode, p_asv, p_auv, n_substeps, dt, current_world)
-    status, robot = check_state(new_state, pitch_limit)
+    new_state = np.empty_like(state)
+    obs_asv = np.empty(ASV_OBS_DIM, dtype=np.float32)
+    obs_auv = np.empty(AUV_OBS_DIM, dtype=np.float32)
+    aux = np.empty(AUX_DIM)
+    status, robot = step_into(state, actions, mode, p_asv, p_auv, n_substeps, dt, current_world, pitch_limit, sp,
+                              obstacles, tank, waypoint, target, noise, noisy, new_state, obs_asv, obs_auv, aux,
+                              np.empty(step_work_size(sp)))
     if status != STATUS_OK:
         empty = np.zeros(0, dtype=np.float32)
         return new_state, status, robot, empty, empty, np.zeros(0)
-    obs_asv, obs_auv, aux = sense(new_state, sp, obstacles, tank, waypoint, target, noise, noisy)
     return new_state, status, robot, obs_asv, obs_auv, aux
+
+
+@nb.njit(cache=True)
+def step_work_size(sp: np.ndarray) -> int:
+    """Scratch floats :func:`step_into` needs: the thrusters' commands and the sonar beam directions."""
+    return PHYSICS_WORK + SENSE_WORK_PER_BEAM * int(sp[S_SONAR_BEAMS])
+
+
+@nb.njit(cache=True)
+def step_into(
+    state: np.ndarray,
+    actions: np.ndarray,
+    mode: int,
+    p_asv: np.ndarray,
+    p_auv: np.ndarray,
+    n_substeps: int,
+    dt: float,
+    current_world: np.ndarray,
+    pitch_limit: float,
+    sp: np.ndarray,
+    obstacles: np.ndarray,
+    tank: np.ndarray,
+    waypoint: np.ndarray,
+    target: np.ndarray,
+    noise: np.ndarray,
+    noisy: bool,
+    new_state: np.ndarray,
+    obs_asv: np.ndarray,
+    obs_auv: np.ndarray,
+    aux: np.ndarray,
+    work: np.ndarray,
+) -> tuple[int, int]:
+    """:func:`step` into ``new_state``, ``obs_asv``, ``obs_auv`` and ``aux``, with ``work`` scratch of
+    :func:`step_work_size` floats; returns (status, robot). Allocates nothing for a diagonal mass
+    matrix. When the status is not STATUS_OK the observations are not written."""
+    physics_step_into(state, actions, mode, p_asv, p_auv, n_substeps, dt, current_world, new_state,
+                      work[0:PHYSICS_WORK])
+    status, robot = check_state(new_state, pitch_limit)
+    if status == STATUS_OK:
+        sense_into(new_state, sp, obstacles, tank, waypoint, target, noise, noisy, obs_asv, obs_auv, aux,
+                   work[PHYSICS_WORK:])
+    return status, robot
 
 
 # --------------------------------------------------------------------------------------------------
@@ -396,11 +506,10 @@ def advance_waypoint(obs_asv: np.ndarray, waypoint: int, n_path: int, radius: fl
 @nb.njit(cache=True)
 def _sum_squares(command: np.ndarray) -> float:
     """sum(command**2) of a [2, 6] array in NumPy's pairwise order (so it equals ``(c * c).sum()``)."""
-    r = np.empty(8)
-    for k in range(8):
-        v = command[k // 6, k % 6]
-        r[k] = v * v
-    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    c = command
+    r0, r1, r2, r3 = c[0, 0] * c[0, 0], c[0, 1] * c[0, 1], c[0, 2] * c[0, 2], c[0, 3] * c[0, 3]
+    r4, r5, r6, r7 = c[0, 4] * c[0, 4], c[0, 5] * c[0, 5], c[1, 0] * c[1, 0], c[1, 1] * c[1, 1]
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
     for k in range(8, 12):
         v = command[k // 6, k % 6]
         res += v * v
@@ -443,6 +552,29 @@ def episode_step(
         (reward terms [6] in REWARD_TERMS order, reward, outcome code, and the new time, unseen_asv,
         unseen_auv, waypoint, dist_to_go).
     """
+    terms = np.empty(6)
+    out = episode_step_into(aux, command, obs_asv, path, rest, ep, time_limit, time, unseen_asv, unseen_auv,
+                            waypoint, dist_to_go, terms)
+    return (terms,) + out
+
+
+@nb.njit(cache=True)
+def episode_step_into(
+    aux: np.ndarray,
+    command: np.ndarray,
+    obs_asv: np.ndarray,
+    path: np.ndarray,
+    rest: np.ndarray,
+    ep: np.ndarray,
+    time_limit: float,
+    time: float,
+    unseen_asv: float,
+    unseen_auv: float,
+    waypoint: int,
+    dist_to_go: float,
+    terms: np.ndarray,
+) -> tuple[float, int, float, float, float, int, float]:
+    """:func:`episode_step` writing the reward terms into ``terms`` [6]; returns the rest of its tuple."""
     dt = ep[E_DT]
     time = (math.floor(time / dt + 0.5) + 1.0) * dt  # a whole number of steps: no drift from adding dt
     # Formation constraint (ERRATA 5): time each robot has been without the other's tag in view.
@@ -462,7 +594,6 @@ def episode_step(
     # One formation penalty per tag that is in view but outside Omega_S.
     n_out = (1 if (seen_asv and aux[X_ASV_SAFE] < 0.5) else 0) + (1 if (seen_auv and aux[X_AUV_SAFE] < 0.5) else 0)
     n_lost = (0 if seen_asv else 1) + (0 if seen_auv else 1)
-    terms = np.zeros(6)
     terms[R_PROGRESS] = ep[E_W_PROGRESS] * (dist_to_go - dist)
     terms[R_FORMATION] = ep[E_W_FORMATION] * n_out + ep[E_W_TAG_LOST] * n_lost
     terms[R_EFFORT] = ep[E_W_EFFORT] * _sum_squares(command)
@@ -484,4 +615,4 @@ def episode_step(
         outcome = OUTCOME_SUCCESS
     elif timeout:
         outcome = OUTCOME_TIMEOUT
-    return terms, reward, outcome, time, unseen_asv, unseen_auv, waypoint, dist_to_go
+    return reward, outcome, time, unseen_asv, unseen_auv, waypoint, dist_to_go

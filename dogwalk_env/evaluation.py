@@ -9,6 +9,16 @@ Seeding (stable; results depend only on these numbers, never on ``workers``):
 Each episode builds its own env and policy, so episodes are independent and can run in any process;
 the results are sorted back into spec order (policy, scenario, episode).
 
+Batched path (``batch=True``, the default with ``workers == 1``): the episodes of one (policy,
+scenario) pair whose policy has a batched implementation (``policies.batched.has_batched``: dog_walking,
+ibvs) run as one :class:`~dogwalk_env.batched.BatchedDogWalkEnv` of up to ``BATCH_MAX`` tanks, one episode
+per tank: tank k runs episode i's scenario (``scenario_for(source, S, i)``) with the batched
+controllers, and its records equal the single path's bit for bit (``tests/test_batched_controllers.py``).
+Without sensor noise the env seed draws nothing, so the tanks' seeds do not matter; with noise, tank k
+needs the generator ``default_rng(S + i)`` of the single path, so noisy runs are batched only when the
+batched env accepts per-tank seeds (``reset(seeds=[...])``) and otherwise take the single path.
+Other policies (random, learned models) and ``workers > 1`` take the single path.
+
 JSON schema (``write_json``; keep it stable, documented in ``docs/cli.md``)::
 
     {"meta": {...}, "episodes": [episode record, ...], "summary": [summary row, ...]}
@@ -37,6 +47,8 @@ RANDOM: Final[str] = "random"
 Z_95: Final[float] = 1.959963984540054
 #: Suffixes taken as learned-model files when given to ``--policy``.
 MODEL_SUFFIXES: Final[tuple[str, ...]] = (".zip", ".pt", ".pth")
+#: Most tanks per batched run: the traces kept for the records take ~60 kB per tank for a 120 s episode.
+BATCH_MAX: Final[int] = 1024
 
 
 class EvaluationError(ValueError):
@@ -252,19 +264,132 @@ def _progress(total: int, enabled: bool | None) -> Any:
     return tqdm(total=total, desc="episodes", unit="ep", file=sys.stderr, disable=not show, leave=False)
 
 
+def _tank_seeds_supported() -> bool:
+    """Whether ``BatchedDogWalkEnv.reset`` takes per-tank seeds (``seeds=[...]``, tank k as ``reset(seed=seeds[k])``)."""
+    import inspect
+
+    from dogwalk_env.batched import BatchedDogWalkEnv
+
+    return "seeds" in inspect.signature(BatchedDogWalkEnv.reset).parameters
+
+
+def batchable(spec: EpisodeSpec) -> bool:
+    """Whether ``spec`` can run on the batched path with records equal to the single path's."""
+    from policies.batched import has_batched
+
+    return has_batched(spec.policy) and (not spec.noise or _tank_seeds_supported())
+
+
+def run_batch(specs: Sequence[EpisodeSpec], on_done: Callable[[int], None] | None = None,
+              scenarios: Sequence[Scenario] | None = None) -> list[dict[str, Any]]:
+    """Run specs of one policy and noise setting as batched steps, one episode per tank.
+
+    Tank k runs ``specs[k]``'s scenario (any scenarios; the time limits may differ) with the batched
+    controllers until every tank's episode has ended (the tanks' auto-resets are ignored), under the
+    single path's step cap (:func:`policies.rollout.rollout`). The records are those of
+    :func:`run_episode` on each spec, computed from the same traces by the same code
+    (:class:`policies.rollout.EpisodeResult`).
+
+    Args:
+        specs: One policy with a batched implementation, one noise setting (see :func:`batchable`).
+        on_done: Called with the number of episodes that ended at each step (progress).
+        scenarios: ``scenario_for`` of each spec when already built (random tanks take ~3 ms each).
+
+    Returns:
+        The records, in the order of ``specs``.
+    """
+    from dogwalk_env.batched import BatchedDogWalkEnv
+    from policies.base import ControllerRecord
+    from policies.batched import make_batched_policy
+    from policies.rollout import EpisodeResult
+
+    if not specs:
+        return []
+    policies_, noises = {s.policy for s in specs}, {s.noise for s in specs}
+    if len(policies_) != 1 or len(noises) != 1:
+        raise EvaluationError(f"a batch needs one policy and one noise setting, got {sorted(policies_)}, {sorted(noises)}")
+    noise = noises.pop()
+    if scenarios is None:
+        scenarios = [scenario_for(s.source, s.base_seed, s.episode) for s in specs]
+    n = len(specs)
+    env = BatchedDogWalkEnv(n, scenario=scenarios, sensor_noise=noise)
+    policy = make_batched_policy(specs[0].policy, env)
+    if noise:  # tank k draws the noise of the single env reset with seed S + i
+        obs, infos = env.reset(seeds=[s.seed for s in specs])  # type: ignore[call-arg]
+    else:  # noiseless: the env seed draws nothing
+        obs, infos = env.reset(seed=specs[0].seed)
+    policy.reset()
+    dt = env.config.dt
+    caps = np.array([int(np.ceil(sc.time_limit / dt)) + 1 for sc in scenarios])  # rollout's step cap
+    rows = int(caps.max()) + 1
+    agents = env.possible_agents
+    times = np.zeros((rows, n))
+    xyz = {a: np.zeros((rows, n, 3)) for a in agents}
+    clearance = np.zeros((rows, n))
+    seen = {a: np.zeros((rows, n), dtype=bool) for a in agents}
+
+    def store(t: int, info: Mapping[str, Any]) -> None:
+        times[t] = info["time"]
+        clearance[t] = info["clearance"]["auv"]
+        for a in agents:
+            xyz[a][t] = info["true_pose"][a][:, :3]
+            seen[a][t] = info["tag_in_safe_area"][a]
+
+    store(0, infos)
+    active = np.ones(n, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)  # actions taken in each tank's episode
+    outcome = np.full(n, -1, dtype=np.int64)  # -1: capped (rollout's "timeout")
+    levels = np.zeros(n, dtype=np.int64)  # bit l set: some controller was at level l
+    total = np.zeros(n)
+    for t in range(int(caps.max())):
+        actions = policy.act(obs)
+        for lv in policy.levels().values():
+            levels[active] |= np.left_shift(1, lv[active])
+        obs, rewards, _, _, infos = env.step(actions)
+        final = infos["final_info"]  # this step's infos in every tank (before any auto-reset)
+        total[active] += rewards["asv"][active]
+        steps[active] += 1
+        store(t + 1, final)
+        ended = active & infos["_final_obs"]
+        outcome[ended] = final["outcome"][ended]
+        stop = ended | (active & (steps >= caps))
+        active &= ~stop
+        if on_done is not None and stop.any():
+            on_done(int(stop.sum()))
+        if not active.any():
+            break
+    names_ = BatchedDogWalkEnv.outcome_names(outcome)
+    records = []
+    for k, spec in enumerate(specs):
+        m = int(steps[k]) + 1
+        used = [lvl for lvl in range(3) if levels[k] >> lvl & 1]
+        result = EpisodeResult(
+            policy=policy.name, scenario=scenarios[k].name, seed=spec.seed, noise=noise,
+            outcome=names_[k] if names_[k] is not None else "timeout", time_s=float(times[m - 1, k]),
+            times=times[:m, k].copy(), asv_poses=xyz["asv"][:m, k].copy(), auv_poses=xyz["auv"][:m, k].copy(),
+            observations={}, records={"levels": [ControllerRecord(level=lvl) for lvl in used]},  # levels_used only
+            clearance=clearance[:m, k].copy(), tag_in_safe={a: seen[a][:m, k].copy() for a in agents},
+            reward=total[k])
+        records.append(episode_record(spec, result))
+    return records
+
+
 def run_specs(
     specs: Sequence[EpisodeSpec],
     workers: int = 1,
     progress: bool | None = None,
     keep_trace: Callable[[EpisodeSpec], bool] | None = None,
+    batch: bool = True,
 ) -> tuple[list[dict[str, Any]], dict[int, Any]]:
-    """Run every spec, in ``workers`` processes; results are identical for any ``workers``.
+    """Run every spec, in ``workers`` processes; results are identical for any ``workers`` and ``batch``.
 
     Args:
         specs: What to run.
         workers: Processes (1 runs in this process).
         progress: Progress bar on stderr; None shows it for several episodes when stderr is a terminal.
         keep_trace: Which specs' full :class:`EpisodeResult` to return (for plots).
+        batch: With ``workers == 1``, run the :func:`batchable` specs of each (policy, scenario) pair as
+            batched steps (:func:`run_batch`); kept traces still come from single rollouts.
 
     Returns:
         (records in spec order, {spec index: EpisodeResult} for the kept traces).
@@ -276,16 +401,36 @@ def run_specs(
     traces: dict[int, Any] = {}
     bar = _progress(len(specs), progress)
     try:
-        if workers == 1 or len(specs) <= 1:
+        if batch and workers == 1:
+            groups: dict[tuple[str, str, bool], list[EpisodeSpec]] = {}
             for spec in specs:
+                if batchable(spec):
+                    groups.setdefault((spec.policy, spec.source, spec.noise), []).append(spec)
+            built: dict[tuple[str, int, int], Scenario] = {}  # each tank built once for every policy
+            for group in groups.values():
+                for start in range(0, len(group), BATCH_MAX):
+                    chunk = group[start : start + BATCH_MAX]
+                    for s in chunk:
+                        key = (s.source, s.base_seed, s.episode)
+                        if key not in built:
+                            built[key] = scenario_for(*key)
+                    tanks = [built[(s.source, s.base_seed, s.episode)] for s in chunk]
+                    for spec, rec in zip(chunk, run_batch(chunk, bar.update, tanks)):
+                        records[spec.index] = rec
+                for spec in group:
+                    if keep(spec):  # the full trace, from the (identical) single path
+                        traces[spec.index] = run_episode(spec, True)[2]
+        todo = [s for s in specs if s.index not in records]
+        if workers == 1 or len(todo) <= 1:
+            for spec in todo:
                 idx, rec, res = run_episode(spec, keep(spec))
                 records[idx] = rec
                 if res is not None:
                     traces[idx] = res
                 bar.update(1)
         else:
-            with concurrent.futures.ProcessPoolExecutor(max_workers=min(int(workers), len(specs))) as pool:
-                futures = [pool.submit(run_episode, spec, keep(spec)) for spec in specs]
+            with concurrent.futures.ProcessPoolExecutor(max_workers=min(int(workers), len(todo))) as pool:
+                futures = [pool.submit(run_episode, spec, keep(spec)) for spec in todo]
                 for fut in concurrent.futures.as_completed(futures):
                     idx, rec, res = fut.result()
                     records[idx] = rec
@@ -430,6 +575,7 @@ def evaluate(
     workers: int = 1,
     progress: bool | None = None,
     keep_first_traces: bool = False,
+    batch: bool = True,
 ) -> Evaluation:
     """Validate the request, run every episode and summarise.
 
@@ -442,6 +588,7 @@ def evaluate(
         workers: Processes.
         progress: See :func:`run_specs`.
         keep_first_traces: Keep episode 0's full result of every (policy, scenario), for plots.
+        batch: Run batchable episodes as batched steps (see :func:`run_specs`; same records).
     """
     pols = list(dict.fromkeys(resolve_policy(p) for p in policies))
     scs = resolve_scenarios(scenarios)
@@ -451,7 +598,8 @@ def evaluate(
     first = scenario_for(scs[0].source, seed, 0)
     for pol in pols:
         check_policy_builds(pol, first)
-    records, traces = run_specs(specs, workers, progress, (lambda s: s.episode == 0) if keep_first_traces else None)
+    records, traces = run_specs(specs, workers, progress, (lambda s: s.episode == 0) if keep_first_traces else None,
+                                batch=batch)
     from dogwalk_env import __version__
 
     meta = {

@@ -53,13 +53,30 @@ def rot_world_from_body(roll: float, pitch: float, yaw: float) -> np.ndarray:
 
 
 @nb.njit(cache=True)
+def _cos_sin(a: float) -> tuple[float, float]:
+    """(cos a, sin a); an exact zero (a level robot's roll and pitch) skips the calls: cos(+-0) = 1 and
+    sin(+-0) = +-0 exactly, so the result is the same bit for bit."""
+    if a == 0.0:
+        return 1.0, a
+    return math.cos(a), math.sin(a)
+
+
+@nb.njit(cache=True)
 def _rotate(
     roll: float, pitch: float, yaw: float, vx: float, vy: float, vz: float
 ) -> tuple[float, float, float]:
     """R_world_from_body @ v without building the matrix; returns a 3-tuple."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
+    cr, sr = _cos_sin(roll)
+    cp, sp = _cos_sin(pitch)
+    cy, sy = _cos_sin(yaw)
+    return _rotate_cs(cr, sr, cp, sp, cy, sy, vx, vy, vz)
+
+
+@nb.njit(cache=True)
+def _rotate_cs(
+    cr: float, sr: float, cp: float, sp: float, cy: float, sy: float, vx: float, vy: float, vz: float
+) -> tuple[float, float, float]:
+    """:func:`_rotate` from the cos/sin of roll, pitch and yaw."""
     # Rx(roll) then Ry(pitch) then Rz(yaw), applied right to left.
     y1 = cr * vy - sr * vz
     z1 = sr * vy + cr * vz
@@ -73,9 +90,17 @@ def _rotate_transpose(
     roll: float, pitch: float, yaw: float, vx: float, vy: float, vz: float
 ) -> tuple[float, float, float]:
     """R_world_from_body.T @ v (world vector into the body frame); returns a 3-tuple."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
+    cr, sr = _cos_sin(roll)
+    cp, sp = _cos_sin(pitch)
+    cy, sy = _cos_sin(yaw)
+    return _rotate_transpose_cs(cr, sr, cp, sp, cy, sy, vx, vy, vz)
+
+
+@nb.njit(cache=True)
+def _rotate_transpose_cs(
+    cr: float, sr: float, cp: float, sp: float, cy: float, sy: float, vx: float, vy: float, vz: float
+) -> tuple[float, float, float]:
+    """:func:`_rotate_transpose` from the cos/sin of roll, pitch and yaw."""
     # Rx(-roll) Ry(-pitch) Rz(-yaw), applied right to left.
     x1 = cy * vx + sy * vy
     y1 = -sy * vx + cy * vy

@@ -25,8 +25,9 @@ from dogwalk_env.geometry import (
     SHAPE_CYLINDER,
     _box_interval_local,
     _circle_interval,
-    _rotate,
-    _rotate_transpose,
+    _cos_sin,
+    _rotate_cs,
+    _rotate_transpose_cs,
     _segment_blocked_xyz,
     ray_walls_2d,
     wrap_angle,
@@ -104,20 +105,25 @@ def tag_measurement(
     """
     roll_o, pitch_o, yaw_o = obs_pose[3], obs_pose[4], obs_pose[5]
     rel_yaw = wrap_angle(tgt_pose[5] - yaw_o)
-    ox, oy, oz = _rotate(roll_o, pitch_o, yaw_o, cam_offset_body[0], cam_offset_body[1], cam_offset_body[2])
+    # The observer's sin/cos serve both rotations (the same values geometry._rotate* compute).
+    cr, sr = _cos_sin(roll_o)
+    cp, sp = _cos_sin(pitch_o)
+    cyo, syo = _cos_sin(yaw_o)
+    ox, oy, oz = _rotate_cs(cr, sr, cp, sp, cyo, syo, cam_offset_body[0], cam_offset_body[1], cam_offset_body[2])
     cam_x = obs_pose[0] + ox
     cam_y = obs_pose[1] + oy
     cam_z = obs_pose[2] + oz
-    tx, ty, tz = _rotate(
-        tgt_pose[3], tgt_pose[4], tgt_pose[5], tag_offset_body[0], tag_offset_body[1], tag_offset_body[2]
-    )
+    ctr, str_ = _cos_sin(tgt_pose[3])
+    ctp, stp = _cos_sin(tgt_pose[4])
+    cty, sty = _cos_sin(tgt_pose[5])
+    tx, ty, tz = _rotate_cs(ctr, str_, ctp, stp, cty, sty, tag_offset_body[0], tag_offset_body[1], tag_offset_body[2])
     tag_x = tgt_pose[0] + tx
     tag_y = tgt_pose[1] + ty
     tag_z = tgt_pose[2] + tz
     wx = tag_x - cam_x
     wy = tag_y - cam_y
     wz = tag_z - cam_z
-    bx, by, bz = _rotate_transpose(roll_o, pitch_o, yaw_o, wx, wy, wz)
+    bx, by, bz = _rotate_transpose_cs(cr, sr, cp, sp, cyo, syo, wx, wy, wz)
     # cam_axes.T @ b: the camera coordinates are the dot products with the axis columns.
     xc = cam_axes[0, 0] * bx + cam_axes[1, 0] * by + cam_axes[2, 0] * bz
     yc = cam_axes[0, 1] * bx + cam_axes[1, 1] * by + cam_axes[2, 1] * bz
@@ -164,77 +170,24 @@ def sonar_nearest(
     """
     if n_beams < 1:
         raise ValueError("sonar_nearest: n_beams must be >= 1")
-    yaw = pose[5]
-    c, s = math.cos(yaw), math.sin(yaw)
-    sx = pose[0] + c * mount_offset_body[0] - s * mount_offset_body[1]
-    sy = pose[1] + s * mount_offset_body[0] + c * mount_offset_body[1]
-    sz = pose[2] + mount_offset_body[2]
-    tan_half_v = math.tan(0.5 * vfov)
-    step = hfov / (n_beams - 1) if n_beams > 1 else 0.0
-    b0 = -0.5 * hfov if n_beams > 1 else 0.0
-
-    # Beam directions by repeated rotation through `step` (angle addition; round-off ~1e-14 over
-    # 64 beams) instead of cos/sin per beam. The walls are always in the aperture.
     dxs = np.empty(n_beams)
     dys = np.empty(n_beams)
     ranges = np.empty(n_beams)
-    cs_step, sn_step = math.cos(step), math.sin(step)
-    dx, dy = math.cos(yaw + b0), math.sin(yaw + b0)
+    sx, sy, sz, tan_half_v, step, b0 = _sonar_setup(pose, mount_offset_body, n_beams, hfov, vfov, dxs, dys)
     for i in range(n_beams):
-        dxs[i] = dx
-        dys[i] = dy
-        ranges[i] = ray_walls_2d(sx, sy, dx, dy, length, width)
-        dx, dy = cs_step * dx - sn_step * dy, sn_step * dx + cs_step * dy
-
+        ranges[i] = ray_walls_2d(sx, sy, dxs[i], dys[i], length, width)
     # Obstacles outer, beams inner, so each obstacle's frame is set up once and only the beams inside
     # its bounding circle's angular span are cast (same interval maths as ray_obstacle_2d).
     for k in range(obstacles.shape[0]):
         row = obstacles[k]
-        is_cyl = row[OBS_SHAPE] == SHAPE_CYLINDER
-        hx, hy = row[OBS_HX], row[OBS_HY]
-        rad = hx if is_cyl else math.sqrt(hx * hx + hy * hy)  # bounding circle
-        rx = row[OBS_X] - sx
-        ry = row[OBS_Y] - sy
-        dist = math.sqrt(rx * rx + ry * ry)
-        if dist - rad >= r_max:
-            continue  # every hit would be clipped to r_max anyway
-        # Vertical aperture can only reach t_far * tan(vfov/2) within the useful range.
-        reach = min(dist + rad, r_max) * tan_half_v
-        if row[OBS_ZMAX] < sz - reach or row[OBS_ZMIN] > sz + reach:
-            continue
-        ck, sk = math.cos(row[OBS_YAW]), math.sin(row[OBS_YAW])
-        # Origin relative to the obstacle: world frame for a circle, box frame for a box.
-        lx = -(ck * rx + sk * ry)
-        ly = -(-sk * rx + ck * ry)
-        # Inside the bounding circle (or a single beam): cast every beam once. Otherwise cast only the
-        # bearings b with |b - beta| <= alpha, tried at beta and beta -+ 2 pi (wrap-around).
-        full = dist <= rad or n_beams == 1
-        beta = 0.0
-        alpha = 0.0
-        if not full:
-            beta = wrap_angle(math.atan2(ry, rx) - yaw)
-            alpha = math.asin(rad / dist) + _SPAN_PAD
-        for j in range(1 if full else 3):
-            if full:
-                i_lo, i_hi = 0, n_beams - 1
-            else:
-                centre = beta + (j - 1) * _TWO_PI
-                i_lo = max(0, int(math.ceil((centre - alpha - b0) / step)))
-                i_hi = min(n_beams - 1, int(math.floor((centre + alpha - b0) / step)))
+        n_win, beta, alpha, rx, ry, ck, sk = _sonar_obstacle_span(row, sx, sy, sz, pose[5], r_max, tan_half_v,
+                                                                n_beams)
+        for j in range(n_win):
+            i_lo, i_hi = _sonar_window(j, n_win, beta, alpha, b0, step, n_beams)
             for i in range(i_lo, i_hi + 1):
-                if is_cyl:
-                    s_in, s_out = _circle_interval(-rx, -ry, dxs[i], dys[i], hx)
-                else:
-                    s_in, s_out = _box_interval_local(
-                        lx, ly, ck * dxs[i] + sk * dys[i], -sk * dxs[i] + ck * dys[i], hx, hy
-                    )
-                if s_in > s_out or s_out < 0.0:
-                    continue
-                t = max(s_in, 0.0)
+                t = _sonar_hit(row, rx, ry, ck, sk, dxs[i], dys[i], sz, tan_half_v)
                 if t < ranges[i]:
-                    half = t * tan_half_v
-                    if row[OBS_ZMAX] >= sz - half and row[OBS_ZMIN] <= sz + half:
-                        ranges[i] = t
+                    ranges[i] = t
 
     best_r = np.inf
     best_b = 0.0
@@ -247,6 +200,165 @@ def sonar_nearest(
     if best_r >= r_max:
         best_b = 0.0
     return best_r, best_b, ranges
+
+
+@nb.njit(cache=True)
+def _sonar_setup(
+    pose: np.ndarray, mount_offset_body: np.ndarray, n_beams: int, hfov: float, vfov: float, dxs: np.ndarray,
+    dys: np.ndarray,
+) -> tuple[float, float, float, float, float, float]:
+    """Head position (sx, sy, sz), tan(vfov/2), beam step and first bearing b0; beam directions into dxs, dys.
+
+    The directions come by repeated rotation through ``step`` (angle addition; round-off ~1e-14 over
+    64 beams) instead of cos/sin per beam.
+    """
+    yaw = pose[5]
+    c, s = math.cos(yaw), math.sin(yaw)
+    sx = pose[0] + c * mount_offset_body[0] - s * mount_offset_body[1]
+    sy = pose[1] + s * mount_offset_body[0] + c * mount_offset_body[1]
+    sz = pose[2] + mount_offset_body[2]
+    tan_half_v = math.tan(0.5 * vfov)
+    step = hfov / (n_beams - 1) if n_beams > 1 else 0.0
+    b0 = -0.5 * hfov if n_beams > 1 else 0.0
+    cs_step, sn_step = math.cos(step), math.sin(step)
+    dx, dy = math.cos(yaw + b0), math.sin(yaw + b0)
+    for i in range(n_beams):
+        dxs[i] = dx
+        dys[i] = dy
+        dx, dy = cs_step * dx - sn_step * dy, sn_step * dx + cs_step * dy
+    return sx, sy, sz, tan_half_v, step, b0
+
+
+@nb.njit(cache=True)
+def _sonar_obstacle_span(
+    row: np.ndarray, sx: float, sy: float, sz: float, yaw: float, r_max: float, tan_half_v: float, n_beams: int
+) -> tuple[int, float, float, float, float, float, float]:
+    """(number of bearing windows to cast: 0 = none, 1 = every beam, 3 = around beta and beta -+ 2 pi;
+    beta, alpha, rx, ry, cos and sin of the obstacle's yaw) for one obstacle row."""
+    is_cyl = row[OBS_SHAPE] == SHAPE_CYLINDER
+    hx, hy = row[OBS_HX], row[OBS_HY]
+    rad = hx if is_cyl else math.sqrt(hx * hx + hy * hy)  # bounding circle
+    rx = row[OBS_X] - sx
+    ry = row[OBS_Y] - sy
+    dist = math.sqrt(rx * rx + ry * ry)
+    if dist - rad >= r_max:
+        return 0, 0.0, 0.0, rx, ry, 1.0, 0.0  # every hit would be clipped to r_max anyway
+    # Vertical aperture can only reach t_far * tan(vfov/2) within the useful range.
+    reach = min(dist + rad, r_max) * tan_half_v
+    if row[OBS_ZMAX] < sz - reach or row[OBS_ZMIN] > sz + reach:
+        return 0, 0.0, 0.0, rx, ry, 1.0, 0.0
+    ck, sk = math.cos(row[OBS_YAW]), math.sin(row[OBS_YAW])
+    # Inside the bounding circle (or a single beam): cast every beam once. Otherwise cast only the
+    # bearings b with |b - beta| <= alpha, tried at beta and beta -+ 2 pi (wrap-around).
+    if dist <= rad or n_beams == 1:
+        return 1, 0.0, 0.0, rx, ry, ck, sk
+    beta = wrap_angle(math.atan2(ry, rx) - yaw)
+    alpha = math.asin(rad / dist) + _SPAN_PAD
+    return 3, beta, alpha, rx, ry, ck, sk
+
+
+@nb.njit(cache=True)
+def _sonar_window(j: int, n_win: int, beta: float, alpha: float, b0: float, step: float,
+                  n_beams: int) -> tuple[int, int]:
+    """Beam index range [i_lo, i_hi] of window j of :func:`_sonar_obstacle_span`."""
+    if n_win == 1:
+        return 0, n_beams - 1
+    centre = beta + (j - 1) * _TWO_PI
+    i_lo = max(0, int(math.ceil((centre - alpha - b0) / step)))
+    i_hi = min(n_beams - 1, int(math.floor((centre + alpha - b0) / step)))
+    return i_lo, i_hi
+
+
+@nb.njit(cache=True)
+def _sonar_hit(row: np.ndarray, rx: float, ry: float, ck: float, sk: float, dx: float, dy: float, sz: float,
+               tan_half_v: float) -> float:
+    """Distance t >= 0 along the beam (dx, dy) to the obstacle footprint, or inf when the beam misses it
+    or the hit lies outside the vertical aperture [sz - t tan(vfov/2), sz + t tan(vfov/2)]."""
+    if row[OBS_SHAPE] == SHAPE_CYLINDER:
+        s_in, s_out = _circle_interval(-rx, -ry, dx, dy, row[OBS_HX])
+    else:
+        # Origin relative to the obstacle in the box frame.
+        lx = -(ck * rx + sk * ry)
+        ly = -(-sk * rx + ck * ry)
+        s_in, s_out = _box_interval_local(lx, ly, ck * dx + sk * dy, -sk * dx + ck * dy, row[OBS_HX], row[OBS_HY])
+    if s_in > s_out or s_out < 0.0:
+        return np.inf
+    t = max(s_in, 0.0)
+    half = t * tan_half_v
+    if row[OBS_ZMAX] >= sz - half and row[OBS_ZMIN] <= sz + half:
+        return t
+    return np.inf
+
+
+#: Beams cast per wall by sonar_nearest_fast: the two bracketing the wall normal plus one either side.
+_SONAR_WINDOW = 4
+
+
+@nb.njit(cache=True)
+def sonar_nearest_fast(
+    pose: np.ndarray,
+    mount_offset_body: np.ndarray,
+    n_beams: int,
+    hfov: float,
+    vfov: float,
+    r_min: float,
+    r_max: float,
+    obstacles: np.ndarray,
+    length: float,
+    width: float,
+    work: np.ndarray,
+) -> tuple[float, float]:
+    """(range, bearing) of :func:`sonar_nearest`, bit for bit, casting the walls for a few beams only.
+
+    ``work`` is scratch of at least 2 n_beams floats. The obstacles are cast for the same beams as in
+    the full scan. Along a beam at angle theta from a wall's normal that wall is d / cos(theta) away,
+    so for each wall the nearest beam of the fan brackets its normal, or is the fan's edge nearest to
+    it when the normal lies outside the fan: any other beam is at least a step further and longer by a
+    relative ~step^2/2 (3e-4 at 64 beams over 130 deg), far above round-off. So the fan's nearest wall
+    return is among those beams and both edges, and every other beam's wall range is strictly longer
+    than it; ties keep the lowest index as the full scan. Clipping can create ties at r_min (robot at
+    or outside a wall): then the full scan runs. At r_max the bearing is 0 either way.
+    """
+    if n_beams < 4 * _SONAR_WINDOW:
+        r, b, _ = sonar_nearest(pose, mount_offset_body, n_beams, hfov, vfov, r_min, r_max, obstacles, length, width)
+        return r, b
+    dxs = work[0:n_beams]
+    dys = work[n_beams : 2 * n_beams]
+    sx, sy, sz, tan_half_v, step, b0 = _sonar_setup(pose, mount_offset_body, n_beams, hfov, vfov, dxs, dys)
+    yaw = pose[5]
+    best_r = np.inf
+    best_i = n_beams
+    # Walls: both edges, and the window around each wall normal (world angles 0, pi/2, pi, 3 pi/2).
+    for e in range(2):
+        i = 0 if e == 0 else n_beams - 1
+        r = min(max(ray_walls_2d(sx, sy, dxs[i], dys[i], length, width), r_min), r_max)
+        if r < best_r or (r == best_r and i < best_i):
+            best_r, best_i = r, i
+    for w in range(4):
+        f = (wrap_angle(0.5 * math.pi * w - yaw) - b0) / step
+        i0 = int(math.floor(f)) - 1
+        for i in range(max(i0, 1), min(i0 + _SONAR_WINDOW, n_beams - 1)):
+            r = min(max(ray_walls_2d(sx, sy, dxs[i], dys[i], length, width), r_min), r_max)
+            if r < best_r or (r == best_r and i < best_i):
+                best_r, best_i = r, i
+    # Obstacles: exactly the beams and hits of the full scan.
+    for k in range(obstacles.shape[0]):
+        row = obstacles[k]
+        n_win, beta, alpha, rx, ry, ck, sk = _sonar_obstacle_span(row, sx, sy, sz, yaw, r_max, tan_half_v, n_beams)
+        for j in range(n_win):
+            i_lo, i_hi = _sonar_window(j, n_win, beta, alpha, b0, step, n_beams)
+            for i in range(i_lo, i_hi + 1):
+                t = _sonar_hit(row, rx, ry, ck, sk, dxs[i], dys[i], sz, tan_half_v)
+                if t < np.inf:
+                    r = min(max(t, r_min), r_max)
+                    if r < best_r or (r == best_r and i < best_i):
+                        best_r, best_i = r, i
+    if best_r <= r_min:
+        r, b, _ = sonar_nearest(pose, mount_offset_body, n_beams, hfov, vfov, r_min, r_max, obstacles, length, width)
+        return r, b
+    if best_r >= r_max:
+        return best_r, 0.0
+    return best_r, b0 + step * best_i
 
 
 @nb.njit(cache=True)
@@ -302,31 +414,42 @@ def lidar_wall_distance(
     return _lidar_signed(best_r, best_i, step, r_max), ranges
 
 
-#: Beams cast per wall by lidar_nearest_wall: the two bracketing the wall normal plus one either side.
-_LIDAR_WINDOW = 4
+#: Beams cast per wall by lidar_nearest_wall: the two bracketing the wall normal.
+_LIDAR_WINDOW = 2
+#: Relative slack on the wall pruning of lidar_nearest_wall, far above round-off (~1e-16).
+_LIDAR_PRUNE_SLACK = 1e-9
 
 
 @nb.njit(cache=True)
 def lidar_nearest_wall(
     x: float, y: float, yaw: float, n_beams: int, r_max: float, length: float, width: float
 ) -> float:
-    """d_W of :func:`lidar_wall_distance` (bit for bit) from 4 beams per wall instead of all of them.
+    """d_W of :func:`lidar_wall_distance` (bit for bit) from 2 beams per nearby wall instead of all of them.
 
-    Along a beam at angle theta from a wall's normal that wall is d / cos(theta) away, so the nearest
-    beam overall is one of the two bracketing some wall's normal: any beam a whole step further from
-    every normal is longer by a relative 3/8 step^2 (1e-4 at 360 beams), far above round-off, so
-    casting one extra beam either side is a safe margin. Ties keep the lowest index, as the full scan.
-    An ASV on or outside a wall (all beams facing it read 0) falls back to the full scan.
+    Along a beam at angle theta from a wall's normal that wall is d / cos(theta) away, so each wall's
+    nearest beam is one of the two bracketing its normal (the bracket is found to round-off, and when
+    the normal is that close to a beam the beam is in it). Any other beam is at least a step further
+    than the nearer bracketing beam and longer by a relative >= step^2 / 2 (1.5e-4 at 360 beams), far
+    above round-off, so the full scan's minimum is at one of these beams. A wall whose perpendicular
+    distance d exceeds d_min / cos(step / 2) (d_min: the nearest wall's) cannot hold the minimum and
+    is skipped. Ties keep the lowest index, as the full scan. An ASV on or outside a wall (beams
+    reading 0) falls back to the full scan.
     """
-    if n_beams < 4 * _LIDAR_WINDOW or not (0.0 < x < length and 0.0 < y < width):
+    if n_beams < 8 or not (0.0 < x < length and 0.0 < y < width):
         return lidar_wall_distance(x, y, yaw, n_beams, r_max, length, width)[0]
     step = 2.0 * math.pi / n_beams
+    # Perpendicular distances to the walls with normals at 0, pi/2, pi, 3 pi/2 from world +x.
+    d0, d1, d2, d3 = length - x, width - y, x, y
+    bound = min(min(d0, d1), min(d2, d3)) / math.cos(0.5 * step) * (1.0 + _LIDAR_PRUNE_SLACK)
     best_r = np.inf
     best_i = n_beams
-    for w in range(4):  # wall normals at 0, pi/2, pi, 3 pi/2 from world +x
+    for w in range(4):
+        d = d0 if w == 0 else (d1 if w == 1 else (d2 if w == 2 else d3))
+        if d > bound:
+            continue
         f = (0.5 * math.pi * w - (yaw - math.pi)) / step
         f -= n_beams * math.floor(f / n_beams)
-        i0 = int(math.floor(f)) - 1
+        i0 = int(math.floor(f))
         for k in range(_LIDAR_WINDOW):
             i = (i0 + k) % n_beams
             r = _lidar_beam(x, y, yaw, step, i, r_max, length, width)
@@ -334,5 +457,3 @@ def lidar_nearest_wall(
                 best_r = r
                 best_i = i
     return _lidar_signed(best_r, best_i, step, r_max)
-
-

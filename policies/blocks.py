@@ -3,6 +3,10 @@
 Every block works on plain floats taken from one robot's own observation; none knows about the other
 robot or the env. Commands are normalised velocity-mode actions (1.0 = the DoF's speed limit).
 
+The logic of each block is a numba kernel in :mod:`policies.kernels` (the one source of truth, also
+composed there into the controllers over N tanks); the classes here keep one block's state and call
+its kernel, so each mechanism can be unit-tested alone.
+
 Image conventions (COMMON.md, env docstring): tag pixels are normalised, x_n = (u - cx)/cx,
 y_n = (v - cy)/cy. ASV down camera: +x_n = the ASV's starboard (right), +y_n = aft. AUV up camera:
 +x_n = the AUV's LEFT, +y_n = aft. Body frame FLU: +sway = left, +yaw = CCW.
@@ -10,36 +14,43 @@ y_n = (v - cy)/cy. ASV down camera: +x_n = the ASV's starboard (right), +y_n = a
 
 from __future__ import annotations
 
-import math
 from typing import Final
+
+import numpy as np
+
+from policies import kernels as K
 
 ZONE_SAFE: Final[str] = "safe"  # Omega_S
 ZONE_INTEGRATION: Final[str] = "integration"  # Omega_I
 ZONE_LOST: Final[str] = "lost"  # tag not in view (formation constraint at risk, ERRATA 5)
+#: Zone name of each kernel zone code (kernels.ZONE_SAFE, ZONE_INTEGRATION, ZONE_LOST).
+ZONE_NAMES: Final[tuple[str, str, str]] = (ZONE_SAFE, ZONE_INTEGRATION, ZONE_LOST)
+_ZONE_CODES: Final[dict[str, int]] = {name: code for code, name in enumerate(ZONE_NAMES)}
+
+#: States of the AUV's avoidance memory (:class:`AvoidanceMemory`).
+AVOID_OFF: Final[int] = K.AVOID_OFF  # no obstacle within d^U_S, and none for longer than t_hold
+AVOID_ACTIVE: Final[int] = K.AVOID_ACTIVE  # the sonar reports d_O <= d^U_S: eq. level_1_0
+AVOID_HOLD: Final[int] = K.AVOID_HOLD  # the obstacle left the sonar's view less than t_hold ago
 
 
 def clip(x: float, limit: float) -> float:
     """x clipped to [-limit, limit]."""
-    return limit if x > limit else (-limit if x < -limit else x)
+    return K.clip(float(x), float(limit))
 
 
 def sign(x: float) -> float:
     """Sign of x with sign(0) = 0 (so Algorithm I never turns on d_W = 0)."""
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+    return K.sign(float(x))
 
 
 def wrap(a: float) -> float:
     """Angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    return K.wrap(float(a))
 
 
 def classify_zone(x_n: float, y_n: float, detected: bool, safe: tuple[float, float]) -> str:
     """Omega_S (|x_n| <= safe_x and |y_n| <= safe_y), Omega_I (the rest of the image) or lost."""
-    if not detected:
-        return ZONE_LOST
-    if abs(x_n) <= safe[0] and abs(y_n) <= safe[1]:
-        return ZONE_SAFE
-    return ZONE_INTEGRATION
+    return ZONE_NAMES[K.zone_code(float(x_n), float(y_n), bool(detected), float(safe[0]), float(safe[1]))]
 
 
 def visual_axis(error: float, safe_half: float, xi_max: float, rho: float = 1.0) -> float:
@@ -51,9 +62,7 @@ def visual_axis(error: float, safe_half: float, xi_max: float, rho: float = 1.0)
     as the authors' code does with its constant "danger" command. The sign is that of the offset:
     move the camera toward the tag.
     """
-    if abs(error) > safe_half:
-        return math.copysign(xi_max, error)
-    return rho * xi_max * error / safe_half
+    return K.visual_axis(float(error), float(safe_half), float(xi_max), float(rho))
 
 
 class VisualConnection:
@@ -91,27 +100,16 @@ class VisualConnection:
 
     def reset(self) -> None:
         self._last = (0.0, 0.0)
-        self._prev_px: tuple[float, float] | None = None
+        self._prev: tuple[bool, float, float] = (False, 0.0, 0.0)
 
     def command(self, x_n: float, y_n: float, detected: bool, rel_yaw: float) -> tuple[float, float, float]:
         """(surge, sway, yaw) toward the tag; both cameras have +y_n = aft, so surge = -Xi(y_n)."""
-        if not detected:
-            self._prev_px = None
-            return self._last[0], self._last[1], 0.0
-        cx = visual_axis(x_n, self.safe[0], self.xi_max[1], self.rho)
-        cy = visual_axis(y_n, self.safe[1], self.xi_max[0], self.rho)
-        if self.damping > 0.0 and self._prev_px is not None:
-            vx = (x_n - self._prev_px[0]) / self.dt
-            vy = (y_n - self._prev_px[1]) / self.dt
-            # Damping only inside the safe band; Omega_I stays saturated at Xi_max (eq. IBVS).
-            if abs(x_n) <= self.safe[0]:
-                cx = clip(cx + self.damping * vx, self.xi_max[1])
-            if abs(y_n) <= self.safe[1]:
-                cy = clip(cy + self.damping * vy, self.xi_max[0])
-        self._prev_px = (x_n, y_n)
-        surge, sway = -cy, self._sway_sign * cx
-        self._last = (surge, sway)
-        return surge, sway, clip(self.yaw_gain * rel_yaw, self.yaw_max)
+        surge, sway, yaw, ls, lw, has, px, py = K.visual_command(
+            float(x_n), float(y_n), bool(detected), float(rel_yaw), self._last[0], self._last[1], self._prev[0],
+            self._prev[1], self._prev[2], self._sway_sign, self.safe[0], self.safe[1], self.xi_max[0],
+            self.xi_max[1], self.damping, self.yaw_gain, self.yaw_max, self.dt, self.rho)
+        self._last, self._prev = (ls, lw), (has, px, py)
+        return surge, sway, yaw
 
 
 class PathFollower:
@@ -125,40 +123,33 @@ class PathFollower:
     The segment is rebuilt from the ASV's own pose estimate when the planner's waypoint moves.
     """
 
+    #: A waypoint move larger than this (m) starts a new segment.
+    WP_JUMP: Final[float] = 0.2
+
     def __init__(self, kp: float, kd: float, p_max: float, yaw_kp: float, yaw_max: float,
-                 heading: str = "segment", wp_jump: float = 0.2) -> None:
+                 heading: str = "segment", wp_jump: float = WP_JUMP) -> None:
         if heading not in ("segment", "waypoint"):
             raise ValueError(f"heading must be 'segment' or 'waypoint', got {heading!r}")
         self.heading = heading
         self.kp, self.kd, self.p_max = float(kp), float(kd), float(p_max)
         self.yaw_kp, self.yaw_max = float(yaw_kp), float(yaw_max)
-        self.wp_jump = float(wp_jump)  # a waypoint move larger than this (m) is a new segment
+        self.wp_jump = float(wp_jump)
         self.reset()
 
     def reset(self) -> None:
-        self._seg_start: tuple[float, float] | None = None
+        self._seg: tuple[bool, float, float] = (False, 0.0, 0.0)
         self._wp: tuple[float, float] = (0.0, 0.0)
         self.heading_ref = 0.0
 
     def command(self, wp_fwd: float, wp_left: float, u: float, v: float, x: float, y: float,
                 yaw: float) -> tuple[float, float, float]:
         """(surge, sway, yaw) from the waypoint (m, body frame), body velocity (m/s) and pose estimate."""
-        c, s = math.cos(yaw), math.sin(yaw)
-        wx, wy = x + c * wp_fwd - s * wp_left, y + s * wp_fwd + c * wp_left
-        if self._seg_start is None:
-            self._seg_start = (x, y)
-        elif math.hypot(wx - self._wp[0], wy - self._wp[1]) > self.wp_jump:
-            self._seg_start = self._wp
-        self._wp = (wx, wy)
-        if self.heading == "segment":
-            dx, dy = wx - self._seg_start[0], wy - self._seg_start[1]
-        else:
-            dx, dy = wx - x, wy - y
-        if math.hypot(dx, dy) > 0.5:  # no heading change on top of the waypoint (m)
-            self.heading_ref = math.atan2(dy, dx)
-        sx = clip(self.kp * wp_fwd - self.kd * u, self.p_max)
-        sy = clip(self.kp * wp_left - self.kd * v, self.p_max)
-        return sx, sy, clip(self.yaw_kp * wrap(self.heading_ref - yaw), self.yaw_max)
+        sx, sy, syaw, has, seg_x, seg_y, wx, wy, ref = K.path_command(
+            float(wp_fwd), float(wp_left), float(u), float(v), float(x), float(y), float(yaw), self._seg[0],
+            self._seg[1], self._seg[2], self._wp[0], self._wp[1], self.heading_ref, self.kp, self.kd, self.p_max,
+            self.yaw_kp, self.yaw_max, self.heading == "segment", self.wp_jump)
+        self._seg, self._wp, self.heading_ref = (has, seg_x, seg_y), (wx, wy), ref
+        return sx, sy, syaw
 
 
 def depth_attitude_hold(depth: float, roll: float, pitch: float, depth_ref: float, depth_kp: float,
@@ -168,8 +159,8 @@ def depth_attitude_hold(depth: float, roll: float, pitch: float, depth_ref: floa
     Heave +1 is up, so too deep (depth > ref) gives a positive command; the pitch action and the
     pitch observation share the same sign (nose down), so both attitude terms are -K angle.
     """
-    return (clip(depth_kp * (depth - depth_ref), 1.0), clip(-attitude_kp * roll, 1.0),
-            clip(-attitude_kp * pitch, 1.0))
+    return K.depth_attitude_hold(float(depth), float(roll), float(pitch), float(depth_ref), float(depth_kp),
+                                 float(attitude_kp))
 
 
 def obstacle_repulsion(d_o: float, d_safe: float, alpha: float, o_max: tuple[float, float],
@@ -179,16 +170,8 @@ def obstacle_repulsion(d_o: float, d_safe: float, alpha: float, o_max: tuple[flo
     Surge: -min(alpha/d_O, Xi_max|x), away from the obstacle ahead (ERRATA 2). Sway: lambda *
     min(alpha/d_O, Xi_max|y); FLU +sway is left, so lambda = +1 avoids left and -1 right (ERRATA 1).
     """
-    if d_o > d_safe:
-        return 0.0, 0.0
-    mag = alpha / max(d_o, 1e-6)
-    return -min(mag, o_max[0]), lam * min(mag, o_max[1])
-
-
-#: States of the AUV's avoidance memory (:class:`AvoidanceMemory`).
-AVOID_OFF: Final[int] = 0  # no obstacle within d^U_S, and none for longer than t_hold
-AVOID_ACTIVE: Final[int] = 1  # the sonar reports d_O <= d^U_S: eq. level_1_0
-AVOID_HOLD: Final[int] = 2  # the obstacle left the sonar's view less than t_hold ago
+    return K.obstacle_repulsion(float(d_o), float(d_safe), float(alpha), float(o_max[0]), float(o_max[1]),
+                                float(lam))
 
 
 class AvoidanceMemory:
@@ -215,21 +198,14 @@ class AvoidanceMemory:
 
     def update(self, d_o: float, d_safe: float) -> int:
         """Feed one sonar reading; returns AVOID_ACTIVE, AVOID_HOLD or AVOID_OFF."""
-        if d_o <= d_safe:  # eq. level_1_0 applies
-            self._left, self.state = self.n_hold, AVOID_ACTIVE
-        elif self.state != AVOID_OFF and d_o <= self.d_hold:  # engaged, the obstacle still beside the bow
-            self._left, self.state = self.n_hold, AVOID_HOLD
-        elif self._left > 0:  # out of the sonar's view: t_hold to get past it
-            self._left -= 1
-            self.state = AVOID_HOLD
-        else:
-            self.state = AVOID_OFF
+        self.state, self._left = K.avoid_update(float(d_o), float(d_safe), self._left, self.state, self.n_hold,
+                                                self.d_hold)
         return self.state
 
 
 def held_repulsion(o_max: tuple[float, float], lam: float) -> tuple[float, float]:
     """O u^U while the avoidance memory holds: no surge term, sway lambda * Xi^U_max|y (saturated)."""
-    return 0.0, lam * o_max[1]
+    return K.held_repulsion(float(o_max[1]), float(lam))
 
 
 class WeightingTimer:
@@ -251,14 +227,13 @@ class WeightingTimer:
         self.t_o, self.dt, self.mode = float(t_o), float(dt), mode
         self.n_window = max(1, round(t_o / dt))
         self.eval_every = max(1, round(1.0 / (rate_hz * dt)))
-        self._buf = [0] * self.n_window
+        self._buf = np.zeros(self.n_window)
         self.reset()
 
     def reset(self) -> None:
-        for i in range(self.n_window):
-            self._buf[i] = 0
+        self._buf[:] = 0.0
         self._i = 0
-        self._sum = 0
+        self._sum = 0.0
         self._count = 0.0
         self._step = 0
         self._k = 0
@@ -271,21 +246,11 @@ class WeightingTimer:
 
     def update(self, zone: str) -> bool:
         """Feed one control step's zone; returns whether K_P = beta K_V."""
-        if zone == ZONE_INTEGRATION:
-            self._k = 1
-        elif zone == ZONE_SAFE:
-            self._k = 0
-        k = self._k
-        if self.mode == "window":
-            self._sum += k - self._buf[self._i]
-            self._buf[self._i] = k
-            self._i = (self._i + 1) % self.n_window
-        else:
-            # +1 per second in Omega_I (cap t_o), -1 per 0.5 s outside (MODEL_FACTS 3).
-            self._count = min(self.t_o, self._count + self.dt) if k else max(0.0, self._count - 2.0 * self.dt)
-        self._step += 1
-        if self._step % self.eval_every == 0:
-            self.weighted = self.integral >= self.t_o - 1e-9
+        (self.weighted, _, self._i, self._sum, self._count, self._step, self._k, write_i, write_v) = \
+            K.weighting_update(_ZONE_CODES[zone], self._buf, self._i, self._sum, self._count, self._step, self._k,
+                               self.weighted, self.mode == "window", self.eval_every, self.dt, self.t_o)
+        if write_i >= 0:
+            self._buf[write_i] = write_v
         return self.weighted
 
 
@@ -316,19 +281,10 @@ class LevelTwoIndicator:
         return self._left > 0
 
     def step(self, d_w: float, tag_in_integration: bool) -> float:
-        if self._left == 0:
-            if self._cool > 0:
-                self._cool -= 1
-            elif abs(d_w) <= self.d_wall_safe and tag_in_integration and d_w != 0.0:
-                self.mu = sign(d_w)
-                self._left = self.n_turn
-                self.fired += 1
-        if self._left > 0:
-            self._left -= 1
-            if self._left == 0:
-                self._cool = self.n_cool
-            return self.mu * self.turn_rate
-        return 0.0
+        inc, self._left, self._cool, self.mu, self.fired = K.indicator_step(
+            float(d_w), bool(tag_in_integration), self._left, self._cool, self.mu, self.fired, self.d_wall_safe,
+            self.turn_rate, self.n_turn, self.n_cool)
+        return inc
 
 
 class LambdaDetector:
@@ -343,14 +299,13 @@ class LambdaDetector:
         self.n = max(1, round(t_1 / dt))
         self.threshold = float(threshold)
         self.lam0 = float(lam0)
-        self._yaw = [0.0] * (self.n + 1)
-        self._ok = [False] * (self.n + 1)
+        self._yaw = np.zeros(self.n + 1)
+        self._ok = np.zeros(self.n + 1)  # 1.0 where the sample was a detection
         self.reset()
 
     def reset(self) -> None:
-        for i in range(self.n + 1):
-            self._yaw[i] = 0.0
-            self._ok[i] = False
+        self._yaw[:] = 0.0
+        self._ok[:] = 0.0
         self._i = 0
         self.lam = self.lam0
         self.flips = 0
@@ -358,19 +313,10 @@ class LambdaDetector:
 
     def update(self, rel_yaw: float, detected: bool) -> bool:
         """Feed one sample; returns True when this sample detected a turn (lambda set)."""
-        n1 = self.n + 1
-        self._yaw[self._i] = rel_yaw
-        self._ok[self._i] = detected
-        old = (self._i + 1) % n1  # the sample t_1 ago
-        self._i = old
-        if not (detected and self._ok[old]):
-            return False
-        change = wrap(rel_yaw - self._yaw[old])
-        self.last_change = change
-        if abs(change) >= self.threshold:
-            lam = 1.0 if change > 0.0 else -1.0
-            if lam != self.lam:
-                self.flips += 1
-            self.lam = lam
-            return True
-        return False
+        slot = self._i
+        turn, self._i, self.lam, self.flips, self.last_change = K.lambda_update(
+            float(rel_yaw), bool(detected), self._yaw, self._ok, slot, self.lam, self.flips, self.last_change,
+            self.threshold)
+        self._yaw[slot] = float(rel_yaw)
+        self._ok[slot] = 1.0 if detected else 0.0
+        return turn

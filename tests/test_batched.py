@@ -211,3 +211,91 @@ def test_sb3_vec_env_conventions_and_ppo_smoke():
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
     model.learn(256)
     assert calls and calls[0] == (4, 15)
+
+
+def _path_variants(p: np.ndarray) -> dict[str, np.ndarray]:
+    """The packed vehicle with its fast paths switched off: dense (any M), diagonal (no planar path)."""
+    from dogwalk_env.physics.vehicles import OFFSETS
+
+    dense = p.copy()
+    dense[OFFSETS["DIAG"]] = 0.0
+    dense[OFFSETS["PLANAR"]] = 0.0
+    diagonal = p.copy()
+    diagonal[OFFSETS["PLANAR"]] = 0.0
+    return {"dense": dense, "diagonal": diagonal, "default": p}
+
+
+@pytest.mark.parametrize("vehicle", ["asv", "auv"])
+def test_fast_physics_paths_equal_the_dense_loop_bit_for_bit(vehicle):
+    from dogwalk_env.physics import bluerov2_heavy, mallard, pack, vehicle_step
+    from dogwalk_env.physics.vehicles import OFFSETS
+
+    model = mallard() if vehicle == "asv" else bluerov2_heavy()
+    p = pack(model)
+    assert p[OFFSETS["DIAG"]] == 1.0 and p[OFFSETS["PLANAR"]] == (1.0 if vehicle == "asv" else 0.0)
+    variants = _path_variants(p)
+    rng = np.random.default_rng(1)
+    n_thr = model.n_thrusters
+    for k in range(200):
+        eta, nu = rng.normal(0.0, 1.0, 6), rng.normal(0.0, 0.3, 6)
+        if vehicle == "asv" and k % 4:  # mostly at rest in heave/roll/pitch (the planar path's case)
+            eta[3:5] = 0.0
+            nu[2:5] = 0.0
+        thrust = np.zeros(8)
+        thrust[:n_thr] = rng.normal(0.0, 3.0, n_thr)
+        if k % 5 == 0:
+            thrust[n_thr:] = rng.normal(0.0, 1.0, 8 - n_thr)  # padded slots decay as in the dense loop
+        integral = rng.normal(0.0, 0.2, 6)
+        command = rng.uniform(-1.0, 1.0, 6)
+        current = rng.normal(0.0, 0.1, 3) * (k % 2)
+        if k % 3 == 0:
+            current[2] = 0.0
+        mode = k % 2
+        out = {name: vehicle_step(q, eta, nu, thrust, integral, command, mode, 10, 0.01, current)
+               for name, q in variants.items()}
+        for name in ("diagonal", "default"):
+            for a, b in zip(out["dense"], out[name]):
+                assert a.tobytes() == b.tobytes(), (name, k)
+
+
+def test_fast_physics_paths_equal_the_dense_loop_in_an_episode():
+    """Whole noisy episodes with the dense loop forced give the same observations bit for bit."""
+    scenario = load("obscured_tank")
+    fast = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=True)
+    dense = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=True)
+    dense._p_asv = _path_variants(dense._p_asv)["dense"]
+    dense._p_auv = _path_variants(dense._p_auv)["dense"]
+    rng = np.random.default_rng(2)
+    o1, _ = fast.reset(seed=5)
+    o2, _ = dense.reset(seed=5)
+    for _ in range(MAX_STEPS):
+        acts = {a: 0.5 * rng.uniform(-1, 1, fast.action_space(a).shape) for a in AGENTS}
+        o1, *_ = fast.step(acts)
+        o2, *_ = dense.step(acts)
+        for a in AGENTS:
+            assert o1[a].tobytes() == o2[a].tobytes()
+        if not fast.agents:
+            break
+
+
+def test_fast_sonar_equals_full_scan():
+    from dogwalk_env.sensors import SONAR_HFOV, SONAR_VFOV, sonar_nearest, sonar_nearest_fast
+
+    rng = np.random.default_rng(0)
+    mount = np.array([0.2, 0.0, -0.1])
+    work = np.empty(2 * 361)
+    for k in range(1500):
+        sc = random_scenario(k, n_obstacles=int(rng.integers(0, 8)))
+        obstacles = sc.obstacle_array()
+        length, width, depth = sc.tank.length, sc.tank.width, sc.tank.depth
+        margin = 0.3 if k % 3 == 0 else 0.0  # on and outside the walls too
+        pose = np.array([rng.uniform(-margin, length + margin), rng.uniform(-margin, width + margin),
+                         rng.uniform(-depth, 0.0), 0.0, 0.0, rng.uniform(-4.0, 4.0)])
+        if k % 7 == 0:
+            pose[5] = rng.integers(-8, 8) * np.pi / 4  # beams exactly along the wall normals
+        n_beams = int(rng.choice([64, 65, 16, 361]))
+        r_max = float(rng.choice([4.0, 1.0, 20.0]))
+        full = sonar_nearest(pose, mount, n_beams, SONAR_HFOV, SONAR_VFOV, 0.1, r_max, obstacles, length, width)
+        fast = sonar_nearest_fast(pose, mount, n_beams, SONAR_HFOV, SONAR_VFOV, 0.1, r_max, obstacles, length, width,
+                                  work)
+        assert (fast[0], fast[1]) == (full[0], full[1]), k

@@ -118,13 +118,24 @@ def gvect_cs_into(
     r_b: np.ndarray, out: np.ndarray,
 ) -> None:
     """:func:`gvect_into` from precomputed sin/cos of theta and phi (the integrator shares them)."""
-    w, b = weight, buoyancy
-    out[0] = (w - b) * sth
-    out[1] = -(w - b) * cth * sphi
-    out[2] = -(w - b) * cth * cphi
-    out[3] = -(r_g[1] * w - r_b[1] * b) * cth * cphi + (r_g[2] * w - r_b[2] * b) * cth * sphi
-    out[4] = (r_g[2] * w - r_b[2] * b) * sth + (r_g[0] * w - r_b[0] * b) * cth * cphi
-    out[5] = -(r_g[0] * w - r_b[0] * b) * cth * sphi - (r_g[1] * w - r_b[1] * b) * sth
+    out[0], out[1], out[2], out[3], out[4], out[5] = gvect_cs(
+        weight, buoyancy, sth, cth, sphi, cphi, r_g[0], r_g[1], r_g[2], r_b[0], r_b[1], r_b[2])
+
+
+@nb.njit(cache=True)
+def gvect_cs(
+    w: float, b: float, sth: float, cth: float, sphi: float, cphi: float, xg: float, yg: float, zg: float,
+    xb: float, yb: float, zb: float,
+) -> tuple[float, float, float, float, float, float]:
+    """g(eta) (Fossen 2021, eq. 4.6) from scalars: W, B, sin/cos of theta and phi, r_g and r_b."""
+    return (
+        (w - b) * sth,
+        -(w - b) * cth * sphi,
+        -(w - b) * cth * cphi,
+        -(yg * w - yb * b) * cth * cphi + (zg * w - zb * b) * cth * sphi,
+        (zg * w - zb * b) * sth + (xg * w - xb * b) * cth * cphi,
+        -(xg * w - xb * b) * cth * sphi - (yg * w - yb * b) * sth,
+    )
 
 
 @nb.njit(cache=True)
@@ -169,12 +180,24 @@ def coriolis_sym_into(ms: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
         b0 += ms[3, j] * nu[j]
         b1 += ms[4, j] * nu[j]
         b2 += ms[5, j] * nu[j]
-    out[0] = nu[4] * a2 - nu[5] * a1
-    out[1] = nu[5] * a0 - nu[3] * a2
-    out[2] = nu[3] * a1 - nu[4] * a0
-    out[3] = nu[1] * a2 - nu[2] * a1 + nu[4] * b2 - nu[5] * b1
-    out[4] = nu[2] * a0 - nu[0] * a2 + nu[5] * b0 - nu[3] * b2
-    out[5] = nu[0] * a1 - nu[1] * a0 + nu[3] * b1 - nu[4] * b0
+    out[0], out[1], out[2], out[3], out[4], out[5] = coriolis_terms(
+        a0, a1, a2, b0, b1, b2, nu[0], nu[1], nu[2], nu[3], nu[4], nu[5])
+
+
+@nb.njit(cache=True)
+def coriolis_terms(
+    a0: float, a1: float, a2: float, b0: float, b1: float, b2: float, n0: float, n1: float, n2: float,
+    n3: float, n4: float, n5: float,
+) -> tuple[float, float, float, float, float, float]:
+    """C(nu) nu = [nu2 x a, nu1 x a + nu2 x b] from a = M11 nu1 + M12 nu2, b = M21 nu1 + M22 nu2 (eq. 3.46)."""
+    return (
+        n4 * a2 - n5 * a1,
+        n5 * a0 - n3 * a2,
+        n3 * a1 - n4 * a0,
+        n1 * a2 - n2 * a1 + n4 * b2 - n5 * b1,
+        n2 * a0 - n0 * a2 + n5 * b0 - n3 * b2,
+        n0 * a1 - n1 * a0 + n3 * b1 - n4 * b0,
+    )
 
 
 @nb.njit(cache=True)
@@ -197,13 +220,24 @@ def kinematics_cs_into(
     cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, nu: np.ndarray, out: np.ndarray
 ) -> None:
     """:func:`kinematics_into` from precomputed cos/sin of the Euler angles."""
-    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
-    out[0] = cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w
-    out[1] = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w
-    out[2] = -sth * u + cth * sphi * v + cth * cphi * w
-    out[3] = p + (sphi * q + cphi * r) * sth / cth
-    out[4] = cphi * q - sphi * r
-    out[5] = (sphi * q + cphi * r) / cth
+    out[0], out[1], out[2], out[3], out[4], out[5] = kinematics_cs(
+        cphi, sphi, cth, sth, cpsi, spsi, nu[0], nu[1], nu[2], nu[3], nu[4], nu[5])
+
+
+@nb.njit(cache=True)
+def kinematics_cs(
+    cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, u: float, v: float, w: float,
+    p: float, q: float, r: float,
+) -> tuple[float, float, float, float, float, float]:
+    """eta_dot = J(eta) nu (eq. 2.40) from cos/sin of the Euler angles and the scalars of nu."""
+    return (
+        cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w,
+        spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w,
+        -sth * u + cth * sphi * v + cth * cphi * w,
+        p + (sphi * q + cphi * r) * sth / cth,
+        cphi * q - sphi * r,
+        (sphi * q + cphi * r) / cth,
+    )
 
 
 @nb.njit(cache=True)
@@ -227,13 +261,24 @@ def relative_velocity_cs_into(
     current_ned: np.ndarray, out: np.ndarray,
 ) -> None:
     """:func:`relative_velocity_into` from precomputed cos/sin of the Euler angles."""
-    cx, cy, cz = current_ned[0], current_ned[1], current_ned[2]
     for i in range(6):
         out[i] = nu[i]
-    # Rows of R^T are the columns of R (eq. 2.18).
-    out[0] -= cpsi * cth * cx + spsi * cth * cy - sth * cz
-    out[1] -= (-spsi * cphi + cpsi * sth * sphi) * cx + (cpsi * cphi + sphi * sth * spsi) * cy + cth * sphi * cz
-    out[2] -= (spsi * sphi + cpsi * cphi * sth) * cx + (-cpsi * sphi + sth * spsi * cphi) * cy + cth * cphi * cz
+    cu, cv, cw = current_in_body(cphi, sphi, cth, sth, cpsi, spsi, current_ned[0], current_ned[1], current_ned[2])
+    out[0] -= cu
+    out[1] -= cv
+    out[2] -= cw
+
+
+@nb.njit(cache=True)
+def current_in_body(
+    cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, cx: float, cy: float, cz: float
+) -> tuple[float, float, float]:
+    """R^T v_c, the current in the body frame (eq. 10.3); rows of R^T are the columns of R (eq. 2.18)."""
+    return (
+        cpsi * cth * cx + spsi * cth * cy - sth * cz,
+        (-spsi * cphi + cpsi * sth * sphi) * cx + (cpsi * cphi + sphi * sth * spsi) * cy + cth * sphi * cz,
+        (spsi * sphi + cpsi * cphi * sth) * cx + (-cpsi * sphi + sth * spsi * cphi) * cy + cth * cphi * cz,
+    )
 
 
 @nb.njit(cache=True)

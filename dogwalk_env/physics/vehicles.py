@@ -258,6 +258,11 @@ _LAYOUT: Final[tuple[tuple[str, int], ...]] = (
     ("T_PINV", MAX_THRUSTERS * 6),
     ("F_MIN", MAX_THRUSTERS),
     ("F_MAX", MAX_THRUSTERS),
+    # Derived for speed (actuation.vehicle_step_into); appended so the offsets above are unchanged.
+    ("M_SYM", 36),  # 0.5 (M + M^T), the part of M that C(nu) depends on (Fossen 2021, eq. 3.46)
+    ("N_THR", 1),  # number of real (unpadded) thrusters
+    ("DIAG", 1),  # 1.0 when M, 0.5 (M + M^T) and M^-1 are exactly diagonal (enables the diagonal path)
+    ("PLANAR", 1),  # 1.0 when the planar path applies as well (see pack)
 )
 
 
@@ -293,6 +298,22 @@ def pack(model: VehicleModel) -> np.ndarray:
         mask[[0, 1, 5]] = 1.0
     else:
         mask[:] = 1.0  # a 6-DoF body moves in every DoF, commanded or not
+    m = model.mass_matrix
+    # Elementwise IEEE operations: the same bits as forming it inside the compiled step.
+    m_sym = 0.5 * (m + m.T)
+    off = ~np.eye(6, dtype=bool)
+    diagonal = bool(np.all(m[off] == 0.0) and np.all(m_sym[off] == 0.0) and np.all(model.mass_matrix_inv[off] == 0.0))
+    # The planar path (actuation._substeps_planar) skips heave, roll and pitch. It needs them to stay
+    # exactly at rest: frozen by the mask, no thruster force in them, no command or autopilot in them,
+    # and no restoring force at zero roll and pitch (g(eta) rows 3-5, Fossen 2021, eq. 4.6). The
+    # products are formed in float64 as the compiled step forms them.
+    w, b = model.weight, model.buoyancy
+    (xg, yg, _), (xb, yb, _) = model.r_g, model.r_b
+    planar = bool(
+        diagonal and model.planar and np.array_equal(mask, [1.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+        and np.all(t[2:5] == 0.0) and np.all(vmax[2:5] == 0.0) and np.all(model.wrench_max[2:5] == 0.0)
+        and w - b == 0.0 and yg * w - yb * b == 0.0 and xg * w - xb * b == 0.0
+    )
     parts = {
         "M": model.mass_matrix.ravel(),
         "M_INV": model.mass_matrix_inv.ravel(),
@@ -311,6 +332,10 @@ def pack(model: VehicleModel) -> np.ndarray:
         "T_PINV": t_pinv.ravel(),
         "F_MIN": f_min,
         "F_MAX": f_max,
+        "M_SYM": m_sym.ravel(),
+        "N_THR": np.array([float(n)]),
+        "DIAG": np.array([1.0 if diagonal else 0.0]),
+        "PLANAR": np.array([1.0 if planar else 0.0]),
     }
     out = np.concatenate([np.asarray(parts[name], dtype=np.float64) for name, _ in _LAYOUT])
     assert out.shape == (OFFSETS["SIZE"],)

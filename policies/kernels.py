@@ -1,0 +1,433 @@
+"""The controllers' logic, written once: numba kernels for the blocks and for both robots, over N tanks.
+
+This module is the single source of truth of the dog walking controller and the VET/IBVS baseline
+(paper Section IV). Every block of :mod:`policies.blocks` is a scalar kernel here (scalars in, a
+tuple of scalars out; ring buffers are read, and the caller writes the one slot the kernel names).
+:func:`asv_act` and :func:`auv_act` compose the blocks for one robot in each of N tanks, from packed
+parameters and a packed state; they return new arrays and never write their inputs.
+
+Users: :mod:`policies.blocks` (the blocks as small classes, unit-tested alone),
+:mod:`policies.batched` (the controllers over N tanks) and :mod:`policies.dog_walking` (the single
+controllers, N = 1 views of the batched ones). All kernels live in this one file on purpose: numba's
+``cache=True`` keys a compiled function by its own file, so a kernel inlining code from another file
+could run stale machine code after that file changed.
+
+Observation values are float32; each is converted with ``np.float64`` as it is read (numba's
+``float()`` keeps float32), so every sum and product is done in float64 exactly as the Python
+reference did with ``float(obs[i])``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+import numba as nb
+import numpy as np
+
+# Zone codes (strings in :mod:`policies.blocks`).
+ZONE_SAFE: Final[int] = 0  # Omega_S
+ZONE_INTEGRATION: Final[int] = 1  # Omega_I
+ZONE_LOST: Final[int] = 2  # tag not in view
+# Avoidance memory states.
+AVOID_OFF: Final[int] = 0
+AVOID_ACTIVE: Final[int] = 1
+AVOID_HOLD: Final[int] = 2
+#: Smallest sonar range used in alpha / d_O (m): guards a zero reading.
+D_O_FLOOR: Final[float] = 1e-6
+#: Tolerance of the weighting decision integral >= t_o (s): the window sum is k * dt, rounded.
+T_O_TOL: Final[float] = 1e-9
+#: Distance to the waypoint below which the path heading is not changed (m).
+HEADING_DEADBAND: Final[float] = 0.5
+
+
+# --------------------------------------------------------------------------------------------------
+# Scalar helpers
+# --------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def clip(x: float, limit: float) -> float:
+    """x clipped to [-limit, limit]."""
+    return limit if x > limit else (-limit if x < -limit else x)
+
+
+@nb.njit(cache=True)
+def sign(x: float) -> float:
+    """Sign of x with sign(0) = 0 (so Algorithm I never turns on d_W = 0)."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@nb.njit(cache=True)
+def wrap(a: float) -> float:
+    """Angle wrapped to [-pi, pi) (float modulo with the divisor's sign, as Python's)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@nb.njit(cache=True)
+def zone_code(x_n: float, y_n: float, detected: bool, safe_x: float, safe_y: float) -> int:
+    """Omega_S (|x_n| <= safe_x and |y_n| <= safe_y), Omega_I (the rest of the image) or lost."""
+    if not detected:
+        return ZONE_LOST
+    if abs(x_n) <= safe_x and abs(y_n) <= safe_y:
+        return ZONE_SAFE
+    return ZONE_INTEGRATION
+
+
+# --------------------------------------------------------------------------------------------------
+# Blocks (paper Section IV); see policies/blocks.py for each one's documentation
+# --------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def visual_axis(error: float, safe_half: float, xi_max: float, rho: float) -> float:
+    """One image axis of V u (eq. IBVS, MODEL_FACTS 3): rho * Xi_max at the Omega_S edge, Xi_max beyond."""
+    if abs(error) > safe_half:
+        return math.copysign(xi_max, error)
+    return rho * xi_max * error / safe_half
+
+
+@nb.njit(cache=True)
+def visual_command(x_n: float, y_n: float, detected: bool, rel_yaw: float,
+                   last_surge: float, last_sway: float, has_prev: bool, prev_x: float, prev_y: float,
+                   sway_sign: float, safe_x: float, safe_y: float, xi_surge: float, xi_sway: float,
+                   damping: float, yaw_gain: float, yaw_max: float, dt: float, rho: float) -> tuple:
+    """V u: (surge, sway, yaw, last_surge, last_sway, has_prev, prev_x, prev_y) after one sample."""
+    if not detected:  # lost: hold the last translation, stop aligning
+        return last_surge, last_sway, 0.0, last_surge, last_sway, False, prev_x, prev_y
+    cx = visual_axis(x_n, safe_x, xi_sway, rho)
+    cy = visual_axis(y_n, safe_y, xi_surge, rho)
+    if damping > 0.0 and has_prev:
+        vx = (x_n - prev_x) / dt
+        vy = (y_n - prev_y) / dt
+        # Damping only inside the safe band; Omega_I stays saturated at Xi_max (eq. IBVS).
+        if abs(x_n) <= safe_x:
+            cx = clip(cx + damping * vx, xi_sway)
+        if abs(y_n) <= safe_y:
+            cy = clip(cy + damping * vy, xi_surge)
+    surge = -cy  # both cameras: +y_n = aft
+    sway = sway_sign * cx
+    return surge, sway, clip(yaw_gain * rel_yaw, yaw_max), surge, sway, True, x_n, y_n
+
+
+@nb.njit(cache=True)
+def path_command(wp_fwd: float, wp_left: float, u: float, v: float, x: float, y: float, yaw: float,
+                 has_seg: bool, seg_x: float, seg_y: float, wp_x: float, wp_y: float, heading_ref: float,
+                 kp: float, kd: float, p_max: float, yaw_kp: float, yaw_max: float, segment: bool,
+                 wp_jump: float) -> tuple:
+    """P u^S: (surge, sway, yaw, has_seg, seg_x, seg_y, wp_x, wp_y, heading_ref) after one sample."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    wx, wy = x + c * wp_fwd - s * wp_left, y + s * wp_fwd + c * wp_left
+    if not has_seg:
+        seg_x, seg_y = x, y
+    elif math.hypot(wx - wp_x, wy - wp_y) > wp_jump:  # the planner moved on: a new segment
+        seg_x, seg_y = wp_x, wp_y
+    if segment:
+        dx, dy = wx - seg_x, wy - seg_y
+    else:
+        dx, dy = wx - x, wy - y
+    if math.hypot(dx, dy) > HEADING_DEADBAND:
+        heading_ref = math.atan2(dy, dx)
+    sx = clip(kp * wp_fwd - kd * u, p_max)
+    sy = clip(kp * wp_left - kd * v, p_max)
+    return sx, sy, clip(yaw_kp * wrap(heading_ref - yaw), yaw_max), True, seg_x, seg_y, wx, wy, heading_ref
+
+
+@nb.njit(cache=True)
+def depth_attitude_hold(depth: float, roll: float, pitch: float, depth_ref: float, depth_kp: float,
+                        attitude_kp: float) -> tuple:
+    """P u^U: (heave, roll, pitch) holding depth_ref (m, positive down) and roll = pitch = 0."""
+    return (clip(depth_kp * (depth - depth_ref), 1.0), clip(-attitude_kp * roll, 1.0),
+            clip(-attitude_kp * pitch, 1.0))
+
+
+@nb.njit(cache=True)
+def obstacle_repulsion(d_o: float, d_safe: float, alpha: float, o_x: float, o_y: float, lam: float) -> tuple:
+    """O u^U (eq. level_1_0, ERRATA 1-2): (surge, sway) when d_O <= d^U_S, else (0, 0)."""
+    if d_o > d_safe:
+        return 0.0, 0.0
+    mag = alpha / max(d_o, D_O_FLOOR)
+    return -min(mag, o_x), lam * min(mag, o_y)
+
+
+@nb.njit(cache=True)
+def held_repulsion(o_y: float, lam: float) -> tuple:
+    """O u^U while the avoidance memory holds: no surge, sway lambda * Xi^U_max|y."""
+    return 0.0, lam * o_y
+
+
+@nb.njit(cache=True)
+def avoid_update(d_o: float, d_safe: float, left: int, state: int, n_hold: int, d_hold: float) -> tuple:
+    """Avoidance memory: (state, steps of hold left) after one sonar reading."""
+    if d_o <= d_safe:  # eq. level_1_0 applies
+        return AVOID_ACTIVE, n_hold
+    if state != AVOID_OFF and d_o <= d_hold:  # engaged, the obstacle still beside the bow
+        return AVOID_HOLD, n_hold
+    if left > 0:  # out of the sonar's view: t_hold to get past it
+        return AVOID_HOLD, left - 1
+    return AVOID_OFF, left
+
+
+@nb.njit(cache=True)
+def weighting_update(zone: int, buf: np.ndarray, i: int, total: float, count: float, step: int, k: int,
+                     weighted: bool, window: bool, eval_every: int, dt: float, t_o: float) -> tuple:
+    """Eqs. level_1_1-2 (ERRATA 6), one control step.
+
+    Returns (weighted, integral, i, total, count, step, k, write_index, write_value): the caller
+    stores ``write_value`` at ``buf[write_index]`` when ``write_index >= 0`` (window mode).
+    """
+    if zone == ZONE_INTEGRATION:
+        k = 1
+    elif zone == ZONE_SAFE:
+        k = 0
+    write_i = -1
+    if window:
+        total = total + k - buf[i]
+        write_i = i
+        i = (i + 1) % buf.shape[0]
+    elif k:  # authors' counter: +1 per second in Omega_I (cap t_o), -1 per 0.5 s outside (MODEL_FACTS 3)
+        count = min(t_o, count + dt)
+    else:
+        count = max(0.0, count - 2.0 * dt)
+    step += 1
+    integral = total * dt if window else count
+    if step % eval_every == 0:
+        weighted = integral >= t_o - T_O_TOL
+    return weighted, integral, i, total, count, step, k, write_i, float(k)
+
+
+@nb.njit(cache=True)
+def indicator_step(d_w: float, tag_in_integration: bool, left: int, cool: int, mu: float, fired: int,
+                   d_wall_safe: float, turn_rate: float, n_turn: int, n_cool: int) -> tuple:
+    """Algorithm I (ERRATA 4) with a cooldown: (yaw increment, left, cool, mu, fired)."""
+    if left == 0:
+        if cool > 0:
+            cool -= 1
+        elif abs(d_w) <= d_wall_safe and tag_in_integration and d_w != 0.0:
+            mu = sign(d_w)
+            left = n_turn
+            fired += 1
+    if left > 0:
+        left -= 1
+        if left == 0:
+            cool = n_cool
+        return mu * turn_rate, left, cool, mu, fired
+    return 0.0, left, cool, mu, fired
+
+
+@nb.njit(cache=True)
+def lambda_update(rel_yaw: float, detected: bool, yaw_buf: np.ndarray, ok_buf: np.ndarray, i: int, lam: float,
+                  flips: int, last_change: float, threshold: float) -> tuple:
+    """Eq. level_2_0 (ERRATA 3), one sample: (turn seen, i, lam, flips, last_change).
+
+    The caller stores (rel_yaw, detected) at slot ``i`` (the one given) of its ring buffers; the
+    sample t_1 ago is slot ``(i + 1) % len``, which differs from ``i`` (len >= 2).
+    """
+    old = (i + 1) % yaw_buf.shape[0]
+    if not (detected and ok_buf[old] > 0.5):
+        return False, old, lam, flips, last_change
+    change = wrap(rel_yaw - yaw_buf[old])
+    if abs(change) >= threshold:
+        new_lam = 1.0 if change > 0.0 else -1.0
+        if new_lam != lam:
+            flips += 1
+        return True, old, new_lam, flips, change
+    return False, old, lam, flips, change
+
+
+# --------------------------------------------------------------------------------------------------
+# Packed parameters and states of the two controllers
+# --------------------------------------------------------------------------------------------------
+#: ASV parameter vector (policies.batched.asv_params packs it from DogWalkingConfig).
+ASV_PARAMS: Final[tuple[str, ...]] = (
+    "safe_x", "safe_y", "kp", "kd", "p_max", "path_yaw_kp", "path_yaw_max", "segment", "wp_jump",
+    "xi_surge", "xi_sway", "damping", "yaw_gain", "yaw_max", "dt", "rho",
+    "window", "eval_every", "t_o", "beta", "d_wall_safe", "turn_rate", "n_turn", "n_cool",
+    "use_weighting", "use_level2",
+)
+(A_SAFE_X, A_SAFE_Y, A_KP, A_KD, A_PMAX, A_PYAW_KP, A_PYAW_MAX, A_SEGMENT, A_WP_JUMP,
+ A_XI_SURGE, A_XI_SWAY, A_DAMPING, A_YAW_GAIN, A_YAW_MAX, A_DT, A_RHO,
+ A_WINDOW, A_EVAL_EVERY, A_T_O, A_BETA, A_D_WALL, A_TURN_RATE, A_N_TURN, A_N_COOL,
+ A_USE_WEIGHTING, A_USE_LEVEL2) = range(len(ASV_PARAMS))
+#: ASV state row: path follower, visual connection, weighting timer, Algorithm I, then the
+#: weighting window (n_window slots).
+ASV_STATE: Final[tuple[str, ...]] = (
+    "has_seg", "seg_x", "seg_y", "wp_x", "wp_y", "heading_ref",
+    "v_last_surge", "v_last_sway", "v_has_prev", "v_prev_x", "v_prev_y",
+    "w_i", "w_total", "w_count", "w_step", "w_k", "w_weighted",
+    "t_left", "t_cool", "t_mu", "t_fired",
+)
+(S_HAS_SEG, S_SEG_X, S_SEG_Y, S_WP_X, S_WP_Y, S_HEADING,
+ SA_V_SURGE, SA_V_SWAY, SA_V_HAS, SA_V_PX, SA_V_PY,
+ S_W_I, S_W_TOTAL, S_W_COUNT, S_W_STEP, S_W_K, S_W_WEIGHTED,
+ S_T_LEFT, S_T_COOL, S_T_MU, S_T_FIRED) = range(len(ASV_STATE))
+ASV_BUF: Final[int] = len(ASV_STATE)
+#: ASV record row: level, K_P / K_V, zone code, avoiding, window integral, mu, turns fired.
+ASV_RECORD: Final[tuple[str, ...]] = ("level", "k_ratio", "zone", "avoiding", "k_integral", "mu", "turns")
+#: ASV observation fields read (their start indices are passed as ``ix``).
+ASV_FIELDS: Final[tuple[str, ...]] = ("tag_pixel", "tag_detected", "tag_yaw", "wall_distance", "pose", "velocity",
+                                      "waypoint")
+(F_TAG, F_DET, F_TAG_YAW, F_WALL, F_POSE, F_VEL, F_WP) = range(len(ASV_FIELDS))
+
+AUV_PARAMS: Final[tuple[str, ...]] = (
+    "safe_x", "safe_y", "xi_surge", "xi_sway", "damping", "yaw_gain", "yaw_max", "dt", "rho",
+    "threshold", "n_hold", "d_hold", "d_safe", "alpha", "o_x", "o_y", "hold_steps",
+    "depth_ref", "depth_kp", "attitude_kp", "use_level2",
+)
+(U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
+ U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
+ U_DEPTH_REF, U_DEPTH_KP, U_ATT_KP, U_USE_LEVEL2) = range(len(AUV_PARAMS))
+#: AUV state row: visual connection, lambda detector, avoidance memory, Level 2 record timer, then the
+#: detector's ring buffers of relative yaw and detection (n1 slots each).
+AUV_STATE: Final[tuple[str, ...]] = (
+    "v_last_surge", "v_last_sway", "v_has_prev", "v_prev_x", "v_prev_y",
+    "d_i", "lam", "d_flips", "d_last_change", "m_left", "m_state", "level2_left",
+)
+(SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
+ S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT) = range(len(AUV_STATE))
+AUV_BUF: Final[int] = len(AUV_STATE)
+AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold")
+AUV_FIELDS: Final[tuple[str, ...]] = ("tag_pixel", "tag_detected", "tag_yaw", "sonar_range", "depth", "roll", "pitch")
+(G_TAG, G_DET, G_TAG_YAW, G_SONAR, G_DEPTH, G_ROLL, G_PITCH) = range(len(AUV_FIELDS))
+
+
+# --------------------------------------------------------------------------------------------------
+# The two controllers over N tanks
+# --------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -> tuple:
+    """The walker in N tanks: u^S = K_P P u^S + K_V V u^S (eq. control_inputs_sub a) plus Algorithm I.
+
+    Args:
+        obs: [N, obs_dim] float32 ASV observations. state: [N, ASV_BUF + n_window] (not written).
+        p: ASV_PARAMS values. ix: start index of each of ASV_FIELDS in an observation row.
+
+    Returns:
+        (actions [N, 3] float32, new state [N, ...], records [N, len(ASV_RECORD)]).
+    """
+    n = obs.shape[0]
+    actions = np.empty((n, 3), dtype=np.float32)
+    new = state.copy()
+    rec = np.empty((n, len(ASV_RECORD)))
+    segment, window = p[A_SEGMENT] > 0.5, p[A_WINDOW] > 0.5
+    use_weighting, use_level2 = p[A_USE_WEIGHTING] > 0.5, p[A_USE_LEVEL2] > 0.5
+    for r in range(n):
+        o, s, ns = obs[r], state[r], new[r]
+        px, py = np.float64(o[ix[F_TAG]]), np.float64(o[ix[F_TAG] + 1])
+        detected = o[ix[F_DET]] > 0.5
+        zone = zone_code(px, py, detected, p[A_SAFE_X], p[A_SAFE_Y])
+        iv, iw, ip = ix[F_VEL], ix[F_WP], ix[F_POSE]
+        (p_surge, p_sway, p_yaw, has_seg, ns[S_SEG_X], ns[S_SEG_Y], ns[S_WP_X], ns[S_WP_Y],
+         ns[S_HEADING]) = path_command(
+            np.float64(o[iw]), np.float64(o[iw + 1]), np.float64(o[iv]), np.float64(o[iv + 1]), np.float64(o[ip]), np.float64(o[ip + 1]),
+            np.float64(o[ip + 2]), s[S_HAS_SEG] > 0.5, s[S_SEG_X], s[S_SEG_Y], s[S_WP_X], s[S_WP_Y], s[S_HEADING],
+            p[A_KP], p[A_KD], p[A_PMAX], p[A_PYAW_KP], p[A_PYAW_MAX], segment, p[A_WP_JUMP])
+        ns[S_HAS_SEG] = 1.0 if has_seg else 0.0
+        (v_surge, v_sway, v_yaw, ns[SA_V_SURGE], ns[SA_V_SWAY], v_has, ns[SA_V_PX], ns[SA_V_PY]) = visual_command(
+            px, py, detected, np.float64(o[ix[F_TAG_YAW]]), s[SA_V_SURGE], s[SA_V_SWAY], s[SA_V_HAS] > 0.5,
+            s[SA_V_PX], s[SA_V_PY], -1.0, p[A_SAFE_X], p[A_SAFE_Y], p[A_XI_SURGE], p[A_XI_SWAY], p[A_DAMPING],
+            p[A_YAW_GAIN], p[A_YAW_MAX], p[A_DT], p[A_RHO])  # down camera: +x_n starboard = -sway
+        ns[SA_V_HAS] = 1.0 if v_has else 0.0
+        # Eq. level_1_1: K_V = 1, K_P = beta while the weighting is in force (timer idle when unused).
+        weighted = False
+        integral = s[S_W_TOTAL] * p[A_DT] if window else s[S_W_COUNT]
+        if use_weighting:
+            (weighted, integral, w_i, ns[S_W_TOTAL], ns[S_W_COUNT], w_step, w_k, write_i, write_v) = weighting_update(
+                zone, s[ASV_BUF:], int(s[S_W_I]), s[S_W_TOTAL], s[S_W_COUNT], int(s[S_W_STEP]), int(s[S_W_K]),
+                s[S_W_WEIGHTED] > 0.5, window, int(p[A_EVAL_EVERY]), p[A_DT], p[A_T_O])
+            ns[S_W_I], ns[S_W_STEP], ns[S_W_K] = w_i, w_step, w_k
+            ns[S_W_WEIGHTED] = 1.0 if weighted else 0.0
+            if write_i >= 0:
+                ns[ASV_BUF + write_i] = write_v
+        k_p = p[A_BETA] if weighted else 1.0
+        yaw = k_p * p_yaw + v_yaw
+        turn = 0.0
+        if use_level2:  # Algorithm I line 2 (ERRATA 4)
+            turn, t_left, t_cool, ns[S_T_MU], t_fired = indicator_step(
+                np.float64(o[ix[F_WALL]]), zone == ZONE_INTEGRATION, int(s[S_T_LEFT]), int(s[S_T_COOL]), s[S_T_MU],
+                int(s[S_T_FIRED]), p[A_D_WALL], p[A_TURN_RATE], int(p[A_N_TURN]), int(p[A_N_COOL]))
+            ns[S_T_LEFT], ns[S_T_COOL], ns[S_T_FIRED] = t_left, t_cool, t_fired
+        yaw += turn
+        actions[r, 0] = clip(k_p * p_surge + v_surge, 1.0)
+        actions[r, 1] = clip(k_p * p_sway + v_sway, 1.0)
+        actions[r, 2] = clip(yaw, 1.0)
+        rec[r, 0] = 2.0 if turn != 0.0 else (1.0 if weighted else 0.0)
+        rec[r, 1] = k_p
+        rec[r, 2] = zone
+        rec[r, 3] = 1.0 if (weighted or turn != 0.0) else 0.0
+        rec[r, 4] = integral
+        rec[r, 5] = ns[S_T_MU]
+        rec[r, 6] = ns[S_T_FIRED]
+    return actions, new, rec
+
+
+@nb.njit(cache=True)
+def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -> tuple:
+    """The dog in N tanks: u^U = O u^U + V u^U + P u^U (eq. control_inputs_sub b), lambda from Level 2.
+
+    Args:
+        obs: [N, obs_dim] float32 AUV observations. state: [N, AUV_BUF + 2 n1] (not written).
+        p: AUV_PARAMS values. ix: start index of each of AUV_FIELDS in an observation row.
+
+    Returns:
+        (actions [N, 6] float32, new state [N, ...], records [N, len(AUV_RECORD)]).
+    """
+    n = obs.shape[0]
+    actions = np.empty((n, 6), dtype=np.float32)
+    new = state.copy()
+    rec = np.empty((n, len(AUV_RECORD)))
+    n1 = (state.shape[1] - AUV_BUF) // 2
+    use_level2 = p[U_USE_LEVEL2] > 0.5
+    for r in range(n):
+        o, s, ns = obs[r], state[r], new[r]
+        px, py = np.float64(o[ix[G_TAG]]), np.float64(o[ix[G_TAG] + 1])
+        detected = o[ix[G_DET]] > 0.5
+        rel_yaw = np.float64(o[ix[G_TAG_YAW]])
+        zone = zone_code(px, py, detected, p[U_SAFE_X], p[U_SAFE_Y])
+        level2_left = int(s[S_L2_LEFT])
+        lam = s[S_LAM]
+        if use_level2:  # eq. level_2_0 (ERRATA 3); the detector is idle in the baseline
+            slot = int(s[S_D_I])
+            turn_seen, d_i, lam, d_flips, ns[S_D_LAST] = lambda_update(
+                rel_yaw, detected, s[AUV_BUF : AUV_BUF + n1], s[AUV_BUF + n1 :], slot, lam, int(s[S_D_FLIPS]),
+                s[S_D_LAST], p[U_THRESHOLD])
+            ns[AUV_BUF + slot] = rel_yaw
+            ns[AUV_BUF + n1 + slot] = 1.0 if detected else 0.0
+            ns[S_D_I], ns[S_LAM], ns[S_D_FLIPS] = d_i, lam, d_flips
+            if turn_seen:
+                level2_left = int(p[U_HOLD_STEPS])
+        (v_surge, v_sway, v_yaw, ns[SU_V_SURGE], ns[SU_V_SWAY], v_has, ns[SU_V_PX], ns[SU_V_PY]) = visual_command(
+            px, py, detected, rel_yaw, s[SU_V_SURGE], s[SU_V_SWAY], s[SU_V_HAS] > 0.5, s[SU_V_PX], s[SU_V_PY],
+            1.0, p[U_SAFE_X], p[U_SAFE_Y], p[U_XI_SURGE], p[U_XI_SWAY], p[U_DAMPING], p[U_YAW_GAIN],
+            p[U_YAW_MAX], p[U_DT], p[U_RHO])  # up camera: +x_n = the AUV's left = +sway
+        ns[SU_V_HAS] = 1.0 if v_has else 0.0
+        d_o = np.float64(o[ix[G_SONAR]])
+        m_state, m_left = avoid_update(d_o, p[U_D_SAFE], int(s[S_M_LEFT]), int(s[S_M_STATE]), int(p[U_N_HOLD]),
+                                       p[U_D_HOLD])
+        ns[S_M_STATE], ns[S_M_LEFT] = m_state, m_left
+        if m_state == AVOID_ACTIVE:  # eq. level_1_0 (ERRATA 1-2)
+            o_surge, o_sway = obstacle_repulsion(d_o, p[U_D_SAFE], p[U_ALPHA], p[U_O_X], p[U_O_Y], lam)
+        elif m_state == AVOID_HOLD:  # the obstacle is abeam, out of the sonar's view
+            o_surge, o_sway = held_repulsion(p[U_O_Y], lam)
+        else:
+            o_surge, o_sway = 0.0, 0.0
+        avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
+        heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
+                                                 p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])
+        actions[r, 0] = clip(o_surge + v_surge, 1.0)
+        actions[r, 1] = clip(o_sway + v_sway, 1.0)
+        actions[r, 2] = heave
+        actions[r, 3] = roll
+        actions[r, 4] = pitch
+        actions[r, 5] = clip(v_yaw, 1.0)
+        level = 0.0
+        if level2_left > 0:
+            level2_left -= 1
+            level = 2.0
+        elif avoiding:
+            level = 1.0
+        ns[S_L2_LEFT] = level2_left
+        rec[r, 0] = level
+        rec[r, 1] = lam
+        rec[r, 2] = zone
+        rec[r, 3] = 1.0 if avoiding else 0.0
+        rec[r, 4] = d_o
+        rec[r, 5] = ns[S_D_LAST]
+        rec[r, 6] = 1.0 if m_state == AVOID_HOLD else 0.0
+    return actions, new, rec
