@@ -23,7 +23,6 @@ from dogwalk_env.env import (
     ACTION_DOFS,
     AGENTS,
     CONTROL_MODES,
-    OBSERVATION_LAYOUT,
     OUTCOMES,
     PITCH_LIMIT,
     DogWalkParallelEnv,
