@@ -106,3 +106,13 @@ def test_dogwalk_train_cli_end_to_end(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "dogwalk_env", "train", "--partner", "nobody", "--out", str(out)],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 1 and "unknown partner 'nobody'" in bad.stderr
+
+
+def test_sac_trains_saves_and_reloads(tmp_path):
+    short = write_short_scenario(tmp_path, 5.0)
+    out = train(TrainConfig(agent="asv", algo="sac", scenarios=(short,), timesteps=400, n_envs=1, eval_every=200,
+                            eval_episodes=1, batch_size=64, out=str(tmp_path / "sac")))
+    rows = list(csv.DictReader((out / "learning_curve.csv").open()))
+    assert [int(r["timesteps"]) for r in rows] == [200, 400]
+    result = rollout(str(out / "model.zip"), short, seed=0)
+    assert result.policy.startswith("learned:") and result.time_s > 0
