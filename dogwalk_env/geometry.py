@@ -20,6 +20,8 @@ import math
 import numba as nb
 import numpy as np
 
+from dogwalk_env.physics.fossen import rzyx
+
 # Column indices of a packed obstacle row (COMMON.md).
 OBS_SHAPE, OBS_X, OBS_Y, OBS_HX, OBS_HY, OBS_ZMIN, OBS_ZMAX, OBS_YAW = range(8)
 SHAPE_CYLINDER = 0
@@ -35,21 +37,9 @@ _PARALLEL_EPS = 1e-12
 # --------------------------------------------------------------------------------------------------
 @nb.njit(cache=True)
 def rot_world_from_body(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """R_world_from_body = Rz(yaw) @ Ry(pitch) @ Rx(roll) (Fossen R_zyx, MODEL_FACTS section 5)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    r = np.empty((3, 3))
-    r[0, 0] = cy * cp
-    r[0, 1] = -sy * cr + cy * sp * sr
-    r[0, 2] = sy * sr + cy * cr * sp
-    r[1, 0] = sy * cp
-    r[1, 1] = cy * cr + sr * sp * sy
-    r[1, 2] = -cy * sr + sp * sy * cr
-    r[2, 0] = -sp
-    r[2, 1] = cp * sr
-    r[2, 2] = cp * cr
-    return r
+    """R_world_from_body = Rz(yaw) @ Ry(pitch) @ Rx(roll): Fossen's R_zyx (eq. 2.18), which holds for any
+    right-handed frame pair, here the tank frame (z up) and the FLU body frame."""
+    return rzyx(roll, pitch, yaw)
 
 
 @nb.njit(cache=True)
