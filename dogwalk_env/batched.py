@@ -121,12 +121,17 @@ def batch_step(
     time_limits: np.ndarray,
     noise_blocks: np.ndarray, noise_slot: np.ndarray, noise_row: np.ndarray, noisy: bool,
     time: np.ndarray, unseen: np.ndarray, waypoint: np.ndarray, dist: np.ndarray,
+    auto_reset: bool, ended: np.ndarray, obs_asv_prev: np.ndarray, obs_auv_prev: np.ndarray, aux_prev: np.ndarray,
 ) -> tuple:
     """One control step of every tank, with auto-reset of the tanks whose episode ended.
 
-    A finished tank switches to scenario slot ``1 - slot[i]`` when ``flip_slot`` (random family; the
-    caller then draws a new scenario into the old slot) and to its next noise block (the caller then
-    refills the old block), and is reset; its step results are kept in the ``final_*`` outputs.
+    With ``auto_reset``, a finished tank switches to scenario slot ``1 - slot[i]`` when ``flip_slot``
+    (random family; the caller then draws a new scenario into the old slot) and to its next noise block
+    (the caller then refills the old block), and is reset; its step results are kept in the ``final_*``
+    outputs. Without it, a finished tank keeps its step results in both outputs, and a frozen tank
+    (``ended[i]`` its outcome code, -1 for a running one) is not simulated: its state, observations
+    (``obs_*_prev``, ``aux_prev``), time, planner and noise position are copied, reward and terms are 0
+    and its outcome is ``ended[i]``.
 
     Returns a tuple of new arrays: (status [N], status_robot [N], state, obs_asv, obs_auv, aux,
     final_obs_asv, final_obs_auv, final_aux, reward [N], terms [N, 6], outcome [N], final_time,
@@ -158,6 +163,24 @@ def batch_step(
     zero_noise = np.zeros(core.NOISE_DIM)
     work = np.empty((n, core.step_work_size(sp)))  # per-tank scratch: the step allocates nothing
     for i in nb.prange(n):
+        if ended[i] != core.OUTCOME_RUNNING:  # frozen (auto_reset off): no physics until the next reset()
+            state_out[i] = state[i]
+            obs_asv[i] = obs_asv_prev[i]
+            obs_auv[i] = obs_auv_prev[i]
+            aux_out[i] = aux_prev[i]
+            f_asv[i] = obs_asv_prev[i]
+            f_auv[i] = obs_auv_prev[i]
+            f_aux[i] = aux_prev[i]
+            reward[i] = 0.0
+            terms[i] = 0.0
+            outcome[i] = ended[i]
+            f_time[i] = time[i]
+            f_waypoint[i] = waypoint[i]
+            time_out[i] = time[i]
+            unseen_out[i] = unseen[i]
+            waypoint_out[i] = waypoint[i]
+            dist_out[i] = dist[i]
+            continue
         s = slot[i]
         npth = n_path[i, s]
         path = paths[i, s, :npth]
@@ -180,7 +203,7 @@ def batch_step(
         outcome[i] = oc
         f_time[i] = t_new
         f_waypoint[i] = wp_new
-        if oc == core.OUTCOME_RUNNING:
+        if oc == core.OUTCOME_RUNNING or not auto_reset:
             obs_asv[i] = f_asv[i]
             obs_auv[i] = f_auv[i]
             aux_out[i] = f_aux[i]
@@ -235,7 +258,7 @@ class BatchedDogWalkEnv:
     :class:`dogwalk_env.env.DogWalkParallelEnv` (see its docstring for every index and unit).
 
     ## Interface
-    ``reset(seed=None) -> (obs, infos)`` and ``step(actions) -> (obs, rewards, terminations,
+    ``reset(seed=None, *, seeds=None) -> (obs, infos)`` and ``step(actions) -> (obs, rewards, terminations,
     truncations, infos)``. ``obs[agent]`` is float32 ``[N, obs_dim]``, ``actions[agent]`` ``[N, act_dim]``,
     ``rewards[agent]`` float64 ``[N]`` (one team reward), ``terminations``/``truncations`` bool ``[N]``.
     ``infos`` is a dict of arrays (fresh every call):
@@ -262,12 +285,24 @@ class BatchedDogWalkEnv:
     step infos (``outcome`` there says how it ended). Rows where ``_final_obs`` is False equal the
     top-level ones.
 
+    ## Without auto-reset (``auto_reset=False``: one episode per tank per ``reset()``)
+    A tank whose episode ended is frozen until the next ``reset()``: the batch kernel skips it (no
+    physics, no sensing, no noise drawn). In the step that ends it, the returned rows are that step's
+    (top-level infos equal ``final_info``, ``outcome`` says how it ended, ``_final_obs`` True). In every
+    later step its ``obs`` and infos stay those of its last step, except ``reward_terms``, which are 0
+    like its reward (so the terms still sum to the reward); ``terminations``/``truncations`` stay as
+    they were (one of them True) and ``_final_obs`` is False. ``finished`` says which tanks are frozen.
+    ``reset()`` then starts a new episode in every tank, each continuing its own generators exactly as
+    a single env's ``reset()`` does after its episode ended.
+
     ## Seeding
     ``reset(seed=s)`` gives tank i the generator ``default_rng(tank_seed(s, i))``, i.e. child i of
     ``SeedSequence(s)``; like the single env it spawns (noise, scenario) generators from it. So tank i
     reproduces ``DogWalkParallelEnv(...).reset(seed=tank_seed(s, i))`` and its later resets without a seed
-    (its noise stream, and with ``scenario="random"`` its sequence of random tanks). ``reset()``
-    without a seed keeps the generators and starts a new episode in every tank.
+    (its noise stream, and with ``scenario="random"`` its sequence of random tanks). ``reset(seeds=[s_0,
+    ..., s_{N-1}])`` gives tank i ``default_rng(s_i)`` instead, so tank i reproduces
+    ``DogWalkParallelEnv(...).reset(seed=s_i)`` (what ``dogwalk evaluate`` needs: episode i seeded
+    ``S + i``). ``reset()`` without a seed keeps the generators and starts a new episode in every tank.
 
     Args:
         n_envs: Number of tanks N >= 1.
@@ -276,6 +311,8 @@ class BatchedDogWalkEnv:
             ``random_scenario`` from its own generator at every reset).
         control, sensor_noise, terminate_on_formation_break, **overrides: as the single env.
         seed: Seed used by the first ``reset()`` that has none.
+        auto_reset: Reset a finished tank within the step (default); False freezes it until the next
+            ``reset()`` (see "Without auto-reset").
     """
 
     possible_agents: Final[tuple[str, str]] = AGENTS
@@ -289,6 +326,7 @@ class BatchedDogWalkEnv:
         sensor_noise: bool = False,
         terminate_on_formation_break: bool = True,
         seed: int | None = None,
+        auto_reset: bool = True,
         **overrides: Any,
     ) -> None:
         if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
@@ -311,6 +349,9 @@ class BatchedDogWalkEnv:
         self.control = control
         self.sensor_noise = bool(sensor_noise)
         self.terminate_on_formation_break = bool(terminate_on_formation_break)
+        if not isinstance(auto_reset, (bool, np.bool_)):
+            raise ValueError(f"auto_reset must be True or False, got {auto_reset!r}")
+        self.auto_reset = bool(auto_reset)
         self._mode = CONTROL_MODES[control]
         self._p_asv = self._proto._p_asv
         self._p_auv = self._proto._p_auv
@@ -394,7 +435,7 @@ class BatchedDogWalkEnv:
     def _refill_scenario(self, i: int) -> None:
         """Random family: the tank switched slots; draw its next scenario into the other slot."""
         self.scenarios[i] = self._next_scenarios[i]
-        nxt = random_scenario(self._scenario_rngs[i])
+        nxt = random_scenario(self._scenario_rngs[i], n_obstacles=self.config.random_obstacles)
         self._next_scenarios[i] = nxt
         self._write_scenario(i, 1 - int(self._slot[i]), nxt)
 
@@ -406,14 +447,45 @@ class BatchedDogWalkEnv:
         block[:, core.N_NORMALS :] = rng.random((NOISE_BLOCK, core.NOISE_DIM - core.N_NORMALS))
 
     # ------------------------------------------------------------------------------------- reset
-    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        """Start a new episode in every tank; ``seed`` re-seeds every tank's generator (see Seeding)."""
+    def _check_seeds(self, seeds: Any) -> list[int]:
+        """The per-tank seeds as Python ints; ValueError naming the problem."""
+        if isinstance(seeds, (str, bytes, Mapping)) or not hasattr(seeds, "__len__"):
+            raise ValueError(f"seeds must be a sequence of n_envs = {self.n_envs} integers >= 0, "
+                             f"got {type(seeds).__name__}")
+        if len(seeds) != self.n_envs:
+            raise ValueError(f"seeds must have n_envs = {self.n_envs} entries (one per tank), got {len(seeds)}")
+        out = []
+        for i, s in enumerate(seeds):
+            if isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer)) or s < 0:
+                raise ValueError(f"seeds[{i}] must be an integer >= 0, got {s!r}")
+            out.append(int(s))
+        return out
+
+    def reset(self, seed: int | None = None, options: dict | None = None, *,
+              seeds: Sequence[int] | None = None) -> tuple[dict, dict]:
+        """Start a new episode in every tank (see Seeding).
+
+        Args:
+            seed: Re-seeds every tank: tank i gets ``default_rng(tank_seed(seed, i))``.
+            options: Unused (Gymnasium signature).
+            seeds: N integers >= 0, one per tank: tank i gets ``default_rng(seeds[i])``, as a single env
+                reset with ``seed=seeds[i]``. Not together with ``seed``.
+
+        Raises:
+            ValueError: ``seeds`` is not N integers >= 0, or both ``seed`` and ``seeds`` are given.
+        """
         n = self.n_envs
-        if seed is None and self._rngs is None:
-            seed = self._seed
-        reseed = seed is not None or self._rngs is None
+        if seeds is not None:
+            if seed is not None:
+                raise ValueError("pass either seed (one seed for the batch) or seeds (one per tank), not both")
+            tank_seeds: list[Any] = self._check_seeds(seeds)
+        else:
+            if seed is None and self._rngs is None:
+                seed = self._seed
+            tank_seeds = [tank_seed(seed, i) for i in range(n)]
+        reseed = seeds is not None or seed is not None or self._rngs is None
         if reseed:
-            self._rngs = [np.random.default_rng(tank_seed(seed, i)) for i in range(n)]
+            self._rngs = [np.random.default_rng(s) for s in tank_seeds]
             pairs = [rng.spawn(2) for rng in self._rngs]
             self._noise_rngs = [p[0] for p in pairs]
             self._scenario_rngs = [p[1] for p in pairs]
@@ -427,7 +499,8 @@ class BatchedDogWalkEnv:
                 self._noise_slot = np.zeros(n, dtype=np.int64)
             if self._random:
                 for i in range(n):
-                    self._next_scenarios[i] = random_scenario(self._scenario_rngs[i])
+                    self._next_scenarios[i] = random_scenario(self._scenario_rngs[i],
+                                                              n_obstacles=self.config.random_obstacles)
                     self._write_scenario(i, 1, self._next_scenarios[i])
                 self._slot[:] = 0  # flipped to 1 below
         # Every tank moves to its next scenario and noise block, as the single env's reset() does.
@@ -447,20 +520,37 @@ class BatchedDogWalkEnv:
             np.zeros((n, core.AUX_DIM)), np.zeros(n, dtype=np.int64), np.zeros(n))
         self._time = np.zeros(n)
         self._unseen = np.zeros((n, 2))
+        self._ended = np.full(n, OUTCOME_RUNNING, dtype=np.int64)  # outcome of each frozen tank, else -1
+        self._keep_obs(obs_asv, obs_auv)
         obs = {"asv": obs_asv, "auv": obs_auv}
         infos = self._infos(self._aux, np.zeros((n, 6)), self._time, self._waypoint,
                             np.full(n, OUTCOME_RUNNING, dtype=np.int64))
         return obs, infos
 
+    def _keep_obs(self, obs_asv: np.ndarray, obs_auv: np.ndarray) -> None:
+        """Without auto-reset, keep copies of the returned observations (a frozen tank repeats its last)."""
+        if self.auto_reset:  # never read: no tank is ever frozen
+            self._obs_prev = (obs_asv, obs_auv)
+        else:  # copies: the caller may write into the arrays it was given
+            self._obs_prev = (obs_asv.copy(), obs_auv.copy())
+
+    @property
+    def finished(self) -> np.ndarray:
+        """Which tanks are frozen after their episode ended (always False with ``auto_reset``), a copy."""
+        if self._state is None:
+            return np.zeros(self.n_envs, dtype=bool)
+        return self._ended != OUTCOME_RUNNING
+
     # -------------------------------------------------------------------------------------- step
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        """Step every tank by ``dt``; finished tanks are auto-reset (see the class docstring)."""
+        """Step every tank by ``dt``; finished tanks are auto-reset or frozen (see the class docstring)."""
         if self._state is None:
             raise RuntimeError("step() called before reset(); call reset() first")
         commands = self._decode_actions(actions)
         if self.sensor_noise:
             # Tanks that used their whole noise block move to the next one (single env: _next_noise).
-            for i in np.flatnonzero(self._noise_row >= NOISE_BLOCK):
+            # A frozen tank draws nothing: its next reset() starts the block a single env's would.
+            for i in np.flatnonzero((self._noise_row >= NOISE_BLOCK) & (self._ended == OUTCOME_RUNNING)):
                 self._noise_slot[i] = 1 - self._noise_slot[i]
                 self._noise_row[i] = 0
                 self._refill_noise(i, 1 - int(self._noise_slot[i]))
@@ -470,7 +560,7 @@ class BatchedDogWalkEnv:
             PITCH_LIMIT, self._sp, self._ep, self._slot, self._random, self._starts, self._obstacles, self._n_obs,
             self._tanks, self._paths, self._rests, self._n_path, self._currents, self._time_limits, self._noise,
             self._noise_slot, self._noise_row, self.sensor_noise, self._time, self._unseen, self._waypoint,
-            self._dist)
+            self._dist, self.auto_reset, self._ended, self._obs_prev[0], self._obs_prev[1], self._aux)
         (status, status_robot, state, obs_asv, obs_auv, aux, f_asv, f_auv, f_aux, reward, terms, outcome, f_time,
          f_waypoint, time, unseen, waypoint, dist, slot, noise_slot, noise_row) = out
         bad = np.flatnonzero(status)
@@ -479,6 +569,20 @@ class BatchedDogWalkEnv:
         done = outcome != OUTCOME_RUNNING
         self._state, self._aux, self._time, self._unseen = state, aux, time, unseen
         self._waypoint, self._dist, self._noise_row = waypoint, dist, noise_row
+        obs = {"asv": obs_asv, "auv": obs_auv}
+        terminated = done & (outcome != core.OUTCOME_TIMEOUT)
+        truncated = outcome == core.OUTCOME_TIMEOUT
+        rewards = {"asv": reward, "auv": reward.copy()}
+        if not self.auto_reset:
+            ended_now = done & (self._ended == OUTCOME_RUNNING)
+            self._ended = outcome.copy()
+            self._keep_obs(obs_asv, obs_auv)
+            infos = self._infos(aux, terms.copy(), time, waypoint, outcome)
+            infos["final_obs"] = {"asv": f_asv, "auv": f_auv}
+            infos["final_info"] = self._infos(f_aux, terms, f_time, f_waypoint, outcome)
+            infos["_final_obs"] = ended_now
+            return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
+                {"asv": truncated, "auv": truncated.copy()}, infos
         old_noise_slot = self._noise_slot
         self._slot, self._noise_slot = slot, noise_slot
         finished = np.flatnonzero(done)
@@ -487,15 +591,11 @@ class BatchedDogWalkEnv:
                 self._refill_scenario(int(i))
             if self.sensor_noise:
                 self._refill_noise(int(i), int(old_noise_slot[i]))
-        terminated = done & (outcome != core.OUTCOME_TIMEOUT)
-        truncated = outcome == core.OUTCOME_TIMEOUT
-        obs = {"asv": obs_asv, "auv": obs_auv}
         infos = self._infos(aux, np.where(done[:, None], 0.0, terms), time, waypoint,
                             np.where(done, OUTCOME_RUNNING, outcome))
         infos["final_obs"] = {"asv": f_asv, "auv": f_auv}
         infos["final_info"] = self._infos(f_aux, terms, f_time, f_waypoint, outcome)
         infos["_final_obs"] = done
-        rewards = {"asv": reward, "auv": reward.copy()}
         return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
             {"asv": truncated, "auv": truncated.copy()}, infos
 

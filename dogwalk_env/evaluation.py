@@ -12,12 +12,12 @@ the results are sorted back into spec order (policy, scenario, episode).
 Batched path (``batch=True``, the default with ``workers == 1``): the episodes of one (policy,
 scenario) pair whose policy has a batched implementation (``policies.batched.has_batched``: dog_walking,
 ibvs) run as one :class:`~dogwalk_env.batched.BatchedDogWalkEnv` of up to ``BATCH_MAX`` tanks, one episode
-per tank: tank k runs episode i's scenario (``scenario_for(source, S, i)``) with the batched
-controllers, and its records equal the single path's bit for bit (``tests/test_batched_controllers.py``).
-Without sensor noise the env seed draws nothing, so the tanks' seeds do not matter; with noise, tank k
-needs the generator ``default_rng(S + i)`` of the single path, so noisy runs are batched only when the
-batched env accepts per-tank seeds (``reset(seeds=[...])``) and otherwise take the single path.
-Other policies (random, learned models) and ``workers > 1`` take the single path.
+per tank (``auto_reset=False``: a finished tank is frozen, no longer simulated): tank k runs episode i's
+scenario (``scenario_for(source, S, i)``) with the batched controllers and the env generator
+``default_rng(S + i)`` of the single path (``reset(seeds=[...])``, which sets the sensor-noise stream),
+so its records equal the single path's bit for bit, with or without noise
+(``tests/test_batched_controllers.py``). Other policies (random, learned models) and ``workers > 1``
+take the single path.
 
 JSON schema (``write_json``; keep it stable, documented in ``docs/cli.md``)::
 
@@ -264,31 +264,22 @@ def _progress(total: int, enabled: bool | None) -> Any:
     return tqdm(total=total, desc="episodes", unit="ep", file=sys.stderr, disable=not show, leave=False)
 
 
-def _tank_seeds_supported() -> bool:
-    """Whether ``BatchedDogWalkEnv.reset`` takes per-tank seeds (``seeds=[...]``, tank k as ``reset(seed=seeds[k])``)."""
-    import inspect
-
-    from dogwalk_env.batched import BatchedDogWalkEnv
-
-    return "seeds" in inspect.signature(BatchedDogWalkEnv.reset).parameters
-
-
 def batchable(spec: EpisodeSpec) -> bool:
     """Whether ``spec`` can run on the batched path with records equal to the single path's."""
     from policies.batched import has_batched
 
-    return has_batched(spec.policy) and (not spec.noise or _tank_seeds_supported())
+    return has_batched(spec.policy)  # any noise setting: tank k takes episode k's env seed
 
 
 def run_batch(specs: Sequence[EpisodeSpec], on_done: Callable[[int], None] | None = None,
               scenarios: Sequence[Scenario] | None = None) -> list[dict[str, Any]]:
     """Run specs of one policy and noise setting as batched steps, one episode per tank.
 
-    Tank k runs ``specs[k]``'s scenario (any scenarios; the time limits may differ) with the batched
-    controllers until every tank's episode has ended (the tanks' auto-resets are ignored), under the
-    single path's step cap (:func:`policies.rollout.rollout`). The records are those of
-    :func:`run_episode` on each spec, computed from the same traces by the same code
-    (:class:`policies.rollout.EpisodeResult`).
+    Tank k runs ``specs[k]``'s scenario (any scenarios; the time limits may differ) with the env seed
+    ``specs[k].seed`` and the batched controllers until every tank's episode has ended (finished tanks
+    are frozen, ``auto_reset=False``), under the single path's step cap
+    (:func:`policies.rollout.rollout`). The records are those of :func:`run_episode` on each spec,
+    computed from the same traces by the same code (:class:`policies.rollout.EpisodeResult`).
 
     Args:
         specs: One policy with a batched implementation, one noise setting (see :func:`batchable`).
@@ -312,12 +303,10 @@ def run_batch(specs: Sequence[EpisodeSpec], on_done: Callable[[int], None] | Non
     if scenarios is None:
         scenarios = [scenario_for(s.source, s.base_seed, s.episode) for s in specs]
     n = len(specs)
-    env = BatchedDogWalkEnv(n, scenario=scenarios, sensor_noise=noise)
+    env = BatchedDogWalkEnv(n, scenario=scenarios, sensor_noise=noise, auto_reset=False)
     policy = make_batched_policy(specs[0].policy, env)
-    if noise:  # tank k draws the noise of the single env reset with seed S + i
-        obs, infos = env.reset(seeds=[s.seed for s in specs])  # type: ignore[call-arg]
-    else:  # noiseless: the env seed draws nothing
-        obs, infos = env.reset(seed=specs[0].seed)
+    # Tank k gets the generator of the single env reset with seed S + i (its noise stream).
+    obs, infos = env.reset(seeds=[s.seed for s in specs])
     policy.reset()
     dt = env.config.dt
     caps = np.array([int(np.ceil(sc.time_limit / dt)) + 1 for sc in scenarios])  # rollout's step cap
@@ -346,7 +335,7 @@ def run_batch(specs: Sequence[EpisodeSpec], on_done: Callable[[int], None] | Non
         for lv in policy.levels().values():
             levels[active] |= np.left_shift(1, lv[active])
         obs, rewards, _, _, infos = env.step(actions)
-        final = infos["final_info"]  # this step's infos in every tank (before any auto-reset)
+        final = infos["final_info"]  # this step's infos in every tank (frozen ones repeat their last)
         total[active] += rewards["asv"][active]
         steps[active] += 1
         store(t + 1, final)

@@ -53,6 +53,9 @@ class DogWalkVecEnv(VecEnv):
     def __init__(self, n_envs: int, learner: str = "auv", partner: Partner | None = None, **env_kwargs: Any) -> None:
         if learner not in AGENTS:
             raise ValueError(f"learner must be one of {list(AGENTS)}, got {learner!r}")
+        if "auto_reset" in env_kwargs:
+            raise TypeError("DogWalkVecEnv always auto-resets finished tanks (SB3's VecEnv convention); "
+                            "do not pass auto_reset")
         self.batched = BatchedDogWalkEnv(n_envs, **env_kwargs)
         self.learner = learner
         self.partner_agent = AGENTS[1 - AGENTS.index(learner)]

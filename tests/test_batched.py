@@ -299,3 +299,130 @@ def test_fast_sonar_equals_full_scan():
         fast = sonar_nearest_fast(pose, mount, n_beams, SONAR_HFOV, SONAR_VFOV, 0.1, r_max, obstacles, length, width,
                                   work)
         assert (fast[0], fast[1]) == (full[0], full[1]), k
+
+
+# ------------------------------------------------------------------ per-tank seeds and auto_reset=False
+def _assert_rows_equal(obs: dict, infos: dict, i: int, o: dict, info: dict) -> None:
+    for a in AGENTS:
+        assert o[a].tobytes() == obs[a][i].tobytes()
+        assert info[a]["true_pose"].tobytes() == infos["true_pose"][a][i].tobytes()
+
+
+@pytest.mark.parametrize("scenario", ["random", "obscured_tank"])
+def test_reset_seeds_equals_single_envs_over_full_episodes(scenario):
+    """Tank i reset with seeds[i] is a single env reset with seed=seeds[i], noise on, to the episode's end;
+    then it is frozen, and reset() continues every tank's generators as the single env's reset() does."""
+    seeds = [7, 0, 7, 123456789]  # tanks 0 and 2 share a seed: the same episode bit for bit
+    n = len(seeds)
+    batch = BatchedDogWalkEnv(n, scenario=scenario, sensor_noise=True, auto_reset=False)
+    singles = [dogwalk_env.parallel_env(scenario=scenario, sensor_noise=True) for _ in range(n)]
+    rng = np.random.default_rng(5)
+    for episode in range(2):
+        obs, infos = batch.reset(seeds=seeds) if episode == 0 else batch.reset()
+        for i, env in enumerate(singles):
+            _assert_rows_equal(obs, infos, i, *(env.reset(seed=seeds[i]) if episode == 0 else env.reset()))
+        assert obs["asv"][0].tobytes() == obs["asv"][2].tobytes()
+        assert not np.array_equal(obs["asv"][0], obs["asv"][1])  # different seeds: different noise
+        last = [None] * n
+        for step in range(1, MAX_STEPS + 1):
+            acts = _random_actions(batch, rng, 1.0)
+            acts = {a: np.where(np.arange(n)[:, None] == 2, acts[a][0], acts[a]) for a in AGENTS}  # 2 copies 0
+            obs, rew, term, trunc, infos = batch.step(acts)
+            for i, env in enumerate(singles):
+                if env.agents:  # running: the batch row equals the single env's step
+                    o, r, te, tr, info = env.step({a: acts[a][i] for a in AGENTS})
+                    _assert_rows_equal(obs, infos, i, o, info)
+                    assert rew["asv"][i] == r["asv"] and term["asv"][i] == te["asv"] and tr["asv"] == trunc["asv"][i]
+                    assert bool(infos["_final_obs"][i]) == (not env.agents)
+                    if not env.agents:
+                        assert infos["outcome"][i] == dogwalk_env.OUTCOMES.index(env.outcome)
+                        last[i] = (o, info, te["asv"], tr["asv"])
+                else:  # frozen: its last step's rows, no reward, still ended
+                    o, info, te, tr = last[i]
+                    _assert_rows_equal(obs, infos, i, o, info)
+                    assert rew["asv"][i] == 0.0 and not infos["_final_obs"][i]
+                    assert (term["asv"][i], trunc["asv"][i]) == (te, tr) and te != tr
+                    assert all(infos["reward_terms"][k][i] == 0.0 for k in core.REWARD_TERMS)
+            assert batch.finished.tolist() == [not env.agents for env in singles]
+            if batch.finished.all():
+                break
+        assert batch.finished.all(), f"episodes still running after {MAX_STEPS} steps"
+        assert obs["asv"][0].tobytes() == obs["asv"][2].tobytes()
+
+
+def test_auto_reset_false_freezes_finished_tanks():
+    """Tanks with 1 s and 2 s time limits stop moving at 10 and 20 steps while a 3 s tank drives on."""
+    base = load("empty")
+    limits = [1.0, 2.0, 3.0]
+    env = BatchedDogWalkEnv(3, scenario=[base.replace(time_limit=t) for t in limits], auto_reset=False)
+    obs0, _ = env.reset(seed=0)
+    forward = {a: np.zeros((3, env.action_space(a).shape[0])) for a in AGENTS}
+    forward["asv"][:, 0] = 0.5  # surge: the ASV keeps moving while simulated
+    ends = {}
+    poses = []
+    for step in range(1, MAX_STEPS):
+        obs, rew, term, trunc, infos = env.step(forward)
+        poses.append(infos["true_pose"]["asv"][:, 0].copy())
+        for i in np.flatnonzero(infos["_final_obs"]):
+            ends[int(i)] = step
+        if env.finished.all():
+            break
+    assert ends == {0: 10, 1: 20, 2: 30}  # time_limit / dt, each reported once
+    assert trunc["asv"].all() and not term["asv"].any() and (rew["asv"][:2] == 0.0).all()  # 2 ended just now
+    np.testing.assert_allclose(env.time, limits)  # the clocks stopped at the episode ends
+    x = np.array(poses)
+    assert (x[9:, 0] == x[9, 0]).all() and (x[19:, 1] == x[19, 1]).all()  # frozen: no physics
+    assert (np.diff(x[:, 2]) > 0).all()  # the live tank moved forward every step
+    assert (infos["outcome"] == dogwalk_env.OUTCOMES.index("timeout")).all()
+    obs, infos = env.reset()  # noiseless: every tank starts over where it first did
+    assert not env.finished.any() and (infos["time"] == 0.0).all()
+    for a in AGENTS:
+        assert obs[a].tobytes() == obs0[a].tobytes()
+    env.step(forward)
+    np.testing.assert_allclose(env.time, 0.1)
+
+
+def test_reset_seeds_validation():
+    env = BatchedDogWalkEnv(2, scenario="case1", sensor_noise=True)
+    for bad, match in [([1], "n_envs = 2 entries"), ([1, -1], r"seeds\[1\] must be an integer >= 0"),
+                       ([1, 2.0], r"seeds\[1\]"), ([True, 1], r"seeds\[0\]"), ("ab", "sequence"), (3, "sequence")]:
+        with pytest.raises(ValueError, match=match):
+            env.reset(seeds=bad)
+    with pytest.raises(ValueError, match="not both"):
+        env.reset(seed=0, seeds=[0, 1])
+    with pytest.raises(ValueError, match="auto_reset"):
+        BatchedDogWalkEnv(2, auto_reset="no")
+    # numpy integers are seeds too; the same seeds give the same draws as tank_seed does not.
+    a = env.reset(seeds=np.array([3, 4]))[0]["asv"]
+    b = env.reset(seeds=[3, 4])[0]["asv"]
+    c = env.reset(seed=3)[0]["asv"]
+    assert a.tobytes() == b.tobytes() and not np.array_equal(a[0], c[0])
+
+
+def test_frozen_tank_draws_no_noise_before_its_next_reset():
+    """An episode of exactly one noise block (reset + 255 steps) then frozen steps: the next reset()
+    starts the noise block a single env's reset() draws (a frozen tank must not move to a new block)."""
+    sc = load("case1").replace(time_limit=25.5)  # 255 steps at dt = 0.1 s: rows 0..255 of the block
+    seeds = [1, 2]
+    batch = BatchedDogWalkEnv(2, scenario=sc, sensor_noise=True, auto_reset=False)
+    batch.reset(seeds=seeds)
+    singles = [dogwalk_env.parallel_env(scenario=sc, sensor_noise=True) for _ in seeds]
+    for env, s in zip(singles, seeds):
+        env.reset(seed=s)
+    zero = {a: np.zeros((2, batch.action_space(a).shape[0])) for a in AGENTS}
+    for step in range(1, MAX_STEPS):
+        batch.step(zero)
+        if batch.finished.all():
+            break
+    assert step == 255 and (batch._noise_row == 256).all()  # the block is used up exactly
+    for _ in range(3):
+        batch.step(zero)  # frozen steps
+    for env in singles:
+        for _ in range(MAX_STEPS):
+            env.step({a: zero[a][0] for a in AGENTS})
+            if not env.agents:
+                break
+        assert env.outcome == "timeout"
+    obs, infos = batch.reset()
+    for i, env in enumerate(singles):
+        _assert_rows_equal(obs, infos, i, *env.reset())

@@ -192,8 +192,33 @@ def test_batched_evaluation_equals_single_on_paper_scenarios() -> None:
                                  and r["policy"] == "dog_walking")["levels_used"])
 
 
+@pytest.mark.parametrize("scenarios, episodes", [(["random"], 10), (list(PAPER), 1)])
+def test_noisy_batched_evaluation_equals_single(monkeypatch: pytest.MonkeyPatch, scenarios: list[str],
+                                                episodes: int) -> None:
+    """With sensor noise, tank k is seeded S + i like the single path's episode i: equal records."""
+    single = evaluation.evaluate(list(POLICIES), scenarios, episodes=episodes, seed=5, noise=True, batch=False,
+                                 progress=False)
+
+    def no_single(*args, **kwargs):  # noisy specs run batched, not by per-episode rollouts
+        raise AssertionError("run_episode called on the batched path")
+
+    monkeypatch.setattr(evaluation, "run_episode", no_single)
+    batched = evaluation.evaluate(list(POLICIES), scenarios, episodes=episodes, seed=5, noise=True, batch=True,
+                                  progress=False)
+    assert batched.episodes == single.episodes and batched.summary == single.summary
+    assert all(r["noise"] for r in batched.episodes)
+    assert len({r["outcome"] for r in single.episodes}) >= 2  # varied episodes, not one repeated result
+
+
+def test_noise_changes_the_batched_records() -> None:
+    """The per-tank seeds reach the noise: noisy and noiseless records of the same tanks differ."""
+    noisy = evaluation.evaluate(["dog_walking"], ["random"], episodes=4, seed=5, noise=True, progress=False)
+    clean = evaluation.evaluate(["dog_walking"], ["random"], episodes=4, seed=5, noise=False, progress=False)
+    assert [r["asv_path_m"] for r in noisy.episodes] != [r["asv_path_m"] for r in clean.episodes]
+
+
 def test_batched_evaluation_with_noise_and_traces() -> None:
-    """Noisy runs (batched where the env takes per-tank seeds, else the single path): equal records."""
+    """Noisy runs batched: equal records; kept traces come from the single path."""
     single, batched = _evaluate_both(["case1"], episodes=2, seed=1, noise=True)
     assert batched.episodes == single.episodes
     ev = evaluation.evaluate(["dog_walking"], ["case1"], episodes=2, seed=0, keep_first_traces=True, progress=False)
@@ -205,6 +230,8 @@ def test_batched_evaluation_with_noise_and_traces() -> None:
 def test_mixed_policies_keep_the_single_path_for_unbatched_ones() -> None:
     specs = evaluation.make_specs(["random", "ibvs"], evaluation.resolve_scenarios(["case1"]), 2, 0, False)
     assert [evaluation.batchable(s) for s in specs] == [False, False, True, True]
+    noisy = evaluation.make_specs(["random", "ibvs"], evaluation.resolve_scenarios(["case1"]), 1, 0, True)
+    assert [evaluation.batchable(s) for s in noisy] == [False, True]  # noise no longer forces the single path
     one, _ = evaluation.run_specs(specs, batch=False, progress=False)
     two, _ = evaluation.run_specs(specs, batch=True, progress=False)
     assert one == two
