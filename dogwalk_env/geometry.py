@@ -1,6 +1,6 @@
 """Numba geometry kernels: rotations, 2D ray casts, occlusion segments and footprint clearances.
 
-Conventions (COMMON.md): world x along the tank, y across, z up, surface z = 0; the tank interior is
+Conventions (README, "Frames"): world x along the tank, y across, z up, surface z = 0; the tank interior is
 0 <= x <= length, 0 <= y <= width. Yaw is counter-clockwise about +z. Body frame FLU with
 R_world_from_body = Rz(yaw) @ Ry(pitch) @ Rx(roll).
 
@@ -22,7 +22,7 @@ import numpy as np
 
 from dogwalk_env.physics.fossen import rzyx
 
-# Column indices of a packed obstacle row (COMMON.md).
+# Column indices of a packed obstacle row (README, "Frames").
 OBS_SHAPE, OBS_X, OBS_Y, OBS_HX, OBS_HY, OBS_ZMIN, OBS_ZMAX, OBS_YAW = range(8)
 SHAPE_CYLINDER = 0
 SHAPE_BOX = 1

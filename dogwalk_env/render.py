@@ -9,7 +9,7 @@ One image, top to bottom:
 * **status bar**: ``t=12.3s  running  asv tag:yes  auv tag:no`` in a built-in 3x5 bitmap font.
 
 Everything the renderer needs arrives in a :class:`RenderFrame`; :func:`render_rgb` is a pure function of
-it. World frame, Euler convention and obstacle packing follow COMMON.md (z up, surface z = 0,
+it. World frame, Euler convention and obstacle packing follow the README's "Frames" section (z up, surface z = 0,
 R_world_from_body = Rz(yaw) Ry(pitch) Rx(roll), obstacle rows [shape, x, y, hx, hy, z_min, z_max, yaw]).
 Pixel convention: u = column (float), v = row (float); pixel (row r, column c) covers
 [c, c+1) x [r, r+1) and is inside a shape when its centre (c + 0.5, r + 0.5) is.
@@ -116,7 +116,7 @@ class RenderFrame:
     """
 
     tank: tuple[float, float, float]  # length, width, depth (m)
-    obstacles: np.ndarray  # [n, 8] packed rows [shape, x, y, hx, hy, z_min, z_max, yaw] (COMMON.md)
+    obstacles: np.ndarray  # [n, 8] packed rows [shape, x, y, hx, hy, z_min, z_max, yaw] (README, "Frames")
     path: np.ndarray  # [k, 2] surface waypoints; last = target
     asv_pose: np.ndarray  # [6] x y z roll pitch yaw (world)
     auv_pose: np.ndarray  # [6]
@@ -511,7 +511,7 @@ def _draw_text(canvas: np.ndarray, clip: Clip, row: int, col: int, text: str, sc
 # World geometry
 # ---------------------------------------------------------------------------------------------------
 def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """R_world_from_body = Rz(yaw) Ry(pitch) Rx(roll) (COMMON.md)."""
+    """R_world_from_body = Rz(yaw) Ry(pitch) Rx(roll) (README, "Frames")."""
     cr, sr = np.cos(roll), np.sin(roll)
     cp, sp = np.cos(pitch), np.sin(pitch)
     cy, sy = np.cos(yaw), np.sin(yaw)
@@ -549,7 +549,7 @@ def _convex_hull(pts: np.ndarray) -> np.ndarray:
 
 
 def _box_corners_xy(row: np.ndarray) -> np.ndarray:
-    """World xy corners [4, 2] of a box obstacle row (COMMON.md packing)."""
+    """World xy corners [4, 2] of a box obstacle row (the packing of Scenario.obstacle_array)."""
     c, s = np.cos(row[7]), np.sin(row[7])
     local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=np.float64) * row[3:5]
     return row[1:3] + local @ np.array([[c, s], [-s, c]])

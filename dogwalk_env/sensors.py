@@ -1,7 +1,7 @@
 """Noiseless sensor kernels: downward/upward tag camera, forward imaging sonar, 2D wall LiDAR.
 
 Noise, range bins and dropouts are added by the env; these kernels return the ideal measurement.
-Frames and obstacle packing follow COMMON.md and dogwalk_env.geometry. Poses are
+Frames and obstacle packing follow the README's "Frames" section and dogwalk_env.geometry. Poses are
 [x, y, z, roll, pitch, yaw] in the world frame (z up, yaw CCW from +x).
 """
 
@@ -38,7 +38,7 @@ _TWO_PI = 2.0 * math.pi
 _SPAN_PAD = 1e-9
 
 # --------------------------------------------------------------------------------------------------
-# Cameras (COMMON.md): columns are the camera axes x_c (image right), y_c (image down) and z_c
+# Cameras (README, "Frames"): columns are the camera axes x_c (image right), y_c (image down) and z_c
 # (optical axis) expressed in the FLU body frame. Both image tops point to the robot's forward axis.
 # --------------------------------------------------------------------------------------------------
 # ASV camera looks down: x_c = (0,-1,0) (starboard), y_c = (-1,0,0) (aft), z_c = (0,0,-1).
@@ -94,7 +94,7 @@ def tag_measurement(
     """Pixel of the target's tag in the observer's pinhole camera.
 
     Camera at obs position + R_obs @ cam_offset_body; tag at tgt position + R_tgt @ tag_offset_body.
-    X_c = cam_axes.T @ R_obs.T @ (tag - cam); u = cx + fx X_c/Z_c, v = cy + fy Y_c/Z_c (COMMON.md).
+    X_c = cam_axes.T @ R_obs.T @ (tag - cam); u = cx + fx X_c/Z_c, v = cy + fy Y_c/Z_c (README, "Frames").
     detected iff Z_c > 0, (u, v) in [0, width) x [0, height), |tag - cam| <= max_range and the
     segment cam -> tag is not blocked by an obstacle. The pixel is returned even when the tag is out
     of range or occluded; when Z_c <= 0 (behind the camera) u = v = -1.0.

@@ -7,7 +7,7 @@ The logic of each block is a numba kernel in :mod:`policies.kernels` (the one so
 composed there into the controllers over N tanks); the classes here keep one block's state and call
 its kernel, so each mechanism can be unit-tested alone.
 
-Image conventions (COMMON.md, env docstring): tag pixels are normalised, x_n = (u - cx)/cx,
+Image conventions (README "Frames", env docstring): tag pixels are normalised, x_n = (u - cx)/cx,
 y_n = (v - cy)/cy. ASV down camera: +x_n = the ASV's starboard (right), +y_n = aft. AUV up camera:
 +x_n = the AUV's LEFT, +y_n = aft. Body frame FLU: +sway = left, +yaw = CCW.
 """

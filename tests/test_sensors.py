@@ -57,7 +57,7 @@ def test_focal_length() -> None:
 def test_camera_axes_right_handed() -> None:
     for axes in (ASV_CAMERA_AXES, AUV_CAMERA_AXES):
         np.testing.assert_allclose(np.cross(axes[:, 0], axes[:, 1]), axes[:, 2])
-    # COMMON.md: ASV optical axis is body -z, AUV optical axis body +z; both image-down = body -x.
+    # README "Frames": ASV optical axis is body -z, AUV optical axis body +z; both image-down = body -x.
     np.testing.assert_array_equal(ASV_CAMERA_AXES[:, 2], [0, 0, -1])
     np.testing.assert_array_equal(AUV_CAMERA_AXES[:, 2], [0, 0, 1])
 

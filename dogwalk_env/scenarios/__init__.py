@@ -5,7 +5,7 @@ YAML file, a dict or code. Every refusal is a :class:`ScenarioError` that names 
 (``obstacles[1].radius``), says what is allowed, and names the source file when there is one.
 Nothing is silently fixed: a scenario either describes a possible start or it is refused.
 
-Frames follow COMMON.md: world x along the tank length, y across, z up; the surface is z = 0 and the
+Frames (README, "Frames"): world x along the tank length, y across, z up; the surface is z = 0 and the
 floor z = -depth, so the interior is 0 <= x <= length, 0 <= y <= width, -depth <= z <= 0. Yaw is
 counter-clockwise seen from above, 0 = facing +x; "left" of travel is the +y side.
 
@@ -230,7 +230,7 @@ class Cylinder:
         return "cylinder"
 
     def row(self) -> list[float]:
-        """Packed row [shape, x, y, hx, hy, z_min, z_max, yaw] (COMMON.md); yaw is unused -> 0."""
+        """Packed row [shape, x, y, hx, hy, z_min, z_max, yaw] (see Scenario.obstacle_array); yaw is unused -> 0."""
         return [0.0, self.x, self.y, self.radius, self.radius, self.z_min, self.z_max, 0.0]
 
     def footprint_distance(self, x: Any, y: Any) -> Any:
@@ -269,7 +269,7 @@ class Box:
         return "box"
 
     def row(self) -> list[float]:
-        """Packed row [shape, x, y, hx, hy, z_min, z_max, yaw] with half sizes (COMMON.md)."""
+        """Packed row [shape, x, y, hx, hy, z_min, z_max, yaw] with half sizes (see Scenario.obstacle_array)."""
         return [1.0, self.x, self.y, 0.5 * self.size_x, 0.5 * self.size_y, self.z_min, self.z_max, self.yaw]
 
     def corners(self) -> tuple[tuple[float, float], ...]:
@@ -504,7 +504,10 @@ class Scenario:
         return self.path[-1]
 
     def obstacle_array(self) -> np.ndarray:
-        """Obstacles packed as float64 [n, 8] rows [shape, x, y, hx, hy, z_min, z_max, yaw] (COMMON.md).
+        """Obstacles packed for the compiled kernels as float64 [n, 8] rows
+        [shape, x, y, hx, hy, z_min, z_max, yaw]: shape 0 is a vertical cylinder (hx = hy = radius, yaw 0),
+        1 a box (hx, hy its half sizes along its own axes, yaw its rotation CCW about z); (x, y) is the
+        centre and the obstacle occupies z_min <= z <= z_max.
 
         A fresh array each call, so callers may keep or modify it.
         """
