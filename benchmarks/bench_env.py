@@ -2,21 +2,30 @@
 
 Random actions (drawn before timing), resets excluded from the timed total. Prints both figures and
 their ratio; ``--json FILE`` writes one record per row:
-``{name, n_envs, env_steps_per_s, peer, peer_env_steps_per_s, ratio}``.
+``{name, n_envs, env_steps_per_s, peer, peer_env_steps_per_s, ratio}``. ``--batched`` adds the rows of
+``bench_batched.py`` (the batched env vs VMAS at N = 1, 64, 1024, 4096 and SB3 PPO throughput) to the
+same run and file.
 
-    python benchmarks/bench_env.py --steps 20000 --json bench.json
+    python benchmarks/bench_env.py --steps 20000 --batched --json bench.json
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
+import sys
+import tempfile
 import time
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
+# Same numba threading set-up as bench_batched.py (it must precede the numba import).
+os.environ.setdefault("NUMBA_NUM_THREADS", "2")
+os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
+
+import numpy as np  # noqa: E402
 
 
 def _time_steps(make_env: Callable[[], Any], steps: int, seed: int) -> float:
@@ -58,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=20000, help="timed steps per env (default 20000)")
     parser.add_argument("--repeats", type=int, default=3, help="alternating repeats; the best of each is kept")
     parser.add_argument("--scenario", default="obscured_tank")
+    parser.add_argument("--batched", action="store_true", help="also run bench_batched.py's rows (needs vmas, torch)")
     parser.add_argument("--json", default=None, help="write the records to this file")
     args = parser.parse_args(argv)
 
@@ -88,9 +98,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{record['name']:<60} {best_ours:>10.0f}")
     print(f"{record['peer']:<60} {best_peer:>10.0f}")
     print(f"ratio: {record['ratio']:.2f}x  (repeats: ours {[round(x) for x in ours]}, peer {[round(x) for x in peer]})")
+    records = [record]
+    if args.batched:
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import bench_batched
+
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "batched.json")
+            bench_batched.main(["--scenario", args.scenario, "--json", path])
+            with open(path, encoding="utf-8") as fh:
+                records.extend(json.load(fh))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump([record], fh, indent=2)
+            json.dump(records, fh, indent=2)
     return 0
 
 
