@@ -18,7 +18,6 @@ uses its workqueue threading layer unless NUMBA_THREADING_LAYER says otherwise (
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -33,6 +32,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", _THREADS_DEFAULT)  # must precede the
 os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 
 import numpy as np  # noqa: E402
+from common import record, write_json  # noqa: E402
 
 #: Batch steps timed per N (about a second or two each on 2 cores).
 _STEPS = {1: 3000, 64: 300, 1024: 40, 4096: 12}
@@ -116,6 +116,34 @@ def _time_ppo(n: int, timesteps: int, scenario: str) -> tuple[float, float]:
     return ours, peer
 
 
+def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_timesteps: int) -> list[dict]:
+    """The batched rows (one per N) and the PPO row, printed as they are measured."""
+    import numba
+    import torch
+
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    torch.set_num_threads(threads)
+    load_start = os.getloadavg()
+    records = []
+    for n in sizes:
+        steps = _STEPS.get(n, max(10, 40_000 // n))
+        ours = _time_ours(n, steps, scenario)
+        peer = _time_vmas(n, steps)
+        records.append(record(f"BatchedDogWalkEnv({scenario}, all sensors, noise on)", n, ours,
+                              "vmas navigation (2 agents, cpu, continuous)", peer))
+        print(f"N={n:<5} ours {ours:>12.0f}  vmas {peer:>12.0f}  ratio {ours / peer:6.2f}", flush=True)
+    if ppo_envs > 0:
+        ours, peer = _time_ppo(ppo_envs, ppo_timesteps, scenario)
+        records.append(record("SB3 PPO learn() with DogWalkVecEnv (learner auv, timesteps/s)", ppo_envs, ours,
+                              "SB3 PPO learn() with SubprocVecEnv of single envs", peer))
+        print(f"PPO N={ppo_envs}: ours {ours:.0f}  subproc {peer:.0f}  ratio {ours / peer:.2f}", flush=True)
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, threads {threads}, "
+          f"python {platform.python_version()}, torch {torch.__version__}, numba {numba.__version__} "
+          f"({numba.threading_layer()} threading layer); load average before {load_start[0]:.2f}, "
+          f"after {os.getloadavg()[0]:.2f} (1 min)")
+    return records
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="1,64,1024,4096", help="comma-separated N")
@@ -125,45 +153,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ppo-timesteps", type=int, default=8192)
     parser.add_argument("--json", default=None, help="write the records to this file")
     args = parser.parse_args(argv)
-
-    import numba
-    import torch
-
-    numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
-    torch.set_num_threads(args.threads)
-    load_start = os.getloadavg()
-    records = []
-    for n in (int(s) for s in args.sizes.split(",")):
-        steps = _STEPS.get(n, max(10, 40_000 // n))
-        ours = _time_ours(n, steps, args.scenario)
-        peer = _time_vmas(n, steps)
-        records.append({
-            "name": f"BatchedDogWalkEnv({args.scenario}, all sensors, noise on)",
-            "n_envs": n,
-            "env_steps_per_s": round(ours, 1),
-            "peer": "vmas navigation (2 agents, cpu, continuous)",
-            "peer_env_steps_per_s": round(peer, 1),
-            "ratio": round(ours / peer, 2),
-        })
-        print(f"N={n:<5} ours {ours:>12.0f}  vmas {peer:>12.0f}  ratio {ours / peer:6.2f}", flush=True)
-    if args.ppo_envs > 0:
-        ours, peer = _time_ppo(args.ppo_envs, args.ppo_timesteps, args.scenario)
-        records.append({
-            "name": "SB3 PPO learn() with DogWalkVecEnv (learner auv, timesteps/s)",
-            "n_envs": args.ppo_envs,
-            "env_steps_per_s": round(ours, 1),
-            "peer": "SB3 PPO learn() with SubprocVecEnv of single envs",
-            "peer_env_steps_per_s": round(peer, 1),
-            "ratio": round(ours / peer, 2),
-        })
-        print(f"PPO N={args.ppo_envs}: ours {ours:.0f}  subproc {peer:.0f}  ratio {ours / peer:.2f}", flush=True)
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, threads {args.threads}, "
-          f"python {platform.python_version()}, torch {torch.__version__}, numba {numba.__version__} "
-          f"({numba.threading_layer()} threading layer); load average before {load_start[0]:.2f}, "
-          f"after {os.getloadavg()[0]:.2f} (1 min)")
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(records, fh, indent=2)
+    sizes = [int(s) for s in args.sizes.split(",")]
+    write_json(args.json, measure(sizes, args.scenario, args.threads, args.ppo_envs, args.ppo_timesteps))
     return 0
 
 

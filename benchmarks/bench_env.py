@@ -12,11 +12,8 @@ same run and file.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
-import sys
-import tempfile
 import time
 from collections.abc import Callable
 from typing import Any
@@ -26,6 +23,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "2")
 os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 
 import numpy as np  # noqa: E402
+from common import record, write_json  # noqa: E402
 
 
 def _time_steps(make_env: Callable[[], Any], steps: int, seed: int) -> float:
@@ -85,32 +83,20 @@ def main(argv: list[str] | None = None) -> int:
         ours.append(_time_steps(ours_make, args.steps, seed=r))
         peer.append(_time_steps(peer_make, args.steps, seed=r))
     best_ours, best_peer = max(ours), max(peer)
-    record = {
-        "name": f"dogwalk_env parallel_env({args.scenario}, all sensors, noise on)",
-        "n_envs": 1,
-        "env_steps_per_s": round(best_ours, 1),
-        "peer": "mpe2 simple_spread_v3 (continuous actions)",
-        "peer_env_steps_per_s": round(best_peer, 1),
-        "ratio": round(best_ours / best_peer, 2),
-    }
+    row = record(f"dogwalk_env parallel_env({args.scenario}, all sensors, noise on)", 1, best_ours,
+                 "mpe2 simple_spread_v3 (continuous actions)", best_peer)
     print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
     print(f"{'env':<60} {'steps/s':>10}")
-    print(f"{record['name']:<60} {best_ours:>10.0f}")
-    print(f"{record['peer']:<60} {best_peer:>10.0f}")
-    print(f"ratio: {record['ratio']:.2f}x  (repeats: ours {[round(x) for x in ours]}, peer {[round(x) for x in peer]})")
-    records = [record]
+    print(f"{row['name']:<60} {best_ours:>10.0f}")
+    print(f"{row['peer']:<60} {best_peer:>10.0f}")
+    print(f"ratio: {row['ratio']:.2f}x  (repeats: ours {[round(x) for x in ours]}, peer {[round(x) for x in peer]})")
+    records = [row]
     if args.batched:
-        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         import bench_batched
 
-        with tempfile.TemporaryDirectory() as tmp:
-            path = os.path.join(tmp, "batched.json")
-            bench_batched.main(["--scenario", args.scenario, "--json", path])
-            with open(path, encoding="utf-8") as fh:
-                records.extend(json.load(fh))
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(records, fh, indent=2)
+        records.extend(bench_batched.measure([1, 64, 1024, 4096], args.scenario, threads=2, ppo_envs=8,
+                                             ppo_timesteps=8192))
+    write_json(args.json, records)
     return 0
 
 

@@ -15,13 +15,17 @@ import numpy as np
 from dogwalk_env import sensors
 
 
-def _check(name: str, value: Any, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False) -> None:
+def check_number(
+    name: str, value: Any, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
+    hi_open: bool = False,
+) -> None:
+    """Raise a ValueError naming ``name`` unless ``value`` is a finite real (not a bool) within the bounds."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     if lo is not None and (value <= lo if lo_open else value < lo):
         raise ValueError(f"{name} must be {'>' if lo_open else '>='} {lo}, got {value!r}")
-    if hi is not None and value > hi:
-        raise ValueError(f"{name} must be <= {hi}, got {value!r}")
+    if hi is not None and (value >= hi if hi_open else value > hi):
+        raise ValueError(f"{name} must be {'<' if hi_open else '<='} {hi}, got {value!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -92,7 +96,7 @@ class EnvConfig:
     random_obstacles: tuple[int, int] = (1, 3)
 
     def __post_init__(self) -> None:
-        _check("dt", self.dt, lo=0.0, hi=1.0, lo_open=True)
+        check_number("dt", self.dt, lo=0.0, hi=1.0, lo_open=True)
         for name, lo in (("substeps", 1), ("camera_width", 16), ("camera_height", 16), ("sonar_beams", 2),
                          ("lidar_beams", 4), ("trail_length", 1)):
             value = getattr(self, name)
@@ -100,24 +104,24 @@ class EnvConfig:
                 raise ValueError(f"{name} must be an integer >= {lo}, got {value!r}")
         if self.dt / self.substeps > 0.05:
             raise ValueError(f"physics step dt/substeps must be <= 0.05 s for stability, got {self.dt / self.substeps}")
-        _check("camera_hfov_deg", self.camera_hfov_deg, lo=1.0, hi=170.0)
-        _check("tag_detection_range", self.tag_detection_range, lo=0.0, lo_open=True)
+        check_number("camera_hfov_deg", self.camera_hfov_deg, lo=1.0, hi=170.0)
+        check_number("tag_detection_range", self.tag_detection_range, lo=0.0, lo_open=True)
         if len(self.safe_area) != 2:
             raise ValueError(f"safe_area must be a pair (x, y), got {self.safe_area!r}")
         for i, v in enumerate(self.safe_area):
-            _check(f"safe_area[{i}]", v, lo=0.0, hi=1.0, lo_open=True)
-        _check("sonar_hfov_deg", self.sonar_hfov_deg, lo=1.0, hi=360.0)
-        _check("sonar_vfov_deg", self.sonar_vfov_deg, lo=0.0, hi=180.0)
-        _check("sonar_min_range", self.sonar_min_range, lo=0.0)
-        _check("sonar_max_range", self.sonar_max_range, lo=self.sonar_min_range, lo_open=True)
-        _check("lidar_max_range", self.lidar_max_range, lo=0.0, lo_open=True)
+            check_number(f"safe_area[{i}]", v, lo=0.0, hi=1.0, lo_open=True)
+        check_number("sonar_hfov_deg", self.sonar_hfov_deg, lo=1.0, hi=360.0)
+        check_number("sonar_vfov_deg", self.sonar_vfov_deg, lo=0.0, hi=180.0)
+        check_number("sonar_min_range", self.sonar_min_range, lo=0.0)
+        check_number("sonar_max_range", self.sonar_max_range, lo=self.sonar_min_range, lo_open=True)
+        check_number("lidar_max_range", self.lidar_max_range, lo=0.0, lo_open=True)
         for f in ("pixel_noise_px", "tag_yaw_noise", "sonar_range_noise", "sonar_bearing_noise", "lidar_range_noise",
                   "pose_xy_noise", "pose_yaw_noise", "velocity_noise", "depth_noise", "attitude_noise", "rate_noise"):
-            _check(f, getattr(self, f), lo=0.0)
-        _check("tag_dropout", self.tag_dropout, lo=0.0, hi=1.0)
-        _check("formation_grace", self.formation_grace, lo=0.0)
-        _check("success_radius", self.success_radius, lo=0.0, lo_open=True)
-        _check("waypoint_radius", self.waypoint_radius, lo=0.0, lo_open=True)
+            check_number(f, getattr(self, f), lo=0.0)
+        check_number("tag_dropout", self.tag_dropout, lo=0.0, hi=1.0)
+        check_number("formation_grace", self.formation_grace, lo=0.0)
+        check_number("success_radius", self.success_radius, lo=0.0, lo_open=True)
+        check_number("waypoint_radius", self.waypoint_radius, lo=0.0, lo_open=True)
         lo_hi = tuple(self.random_obstacles)
         if len(lo_hi) != 2 or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in lo_hi) \
                 or not 0 <= lo_hi[0] <= lo_hi[1] <= 10:
@@ -125,7 +129,7 @@ class EnvConfig:
         object.__setattr__(self, "random_obstacles", (int(lo_hi[0]), int(lo_hi[1])))
         for f in fields(self):
             if f.name.startswith("reward_"):
-                _check(f.name, getattr(self, f.name))
+                check_number(f.name, getattr(self, f.name))
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:

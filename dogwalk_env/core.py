@@ -2,8 +2,9 @@
 
 One tank is one float64 state array of shape ``[2, STATE_DIM]`` (row 0 the ASV, row 1 the AUV) holding
 Fossen's ``eta`` (NED), ``nu`` (FRD), the thrusters' actual thrust and the autopilot integrators.
-:func:`physics_step` advances it by one control step and :func:`sense` reads the sensors. Both are
-per-tank kernels with no Python objects, so the single env and a batched env share them.
+:func:`step` (or :func:`step_into`, which writes into preallocated rows) advances it by one control
+step and reads the sensors; :func:`sense` reads them alone. They are per-tank kernels with no Python
+objects, so the single env and the batched env share them.
 """
 
 from __future__ import annotations
@@ -96,33 +97,6 @@ PHYSICS_WORK: Final[int] = MAX_THRUSTERS + 9
 
 
 @nb.njit(cache=True)
-def physics_step(
-    state: np.ndarray,
-    actions: np.ndarray,
-    mode: int,
-    p_asv: np.ndarray,
-    p_auv: np.ndarray,
-    n_substeps: int,
-    dt: float,
-    current_world: np.ndarray,
-) -> np.ndarray:
-    """Advance both vehicles by one control step.
-
-    Args:
-        state: [2, STATE_DIM] tank state (not modified).
-        actions: [2, 6] normalised commands in the FLU body frame, Fossen DoF order
-            (surge, sway, heave, roll, pitch, yaw); the ASV uses entries 0, 1 and 5.
-        mode: physics.MODE_VELOCITY or physics.MODE_WRENCH.
-        p_asv, p_auv: Packed vehicle parameters.
-        n_substeps, dt: Physics steps per control step and their length (s).
-        current_world: Ocean current in the tank frame (m/s, z up).
-    """
-    out = np.empty_like(state)
-    physics_step_into(state, actions, mode, p_asv, p_auv, n_substeps, dt, current_world, out, np.empty(PHYSICS_WORK))
-    return out
-
-
-@nb.njit(cache=True)
 def physics_step_into(
     state: np.ndarray,
     actions: np.ndarray,
@@ -135,7 +109,11 @@ def physics_step_into(
     out: np.ndarray,
     work: np.ndarray,
 ) -> None:
-    """:func:`physics_step` into the [2, STATE_DIM] array ``out`` (``work``: PHYSICS_WORK scratch floats)."""
+    """Advance both vehicles by one control step into the [2, STATE_DIM] array ``out``.
+
+    ``state`` is not modified; ``actions`` are [2, 6] normalised FLU commands in Fossen DoF order (the
+    ASV uses entries 0, 1 and 5); ``current_world`` is the ocean current (m/s, tank frame); ``work`` holds
+    PHYSICS_WORK scratch floats."""
     # The current and the commands in Fossen's frames (elementwise sign flips, exact).
     current_ned = work[MAX_THRUSTERS : MAX_THRUSTERS + 3]
     command = work[MAX_THRUSTERS + 3 : MAX_THRUSTERS + 9]
@@ -384,7 +362,7 @@ def step(
     noise: np.ndarray,
     noisy: bool,
 ) -> tuple[np.ndarray, int, int, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`physics_step` then :func:`sense` in one call.
+    """One control step (:func:`physics_step_into`), the state check, then :func:`sense`, in one call.
 
     Returns (new state, status, robot the status refers to, ASV obs, AUV obs, aux). When the status is
     not STATUS_OK the observations are empty and the caller must keep the old state.

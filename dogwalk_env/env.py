@@ -264,7 +264,6 @@ class DogWalkParallelEnv(ParallelEnv):
         self._state = state
         self.agents = list(AGENTS)
         self._time = 0.0
-        self._steps = 0
         self._waypoint = 0
         self._unseen_asv = self._unseen_auv = 0.0
         self._noise_block = np.empty((0, core.NOISE_DIM))
@@ -301,7 +300,6 @@ class DogWalkParallelEnv(ParallelEnv):
         if status != core.STATUS_OK:
             self._raise_physics_error(new_state, status, robot)
         self._state = new_state
-        self._steps += 1
         obs = {"asv": obs_asv, "auv": obs_auv}
         self._last_aux = aux
         # Rewards, episode ends and the ASV planner: one compiled kernel shared with the batched env.

@@ -13,7 +13,7 @@ import abc
 import copy
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
@@ -118,8 +118,3 @@ class RandomController(Controller):
     def act(self, observation: np.ndarray) -> np.ndarray:
         self.record = ControllerRecord(zone="safe")
         return self._rng.uniform(-1.0, 1.0, self.action_dim).astype(np.float32)
-
-
-def describe(policy: MultiAgentPolicy) -> dict[str, Any]:
-    """A JSON-ready description of a policy (name and controller classes)."""
-    return {"name": policy.name, "controllers": {a: type(c).__name__ for a, c in policy.controllers.items()}}

@@ -13,18 +13,10 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, Final
 
+from dogwalk_env.config import check_number
+
 #: Readings of the weighting mechanism (ERRATA 6).
 WEIGHTING_MODES: Final[tuple[str, ...]] = ("window", "counter")
-
-
-def _num(name: str, value: Any, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
-         hi_open: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    if lo is not None and (value <= lo if lo_open else value < lo):
-        raise ValueError(f"{name} must be {'>' if lo_open else '>='} {lo}, got {value!r}")
-    if hi is not None and (value >= hi if hi_open else value > hi):
-        raise ValueError(f"{name} must be {'<' if hi_open else '<='} {hi}, got {value!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -113,30 +105,30 @@ class DogWalkingConfig:
     def __post_init__(self) -> None:
         for name in ("path_kp", "path_kd", "path_yaw_kp", "vis_damping", "asv_yaw_gain", "auv_yaw_gain",
                      "depth_kp", "attitude_kp", "alpha", "avoid_hold", "turn_cooldown", "level2_hold"):
-            _num(name, getattr(self, name), lo=0.0)
+            check_number(name, getattr(self, name), lo=0.0)
         for name in ("asv_rho", "auv_rho", "p_max", "path_yaw_max", "asv_yaw_max", "auv_yaw_max", "turn_rate"):
-            _num(name, getattr(self, name), lo=0.0, hi=1.0, lo_open=True)
+            check_number(name, getattr(self, name), lo=0.0, hi=1.0, lo_open=True)
         for name in ("asv_xi_max", "auv_xi_max", "o_max"):
             pair = getattr(self, name)
             if not isinstance(pair, tuple) or len(pair) != 2:
                 raise ValueError(f"{name} must be a tuple (surge, sway), got {pair!r}")
             for i, v in enumerate(pair):
-                _num(f"{name}[{i}]", v, lo=0.0, hi=1.0, lo_open=True)
-        _num("depth_ref", self.depth_ref, lo=0.0, lo_open=True)
-        _num("d_safe", self.d_safe, lo=0.0, lo_open=True)
-        _num("d_hold", self.d_hold, lo=self.d_safe)
-        _num("beta", self.beta, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-        _num("t_o", self.t_o, lo=0.0, lo_open=True)
-        _num("weighting_rate_hz", self.weighting_rate_hz, lo=0.0, lo_open=True)
+                check_number(f"{name}[{i}]", v, lo=0.0, hi=1.0, lo_open=True)
+        check_number("depth_ref", self.depth_ref, lo=0.0, lo_open=True)
+        check_number("d_safe", self.d_safe, lo=0.0, lo_open=True)
+        check_number("d_hold", self.d_hold, lo=self.d_safe)
+        check_number("beta", self.beta, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        check_number("t_o", self.t_o, lo=0.0, lo_open=True)
+        check_number("weighting_rate_hz", self.weighting_rate_hz, lo=0.0, lo_open=True)
         if self.path_heading not in ("segment", "waypoint"):
             raise ValueError(f"path_heading must be 'segment' or 'waypoint', got {self.path_heading!r}")
         if self.weighting_mode not in WEIGHTING_MODES:
             raise ValueError(f"weighting_mode must be one of {WEIGHTING_MODES}, got {self.weighting_mode!r}")
         if self.lam0 not in (1, -1) or isinstance(self.lam0, bool):
             raise ValueError(f"lam0 must be 1 (left) or -1 (right), got {self.lam0!r}")
-        _num("d_wall_safe", self.d_wall_safe, lo=0.0, lo_open=True)
-        _num("t_1", self.t_1, lo=0.0, lo_open=True)
-        _num("yaw_change_threshold", self.yaw_change_threshold, lo=0.0, hi=math.pi, lo_open=True)
+        check_number("d_wall_safe", self.d_wall_safe, lo=0.0, lo_open=True)
+        check_number("t_1", self.t_1, lo=0.0, lo_open=True)
+        check_number("yaw_change_threshold", self.yaw_change_threshold, lo=0.0, hi=math.pi, lo_open=True)
 
     def replace(self, **changes: Any) -> DogWalkingConfig:
         """A validated copy with some fields changed."""

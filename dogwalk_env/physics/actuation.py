@@ -94,16 +94,6 @@ def allocate(p: np.ndarray, tau: np.ndarray) -> np.ndarray:
 
 
 @nb.njit(cache=True)
-def thruster_wrench(p: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Body wrench tau = T f."""
-    tau = np.zeros(6)
-    for j in range(6):
-        for i in range(_NT):
-            tau[j] += p[_T + _NT * j + i] * f[i]
-    return tau
-
-
-@nb.njit(cache=True)
 def vehicle_step(
     p: np.ndarray,
     eta: np.ndarray,
