@@ -19,6 +19,12 @@ import dogwalk_env
 from dogwalk_env.env import AGENTS
 
 
+def normalize_observation(raw: np.ndarray, low: np.ndarray, span: np.ndarray) -> np.ndarray:
+    """Map an observation from its Box bounds ``[low, low + span]`` to [-1, 1] (float32). Training and
+    inference (:class:`policies.learned.LearnedController`) both use this one mapping."""
+    return np.clip(2.0 * (raw - low) / span - 1.0, -1.0, 1.0).astype(np.float32)
+
+
 class SingleAgentEnv(gym.Env):
     """``gymnasium.Env`` for one agent of :class:`dogwalk_env.DogWalkParallelEnv`.
 
@@ -66,7 +72,7 @@ class SingleAgentEnv(gym.Env):
     def _obs(self, raw: np.ndarray) -> np.ndarray:
         if not self.normalize_observations:
             return raw
-        return np.clip(2.0 * (raw - self._lo) / self._span - 1.0, -1.0, 1.0).astype(np.float32)
+        return normalize_observation(raw, self._lo, self._span)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from dogwalk_env.single_agent import normalize_observation
 from policies.base import Controller, ControllerRecord, MultiAgentPolicy
 
 #: The trained AUV shipped with the package (see docs/learned_auv.md).
@@ -45,7 +46,7 @@ class LearnedController(Controller):
         self.record = ControllerRecord()
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        obs = np.clip(2.0 * (observation - self._lo) / self._span - 1.0, -1.0, 1.0).astype(np.float32)
+        obs = normalize_observation(observation, self._lo, self._span)
         action, _ = self.model.predict(obs, deterministic=True)
         detected = self.read(observation, "tag_detected")[0] > 0.5
         self.record = ControllerRecord(zone="safe" if detected else "lost")
