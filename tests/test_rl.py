@@ -59,20 +59,20 @@ def test_wrapper_in_dummy_and_subproc_vec_envs_agree():
 def test_training_run_saves_reloads_resumes_and_evaluates(tmp_path):
     short = write_short_scenario(tmp_path, 8.0, base="case1")
     out = tmp_path / "run"
-    config = TrainConfig(agent="auv", algo="ppo", scenarios=(str(short),), timesteps=1024, n_envs=2, n_steps=256,
-                         batch_size=64, eval_every=512, eval_episodes=1, out=str(out), seed=3)
+    config = TrainConfig(agent="auv", algo="ppo", scenarios=(str(short),), timesteps=2048, n_envs=2, n_steps=256,
+                         batch_size=64, eval_every=1024, eval_episodes=1, out=str(out), seed=3)
     train(config)
     for name in ("config.json", "model.zip", "learning_curve.csv", "learning_curve.png"):
         assert (out / name).exists(), name
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
-    assert [int(r["timesteps"]) for r in rows] == [512, 1024]
+    assert [int(r["timesteps"]) for r in rows] == [1024, 2048]
     assert json.loads((out / "config.json").read_text())["partner"] == "dog_walking"
 
-    train(TrainConfig(timesteps=1536), resume=out)
+    train(TrainConfig(timesteps=3072), resume=out)
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
-    assert [int(r["timesteps"]) for r in rows][-1] == 1536
+    assert [int(r["timesteps"]) for r in rows][-1] == 3072
     assert float(rows[-1]["wall_s"]) >= float(rows[1]["wall_s"])
-    assert (out / "checkpoints" / "step_1536.zip").exists()
+    assert (out / "checkpoints" / "step_3072.zip").exists()
 
     result = rollout(str(out / "model.zip"), str(short), seed=0)
     assert result.outcome in ("success", "collision", "formation_broken", "timeout")
