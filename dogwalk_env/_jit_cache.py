@@ -17,7 +17,7 @@ from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
 #: The modules whose code or constants end up in compiled kernels (glob patterns under the package).
-KERNEL_SOURCES = ("physics/*.py", "core.py", "batched.py", "geometry.py", "sensors.py", "config.py", "hulls.py")
+KERNEL_SOURCES = ("physics/*.py", "core.py", "batched.py", "geometry.py", "sensors.py", "config.py", "hulls.py", "noise.py")
 
 
 def source_hash() -> str:

@@ -17,7 +17,7 @@ import numba as nb
 import numpy as np
 from gymnasium import spaces
 
-from dogwalk_env import core
+from dogwalk_env import core, noise
 from dogwalk_env.config import EnvConfig, pack_sensors
 from dogwalk_env.env import (
     ACTION_DOFS,
@@ -30,9 +30,6 @@ from dogwalk_env.env import (
 )
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 
-#: Noise rows per generator call; must equal the single env's block (env._NOISE_BLOCK) for the
-#: noise streams to match (each reset starts a fresh block, as the single env's reset does).
-NOISE_BLOCK: Final[int] = 256
 #: Outcome codes in ``infos["outcome"]``: -1 while running, else an index into OUTCOMES.
 OUTCOME_RUNNING: Final[int] = core.OUTCOME_RUNNING
 
@@ -65,16 +62,19 @@ def _start_state(start: np.ndarray) -> np.ndarray:
 @nb.njit(cache=True)
 def _reset_tank(
     i: int, slot: int, starts: np.ndarray, obstacles: np.ndarray, n_obs: np.ndarray, tanks: np.ndarray,
-    paths: np.ndarray, rests: np.ndarray, n_path: np.ndarray, sp: np.ndarray, ep: np.ndarray, noise: np.ndarray,
-    noisy: bool,
+    paths: np.ndarray, rests: np.ndarray, n_path: np.ndarray, sp: np.ndarray, ep: np.ndarray, key: np.uint64,
+    noisy: bool, noise_buf: np.ndarray,
     state_out: np.ndarray, obs_asv: np.ndarray, obs_auv: np.ndarray, aux_out: np.ndarray,
 ) -> tuple[int, float]:
-    """Reset tank i to the scenario in ``slot`` and read its sensors; returns (waypoint, distance to go)."""
+    """Reset tank i to the scenario in ``slot`` and read its sensors (noise row 0 of the episode ``key``);
+    returns (waypoint, distance to go)."""
+    if noisy:
+        noise.noise_row_into(key, 0, core.N_NORMALS, noise_buf)
     state = _start_state(starts[i, slot])
     npth = n_path[i, slot]
     path = paths[i, slot, :npth]
     o_asv, o_auv, aux = core.sense(state, sp, obstacles[i, slot, : n_obs[i, slot]], tanks[i, slot],
-                                   path[0], path[npth - 1], noise, noisy)
+                                   path[0], path[npth - 1], noise_buf, noisy)
     waypoint, dist = core.episode_start(aux, o_asv, path, rests[i, slot, :npth], ep)
     state_out[i] = state
     obs_asv[i] = o_asv
@@ -87,10 +87,10 @@ def _reset_tank(
 def batch_reset(
     reset_mask: np.ndarray, state: np.ndarray, slot: np.ndarray, starts: np.ndarray, obstacles: np.ndarray,
     n_obs: np.ndarray, tanks: np.ndarray, paths: np.ndarray, rests: np.ndarray, n_path: np.ndarray,
-    sp: np.ndarray, ep: np.ndarray, noise_blocks: np.ndarray, noise_slot: np.ndarray, noisy: bool,
+    sp: np.ndarray, ep: np.ndarray, noise_key: np.ndarray, noisy: bool,
     obs_asv: np.ndarray, obs_auv: np.ndarray, aux: np.ndarray, waypoint: np.ndarray, dist: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Reset the tanks in ``reset_mask`` (scenario ``slot[i]``, noise row 0 of block ``noise_slot[i]``).
+    """Reset the tanks in ``reset_mask`` (scenario ``slot[i]``, noise row 0 of episode key ``noise_key[i]``).
 
     Returns new (state, obs_asv, obs_auv, aux, waypoint, dist, noise_row); other tanks are copied.
     """
@@ -102,10 +102,11 @@ def batch_reset(
     waypoint = waypoint.copy()
     dist = dist.copy()
     noise_row = np.zeros(n, dtype=np.int64)
+    noise_buf = np.zeros((n, core.NOISE_DIM))
     for i in nb.prange(n):
         if reset_mask[i]:
             wp, d = _reset_tank(i, slot[i], starts, obstacles, n_obs, tanks, paths, rests, n_path, sp, ep,
-                                noise_blocks[i, noise_slot[i], 0], noisy, state_out, obs_asv, obs_auv, aux)
+                                noise_key[i], noisy, noise_buf[i], state_out, obs_asv, obs_auv, aux)
             waypoint[i] = wp
             dist[i] = d
             noise_row[i] = 1
@@ -119,15 +120,15 @@ def batch_step(
     slot: np.ndarray, flip_slot: bool, starts: np.ndarray, obstacles: np.ndarray, n_obs: np.ndarray,
     tanks: np.ndarray, paths: np.ndarray, rests: np.ndarray, n_path: np.ndarray, currents: np.ndarray,
     time_limits: np.ndarray,
-    noise_blocks: np.ndarray, noise_slot: np.ndarray, noise_row: np.ndarray, noisy: bool,
+    noise_key: np.ndarray, noise_row: np.ndarray, noisy: bool,
     time: np.ndarray, unseen: np.ndarray, waypoint: np.ndarray, dist: np.ndarray,
     auto_reset: bool, ended: np.ndarray, obs_asv_prev: np.ndarray, obs_auv_prev: np.ndarray, aux_prev: np.ndarray,
 ) -> tuple:
     """One control step of every tank, with auto-reset of the tanks whose episode ended.
 
     With ``auto_reset``, a finished tank switches to scenario slot ``1 - slot[i]`` when ``flip_slot``
-    (random family; the caller then draws a new scenario into the old slot) and to its next noise block
-    (the caller then refills the old block), and is reset; its step results are kept in the ``final_*``
+    (random family; the caller then draws a new scenario into the old slot) and to its next noise key
+    (:func:`dogwalk_env.noise.next_key`), and is reset; its step results are kept in the ``final_*``
     outputs. Without it, a finished tank keeps its step results in both outputs, and a frozen tank
     (``ended[i]`` its outcome code, -1 for a running one) is not simulated: its state, observations
     (``obs_*_prev``, ``aux_prev``), time, planner and noise position are copied, reward and terms are 0
@@ -135,7 +136,7 @@ def batch_step(
 
     Returns a tuple of new arrays: (status [N], status_robot [N], state, obs_asv, obs_auv, aux,
     final_obs_asv, final_obs_auv, final_aux, reward [N], terms [N, 6], outcome [N], final_time,
-    final_waypoint, time, unseen, waypoint, dist, slot, noise_slot, noise_row). On a non-OK status
+    final_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row). On a non-OK status
     the tank's outputs are undefined and the caller must discard the batch.
     """
     n = state.shape[0]
@@ -158,9 +159,9 @@ def batch_step(
     waypoint_out = np.empty(n, dtype=np.int64)
     dist_out = np.empty(n)
     slot_out = slot.copy()
-    noise_slot_out = noise_slot.copy()
+    noise_key_out = noise_key.copy()
     noise_row_out = noise_row.copy()
-    zero_noise = np.zeros(core.NOISE_DIM)
+    noise_buf = np.zeros((n, core.NOISE_DIM))  # each tank's noise row (zeros without noise)
     work = np.empty((n, core.step_work_size(sp)))  # per-tank scratch: the step allocates nothing
     for i in nb.prange(n):
         if ended[i] != core.OUTCOME_RUNNING:  # frozen (auto_reset off): no physics until the next reset()
@@ -187,11 +188,13 @@ def batch_step(
         rest = rests[i, s, :npth]
         obs = obstacles[i, s, : n_obs[i, s]]
         wp = waypoint[i]
-        noise = noise_blocks[i, noise_slot[i], noise_row[i]] if noisy else zero_noise
+        if noisy:
+            noise.noise_row_into(noise_key[i], noise_row[i], core.N_NORMALS, noise_buf[i])
         # The step's results go straight into the final_* rows (they are the step's observations).
         st, robot = core.step_into(
             state[i], commands[i], mode, p_asv, p_auv, n_substeps, dt_sub, currents[i, s], pitch_limit, sp, obs,
-            tanks[i, s], path[wp], path[npth - 1], noise, noisy, state_out[i], f_asv[i], f_auv[i], f_aux[i], work[i])
+            tanks[i, s], path[wp], path[npth - 1], noise_buf[i], noisy, state_out[i], f_asv[i], f_auv[i], f_aux[i],
+            work[i])
         if st != core.STATUS_OK:
             status[i] = st
             status_robot[i] = robot
@@ -215,12 +218,11 @@ def batch_step(
             noise_row_out[i] = noise_row[i] + 1
         else:
             s_new = 1 - s if flip_slot else s
-            ns = 1 - noise_slot[i]
+            key = noise.next_key(noise_key[i])
             slot_out[i] = s_new
-            noise_slot_out[i] = ns
+            noise_key_out[i] = key
             wp0, d0 = _reset_tank(i, s_new, starts, obstacles, n_obs, tanks, paths, rests, n_path, sp, ep,
-                                  noise_blocks[i, ns, 0] if noisy else zero_noise, noisy, state_out, obs_asv,
-                                  obs_auv, aux_out)
+                                  key, noisy, noise_buf[i], state_out, obs_asv, obs_auv, aux_out)
             time_out[i] = 0.0
             unseen_out[i, 0] = 0.0
             unseen_out[i, 1] = 0.0
@@ -228,7 +230,7 @@ def batch_step(
             dist_out[i] = d0
             noise_row_out[i] = 1
     return (status, status_robot, state_out, obs_asv, obs_auv, aux_out, f_asv, f_auv, f_aux, reward, terms, outcome,
-            f_time, f_waypoint, time_out, unseen_out, waypoint_out, dist_out, slot_out, noise_slot_out,
+            f_time, f_waypoint, time_out, unseen_out, waypoint_out, dist_out, slot_out, noise_key_out,
             noise_row_out)
 
 
@@ -439,13 +441,6 @@ class BatchedDogWalkEnv:
         self._next_scenarios[i] = nxt
         self._write_scenario(i, 1 - int(self._slot[i]), nxt)
 
-    def _refill_noise(self, i: int, s: int) -> None:
-        """Draw tank i's next noise block into slot s, exactly as the single env's _next_noise does."""
-        rng = self._noise_rngs[i]
-        block = self._noise[i, s]
-        block[:, : core.N_NORMALS] = rng.standard_normal((NOISE_BLOCK, core.N_NORMALS))
-        block[:, core.N_NORMALS :] = rng.random((NOISE_BLOCK, core.NOISE_DIM - core.N_NORMALS))
-
     # ------------------------------------------------------------------------------------- reset
     def _check_seeds(self, seeds: Any) -> list[int]:
         """The per-tank seeds as Python ints; ValueError naming the problem."""
@@ -489,33 +484,23 @@ class BatchedDogWalkEnv:
             pairs = [rng.spawn(2) for rng in self._rngs]
             self._noise_rngs = [p[0] for p in pairs]
             self._scenario_rngs = [p[1] for p in pairs]
-            if self.sensor_noise:
-                self._noise = np.zeros((n, 2, NOISE_BLOCK, core.NOISE_DIM))
-                for i in range(n):
-                    self._refill_noise(i, 1)
-                self._noise_slot = np.zeros(n, dtype=np.int64)  # flipped to 1 below
-            else:
-                self._noise = np.zeros((n, 2, 1, core.NOISE_DIM))
-                self._noise_slot = np.zeros(n, dtype=np.int64)
+            self._noise_key = np.array([noise.first_key(r) for r in self._noise_rngs], dtype=np.uint64)
             if self._random:
                 for i in range(n):
                     self._next_scenarios[i] = random_scenario(self._scenario_rngs[i],
                                                               n_obstacles=self.config.random_obstacles)
                     self._write_scenario(i, 1, self._next_scenarios[i])
                 self._slot[:] = 0  # flipped to 1 below
-        # Every tank moves to its next scenario and noise block, as the single env's reset() does.
+        # Every tank moves to its next scenario and noise key, as the single env's reset() does.
         if self._random:
             self._slot = 1 - self._slot
             for i in range(n):
                 self._refill_scenario(i)
-        if self.sensor_noise:
-            self._noise_slot = 1 - self._noise_slot
-            for i in range(n):
-                self._refill_noise(i, 1 - int(self._noise_slot[i]))
+        self._noise_key = noise.next_keys(self._noise_key)
         empty_state = np.zeros((n, 2, core.STATE_DIM))
         (self._state, obs_asv, obs_auv, self._aux, self._waypoint, self._dist, self._noise_row) = batch_reset(
             np.ones(n, dtype=np.bool_), empty_state, self._slot, self._starts, self._obstacles, self._n_obs,
-            self._tanks, self._paths, self._rests, self._n_path, self._sp, self._ep, self._noise, self._noise_slot,
+            self._tanks, self._paths, self._rests, self._n_path, self._sp, self._ep, self._noise_key,
             self.sensor_noise, np.zeros((n, _ASV_DIM), np.float32), np.zeros((n, _AUV_DIM), np.float32),
             np.zeros((n, core.AUX_DIM)), np.zeros(n, dtype=np.int64), np.zeros(n))
         self._time = np.zeros(n)
@@ -547,28 +532,21 @@ class BatchedDogWalkEnv:
         if self._state is None:
             raise RuntimeError("step() called before reset(); call reset() first")
         commands = self._decode_actions(actions)
-        if self.sensor_noise:
-            # Tanks that used their whole noise block move to the next one (single env: _next_noise).
-            # A frozen tank draws nothing: its next reset() starts the block a single env's would.
-            for i in np.flatnonzero((self._noise_row >= NOISE_BLOCK) & (self._ended == OUTCOME_RUNNING)):
-                self._noise_slot[i] = 1 - self._noise_slot[i]
-                self._noise_row[i] = 0
-                self._refill_noise(i, 1 - int(self._noise_slot[i]))
         cfg = self.config
         out = batch_step(
             self._state, commands, self._mode, self._p_asv, self._p_auv, cfg.substeps, cfg.dt / cfg.substeps,
             PITCH_LIMIT, self._sp, self._ep, self._slot, self._random, self._starts, self._obstacles, self._n_obs,
-            self._tanks, self._paths, self._rests, self._n_path, self._currents, self._time_limits, self._noise,
-            self._noise_slot, self._noise_row, self.sensor_noise, self._time, self._unseen, self._waypoint,
+            self._tanks, self._paths, self._rests, self._n_path, self._currents, self._time_limits,
+            self._noise_key, self._noise_row, self.sensor_noise, self._time, self._unseen, self._waypoint,
             self._dist, self.auto_reset, self._ended, self._obs_prev[0], self._obs_prev[1], self._aux)
         (status, status_robot, state, obs_asv, obs_auv, aux, f_asv, f_auv, f_aux, reward, terms, outcome, f_time,
-         f_waypoint, time, unseen, waypoint, dist, slot, noise_slot, noise_row) = out
+         f_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row) = out
         bad = np.flatnonzero(status)
         if len(bad):
             self._raise_physics_error(int(bad[0]), int(status[bad[0]]), int(status_robot[bad[0]]), commands)
         done = outcome != OUTCOME_RUNNING
         self._state, self._aux, self._time, self._unseen = state, aux, time, unseen
-        self._waypoint, self._dist, self._noise_row = waypoint, dist, noise_row
+        self._waypoint, self._dist, self._noise_row, self._noise_key = waypoint, dist, noise_row, noise_key
         obs = {"asv": obs_asv, "auv": obs_auv}
         terminated = done & (outcome != core.OUTCOME_TIMEOUT)
         truncated = outcome == core.OUTCOME_TIMEOUT
@@ -583,14 +561,10 @@ class BatchedDogWalkEnv:
             infos["_final_obs"] = ended_now
             return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
                 {"asv": truncated, "auv": truncated.copy()}, infos
-        old_noise_slot = self._noise_slot
-        self._slot, self._noise_slot = slot, noise_slot
-        finished = np.flatnonzero(done)
-        for i in finished:
-            if self._random:
+        self._slot = slot
+        if self._random:
+            for i in np.flatnonzero(done):
                 self._refill_scenario(int(i))
-            if self.sensor_noise:
-                self._refill_noise(int(i), int(old_noise_slot[i]))
         infos = self._infos(aux, np.where(done[:, None], 0.0, terms), time, waypoint,
                             np.where(done, OUTCOME_RUNNING, outcome))
         infos["final_obs"] = {"asv": f_asv, "auv": f_auv}

@@ -12,7 +12,7 @@ import numpy as np
 from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
-from dogwalk_env import core
+from dogwalk_env import core, noise
 from dogwalk_env.config import S_CX, S_CY, S_FX, EnvConfig, pack_sensors
 from dogwalk_env.physics import MODE_VELOCITY, MODE_WRENCH, bluerov2_heavy, mallard, pack
 from dogwalk_env.scenarios import Scenario, load, random_scenario
@@ -186,6 +186,8 @@ class DogWalkParallelEnv(ParallelEnv):
         self.state_space = spaces.Box(-np.inf, np.inf, (29,), dtype=np.float32)
         self._rng: np.random.Generator | None = None
         self._noise_rng: np.random.Generator | None = None
+        self._noise_key = np.uint64(0)
+        self._noise_buf = np.zeros(core.NOISE_DIM)
         self._scenario_rng: np.random.Generator | None = None
         self._state: np.ndarray | None = None
         self._viewer: Any = None
@@ -255,6 +257,7 @@ class DogWalkParallelEnv(ParallelEnv):
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
             self._noise_rng, self._scenario_rng = self._rng.spawn(2)
+            self._noise_key = noise.first_key(self._noise_rng)
         if self._random_scenarios:
             self._set_scenario(random_scenario(self._scenario_rng, n_obstacles=self.config.random_obstacles))
         sc = self.scenario
@@ -266,7 +269,8 @@ class DogWalkParallelEnv(ParallelEnv):
         self._time = 0.0
         self._waypoint = 0
         self._unseen_asv = self._unseen_auv = 0.0
-        self._noise_block = np.empty((0, core.NOISE_DIM))
+        # Every episode gets the next noise key; its rows are drawn in the kernels (dogwalk_env.noise).
+        self._noise_key = np.uint64(noise.next_key(self._noise_key))
         self._noise_row = 0
         self._outcome: str | None = None
         self._trail = {a: deque(maxlen=self.config.trail_length) for a in AGENTS}
@@ -371,16 +375,10 @@ class DogWalkParallelEnv(ParallelEnv):
         )
 
     def _next_noise(self) -> np.ndarray:
-        """The next row of sensor noise, drawn from the env's generator in blocks (same sequence)."""
-        if self._noise_row >= len(self._noise_block):
-            block = np.empty((_NOISE_BLOCK, core.NOISE_DIM))
-            block[:, : core.N_NORMALS] = self._noise_rng.standard_normal((_NOISE_BLOCK, core.N_NORMALS))
-            block[:, core.N_NORMALS :] = self._noise_rng.random((_NOISE_BLOCK, core.NOISE_DIM - core.N_NORMALS))
-            self._noise_block = block
-            self._noise_row = 0
-        row = self._noise_block[self._noise_row]
+        """The next row of sensor noise of this episode (:func:`dogwalk_env.noise.noise_row_into`)."""
+        noise.noise_row_into(self._noise_key, self._noise_row, core.N_NORMALS, self._noise_buf)
         self._noise_row += 1
-        return row
+        return self._noise_buf
 
     # ------------------------------------------------------------------------------------- internals
     def _sense(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
@@ -512,4 +510,3 @@ class DogWalkParallelEnv(ParallelEnv):
 
 
 _NO_NOISE: Final[np.ndarray] = np.zeros(core.NOISE_DIM)  # writable: numba compiles one specialisation
-_NOISE_BLOCK: Final[int] = 256  # noise rows drawn per generator call
