@@ -244,6 +244,12 @@ def _substeps_diagonal(
     # Commanded wrench: fixed in wrench mode, the autopilot's in velocity mode (set per substep).
     t0, t1, t2 = command[0] * p[_WMAX], command[1] * p[_WMAX + 1], command[2] * p[_WMAX + 2]
     t3, t4, t5 = command[3] * p[_WMAX + 3], command[4] * p[_WMAX + 4], command[5] * p[_WMAX + 5]
+    # In still water nu_r = nu exactly, so the autopilot's C(nu) nu, D(nu) nu and g(eta) are also the
+    # terms of nu_dot (the same expressions of the same values) and are reused, not recomputed.
+    still = cx == 0.0 and cy == 0.0 and cz == 0.0
+    reuse = still and velocity
+    c0 = c1 = c2 = c3 = c4 = c5 = g0 = g1 = g2 = g3 = g4 = g5 = 0.0
+    h0 = h1 = h2 = h3 = h4 = h5 = 0.0  # damping D(nu) nu per DoF
     for _ in range(n_substeps):
         # sin/cos shared within the substep; exact-zero roll/pitch (planar craft) skip the calls.
         if e3 == 0.0:
@@ -266,14 +272,16 @@ def _substeps_diagonal(
             c0, c1, c2, c3, c4, c5 = coriolis_terms(0.0 + s0 * n0, 0.0 + s1 * n1, 0.0 + s2 * n2, 0.0 + s3 * n3,
                                                     0.0 + s4 * n4, 0.0 + s5 * n5, n0, n1, n2, n3, n4, n5)
             g0, g1, g2, g3, g4, g5 = gvect_cs(w, b, sth, cth, sphi, cphi, xg, yg, zg, xb, yb, zb)
+            h0, h1, h2 = (dl0 + dq0 * abs(n0)) * n0, (dl1 + dq1 * abs(n1)) * n1, (dl2 + dq2 * abs(n2)) * n2
+            h3, h4, h5 = (dl3 + dq3 * abs(n3)) * n3, (dl4 + dq4 * abs(n4)) * n4, (dl5 + dq5 * abs(n5)) * n5
             # M acc_d has only its diagonal term. Left-out +-0 terms can change only the sign of an exact
             # zero here, which T^+ tau (a sum from 0.0) ignores.
-            t0 = (c0 + (dl0 + dq0 * abs(n0)) * n0 + g0 + m0 * a0) * k0
-            t1 = (c1 + (dl1 + dq1 * abs(n1)) * n1 + g1 + m1 * a1) * k1
-            t2 = (c2 + (dl2 + dq2 * abs(n2)) * n2 + g2 + m2 * a2) * k2
-            t3 = (c3 + (dl3 + dq3 * abs(n3)) * n3 + g3 + m3 * a3) * k3
-            t4 = (c4 + (dl4 + dq4 * abs(n4)) * n4 + g4 + m4 * a4) * k4
-            t5 = (c5 + (dl5 + dq5 * abs(n5)) * n5 + g5 + m5 * a5) * k5
+            t0 = (c0 + h0 + g0 + m0 * a0) * k0
+            t1 = (c1 + h1 + g1 + m1 * a1) * k1
+            t2 = (c2 + h2 + g2 + m2 * a2) * k2
+            t3 = (c3 + h3 + g3 + m3 * a3) * k3
+            t4 = (c4 + h4 + g4 + m4 * a4) * k4
+            t5 = (c5 + h5 + g5 + m5 * a5) * k5
         # Allocation f = T^+ tau, scaled as a whole into the limits, then clipped (allocate_into).
         scale = 1.0
         for i in range(n_thr):
@@ -298,18 +306,25 @@ def _substeps_diagonal(
             k = ROW_THRUST + i
             st[k] += lag * (0.0 - st[k])
         # nu_r = nu - [R^T v_c, 0] (eq. 10.3) and nu_dot = M^-1 (tau - C nu_r - D nu_r - g) (eq. 10.6).
-        cu, cv, cw = current_in_body(cphi, sphi, cth, sth, cpsi, spsi, cx, cy, cz)
-        r0, r1, r2, r3, r4, r5 = n0 - cu, n1 - cv, n2 - cw, n3, n4, n5
-        c0, c1, c2, c3, c4, c5 = coriolis_terms(0.0 + s0 * r0, 0.0 + s1 * r1, 0.0 + s2 * r2, 0.0 + s3 * r3,
-                                                0.0 + s4 * r4, 0.0 + s5 * r5, r0, r1, r2, r3, r4, r5)
-        g0, g1, g2, g3, g4, g5 = gvect_cs(w, b, sth, cth, sphi, cphi, xg, yg, zg, xb, yb, zb)
+        if not reuse:
+            if still:
+                r0, r1, r2 = n0, n1, n2
+            else:
+                cu, cv, cw = current_in_body(cphi, sphi, cth, sth, cpsi, spsi, cx, cy, cz)
+                r0, r1, r2 = n0 - cu, n1 - cv, n2 - cw
+            r3, r4, r5 = n3, n4, n5
+            c0, c1, c2, c3, c4, c5 = coriolis_terms(0.0 + s0 * r0, 0.0 + s1 * r1, 0.0 + s2 * r2, 0.0 + s3 * r3,
+                                                    0.0 + s4 * r4, 0.0 + s5 * r5, r0, r1, r2, r3, r4, r5)
+            g0, g1, g2, g3, g4, g5 = gvect_cs(w, b, sth, cth, sphi, cphi, xg, yg, zg, xb, yb, zb)
+            h0, h1, h2 = (dl0 + dq0 * abs(r0)) * r0, (dl1 + dq1 * abs(r1)) * r1, (dl2 + dq2 * abs(r2)) * r2
+            h3, h4, h5 = (dl3 + dq3 * abs(r3)) * r3, (dl4 + dq4 * abs(r4)) * r4, (dl5 + dq5 * abs(r5)) * r5
         # Semi-implicit Euler (module docstring): nu first, then eta with the new nu.
-        n0 = (n0 + dt * (0.0 + v0 * (w0 - c0 - (dl0 + dq0 * abs(r0)) * r0 - g0))) * k0
-        n1 = (n1 + dt * (0.0 + v1 * (w1 - c1 - (dl1 + dq1 * abs(r1)) * r1 - g1))) * k1
-        n2 = (n2 + dt * (0.0 + v2 * (w2 - c2 - (dl2 + dq2 * abs(r2)) * r2 - g2))) * k2
-        n3 = (n3 + dt * (0.0 + v3 * (w3 - c3 - (dl3 + dq3 * abs(r3)) * r3 - g3))) * k3
-        n4 = (n4 + dt * (0.0 + v4 * (w4 - c4 - (dl4 + dq4 * abs(r4)) * r4 - g4))) * k4
-        n5 = (n5 + dt * (0.0 + v5 * (w5 - c5 - (dl5 + dq5 * abs(r5)) * r5 - g5))) * k5
+        n0 = (n0 + dt * (0.0 + v0 * (w0 - c0 - h0 - g0))) * k0
+        n1 = (n1 + dt * (0.0 + v1 * (w1 - c1 - h1 - g1))) * k1
+        n2 = (n2 + dt * (0.0 + v2 * (w2 - c2 - h2 - g2))) * k2
+        n3 = (n3 + dt * (0.0 + v3 * (w3 - c3 - h3 - g3))) * k3
+        n4 = (n4 + dt * (0.0 + v4 * (w4 - c4 - h4 - g4))) * k4
+        n5 = (n5 + dt * (0.0 + v5 * (w5 - c5 - h5 - g5))) * k5
         d0, d1, d2, d3, d4, d5 = kinematics_cs(cphi, sphi, cth, sth, cpsi, spsi, n0, n1, n2, n3, n4, n5)
         e0 += dt * d0 * k0
         e1 += dt * d1 * k1
@@ -361,6 +376,9 @@ def _substeps_planar(
     t0, t1, t5 = command[0] * p[_WMAX], command[1] * p[_WMAX + 1], command[5] * p[_WMAX + 5]
     cphi, sphi, cth, sth = 1.0, 0.0, 1.0, 0.0  # roll = pitch = 0 throughout (they only gain +-0)
     zero_rate = dt * 0.0  # dt * nu_dot of heave, roll and pitch (nu_dot = +0)
+    still = cx == 0.0 and cy == 0.0 and cz == 0.0  # then nu_r = nu: reuse the autopilot's terms
+    reuse = still and velocity
+    c0 = c1 = c5 = g0 = g1 = g5 = h0 = h1 = h5 = 0.0
     for _ in range(n_substeps):
         cpsi, spsi = np.cos(e5), np.sin(e5)
         if velocity:
@@ -370,9 +388,10 @@ def _substeps_planar(
             c0, c1, _, _, _, c5 = coriolis_terms(0.0 + s0 * n0, 0.0 + s1 * n1, 0.0 + s2 * n2, 0.0 + s3 * n3,
                                                  0.0 + s4 * n4, 0.0 + s5 * n5, n0, n1, n2, n3, n4, n5)
             g0, g1, _, _, _, g5 = gvect_cs(w, b, sth, cth, sphi, cphi, xg, yg, zg, xb, yb, zb)
-            t0 = (c0 + (dl0 + dq0 * abs(n0)) * n0 + g0 + m0 * a0) * k0
-            t1 = (c1 + (dl1 + dq1 * abs(n1)) * n1 + g1 + m1 * a1) * k1
-            t5 = (c5 + (dl5 + dq5 * abs(n5)) * n5 + g5 + m5 * a5) * k5
+            h0, h1, h5 = (dl0 + dq0 * abs(n0)) * n0, (dl1 + dq1 * abs(n1)) * n1, (dl5 + dq5 * abs(n5)) * n5
+            t0 = (c0 + h0 + g0 + m0 * a0) * k0
+            t1 = (c1 + h1 + g1 + m1 * a1) * k1
+            t5 = (c5 + h5 + g5 + m5 * a5) * k5
         scale = 1.0
         for i in range(n_thr):
             r = _T_PINV + 6 * i
@@ -391,17 +410,23 @@ def _substeps_planar(
         for i in range(n_thr, _NT):
             k = ROW_THRUST + i
             st[k] += lag * (0.0 - st[k])
-        cu, cv, cw = current_in_body(cphi, sphi, cth, sth, cpsi, spsi, cx, cy, cz)
-        r0, r1, r2, r3, r4, r5 = n0 - cu, n1 - cv, n2 - cw, n3, n4, n5
-        c0, c1, _, _, _, c5 = coriolis_terms(0.0 + s0 * r0, 0.0 + s1 * r1, 0.0 + s2 * r2, 0.0 + s3 * r3,
-                                             0.0 + s4 * r4, 0.0 + s5 * r5, r0, r1, r2, r3, r4, r5)
-        g0, g1, _, _, _, g5 = gvect_cs(w, b, sth, cth, sphi, cphi, xg, yg, zg, xb, yb, zb)
-        n0 = (n0 + dt * (0.0 + v0 * (w0 - c0 - (dl0 + dq0 * abs(r0)) * r0 - g0))) * k0
-        n1 = (n1 + dt * (0.0 + v1 * (w1 - c1 - (dl1 + dq1 * abs(r1)) * r1 - g1))) * k1
+        if not reuse:
+            if still:
+                r0, r1, r2 = n0, n1, n2
+            else:
+                cu, cv, cw = current_in_body(cphi, sphi, cth, sth, cpsi, spsi, cx, cy, cz)
+                r0, r1, r2 = n0 - cu, n1 - cv, n2 - cw
+            r3, r4, r5 = n3, n4, n5
+            c0, c1, _, _, _, c5 = coriolis_terms(0.0 + s0 * r0, 0.0 + s1 * r1, 0.0 + s2 * r2, 0.0 + s3 * r3,
+                                                 0.0 + s4 * r4, 0.0 + s5 * r5, r0, r1, r2, r3, r4, r5)
+            g0, g1, _, _, _, g5 = gvect_cs(w, b, sth, cth, sphi, cphi, xg, yg, zg, xb, yb, zb)
+            h0, h1, h5 = (dl0 + dq0 * abs(r0)) * r0, (dl1 + dq1 * abs(r1)) * r1, (dl5 + dq5 * abs(r5)) * r5
+        n0 = (n0 + dt * (0.0 + v0 * (w0 - c0 - h0 - g0))) * k0
+        n1 = (n1 + dt * (0.0 + v1 * (w1 - c1 - h1 - g1))) * k1
         n2 = (n2 + zero_rate) * k2
         n3 = (n3 + zero_rate) * k3
         n4 = (n4 + zero_rate) * k4
-        n5 = (n5 + dt * (0.0 + v5 * (w5 - c5 - (dl5 + dq5 * abs(r5)) * r5 - g5))) * k5
+        n5 = (n5 + dt * (0.0 + v5 * (w5 - c5 - h5 - g5))) * k5
         d0, d1, d2, d3, d4, d5 = kinematics_cs(cphi, sphi, cth, sth, cpsi, spsi, n0, n1, n2, n3, n4, n5)
         e0 += dt * d0 * k0
         e1 += dt * d1 * k1

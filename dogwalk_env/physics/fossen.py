@@ -260,9 +260,11 @@ def relative_velocity_cs_into(
     cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, nu: np.ndarray,
     current_ned: np.ndarray, out: np.ndarray,
 ) -> None:
-    """:func:`relative_velocity_into` from precomputed cos/sin of the Euler angles."""
+    """:func:`relative_velocity_into` from precomputed cos/sin of the Euler angles (nu itself in still water)."""
     for i in range(6):
         out[i] = nu[i]
+    if current_ned[0] == 0.0 and current_ned[1] == 0.0 and current_ned[2] == 0.0:
+        return
     cu, cv, cw = current_in_body(cphi, sphi, cth, sth, cpsi, spsi, current_ned[0], current_ned[1], current_ned[2])
     out[0] -= cu
     out[1] -= cv
