@@ -56,6 +56,8 @@ _M_SYM = OFFSETS["M_SYM"]
 _N_THR = OFFSETS["N_THR"]
 _DIAG = OFFSETS["DIAG"]
 _PLANAR = OFFSETS["PLANAR"]
+_T_PINV_COLS = OFFSETS["T_PINV_COLS"]
+_T_COLS = OFFSETS["T_COLS"]
 _NT = MAX_THRUSTERS
 
 #: Layout of a vehicle's state row (the input and output of :func:`vehicle_step_into`; core's state
@@ -282,26 +284,30 @@ def _substeps_diagonal(
             t3 = (c3 + h3 + g3 + m3 * a3) * k3
             t4 = (c4 + h4 + g4 + m4 * a4) * k4
             t5 = (c5 + h5 + g5 + m5 * a5) * k5
-        # Allocation f = T^+ tau, scaled as a whole into the limits, then clipped (allocate_into).
+        # Allocation f = T^+ tau, scaled as a whole into the limits, then clipped (allocate_into). Each
+        # loop runs over independent thrusters (T^+ and T stored along them), so LLVM vectorises it;
+        # every thruster's sum keeps its order.
+        for i in range(n_thr):
+            f_cmd[i] = (0.0 + p[_T_PINV_COLS + i] * t0 + p[_T_PINV_COLS + _NT + i] * t1
+                        + p[_T_PINV_COLS + 2 * _NT + i] * t2 + p[_T_PINV_COLS + 3 * _NT + i] * t3
+                        + p[_T_PINV_COLS + 4 * _NT + i] * t4 + p[_T_PINV_COLS + 5 * _NT + i] * t5)
         scale = 1.0
         for i in range(n_thr):
-            r = _T_PINV + 6 * i
-            a = 0.0 + p[r] * t0 + p[r + 1] * t1 + p[r + 2] * t2 + p[r + 3] * t3 + p[r + 4] * t4 + p[r + 5] * t5
-            f_cmd[i] = a
-            scale = _allocation_scale(scale, a, p[_F_MIN + i], p[_F_MAX + i])
+            scale = _allocation_scale(scale, f_cmd[i], p[_F_MIN + i], p[_F_MAX + i])
         # First-order thruster lag and the wrench tau = T f of the actual thrust.
+        for i in range(n_thr):
+            k = ROW_THRUST + i
+            st[k] += lag * (_scaled_thrust(f_cmd[i], scale, p[_F_MIN + i], p[_F_MAX + i]) - st[k])
         w0 = w1 = w2 = w3 = w4 = w5 = 0.0
         for i in range(n_thr):
-            f = _scaled_thrust(f_cmd[i], scale, p[_F_MIN + i], p[_F_MAX + i])
-            k = ROW_THRUST + i
-            st[k] += lag * (f - st[k])
-            th = st[k]
-            w0 += p[_T + i] * th
-            w1 += p[_T + _NT + i] * th
-            w2 += p[_T + 2 * _NT + i] * th
-            w3 += p[_T + 3 * _NT + i] * th
-            w4 += p[_T + 4 * _NT + i] * th
-            w5 += p[_T + 5 * _NT + i] * th
+            th = st[ROW_THRUST + i]
+            c = _T_COLS + 6 * i
+            w0 += p[c] * th
+            w1 += p[c + 1] * th
+            w2 += p[c + 2] * th
+            w3 += p[c + 3] * th
+            w4 += p[c + 4] * th
+            w5 += p[c + 5] * th
         for i in range(n_thr, _NT):  # padded thrusters: commanded 0.0, so their thrust decays to 0
             k = ROW_THRUST + i
             st[k] += lag * (0.0 - st[k])

@@ -263,6 +263,8 @@ _LAYOUT: Final[tuple[tuple[str, int], ...]] = (
     ("N_THR", 1),  # number of real (unpadded) thrusters
     ("DIAG", 1),  # 1.0 when M, 0.5 (M + M^T) and M^-1 are exactly diagonal (enables the diagonal path)
     ("PLANAR", 1),  # 1.0 when the planar path applies as well (see pack)
+    ("T_PINV_COLS", 6 * MAX_THRUSTERS),  # T_PINV transposed: DoF j's column at j * MAX_THRUSTERS
+    ("T_COLS", MAX_THRUSTERS * 6),  # T transposed: thruster i's column at 6 * i
 )
 
 
@@ -336,6 +338,9 @@ def pack(model: VehicleModel) -> np.ndarray:
         "N_THR": np.array([float(n)]),
         "DIAG": np.array([1.0 if diagonal else 0.0]),
         "PLANAR": np.array([1.0 if planar else 0.0]),
+        # Contiguous along the thrusters (or DoFs), so the compiled loops over them vectorise.
+        "T_PINV_COLS": t_pinv.T.ravel(),
+        "T_COLS": t.T.ravel(),
     }
     out = np.concatenate([np.asarray(parts[name], dtype=np.float64) for name, _ in _LAYOUT])
     assert out.shape == (OFFSETS["SIZE"],)
