@@ -15,6 +15,7 @@ from dogwalk_env.physics.fossen import (
     rzyx,
     tzyx,
 )
+from dogwalk_env.physics.actuation import ATTITUDE_LIMIT, ENVELOPE_GAIN, attitude_envelope
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
 
 MODELS = {"auv": bluerov2_heavy, "asv": mallard}
@@ -140,9 +141,9 @@ def test_velocity_autopilot_tracks_each_commanded_dof(name):
     for j, dof in enumerate(model.controlled_dofs):
         command = np.zeros(6)
         command[dof] = 0.8
-        _, nus = _run(model, command, 8.0, mode=MODE_VELOCITY)
-        # Roll and pitch rates sweep the restoring moment through a full turn: the 0.1 s thruster lag
-        # leaves a few per cent of tracking error there.
+        # Roll and pitch rates are checked after 1.5 s, before the attitude envelope (60 deg) limits them;
+        # the restoring moment and the 0.1 s thruster lag leave a few per cent of tracking error there.
+        _, nus = _run(model, command, 1.5 if dof in (3, 4) else 8.0, mode=MODE_VELOCITY)
         assert nus[-1][dof] == pytest.approx(0.8 * model.max_velocity[j], rel=0.05 if dof in (3, 4) else 0.01), (name, dof)
 
 
@@ -188,3 +189,32 @@ def test_vehicle_model_validation_names_the_field():
         bluerov2_heavy().replace(mass=-1.0)
     with pytest.raises(ValueError, match="damping_quadratic"):
         bluerov2_heavy().replace(damping_quadratic=np.array([1.0, 2.0]))
+
+
+@pytest.mark.parametrize("command", [[0, 0, 0, 0, 1, 0], [0, 0, 0, -1, 0, 0], [0.5, 0.3, 0, 1, 1, 1], [0, 0, 0, 1, -1, -1]])
+def test_velocity_autopilot_keeps_roll_and_pitch_inside_its_envelope(command):
+    # A sustained full roll/pitch rate command would otherwise reach the Euler singularity (|pitch| = 90 deg).
+    etas, _ = _run(bluerov2_heavy(), command, 40.0, mode=MODE_VELOCITY)
+    angles = np.abs(etas[:, 3:5])
+    assert angles.max() < ATTITUDE_LIMIT + np.radians(2.0)
+    assert angles.max() > ATTITUDE_LIMIT - np.radians(5.0)  # it does go to the limit
+
+
+def test_attitude_envelope_leaves_ordinary_setpoints_unchanged_and_bounds_the_euler_rates():
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        phi, theta = rng.uniform(-0.5, 0.5, 2)  # within +-29 deg
+        p_d, q_d, q, r = rng.uniform(-0.5, 0.5, 4)
+        args = (phi, theta, np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta), q, r)
+        out = attitude_envelope(p_d, q_d, *args)
+        assert out == (p_d, q_d)  # the same floats, not just close
+    for _ in range(2000):
+        phi, theta = rng.uniform(-1.2, 1.2, 2)
+        p_d, q_d, q, r = rng.uniform(-1.0, 1.0, 4)
+        sphi, cphi, sth, cth = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+        p2, q2 = attitude_envelope(p_d, q_d, phi, theta, sphi, cphi, sth, cth, q, r)
+        phi_dot = p2 + (q * sphi + r * cphi) * sth / cth  # Fossen 2021, eq. 2.29, at the setpoints
+        theta_dot = q2 * cphi - r * sphi
+        for angle, rate in ((phi, phi_dot), (theta, theta_dot)):
+            assert rate <= ENVELOPE_GAIN * (ATTITUDE_LIMIT - angle) + 1e-12
+            assert rate >= -ENVELOPE_GAIN * (ATTITUDE_LIMIT + angle) - 1e-12

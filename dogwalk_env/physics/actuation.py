@@ -13,6 +13,7 @@ for the fastest damping rate lambda; the stiffest mode here is the MallARD yaw (
 
 from __future__ import annotations
 
+import math
 from typing import Final
 
 import numba as nb
@@ -67,6 +68,37 @@ ROW_SIZE: Final[int] = ROW_INTEGRAL + 6
 
 #: Bound on the autopilot's integrated velocity error (m or rad), an anti-windup clamp.
 INTEGRAL_LIMIT: Final[float] = 0.5
+#: The velocity autopilot's attitude envelope: roll and pitch stay within +-ATTITUDE_LIMIT (rad), as
+#: ArduSub's ANGLE_MAX bounds a BlueROV2's attitude; ENVELOPE_GAIN (1/s) sets how the allowed Euler
+#: rate shrinks towards the limit (rate <= gain * (limit - angle)).
+ATTITUDE_LIMIT: Final[float] = math.radians(60.0)
+ENVELOPE_GAIN: Final[float] = 2.0
+
+
+@nb.njit(cache=True)
+def attitude_envelope(
+    p_d: float, q_d: float, phi: float, theta: float, sphi: float, cphi: float, sth: float, cth: float, q: float,
+    r: float,
+) -> tuple[float, float]:
+    """Roll and pitch rate setpoints (body p, q; rad/s) limited so that the Euler rates of Fossen 2021,
+    eq. 2.29 (phi_dot = p + (q sin phi + r cos phi) tan theta, theta_dot = q cos phi - r sin phi) keep
+    roll and pitch inside +-ATTITUDE_LIMIT: |angle_dot| <= ENVELOPE_GAIN (ATTITUDE_LIMIT -+ angle).
+
+    Without it a sustained roll or pitch rate command drives the zyx Euler angles into their singularity
+    at +-90 deg pitch (a PhysicsError). The setpoints come back unchanged (the same bits) wherever the
+    limits do not bind, i.e. in every ordinary manoeuvre; the cheap test below, in multiplications
+    only, says so for most states without forming the limits.
+    """
+    k, lim = ENVELOPE_GAIN, ATTITUDE_LIMIT
+    a_phi = abs(cth) * (k * (lim - abs(phi)) - abs(p_d))
+    a_th = k * (lim - abs(theta)) - abs(q_d) * cphi
+    if cphi > 0.0 and a_phi > (abs(q) + abs(r)) * abs(sth) and a_th > abs(r * sphi):
+        return p_d, q_d
+    coupling = (q * sphi + r * cphi) * (sth / cth)
+    p_d = min(max(p_d, -k * (lim + phi) - coupling), k * (lim - phi) - coupling)
+    if cphi > 0.0:  # always inside the roll envelope
+        q_d = min(max(q_d, (-k * (lim + theta) + r * sphi) / cphi), (k * (lim - theta) + r * sphi) / cphi)
+    return p_d, q_d
 
 
 @nb.njit(cache=True)
@@ -177,8 +209,16 @@ def _autopilot_dof(
     vmax: float, kv: float, ki: float, command: float, nu: float, integral: float, dt: float
 ) -> tuple[float, float]:
     """(desired acceleration Kv e + Ki int e, new integral) of one DoF, e = command VMAX - nu (0 if VMAX = 0)."""
+    return _autopilot_rate(vmax, kv, ki, command * vmax, nu, integral, dt)
+
+
+@nb.njit(cache=True)
+def _autopilot_rate(
+    vmax: float, kv: float, ki: float, nu_d: float, nu: float, integral: float, dt: float
+) -> tuple[float, float]:
+    """:func:`_autopilot_dof` for a given velocity setpoint ``nu_d`` (0 if VMAX = 0)."""
     if vmax > 0.0:
-        err = command * vmax - nu
+        err = nu_d - nu
         integral = min(max(integral + err * dt, -INTEGRAL_LIMIT), INTEGRAL_LIMIT)
         return kv * err + ki * integral, integral
     return 0.0, integral
@@ -268,8 +308,9 @@ def _substeps_diagonal(
             a0, i0 = _autopilot_dof(x0, kv0, ki0, u0, n0, i0, dt)
             a1, i1 = _autopilot_dof(x1, kv1, ki1, u1, n1, i1, dt)
             a2, i2 = _autopilot_dof(x2, kv2, ki2, u2, n2, i2, dt)
-            a3, i3 = _autopilot_dof(x3, kv3, ki3, u3, n3, i3, dt)
-            a4, i4 = _autopilot_dof(x4, kv4, ki4, u4, n4, i4, dt)
+            p_d, q_d = attitude_envelope(u3 * x3, u4 * x4, e3, e4, sphi, cphi, sth, cth, n4, n5)
+            a3, i3 = _autopilot_rate(x3, kv3, ki3, p_d, n3, i3, dt)
+            a4, i4 = _autopilot_rate(x4, kv4, ki4, q_d, n4, i4, dt)
             a5, i5 = _autopilot_dof(x5, kv5, ki5, u5, n5, i5, dt)
             c0, c1, c2, c3, c4, c5 = coriolis_terms(0.0 + s0 * n0, 0.0 + s1 * n1, 0.0 + s2 * n2, 0.0 + s3 * n3,
                                                     0.0 + s4 * n4, 0.0 + s5 * n5, n0, n1, n2, n3, n4, n5)
@@ -489,10 +530,13 @@ def _substeps_dense(
         if mode == MODE_VELOCITY:
             # Model-based velocity autopilot (onboard; it knows its own model but not the current):
             # tau = M (Kv e + Ki int e) + C(nu) nu + D(nu) nu + g(eta), e = nu_d - nu.
+            p_d, q_d = attitude_envelope(command[3] * p[_VMAX + 3], command[4] * p[_VMAX + 4], eta[3], eta[4], sphi,
+                                         cphi, sth, cth, nu[4], nu[5])
             for i in range(6):
                 acc_d[i] = 0.0
                 if p[_VMAX + i] > 0.0:
-                    err = command[i] * p[_VMAX + i] - nu[i]
+                    nu_d = p_d if i == 3 else (q_d if i == 4 else command[i] * p[_VMAX + i])
+                    err = nu_d - nu[i]
                     integral[i] = min(max(integral[i] + err * dt, -INTEGRAL_LIMIT), INTEGRAL_LIMIT)
                     acc_d[i] = p[_KV + i] * err + p[_KI + i] * integral[i]
             coriolis_sym_into(m_sym, nu, ff)
