@@ -34,6 +34,8 @@ from dogwalk_env.scenarios import Scenario, load, random_scenario
 OUTCOME_RUNNING: Final[int] = core.OUTCOME_RUNNING
 
 _ASV_DIM = core.ASV_OBS_DIM
+#: Chunks of tanks per thread in the batch step's parallel loop (balances uneven resets).
+_CHUNKS_PER_THREAD: Final[int] = 4
 _AUV_DIM = core.AUV_OBS_DIM
 
 
@@ -123,6 +125,7 @@ def batch_step(
     noise_key: np.ndarray, noise_row: np.ndarray, noisy: bool,
     time: np.ndarray, unseen: np.ndarray, waypoint: np.ndarray, dist: np.ndarray,
     auto_reset: bool, ended: np.ndarray, obs_asv_prev: np.ndarray, obs_auv_prev: np.ndarray, aux_prev: np.ndarray,
+    n_chunks: int,
 ) -> tuple:
     """One control step of every tank, with auto-reset of the tanks whose episode ended.
 
@@ -137,7 +140,9 @@ def batch_step(
     Returns a tuple of new arrays: (status [N], status_robot [N], state, obs_asv, obs_auv, aux,
     final_obs_asv, final_obs_auv, final_aux, reward [N], terms [N, 6], outcome [N], final_time,
     final_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row). On a non-OK status
-    the tank's outputs are undefined and the caller must discard the batch.
+    the tank's outputs are undefined and the caller must discard the batch. ``n_chunks``: how many
+    blocks of consecutive tanks the parallel loop hands out (a few per thread); the results do not
+    depend on it.
     """
     n = state.shape[0]
     status = np.zeros(n, dtype=np.int64)
@@ -161,74 +166,78 @@ def batch_step(
     slot_out = slot.copy()
     noise_key_out = noise_key.copy()
     noise_row_out = noise_row.copy()
-    noise_buf = np.zeros((n, core.NOISE_DIM))  # each tank's noise row (zeros without noise)
-    work = np.empty((n, core.step_work_size(sp)))  # per-tank scratch: the step allocates nothing
-    for i in nb.prange(n):
-        if ended[i] != core.OUTCOME_RUNNING:  # frozen (auto_reset off): no physics until the next reset()
-            state_out[i] = state[i]
-            obs_asv[i] = obs_asv_prev[i]
-            obs_auv[i] = obs_auv_prev[i]
-            aux_out[i] = aux_prev[i]
-            f_asv[i] = obs_asv_prev[i]
-            f_auv[i] = obs_auv_prev[i]
-            f_aux[i] = aux_prev[i]
-            reward[i] = 0.0
-            terms[i] = 0.0
-            outcome[i] = ended[i]
-            f_time[i] = time[i]
-            f_waypoint[i] = waypoint[i]
-            time_out[i] = time[i]
-            unseen_out[i] = unseen[i]
-            waypoint_out[i] = waypoint[i]
-            dist_out[i] = dist[i]
-            continue
-        s = slot[i]
-        npth = n_path[i, s]
-        path = paths[i, s, :npth]
-        rest = rests[i, s, :npth]
-        obs = obstacles[i, s, : n_obs[i, s]]
-        wp = waypoint[i]
-        if noisy:
-            noise.noise_row_into(noise_key[i], noise_row[i], core.N_NORMALS, noise_buf[i])
-        # The step's results go straight into the final_* rows (they are the step's observations).
-        st, robot = core.step_into(
-            state[i], commands[i], mode, p_asv, p_auv, n_substeps, dt_sub, currents[i, s], pitch_limit, sp, obs,
-            tanks[i, s], path[wp], path[npth - 1], noise_buf[i], noisy, state_out[i], f_asv[i], f_auv[i], f_aux[i],
-            work[i])
-        if st != core.STATUS_OK:
-            status[i] = st
-            status_robot[i] = robot
-            continue
-        rw, oc, t_new, un_asv, un_auv, wp_new, d_new = core.episode_step_into(
-            f_aux[i], commands[i], f_asv[i], path, rest, ep, time_limits[i, s], time[i], unseen[i, 0], unseen[i, 1],
-            wp, dist[i], terms[i])
-        reward[i] = rw
-        outcome[i] = oc
-        f_time[i] = t_new
-        f_waypoint[i] = wp_new
-        if oc == core.OUTCOME_RUNNING or not auto_reset:
-            obs_asv[i] = f_asv[i]
-            obs_auv[i] = f_auv[i]
-            aux_out[i] = f_aux[i]
-            time_out[i] = t_new
-            unseen_out[i, 0] = un_asv
-            unseen_out[i, 1] = un_auv
-            waypoint_out[i] = wp_new
-            dist_out[i] = d_new
-            noise_row_out[i] = noise_row[i] + 1
-        else:
-            s_new = 1 - s if flip_slot else s
-            key = noise.next_key(noise_key[i])
-            slot_out[i] = s_new
-            noise_key_out[i] = key
-            wp0, d0 = _reset_tank(i, s_new, starts, obstacles, n_obs, tanks, paths, rests, n_path, sp, ep,
-                                  key, noisy, noise_buf[i], state_out, obs_asv, obs_auv, aux_out)
-            time_out[i] = 0.0
-            unseen_out[i, 0] = 0.0
-            unseen_out[i, 1] = 0.0
-            waypoint_out[i] = wp0
-            dist_out[i] = d0
-            noise_row_out[i] = 1
+    # Chunks of consecutive tanks, a few per thread: each chunk's scratch (sonar beams, thruster
+    # commands, the noise row) stays in cache instead of one scratch row per tank.
+    n_chunks = max(1, min(n, n_chunks))
+    for c in nb.prange(n_chunks):
+        work = np.empty(core.step_work_size(sp))
+        noise_buf = np.zeros(core.NOISE_DIM)  # the tank's noise row (zeros without noise)
+        for i in range(c * n // n_chunks, (c + 1) * n // n_chunks):
+            if ended[i] != core.OUTCOME_RUNNING:  # frozen (auto_reset off): no physics until the next reset()
+                state_out[i] = state[i]
+                obs_asv[i] = obs_asv_prev[i]
+                obs_auv[i] = obs_auv_prev[i]
+                aux_out[i] = aux_prev[i]
+                f_asv[i] = obs_asv_prev[i]
+                f_auv[i] = obs_auv_prev[i]
+                f_aux[i] = aux_prev[i]
+                reward[i] = 0.0
+                terms[i] = 0.0
+                outcome[i] = ended[i]
+                f_time[i] = time[i]
+                f_waypoint[i] = waypoint[i]
+                time_out[i] = time[i]
+                unseen_out[i] = unseen[i]
+                waypoint_out[i] = waypoint[i]
+                dist_out[i] = dist[i]
+                continue
+            s = slot[i]
+            npth = n_path[i, s]
+            path = paths[i, s, :npth]
+            rest = rests[i, s, :npth]
+            obs = obstacles[i, s, : n_obs[i, s]]
+            wp = waypoint[i]
+            if noisy:
+                noise.noise_row_into(noise_key[i], noise_row[i], core.N_NORMALS, noise_buf)
+            # The step's results go straight into the final_* rows (they are the step's observations).
+            st, robot = core.step_into(
+                state[i], commands[i], mode, p_asv, p_auv, n_substeps, dt_sub, currents[i, s], pitch_limit, sp, obs,
+                tanks[i, s], path[wp], path[npth - 1], noise_buf, noisy, state_out[i], f_asv[i], f_auv[i], f_aux[i],
+                work)
+            if st != core.STATUS_OK:
+                status[i] = st
+                status_robot[i] = robot
+                continue
+            rw, oc, t_new, un_asv, un_auv, wp_new, d_new = core.episode_step_into(
+                f_aux[i], commands[i], f_asv[i], path, rest, ep, time_limits[i, s], time[i], unseen[i, 0], unseen[i, 1],
+                wp, dist[i], terms[i])
+            reward[i] = rw
+            outcome[i] = oc
+            f_time[i] = t_new
+            f_waypoint[i] = wp_new
+            if oc == core.OUTCOME_RUNNING or not auto_reset:
+                obs_asv[i] = f_asv[i]
+                obs_auv[i] = f_auv[i]
+                aux_out[i] = f_aux[i]
+                time_out[i] = t_new
+                unseen_out[i, 0] = un_asv
+                unseen_out[i, 1] = un_auv
+                waypoint_out[i] = wp_new
+                dist_out[i] = d_new
+                noise_row_out[i] = noise_row[i] + 1
+            else:
+                s_new = 1 - s if flip_slot else s
+                key = noise.next_key(noise_key[i])
+                slot_out[i] = s_new
+                noise_key_out[i] = key
+                wp0, d0 = _reset_tank(i, s_new, starts, obstacles, n_obs, tanks, paths, rests, n_path, sp, ep,
+                                      key, noisy, noise_buf, state_out, obs_asv, obs_auv, aux_out)
+                time_out[i] = 0.0
+                unseen_out[i, 0] = 0.0
+                unseen_out[i, 1] = 0.0
+                waypoint_out[i] = wp0
+                dist_out[i] = d0
+                noise_row_out[i] = 1
     return (status, status_robot, state_out, obs_asv, obs_auv, aux_out, f_asv, f_auv, f_aux, reward, terms, outcome,
             f_time, f_waypoint, time_out, unseen_out, waypoint_out, dist_out, slot_out, noise_key_out,
             noise_row_out)
@@ -538,7 +547,8 @@ class BatchedDogWalkEnv:
             PITCH_LIMIT, self._sp, self._ep, self._slot, self._random, self._starts, self._obstacles, self._n_obs,
             self._tanks, self._paths, self._rests, self._n_path, self._currents, self._time_limits,
             self._noise_key, self._noise_row, self.sensor_noise, self._time, self._unseen, self._waypoint,
-            self._dist, self.auto_reset, self._ended, self._obs_prev[0], self._obs_prev[1], self._aux)
+            self._dist, self.auto_reset, self._ended, self._obs_prev[0], self._obs_prev[1], self._aux,
+            _CHUNKS_PER_THREAD * nb.get_num_threads())
         (status, status_robot, state, obs_asv, obs_auv, aux, f_asv, f_auv, f_aux, reward, terms, outcome, f_time,
          f_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row) = out
         bad = np.flatnonzero(status)

@@ -36,7 +36,7 @@ from dogwalk_env.config import (
 )
 from dogwalk_env.geometry import _rect_rect_distance, footprint_clearance, wall_clearance, wrap_angle
 from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL
-from dogwalk_env.physics.actuation import ROW_SIZE, vehicle_step_into
+from dogwalk_env.physics.actuation import ROW_SIZE, substeps_row
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
 from dogwalk_env.sensors import ASV_CAMERA_AXES, AUV_CAMERA_AXES, lidar_nearest_wall, sonar_nearest_fast, tag_measurement
 
@@ -114,19 +114,17 @@ def physics_step_into(
     ``state`` is not modified; ``actions`` are [2, 6] normalised FLU commands in Fossen DoF order (the
     ASV uses entries 0, 1 and 5); ``current_world`` is the ocean current (m/s, tank frame); ``work`` holds
     PHYSICS_WORK scratch floats."""
-    # The current and the commands in Fossen's frames (elementwise sign flips, exact).
-    current_ned = work[MAX_THRUSTERS : MAX_THRUSTERS + 3]
-    command = work[MAX_THRUSTERS + 3 : MAX_THRUSTERS + 9]
-    for j in range(3):
-        current_ned[j] = current_world[j] * _SIGN[j]
+    # The current and the commands in Fossen's frames (elementwise sign flips, exact). The state rows use
+    # actuation's row layout, so each vehicle steps in place on its copied row (no per-part views).
+    cx, cy, cz = current_world[0] * _SIGN[0], current_world[1] * _SIGN[1], current_world[2] * _SIGN[2]
+    command = work[MAX_THRUSTERS : MAX_THRUSTERS + 6]
+    f_cmd = work[0:MAX_THRUSTERS]
     for k in range(2):
-        p = p_asv if k == ASV else p_auv
+        for j in range(STATE_DIM):
+            out[k, j] = state[k, j]
         for j in range(6):
             command[j] = actions[k, j] * _SIGN[j]
-        vehicle_step_into(
-            p, state[k, ETA:NU], state[k, NU:THRUST], state[k, THRUST:INTEGRAL], state[k, INTEGRAL:STATE_DIM],
-            command, mode, n_substeps, dt, current_ned, out[k], work[0:MAX_THRUSTERS],
-        )
+        substeps_row(p_asv if k == ASV else p_auv, out[k], command, mode, n_substeps, dt, cx, cy, cz, f_cmd)
 
 
 @nb.njit(cache=True)

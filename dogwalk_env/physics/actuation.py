@@ -193,15 +193,24 @@ def vehicle_step_into(
         out[ROW_INTEGRAL + i] = integral[i]
     for i in range(_NT):
         out[ROW_THRUST + i] = thrust[i]
-    at_rest = eta[3] == 0.0 and eta[4] == 0.0 and nu[2] == 0.0 and nu[3] == 0.0 and nu[4] == 0.0
-    if p[_PLANAR] > 0.5 and at_rest and current_ned[2] == 0.0:
-        _substeps_planar(p, out, command, mode, n_substeps, dt, current_ned[0], current_ned[1], current_ned[2],
-                         work)
+    substeps_row(p, out, command, mode, n_substeps, dt, current_ned[0], current_ned[1], current_ned[2], work)
+
+
+@nb.njit(cache=True)
+def substeps_row(
+    p: np.ndarray, st: np.ndarray, command: np.ndarray, mode: int, n_substeps: int, dt: float, cx: float, cy: float,
+    cz: float, work: np.ndarray,
+) -> None:
+    """The substeps of :func:`vehicle_step_into` in place on a state row ``st`` (layout ROW_*), with the
+    current (cx, cy, cz) in NED; picks the planar, diagonal or dense loop."""
+    at_rest = (st[ROW_ETA + 3] == 0.0 and st[ROW_ETA + 4] == 0.0 and st[ROW_NU + 2] == 0.0 and st[ROW_NU + 3] == 0.0
+               and st[ROW_NU + 4] == 0.0)
+    if p[_PLANAR] > 0.5 and at_rest and cz == 0.0:
+        _substeps_planar(p, st, command, mode, n_substeps, dt, cx, cy, cz, work)
     elif p[_DIAG] > 0.5:
-        _substeps_diagonal(p, out, command, mode, n_substeps, dt, current_ned[0], current_ned[1], current_ned[2],
-                           work)
+        _substeps_diagonal(p, st, command, mode, n_substeps, dt, cx, cy, cz, work)
     else:
-        _substeps_dense(p, out, command, mode, n_substeps, dt, current_ned)
+        _substeps_dense(p, st, command, mode, n_substeps, dt, np.array([cx, cy, cz]))
 
 
 @nb.njit(cache=True)
