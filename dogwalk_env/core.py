@@ -34,11 +34,17 @@ from dogwalk_env.config import (
     S_TAG_RANGE,
     S_WIDTH,
 )
-from dogwalk_env.geometry import _rect_rect_distance, footprint_clearance, wall_clearance, wrap_angle
+from dogwalk_env.geometry import _cos_sin, _rect_rect_distance, footprint_clearance_cs, wall_clearance_cs, wrap_angle
 from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL
 from dogwalk_env.physics.actuation import ROW_SIZE, substeps_row
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
-from dogwalk_env.sensors import ASV_CAMERA_AXES, AUV_CAMERA_AXES, lidar_nearest_wall, sonar_nearest_fast, tag_measurement
+from dogwalk_env.sensors import (
+    ASV_CAMERA_AXES,
+    AUV_CAMERA_AXES,
+    lidar_nearest_wall,
+    sonar_nearest_fast,
+    tag_measurement_cs,
+)
 
 ASV, AUV = 0, 1
 # State row layout.
@@ -147,12 +153,13 @@ def world_pose_into(state: np.ndarray, k: int, pose: np.ndarray) -> None:
 
 @nb.njit(cache=True)
 def _robot_collision(
-    pose: np.ndarray, hull_l: float, hull_w: float, z_lo: float, z_hi: float, obstacles: np.ndarray,
-    length: float, width: float, depth: float, is_auv: bool,
+    pose: np.ndarray, cos_yaw: float, sin_yaw: float, hull_l: float, hull_w: float, z_lo: float, z_hi: float,
+    obstacles: np.ndarray, length: float, width: float, depth: float, is_auv: bool,
 ) -> tuple[float, float, int]:
     """(obstacle clearance, wall clearance, collision code) of one robot; roll and pitch are ignored."""
-    clear = footprint_clearance(pose[0], pose[1], pose[5], 0.5 * hull_l, 0.5 * hull_w, z_lo, z_hi, obstacles)
-    wall = wall_clearance(pose[0], pose[1], pose[5], 0.5 * hull_l, 0.5 * hull_w, length, width)
+    clear = footprint_clearance_cs(pose[0], pose[1], cos_yaw, sin_yaw, 0.5 * hull_l, 0.5 * hull_w, z_lo, z_hi,
+                                   obstacles)
+    wall = wall_clearance_cs(pose[0], pose[1], cos_yaw, sin_yaw, 0.5 * hull_l, 0.5 * hull_w, length, width)
     code = 0
     if wall <= 0.0:
         code = 1
@@ -239,17 +246,24 @@ def sense_into(
     fx, fy, cx, cy = sp[S_FX], sp[S_FY], sp[S_CX], sp[S_CY]
     w_px, h_px, tag_range = sp[S_WIDTH], sp[S_HEIGHT], sp[S_TAG_RANGE]
     n = 1.0 if noisy else 0.0
+    # cos/sin of both robots' roll, pitch and yaw, shared by the cameras and the collision tests.
+    acr, asr = _cos_sin(asv[3])
+    acp, asp = _cos_sin(asv[4])
+    acy, asy = _cos_sin(asv[5])
+    ucr, usr = _cos_sin(auv[3])
+    ucp, usp = _cos_sin(auv[4])
+    ucy, usy = _cos_sin(auv[5])
 
     # Cameras (paper eq. IBVS): each robot sees the other's tag.
     for k in range(2):
         if k == ASV:
-            u, v, seen, rel_yaw = tag_measurement(
-                asv, ASV_CAMERA_OFFSET, ASV_CAMERA_AXES, auv, AUV_TAG_OFFSET, fx, fy, cx, cy, w_px, h_px, tag_range,
-                obstacles)
+            u, v, seen, rel_yaw = tag_measurement_cs(
+                asv, acr, asr, acp, asp, acy, asy, ASV_CAMERA_OFFSET, ASV_CAMERA_AXES, auv, ucr, usr, ucp, usp, ucy, usy,
+                AUV_TAG_OFFSET, fx, fy, cx, cy, w_px, h_px, tag_range, obstacles)
         else:
-            u, v, seen, rel_yaw = tag_measurement(
-                auv, AUV_CAMERA_OFFSET, AUV_CAMERA_AXES, asv, ASV_TAG_OFFSET, fx, fy, cx, cy, w_px, h_px, tag_range,
-                obstacles)
+            u, v, seen, rel_yaw = tag_measurement_cs(
+                auv, ucr, usr, ucp, usp, ucy, usy, AUV_CAMERA_OFFSET, AUV_CAMERA_AXES, asv, acr, asr, acp, asp, acy, asy,
+                ASV_TAG_OFFSET, fx, fy, cx, cy, w_px, h_px, tag_range, obstacles)
         xn = (u - cx) / cx
         yn = (v - cy) / cy
         in_safe = seen and abs(xn) <= sp[S_SAFE_X] and abs(yn) <= sp[S_SAFE_Y]
@@ -309,17 +323,17 @@ def sense_into(
     # Collisions (hull boxes, roll and pitch ignored).
     auv_lo = auv[2] - 0.5 * AUV_HULL[2]
     auv_hi = auv[2] + 0.5 * AUV_HULL[2]
-    clear, wall, code = _robot_collision(auv, AUV_HULL[0], AUV_HULL[1], auv_lo, auv_hi, obstacles, length, width,
-                                         depth, True)
+    clear, wall, code = _robot_collision(auv, ucy, usy, AUV_HULL[0], AUV_HULL[1], auv_lo, auv_hi, obstacles, length,
+                                         width, depth, True)
     aux[X_AUV_CLEAR], aux[X_AUV_WALL], aux[X_AUV_COLL] = clear, wall, code
     aux[X_AUV_FLOOR] = auv_lo + depth
-    clear, wall, code = _robot_collision(asv, ASV_HULL[0], ASV_HULL[1], -ASV_DRAFT, ASV_HULL[2] - ASV_DRAFT,
+    clear, wall, code = _robot_collision(asv, acy, asy, ASV_HULL[0], ASV_HULL[1], -ASV_DRAFT, ASV_HULL[2] - ASV_DRAFT,
                                          obstacles, length, width, depth, False)
     aux[X_ASV_CLEAR], aux[X_ASV_WALL], aux[X_ASV_COLL] = clear, wall, code
     if auv_hi > -ASV_DRAFT:
         gap = _rect_rect_distance(
-            asv[0], asv[1], math.cos(asv[5]), math.sin(asv[5]), 0.5 * ASV_HULL[0], 0.5 * ASV_HULL[1],
-            auv[0], auv[1], math.cos(auv[5]), math.sin(auv[5]), 0.5 * AUV_HULL[0], 0.5 * AUV_HULL[1])
+            asv[0], asv[1], acy, asy, 0.5 * ASV_HULL[0], 0.5 * ASV_HULL[1],
+            auv[0], auv[1], ucy, usy, 0.5 * AUV_HULL[0], 0.5 * AUV_HULL[1])
         if gap <= 0.0:
             aux[X_ASV_COLL] = 5
             aux[X_AUV_COLL] = 5

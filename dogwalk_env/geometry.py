@@ -354,7 +354,15 @@ def footprint_clearance(
     np.inf when no obstacle overlaps in z. Rectangle-circle: clamp the circle centre in the robot
     frame; rectangle-rectangle: exact convex-polygon distance (_rect_rect_distance).
     """
-    c, s = math.cos(yaw), math.sin(yaw)
+    return footprint_clearance_cs(x, y, math.cos(yaw), math.sin(yaw), half_l, half_w, z_lo, z_hi, obstacles)
+
+
+@nb.njit(cache=True)
+def footprint_clearance_cs(
+    x: float, y: float, c: float, s: float, half_l: float, half_w: float, z_lo: float, z_hi: float,
+    obstacles: np.ndarray,
+) -> float:
+    """:func:`footprint_clearance` from the cos and sin of the yaw."""
     best = np.inf
     for i in range(obstacles.shape[0]):
         row = obstacles[i]
@@ -385,8 +393,16 @@ def wall_clearance(
     The extreme corner along world x sits at x +- (half_l |cos| + half_w |sin|), likewise along y, so
     the corner minimum needs no loop.
     """
-    c = abs(math.cos(yaw))
-    s = abs(math.sin(yaw))
+    return wall_clearance_cs(x, y, math.cos(yaw), math.sin(yaw), half_l, half_w, length, width)
+
+
+@nb.njit(cache=True)
+def wall_clearance_cs(
+    x: float, y: float, cos_yaw: float, sin_yaw: float, half_l: float, half_w: float, length: float, width: float
+) -> float:
+    """:func:`wall_clearance` from the cos and sin of the yaw."""
+    c = abs(cos_yaw)
+    s = abs(sin_yaw)
     ex = half_l * c + half_w * s
     ey = half_l * s + half_w * c
     return min(min(x - ex, length - x - ex), min(y - ey, width - y - ey))

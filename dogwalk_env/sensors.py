@@ -103,19 +103,30 @@ def tag_measurement(
 
     Returns (u_px, v_px, detected, rel_yaw).
     """
-    roll_o, pitch_o, yaw_o = obs_pose[3], obs_pose[4], obs_pose[5]
-    rel_yaw = wrap_angle(tgt_pose[5] - yaw_o)
-    # The observer's sin/cos serve both rotations (the same values geometry._rotate* compute).
-    cr, sr = _cos_sin(roll_o)
-    cp, sp = _cos_sin(pitch_o)
-    cyo, syo = _cos_sin(yaw_o)
+    cr, sr = _cos_sin(obs_pose[3])
+    cp, sp = _cos_sin(obs_pose[4])
+    cyo, syo = _cos_sin(obs_pose[5])
+    ctr, str_ = _cos_sin(tgt_pose[3])
+    ctp, stp = _cos_sin(tgt_pose[4])
+    cty, sty = _cos_sin(tgt_pose[5])
+    return tag_measurement_cs(obs_pose, cr, sr, cp, sp, cyo, syo, cam_offset_body, cam_axes, tgt_pose, ctr, str_,
+                              ctp, stp, cty, sty, tag_offset_body, fx, fy, cx, cy, width, height, max_range, obstacles)
+
+
+@nb.njit(cache=True)
+def tag_measurement_cs(
+    obs_pose: np.ndarray, cr: float, sr: float, cp: float, sp: float, cyo: float, syo: float,
+    cam_offset_body: np.ndarray, cam_axes: np.ndarray,
+    tgt_pose: np.ndarray, ctr: float, str_: float, ctp: float, stp: float, cty: float, sty: float,
+    tag_offset_body: np.ndarray, fx: float, fy: float, cx: float, cy: float, width: float, height: float,
+    max_range: float, obstacles: np.ndarray,
+) -> tuple[float, float, bool, float]:
+    """:func:`tag_measurement` from the cos/sin of both poses' roll, pitch and yaw (geometry._cos_sin)."""
+    rel_yaw = wrap_angle(tgt_pose[5] - obs_pose[5])
     ox, oy, oz = _rotate_cs(cr, sr, cp, sp, cyo, syo, cam_offset_body[0], cam_offset_body[1], cam_offset_body[2])
     cam_x = obs_pose[0] + ox
     cam_y = obs_pose[1] + oy
     cam_z = obs_pose[2] + oz
-    ctr, str_ = _cos_sin(tgt_pose[3])
-    ctp, stp = _cos_sin(tgt_pose[4])
-    cty, sty = _cos_sin(tgt_pose[5])
     tx, ty, tz = _rotate_cs(ctr, str_, ctp, stp, cty, sty, tag_offset_body[0], tag_offset_body[1], tag_offset_body[2])
     tag_x = tgt_pose[0] + tx
     tag_y = tgt_pose[1] + ty
