@@ -167,6 +167,8 @@ NOISE_NAMES: Final[tuple[str, ...]] = (
     "tag_dropout",
 )
 SENSOR_SIZE: Final[int] = S_NOISE + len(NOISE_NAMES)
+#: Start of the sonar fan (sensors.sonar_fan) in the packed array; its length is 2 sonar_beams.
+S_SONAR_FAN: Final[int] = SENSOR_SIZE
 
 
 def pack_sensors(config: EnvConfig) -> np.ndarray:
@@ -185,4 +187,5 @@ def pack_sensors(config: EnvConfig) -> np.ndarray:
     out[S_LIDAR_BEAMS], out[S_LIDAR_RMAX] = config.lidar_beams, config.lidar_max_range
     for i, name in enumerate(NOISE_NAMES):
         out[S_NOISE + i] = getattr(config, name)
-    return out
+    # The sonar's beam bearings (cos, then sin), after the fixed part: [S_SONAR_FAN, S_SONAR_FAN + 2 beams).
+    return np.concatenate([out, sensors.sonar_fan(config.sonar_beams, out[S_SONAR_HFOV])])

@@ -27,6 +27,7 @@ from dogwalk_env.config import (
     S_SAFE_X,
     S_SAFE_Y,
     S_SONAR_BEAMS,
+    S_SONAR_FAN,
     S_SONAR_HFOV,
     S_SONAR_RMAX,
     S_SONAR_RMIN,
@@ -283,7 +284,7 @@ def sense_into(
     # AUV forward imaging sonar -> nearest return (d_O, bearing).
     s_range, s_bearing = sonar_nearest_fast(
         auv, SONAR_OFFSET, int(sp[S_SONAR_BEAMS]), sp[S_SONAR_HFOV], sp[S_SONAR_VFOV], sp[S_SONAR_RMIN],
-        sp[S_SONAR_RMAX], obstacles, length, width, work)
+        sp[S_SONAR_RMAX], obstacles, length, width, work, sp[S_SONAR_FAN : S_SONAR_FAN + 2 * int(sp[S_SONAR_BEAMS])])
     aux[X_SONAR_R] = s_range
     aux[X_SONAR_B] = s_bearing
     half_fov = 0.5 * sp[S_SONAR_HFOV]

@@ -181,10 +181,20 @@ def sonar_nearest(
     """
     if n_beams < 1:
         raise ValueError("sonar_nearest: n_beams must be >= 1")
+    return _sonar_scan(pose, mount_offset_body, n_beams, hfov, vfov, r_min, r_max, obstacles, length, width,
+                       sonar_fan(n_beams, hfov))
+
+
+@nb.njit(cache=True)
+def _sonar_scan(
+    pose: np.ndarray, mount_offset_body: np.ndarray, n_beams: int, hfov: float, vfov: float, r_min: float,
+    r_max: float, obstacles: np.ndarray, length: float, width: float, fan: np.ndarray,
+) -> tuple[float, float, np.ndarray]:
+    """:func:`sonar_nearest` with the beam bearings ``fan`` (:func:`sonar_fan`) given."""
     dxs = np.empty(n_beams)
     dys = np.empty(n_beams)
     ranges = np.empty(n_beams)
-    sx, sy, sz, tan_half_v, step, b0 = _sonar_setup(pose, mount_offset_body, n_beams, hfov, vfov, dxs, dys)
+    sx, sy, sz, tan_half_v, step, b0 = _sonar_setup(pose, mount_offset_body, n_beams, hfov, vfov, fan, dxs, dys)
     for i in range(n_beams):
         ranges[i] = ray_walls_2d(sx, sy, dxs[i], dys[i], length, width)
     # Obstacles outer, beams inner, so each obstacle's frame is set up once and only the beams inside
@@ -214,14 +224,28 @@ def sonar_nearest(
 
 
 @nb.njit(cache=True)
+def sonar_fan(n_beams: int, hfov: float) -> np.ndarray:
+    """[2 n_beams]: cos then sin of each beam's bearing from the heading, b_i = -hfov/2 + hfov i/(n_beams-1)
+    (one beam looks ahead). The env packs it once (config.pack_sensors); the scans rotate it by the yaw."""
+    step = hfov / (n_beams - 1) if n_beams > 1 else 0.0
+    b0 = -0.5 * hfov if n_beams > 1 else 0.0
+    out = np.empty(2 * n_beams)
+    for i in range(n_beams):
+        b = b0 + step * i
+        out[i] = math.cos(b)
+        out[n_beams + i] = math.sin(b)
+    return out
+
+
+@nb.njit(cache=True)
 def _sonar_setup(
-    pose: np.ndarray, mount_offset_body: np.ndarray, n_beams: int, hfov: float, vfov: float, dxs: np.ndarray,
-    dys: np.ndarray,
+    pose: np.ndarray, mount_offset_body: np.ndarray, n_beams: int, hfov: float, vfov: float, fan: np.ndarray,
+    dxs: np.ndarray, dys: np.ndarray,
 ) -> tuple[float, float, float, float, float, float]:
     """Head position (sx, sy, sz), tan(vfov/2), beam step and first bearing b0; beam directions into dxs, dys.
 
-    The directions come by repeated rotation through ``step`` (angle addition; round-off ~1e-14 over
-    64 beams) instead of cos/sin per beam.
+    Each direction is the beam's bearing (``fan``, :func:`sonar_fan`) rotated by the yaw: independent
+    per beam (no recurrence), so the loop vectorises.
     """
     yaw = pose[5]
     c, s = math.cos(yaw), math.sin(yaw)
@@ -231,12 +255,10 @@ def _sonar_setup(
     tan_half_v = math.tan(0.5 * vfov)
     step = hfov / (n_beams - 1) if n_beams > 1 else 0.0
     b0 = -0.5 * hfov if n_beams > 1 else 0.0
-    cs_step, sn_step = math.cos(step), math.sin(step)
-    dx, dy = math.cos(yaw + b0), math.sin(yaw + b0)
     for i in range(n_beams):
-        dxs[i] = dx
-        dys[i] = dy
-        dx, dy = cs_step * dx - sn_step * dy, sn_step * dx + cs_step * dy
+        fc, fs = fan[i], fan[n_beams + i]
+        dxs[i] = c * fc - s * fs
+        dys[i] = s * fc + c * fs
     return sx, sy, sz, tan_half_v, step, b0
 
 
@@ -318,10 +340,11 @@ def sonar_nearest_fast(
     length: float,
     width: float,
     work: np.ndarray,
+    fan: np.ndarray,
 ) -> tuple[float, float]:
     """(range, bearing) of :func:`sonar_nearest`, bit for bit, casting the walls for a few beams only.
 
-    ``work`` is scratch of at least 2 n_beams floats. The obstacles are cast for the same beams as in
+    ``work`` is scratch of at least 2 n_beams floats; ``fan`` the beam bearings (:func:`sonar_fan`). The obstacles are cast for the same beams as in
     the full scan. Along a beam at angle theta from a wall's normal that wall is d / cos(theta) away,
     so for each wall the nearest beam of the fan brackets its normal, or is the fan's edge nearest to
     it when the normal lies outside the fan: any other beam is at least a step further and longer by a
@@ -331,11 +354,12 @@ def sonar_nearest_fast(
     or outside a wall): then the full scan runs. At r_max the bearing is 0 either way.
     """
     if n_beams < 4 * _SONAR_WINDOW:
-        r, b, _ = sonar_nearest(pose, mount_offset_body, n_beams, hfov, vfov, r_min, r_max, obstacles, length, width)
+        r, b, _ = _sonar_scan(pose, mount_offset_body, n_beams, hfov, vfov, r_min, r_max, obstacles, length, width,
+                              fan)
         return r, b
     dxs = work[0:n_beams]
     dys = work[n_beams : 2 * n_beams]
-    sx, sy, sz, tan_half_v, step, b0 = _sonar_setup(pose, mount_offset_body, n_beams, hfov, vfov, dxs, dys)
+    sx, sy, sz, tan_half_v, step, b0 = _sonar_setup(pose, mount_offset_body, n_beams, hfov, vfov, fan, dxs, dys)
     yaw = pose[5]
     best_r = np.inf
     best_i = n_beams
@@ -365,7 +389,8 @@ def sonar_nearest_fast(
                     if r < best_r or (r == best_r and i < best_i):
                         best_r, best_i = r, i
     if best_r <= r_min:
-        r, b, _ = sonar_nearest(pose, mount_offset_body, n_beams, hfov, vfov, r_min, r_max, obstacles, length, width)
+        r, b, _ = _sonar_scan(pose, mount_offset_body, n_beams, hfov, vfov, r_min, r_max, obstacles, length, width,
+                              fan)
         return r, b
     if best_r >= r_max:
         return best_r, 0.0

@@ -279,7 +279,7 @@ def test_fast_physics_paths_equal_the_dense_loop_in_an_episode():
 
 
 def test_fast_sonar_equals_full_scan():
-    from dogwalk_env.sensors import SONAR_HFOV, SONAR_VFOV, sonar_nearest, sonar_nearest_fast
+    from dogwalk_env.sensors import SONAR_HFOV, SONAR_VFOV, sonar_fan, sonar_nearest, sonar_nearest_fast
 
     rng = np.random.default_rng(0)
     mount = np.array([0.2, 0.0, -0.1])
@@ -297,7 +297,7 @@ def test_fast_sonar_equals_full_scan():
         r_max = float(rng.choice([4.0, 1.0, 20.0]))
         full = sonar_nearest(pose, mount, n_beams, SONAR_HFOV, SONAR_VFOV, 0.1, r_max, obstacles, length, width)
         fast = sonar_nearest_fast(pose, mount, n_beams, SONAR_HFOV, SONAR_VFOV, 0.1, r_max, obstacles, length, width,
-                                  work)
+                                  work, sonar_fan(n_beams, SONAR_HFOV))
         assert (fast[0], fast[1]) == (full[0], full[1]), k
 
 
