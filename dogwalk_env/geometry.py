@@ -101,7 +101,9 @@ def _rotate_transpose_cs(
 
 @nb.njit(cache=True)
 def wrap_angle(a: float) -> float:
-    """Wrap an angle (rad) to [-pi, pi)."""
+    """Wrap an angle (rad) to [-pi, pi); an angle already inside comes back unchanged."""
+    if -math.pi <= a < math.pi:
+        return a
     w = a - _TWO_PI * math.floor((a + math.pi) / _TWO_PI)
     # Rounding in the floor product can land exactly on +pi (or a hair outside the interval).
     if w >= math.pi:
@@ -245,7 +247,12 @@ def _segment_blocked_xyz(
     dz = z1 - z0
     for i in range(obstacles.shape[0]):
         row = obstacles[i]
-        # Interval of s in [0, 1] where z(s) = z0 + s dz lies in [z_min, z_max] (cheap, test first).
+        # The footprint first: between the robots' cameras and tags the segment is short and nearly
+        # vertical, so most obstacles miss it horizontally (a cylinder's discriminant is negative).
+        s_in, s_out = _footprint_interval(x0, y0, dx, dy, row)
+        if s_in > s_out or s_out < 0.0 or s_in > 1.0:
+            continue
+        # Interval of s in [0, 1] where z(s) = z0 + s dz lies in [z_min, z_max].
         if abs(dz) < _PARALLEL_EPS:
             if z0 < row[OBS_ZMIN] or z0 > row[OBS_ZMAX]:
                 continue
@@ -260,7 +267,6 @@ def _segment_blocked_xyz(
             hi = min(sb, 1.0)
             if lo > hi:
                 continue
-        s_in, s_out = _footprint_interval(x0, y0, dx, dy, row)
         if max(lo, s_in) <= min(hi, s_out):
             return True
     return False
