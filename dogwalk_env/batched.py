@@ -117,7 +117,8 @@ def batch_reset(
 
 @nb.njit(cache=True, parallel=True)
 def batch_step(
-    state: np.ndarray, commands: np.ndarray, mode: int, p_asv: np.ndarray, p_auv: np.ndarray, n_substeps: int,
+    state: np.ndarray, actions_asv: np.ndarray, actions_auv: np.ndarray, asv_dofs: np.ndarray, auv_dofs: np.ndarray,
+    mode: int, p_asv: np.ndarray, p_auv: np.ndarray, n_substeps: int,
     dt_sub: float, pitch_limit: float, sp: np.ndarray, ep: np.ndarray,
     slot: np.ndarray, flip_slot: bool, starts: np.ndarray, obstacles: np.ndarray, n_obs: np.ndarray,
     tanks: np.ndarray, paths: np.ndarray, rests: np.ndarray, n_path: np.ndarray, currents: np.ndarray,
@@ -137,10 +138,17 @@ def batch_step(
     (``obs_*_prev``, ``aux_prev``), time, planner and noise position are copied, reward and terms are 0
     and its outcome is ``ended[i]``.
 
+    The actions are the agents' [N, act_dim] arrays (float64), clipped to [-1, 1] and placed at their
+    Fossen DoFs here; a tank with a non-finite action gets status STATUS_BAD_ACTION (status_robot: the
+    agent) and is not stepped.
+
     Returns a tuple of new arrays: (status [N], status_robot [N], state, obs_asv, obs_auv, aux,
     final_obs_asv, final_obs_auv, final_aux, reward [N], terms [N, 6], outcome [N], final_time,
-    final_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row). On a non-OK status
-    the tank's outputs are undefined and the caller must discard the batch. ``n_chunks``: how many
+    final_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row, terms_now [N, 6],
+    outcome_now [N], flags [N, 6], final_flags [N, 6]): ``*_now`` are the top-level infos' (0 and
+    OUTCOME_RUNNING for a tank reset in this step), flags the infos' per-robot collision codes, tag
+    visibility and safe-area bits of aux and final_aux (:func:`_info_flags`). On a non-OK status the
+    tank's outputs are undefined and the caller must discard the batch. ``n_chunks``: how many
     blocks of consecutive tanks the parallel loop hands out (a few per thread); the results do not
     depend on it.
     """
@@ -166,13 +174,23 @@ def batch_step(
     slot_out = slot.copy()
     noise_key_out = noise_key.copy()
     noise_row_out = noise_row.copy()
+    terms_now = np.empty((n, 6))
+    outcome_now = np.empty(n, dtype=np.int64)
+    flags = np.empty((n, 6), dtype=np.int64)
+    f_flags = np.empty((n, 6), dtype=np.int64)
     # Chunks of consecutive tanks, a few per thread: each chunk's scratch (sonar beams, thruster
     # commands, the noise row) stays in cache instead of one scratch row per tank.
     n_chunks = max(1, min(n, n_chunks))
     for c in nb.prange(n_chunks):
         work = np.empty(core.step_work_size(sp))
         noise_buf = np.zeros(core.NOISE_DIM)  # the tank's noise row (zeros without noise)
+        command = np.zeros((2, 6))
         for i in range(c * n // n_chunks, (c + 1) * n // n_chunks):
+            bad = _decode_tank(actions_asv, actions_auv, i, asv_dofs, auv_dofs, command)
+            if bad >= 0:
+                status[i] = STATUS_BAD_ACTION
+                status_robot[i] = bad
+                continue
             if ended[i] != core.OUTCOME_RUNNING:  # frozen (auto_reset off): no physics until the next reset()
                 state_out[i] = state[i]
                 obs_asv[i] = obs_asv_prev[i]
@@ -190,6 +208,10 @@ def batch_step(
                 unseen_out[i] = unseen[i]
                 waypoint_out[i] = waypoint[i]
                 dist_out[i] = dist[i]
+                terms_now[i] = 0.0
+                outcome_now[i] = ended[i]
+                _info_flags(aux_out[i], flags[i])
+                _info_flags(f_aux[i], f_flags[i])
                 continue
             s = slot[i]
             npth = n_path[i, s]
@@ -201,7 +223,7 @@ def batch_step(
                 noise.noise_row_into(noise_key[i], noise_row[i], core.N_NORMALS, noise_buf)
             # The step's results go straight into the final_* rows (they are the step's observations).
             st, robot = core.step_into(
-                state[i], commands[i], mode, p_asv, p_auv, n_substeps, dt_sub, currents[i, s], pitch_limit, sp, obs,
+                state[i], command, mode, p_asv, p_auv, n_substeps, dt_sub, currents[i, s], pitch_limit, sp, obs,
                 tanks[i, s], path[wp], path[npth - 1], noise_buf, noisy, state_out[i], f_asv[i], f_auv[i], f_aux[i],
                 work)
             if st != core.STATUS_OK:
@@ -209,13 +231,16 @@ def batch_step(
                 status_robot[i] = robot
                 continue
             rw, oc, t_new, un_asv, un_auv, wp_new, d_new = core.episode_step_into(
-                f_aux[i], commands[i], f_asv[i], path, rest, ep, time_limits[i, s], time[i], unseen[i, 0], unseen[i, 1],
+                f_aux[i], command, f_asv[i], path, rest, ep, time_limits[i, s], time[i], unseen[i, 0], unseen[i, 1],
                 wp, dist[i], terms[i])
             reward[i] = rw
             outcome[i] = oc
             f_time[i] = t_new
             f_waypoint[i] = wp_new
+            _info_flags(f_aux[i], f_flags[i])
             if oc == core.OUTCOME_RUNNING or not auto_reset:
+                terms_now[i] = terms[i]
+                outcome_now[i] = oc
                 obs_asv[i] = f_asv[i]
                 obs_auv[i] = f_auv[i]
                 aux_out[i] = f_aux[i]
@@ -238,25 +263,58 @@ def batch_step(
                 waypoint_out[i] = wp0
                 dist_out[i] = d0
                 noise_row_out[i] = 1
+                terms_now[i] = 0.0
+                outcome_now[i] = core.OUTCOME_RUNNING
+            _info_flags(aux_out[i], flags[i])
     return (status, status_robot, state_out, obs_asv, obs_auv, aux_out, f_asv, f_auv, f_aux, reward, terms, outcome,
             f_time, f_waypoint, time_out, unseen_out, waypoint_out, dist_out, slot_out, noise_key_out,
-            noise_row_out)
+            noise_row_out, terms_now, outcome_now, flags, f_flags)
 
 
 @nb.njit(cache=True)
-def _decode(actions_asv: np.ndarray, actions_auv: np.ndarray, asv_dofs: np.ndarray,
-            auv_dofs: np.ndarray) -> np.ndarray:
-    """[N, 2, 6] clipped commands in Fossen DoF order from the per-agent action arrays (finite, checked).
+def _decode_tank(actions_asv: np.ndarray, actions_auv: np.ndarray, i: int, asv_dofs: np.ndarray,
+                 auv_dofs: np.ndarray, command: np.ndarray) -> int:
+    """Tank i's [2, 6] command in Fossen DoF order (clipped to [-1, 1], 0 elsewhere) into ``command``;
+    returns -1, or the index of the first agent with a non-finite action (``command`` is then unused)."""
+    for k in range(6):
+        command[0, k] = 0.0
+        command[1, k] = 0.0
+    for j in range(asv_dofs.shape[0]):
+        a = actions_asv[i, j]
+        if not np.isfinite(a):
+            return 0
+        command[0, asv_dofs[j]] = min(max(a, -1.0), 1.0)
+    for j in range(auv_dofs.shape[0]):
+        a = actions_auv[i, j]
+        if not np.isfinite(a):
+            return 1
+        command[1, auv_dofs[j]] = min(max(a, -1.0), 1.0)
+    return -1
 
-    Serial: ~10 ns per tank, less than waking the thread pool."""
-    n = actions_asv.shape[0]
-    out = np.zeros((n, 2, 6))
-    for i in range(n):
-        for j in range(asv_dofs.shape[0]):
-            out[i, 0, asv_dofs[j]] = min(max(actions_asv[i, j], -1.0), 1.0)
-        for j in range(auv_dofs.shape[0]):
-            out[i, 1, auv_dofs[j]] = min(max(actions_auv[i, j], -1.0), 1.0)
+
+@nb.njit(cache=True)
+def _info_flags_rows(aux: np.ndarray) -> np.ndarray:
+    """[N, 6] :func:`_info_flags` of every aux row."""
+    out = np.empty((aux.shape[0], 6), dtype=np.int64)
+    for i in range(aux.shape[0]):
+        _info_flags(aux[i], out[i])
     return out
+
+
+#: The batch step's status for a tank with a non-finite action (beside core.STATUS_*).
+STATUS_BAD_ACTION: Final[int] = 3
+
+
+@nb.njit(cache=True)
+def _info_flags(aux: np.ndarray, out: np.ndarray) -> None:
+    """The integer infos of one aux row: collision codes (asv, auv), tag visible (asv, auv), tag in the
+    safe area (asv, auv), so that building the infos reads no aux column."""
+    out[0] = int(aux[core.X_ASV_COLL])
+    out[1] = int(aux[core.X_AUV_COLL])
+    out[2] = 1 if aux[core.X_ASV_SEES] > 0.5 else 0
+    out[3] = 1 if aux[core.X_AUV_SEES] > 0.5 else 0
+    out[4] = 1 if aux[core.X_ASV_SAFE] > 0.5 else 0
+    out[5] = 1 if aux[core.X_AUV_SAFE] > 0.5 else 0
 
 
 # --------------------------------------------------------------------------------------------------
@@ -540,20 +598,24 @@ class BatchedDogWalkEnv:
         """Step every tank by ``dt``; finished tanks are auto-reset or frozen (see the class docstring)."""
         if self._state is None:
             raise RuntimeError("step() called before reset(); call reset() first")
-        commands = self._decode_actions(actions)
+        actions_asv, actions_auv = self._action_arrays(actions)
         cfg = self.config
         out = batch_step(
-            self._state, commands, self._mode, self._p_asv, self._p_auv, cfg.substeps, cfg.dt / cfg.substeps,
+            self._state, actions_asv, actions_auv, self._dofs["asv"], self._dofs["auv"], self._mode, self._p_asv,
+            self._p_auv, cfg.substeps, cfg.dt / cfg.substeps,
             PITCH_LIMIT, self._sp, self._ep, self._slot, self._random, self._starts, self._obstacles, self._n_obs,
             self._tanks, self._paths, self._rests, self._n_path, self._currents, self._time_limits,
             self._noise_key, self._noise_row, self.sensor_noise, self._time, self._unseen, self._waypoint,
             self._dist, self.auto_reset, self._ended, self._obs_prev[0], self._obs_prev[1], self._aux,
             _CHUNKS_PER_THREAD * nb.get_num_threads())
         (status, status_robot, state, obs_asv, obs_auv, aux, f_asv, f_auv, f_aux, reward, terms, outcome, f_time,
-         f_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row) = out
-        bad = np.flatnonzero(status)
-        if len(bad):
-            self._raise_physics_error(int(bad[0]), int(status[bad[0]]), int(status_robot[bad[0]]), commands)
+         f_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row, terms_now, outcome_now, flags,
+         f_flags) = out
+        if status.any():  # nothing is kept: the batch's state, generators and noise stay as they were
+            bad = np.flatnonzero(status)
+            if (status == STATUS_BAD_ACTION).any():
+                self._raise_bad_action(actions_asv, actions_auv)
+            self._raise_physics_error(int(bad[0]), int(status[bad[0]]), int(status_robot[bad[0]]))
         done = outcome != OUTCOME_RUNNING
         self._state, self._aux, self._time, self._unseen = state, aux, time, unseen
         self._waypoint, self._dist, self._noise_row, self._noise_key = waypoint, dist, noise_row, noise_key
@@ -565,9 +627,9 @@ class BatchedDogWalkEnv:
             ended_now = done & (self._ended == OUTCOME_RUNNING)
             self._ended = outcome.copy()
             self._keep_obs(obs_asv, obs_auv)
-            infos = self._infos(aux, terms.copy(), time, waypoint, outcome)
+            infos = self._infos(aux, terms_now, time, waypoint, outcome_now, flags)
             infos["final_obs"] = {"asv": f_asv, "auv": f_auv}
-            infos["final_info"] = self._infos(f_aux, terms, f_time, f_waypoint, outcome)
+            infos["final_info"] = self._infos(f_aux, terms, f_time, f_waypoint, outcome, f_flags)
             infos["_final_obs"] = ended_now
             return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
                 {"asv": truncated, "auv": truncated.copy()}, infos
@@ -575,16 +637,16 @@ class BatchedDogWalkEnv:
         if self._random:
             for i in np.flatnonzero(done):
                 self._refill_scenario(int(i))
-        infos = self._infos(aux, np.where(done[:, None], 0.0, terms), time, waypoint,
-                            np.where(done, OUTCOME_RUNNING, outcome))
+        infos = self._infos(aux, terms_now, time, waypoint, outcome_now, flags)
         infos["final_obs"] = {"asv": f_asv, "auv": f_auv}
-        infos["final_info"] = self._infos(f_aux, terms, f_time, f_waypoint, outcome)
+        infos["final_info"] = self._infos(f_aux, terms, f_time, f_waypoint, outcome, f_flags)
         infos["_final_obs"] = done
         return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
             {"asv": truncated, "auv": truncated.copy()}, infos
 
-    def _decode_actions(self, actions: Mapping[str, Any]) -> np.ndarray:
-        """Validate the per-agent [N, act_dim] arrays; [N, 2, 6] clipped commands (Fossen DoF order)."""
+    def _action_arrays(self, actions: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """The per-agent [N, act_dim] float64 arrays, keys, types and shapes checked (ValueError naming the
+        problem). Non-finite values are found by the batch kernel (:meth:`_raise_bad_action`)."""
         if not isinstance(actions, Mapping):
             raise ValueError(f"actions must be a dict {{agent: [N, act_dim] array}} for agents {list(AGENTS)}, "
                              f"got {type(actions).__name__}")
@@ -604,15 +666,20 @@ class BatchedDogWalkEnv:
             if a.shape != shape:
                 raise ValueError(f"actions for agent {agent!r} must have shape {shape} (n_envs, "
                                  f"{', '.join(n for n, _ in dofs)}), got shape {a.shape}")
+            arrays.append(np.ascontiguousarray(a))
+        return arrays[0], arrays[1]
+
+    @staticmethod
+    def _raise_bad_action(actions_asv: np.ndarray, actions_auv: np.ndarray) -> None:
+        """ValueError naming the first non-finite action (agent, tank, element)."""
+        for agent, a in zip(AGENTS, (actions_asv, actions_auv)):
             finite = np.isfinite(a)
             if not finite.all():
                 i, j = map(int, np.argwhere(~finite)[0])
-                raise ValueError(f"actions for agent {agent!r}: tank {i} element {j} ({dofs[j][0]}) is {a[i, j]}; "
-                                 "actions must be finite, in [-1, 1]")
-            arrays.append(np.ascontiguousarray(a))
-        return _decode(arrays[0], arrays[1], self._dofs["asv"], self._dofs["auv"])
+                raise ValueError(f"actions for agent {agent!r}: tank {i} element {j} ({ACTION_DOFS[agent][j][0]}) "
+                                 f"is {a[i, j]}; actions must be finite, in [-1, 1]")
 
-    def _raise_physics_error(self, i: int, status: int, robot: int, commands: np.ndarray) -> None:
+    def _raise_physics_error(self, i: int, status: int, robot: int) -> None:
         agent = AGENTS[robot]
         t = float(self._time[i]) + self.config.dt
         if status == core.STATUS_NONFINITE:
@@ -623,7 +690,10 @@ class BatchedDogWalkEnv:
                            "every tank is kept")
 
     def _infos(self, aux: np.ndarray, terms: np.ndarray, time: np.ndarray, waypoint: np.ndarray,
-               outcome: np.ndarray) -> dict[str, Any]:
+               outcome: np.ndarray, flags: np.ndarray | None = None) -> dict[str, Any]:
+        """The infos dict of one set of rows; ``flags`` [N, 6] from the kernel (_info_flags), else from aux."""
+        if flags is None:
+            flags = _info_flags_rows(aux)
         pose = {"asv": aux[:, core.X_ASV_POSE : core.X_ASV_POSE + 6], "auv": aux[:, core.X_AUV_POSE : core.X_AUV_POSE + 6]}
         vel = {"asv": aux[:, core.X_ASV_VEL : core.X_ASV_VEL + 6], "auv": aux[:, core.X_AUV_VEL : core.X_AUV_VEL + 6]}
         return {
@@ -633,10 +703,9 @@ class BatchedDogWalkEnv:
             "time": time,
             "waypoint_index": waypoint,
             "outcome": outcome,
-            "collision_with": {"asv": aux[:, core.X_ASV_COLL].astype(np.int64),
-                               "auv": aux[:, core.X_AUV_COLL].astype(np.int64)},
-            "tag_visible": {"asv": aux[:, core.X_ASV_SEES] > 0.5, "auv": aux[:, core.X_AUV_SEES] > 0.5},
-            "tag_in_safe_area": {"asv": aux[:, core.X_ASV_SAFE] > 0.5, "auv": aux[:, core.X_AUV_SAFE] > 0.5},
+            "collision_with": {"asv": flags[:, 0], "auv": flags[:, 1]},
+            "tag_visible": {"asv": flags[:, 2] != 0, "auv": flags[:, 3] != 0},
+            "tag_in_safe_area": {"asv": flags[:, 4] != 0, "auv": flags[:, 5] != 0},
             "clearance": {"asv": aux[:, core.X_ASV_CLEAR], "auv": aux[:, core.X_AUV_CLEAR]},
             "wall_clearance": {"asv": aux[:, core.X_ASV_WALL], "auv": aux[:, core.X_AUV_WALL]},
         }
