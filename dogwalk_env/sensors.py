@@ -202,7 +202,7 @@ def _sonar_scan(
     for k in range(obstacles.shape[0]):
         row = obstacles[k]
         n_win, beta, alpha, rx, ry, ck, sk = _sonar_obstacle_span(row, sx, sy, sz, pose[5], r_max, tan_half_v,
-                                                                n_beams)
+                                                                n_beams, np.inf)
         for j in range(n_win):
             i_lo, i_hi = _sonar_window(j, n_win, beta, alpha, b0, step, n_beams)
             for i in range(i_lo, i_hi + 1):
@@ -264,18 +264,20 @@ def _sonar_setup(
 
 @nb.njit(cache=True)
 def _sonar_obstacle_span(
-    row: np.ndarray, sx: float, sy: float, sz: float, yaw: float, r_max: float, tan_half_v: float, n_beams: int
+    row: np.ndarray, sx: float, sy: float, sz: float, yaw: float, r_max: float, tan_half_v: float, n_beams: int,
+    r_prune: float,
 ) -> tuple[int, float, float, float, float, float, float]:
     """(number of bearing windows to cast: 0 = none, 1 = every beam, 3 = around beta and beta -+ 2 pi;
-    beta, alpha, rx, ry, cos and sin of the obstacle's yaw) for one obstacle row."""
+    beta, alpha, rx, ry, cos and sin of the obstacle's yaw) for one obstacle row. No window either when
+    every hit would lie beyond ``r_prune`` (the nearest return so far: such hits cannot replace it)."""
     is_cyl = row[OBS_SHAPE] == SHAPE_CYLINDER
     hx, hy = row[OBS_HX], row[OBS_HY]
     rad = hx if is_cyl else math.sqrt(hx * hx + hy * hy)  # bounding circle
     rx = row[OBS_X] - sx
     ry = row[OBS_Y] - sy
     dist = math.sqrt(rx * rx + ry * ry)
-    if dist - rad >= r_max:
-        return 0, 0.0, 0.0, rx, ry, 1.0, 0.0  # every hit would be clipped to r_max anyway
+    if dist - rad >= r_max or dist - rad > r_prune:
+        return 0, 0.0, 0.0, rx, ry, 1.0, 0.0  # every hit would be clipped to r_max, or is beyond r_prune
     # Vertical aperture can only reach t_far * tan(vfov/2) within the useful range.
     reach = min(dist + rad, r_max) * tan_half_v
     if row[OBS_ZMAX] < sz - reach or row[OBS_ZMIN] > sz + reach:
@@ -376,10 +378,13 @@ def sonar_nearest_fast(
             r = min(max(ray_walls_2d(sx, sy, dxs[i], dys[i], length, width), r_min), r_max)
             if r < best_r or (r == best_r and i < best_i):
                 best_r, best_i = r, i
-    # Obstacles: exactly the beams and hits of the full scan.
+    # Obstacles: the beams and hits of the full scan, except for obstacles whose every hit (t >= the
+    # distance to their bounding circle) lies strictly beyond the nearest return so far: their ranges
+    # max(t, r_min) > best_r can neither replace it nor tie with it.
     for k in range(obstacles.shape[0]):
         row = obstacles[k]
-        n_win, beta, alpha, rx, ry, ck, sk = _sonar_obstacle_span(row, sx, sy, sz, yaw, r_max, tan_half_v, n_beams)
+        n_win, beta, alpha, rx, ry, ck, sk = _sonar_obstacle_span(row, sx, sy, sz, yaw, r_max, tan_half_v, n_beams,
+                                                                best_r)
         for j in range(n_win):
             i_lo, i_hi = _sonar_window(j, n_win, beta, alpha, b0, step, n_beams)
             for i in range(i_lo, i_hi + 1):
