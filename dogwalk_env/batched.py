@@ -52,37 +52,27 @@ def tank_seed(seed: int | None, index: int) -> np.random.SeedSequence:
 # Compiled batch kernels
 # --------------------------------------------------------------------------------------------------
 @nb.njit(cache=True)
-def _start_state(start: np.ndarray) -> np.ndarray:
-    """[2, STATE_DIM] state at rest at the start poses ``start`` [2, 6] (tank frame, z up)."""
-    state = np.zeros((2, core.STATE_DIM))
-    for k in range(2):
-        for j in range(6):
-            state[k, core.ETA + j] = start[k, j] * core._SIGN[j]
-    return state
-
-
-@nb.njit(cache=True)
 def _reset_tank(
     i: int, slot: int, starts: np.ndarray, obstacles: np.ndarray, n_obs: np.ndarray, tanks: np.ndarray,
     paths: np.ndarray, rests: np.ndarray, n_path: np.ndarray, sp: np.ndarray, ep: np.ndarray, key: np.uint64,
-    noisy: bool, noise_buf: np.ndarray,
+    noisy: bool, noise_buf: np.ndarray, work: np.ndarray,
     state_out: np.ndarray, obs_asv: np.ndarray, obs_auv: np.ndarray, aux_out: np.ndarray,
 ) -> tuple[int, float]:
-    """Reset tank i to the scenario in ``slot`` and read its sensors (noise row 0 of the episode ``key``);
-    returns (waypoint, distance to go)."""
+    """Reset tank i to the scenario in ``slot``: at rest at its start poses, its sensors read with noise
+    row 0 of the episode ``key`` (``work``: core.step_work_size scratch); returns (waypoint, distance to go)."""
     if noisy:
         noise.noise_row_into(key, 0, core.N_NORMALS, noise_buf)
-    state = _start_state(starts[i, slot])
+    state = state_out[i]
+    for k in range(2):
+        for j in range(core.STATE_DIM):
+            state[k, j] = 0.0
+        for j in range(6):
+            state[k, core.ETA + j] = starts[i, slot, k, j] * core._SIGN[j]
     npth = n_path[i, slot]
     path = paths[i, slot, :npth]
-    o_asv, o_auv, aux = core.sense(state, sp, obstacles[i, slot, : n_obs[i, slot]], tanks[i, slot],
-                                   path[0], path[npth - 1], noise_buf, noisy)
-    waypoint, dist = core.episode_start(aux, o_asv, path, rests[i, slot, :npth], ep)
-    state_out[i] = state
-    obs_asv[i] = o_asv
-    obs_auv[i] = o_auv
-    aux_out[i] = aux
-    return waypoint, dist
+    core.sense_into(state, sp, obstacles[i, slot, : n_obs[i, slot]], tanks[i, slot], path[0], path[npth - 1],
+                    noise_buf, noisy, obs_asv[i], obs_auv[i], aux_out[i], work[core.PHYSICS_WORK :])
+    return core.episode_start(aux_out[i], obs_asv[i], path, rests[i, slot, :npth], ep)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -104,11 +94,12 @@ def batch_reset(
     waypoint = waypoint.copy()
     dist = dist.copy()
     noise_row = np.zeros(n, dtype=np.int64)
-    noise_buf = np.zeros((n, core.NOISE_DIM))
     for i in nb.prange(n):
         if reset_mask[i]:
+            noise_buf = np.zeros(core.NOISE_DIM)
+            work = np.empty(core.step_work_size(sp))
             wp, d = _reset_tank(i, slot[i], starts, obstacles, n_obs, tanks, paths, rests, n_path, sp, ep,
-                                noise_key[i], noisy, noise_buf[i], state_out, obs_asv, obs_auv, aux)
+                                noise_key[i], noisy, noise_buf, work, state_out, obs_asv, obs_auv, aux)
             waypoint[i] = wp
             dist[i] = d
             noise_row[i] = 1
@@ -256,7 +247,7 @@ def batch_step(
                 slot_out[i] = s_new
                 noise_key_out[i] = key
                 wp0, d0 = _reset_tank(i, s_new, starts, obstacles, n_obs, tanks, paths, rests, n_path, sp, ep,
-                                      key, noisy, noise_buf, state_out, obs_asv, obs_auv, aux_out)
+                                      key, noisy, noise_buf, work, state_out, obs_asv, obs_auv, aux_out)
                 time_out[i] = 0.0
                 unseen_out[i, 0] = 0.0
                 unseen_out[i, 1] = 0.0
