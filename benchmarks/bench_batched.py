@@ -128,7 +128,11 @@ def _time_ppo(which: str, n: int, timesteps: int, scenario: str) -> dict[str, fl
 def _worker(args: argparse.Namespace) -> None:
     """Run one side's measurements in this process and print them as one JSON line."""
     threads = args.threads
-    if args.worker in ("ours", "ppo-ours", "ppo-subproc"):
+    if args.worker == "ppo-ours":
+        from dogwalk_env.vec_env import use_workqueue_beside_torch
+
+        use_workqueue_beside_torch()  # what DogWalkVecEnv does; set here before numba's threads start
+    if args.worker in ("ours", "ppo-ours"):
         import numba
 
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))

@@ -12,18 +12,13 @@ same run and file.
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import time
 from collections.abc import Callable
 from typing import Any
 
-# Same numba threading set-up as bench_batched.py (it must precede the numba import).
-os.environ.setdefault("NUMBA_NUM_THREADS", "2")
-os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
-
-import numpy as np  # noqa: E402
-from common import record, write_json  # noqa: E402
+import numpy as np
+from common import record, write_json
 
 
 def _time_steps(make_env: Callable[[], Any], steps: int, seed: int) -> float:
@@ -94,8 +89,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.batched:
         import bench_batched
 
+        # Its rows run in worker processes of their own (numba and torch threads each get the cores).
         records.extend(bench_batched.measure([1, 64, 1024, 4096], args.scenario, threads=2, ppo_envs=8,
-                                             ppo_timesteps=8192))
+                                             ppo_timesteps=8192, repeats=args.repeats))
     write_json(args.json, records)
     return 0
 

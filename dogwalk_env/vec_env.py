@@ -13,9 +13,11 @@ call per step::
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numba
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
@@ -23,6 +25,19 @@ from dogwalk_env.batched import BatchedDogWalkEnv
 from dogwalk_env.env import AGENTS
 
 Partner = Callable[[np.ndarray], np.ndarray]
+
+
+def use_workqueue_beside_torch() -> None:
+    """Select numba's workqueue threading layer, unless NUMBA_THREADING_LAYER says otherwise.
+
+    SB3 trains with torch in the same process, and torch ships its own OpenMP runtime under the same
+    soname as the system's, which numba's default (OpenMP) layer loads: the two then share one runtime
+    whose threads spin between parallel regions. Measured here (2 cores, PPO, 8 tanks): workqueue
+    11,800 timesteps/s, OpenMP 6,700. It has no effect once numba's threads have started (a batched
+    env stepped earlier in the process), and none when the variable is set.
+    """
+    if "NUMBA_THREADING_LAYER" not in os.environ:
+        numba.config.THREADING_LAYER = "workqueue"
 
 
 def zero_partner(act_dim: int) -> Partner:
@@ -56,6 +71,7 @@ class DogWalkVecEnv(VecEnv):
         if "auto_reset" in env_kwargs:
             raise TypeError("DogWalkVecEnv always auto-resets finished tanks (SB3's VecEnv convention); "
                             "do not pass auto_reset")
+        use_workqueue_beside_torch()
         self.batched = BatchedDogWalkEnv(n_envs, **env_kwargs)
         self.learner = learner
         self.partner_agent = AGENTS[1 - AGENTS.index(learner)]
