@@ -35,7 +35,7 @@ from common import record, write_json
 _STEPS = {1: 3000, 64: 400, 1024: 100, 4096: 30}
 _WARMUP = 150
 _BANK = 8  # distinct pre-drawn action sets, cycled
-_OURS = "BatchedDogWalkEnv({scenario}, all sensors, noise on)"
+_OURS = "BatchedDogWalkEnv({scenario}, all sensors, noise on; numba {layer} layer)"
 _VMAS = "vmas navigation (2 agents, cpu, continuous)"
 
 
@@ -173,7 +173,7 @@ def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_ti
     load_start = os.getloadavg()
     best: dict[str, dict[int, float]] = {"ours": {}, "vmas": {}}
     resets: dict[int, float] = {}
-    layer = "?"
+    layer = ppo_layer = "?"
     for rep in range(repeats):
         for side in ("ours", "vmas"):
             res = _run_worker(side, args, sizes)
@@ -189,7 +189,7 @@ def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_ti
     records = []
     for n in sizes:
         ours, peer = best["ours"][n], best["vmas"][n]
-        records.append(record(_OURS.format(scenario=scenario), n, ours, _VMAS, peer))
+        records.append(record(_OURS.format(scenario=scenario, layer=layer), n, ours, _VMAS, peer))
         print(f"N={n:<5} ours {ours:>12,.0f}  vmas {peer:>12,.0f}  ratio {ours / peer:6.2f}  "
               f"(resets per 1000 tank steps: {resets[n]:.1f})", flush=True)
     if ppo_envs > 0:
@@ -197,9 +197,10 @@ def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_ti
         for _ in range(max(1, repeats - 1)):
             for side in ("ppo-ours", "ppo-subproc"):
                 res = _run_worker(side, args, [])
-                res.pop("_threading_layer", None)
+                ppo_layer = res.pop("_threading_layer", ppo_layer)
                 rates[side] = max(rates.get(side, 0.0), res["rate"])
-        records.append(record("SB3 PPO learn() with DogWalkVecEnv (learner auv, timesteps/s)", ppo_envs,
+        records.append(record(f"SB3 PPO learn() with DogWalkVecEnv (learner auv, timesteps/s; numba {ppo_layer} "
+                              "layer)", ppo_envs,
                               rates["ppo-ours"], "SB3 PPO learn() with SubprocVecEnv of single envs",
                               rates["ppo-subproc"]))
         print(f"PPO N={ppo_envs}: ours {rates['ppo-ours']:,.0f}  subproc {rates['ppo-subproc']:,.0f}  "
