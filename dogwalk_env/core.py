@@ -35,7 +35,13 @@ from dogwalk_env.config import (
     S_TAG_RANGE,
     S_WIDTH,
 )
-from dogwalk_env.geometry import _cos_sin, _rect_rect_distance, footprint_clearance_cs, wall_clearance_cs, wrap_angle
+from dogwalk_env.geometry import (
+    _rect_rect_distance,
+    footprint_clearance_cs,
+    pose_cos_sin,
+    wall_clearance_cs,
+    wrap_angle,
+)
 from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL
 from dogwalk_env.physics.actuation import ROW_SIZE, substeps_row
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
@@ -248,12 +254,8 @@ def sense_into(
     w_px, h_px, tag_range = sp[S_WIDTH], sp[S_HEIGHT], sp[S_TAG_RANGE]
     n = 1.0 if noisy else 0.0
     # cos/sin of both robots' roll, pitch and yaw, shared by the cameras and the collision tests.
-    acr, asr = _cos_sin(asv[3])
-    acp, asp = _cos_sin(asv[4])
-    acy, asy = _cos_sin(asv[5])
-    ucr, usr = _cos_sin(auv[3])
-    ucp, usp = _cos_sin(auv[4])
-    ucy, usy = _cos_sin(auv[5])
+    acr, asr, acp, asp, acy, asy = pose_cos_sin(asv)
+    ucr, usr, ucp, usp, ucy, usy = pose_cos_sin(auv)
 
     # Cameras (paper eq. IBVS): each robot sees the other's tag.
     for k in range(2):

@@ -52,6 +52,15 @@ def _cos_sin(a: float) -> tuple[float, float]:
 
 
 @nb.njit(cache=True)
+def pose_cos_sin(pose: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """(cos, sin) of a pose's roll, pitch and yaw (entries 3, 4, 5), flattened, as _cos_sin gives them."""
+    cr, sr = _cos_sin(pose[3])
+    cp, sp = _cos_sin(pose[4])
+    cy, sy = _cos_sin(pose[5])
+    return cr, sr, cp, sp, cy, sy
+
+
+@nb.njit(cache=True)
 def _rotate(
     roll: float, pitch: float, yaw: float, vx: float, vy: float, vz: float
 ) -> tuple[float, float, float]:

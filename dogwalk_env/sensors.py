@@ -25,10 +25,10 @@ from dogwalk_env.geometry import (
     SHAPE_CYLINDER,
     _box_interval_local,
     _circle_interval,
-    _cos_sin,
     _rotate_cs,
     _rotate_transpose_cs,
     _segment_blocked_xyz,
+    pose_cos_sin,
     ray_walls_2d,
     wrap_angle,
 )
@@ -103,12 +103,8 @@ def tag_measurement(
 
     Returns (u_px, v_px, detected, rel_yaw).
     """
-    cr, sr = _cos_sin(obs_pose[3])
-    cp, sp = _cos_sin(obs_pose[4])
-    cyo, syo = _cos_sin(obs_pose[5])
-    ctr, str_ = _cos_sin(tgt_pose[3])
-    ctp, stp = _cos_sin(tgt_pose[4])
-    cty, sty = _cos_sin(tgt_pose[5])
+    cr, sr, cp, sp, cyo, syo = pose_cos_sin(obs_pose)
+    ctr, str_, ctp, stp, cty, sty = pose_cos_sin(tgt_pose)
     return tag_measurement_cs(obs_pose, cr, sr, cp, sp, cyo, syo, cam_offset_body, cam_axes, tgt_pose, ctr, str_,
                               ctp, stp, cty, sty, tag_offset_body, fx, fy, cx, cy, width, height, max_range, obstacles)
 
@@ -121,7 +117,7 @@ def tag_measurement_cs(
     tag_offset_body: np.ndarray, fx: float, fy: float, cx: float, cy: float, width: float, height: float,
     max_range: float, obstacles: np.ndarray,
 ) -> tuple[float, float, bool, float]:
-    """:func:`tag_measurement` from the cos/sin of both poses' roll, pitch and yaw (geometry._cos_sin)."""
+    """:func:`tag_measurement` from the cos/sin of both poses' roll, pitch and yaw (geometry.pose_cos_sin)."""
     rel_yaw = wrap_angle(tgt_pose[5] - obs_pose[5])
     ox, oy, oz = _rotate_cs(cr, sr, cp, sp, cyo, syo, cam_offset_body[0], cam_offset_body[1], cam_offset_body[2])
     cam_x = obs_pose[0] + ox

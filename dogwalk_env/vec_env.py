@@ -19,7 +19,11 @@ from typing import Any
 
 import numba
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnv,
+    VecEnvIndices,
+    VecEnvStepReturn,
+)
 
 from dogwalk_env.batched import BatchedDogWalkEnv
 from dogwalk_env.env import AGENTS

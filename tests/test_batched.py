@@ -400,9 +400,9 @@ def test_reset_seeds_validation():
 
 
 def test_frozen_tank_draws_no_noise_before_its_next_reset():
-    """An episode of exactly one noise block (reset + 255 steps) then frozen steps: the next reset()
-    starts the noise block a single env's reset() draws (a frozen tank must not move to a new block)."""
-    sc = load("case1").replace(time_limit=25.5)  # 255 steps at dt = 0.1 s: rows 0..255 of the block
+    """An episode of 255 steps (noise rows 0..255) then frozen steps: a frozen tank draws no noise row
+    and keeps its episode key, so the next reset() starts the noise episode a single env's reset() does."""
+    sc = load("case1").replace(time_limit=25.5)  # 255 steps at dt = 0.1 s
     seeds = [1, 2]
     batch = BatchedDogWalkEnv(2, scenario=sc, sensor_noise=True, auto_reset=False)
     batch.reset(seeds=seeds)
@@ -414,9 +414,11 @@ def test_frozen_tank_draws_no_noise_before_its_next_reset():
         batch.step(zero)
         if batch.finished.all():
             break
-    assert step == 255 and (batch._noise_row == 256).all()  # the block is used up exactly
+    assert step == 255 and (batch._noise_row == 256).all()
+    keys = batch._noise_key.copy()
     for _ in range(3):
         batch.step(zero)  # frozen steps
+    assert (batch._noise_row == 256).all() and (batch._noise_key == keys).all()
     for env in singles:
         for _ in range(MAX_STEPS):
             env.step({a: zero[a][0] for a in AGENTS})
