@@ -34,11 +34,12 @@ Partner = Callable[[np.ndarray], np.ndarray]
 def use_workqueue_beside_torch() -> None:
     """Select numba's workqueue threading layer, unless NUMBA_THREADING_LAYER says otherwise.
 
-    SB3 trains with torch in the same process, and torch ships its own OpenMP runtime under the same
-    soname as the system's, which numba's default (OpenMP) layer loads: the two then share one runtime
-    whose threads spin between parallel regions. Measured here (2 cores, PPO, 8 tanks): workqueue
-    11,800 timesteps/s, OpenMP 6,700. It has no effect once numba's threads have started (a batched
-    env stepped earlier in the process), and none when the variable is set.
+    SB3 trains with torch in the same process. torch bundles its own libgomp; numba's default layer
+    loads the system's, so the process runs two OpenMP runtimes whose threads spin-wait after each
+    parallel region and compete for the same cores (or, when numba's loads first, torch runs on the
+    system's, same soname). Measured here (2 cores, PPO, 8 tanks): workqueue 11,800-13,600 timesteps/s,
+    OpenMP 6,700. It has no effect once numba's threads have started (a batched env stepped earlier in
+    the process), and none when the variable is set.
     """
     if "NUMBA_THREADING_LAYER" not in os.environ:
         numba.config.THREADING_LAYER = "workqueue"
