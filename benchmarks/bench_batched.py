@@ -13,7 +13,9 @@ Rows (``--json FILE`` writes them as ``{name, n_envs, env_steps_per_s, peer, pee
 Each peer runs in its own fresh worker process (``--worker``), alternating ours / peer ``--repeats``
 times; a row keeps each side's best repeat. Separate processes keep numba's and torch's thread pools
 (two OpenMP runtimes) from competing for the two cores, and alternating spreads any background load
-over both sides. Both libraries get ``--threads`` threads (default 2) and their default threading.
+over both sides. Both libraries get ``--threads`` threads (default 2) and their default threading,
+except that the PPO row's ``DogWalkVecEnv`` switches numba to its workqueue layer beside torch, as it
+does for users (:func:`dogwalk_env.vec_env.use_workqueue_beside_torch`).
 
     python benchmarks/bench_batched.py --json bench_batched.json
 """

@@ -299,11 +299,12 @@ class DogWalkParallelEnv(ParallelEnv):
         new_state, status, robot, obs_asv, obs_auv, aux = core.step(
             self._state, command, self._mode, self._p_asv, self._p_auv, cfg.substeps, cfg.dt / cfg.substeps,
             self._current, PITCH_LIMIT, self._sensor_params, self._obstacles, self._tank,
-            self._path[self._waypoint], self._target, self._next_noise() if noisy else _NO_NOISE, noisy,
+            self._path[self._waypoint], self._target, self._noise() if noisy else _NO_NOISE, noisy,
         )
         if status != core.STATUS_OK:
             self._raise_physics_error(new_state, status, robot)
         self._state = new_state
+        self._noise_row += 1  # only a step that happened uses up its noise row (as the batched env)
         obs = {"asv": obs_asv, "auv": obs_auv}
         self._last_aux = aux
         # Rewards, episode ends and the ASV planner: one compiled kernel shared with the batched env.
@@ -374,10 +375,10 @@ class DogWalkParallelEnv(ParallelEnv):
             "Euler-angle kinematics (Fossen 2021, eq. 2.28) are singular at +-90 deg; the previous state is kept"
         )
 
-    def _next_noise(self) -> np.ndarray:
-        """The next row of sensor noise of this episode (:func:`dogwalk_env.noise.noise_row_into`)."""
+    def _noise(self) -> np.ndarray:
+        """This episode's noise row for the current reading (:func:`dogwalk_env.noise.noise_row_into`);
+        the caller moves ``_noise_row`` on once the reading is kept."""
         noise.noise_row_into(self._noise_key, self._noise_row, core.N_NORMALS, self._noise_buf)
-        self._noise_row += 1
         return self._noise_buf
 
     # ------------------------------------------------------------------------------------- internals
@@ -385,8 +386,9 @@ class DogWalkParallelEnv(ParallelEnv):
         noisy = self.sensor_noise
         obs_asv, obs_auv, aux = core.sense(
             self._state, self._sensor_params, self._obstacles, self._tank, self._path[self._waypoint], self._target,
-            self._next_noise() if noisy else _NO_NOISE, noisy,
+            self._noise() if noisy else _NO_NOISE, noisy,
         )
+        self._noise_row += 1
         return {"asv": obs_asv, "auv": obs_auv}, aux
 
     def _infos(self, aux: np.ndarray, terms: dict[str, float], coll_asv: str, coll_auv: str) -> dict[str, dict]:

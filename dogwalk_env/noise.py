@@ -30,13 +30,14 @@ _M1: Final = np.uint64(0xBF58476D1CE4E5B9)
 _M2: Final = np.uint64(0x94D049BB133111EB)
 #: An odd constant, different from GAMMA, that moves one episode key to the next.
 _KEY_STEP: Final = np.uint64(0xD1B54A32D192ED03)
-_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_S30, _S27, _S31, _S11, _S12 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11), np.uint64(12)
 #: Draws reserved per noise row (a row uses NOISE_DIM of them plus ~1 % ziggurat rejections).
 ROW_STRIDE: Final[int] = 1 << 20
 _ROW_SHIFT: Final = np.uint64(20)
 _ONE: Final = np.uint64(1)
 _LAYER_MASK: Final = np.uint64(127)
 _TO_UNIT: Final[float] = 2.0**-53
+_TO_OPEN: Final[float] = 2.0**-52
 
 
 def _ziggurat_tables() -> tuple[np.ndarray, np.ndarray]:
@@ -86,13 +87,14 @@ def _draw(key: np.uint64, counter: np.uint64) -> tuple[np.uint64, np.uint64]:
 
 @nb.njit(cache=True, inline="always")
 def _open_unit(bits: np.uint64) -> float:
-    """A uniform in (0, 1) from the top 53 bits (never 0, for the logarithms of the tail)."""
-    return (float(bits >> _S11) + 0.5) * _TO_UNIT
+    """A uniform strictly inside (0, 1) from the top 52 bits, (k + 1/2) 2^-52 (exact in float64; never 0,
+    for the logarithms of the tail)."""
+    return (float(bits >> _S12) + 0.5) * _TO_OPEN
 
 
 @nb.njit(cache=True, inline="always")
 def _normal(key: np.uint64, counter: np.uint64) -> tuple[float, np.uint64]:
-    """(one standard normal, next counter): ZIGNOR, layer from the low 7 bits, uniform from the top 53."""
+    """(one standard normal, next counter): ZIGNOR, layer from the low 7 bits, uniform from the top 52."""
     while True:
         bits, counter = _draw(key, counter)
         u = 2.0 * _open_unit(bits) - 1.0

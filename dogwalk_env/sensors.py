@@ -272,7 +272,9 @@ def _sonar_obstacle_span(
     rx = row[OBS_X] - sx
     ry = row[OBS_Y] - sy
     dist = math.sqrt(rx * rx + ry * ry)
-    if dist - rad >= r_max or dist - rad > r_prune:
+    # A computed hit can fall ~1e-13 (relative) short of the computed dist - rad (a beam through the
+    # centre), so the r_prune test keeps a margin far above that round-off.
+    if dist - rad >= r_max or dist - rad > r_prune + _PRUNE_SLACK * (1.0 + r_prune):
         return 0, 0.0, 0.0, rx, ry, 1.0, 0.0  # every hit would be clipped to r_max, or is beyond r_prune
     # Vertical aperture can only reach t_far * tan(vfov/2) within the useful range.
     reach = min(dist + rad, r_max) * tan_half_v
@@ -321,6 +323,8 @@ def _sonar_hit(row: np.ndarray, rx: float, ry: float, ck: float, sk: float, dx: 
     return np.inf
 
 
+#: Relative margin of the fast sonar's obstacle pruning over round-off in the hit distances.
+_PRUNE_SLACK = 1e-9
 #: Beams cast per wall by sonar_nearest_fast: the two bracketing the wall normal plus one either side.
 _SONAR_WINDOW = 4
 

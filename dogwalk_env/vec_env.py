@@ -32,16 +32,18 @@ Partner = Callable[[np.ndarray], np.ndarray]
 
 
 def use_workqueue_beside_torch() -> None:
-    """Select numba's workqueue threading layer, unless NUMBA_THREADING_LAYER says otherwise.
+    """Select numba's workqueue threading layer, unless a layer was chosen (NUMBA_THREADING_LAYER, numba's
+    config file or ``numba.config.THREADING_LAYER`` set in code).
 
     SB3 trains with torch in the same process. torch bundles its own libgomp; numba's default layer
     loads the system's, so the process runs two OpenMP runtimes whose threads spin-wait after each
     parallel region and compete for the same cores (or, when numba's loads first, torch runs on the
     system's, same soname). Measured here (2 cores, PPO, 8 tanks): workqueue 11,800-13,600 timesteps/s,
     OpenMP 6,700. It has no effect once numba's threads have started (a batched env stepped earlier in
-    the process), and none when the variable is set.
+    the process). The workqueue layer does not take parallel kernels launched from several Python
+    threads at once; step each env from one thread (as SB3 does), or choose another layer.
     """
-    if "NUMBA_THREADING_LAYER" not in os.environ:
+    if numba.config.THREADING_LAYER == "default" and "NUMBA_THREADING_LAYER" not in os.environ:
         numba.config.THREADING_LAYER = "workqueue"
 
 

@@ -262,6 +262,22 @@ def test_diverging_attitude_raises_physics_error_and_keeps_the_state():
     assert env.time == t
 
 
+def test_a_failed_step_uses_up_no_noise_row():
+    """A step that raises PhysicsError keeps the noise position too (as the batched env): the next step
+    reads the row the failed one would have read."""
+    env = dogwalk_env.parallel_env(scenario="empty", control="wrench", sensor_noise=True,
+                                   terminate_on_formation_break=False)
+    env.reset(seed=0)
+    pitch = {"asv": np.zeros(3), "auv": np.array([0, 0, 0, 0, 1.0, 0])}
+    row = env._noise_row
+    with pytest.raises(PhysicsError):
+        for _ in range(MAX_STEPS):
+            row = env._noise_row
+            env.step(pitch)
+            assert env._noise_row == row + 1
+    assert env._noise_row == row
+
+
 def test_random_scenario_family_draws_a_new_tank_each_reset():
     env = dogwalk_env.parallel_env(scenario="random")
     env.reset(seed=5)
