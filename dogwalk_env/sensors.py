@@ -371,7 +371,12 @@ def sonar_nearest_fast(
         r = min(max(ray_walls_2d(sx, sy, dxs[i], dys[i], length, width), r_min), r_max)
         if r < best_r or (r == best_r and i < best_i):
             best_r, best_i = r, i
+    # A wall whose perpendicular distance from the head exceeds the nearest return so far (the edges'
+    # at least, <= r_max) is further along every beam: skip it (with a margin over round-off).
     for w in range(4):
+        d = length - sx if w == 0 else (width - sy if w == 1 else (sx if w == 2 else sy))
+        if d > best_r * (1.0 + _PRUNE_SLACK):
+            continue
         f = (wrap_angle(0.5 * math.pi * w - yaw) - b0) / step
         i0 = int(math.floor(f)) - 1
         for i in range(max(i0, 1), min(i0 + _SONAR_WINDOW, n_beams - 1)):
