@@ -105,8 +105,8 @@ AUX_DIM: Final[int] = 42
 COLLISION_NAMES: Final[tuple[str, ...]] = ("none", "wall", "floor", "surface", "obstacle", "robot")
 
 
-#: Scratch floats of :func:`physics_step_into`: thruster commands, the current and one command in NED/FRD.
-PHYSICS_WORK: Final[int] = MAX_THRUSTERS + 9
+#: Scratch floats of :func:`physics_step_into`: thruster commands and one vehicle's command in FRD.
+PHYSICS_WORK: Final[int] = MAX_THRUSTERS + 6
 
 
 @nb.njit(cache=True)
