@@ -52,12 +52,18 @@ def _cos_sin(a: float) -> tuple[float, float]:
 
 
 @nb.njit(cache=True)
-def pose_cos_sin(pose: np.ndarray) -> tuple[float, float, float, float, float, float]:
-    """(cos, sin) of a pose's roll, pitch and yaw (entries 3, 4, 5), flattened, as _cos_sin gives them."""
-    cr, sr = _cos_sin(pose[3])
-    cp, sp = _cos_sin(pose[4])
-    cy, sy = _cos_sin(pose[5])
+def euler_cos_sin(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float, float, float]:
+    """(cos, sin) of roll, pitch and yaw, flattened (:func:`_cos_sin` each)."""
+    cr, sr = _cos_sin(roll)
+    cp, sp = _cos_sin(pitch)
+    cy, sy = _cos_sin(yaw)
     return cr, sr, cp, sp, cy, sy
+
+
+@nb.njit(cache=True)
+def pose_cos_sin(pose: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """:func:`euler_cos_sin` of a pose's roll, pitch and yaw (entries 3, 4, 5)."""
+    return euler_cos_sin(pose[3], pose[4], pose[5])
 
 
 @nb.njit(cache=True)
@@ -65,10 +71,7 @@ def _rotate(
     roll: float, pitch: float, yaw: float, vx: float, vy: float, vz: float
 ) -> tuple[float, float, float]:
     """R_world_from_body @ v without building the matrix; returns a 3-tuple."""
-    cr, sr = _cos_sin(roll)
-    cp, sp = _cos_sin(pitch)
-    cy, sy = _cos_sin(yaw)
-    return _rotate_cs(cr, sr, cp, sp, cy, sy, vx, vy, vz)
+    return _rotate_cs(*euler_cos_sin(roll, pitch, yaw), vx, vy, vz)
 
 
 @nb.njit(cache=True)
@@ -89,10 +92,7 @@ def _rotate_transpose(
     roll: float, pitch: float, yaw: float, vx: float, vy: float, vz: float
 ) -> tuple[float, float, float]:
     """R_world_from_body.T @ v (world vector into the body frame); returns a 3-tuple."""
-    cr, sr = _cos_sin(roll)
-    cp, sp = _cos_sin(pitch)
-    cy, sy = _cos_sin(yaw)
-    return _rotate_transpose_cs(cr, sr, cp, sp, cy, sy, vx, vy, vz)
+    return _rotate_transpose_cs(*euler_cos_sin(roll, pitch, yaw), vx, vy, vz)
 
 
 @nb.njit(cache=True)

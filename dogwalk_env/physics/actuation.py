@@ -234,6 +234,18 @@ def _autopilot_rate(
 
 
 @nb.njit(cache=True)
+def _relative_velocity(
+    n0: float, n1: float, n2: float, still: bool, cphi: float, sphi: float, cth: float, sth: float, cpsi: float,
+    spsi: float, cx: float, cy: float, cz: float,
+) -> tuple[float, float, float]:
+    """The linear part of nu_r = nu - [R^T v_c, 0] (eq. 10.3); nu itself in still water."""
+    if still:
+        return n0, n1, n2
+    cu, cv, cw = current_in_body(cphi, sphi, cth, sth, cpsi, spsi, cx, cy, cz)
+    return n0 - cu, n1 - cv, n2 - cw
+
+
+@nb.njit(cache=True)
 def _scaled_thrust(a: float, scale: float, f_min: float, f_max: float) -> float:
     """min(max(a / scale, f_min), f_max) (allocate_into); a / 1.0 = a exactly, so that division is skipped."""
     return min(max(a if scale == 1.0 else a / scale, f_min), f_max)
@@ -363,11 +375,7 @@ def _substeps_diagonal(
             st[k] += lag * (0.0 - st[k])
         # nu_r = nu - [R^T v_c, 0] (eq. 10.3) and nu_dot = M^-1 (tau - C nu_r - D nu_r - g) (eq. 10.6).
         if not reuse:
-            if still:
-                r0, r1, r2 = n0, n1, n2
-            else:
-                cu, cv, cw = current_in_body(cphi, sphi, cth, sth, cpsi, spsi, cx, cy, cz)
-                r0, r1, r2 = n0 - cu, n1 - cv, n2 - cw
+            r0, r1, r2 = _relative_velocity(n0, n1, n2, still, cphi, sphi, cth, sth, cpsi, spsi, cx, cy, cz)
             r3, r4, r5 = n3, n4, n5
             c0, c1, c2, c3, c4, c5 = coriolis_terms(0.0 + s0 * r0, 0.0 + s1 * r1, 0.0 + s2 * r2, 0.0 + s3 * r3,
                                                     0.0 + s4 * r4, 0.0 + s5 * r5, r0, r1, r2, r3, r4, r5)
@@ -467,11 +475,7 @@ def _substeps_planar(
             k = ROW_THRUST + i
             st[k] += lag * (0.0 - st[k])
         if not reuse:
-            if still:
-                r0, r1, r2 = n0, n1, n2
-            else:
-                cu, cv, cw = current_in_body(cphi, sphi, cth, sth, cpsi, spsi, cx, cy, cz)
-                r0, r1, r2 = n0 - cu, n1 - cv, n2 - cw
+            r0, r1, r2 = _relative_velocity(n0, n1, n2, still, cphi, sphi, cth, sth, cpsi, spsi, cx, cy, cz)
             r3, r4, r5 = n3, n4, n5
             c0, c1, _, _, _, c5 = coriolis_terms(0.0 + s0 * r0, 0.0 + s1 * r1, 0.0 + s2 * r2, 0.0 + s3 * r3,
                                                  0.0 + s4 * r4, 0.0 + s5 * r5, r0, r1, r2, r3, r4, r5)
