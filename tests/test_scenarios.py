@@ -18,6 +18,7 @@ import yaml
 
 from dogwalk_env import scenarios
 from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL, footprint_radius
+from dogwalk_env.scenarios import random_tanks
 from dogwalk_env.scenarios import (
     ASVStart,
     AUVStart,
@@ -616,6 +617,6 @@ def test_random_options() -> None:
 
 
 def test_random_gives_up_with_runtime_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(scenarios, "corridor_exists", lambda *args, **kwargs: False)
+    monkeypatch.setattr(random_tanks, "corridor_exists", lambda *args, **kwargs: False)
     with pytest.raises(RuntimeError, match="attempts"):
         random_scenario(0)
