@@ -59,6 +59,11 @@ def neighbourhood(img: np.ndarray, uv: np.ndarray, reach: int = 1) -> set[tuple[
     return {tuple(int(x) for x in p) for p in block}
 
 
+def colour_mask(img: np.ndarray, colour: tuple[int, int, int]) -> np.ndarray:
+    """Boolean [H, W]: the pixels of exactly ``colour``."""
+    return np.all(img == np.asarray(colour, dtype=np.uint8), axis=-1)
+
+
 LAY = render_layout(TANK, 800)
 
 
@@ -185,6 +190,34 @@ def test_sonar_endpoints_mark_returns_only() -> None:
 def test_empty_inputs_work() -> None:
     img = render_rgb(make_frame(obstacles=np.zeros((0, 8)), path=[], asv_trail=[], auv_trail=[]))
     assert img.shape == (LAY.height, 800, 3)
+    # [] means "no rows": the same picture as [0, 2] / [0, 3] arrays.
+    assert np.array_equal(img, render_rgb(make_frame(path=np.zeros((0, 2)), asv_trail=np.zeros((0, 2)))))
+    # Nothing that needs a path, a trail, an obstacle or a sonar beam is drawn anywhere in the two views ...
+    views = img[: LAY.bar_rows[0]]
+    for colour in (
+        render.PATH_COLOUR,
+        render.TARGET_COLOUR,
+        render.ASV_TRAIL_COLOUR,
+        render.AUV_TRAIL_COLOUR,
+        render.OBSTACLE_BLOCKING_COLOUR,
+        render.OBSTACLE_BELOW_COLOUR,
+        render.OBSTACLE_EDGE_COLOUR,
+        render.SONAR_RAY_COLOUR,
+        render.SONAR_HIT_COLOUR,
+    ):
+        assert not colour_mask(views, colour).any(), colour
+    # ... while the rest of the scene still is: water, walls, both robots in both views, the status bar.
+    assert pixel(img, LAY.top_px(np.array([2.5, 2.0]))) == render.WATER_COLOUR
+    assert pixel(img, LAY.top_px(np.array([2.5, 0.0]))) == render.WALL_COLOUR
+    asv, auv = make_frame().asv_pose, make_frame().auv_pose
+    assert pixel(img, LAY.top_px(asv[:2])) == render.ASV_COLOUR
+    assert pixel(img, LAY.top_px(auv[:2])) == render.AUV_COLOUR
+    assert pixel(img, LAY.side_px(asv[[0, 2]])) == render.ASV_COLOUR
+    assert pixel(img, LAY.side_px(auv[[0, 2]])) == render.AUV_COLOUR
+    assert colour_mask(img[slice(*LAY.bar_rows)], render.TEXT_COLOUR).any()
+    # The checks above can fail: one waypoint and a trail do put their colours in.
+    drawn = render_rgb(make_frame(path=[[2.5, 2.0]], asv_trail=[[1.0, 2.0], [3.0, 2.0]]))
+    assert colour_mask(drawn, render.TARGET_COLOUR).any() and colour_mask(drawn, render.ASV_TRAIL_COLOUR).any()
 
 
 def test_path_and_trails_drawn() -> None:
@@ -242,6 +275,38 @@ def test_robot_outside_the_tank_is_clipped_not_an_error() -> None:
     far = np.array([40.0, -30.0, 5.0, 0.3, 0.2, 1.0])
     img = render_rgb(make_frame(asv_pose=far, asv_trail=np.array([[1.0, 1.0], [1e6, -1e6]])))
     assert img.shape == (LAY.height, 800, 3)
+    # The ASV lies far outside the picture: none of its pixels show (no wrap-around of negative or
+    # too-large indices), and where off-picture it is makes no difference to the image.
+    assert not colour_mask(img, render.ASV_COLOUR).any()
+    elsewhere = np.array([-40.0, 30.0, -5.0, -0.3, 0.1, -2.0])
+    assert np.array_equal(render_rgb(make_frame(asv_pose=far)), render_rgb(make_frame(asv_pose=elsewhere)))
+    # The trail heading off to (1e6, -1e6) is drawn from (1, 1) down-right to the bottom edge of the top
+    # view and cut there: it runs on to the view's last row, but not into the side view below.
+    assert pixel(img, LAY.top_px(np.array([1.5, 0.5]))) == render.ASV_TRAIL_COLOUR
+    trail = colour_mask(img, render.ASV_TRAIL_COLOUR)
+    rows = np.flatnonzero(trail.any(axis=1))
+    assert rows.min() >= int(LAY.top_px(np.array([1.0, 1.0]))[1]) - LAY.line_width
+    assert rows.max() == LAY.top_rows[1] - 1
+    assert not trail[LAY.side_rows[0] :].any()
+
+
+def test_moving_a_robot_moves_its_pixels() -> None:
+    def auv_pixels_centre(img: np.ndarray) -> np.ndarray:
+        """Mean (u, v) of the pixel centres of the AUV colour in the top view."""
+        rows, cols = np.nonzero(colour_mask(img[slice(*LAY.top_rows)], render.AUV_COLOUR))
+        return np.array([cols.mean(), rows.mean()]) + 0.5 + np.array([0.0, LAY.top_rows[0]])
+
+    frame = make_frame()
+    step = np.array([1.5, -1.0])  # metres in x and y; the AUV stays away from the footprints
+    moved = dataclasses.replace(frame, auv_pose=frame.auv_pose + np.array([*step, 0.0, 0.0, 0.0, 0.0]))
+    before, after = render_rgb(frame), render_rgb(moved)
+    start, end = LAY.top_px(frame.auv_pose[:2]), LAY.top_px(moved.auv_pose[:2])
+    assert np.allclose(auv_pixels_centre(before), start, atol=1.0)
+    assert np.allclose(auv_pixels_centre(after), end, atol=1.0)
+    assert end - start == pytest.approx(np.array([step[0], -step[1]]) * LAY.scale)  # y up: v down
+    assert pixel(after, start) == render.WATER_COLOUR  # the old place is water again
+    # The ASV, which did not move, is drawn on exactly the same pixels.
+    assert np.array_equal(colour_mask(before, render.ASV_COLOUR), colour_mask(after, render.ASV_COLOUR))
 
 
 # --------------------------------------------------------------------------------------------- window
