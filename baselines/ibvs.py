@@ -2,7 +2,7 @@
 
 u^S = K_P P u^S + K_V V u^S with fixed K_P = K_V (no weighting) and no Algorithm I;
 u^U = O u^U + V u^U + P u^U with the Level 1 repulsion at a fixed lambda (no Level 2 cue).
-Same blocks and parameters as :mod:`policies.dog_walking`, so the comparison isolates the dog
+Same blocks and parameters as :mod:`dogwalk_policies.dog_walking`, so the comparison isolates the dog
 walking mechanisms. ``make_ibvs`` (single env) and ``make_batched_ibvs`` (N tanks) run the same kernels.
 """
 
@@ -10,10 +10,11 @@ from __future__ import annotations
 
 from typing import Any, Final
 
-from policies.base import MultiAgentPolicy
-from policies.batched import BatchedASVController, BatchedAUVController, BatchedPolicy
-from policies.config import DogWalkingConfig
-from policies.dog_walking import ASVController, AUVController
+from dogwalk_policies.base import MultiAgentPolicy
+from dogwalk_policies.batched import BatchedASVController, BatchedAUVController, BatchedPolicy
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.dog_walking import ASVController, AUVController
+from dogwalk_policies.spec import PolicySpec
 
 #: The dog walking mechanisms the baseline leaves out (ERRATA 7).
 ASV_OPTIONS: Final[dict[str, bool]] = {"weighting": False, "level2": False}
@@ -40,3 +41,12 @@ def make_batched_ibvs(env: Any, n_envs: int | None = None, config: DogWalkingCon
          "auv": BatchedAUVController(env.observation_fields("auv"), dt, safe, cfg, n, **AUV_OPTIONS)},
         name="ibvs",
     )
+
+
+#: The VET/IBVS baseline with the default :class:`DogWalkingConfig` (fixed lambda = ``lam0``).
+IBVS = PolicySpec(
+    "ibvs",
+    make_ibvs,
+    lambda env, n: make_batched_ibvs(env, n),
+    description="the VET/IBVS baseline: the formation without the dog walking mechanisms",
+)

@@ -1,7 +1,7 @@
-"""``python -m dogwalk_env``: the ``dogwalk`` command line (see :mod:`dogwalk_env.cli`)."""
+"""``python -m dogwalk``: the ``dogwalk`` command line (see :mod:`dogwalk.cli`)."""
 
 import sys
 
-from dogwalk_env.cli import main
+from dogwalk.cli import main
 
 sys.exit(main())

@@ -1,4 +1,4 @@
-"""The ``dogwalk`` command line (also ``python -m dogwalk_env``).
+"""The ``dogwalk`` command line (also ``python -m dogwalk``).
 
 Commands:
     dogwalk scenarios                 the built-in scenarios, one line each
@@ -21,8 +21,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from dogwalk_env import __version__, evaluation
+from dogwalk import evaluation, families, registry, stats
+from dogwalk.errors import EvaluationError
+from dogwalk_env import __version__
 from dogwalk_env.scenarios import ScenarioError, load, names
+from dogwalk_policies.spec import PolicySpec
 
 PROG = "dogwalk"
 SHOW_SUFFIXES = (".png", ".gif", ".mp4")
@@ -109,7 +112,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--obstacles", type=_int_at_least(0), nargs=2, default=(1, 1), metavar=("MIN", "MAX"),
                    help="obstacles per random tank (default 1 1)")
     p.add_argument("--timesteps", type=_int_at_least(1), default=200_000, metavar="N", help="total steps")
-    p.add_argument("--envs", type=_int_at_least(1), default=2, metavar="K", help="parallel envs (default 2)")
+    p.add_argument("--envs", type=_int_at_least(1), default=8, metavar="K",
+                   help="tanks stepped together by the batched engine (default 8)")
+    p.add_argument("--vec-env", choices=("batched", "subproc", "dummy"), default="batched",
+                   help="batched engine (default), or SB3's SubprocVecEnv / DummyVecEnv of single envs")
     p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S", help="seed (default 0)")
     p.add_argument("--noise", action="store_true", help="train with sensor noise")
     p.add_argument("--eval-every", type=_int_at_least(1), default=20_000, metavar="N",
@@ -135,7 +141,7 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
         tank = sc.tank
         rows.append((name, f"{len(sc.obstacles)} obstacle(s)", f"{tank.length:g}x{tank.width:g}x{tank.depth:g} m",
                      f"{sc.time_limit:g} s", " ".join(sc.description.split())))
-    rows.append((evaluation.RANDOM, "1-3 obstacle(s)", "5x4x2.5 m", "120 s",
+    rows.append((families.RANDOM, "1-3 obstacle(s)", "5x4x2.5 m", "120 s",
                  "seeded random cluttered tank, feasible by construction; tank i of seed S is the same for every "
                  "policy; random:K or random:MIN-MAX sets the obstacle count"))
     widths = [max(len(r[c]) for r in rows) for c in range(4)]
@@ -155,7 +161,7 @@ def _safe_name(label: str) -> str:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     plotting = None
     if args.plots:
-        from dogwalk_env import plotting
+        from dogwalk import plotting
 
         plotting._figure((1.0, 1.0))  # fail before running anything if matplotlib is missing
     ev = evaluation.evaluate(
@@ -168,7 +174,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         keep_first_traces=bool(args.plots),
         batch=not args.no_batch,
     )
-    print(evaluation.format_table(ev.summary))
+    print(stats.format_table(ev.summary))
     if args.json:
         evaluation.write_json(args.json, ev)
         print(f"wrote {args.json}", file=sys.stderr)
@@ -179,7 +185,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         for label, source in sources.items():
             idx = [s.index for s in ev.specs if s.scenario == label and s.episode == 0]
             results = [ev.traces[i] for i in idx]
-            scenario = evaluation.scenario_for(source, args.seed, 0)
+            scenario = families.scenario_for(source, args.seed, 0)
             fig = plotting.comparison_figure(results, scenario)
             path = plotting.save_figure(fig, out_dir / f"{_safe_name(label)}.png")
             print(f"wrote {path}", file=sys.stderr)
@@ -190,51 +196,61 @@ def _cmd_show(args: argparse.Namespace) -> int:
     out = Path(args.out)
     suffix = out.suffix.lower()
     if suffix not in SHOW_SUFFIXES:
-        raise evaluation.EvaluationError(f"--out must end in {', '.join(SHOW_SUFFIXES)}, got {args.out!r}")
-    from dogwalk_env import plotting
+        raise EvaluationError(f"--out must end in {', '.join(SHOW_SUFFIXES)}, got {args.out!r}")
+    from dogwalk import plotting
 
     if suffix == ".png":
         plotting._figure((1.0, 1.0))  # fail early if matplotlib is missing
     policy = evaluation.resolve_policy(args.policy)
-    src = evaluation.resolve_scenario(args.scenario)
-    scenario = evaluation.scenario_for(src.source, args.seed, 0)
+    src = families.resolve_scenario(args.scenario)
+    scenario = families.scenario_for(src.source, args.seed, 0)
     evaluation.check_policy_builds(policy, scenario)
     if suffix == ".png":
-        from policies.rollout import rollout
+        from dogwalk_policies.runner import run_episode
 
-        result = rollout(policy, scenario, seed=args.seed, sensor_noise=args.noise)
+        result = run_episode(registry.get(policy), scenario, seed=args.seed, sensor_noise=args.noise)
         plotting.save_figure(plotting.episode_figure(result, scenario), out)
         print(f"wrote {out}: {result.policy} on {result.scenario}, {result.outcome} at t = {result.time_s:.1f} s")
     else:
-        n = plotting.write_animation(plotting.render_frames(policy, scenario, args.seed, args.noise), out)
+        n = plotting.write_animation(plotting.render_frames(registry.get(policy), scenario, args.seed, args.noise), out)
         print(f"wrote {out}: {n} frames")
     return 0
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from baselines import rl
+    from dogwalk_baselines.rl import sb3
+    from dogwalk_policies.learned import require_rl
 
-    rl.require_rl()
-    from policies.registry import policy_names
-
-    if args.partner not in policy_names():
-        raise KeyError(f"unknown partner {args.partner!r}; known policies: {', '.join(policy_names())}")
-    scenarios = rl.parse_scenarios(args.scenario)
+    require_rl()
+    scenarios = sb3.parse_scenarios(args.scenario)
     for sc in scenarios:
-        if sc != evaluation.RANDOM:
+        if sc != families.RANDOM:
             load(sc)  # a bad name or file fails here, with the core's message
     if args.resume:
-        out = rl.train(rl.TrainConfig(timesteps=args.timesteps), resume=args.resume)
+        saved = sb3.saved_config(args.resume)
+        out = sb3.train(sb3.TrainConfig(timesteps=args.timesteps), resume=args.resume,
+                        partner=_partner(saved.partner))
     else:
-        config = rl.TrainConfig(
+        config = sb3.TrainConfig(
             agent=args.agent, algo=args.algo, partner=args.partner, scenarios=scenarios,
-            n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs, seed=args.seed,
-            sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes, out=args.out,
-            gamma=args.gamma, learning_rate=args.learning_rate,
+            n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs, vec_env=args.vec_env,
+            seed=args.seed, sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
+            out=args.out, gamma=args.gamma, learning_rate=args.learning_rate,
         )
-        out = rl.train(config)
+        out = sb3.train(config, partner=_partner(args.partner))
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0
+
+
+def _partner(name: str) -> PolicySpec:
+    """A scripted partner by name (a learned model cannot be a training partner)."""
+    if name in registry.LEARNED or registry.is_model_path(name):
+        raise EvaluationError(f"--partner must be a scripted policy, got {name!r}")
+    try:
+        return registry.get(name)
+    except registry.UnknownPolicyError:
+        raise registry.UnknownPolicyError(f"unknown partner {name!r}; known policies: "
+                                          f"{', '.join(registry.policy_names())}") from None
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -252,8 +268,8 @@ def _one_line(exc: BaseException) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``dogwalk``; returns the exit status (0 ok, 1 bad input or failure, 2 bad command line)."""
+    from dogwalk.plotting import VizDependencyError
     from dogwalk_env.env import PhysicsError
-    from dogwalk_env.plotting import VizDependencyError
 
     try:
         args = build_parser().parse_args(argv)
@@ -264,7 +280,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
-    except (ScenarioError, evaluation.EvaluationError, VizDependencyError, PhysicsError, KeyError, OSError,
+    except (ScenarioError, EvaluationError, VizDependencyError, PhysicsError, KeyError, OSError,
             ValueError, RuntimeError, ImportError) as exc:
         if os.environ.get("DOGWALK_DEBUG"):
             raise

@@ -25,7 +25,7 @@ from dogwalk_env.config import EnvConfig
 from dogwalk_env.hulls import AUV_HULL
 from dogwalk_env.scenarios import Box, Scenario
 
-VIZ_HINT: Final[str] = "pip install 'dogwalk-env[viz]'"
+VIZ_HINT: Final[str] = "pip install -e \".[viz]\" (from the repository's folder)"
 #: Level colours (paper Fig. 3 and Fig. 4: Level 0 green, 1 blue, 2 purple).
 LEVEL_COLOURS: Final[dict[int, str]] = {0: "#2ca02c", 1: "#1f77b4", 2: "#8e44ad"}
 #: Animation: simulated seconds between frames, and playback rate (5x real time).
@@ -141,7 +141,7 @@ def episode_figure(result: Any, scenario: Scenario, config: EnvConfig | None = N
     """The Fig. 4/5-like figure of one episode (a matplotlib ``Figure``).
 
     Args:
-        result: A :class:`policies.rollout.EpisodeResult`.
+        result: A :class:`dogwalk_policies.runner.EpisodeResult`.
         scenario: The scenario it ran on (for walls and obstacles).
         config: The env configuration (camera size and Omega_S); default :class:`EnvConfig()`.
     """
@@ -251,25 +251,25 @@ def save_figure(fig: Any, path: str | Path) -> Path:
 def render_frames(
     policy: Any, scenario: Scenario, seed: int = 0, sensor_noise: bool = False, frame_every_s: float = FRAME_EVERY_S,
 ) -> Iterator[np.ndarray]:
-    """Run one episode as :func:`policies.rollout.rollout` does and yield ``rgb_array`` frames.
+    """Run one episode as :func:`dogwalk_policies.runner.run_episode` does and yield ``rgb_array`` frames.
 
     Args:
-        policy: A registered name or a factory ``env -> MultiAgentPolicy``.
+        policy: The policy's spec (``dogwalk.registry.get(name)``).
         scenario: The scenario.
         seed: Env and policy seed.
         sensor_noise: Sensor noise on.
         frame_every_s: Simulated time between frames (the first and the last frame are always given).
     """
     import dogwalk_env
-    from policies.registry import make_policy
+    from dogwalk_policies.runner import step_cap
 
     env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=sensor_noise, render_mode="rgb_array")
     try:
-        pol = make_policy(policy, env) if isinstance(policy, str) else policy(env)
+        pol = policy.make(env)
         obs, _ = env.reset(seed=seed)
         pol.reset(seed)
         every = max(1, round(frame_every_s / env.config.dt))
-        cap = int(np.ceil(env.scenario.time_limit / env.config.dt)) + 1
+        cap = step_cap(env.scenario.time_limit, env.config.dt)
         yield env.render()
         for step in range(1, cap + 1):
             obs, *_ = env.step(pol.act(obs))

@@ -1,61 +1,68 @@
-"""Named policies: ``make_policy("dog_walking", env)`` builds a fresh :class:`MultiAgentPolicy`.
+"""The one registry of named policies: a name -> its :class:`~dogwalk_policies.spec.PolicySpec`.
 
-Factories receive the env only to read static metadata (observation field maps, the control step and
-the action sizes); they never see its state.
+The registry lives on the application floor because it is the only floor that sees every policy: the
+scripted ones (:mod:`dogwalk_policies`), the baseline (:mod:`dogwalk_baselines`) and the learned ones. Each
+spec carries both forms of its policy (one episode, N tanks). Beside the names, ``--policy`` takes the
+path of a trained ``model.zip`` (paired with the scripted partner its ``config.json`` names).
 """
 
 from __future__ import annotations
 
-import importlib
+import os
 from pathlib import Path
-from collections.abc import Callable
-from typing import Any
+from typing import Final
 
-from policies.base import MultiAgentPolicy, RandomController
+from dogwalk_baselines.ibvs import IBVS
+from dogwalk_policies.dog_walking import DOG_WALKING
+from dogwalk_policies.spec import RANDOM, PolicySpec
 
-PolicyFactory = Callable[[Any], MultiAgentPolicy]
+#: Suffixes taken as learned-model files when given to ``--policy``.
+MODEL_SUFFIXES: Final[tuple[str, ...]] = (".zip",)
+#: Shipped trained models, by name (dogwalk_policies/learned_auv, docs/learned_auv.md).
+LEARNED: Final[tuple[str, ...]] = ("learned_auv",)
 
-# name -> "module:function" (imported on first use) or a factory.
-_REGISTRY: dict[str, str | PolicyFactory] = {
-    "dog_walking": "policies.dog_walking:make_dog_walking",
-    "ibvs": "baselines.ibvs:make_ibvs",
-    "random": "policies.registry:make_random",
-    "learned_auv": "policies.learned:make_learned_auv",
-}
+_SCRIPTED: dict[str, PolicySpec] = {spec.name: spec for spec in (DOG_WALKING, IBVS, RANDOM)}
 
 
-def make_random(env: Any) -> MultiAgentPolicy:
-    """Uniform random actions for both agents."""
-    return MultiAgentPolicy(
-        {a: RandomController(a, env.observation_fields(a), env.config.dt, env.action_space(a).shape[0])
-         for a in env.possible_agents},
-        name="random",
-    )
+class UnknownPolicyError(KeyError):
+    """A name that is neither registered nor a model file (the message lists the known names)."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
 
 
-def register(name: str, factory: str | PolicyFactory) -> None:
-    """Add a policy under ``name`` (a factory ``env -> MultiAgentPolicy`` or ``"module:function"``)."""
-    _REGISTRY[name] = factory
+def register(spec: PolicySpec) -> None:
+    """Add (or replace) a policy under ``spec.name``."""
+    _SCRIPTED[spec.name] = spec
 
 
 def policy_names() -> list[str]:
-    """The registered policy names."""
-    return sorted(_REGISTRY)
+    """The registered policy names (scripted, baseline and shipped learned)."""
+    return sorted([*_SCRIPTED, *LEARNED])
 
 
-def make_policy(name: str, env: Any) -> MultiAgentPolicy:
-    """A fresh policy for ``env``: a registered name, or the path of a trained ``model.zip`` (paired with
-    the scripted partner recorded in its config). Unknown names raise ``KeyError`` listing the known ones."""
-    if name not in _REGISTRY and (name.endswith(".zip") or Path(name).is_file()):
-        from policies.learned import make_learned
+def is_model_path(value: str) -> bool:
+    """Whether ``value`` names a learned-model file rather than a registered policy."""
+    return value not in _SCRIPTED and value not in LEARNED and (
+        os.path.isfile(value) or Path(value).suffix.lower() in MODEL_SUFFIXES)
 
-        return make_learned(name)(env)
-    try:
-        factory = _REGISTRY[name]
-    except KeyError:
-        raise KeyError(f"unknown policy {name!r}; known policies: {', '.join(policy_names())} "
-                       "(or the path of a trained model.zip)") from None
-    if isinstance(factory, str):
-        module, func = factory.split(":")
-        factory = getattr(importlib.import_module(module), func)
-    return factory(env)
+
+def get(name: str) -> PolicySpec:
+    """The spec of a registered name, a shipped learned model, or a ``model.zip`` path.
+
+    Raises:
+        UnknownPolicyError: anything else.
+        ImportError: a learned model without the ``rl`` extra (the message says what to install).
+        FileNotFoundError: a model path that does not exist, or has no ``config.json`` beside it.
+    """
+    if name in _SCRIPTED:
+        return _SCRIPTED[name]
+    if name in LEARNED or is_model_path(name):
+        from dogwalk_policies.learned import learned_spec, load_model
+
+        if name not in LEARNED and not os.path.isfile(name):
+            raise FileNotFoundError(f"model file {name} does not exist")
+        model = load_model(name)
+        return learned_spec(model, get(model.partner))
+    raise UnknownPolicyError(f"unknown policy {name!r}; known policies: {', '.join(policy_names())} "
+                             "(or the path of a trained model.zip)")

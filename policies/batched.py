@@ -1,15 +1,15 @@
 """The dog walking and VET/IBVS controllers over N tanks (paper Section IV), for batched envs.
 
 A batched controller holds one state row per tank and steps every row with one call of the
-controller kernel in :mod:`policies.kernels`, the same code the single controllers run: the single
-:class:`policies.dog_walking.ASVController` / ``AUVController`` are N = 1 views of these classes, so
+controller kernel in :mod:`dogwalk_policies.kernels`, the same code the single controllers run: the single
+:class:`dogwalk_policies.dog_walking.ASVController` / ``AUVController`` are N = 1 views of these classes, so
 row i of a batch gives bit for bit the actions and records of a single controller fed tank i's
 observations (``tests/test_batched_controllers.py``).
 
 Use with :class:`dogwalk_env.batched.BatchedDogWalkEnv`::
 
     env = BatchedDogWalkEnv(1000, scenario="random")
-    policy = make_batched_policy("dog_walking", env)
+    policy = DOG_WALKING.make_batched(env)   # dogwalk_policies.dog_walking
     obs, infos = env.reset(seed=0)
     policy.reset()
     for _ in range(max_steps):
@@ -22,16 +22,15 @@ Each controller reads only its own agent's observation rows, and the two share n
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable, Mapping
-from typing import Any, ClassVar, Final
+from collections.abc import Mapping, Sequence
+from typing import ClassVar
 
 import numpy as np
 
-from policies import kernels as K
-from policies.base import ControllerRecord
-from policies.blocks import ZONE_NAMES, PathFollower
-from policies.config import DogWalkingConfig
+from dogwalk_policies import kernels as K
+from dogwalk_policies.base import ControllerRecord
+from dogwalk_policies.blocks import ZONE_NAMES, PathFollower
+from dogwalk_policies.config import DogWalkingConfig
 
 
 def _index(fields: Mapping[str, slice], names: tuple[str, ...]) -> np.ndarray:
@@ -148,7 +147,7 @@ class BatchedController:
 
 
 class BatchedASVController(BatchedController):
-    """The walker in N tanks (see :class:`policies.dog_walking.ASVController` for the equations).
+    """The walker in N tanks (see :class:`dogwalk_policies.dog_walking.ASVController` for the equations).
 
     Args:
         weighting: Use the Level 1 weighting (False: fixed K_P = K_V, the baseline).
@@ -186,7 +185,7 @@ class BatchedASVController(BatchedController):
 
 
 class BatchedAUVController(BatchedController):
-    """The dog in N tanks (see :class:`policies.dog_walking.AUVController` for the equations).
+    """The dog in N tanks (see :class:`dogwalk_policies.dog_walking.AUVController` for the equations).
 
     Args:
         level2: Read the ASV's Level 2 cue and update lambda (False: fixed lambda, the baseline).
@@ -241,8 +240,9 @@ class BatchedPolicy:
             if c.agent != agent:
                 raise ValueError(f"controller for {agent!r} was built for {c.agent!r}")
 
-    def reset(self, mask: np.ndarray | None = None) -> None:
-        """Reset the tanks in ``mask`` ([N] bool, e.g. ``infos["_final_obs"]``, or indices; None: all)."""
+    def reset(self, mask: np.ndarray | None = None, seeds: Sequence[int] | None = None) -> None:
+        """Reset the tanks in ``mask`` ([N] bool, e.g. ``infos["_final_obs"]``, or indices; None: all).
+        ``seeds`` is accepted for the runner's interface; the scripted controllers draw nothing."""
         for c in self.controllers.values():
             c.reset(mask)
 
@@ -257,30 +257,3 @@ class BatchedPolicy:
     def records(self, i: int) -> dict[str, ControllerRecord]:
         """Tank i's record of each controller (as ``MultiAgentPolicy.records``)."""
         return {agent: c.record(i) for agent, c in self.controllers.items()}
-
-
-#: Policy name -> "module:function" of its batched factory ``(env, n_envs=None, config=None)``.
-BATCHED_FACTORIES: Final[dict[str, str]] = {
-    "dog_walking": "policies.dog_walking:make_batched_dog_walking",
-    "ibvs": "baselines.ibvs:make_batched_ibvs",
-}
-
-
-def has_batched(name: str) -> bool:
-    """Whether the policy ``name`` has a batched implementation."""
-    return name in BATCHED_FACTORIES
-
-
-def make_batched_policy(name: str, env: Any, n_envs: int | None = None,
-                        config: DogWalkingConfig | None = None) -> BatchedPolicy:
-    """The batched policy ``name`` for ``env`` (reads only ``observation_fields``, ``config`` and ``n_envs``).
-
-    Raises:
-        KeyError: ``name`` has no batched implementation (the message lists those that have).
-    """
-    if name not in BATCHED_FACTORIES:
-        raise KeyError(f"policy {name!r} has no batched implementation; batched policies: "
-                       f"{', '.join(sorted(BATCHED_FACTORIES))}")
-    module, func = BATCHED_FACTORIES[name].split(":")
-    factory: Callable[..., BatchedPolicy] = getattr(importlib.import_module(module), func)
-    return factory(env, n_envs=n_envs, config=config)

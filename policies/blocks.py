@@ -3,7 +3,7 @@
 Every block works on plain floats taken from one robot's own observation; none knows about the other
 robot or the env. Commands are normalised velocity-mode actions (1.0 = the DoF's speed limit).
 
-The logic of each block is a numba kernel in :mod:`policies.kernels` (the one source of truth, also
+The logic of each block is a numba kernel in :mod:`dogwalk_policies.kernels` (the one source of truth, also
 composed there into the controllers over N tanks); the classes here keep one block's state and call
 its kernel, so each mechanism can be unit-tested alone.
 
@@ -18,7 +18,7 @@ from typing import Final
 
 import numpy as np
 
-from policies import kernels as K
+from dogwalk_policies import kernels as K
 
 ZONE_SAFE: Final[str] = "safe"  # Omega_S
 ZONE_INTEGRATION: Final[str] = "integration"  # Omega_I

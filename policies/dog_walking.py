@@ -11,8 +11,8 @@ timers. Levels (paper Sec. IV-C):
 Formation (ERRATA 5): both controllers work to keep the other's tag in the image; a lost tag holds
 the last visual command.
 
-The logic is written once, over N tanks, in :mod:`policies.kernels`; the controllers here are N = 1
-views of :mod:`policies.batched`, so single and batched runs give the same actions bit for bit.
+The logic is written once, over N tanks, in :mod:`dogwalk_policies.kernels`; the controllers here are N = 1
+views of :mod:`dogwalk_policies.batched`, so single and batched runs give the same actions bit for bit.
 """
 
 from __future__ import annotations
@@ -22,17 +22,18 @@ from typing import Any
 
 import numpy as np
 
-from policies.base import Controller, ControllerRecord, MultiAgentPolicy
-from policies.batched import BatchedASVController, BatchedAUVController, BatchedPolicy
-from policies.config import DogWalkingConfig
+from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
+from dogwalk_policies.batched import BatchedASVController, BatchedAUVController, BatchedPolicy
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.spec import PolicySpec
 
 
 class ASVController(Controller):
     """The walker: u^S = K_P P u^S + K_V V u^S (eq. control_inputs_sub a) plus Algorithm I's yaw.
 
-    An N = 1 view of :class:`policies.batched.BatchedASVController`: the logic is the kernel
-    ``policies.kernels.asv_act`` (blocks PathFollower, VisualConnection, WeightingTimer and
-    LevelTwoIndicator of :mod:`policies.blocks`), shared with the batched controllers.
+    An N = 1 view of :class:`dogwalk_policies.batched.BatchedASVController`: the logic is the kernel
+    ``dogwalk_policies.kernels.asv_act`` (blocks PathFollower, VisualConnection, WeightingTimer and
+    LevelTwoIndicator of :mod:`dogwalk_policies.blocks`), shared with the batched controllers.
 
     Args:
         fields, dt: From the env (``observation_fields("asv")``, ``config.dt``).
@@ -64,7 +65,7 @@ class ASVController(Controller):
 class AUVController(Controller):
     """The dog: u^U = O u^U + V u^U + P u^U (eq. control_inputs_sub b).
 
-    An N = 1 view of :class:`policies.batched.BatchedAUVController` (kernel ``policies.kernels.auv_act``:
+    An N = 1 view of :class:`dogwalk_policies.batched.BatchedAUVController` (kernel ``dogwalk_policies.kernels.auv_act``:
     blocks VisualConnection, LambdaDetector, AvoidanceMemory, obstacle_repulsion, held_repulsion and
     depth_attitude_hold).
 
@@ -117,3 +118,12 @@ def make_batched_dog_walking(env: Any, n_envs: int | None = None,
          "auv": BatchedAUVController(env.observation_fields("auv"), dt, safe, cfg, n)},
         name="dog_walking",
     )
+
+
+#: The dog walking policy (paper Section IV) with the default :class:`DogWalkingConfig`.
+DOG_WALKING = PolicySpec(
+    "dog_walking",
+    make_dog_walking,
+    lambda env, n: make_batched_dog_walking(env, n),
+    description="the paper's dog walking controllers (Levels 0-2 and the formation constraint)",
+)

@@ -1,22 +1,55 @@
-"""Learned agents as policies: an SB3 model for one robot, the scripted partner from its config.
+"""Learned agents as policies: an SB3 model for one robot, paired with a scripted partner.
 
-``make_learned(path)`` returns a factory ``env -> MultiAgentPolicy`` so a trained model appears in
-``dogwalk evaluate`` beside the scripted controllers. The learner's observation is normalised exactly as
-in training (:class:`dogwalk_env.single_agent.SingleAgentEnv`: Box bounds to [-1, 1]).
+:func:`load_model` reads a trained ``model.zip`` and the ``config.json`` beside it (the learning agent,
+the algorithm and the partner it trained with); :func:`learned_spec` makes it a :class:`PolicySpec` with
+the partner's controller for the other robot, so a trained model appears in ``dogwalk evaluate`` beside
+the scripted controllers. :func:`normalize_observation` is the one observation scaling used in training
+(:mod:`dogwalk_baselines.rl`) and at inference here. torch and stable-baselines3 come with the ``rl`` extra.
 """
 
 from __future__ import annotations
 
 import functools
+import importlib.util
 import json
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from dogwalk_env.single_agent import normalize_observation
-from policies.base import Controller, ControllerRecord, MultiAgentPolicy
+from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
+from dogwalk_policies.spec import PolicySpec
+
+#: Install hint for the learning extras (from a checkout; the CPU build of torch first).
+RL_HINT = "pip install torch==2.13.0 && pip install -e \".[rl]\" (from the repository's folder)"
+#: SB3 algorithms a model can be trained or loaded with.
+ALGORITHMS = ("ppo", "sac")
+
+
+def normalize_observation(raw: np.ndarray, low: np.ndarray, span: np.ndarray) -> np.ndarray:
+    """Map an observation (one row or ``[N, dim]``) from its Box bounds ``[low, low + span]`` to [-1, 1]
+    (float32). The bounds are finite: every reading saturates like its sensor."""
+    return np.clip(2.0 * (raw - low) / span - 1.0, -1.0, 1.0).astype(np.float32)
+
+
+def require_rl() -> None:
+    """Raise a one-line ImportError naming the install command when the ``rl`` extra is missing."""
+    missing = [m for m in ("torch", "stable_baselines3") if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ImportError(f"{' and '.join(missing)} not installed: learned policies need the rl extra: {RL_HINT}")
+
+
+def algo_class(algo: str) -> Any:
+    """The stable-baselines3 class of ``algo`` (``"ppo"`` or ``"sac"``)."""
+    if algo not in ALGORITHMS:
+        raise ValueError(f"algo must be one of {ALGORITHMS}, got {algo!r}")
+    require_rl()
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[algo]
+
 
 #: The trained AUV shipped with the package (see docs/learned_auv.md).
 SHIPPED: dict[str, Path] = {"learned_auv": Path(__file__).parent / "learned_auv" / "model.zip"}
@@ -68,31 +101,38 @@ def load_config(model_path: Path) -> dict[str, Any]:
     raise FileNotFoundError(f"no config.json beside {model_path}: it records the agent, algorithm and partner")
 
 
-@functools.lru_cache(maxsize=8)
-def make_learned(name_or_path: str) -> Callable[[Any], MultiAgentPolicy]:
-    """Factory for a learned policy from a shipped name or a ``model.zip`` path (loaded once)."""
-    from baselines.rl import _algo_class, require_rl
-    from policies.registry import make_policy
+@dataclass(frozen=True)
+class LearnedModel:
+    """A loaded model and what its training config says about it."""
 
-    require_rl()
+    label: str
+    agent: str
+    partner: str
+    model: Any
+
+
+@functools.lru_cache(maxsize=8)
+def load_model(name_or_path: str) -> LearnedModel:
+    """Load a shipped name or a ``model.zip`` path once (later calls share the read-only model)."""
     path = resolve(name_or_path)
     if not path.exists():
         raise FileNotFoundError(f"model file {path} does not exist")
     config = load_config(path)
-    model = _algo_class(config["algo"]).load(path, device="cpu")
-    agent, partner = config["agent"], config["partner"]
+    model = algo_class(config["algo"]).load(path, device="cpu")
+    label = name_or_path if name_or_path in SHIPPED else f"learned:{path}"
+    return LearnedModel(label=label, agent=config["agent"], partner=config["partner"], model=model)
 
-    def factory(env: Any) -> MultiAgentPolicy:
+
+def learned_spec(model: LearnedModel, partner: PolicySpec) -> PolicySpec:
+    """The learned robot with ``partner``'s controller for the other one. Its batched form runs one
+    copy per tank (:class:`~dogwalk_policies.spec.PerTankPolicy`), so a batch acts as single episodes do."""
+
+    def single(env: Any) -> MultiAgentPolicy:
+        agent = model.agent
         space = env.observation_space(agent)
-        learner = LearnedController(agent, env.observation_fields(agent), env.config.dt, model, space.low, space.high)
+        learner = LearnedController(agent, env.observation_fields(agent), env.config.dt, model.model,
+                                    space.low, space.high)
         other = [a for a in env.possible_agents if a != agent][0]
-        scripted = make_policy(partner, env).controllers[other]
-        label = name_or_path if name_or_path in SHIPPED else f"learned:{path}"
-        return MultiAgentPolicy({agent: learner, other: scripted}, name=label)
+        return MultiAgentPolicy({agent: learner, other: partner.make(env).controllers[other]}, name=model.label)
 
-    return factory
-
-
-def make_learned_auv(env: Any) -> MultiAgentPolicy:
-    """The shipped trained AUV with its scripted partner (registered as ``learned_auv``)."""
-    return make_learned("learned_auv")(env)
+    return PolicySpec(model.label, single, description=f"learned {model.agent} with the {partner.name} partner")

@@ -16,13 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import write_short_scenario
 
-from dogwalk_env import cli, plotting
+from dogwalk import cli, plotting, registry
 from dogwalk_env.scenarios import load, names
-from policies import registry
-from policies.base import Controller, ControllerRecord, MultiAgentPolicy
-from policies.rollout import rollout
+from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
+from dogwalk_policies.spec import PolicySpec
+from tests.helpers import episode, write_short_scenario
 
 SHORT_LIMIT_S = 4.8  # s: 48 steps at dt = 0.1 s, not a whole number of animation frames
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -54,7 +53,7 @@ def _make_levels(env):  # noqa: ANN001
                              for a in env.possible_agents}, name="test_levels")
 
 
-registry.register("test_levels", _make_levels)
+registry.register(PolicySpec("test_levels", _make_levels))
 
 
 @pytest.fixture(scope="module")
@@ -63,9 +62,9 @@ def short_yaml(tmp_path_factory: pytest.TempPathFactory) -> str:
 
 
 def _run(*args: str, module: bool = False) -> subprocess.CompletedProcess:
-    exe = [sys.executable, "-m", "dogwalk_env"] if module else [str(Path(sys.executable).with_name("dogwalk"))]
+    exe = [sys.executable, "-m", "dogwalk"] if module else [str(Path(sys.executable).with_name("dogwalk"))]
     if not module and not Path(exe[0]).exists():
-        exe = [sys.executable, "-m", "dogwalk_env"]
+        exe = [sys.executable, "-m", "dogwalk"]
     return subprocess.run([*exe, *args], capture_output=True, text=True, timeout=TIMEOUT_S, check=False)
 
 
@@ -97,7 +96,7 @@ def test_evaluate_end_to_end(short_yaml: str, tmp_path: Path) -> None:
     assert 0 < ep["time_s"] <= SHORT_LIMIT_S + 1e-9
     assert isinstance(ep["levels_used"], list) and ep["noise"] is False
     # The record matches an in-process rollout of the same seed (episode 1 of seed 0 uses seed 1).
-    direct = rollout("random", short_yaml, seed=1).summary()
+    direct = episode("random", short_yaml, seed=1).summary()
     rec = doc["episodes"][3]
     for key in ("outcome", "time_s", "asv_path_m", "auv_path_m", "min_clearance_m", "levels_used"):
         assert rec[key] == direct[key], key
@@ -127,9 +126,6 @@ def test_workers_2_equals_workers_1(short_yaml: str, tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(importlib.util.find_spec("policies.dog_walking") is None
-                    or importlib.util.find_spec("baselines.ibvs") is None,
-                    reason="policies/dog_walking.py or baselines/ibvs.py not written yet")
 def test_default_policies_end_to_end() -> None:
     proc = _run("evaluate", "--scenario", "case1", "--episodes", "1")
     assert proc.returncode == 0, proc.stderr
@@ -160,7 +156,7 @@ def test_show_gif_frames(short_yaml: str, tmp_path: Path) -> None:
 
     frames = iio.imread(out, index=None)
     # One frame at reset, one every FRAME_EVERY_S of simulated time, and the last step.
-    steps = round(rollout("random", short_yaml, seed=2).time_s / 0.1)
+    steps = round(episode("random", short_yaml, seed=2).time_s / 0.1)
     every = round(plotting.FRAME_EVERY_S / 0.1)
     assert frames.shape[0] == 1 + steps // every + (1 if steps % every else 0)
     assert frames.shape[0] >= 3
@@ -169,7 +165,7 @@ def test_show_gif_frames(short_yaml: str, tmp_path: Path) -> None:
 
 
 def test_step_levels_and_episode_figure(short_yaml: str) -> None:
-    res = rollout("test_levels", short_yaml, seed=0)
+    res = episode("test_levels", short_yaml, seed=0)
     levels = plotting.step_levels(res)
     assert len(levels) == len(res.times) - 1
     assert levels[:10].tolist() == [0] * 10 and set(levels[10:].tolist()) == {2}  # max(ASV 1, AUV 2)
@@ -237,6 +233,6 @@ def test_bad_outputs_in_process(tmp_path: Path, capsys: pytest.CaptureFixture, m
         assert "imageio-ffmpeg" in err(["show", "--policy", "random", "--out", str(tmp_path / "x.mp4")])
     monkeypatch.setitem(sys.modules, "matplotlib.figure", None)  # as if matplotlib were not installed
     msg = err(["show", "--policy", "random", "--scenario", "empty", "--out", str(tmp_path / "x.png")])
-    assert "pip install 'dogwalk-env[viz]'" in msg
+    assert 'pip install -e ".[viz]"' in msg
     assert not (tmp_path / "x.png").exists()
     assert cli.main(["--version"]) == 0

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import dogwalk_env
-from baselines.ibvs import make_ibvs
-from policies.blocks import (
+from dogwalk_baselines.ibvs import make_ibvs
+from dogwalk_policies.blocks import (
     AVOID_ACTIVE,
     AVOID_HOLD,
     AVOID_OFF,
@@ -29,8 +29,8 @@ from policies.blocks import (
     obstacle_repulsion,
     visual_axis,
 )
-from policies.config import DogWalkingConfig
-from policies.dog_walking import ASVController, AUVController, make_dog_walking
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.dog_walking import ASVController, AUVController, make_dog_walking
 
 DT = 0.1
 SAFE = (0.375, 100.0 / 240.0)
@@ -325,9 +325,20 @@ def test_factories_read_only_static_metadata() -> None:
         observation_fields=real.observation_fields, config=real.config, action_space=real.action_space,
         possible_agents=real.possible_agents,
     )
+    obs, _ = real.reset(seed=0)
+    stream = [obs]
+    for _ in range(40):
+        obs, *_ = real.step({"asv": np.array([0.4, 0.1, 0.0]), "auv": np.array([0.3, -0.2, 0.0, 0.0, 0.0, 0.1])})
+        stream.append(obs)
     for factory in (make_dog_walking, make_ibvs):
-        policy = factory(stub)
-        assert set(policy.controllers) == {"asv", "auv"}
+        from_stub, from_env = factory(stub), factory(real)
+        from_stub.reset(0)
+        from_env.reset(0)
+        for o in stream:  # built from the metadata alone, it acts exactly as the one built from the env
+            a, b = from_stub.act(o), from_env.act(o)
+            for agent in ("asv", "auv"):
+                assert a[agent].tobytes() == b[agent].tobytes()
+        assert any(np.any(from_env.act(o)["asv"] != 0) for o in stream[:3])  # it does act
 
 
 def test_records_after_act() -> None:

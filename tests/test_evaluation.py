@@ -1,4 +1,4 @@
-"""Tests for dogwalk_env.evaluation: seeds and specs, random tanks, workers, statistics, JSON, table.
+"""Tests for dogwalk.evaluation (and dogwalk.families, dogwalk.stats): seeds and specs, random tanks, workers, statistics, JSON, table.
 
 Expectations are computed here (the Wilson interval from its closed form at k = 0 and k = n, rates by
 counting), never read back from the module under test. Episodes use a copy of the ``empty`` tank with
@@ -16,23 +16,17 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import write_short_scenario
 
-from dogwalk_env import evaluation
-from dogwalk_env.evaluation import (
-    EvaluationError,
-    ScenarioSource,
-    make_specs,
-    random_tank,
-    resolve_policy,
-    run_specs,
-    summarize,
-    wilson_interval,
-)
+from dogwalk import evaluation, families, registry
+from dogwalk.errors import EvaluationError
+from dogwalk.evaluation import make_specs, resolve_policy, run_specs
+from dogwalk.families import ScenarioSource, random_tank
+from dogwalk.stats import format_table, summarize, wilson_interval
 from dogwalk_env.hulls import AUV_HULL, footprint_radius
 from dogwalk_env.scenarios import corridor_exists, load
-from policies import registry
-from policies.base import Controller, ControllerRecord, MultiAgentPolicy
+from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
+from dogwalk_policies.spec import PolicySpec
+from tests.helpers import write_short_scenario
 
 Z = 1.959963984540054  # Phi^-1(0.975)
 SHORT_LIMIT_S = 5.0  # time limit of the short test scenario (s): 50 control steps at dt = 0.1 s
@@ -53,12 +47,13 @@ class HoldController(Controller):
         return np.zeros(self.size, dtype=np.float32)
 
 
-SEEN: list[tuple[str, dict[str, Any]]] = []  # (policy, scenario dict) for every env a probe policy is built for
+SEEN: list[tuple[str, list[dict[str, Any]]]] = []  # (policy, its env's scenario dicts) for every build
 
 
 def _hold_factory(name: str, levels: Mapping[str, int]) -> Any:
     def make(env: Any) -> MultiAgentPolicy:
-        SEEN.append((name, env.scenario.to_dict()))
+        tanks = env.scenarios if hasattr(env, "scenarios") else [env.scenario]  # batched env: one per tank
+        SEEN.append((name, [sc.to_dict() for sc in tanks]))
         return MultiAgentPolicy(
             {a: HoldController(a, env.observation_fields(a), env.config.dt, env.action_space(a).shape[0], levels[a])
              for a in env.possible_agents},
@@ -68,8 +63,8 @@ def _hold_factory(name: str, levels: Mapping[str, int]) -> Any:
     return make
 
 
-registry.register("test_hold", _hold_factory("test_hold", {"asv": 0, "auv": 1}))
-registry.register("test_probe", _hold_factory("test_probe", {"asv": 2, "auv": 0}))
+registry.register(PolicySpec("test_hold", _hold_factory("test_hold", {"asv": 0, "auv": 1})))
+registry.register(PolicySpec("test_probe", _hold_factory("test_probe", {"asv": 2, "auv": 0})))
 
 
 @pytest.fixture(scope="module")
@@ -123,7 +118,7 @@ def test_summarize_counts_rates_and_means() -> None:
     assert rows[1]["success_ci95"] == pytest.approx([1 / (1 + Z * Z), 1.0], abs=1e-4)
     none = summarize([_rec("collision", 2.0, None)])[0]
     assert none["mean_time_to_target_s"] is None and none["min_clearance_m"] is None
-    table = evaluation.format_table(rows)
+    table = format_table(rows)
     lines = table.splitlines()
     assert len(lines) == 4 and "success [95% CI]" in lines[0]
     assert "0.40 [" in lines[2] and lines[2].split()[:3] == ["p", "s", "5"]
@@ -151,17 +146,15 @@ def test_resolve_policy(tmp_path: Path) -> None:
         resolve_policy("nope")
     model = tmp_path / "agent.zip"
     model.write_bytes(b"PK")  # not a real model
-    if importlib.util.find_spec("policies.learned") is None:
-        with pytest.raises(EvaluationError, match="rl extra"):
-            resolve_policy(str(model))
-    else:
-        assert resolve_policy(str(model)) == str(model)
-        with pytest.raises(EvaluationError, match="agent.zip"):
-            evaluation.check_policy_builds(str(model), load("empty"))
+    assert resolve_policy(str(model)) == str(model)
+    with pytest.raises(EvaluationError, match="agent.zip"):
+        evaluation.check_policy_builds(str(model), load("empty"))
+    with pytest.raises(KeyError, match=r"no such file"):
+        resolve_policy(str(tmp_path / "missing.zip"))
 
 
 def test_resolve_scenarios_dedupes_and_labels(short_yaml: str) -> None:
-    scs = evaluation.resolve_scenarios(["case1", short_yaml, "case1", "random"])
+    scs = families.resolve_scenarios(["case1", short_yaml, "case1", "random"])
     assert [s.label for s in scs] == ["case1", "short", "random"]
     assert Path(scs[1].source).is_absolute()
 
@@ -185,17 +178,17 @@ def test_random_tanks_feasible_and_deterministic() -> None:
 
 @pytest.mark.parametrize("value, counts", [("random", (1, 3)), ("random:1", (1, 1)), ("random:0-2", (0, 2))])
 def test_random_family_obstacle_counts(value: str, counts: tuple[int, int]) -> None:
-    assert evaluation.parse_random(value) == counts
-    assert evaluation.resolve_scenario(value).label == value
+    assert families.parse_random(value) == counts
+    assert families.resolve_scenario(value).label == value
     for i in range(6):  # step cap: 6 tanks
-        n = len(evaluation.scenario_for(value, 5, i).obstacles)
+        n = len(families.scenario_for(value, 5, i).obstacles)
         assert counts[0] <= n <= counts[1]
 
 
 @pytest.mark.parametrize("value", ["random:", "random:x", "random:3-1", "random:11"])
 def test_bad_random_family_is_refused(value: str) -> None:
     with pytest.raises(EvaluationError, match="random:K or random:MIN-MAX"):
-        evaluation.parse_random(value)
+        families.parse_random(value)
 
 
 def test_random_tanks_are_the_same_for_every_policy() -> None:
@@ -206,7 +199,7 @@ def test_random_tanks_are_the_same_for_every_policy() -> None:
         by_policy.setdefault(name, []).append(sc)
     expected = [random_tank(11, i).to_dict() for i in range(3)]
     for name in ("test_hold", "test_probe"):
-        assert by_policy[name][-3:] == expected  # the last three builds are the three episodes
+        assert by_policy[name][-1] == expected  # the last build is the batch of the three episodes
     assert [r["seed"] for r in ev.episodes] == [11, 12, 13, 11, 12, 13]
     assert [r["outcome"] for r in ev.episodes] == ["timeout"] * 6  # holding still never arrives
     assert all(r["time_s"] == pytest.approx(120.0) for r in ev.episodes)  # random tanks: 120 s limit
@@ -214,8 +207,8 @@ def test_random_tanks_are_the_same_for_every_policy() -> None:
 
 # ------------------------------------------------------------------------------- running episodes
 def test_workers_give_identical_results(short_yaml: str) -> None:
-    scs = evaluation.resolve_scenarios([short_yaml, "random"])
-    specs = make_specs(["random", "test_hold"], scs, episodes=2, seed=5, noise=True)
+    scs = families.resolve_scenarios([short_yaml, "random"])
+    specs = make_specs(["random", "ibvs"], scs, episodes=2, seed=5, noise=True)  # workers see registered names
     one, _ = run_specs(specs, workers=1, progress=False)
     two, _ = run_specs(list(reversed(specs)), workers=2, progress=False)
     assert one == two

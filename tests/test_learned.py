@@ -8,8 +8,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from policies.learned import SHIPPED, load_config  # noqa: E402
-from policies.rollout import rollout  # noqa: E402
+from dogwalk_policies.learned import SHIPPED, load_config  # noqa: E402
+from tests.helpers import episode  # noqa: E402
 
 
 def test_shipped_model_is_small_and_documented():
@@ -22,8 +22,8 @@ def test_shipped_model_is_small_and_documented():
 
 
 def test_learned_auv_beats_random_on_case1():
-    learned = rollout("learned_auv", "case1", seed=0)
-    random = rollout("random", "case1", seed=0)
+    learned = episode("learned_auv", "case1", seed=0)
+    random = episode("random", "case1", seed=0)
     assert learned.policy == "learned_auv"
     assert learned.success and not random.success
     assert learned.reward > random.reward

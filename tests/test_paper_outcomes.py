@@ -1,7 +1,7 @@
 """The paper's outcome table (ERRATA, "What the paper reports") on the built-in scenarios.
 
-Fixed seeds, env defaults, built-in scenarios unchanged. Every rollout is capped by the scenario's
-time limit (rollout's own step cap). Known disagreements with the paper are strict xfails with the
+Fixed seeds, env defaults, built-in scenarios unchanged. Every episode is capped by the scenario's
+time limit (the runner's one step cap). Known disagreements with the paper are strict xfails with the
 reason, so they show up in every run and flip to failures the day they are fixed (none at present).
 """
 
@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from policies.rollout import EpisodeResult, rollout
+from dogwalk_policies.runner import EpisodeResult
+from tests.helpers import episode
 
 SEED = 0
 NOISE_SEEDS = (0, 1, 2, 3, 4)
@@ -20,7 +21,7 @@ _CACHE: dict[tuple[str, str, int, bool], EpisodeResult] = {}
 def _run(policy: str, scenario: str, seed: int = SEED, noise: bool = False) -> EpisodeResult:
     key = (policy, scenario, seed, noise)
     if key not in _CACHE:
-        _CACHE[key] = rollout(policy, scenario, seed=seed, sensor_noise=noise)
+        _CACHE[key] = episode(policy, scenario, seed=seed, noise=noise)
     return _CACHE[key]
 
 
@@ -62,12 +63,23 @@ def test_dog_walking_reaches_the_target(scenario: str) -> None:
 
 
 @pytest.mark.slow
-def test_dog_walking_case1_uses_level1() -> None:
-    r = _run("dog_walking", "case1")
-    assert 1 in r.levels_used
-    # The avoidance starts when the AUV meets the obstacle, not at the start (paper: t ~ 11 s).
+@pytest.mark.parametrize("policy", ["dog_walking", "ibvs"])
+def test_case1_auv_avoids_when_it_meets_the_obstacle(policy: str) -> None:
+    """The AUV's own repulsion (shared by both policies) starts when it meets the obstacle (t ~ 11 s)."""
+    r = _run(policy, "case1")
     first = next(i for i, rec in enumerate(r.records["auv"]) if rec.level == 1)
     assert 5.0 < r.times[first] < 20.0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured: in case 1 the ASV's weighting never engages (its tag stays "
+                   "out of Omega_I for less than t_o), so dog walking runs the baseline's episode exactly; the "
+                   "paper reports a Level 1 pull from about t = 11 s to 17 s")
+def test_dog_walking_case1_asv_lets_the_auv_lead() -> None:
+    """Level 1 as only dog walking has it: the walker's weighting (K_P / K_V != 1) in about 11-17 s."""
+    r = _run("dog_walking", "case1")
+    pulled = [r.times[i] for i, rec in enumerate(r.records["asv"]) if rec.level == 1 and rec.k_ratio != 1.0]
+    assert pulled and 5.0 < pulled[0] < 20.0
 
 
 @pytest.mark.slow

@@ -1,4 +1,6 @@
-"""Single-agent wrapper conformance and a CI-sized SB3 training run (train, save, reload, resume, evaluate)."""
+"""The RL training baselines: the VecEnv over the batched engine (the training path) with its scripted
+partner reset per tank, the single-agent wrapper's conformance, and CI-sized SB3 runs (train, save,
+reload, resume, evaluate)."""
 
 from __future__ import annotations
 
@@ -14,20 +16,87 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 from stable_baselines3.common.env_checker import check_env as sb3_check_env  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv  # noqa: E402
 
-from baselines.rl import TrainConfig, train  # noqa: E402
-from conftest import write_short_scenario  # noqa: E402
-from dogwalk_env.single_agent import SingleAgentEnv  # noqa: E402
-from policies.rollout import rollout  # noqa: E402
+import dogwalk_env  # noqa: E402
+from dogwalk_baselines.ibvs import IBVS  # noqa: E402
+from dogwalk_baselines.rl.sb3 import TrainConfig, evaluate_model, train  # noqa: E402
+from dogwalk_baselines.rl.single_agent import SingleAgentEnv  # noqa: E402
+from dogwalk_baselines.rl.vec_env import DogWalkVecEnv  # noqa: E402
+from dogwalk_env.batched import tank_seed  # noqa: E402
+from dogwalk_env.scenarios import load  # noqa: E402
+from dogwalk_policies.dog_walking import DOG_WALKING  # noqa: E402
+from dogwalk_policies.learned import algo_class, normalize_observation  # noqa: E402
+from dogwalk_policies.spec import RANDOM  # noqa: E402
+from tests.helpers import episode, write_short_scenario  # noqa: E402
+
+PARTNERS = {"dog_walking": DOG_WALKING, "ibvs": IBVS, "random": RANDOM}
+
+
+# ----------------------------------------------------------------------------- the batched VecEnv
+@pytest.mark.parametrize("partner", [DOG_WALKING, IBVS])
+def test_vec_env_equals_single_envs_across_auto_resets(partner):
+    """Tanks end at different times and restart; the partner's per-tank state (timers, lambda) must
+    start afresh in each new episode, so every step equals a single env with a fresh partner."""
+    tanks = [load("case3").replace(time_limit=2.5), load("case1").replace(time_limit=4.0),
+             load("case2").replace(time_limit=6.1)]
+    venv = DogWalkVecEnv(3, learner="auv", partner=partner, scenario=tanks)
+    venv.seed(7)
+    obs = venv.reset()
+    singles = [dogwalk_env.parallel_env(scenario=t) for t in tanks]
+    partners = [partner.make(e) for e in singles]
+    raw = []
+    for i, (e, p) in enumerate(zip(singles, partners)):
+        raw.append(e.reset(seed=tank_seed(7, i))[0])
+        p.reset(0)
+    space = singles[0].observation_space("auv")
+    lo, span = space.low.astype(np.float64), (space.high - space.low).astype(np.float64)
+    rng = np.random.default_rng(0)
+    resets = [0, 0, 0]
+    for _ in range(130):  # step cap: every tank restarts at least twice
+        for i in range(3):
+            np.testing.assert_array_equal(obs[i], normalize_observation(raw[i]["auv"], lo, span))
+        learner = rng.uniform(-0.3, 0.3, (3, 6)).astype(np.float32)
+        obs, _, dones, infos = venv.step(learner)
+        for i, (e, p) in enumerate(zip(singles, partners)):
+            act = {"auv": learner[i], "asv": p.act({"asv": raw[i]["asv"]})["asv"]}
+            raw[i] = e.step(act)[0]
+            assert bool(dones[i]) == (not e.agents)
+            if dones[i]:
+                np.testing.assert_array_equal(infos[i]["terminal_observation"],
+                                              normalize_observation(raw[i]["auv"], lo, span))
+                raw[i] = e.reset()[0]
+                p.reset(0)
+                resets[i] += 1
+    assert min(resets) >= 2
+
+
+def test_vec_env_rejects_actions_of_the_wrong_shape():
+    venv = DogWalkVecEnv(4, learner="asv", scenario="case1")
+    venv.reset()
+    for shape in [(3, 4), (12,), (2, 6), (4, 3, 1)]:
+        with pytest.raises(ValueError, match=r"\(4, 3\)"):
+            venv.step_async(np.zeros(shape, np.float32))
+    venv.step(np.zeros((4, 3), np.float32))  # the exact shape steps
 
 
 @pytest.mark.parametrize("agent, partner", [("auv", "dog_walking"), ("asv", "dog_walking"), ("auv", "random")])
 def test_wrapper_passes_gymnasium_and_sb3_checkers(agent, partner):
-    check_env(SingleAgentEnv(agent=agent, partner=partner, scenario="random"), skip_render_check=True)
-    sb3_check_env(SingleAgentEnv(agent=agent, partner=partner, scenario="case1"), warn=True)
+    check_env(SingleAgentEnv(agent=agent, partner=PARTNERS[partner], scenario="random"), skip_render_check=True)
+    sb3_check_env(SingleAgentEnv(agent=agent, partner=PARTNERS[partner], scenario="case1"), warn=True)
+
+
+def test_vec_env_passes_sb3s_vec_env_checks():
+    from stable_baselines3.common.vec_env import VecCheckNan
+
+    venv = VecCheckNan(DogWalkVecEnv(3, learner="auv", scenario="random", sensor_noise=True, seed=1), raise_exception=True)
+    obs = venv.reset()
+    assert obs.shape == (3, 12) and np.all(np.abs(obs) <= 1.0)
+    for _ in range(20):
+        obs, rewards, dones, infos = venv.step(np.zeros((3, 6), np.float32))
+    assert rewards.dtype == np.float32 and dones.dtype == bool and len(infos) == 3
 
 
 def test_wrapper_observation_is_the_learners_own_normalised_reading():
-    env = SingleAgentEnv(agent="auv", partner="dog_walking", scenario="case1")
+    env = SingleAgentEnv(agent="auv", partner=DOG_WALKING, scenario="case1")
     obs, info = env.reset(seed=0)
     raw_space = env.par_env.observation_space("auv")
     assert obs.shape == raw_space.shape and np.all(np.abs(obs) <= 1.0)
@@ -38,7 +107,7 @@ def test_wrapper_observation_is_the_learners_own_normalised_reading():
 
 
 def _stepper(vec_cls):
-    fns = [lambda: SingleAgentEnv(agent="auv", partner="dog_walking", scenario="case1") for _ in range(2)]
+    fns = [lambda: SingleAgentEnv(agent="auv", partner=DOG_WALKING, scenario="case1") for _ in range(2)]
     venv = vec_cls(fns)
     venv.seed(0)
     obs = venv.reset()
@@ -59,8 +128,8 @@ def test_wrapper_in_dummy_and_subproc_vec_envs_agree():
 def test_training_run_saves_reloads_resumes_and_evaluates(tmp_path):
     short = write_short_scenario(tmp_path, 8.0, base="case1")
     out = tmp_path / "run"
-    config = TrainConfig(agent="auv", algo="ppo", scenarios=(str(short),), timesteps=2048, n_envs=2, n_steps=256,
-                         batch_size=64, eval_every=1024, eval_episodes=1, out=str(out), seed=3)
+    config = TrainConfig(agent="auv", algo="ppo", scenarios=(str(short),), timesteps=2048, n_envs=4, n_steps=128,
+                         batch_size=64, eval_every=1024, eval_episodes=2, out=str(out), seed=3)
     train(config)
     for name in ("config.json", "model.zip", "learning_curve.csv", "learning_curve.png"):
         assert (out / name).exists(), name
@@ -74,9 +143,18 @@ def test_training_run_saves_reloads_resumes_and_evaluates(tmp_path):
     assert float(rows[-1]["wall_s"]) >= float(rows[1]["wall_s"])
     assert (out / "checkpoints" / "step_3072.zip").exists()
 
-    result = rollout(str(out / "model.zip"), str(short), seed=0)
-    assert result.outcome in ("success", "collision", "formation_broken", "timeout")
-    assert result.policy.startswith("learned:")
+    # model.zip is the model that the last curve row evaluated: reloaded, it scores exactly that row.
+    model = algo_class("ppo").load(out / "model.zip", device="cpu")
+    again = evaluate_model(model, config, 2, DOG_WALKING)
+    assert again["eval_return"] == pytest.approx(float(rows[-1]["eval_return"]), abs=1e-9)
+    assert again["eval_length"] == float(rows[-1]["eval_length"])
+    assert again["eval_success_rate"] == float(rows[-1]["eval_success_rate"])
+    # Training moved the policy: the first checkpoint and the last act differently on one observation.
+    first = algo_class("ppo").load(out / "checkpoints" / "step_1024.zip", device="cpu")
+    probe = np.linspace(-1, 1, 12, dtype=np.float32)
+    assert not np.array_equal(first.predict(probe, deterministic=True)[0], model.predict(probe, deterministic=True)[0])
+    result = episode(str(out / "model.zip"), str(short), seed=0)
+    assert result.policy.startswith("learned:") and len(result.times) > 1
 
 
 def test_train_config_validation_names_the_field():
@@ -86,6 +164,12 @@ def test_train_config_validation_names_the_field():
         TrainConfig(timesteps=0)
     with pytest.raises(ValueError, match="unknown TrainConfig field"):
         TrainConfig.from_json({"agnt": "auv"})
+    with pytest.raises(ValueError, match="vec_env"):
+        TrainConfig(vec_env="ray")
+    with pytest.raises(ValueError, match="random tanks or named scenarios"):
+        TrainConfig(scenarios=("random", "case1"))
+    with pytest.raises(ValueError, match="partner spec 'ibvs' does not match"):
+        train(TrainConfig(out="/nonexistent/never"), partner=IBVS)
 
 
 def test_dogwalk_train_cli_end_to_end(tmp_path):
@@ -94,16 +178,16 @@ def test_dogwalk_train_cli_end_to_end(tmp_path):
 
     short = write_short_scenario(tmp_path, 5.0)
     out = tmp_path / "cli_run"
-    cmd = [sys.executable, "-m", "dogwalk_env", "train", "--agent", "auv", "--scenario", str(short), "--timesteps",
-           "512", "--envs", "1", "--eval-every", "256", "--eval-episodes", "1", "--out", str(out)]
+    cmd = [sys.executable, "-m", "dogwalk", "train", "--agent", "auv", "--scenario", str(short), "--timesteps",
+           "512", "--envs", "2", "--eval-every", "256", "--eval-episodes", "1", "--out", str(out)]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert (out / "model.zip").exists() and (out / "learning_curve.csv").exists()
-    evaluate = subprocess.run([sys.executable, "-m", "dogwalk_env", "evaluate", "--policy", str(out / "model.zip"),
+    evaluate = subprocess.run([sys.executable, "-m", "dogwalk", "evaluate", "--policy", str(out / "model.zip"),
                                "--scenario", str(short)], capture_output=True, text=True, timeout=300)
     assert evaluate.returncode == 0, evaluate.stderr
     assert "model.zip" in evaluate.stdout
-    bad = subprocess.run([sys.executable, "-m", "dogwalk_env", "train", "--partner", "nobody", "--out", str(out)],
+    bad = subprocess.run([sys.executable, "-m", "dogwalk", "train", "--partner", "nobody", "--out", str(out)],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 1 and "unknown partner 'nobody'" in bad.stderr
 
@@ -114,5 +198,5 @@ def test_sac_trains_saves_and_reloads(tmp_path):
                             eval_episodes=1, batch_size=64, out=str(tmp_path / "sac")))
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
     assert [int(r["timesteps"]) for r in rows] == [200, 400]
-    result = rollout(str(out / "model.zip"), short, seed=0)
+    result = episode(str(out / "model.zip"), short, seed=0)
     assert result.policy.startswith("learned:") and result.time_s > 0

@@ -1,9 +1,14 @@
 """Reinforcement learning with stable-baselines3: train one robot with the other one scripted.
 
-``train(TrainConfig(...))`` builds vectorised :class:`dogwalk_env.single_agent.SingleAgentEnv`s, trains
-PPO or SAC, evaluates on held-out seeds every ``eval_every`` steps, writes checkpoints with the full
-config beside them, a CSV learning curve and a PNG plot of it. ``train(..., resume=DIR)`` continues from
-the last checkpoint. torch and stable-baselines3 come with the ``rl`` extra.
+``train(TrainConfig(...), partner=spec)`` trains PPO or SAC on the batched engine
+(:class:`~dogwalk_baselines.rl.vec_env.DogWalkVecEnv`, the scripted partner batched and reset per tank;
+``vec_env="subproc"`` or ``"dummy"`` run :class:`~dogwalk_baselines.rl.single_agent.SingleAgentEnv`s
+instead, on request), evaluates on held-out tanks every ``eval_every`` steps through the one episode
+runner (:func:`dogwalk_policies.runner.run_episodes`), writes checkpoints with the full config beside
+them, a CSV learning curve and a PNG plot of it. ``train(..., resume=DIR)`` continues from the last
+checkpoint. Training and inference read the observation through the same normalisation
+(:func:`dogwalk_policies.learned.normalize_observation`). torch and stable-baselines3 come with the ``rl``
+extra.
 
 Output directory::
 
@@ -28,25 +33,16 @@ from typing import Any
 
 import numpy as np
 
+from dogwalk_env.scenarios import Scenario, load, random_scenario
+from dogwalk_policies.dog_walking import DOG_WALKING
+from dogwalk_policies.learned import ALGORITHMS, LearnedModel, algo_class, learned_spec, require_rl
+from dogwalk_policies.runner import run_episodes
+from dogwalk_policies.spec import PolicySpec
+
 #: Evaluation seeds start here, far from the training seeds (held out).
 EVAL_SEED_OFFSET = 1_000_000
-ALGORITHMS = ("ppo", "sac")
-
-
-def require_rl() -> None:
-    """Raise a clear ImportError when the ``rl`` extra is missing."""
-    missing = [m for m in ("torch", "stable_baselines3") if _missing(m)]
-    if missing:
-        raise ImportError(
-            f"{' and '.join(missing)} not installed: training needs the rl extra: "
-            "pip install torch==2.13.0 && pip install 'dogwalk-env[rl]'"
-        )
-
-
-def _missing(module: str) -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec(module) is None
+#: How the training envs are vectorised: the batched engine (default), or single envs on request.
+VEC_ENVS = ("batched", "subproc", "dummy")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -61,7 +57,9 @@ class TrainConfig:
             ``scenarios[i % len(scenarios)]``.
         n_obstacles: Obstacles per random tank (min, max).
         timesteps: Total environment steps to train for.
-        n_envs: Parallel environments (SubprocVecEnv when > 1).
+        n_envs: Parallel environments (tanks of the batched engine).
+        vec_env: ``"batched"`` (:class:`DogWalkVecEnv`), or ``"subproc"`` / ``"dummy"`` (SB3's
+            SubprocVecEnv / DummyVecEnv of single envs, e.g. for scenarios that mix random and named tanks).
         seed: Seeds the learner, the envs (env i gets seed + i) and nothing else.
         sensor_noise: Train with sensor noise.
         eval_every: Evaluate (and checkpoint) every this many steps.
@@ -77,7 +75,8 @@ class TrainConfig:
     scenarios: tuple[str, ...] = ("random",)
     n_obstacles: tuple[int, int] = (1, 1)
     timesteps: int = 200_000
-    n_envs: int = 2
+    n_envs: int = 8
+    vec_env: str = "batched"
     seed: int = 0
     sensor_noise: bool = False
     eval_every: int = 20_000
@@ -95,6 +94,11 @@ class TrainConfig:
             raise ValueError(f"agent must be 'auv' or 'asv', got {self.agent!r}")
         if self.algo not in ALGORITHMS:
             raise ValueError(f"algo must be one of {ALGORITHMS}, got {self.algo!r}")
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
+        if self.vec_env == "batched" and "random" in self.scenarios and len(set(self.scenarios)) > 1:
+            raise ValueError("the batched engine runs either random tanks or named scenarios, not both; "
+                             "use vec_env='subproc' to mix them")
         for name in ("timesteps", "n_envs", "eval_every", "eval_episodes", "n_steps", "batch_size"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -124,56 +128,71 @@ class TrainConfig:
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
 
-def make_env(config: TrainConfig, index: int) -> Any:
-    """Sub-env ``index`` of a run (a :class:`SingleAgentEnv`, with SB3's Monitor)."""
+def _is_random(config: TrainConfig) -> bool:
+    return config.scenarios == ("random",)
+
+
+def make_env(config: TrainConfig, index: int, partner: PolicySpec) -> Any:
+    """Single sub-env ``index`` of a run (a :class:`SingleAgentEnv` with SB3's Monitor), for
+    ``vec_env="subproc"`` / ``"dummy"``."""
     from stable_baselines3.common.monitor import Monitor
 
-    from dogwalk_env.scenarios import Scenario
-    from dogwalk_env.single_agent import SingleAgentEnv
+    from dogwalk_baselines.rl.single_agent import SingleAgentEnv
 
     scenario: str | Scenario = config.scenarios[index % len(config.scenarios)]
     kwargs: dict[str, Any] = {}
     if scenario == "random":
         kwargs["random_obstacles"] = config.n_obstacles
-    env = SingleAgentEnv(agent=config.agent, partner=config.partner, scenario=scenario,
+    env = SingleAgentEnv(agent=config.agent, partner=partner, scenario=scenario,
                          sensor_noise=config.sensor_noise, **kwargs)
     return Monitor(env)
 
 
-def _vec_env(config: TrainConfig) -> Any:
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+def make_vec_env(config: TrainConfig, partner: PolicySpec) -> Any:
+    """The training envs: ``config.n_envs`` tanks of the batched engine, or single envs on request."""
+    if config.vec_env == "batched":
+        from stable_baselines3.common.vec_env import VecMonitor
 
-    fns = [lambda i=i: make_env(config, i) for i in range(config.n_envs)]
-    venv = SubprocVecEnv(fns) if config.n_envs > 1 else DummyVecEnv(fns)
+        from dogwalk_baselines.rl.vec_env import DogWalkVecEnv
+
+        kwargs: dict[str, Any] = {"sensor_noise": config.sensor_noise}
+        if _is_random(config):
+            kwargs.update(scenario="random", random_obstacles=config.n_obstacles)
+        else:
+            kwargs["scenario"] = [load(config.scenarios[i % len(config.scenarios)]) for i in range(config.n_envs)]
+        venv = VecMonitor(DogWalkVecEnv(config.n_envs, learner=config.agent, partner=partner, **kwargs))
+    else:
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+        fns = [lambda i=i: make_env(config, i, partner) for i in range(config.n_envs)]
+        venv = SubprocVecEnv(fns) if config.vec_env == "subproc" else DummyVecEnv(fns)
     venv.seed(config.seed)
     return venv
 
 
-def evaluate_model(model: Any, config: TrainConfig, episodes: int, seed_offset: int = EVAL_SEED_OFFSET) -> dict[str, float]:
-    """Deterministic episodes on held-out seeds: success rate, mean return and length."""
-    env = make_env(config, 0)
-    successes, returns, lengths = 0, [], []
-    for k in range(episodes):
-        obs, _ = env.reset(seed=seed_offset + k)
-        total, steps = 0.0, 0
-        for steps in range(1, 100_000):
-            action, _ = model.predict(obs, deterministic=True)
-            obs, reward, term, trunc, info = env.step(action)
-            total += reward
-            if term or trunc:
-                successes += info.get("outcome") == "success"
-                break
-        returns.append(total)
-        lengths.append(steps)
-    env.close()
+def held_out_tanks(config: TrainConfig, episodes: int, seed_offset: int = EVAL_SEED_OFFSET) -> list[Scenario]:
+    """The held-out evaluation tanks: fresh random tanks (seeded from ``seed_offset``, never trained on)
+    or the training scenarios in turn."""
+    if _is_random(config):
+        return [random_scenario(np.random.default_rng(np.random.SeedSequence([seed_offset, k])),
+                                n_obstacles=config.n_obstacles, name="random") for k in range(episodes)]
+    return [load(config.scenarios[k % len(config.scenarios)]) for k in range(episodes)]
+
+
+def evaluate_model(model: Any, config: TrainConfig, episodes: int, partner: PolicySpec,
+                   seed_offset: int = EVAL_SEED_OFFSET) -> dict[str, float]:
+    """Deterministic held-out episodes through the episode runner: success rate, mean return and length."""
+    spec = learned_spec(LearnedModel(label="learning", agent=config.agent, partner=partner.name, model=model), partner)
+    tanks = held_out_tanks(config, episodes, seed_offset)
+    results = run_episodes(spec, tanks, [seed_offset + k for k in range(episodes)], sensor_noise=config.sensor_noise)
     return {
-        "eval_success_rate": successes / episodes,
-        "eval_return": float(np.mean(returns)),
-        "eval_length": float(np.mean(lengths)),
+        "eval_success_rate": sum(r.success for r in results) / episodes,
+        "eval_return": float(np.mean([r.reward for r in results])),
+        "eval_length": float(np.mean([len(r.times) - 1 for r in results])),
     }
 
 
-def _callback(config: TrainConfig, out: Path, wall_offset: float) -> Any:
+def _callback(config: TrainConfig, out: Path, wall_offset: float, partner: PolicySpec) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
     class _Tracker(BaseCallback):
@@ -206,7 +225,7 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float) -> Any:
             if self.num_timesteps == self.last_checkpoint:
                 return
             self.last_checkpoint = self.num_timesteps
-            stats = evaluate_model(self.model, config, config.eval_episodes)
+            stats = evaluate_model(self.model, config, config.eval_episodes, partner)
             row = {"timesteps": self.num_timesteps,
                    "wall_s": round(wall_offset + time.perf_counter() - self.start, 2), **stats}
             path = out / "learning_curve.csv"
@@ -227,23 +246,30 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float) -> Any:
     return _Tracker()
 
 
-def _algo_class(algo: str) -> Any:
-    from stable_baselines3 import PPO, SAC
+def saved_config(run_dir: str | Path) -> TrainConfig:
+    """The :class:`TrainConfig` a run directory was trained with."""
+    cfg_path = Path(run_dir) / "config.json"
+    if not cfg_path.exists():
+        raise FileNotFoundError(f"cannot resume: {cfg_path} does not exist")
+    return TrainConfig.from_json(json.loads(cfg_path.read_text()))
 
-    return {"ppo": PPO, "sac": SAC}[algo]
 
+def train(config: TrainConfig | None = None, resume: str | Path | None = None,
+          partner: PolicySpec | None = None) -> Path:
+    """Train (or resume) and return the output directory. See the module docstring for its layout.
 
-def train(config: TrainConfig | None = None, resume: str | Path | None = None) -> Path:
-    """Train (or resume) and return the output directory. See the module docstring for its layout."""
+    Args:
+        config: The run (for a resume, only its ``timesteps`` is read: the new total).
+        resume: A run directory to continue from its last checkpoint.
+        partner: The spec of the scripted partner named by ``config.partner`` (the application resolves
+            names: ``dogwalk.registry.get``); None is allowed for the default, dog walking.
+    """
     require_rl()
     import torch
 
     if resume is not None:
         out = Path(resume)
-        cfg_path = out / "config.json"
-        if not cfg_path.exists():
-            raise FileNotFoundError(f"cannot resume: {cfg_path} does not exist")
-        saved = TrainConfig.from_json(json.loads(cfg_path.read_text()))
+        saved = saved_config(out)
         config = dataclasses.replace(saved, timesteps=config.timesteps) if config is not None else saved
         checkpoints = sorted((out / "checkpoints").glob("step_*.zip"), key=lambda p: int(p.stem.split("_")[1]))
         if not checkpoints:
@@ -252,12 +278,18 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None) -
         if config is None:
             config = TrainConfig()
         out = Path(config.out)
-        out.mkdir(parents=True, exist_ok=True)
         checkpoints = []
+    if partner is None:
+        if config.partner != DOG_WALKING.name:
+            raise ValueError(f"pass the spec of partner {config.partner!r} (dogwalk.registry.get({config.partner!r}))")
+        partner = DOG_WALKING
+    if partner.name != config.partner:
+        raise ValueError(f"partner spec {partner.name!r} does not match the config's partner {config.partner!r}")
+    out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(config.to_json(), indent=2))
     torch.set_num_threads(1)  # small MLPs: threads only add overhead on 2 cores
-    venv = _vec_env(config)
-    algo = _algo_class(config.algo)
+    venv = make_vec_env(config, partner)
+    algo = algo_class(config.algo)
     wall_offset = 0.0
     if checkpoints:
         model = algo.load(checkpoints[-1], env=venv, device="cpu")
@@ -280,7 +312,7 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None) -
             kwargs.update(batch_size=config.batch_size)
         model = algo("MlpPolicy", venv, **kwargs)
     remaining = max(config.timesteps - model.num_timesteps, 0)
-    tracker = _callback(config, out, wall_offset)
+    tracker = _callback(config, out, wall_offset, partner)
     if remaining:
         model.learn(total_timesteps=remaining, callback=tracker, reset_num_timesteps=False)
     tracker.init_callback(model)

@@ -4,12 +4,14 @@ The learner sees only its own agent's observation and the scripted partner only 
 multi-agent env; the team reward is the learner's reward. Typical use: train the dog (``agent="auv"``)
 with the dog walking walker as its partner.
 
-    env = SingleAgentEnv(agent="auv", partner="dog_walking", scenario="random")
+    env = SingleAgentEnv(agent="auv", partner=DOG_WALKING, scenario="random")
+
+For training, :class:`dogwalk_baselines.rl.vec_env.DogWalkVecEnv` runs N tanks of the batched engine
+in one call and is what ``dogwalk train`` uses; this view is for Gymnasium tools that want one env.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -17,12 +19,9 @@ import numpy as np
 
 import dogwalk_env
 from dogwalk_env.env import AGENTS
-
-
-def normalize_observation(raw: np.ndarray, low: np.ndarray, span: np.ndarray) -> np.ndarray:
-    """Map an observation from its Box bounds ``[low, low + span]`` to [-1, 1] (float32). Training and
-    inference (:class:`policies.learned.LearnedController`) both use this one mapping."""
-    return np.clip(2.0 * (raw - low) / span - 1.0, -1.0, 1.0).astype(np.float32)
+from dogwalk_policies.dog_walking import DOG_WALKING
+from dogwalk_policies.learned import normalize_observation
+from dogwalk_policies.spec import PolicySpec
 
 
 class SingleAgentEnv(gym.Env):
@@ -30,9 +29,9 @@ class SingleAgentEnv(gym.Env):
 
     Args:
         agent: The learning agent, ``"auv"`` or ``"asv"``.
-        partner: The other agent's controller: a registered policy name (``"dog_walking"``, ``"ibvs"``,
-            ``"random"``) whose controller for the other agent is used, or a factory
-            ``env -> MultiAgentPolicy``.
+        partner: The other agent's policy (a :class:`PolicySpec`, e.g. ``DOG_WALKING``,
+            ``dogwalk_baselines.ibvs.IBVS`` or ``dogwalk.registry.get(name)``); its controller for the
+            other agent is used.
         normalize_observations: Scale every observation entry from its Box bounds to [-1, 1] (the
             bounds are finite: each reading saturates like its sensor), a fixed, stateless normalisation.
         **env_kwargs: Arguments of :func:`dogwalk_env.parallel_env` (scenario, control, sensor_noise, ...).
@@ -43,21 +42,20 @@ class SingleAgentEnv(gym.Env):
     def __init__(
         self,
         agent: str = "auv",
-        partner: str | Callable[[Any], Any] = "dog_walking",
+        partner: PolicySpec = DOG_WALKING,
         normalize_observations: bool = True,
         **env_kwargs: Any,
     ) -> None:
         if agent not in AGENTS:
             raise ValueError(f"agent must be one of {list(AGENTS)}, got {agent!r}")
-        from policies.registry import make_policy
-
         self.agent = agent
         self.partner_agent = AGENTS[1 - AGENTS.index(agent)]
         self.par_env = dogwalk_env.parallel_env(**env_kwargs)
         self.render_mode = self.par_env.render_mode
-        policy = make_policy(partner, self.par_env) if isinstance(partner, str) else partner(self.par_env)
-        self.partner_name = partner if isinstance(partner, str) else getattr(policy, "name", "custom")
-        self.partner = policy.controllers[self.partner_agent]
+        if not isinstance(partner, PolicySpec):
+            raise TypeError(f"partner must be a PolicySpec (e.g. dogwalk.registry.get('ibvs')), got {partner!r}")
+        self.partner_name = partner.name
+        self.partner = partner.make(self.par_env).controllers[self.partner_agent]
         self.normalize_observations = bool(normalize_observations)
         raw = self.par_env.observation_space(agent)
         self._lo = raw.low.astype(np.float64)

@@ -1,24 +1,29 @@
 """A stable-baselines3 ``VecEnv`` over :class:`dogwalk_env.batched.BatchedDogWalkEnv` for one learner.
 
-One agent ("asv" or "auv") learns; the other is driven by a batched ``partner`` callable mapping the
-partner's observations ``[N, obs_dim]`` to its actions ``[N, act_dim]`` (default: zero actions; the
-batched scripted dog-walking controller plugs in here). Both run on the same N tanks in one compiled
-call per step::
+One agent ("asv" or "auv") learns; the other is driven by a ``partner`` policy in its batched form
+(default: the dog walking controllers, :data:`dogwalk_policies.dog_walking.DOG_WALKING`), whose per-tank
+state (timers, lambda) is reset in every tank that auto-resets. Both run on the same N tanks in one
+compiled call per step. Observations are normalised to [-1, 1] exactly as learned policies read them at
+inference (:func:`dogwalk_policies.learned.normalize_observation`)::
 
     from stable_baselines3 import PPO
-    from dogwalk_env.vec_env import DogWalkVecEnv
+    from dogwalk_baselines.rl.vec_env import DogWalkVecEnv
     venv = DogWalkVecEnv(64, learner="auv", scenario="random", sensor_noise=True, seed=0)
     PPO("MlpPolicy", venv, n_steps=64).learn(10_000)
+
+This is the training path of ``dogwalk train`` (3.5x the throughput of a SubprocVecEnv of single envs,
+benchmarks/README.md).
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numba
 import numpy as np
+from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnv,
     VecEnvIndices,
@@ -27,8 +32,9 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 
 from dogwalk_env.batched import BatchedDogWalkEnv
 from dogwalk_env.env import AGENTS
-
-Partner = Callable[[np.ndarray], np.ndarray]
+from dogwalk_policies.dog_walking import DOG_WALKING
+from dogwalk_policies.learned import normalize_observation
+from dogwalk_policies.spec import PolicySpec
 
 
 def use_workqueue_beside_torch() -> None:
@@ -47,15 +53,6 @@ def use_workqueue_beside_torch() -> None:
         numba.config.THREADING_LAYER = "workqueue"
 
 
-def zero_partner(act_dim: int) -> Partner:
-    """A partner that always commands zero (holds still under the velocity autopilot)."""
-
-    def act(obs: np.ndarray) -> np.ndarray:
-        return np.zeros((obs.shape[0], act_dim), dtype=np.float32)
-
-    return act
-
-
 class DogWalkVecEnv(VecEnv):
     """SB3 ``VecEnv`` of N batched tanks for one learning agent (SB3 conventions throughout).
 
@@ -68,11 +65,15 @@ class DogWalkVecEnv(VecEnv):
     Args:
         n_envs: Number of tanks.
         learner: ``"asv"`` or ``"auv"``.
-        partner: Callable ``obs [N, partner_obs_dim] -> actions [N, partner_act_dim]``; None = zeros.
+        partner: The other robot's policy (its batched form drives the partner in every tank); None
+            commands zero (the partner holds still under the velocity autopilot).
+        normalize_observations: Scale the learner's observations from their Box bounds to [-1, 1]
+            (the observation space is then ``Box(-1, 1)``), as learned policies read them.
         **env_kwargs: Passed to :class:`BatchedDogWalkEnv` (scenario, control, sensor_noise, seed, ...).
     """
 
-    def __init__(self, n_envs: int, learner: str = "auv", partner: Partner | None = None, **env_kwargs: Any) -> None:
+    def __init__(self, n_envs: int, learner: str = "auv", partner: PolicySpec | None = DOG_WALKING,
+                 normalize_observations: bool = True, **env_kwargs: Any) -> None:
         if learner not in AGENTS:
             raise ValueError(f"learner must be one of {list(AGENTS)}, got {learner!r}")
         if "auto_reset" in env_kwargs:
@@ -82,13 +83,38 @@ class DogWalkVecEnv(VecEnv):
         self.batched = BatchedDogWalkEnv(n_envs, **env_kwargs)
         self.learner = learner
         self.partner_agent = AGENTS[1 - AGENTS.index(learner)]
-        partner_dim = self.batched.action_space(self.partner_agent).shape[0]
-        self.partner = partner if partner is not None else zero_partner(partner_dim)
+        self.partner_spec = partner
+        self.partner = partner.make_batched(self.batched, n_envs) if partner is not None else None
+        self._partner_dim = self.batched.action_space(self.partner_agent).shape[0]
+        self.normalize_observations = bool(normalize_observations)
+        raw = self.batched.observation_space(learner)
+        self._lo = raw.low.astype(np.float64)
+        self._span = (raw.high - raw.low).astype(np.float64)
+        obs_space = spaces.Box(-1.0, 1.0, raw.shape, dtype=np.float32) if self.normalize_observations else raw
         self.render_mode = None
-        super().__init__(n_envs, self.batched.observation_space(learner), self.batched.action_space(learner))
+        super().__init__(n_envs, obs_space, self.batched.action_space(learner))
+        self._act_shape = (self.num_envs, *self.action_space.shape)
         self._batch_seed: int | None = None
+        self._base_seed: int | None = env_kwargs.get("seed")  # the batch seed behind the partner seeds
+        self._episodes = np.zeros(n_envs, dtype=np.int64)  # episodes begun per tank (partner seeds)
         self._actions: np.ndarray | None = None
         self._partner_obs: np.ndarray | None = None
+
+    def _obs(self, raw: np.ndarray) -> np.ndarray:
+        return normalize_observation(raw, self._lo, self._span) if self.normalize_observations else raw.copy()
+
+    def _partner_seeds(self, tanks: np.ndarray) -> list[int]:
+        """Partner seeds of the episodes starting in ``tanks`` (a random partner stays reproducible)."""
+        base = 0 if self._base_seed is None else int(self._base_seed)
+        seeds = [0] * self.num_envs
+        for i in tanks:
+            seeds[int(i)] = int(np.random.SeedSequence([base, int(i), int(self._episodes[i])]).generate_state(1)[0])
+        return seeds
+
+    def _partner_actions(self) -> np.ndarray:
+        if self.partner is None:
+            return np.zeros((self.num_envs, self._partner_dim), dtype=np.float32)
+        return np.asarray(self.partner.act({self.partner_agent: self._partner_obs})[self.partner_agent])
 
     # ---------------------------------------------------------------------------------------- core
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
@@ -97,33 +123,44 @@ class DogWalkVecEnv(VecEnv):
         return [seed] * self.num_envs
 
     def reset(self) -> np.ndarray:
+        if self._batch_seed is not None:
+            self._base_seed = self._batch_seed
         obs, _ = self.batched.reset(seed=self._batch_seed)
         self._batch_seed = None
+        self._episodes[:] = 0
+        if self.partner is not None:
+            self.partner.reset(seeds=self._partner_seeds(np.arange(self.num_envs)))
         self._partner_obs = obs[self.partner_agent]
         self.reset_infos = [{} for _ in range(self.num_envs)]
-        return obs[self.learner].copy()
+        return self._obs(obs[self.learner])
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions)
+        act = np.asarray(actions)
+        if act.shape != self._act_shape:  # a transposed or flattened array would mix tanks' actions
+            raise ValueError(f"actions must have shape {self._act_shape} (n_envs, act_dim), got {act.shape}")
+        self._actions = act
 
     def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None or self._partner_obs is None:
             raise RuntimeError("step_wait() called before reset() and step_async()")
-        act = self._actions.reshape(self.num_envs, -1)
-        partner_act = np.asarray(self.partner(self._partner_obs))
-        obs, rewards, term, trunc, infos = self.batched.step({self.learner: act, self.partner_agent: partner_act})
+        actions = {self.learner: self._actions, self.partner_agent: self._partner_actions()}
+        obs, rewards, term, trunc, infos = self.batched.step(actions)
         self._actions = None
         self._partner_obs = obs[self.partner_agent]
         done = term[self.learner] | trunc[self.learner]
         info_list: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         if done.any():
-            final = infos["final_obs"][self.learner]
+            ended = np.flatnonzero(done)
+            self._episodes[ended] += 1
+            if self.partner is not None:  # the partner's timers and lambda start afresh in the new episodes
+                self.partner.reset(done, seeds=self._partner_seeds(ended))
+            final = self._obs(infos["final_obs"][self.learner])
             names = BatchedDogWalkEnv.outcome_names(infos["final_info"]["outcome"])
-            for i in np.flatnonzero(done):
-                info_list[i]["terminal_observation"] = final[i].copy()
+            for i in ended:
+                info_list[i]["terminal_observation"] = final[i]
                 info_list[i]["TimeLimit.truncated"] = bool(trunc[self.learner][i] and not term[self.learner][i])
                 info_list[i]["outcome"] = names[i]
-        return obs[self.learner].copy(), rewards[self.learner].astype(np.float32), done, info_list
+        return self._obs(obs[self.learner]), rewards[self.learner].astype(np.float32), done, info_list
 
     def close(self) -> None:
         self.batched.close()
