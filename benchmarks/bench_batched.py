@@ -7,7 +7,7 @@ Rows (``--json FILE`` writes them as ``{name, n_envs, env_steps_per_s, peer, pee
   8 cycled). Ours is timed in steady state: ``_WARMUP`` batch steps run first, so episodes end (random
   actions collide or break the formation within seconds) and auto-reset at their steady rate inside the
   timed steps. VMAS is stepped without resets (navigation has no time limit here).
-- SB3 PPO ``learn()`` timesteps/s with :class:`dogwalk_env.vec_env.DogWalkVecEnv` vs ``SubprocVecEnv`` of
+- SB3 PPO ``learn()`` timesteps/s with :class:`dogwalk_baselines.rl.vec_env.DogWalkVecEnv` vs ``SubprocVecEnv`` of
   single envs (a minimal single-agent Gymnasium wrapper, the same zero-action partner).
 
 Each peer runs in its own fresh worker process (``--worker``), alternating ours / peer ``--repeats``
@@ -15,7 +15,7 @@ times; a row keeps each side's best repeat. Separate processes keep numba's and 
 (two OpenMP runtimes) from competing for the two cores, and alternating spreads any background load
 over both sides. Both libraries get ``--threads`` threads (default 2) and their default threading,
 except that the PPO row's ``DogWalkVecEnv`` switches numba to its workqueue layer beside torch, as it
-does for users (:func:`dogwalk_env.vec_env.use_workqueue_beside_torch`).
+does for users (:func:`dogwalk_baselines.rl.vec_env.use_workqueue_beside_torch`).
 
     python benchmarks/bench_batched.py --json bench_batched.json
 """
@@ -112,10 +112,11 @@ def _time_ppo(which: str, n: int, timesteps: int, scenario: str) -> dict[str, fl
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    from dogwalk_env.vec_env import DogWalkVecEnv
+    from dogwalk_baselines.rl.vec_env import DogWalkVecEnv
 
     if which == "ours":
-        venv = DogWalkVecEnv(n, learner="auv", scenario=scenario, sensor_noise=True, seed=0)
+        # partner=None: zero partner actions, as the peer's single envs below command.
+        venv = DogWalkVecEnv(n, learner="auv", partner=None, scenario=scenario, sensor_noise=True, seed=0)
     else:
         venv = SubprocVecEnv([_make_single("auv", scenario) for _ in range(n)])
     model = PPO("MlpPolicy", venv, n_steps=128, batch_size=256, n_epochs=1, seed=0, device="cpu")
@@ -131,7 +132,7 @@ def _worker(args: argparse.Namespace) -> None:
     """Run one side's measurements in this process and print them as one JSON line."""
     threads = args.threads
     if args.worker == "ppo-ours":
-        from dogwalk_env.vec_env import use_workqueue_beside_torch
+        from dogwalk_baselines.rl.vec_env import use_workqueue_beside_torch
 
         use_workqueue_beside_torch()  # what DogWalkVecEnv does; set here before numba's threads start
     if args.worker in ("ours", "ppo-ours"):
