@@ -19,7 +19,7 @@ import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from dogwalk import evaluation, families, registry, stats
 from dogwalk.errors import EvaluationError
@@ -158,28 +158,115 @@ def _safe_name(label: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", label).strip("_") or "scenario"
 
 
+def check_output_file(value: str | None, option: str, suffixes: Sequence[str] | None = None) -> Path | None:
+    """Check an output file before any work is done: a name, an allowed suffix, not a folder, and a
+    folder that exists (or can be made) and can be written. Raises EvaluationError naming the option."""
+    if value is None:
+        return None
+    if not value.strip():
+        raise EvaluationError(f"{option} needs a file name, got an empty string")
+    path = Path(value)
+    if suffixes is not None and path.suffix.lower() not in suffixes:
+        raise EvaluationError(f"{option} must end in {', '.join(suffixes)}, got {value!r}")
+    if path.is_dir():
+        raise EvaluationError(f"{option} {value!r} is a folder; give a file name")
+    _check_writable_dir(path.parent, option, value)
+    return path
+
+
+def check_output_dir(value: str | None, option: str) -> Path | None:
+    """As :func:`check_output_file`, for an output folder."""
+    if value is None:
+        return None
+    if not value.strip():
+        raise EvaluationError(f"{option} needs a folder name, got an empty string")
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise EvaluationError(f"{option} {value!r} is a file; give a folder")
+    _check_writable_dir(path, option, value)
+    return path
+
+
+def _check_writable_dir(folder: Path, option: str, value: str) -> None:
+    """Make the folder if needed and write a probe file in it (os.access says yes to root everywhere)."""
+    import tempfile
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise EvaluationError(f"{option} {value!r}: cannot write in {folder} ({reason})") from None
+
+
+class _Interrupt:
+    """While active, Ctrl-C sets a flag that the run polls between steps (no traceback from inside a
+    compiled kernel); a second Ctrl-C stops at once."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+
+    def __enter__(self) -> _Interrupt:
+        import signal
+
+        def handler(signum: int, frame: Any) -> None:
+            if self.requested:
+                raise KeyboardInterrupt
+            self.requested = True
+
+        try:
+            self._previous = signal.signal(signal.SIGINT, handler)
+        except ValueError:  # not the main thread: leave Ctrl-C as it is
+            self._previous = None
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import signal
+
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+    def __call__(self) -> bool:
+        return self.requested
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
+    json_path = check_output_file(args.json, "--json")
+    plots_dir = check_output_dir(args.plots, "--plots")
     plotting = None
-    if args.plots:
+    if plots_dir is not None:
         from dogwalk import plotting
 
         plotting._figure((1.0, 1.0))  # fail before running anything if matplotlib is missing
-    ev = evaluation.evaluate(
-        policies=args.policy or evaluation.DEFAULT_POLICIES,
-        scenarios=args.scenario or evaluation.DEFAULT_SCENARIOS,
-        episodes=args.episodes,
-        seed=args.seed,
-        noise=args.noise,
-        workers=args.workers,
-        keep_first_traces=bool(args.plots),
-        batch=not args.no_batch,
-    )
+    with _Interrupt() as interrupt:
+        try:
+            ev = evaluation.evaluate(
+                policies=args.policy or evaluation.DEFAULT_POLICIES,
+                scenarios=args.scenario or evaluation.DEFAULT_SCENARIOS,
+                episodes=args.episodes,
+                seed=args.seed,
+                noise=args.noise,
+                workers=args.workers,
+                keep_first_traces=plots_dir is not None,
+                batch=not args.no_batch,
+                cancel=interrupt,
+            )
+        except evaluation.EvaluationInterrupted as stop:
+            partial = stop.partial
+            kept = ""
+            if json_path is not None and partial is not None and partial.episodes:
+                evaluation.write_json(json_path, partial)
+                kept = f"; the {len(partial.episodes)} finished episode(s) are in {json_path} (meta.partial = true)"
+            print(f"{PROG} evaluate: interrupted{kept}", file=sys.stderr)
+            return 130
     print(stats.format_table(ev.summary))
-    if args.json:
-        evaluation.write_json(args.json, ev)
-        print(f"wrote {args.json}", file=sys.stderr)
-    if plotting is not None:
-        out_dir = Path(args.plots)
+    if json_path is not None:
+        evaluation.write_json(json_path, ev)
+        print(f"wrote {json_path}", file=sys.stderr)
+    if plotting is not None and plots_dir is not None:
+        out_dir = plots_dir
         out_dir.mkdir(parents=True, exist_ok=True)
         sources = {s.scenario: s.source for s in ev.specs}
         for label, source in sources.items():
@@ -193,10 +280,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    out = Path(args.out)
+    out = check_output_file(args.out, "--out", SHOW_SUFFIXES)
+    assert out is not None  # --out is required
     suffix = out.suffix.lower()
-    if suffix not in SHOW_SUFFIXES:
-        raise EvaluationError(f"--out must end in {', '.join(SHOW_SUFFIXES)}, got {args.out!r}")
     from dogwalk import plotting
 
     if suffix == ".png":
@@ -278,6 +364,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except SystemError as exc:  # a KeyboardInterrupt raised while a compiled kernel returned
+        if not isinstance(exc.__context__, KeyboardInterrupt) and "KeyboardInterrupt" not in repr(exc.__cause__):
+            raise
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
     except (ScenarioError, EvaluationError, VizDependencyError, PhysicsError, KeyError, OSError,

@@ -34,14 +34,26 @@ from dogwalk.errors import EvaluationError
 from dogwalk.families import ScenarioSource, resolve_scenarios, scenario_for
 from dogwalk.stats import summarize
 from dogwalk_env.scenarios import Scenario
-from dogwalk_policies.runner import BATCH_MAX, EpisodeResult, run_episodes
+from dogwalk_policies.runner import BATCH_MAX, EpisodeResult, EpisodesInterrupted, run_episodes
 
 #: Defaults of ``dogwalk evaluate`` (the paper's comparison, Section V).
 DEFAULT_POLICIES: Final[tuple[str, ...]] = ("dog_walking", "ibvs")
 DEFAULT_SCENARIOS: Final[tuple[str, ...]] = ("case1", "case2", "case3", "obscured_tank")
 
-__all__ = ["DEFAULT_POLICIES", "DEFAULT_SCENARIOS", "EpisodeSpec", "Evaluation", "EvaluationError", "evaluate",
-           "make_specs", "resolve_policy", "run_specs", "write_json"]
+#: Most episodes per (policy, scenario): beyond this a run takes days and its records gigabytes.
+MAX_EPISODES: Final[int] = 100_000
+
+__all__ = ["DEFAULT_POLICIES", "DEFAULT_SCENARIOS", "EpisodeSpec", "Evaluation", "EvaluationError",
+           "EvaluationInterrupted", "evaluate", "make_specs", "resolve_policy", "run_specs", "write_json"]
+
+
+class EvaluationInterrupted(Exception):
+    """The run was cancelled (Ctrl-C); ``partial`` is the :class:`Evaluation` of the episodes that ended."""
+
+    def __init__(self, partial: Evaluation | None, records: list[dict[str, Any]] | None = None) -> None:
+        super().__init__("interrupted")
+        self.partial = partial
+        self.records = records or []
 
 
 def resolve_policy(value: str) -> str:
@@ -120,6 +132,8 @@ def make_specs(
         EvaluationError: ``episodes`` < 1 or ``seed`` < 0, or nothing to run.
     """
     episodes, seed = _check_int("episodes", episodes, 1), _check_int("seed", seed, 0)
+    if episodes > MAX_EPISODES:
+        raise EvaluationError(f"episodes must be at most {MAX_EPISODES} per policy and scenario, got {episodes}")
     if not policies or not scenarios:
         raise EvaluationError("need at least one policy and one scenario")
     specs = []
@@ -140,16 +154,24 @@ def episode_record(spec: EpisodeSpec, result: EpisodeResult) -> dict[str, Any]:
 
 
 def run_group(specs: Sequence[EpisodeSpec], keep: Sequence[bool], batch_size: int = BATCH_MAX,
-              on_done: Callable[[int], None] | None = None,
-              scenarios: Sequence[Scenario] | None = None) -> list[tuple[dict[str, Any], EpisodeResult | None]]:
-    """Run specs of one policy and one noise setting through the runner; (record, kept trace) each."""
+              on_done: Callable[[int], None] | None = None, scenarios: Sequence[Scenario] | None = None,
+              cancel: Callable[[], bool] | None = None) -> list[tuple[dict[str, Any], EpisodeResult | None]]:
+    """Run specs of one policy and one noise setting through the runner; (record, kept trace) each.
+
+    Raises:
+        EvaluationInterrupted: ``cancel()`` returned True; its ``records`` are those of the ended episodes.
+    """
     if not specs:
         return []
     if len({(s.policy, s.noise) for s in specs}) != 1:
         raise EvaluationError("a group needs one policy and one noise setting")
     tanks = list(scenarios) if scenarios is not None else [scenario_for(s.source, s.base_seed, s.episode) for s in specs]
-    results = run_episodes(registry.get(specs[0].policy), tanks, [s.seed for s in specs],
-                           sensor_noise=specs[0].noise, keep_trace=keep, on_done=on_done, batch_size=batch_size)
+    try:
+        results = run_episodes(registry.get(specs[0].policy), tanks, [s.seed for s in specs],
+                               sensor_noise=specs[0].noise, keep_trace=keep, on_done=on_done, batch_size=batch_size,
+                               cancel=cancel)
+    except EpisodesInterrupted as stop:
+        raise EvaluationInterrupted(None, [episode_record(specs[k], r) for k, r in sorted(stop.done.items())]) from None
     return [(episode_record(s, r), r if k else None) for s, r, k in zip(specs, results, keep)]
 
 
@@ -171,6 +193,7 @@ def run_specs(
     progress: bool | None = None,
     keep_trace: Callable[[EpisodeSpec], bool] | None = None,
     batch: bool = True,
+    cancel: Callable[[], bool] | None = None,
 ) -> tuple[list[dict[str, Any]], dict[int, EpisodeResult]]:
     """Run every spec, in ``workers`` processes; results are identical for any ``workers`` and ``batch``.
 
@@ -180,9 +203,13 @@ def run_specs(
         progress: Progress bar on stderr; None shows it for several episodes when stderr is a terminal.
         keep_trace: Which specs' full :class:`EpisodeResult` to return (for plots).
         batch: Step up to ``BATCH_MAX`` tanks together (False: one tank per env; same records).
+        cancel: Polled between steps (and between finished chunks with ``workers > 1``); True stops the run.
 
     Returns:
         (records in spec order, {spec index: EpisodeResult} for the kept traces).
+
+    Raises:
+        EvaluationInterrupted: ``cancel()`` returned True; ``records`` holds the ended episodes, in spec order.
     """
     workers = _check_int("workers", workers, 1)
     keep = keep_trace or (lambda _spec: False)
@@ -200,6 +227,7 @@ def run_specs(
                 traces[spec.index] = res
 
     bar = _progress(len(specs), progress)
+    done_specs: list[EpisodeSpec] = []
     try:
         if workers == 1:
             built: dict[tuple[str, int, int], Scenario] = {}  # each tank built once for every policy
@@ -210,30 +238,75 @@ def run_specs(
                     if key not in built:
                         built[key] = scenario_for(*key)
                     tanks.append(built[key])
-                collect(group, run_group(group, [keep(s) for s in group], batch_size, bar.update, tanks))
+                try:
+                    collect(group, run_group(group, [keep(s) for s in group], batch_size, bar.update, tanks, cancel))
+                except EvaluationInterrupted as stop:
+                    by_episode = {(r["episode"], r["scenario"]): r for r in stop.records}
+                    for s in group:
+                        if (s.episode, s.scenario) in by_episode:
+                            records[s.index] = by_episode[(s.episode, s.scenario)]
+                    raise
         else:
-            chunks = [c for g in groups.values() for c in _chunks(g, workers)]
-            # Spawned, not forked: a fork after numba's OpenMP threads started aborts the child. Workers look
-            # policies up by name, so a policy registered at run time in this process is not seen there.
-            ctx = multiprocessing.get_context("spawn")
-            with concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=ctx) as pool:
-                futures = {pool.submit(run_group, c, [keep(s) for s in c], batch_size): c for c in chunks}
-                for fut in concurrent.futures.as_completed(futures):
-                    collect(futures[fut], fut.result())
-                    bar.update(len(futures[fut]))
+            _run_in_processes(groups, keep, batch_size, workers, collect, bar, cancel)
+    except EvaluationInterrupted:
+        done = [records[s.index] for s in sorted(specs) if s.index in records]
+        raise EvaluationInterrupted(None, done) from None
     finally:
         bar.close()
     return [records[s.index] for s in sorted(specs)], traces
 
 
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what an interrupt does
+
+
+def _run_in_processes(groups: dict[tuple[str, bool], list[EpisodeSpec]], keep: Callable[[EpisodeSpec], bool],
+                      batch_size: int, workers: int, collect: Callable[..., None], bar: Any,
+                      cancel: Callable[[], bool] | None) -> None:
+    """Each (policy, noise) group split into ``workers`` chunks, one chunk per task."""
+    chunks = [c for g in groups.values() for c in _chunks(g, workers)]
+    # Spawned, not forked: a fork after numba's OpenMP threads started aborts the child. Workers look
+    # policies up by name, so a policy registered at run time in this process is not seen there.
+    ctx = multiprocessing.get_context("spawn")
+    pool = concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=ctx,
+                                                  initializer=_ignore_sigint)
+    futures = {pool.submit(run_group, c, [keep(s) for s in c], batch_size): c for c in chunks}
+    pending = set(futures)
+    try:
+        while pending:
+            finished, pending = concurrent.futures.wait(pending, timeout=0.2,
+                                                        return_when=concurrent.futures.FIRST_COMPLETED)
+            for fut in finished:
+                collect(futures[fut], fut.result())
+                bar.update(len(futures[fut]))
+            if pending and cancel is not None and cancel():
+                raise EvaluationInterrupted(None)
+    finally:
+        for proc in list(getattr(pool, "_processes", {}).values()):  # running chunks are dropped, not awaited
+            if pending:
+                proc.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 def write_json(path: str | os.PathLike[str], evaluation: Evaluation) -> None:
-    """Write ``{"meta": ..., "episodes": [...], "summary": [...]}`` (parents created)."""
+    """Write ``{"meta": ..., "episodes": [...], "summary": [...]}`` (parents created). The file appears
+    whole or not at all (written beside it, then renamed), so no reader sees a half-written record."""
     import json
+    import tempfile
 
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     doc = {"meta": evaluation.meta, "episodes": evaluation.episodes, "summary": evaluation.summary}
-    p.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(json.dumps(doc, indent=2) + "\n")
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 @dataclass(kw_only=True)
@@ -257,6 +330,7 @@ def evaluate(
     progress: bool | None = None,
     keep_first_traces: bool = False,
     batch: bool = True,
+    cancel: Callable[[], bool] | None = None,
 ) -> Evaluation:
     """Validate the request, run every episode and summarise.
 
@@ -270,6 +344,11 @@ def evaluate(
         progress: See :func:`run_specs`.
         keep_first_traces: Keep episode 0's full result of every (policy, scenario), for plots.
         batch: See :func:`run_specs` (same records either way).
+        cancel: See :func:`run_specs`.
+
+    Raises:
+        EvaluationInterrupted: ``cancel()`` returned True; ``partial`` holds the episodes that ended, with
+            ``meta["partial"] = True``.
     """
     pols = list(dict.fromkeys(resolve_policy(p) for p in policies))
     scs = resolve_scenarios(scenarios)
@@ -278,11 +357,9 @@ def evaluate(
     first = scenario_for(scs[0].source, seed, 0)
     for pol in pols:
         check_policy_builds(pol, first)
-    records, traces = run_specs(specs, workers, progress, (lambda s: s.episode == 0) if keep_first_traces else None,
-                                batch=batch)
     from dogwalk_env import __version__
 
-    meta = {
+    meta: dict[str, Any] = {
         "dogwalk_env_version": __version__,
         "policies": pols,
         "scenarios": [s.label for s in scs],
@@ -290,4 +367,12 @@ def evaluate(
         "seed": int(seed),
         "noise": bool(noise),
     }
+    try:
+        records, traces = run_specs(specs, workers, progress,
+                                    (lambda s: s.episode == 0) if keep_first_traces else None, batch=batch,
+                                    cancel=cancel)
+    except EvaluationInterrupted as stop:
+        meta.update(partial=True, episodes_completed=len(stop.records), episodes_requested=len(specs))
+        partial = Evaluation(meta=meta, episodes=stop.records, summary=summarize(stop.records), specs=specs, traces={})
+        raise EvaluationInterrupted(partial, stop.records) from None
     return Evaluation(meta=meta, episodes=records, summary=summarize(records), specs=specs, traces=traces)

@@ -23,18 +23,18 @@ from typing import Any, Final
 import numpy as np
 
 from dogwalk_env.batched import BatchedDogWalkEnv
+from dogwalk_env.config import EnvConfig
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.base import ControllerRecord
 from dogwalk_policies.spec import PolicySpec
 
-#: Most tanks per batched env: the traces kept for the records take ~60 kB per tank for a 120 s episode.
+#: Most tanks per batched env.
 BATCH_MAX: Final[int] = 1024
-
-
-def step_cap(time_limit: float, dt: float) -> int:
-    """Most actions an episode takes: its time limit in control steps, plus one (the env truncates at
-    the limit; the extra step only guards the loop)."""
-    return int(math.ceil(time_limit / dt)) + 1
+#: Memory the per-step traces of one batch may take (bytes): long episodes get smaller batches, so a
+#: large time limit cannot ask for time_limit x episodes of memory up front.
+TRACE_BUDGET: Final[int] = 256 * 2**20
+#: Bytes per tank and recorded step of the traces (time, clearance, 2 x 3 positions, 2 flags, slack).
+_TRACE_BYTES: Final[int] = 8 * 8 + 2 + 14
 
 
 @dataclass(kw_only=True)
@@ -120,6 +120,20 @@ class EpisodeResult:
         }
 
 
+class EpisodesInterrupted(Exception):
+    """``cancel()`` returned True: ``done`` holds the results of the episodes that had ended, by index."""
+
+    def __init__(self, done: dict[int, EpisodeResult]) -> None:
+        super().__init__(f"interrupted after {len(done)} episode(s)")
+        self.done = done
+
+
+def step_cap(time_limit: float, dt: float) -> int:
+    """Most actions an episode takes: its time limit in control steps, plus one (the env truncates at
+    the limit; the extra step only guards the loop)."""
+    return int(math.ceil(time_limit / dt)) + 1
+
+
 #: Called after the reset and after every step with (env, policy, step index); e.g. to draw frames.
 Observer = Callable[[BatchedDogWalkEnv, Any, int], None]
 
@@ -135,6 +149,7 @@ def run_episodes(
     batch_size: int = BATCH_MAX,
     observer: Observer | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
+    cancel: Callable[[], bool] | None = None,
 ) -> list[EpisodeResult]:
     """Run episode k = (``scenarios[k]``, ``seeds[k]``) of ``policy`` for every k; results in that order.
 
@@ -144,26 +159,43 @@ def run_episodes(
         sensor_noise: Sensor noise on.
         keep_trace: Per episode, keep the observations and the controllers' per-step records (plots).
         on_done: Called with the number of episodes that ended at each step (progress bars).
-        batch_size: Most tanks stepped together; results do not depend on it.
+        batch_size: Most tanks stepped together (fewer for long episodes, see ``TRACE_BUDGET``); results
+            do not depend on it.
         observer: See :data:`Observer` (called for every batch).
         env_kwargs: Further :class:`~dogwalk_env.batched.BatchedDogWalkEnv` arguments (control, overrides).
+        cancel: Polled between steps; when it returns True the run stops and raises
+            :class:`EpisodesInterrupted` with the episodes that had ended (e.g. on Ctrl-C).
+
+    Raises:
+        EpisodesInterrupted: ``cancel()`` returned True.
     """
     if len(scenarios) != len(seeds):
         raise ValueError(f"need one seed per scenario, got {len(seeds)} seeds for {len(scenarios)} scenarios")
     if isinstance(batch_size, bool) or not isinstance(batch_size, (int, np.integer)) or batch_size < 1:
         raise ValueError(f"batch_size must be an integer >= 1, got {batch_size!r}")
     keep = list(keep_trace) if keep_trace is not None else [False] * len(scenarios)
+    if not scenarios:
+        return []
+    dt = float((env_kwargs or {}).get("dt", EnvConfig().dt))
+    rows = max(step_cap(sc.time_limit, dt) for sc in scenarios) + 1
+    size = max(1, min(int(batch_size), TRACE_BUDGET // (rows * _TRACE_BYTES)))
     results: list[EpisodeResult] = []
-    for start in range(0, len(scenarios), int(batch_size)):
-        stop = start + int(batch_size)
-        results += _run_batch(policy, list(scenarios[start:stop]), [int(s) for s in seeds[start:stop]],
-                              bool(sensor_noise), keep[start:stop], on_done, observer, dict(env_kwargs or {}))
+    for start in range(0, len(scenarios), size):
+        stop = start + size
+        try:
+            results += _run_batch(policy, list(scenarios[start:stop]), [int(s) for s in seeds[start:stop]],
+                                  bool(sensor_noise), keep[start:stop], on_done, observer, dict(env_kwargs or {}),
+                                  cancel)
+        except EpisodesInterrupted as stop_early:
+            done = dict(enumerate(results))
+            done.update({start + k: r for k, r in stop_early.done.items()})
+            raise EpisodesInterrupted(done) from None
     return results
 
 
 def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], noise: bool, keep: list[bool],
                on_done: Callable[[int], None] | None, observer: Observer | None,
-               env_kwargs: dict[str, Any]) -> list[EpisodeResult]:
+               env_kwargs: dict[str, Any], cancel: Callable[[], bool] | None) -> list[EpisodeResult]:
     """One batched env of ``len(scenarios)`` tanks, one episode each (finished tanks are frozen)."""
     n = len(scenarios)
     if n == 0:
@@ -199,7 +231,11 @@ def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], no
     levels = np.zeros(n, dtype=np.int64)  # bit l set: some controller was at level l
     collided = {a: np.zeros(n, dtype=np.int64) for a in agents}
     total = np.zeros(n)
+    interrupted = False
     for t in range(int(caps.max())):
+        if cancel is not None and cancel():
+            interrupted = True
+            break
         actions = policy.act(obs)
         for lv in policy.levels().values():
             levels[active] |= np.left_shift(1, lv[active])
@@ -232,6 +268,8 @@ def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], no
     hit_names = collision_names()
     results = []
     for k in range(n):
+        if interrupted and active[k]:
+            continue
         m = int(steps[k]) + 1
         results.append(EpisodeResult(
             policy=policy.name, scenario=scenarios[k].name, seed=seeds[k], noise=noise,
@@ -245,6 +283,9 @@ def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], no
             fields={a: dict(env.observation_fields(a)) for a in agents} if k in trace_obs else {},
         ))
     env.close()
+    if interrupted:
+        finished = [k for k in range(n) if not active[k]]
+        raise EpisodesInterrupted(dict(zip(finished, results)))
     return results
 
 

@@ -236,3 +236,52 @@ def test_bad_outputs_in_process(tmp_path: Path, capsys: pytest.CaptureFixture, m
     assert 'pip install -e ".[viz]"' in msg
     assert not (tmp_path / "x.png").exists()
     assert cli.main(["--version"]) == 0
+
+
+def test_output_paths_are_checked_before_the_run(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """A bad --json / --plots / --out fails at once with one line, before any episode runs."""
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    cases = [
+        (["evaluate", "--json", ""], "--json needs a file name"),
+        (["evaluate", "--json", str(tmp_path)], "is a folder"),
+        (["evaluate", "--json", str(blocker / "out.json")], "cannot write in"),
+        (["evaluate", "--plots", str(blocker)], "is a file"),
+        (["show", "--out", str(blocker / "x.gif")], "cannot write in"),
+    ]
+    for argv, needle in cases:
+        assert cli.main(argv) == 1, argv
+        captured = capsys.readouterr()
+        assert captured.out == ""  # no table: nothing ran
+        lines = captured.err.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0], (argv, lines)
+    assert blocker.read_text() == "x"  # nothing written where it was refused
+
+
+def test_interrupted_evaluate_exits_130_and_keeps_finished_episodes(tmp_path: Path) -> None:
+    """SIGINT during a run: one line on stderr, exit 130, and the JSON holds only whole episodes."""
+    import signal
+    import time
+
+    out = tmp_path / "partial.json"
+    exe = [str(Path(sys.executable).with_name("dogwalk"))]
+    if not Path(exe[0]).exists():
+        exe = [sys.executable, "-m", "dogwalk"]
+    proc = subprocess.Popen([*exe, "evaluate", "--policy", "dog_walking", "--scenario", "random:1", "--episodes",
+                             "2000", "--json", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:  # interrupt while it runs (step cap: 120 s)
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=1.0)
+        except subprocess.TimeoutExpired:
+            pass
+    stdout, stderr = proc.communicate(timeout=TIMEOUT_S)
+    assert proc.returncode == 130, stderr
+    assert stderr.strip().splitlines() == [ln for ln in stderr.strip().splitlines() if "interrupted" in ln]
+    assert len(stderr.strip().splitlines()) == 1 and "Traceback" not in stderr
+    if out.exists():  # some episodes had ended: whole records, marked partial
+        doc = json.loads(out.read_text())
+        assert doc["meta"]["partial"] is True and 0 < len(doc["episodes"]) < 2000
+        assert not list(tmp_path.glob(".*.tmp"))

@@ -238,3 +238,26 @@ def test_records_levels_and_json_schema(short_yaml: str, tmp_path: Path) -> None
         assert {"policy", "scenario", "episodes", "success_rate", "success_ci95", "collision_rate",
                 "formation_break_rate", "timeout_rate"} <= set(row)
         assert row["episodes"] == 2 and row["timeout_rate"] == 1.0 and row["success_ci95"][0] == 0.0
+
+
+# ------------------------------------------------------------------------------------ interruption
+def test_cancel_keeps_the_finished_episodes_as_they_are() -> None:
+    """Ctrl-C (a cancel flag polled between steps) keeps exactly the episodes that had ended, each
+    equal to its record in an uninterrupted run, and marks the evaluation partial."""
+    full = evaluation.evaluate(["dog_walking"], ["random:1"], episodes=12, seed=2, progress=False)
+    polls = iter(range(10_000))
+    with pytest.raises(evaluation.EvaluationInterrupted) as caught:
+        evaluation.evaluate(["dog_walking"], ["random:1"], episodes=12, seed=2, progress=False,
+                            cancel=lambda: next(polls) >= 450)  # after 450 control steps (45 s)
+    partial = caught.value.partial
+    assert partial is not None and partial.meta["partial"] is True
+    assert 0 < len(partial.episodes) < 12 == partial.meta["episodes_requested"]
+    by_episode = {r["episode"]: r for r in full.episodes}
+    for rec in partial.episodes:
+        assert rec == by_episode[rec["episode"]]
+        assert rec["time_s"] <= 45.0 + 1e-9
+
+
+def test_episode_count_is_bounded() -> None:
+    with pytest.raises(EvaluationError, match="at most"):
+        make_specs(["random"], [ScenarioSource(label="case1", source="case1")], episodes=10**8, seed=0, noise=False)
