@@ -138,6 +138,13 @@ def step_cap(time_limit: float, dt: float) -> int:
 Observer = Callable[[BatchedDogWalkEnv, Any, int], None]
 
 
+def tanks_per_batch(scenarios: Sequence[Scenario], batch_size: int, dt: float) -> int:
+    """Tanks per batched env: ``batch_size``, fewer where the longest episode's traces would pass
+    ``TRACE_BUDGET`` (at least one)."""
+    rows = max(step_cap(sc.time_limit, dt) for sc in scenarios) + 1
+    return max(1, min(int(batch_size), TRACE_BUDGET // (rows * _TRACE_BYTES)))
+
+
 def run_episodes(
     policy: PolicySpec,
     scenarios: Sequence[Scenario],
@@ -176,9 +183,7 @@ def run_episodes(
     keep = list(keep_trace) if keep_trace is not None else [False] * len(scenarios)
     if not scenarios:
         return []
-    dt = float((env_kwargs or {}).get("dt", EnvConfig().dt))
-    rows = max(step_cap(sc.time_limit, dt) for sc in scenarios) + 1
-    size = max(1, min(int(batch_size), TRACE_BUDGET // (rows * _TRACE_BYTES)))
+    size = tanks_per_batch(scenarios, int(batch_size), float((env_kwargs or {}).get("dt", EnvConfig().dt)))
     results: list[EpisodeResult] = []
     for start in range(0, len(scenarios), size):
         stop = start + size

@@ -13,7 +13,7 @@ import pytest
 from dogwalk import evaluation, registry
 from dogwalk.families import random_tank
 from dogwalk_env.scenarios import load
-from dogwalk_policies.runner import run_episodes, step_cap
+from dogwalk_policies.runner import TRACE_BUDGET, run_episodes, step_cap, tanks_per_batch
 from tests.helpers import episode, reference_episode
 
 PAPER = ("case1", "case2", "case3", "obscured_tank")
@@ -98,3 +98,12 @@ def test_kept_traces_match_their_records() -> None:
     assert trace.summary()["levels_used"] == ev.episodes[0]["levels_used"]
     # The controllers' own records: dog walking pulls (Level 1) in case 1.
     assert 1 in {r.level for r in trace.records["auv"]}
+
+
+def test_long_episodes_get_smaller_batches() -> None:
+    """Trace memory per batch stays under TRACE_BUDGET whatever the time limit (no time_limit x episodes
+    allocation up front)."""
+    short, long = load("case1"), load("case1").replace(time_limit=3600.0)
+    assert tanks_per_batch([short] * 2000, 1024, 0.1) == 1024
+    n = tanks_per_batch([short, long], 1024, 0.1)
+    assert 1 <= n < 1024 and n * (step_cap(3600.0, 0.1) + 1) * 80 <= TRACE_BUDGET
