@@ -1,4 +1,4 @@
-"""Env steps per second of dogwalk_env beside PettingZoo MPE's simple_spread_v3, in the same run.
+"""Env steps per second of dogwalk_env beside PettingZoo MPE's simple_spread, in the same run.
 
 Random actions (drawn before timing), resets excluded from the timed total. Prints both figures and
 their ratio; ``--json FILE`` writes one record per row:
@@ -55,6 +55,20 @@ def _sample(space: Any, rng: np.random.Generator) -> Any:
     return rng.uniform(space.low, space.high).astype(space.dtype)
 
 
+def _simple_spread() -> tuple[Any, str]:
+    """MPE's simple_spread module and its name: mpe2 1.2 renamed simple_spread_v3 to simple_spread_v4
+    (same task and dynamics); take whichever the installed mpe2 has."""
+    import importlib
+
+    for name in ("simple_spread_v4", "simple_spread_v3"):
+        try:
+            return importlib.import_module(f"mpe2.{name}"), name
+        except ImportError:
+            continue
+    raise SystemExit("the MPE peer needs mpe2: pip install torch==2.13.0 && pip install -e \".[bench]\" "
+                     "(from the repository's folder)")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000, help="timed steps per env (default 20000)")
@@ -66,20 +80,16 @@ def main(argv: list[str] | None = None) -> int:
 
     import dogwalk_env
 
-    try:
-        from mpe2 import simple_spread_v3
-    except ImportError as exc:  # pragma: no cover - the bench extra installs it
-        raise SystemExit("the MPE peer needs mpe2: pip install 'dogwalk-env[bench]'") from exc
-
+    spread, spread_name = _simple_spread()
     ours_make = lambda: dogwalk_env.parallel_env(scenario=args.scenario, sensor_noise=True)  # noqa: E731
-    peer_make = lambda: simple_spread_v3.parallel_env(continuous_actions=True)  # noqa: E731
+    peer_make = lambda: spread.parallel_env(continuous_actions=True)  # noqa: E731
     ours, peer = [], []
     for r in range(args.repeats):  # alternate so both see the same machine load
         ours.append(_time_steps(ours_make, args.steps, seed=r))
         peer.append(_time_steps(peer_make, args.steps, seed=r))
     best_ours, best_peer = max(ours), max(peer)
     row = record(f"dogwalk_env parallel_env({args.scenario}, all sensors, noise on)", 1, best_ours,
-                 "mpe2 simple_spread_v3 (continuous actions)", best_peer)
+                 f"mpe2 {spread_name} (continuous actions)", best_peer)
     print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
     print(f"{'env':<60} {'steps/s':>10}")
     print(f"{row['name']:<60} {best_ours:>10.0f}")
