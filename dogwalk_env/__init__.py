@@ -44,7 +44,84 @@ def parallel_env(
     render_mode: str | None = None,
     **overrides: Any,
 ) -> DogWalkParallelEnv:
-    """The environment as a PettingZoo ``ParallelEnv`` (see :class:`DogWalkParallelEnv`)."""
+    """The environment as a PettingZoo ``ParallelEnv``: a surface robot (``"asv"``) guides an underwater
+    robot (``"auv"``) through a tank; both act at once, every ``dt`` seconds.
+
+    Args:
+        scenario: The tank, its obstacles, start poses, path and time limit. One of the built-in names
+            ``"case1"`` (default), ``"case2"``, ``"case3"`` (the paper's three cases), ``"empty"``,
+            ``"obscured_tank"`` (``dogwalk_env.scenarios.names()`` lists them); a path to a scenario
+            ``.yaml``/``.yml`` file (the schema: README, "Scenarios"); a :class:`Scenario`; or
+            ``"random"``: a new seeded random tank (5 m x 4 m x 2.5 m, 1-3 obstacles, see
+            ``random_obstacles``) at every ``reset``.
+        control: What an action means. ``"velocity"`` (default): a commanded body velocity that an
+            onboard autopilot tracks. ``"wrench"``: a normalised body force/torque.
+        sensor_noise: ``False`` (default): exact readings. ``True``: Gaussian sensor noise and AprilTag
+            dropout, levels in the ``EnvConfig`` noise fields, drawn from the generator ``reset(seed=...)``
+            seeds.
+        terminate_on_formation_break: ``True`` (default): the episode ends (``"formation_broken"``) when
+            a tag is out of view longer than ``formation_grace`` s; ``False``: it goes on (and is scored).
+        render_mode: ``None`` (default), ``"rgb_array"`` (``render()`` returns an RGB frame: a top view,
+            a side view and a status bar) or ``"human"`` (that frame in a matplotlib window, drawn at
+            every ``reset`` and ``step``; matplotlib comes with the ``viz`` extra).
+        **overrides: Fields of :class:`EnvConfig` as keywords (``help(dogwalk_env.EnvConfig)`` gives
+            their meaning, units and defaults; an unknown name is a TypeError that lists them):
+
+            * timing: ``dt``, ``substeps``;
+            * cameras: ``camera_width``, ``camera_height``, ``camera_hfov_deg``, ``tag_detection_range``,
+              ``safe_area``;
+            * sonar and LiDAR: ``sonar_beams``, ``sonar_hfov_deg``, ``sonar_vfov_deg``,
+              ``sonar_min_range``, ``sonar_max_range``, ``lidar_beams``, ``lidar_max_range``;
+            * noise (with ``sensor_noise=True``): ``pixel_noise_px``, ``tag_dropout``, ``tag_yaw_noise``,
+              ``sonar_range_noise``, ``sonar_bearing_noise``, ``lidar_range_noise``, ``pose_xy_noise``,
+              ``pose_yaw_noise``, ``velocity_noise``, ``depth_noise``, ``attitude_noise``, ``rate_noise``;
+            * episode: ``formation_grace``, ``success_radius``, ``waypoint_radius``;
+            * reward weights: ``reward_progress``, ``reward_formation``, ``reward_tag_lost``,
+              ``reward_collision``, ``reward_formation_break``, ``reward_success``, ``reward_effort``;
+            * other: ``trail_length`` (rendering), ``random_obstacles`` (``(min, max)`` for ``"random"``).
+
+    Returns:
+        A :class:`DogWalkParallelEnv`. ``help(dogwalk_env.DogWalkParallelEnv)`` documents the action space
+        (per DoF, what 1.0 means in each control mode), the observation space (every field, its unit and
+        its slice; ``env.observation_fields(agent)``), the team reward and its terms, how an episode ends,
+        and the infos. The same env under PettingZoo's module name: :mod:`dogwalk_env.dogwalk_v0`; the
+        AEC view: :func:`env`; N tanks in one call: :mod:`dogwalk_env.batched`.
+
+    Observation bounds and other tanks:
+        ``env.observation_space(agent)`` is a finite ``Box`` (every reading saturates as its sensor does)
+        whose bounds depend on the env's own tank and ``EnvConfig``: the ASV's ``pose`` x, y lie in
+        ``[0, length]`` and ``[0, width]``, its ``waypoint`` and ``target`` (body frame) in
+        ``[-d, d]`` with ``d`` the tank diagonal, the AUV's ``depth`` in ``[0, depth]``;
+        ``wall_distance``, ``sonar_range`` and ``sonar_bearing`` follow the LiDAR and sonar fields of
+        ``EnvConfig``; the rest (tag pixels and yaw, attitude, velocities, rates) are fixed. A learned
+        policy reads normalised observations: ``dogwalk_policies.learned.normalize_observation`` maps
+        each env's own Box bounds to [-1, 1] (the single-agent view and the VecEnv do the same), so in
+        another tank a position-like entry keeps its fraction of the tank, not its metres: in a 12 m x
+        6 m tank a policy trained in 5 m x 4 m tanks reads the ASV at x = 6 m as it read x = 2.5 m there,
+        and a waypoint 2 m ahead as if it were about 0.95 m ahead (2 / 13.4 of the diagonal instead of
+        2 / 6.4). The AUV's observation depends on the tank only through ``depth`` (every built-in and
+        random tank is 2.5 m deep), so its normalised readings mean the same in all of them. To keep metres
+        across tanks, normalise with the training env's bounds (``normalize_observation(raw, low, high -
+        low)`` with the training ``observation_space``'s ``low``/``high``); readings outside them clip
+        to +-1.
+
+    Raises:
+        TypeError: an unknown keyword (the message lists the ``EnvConfig`` fields).
+        ValueError: a bad ``control``, ``render_mode`` or ``EnvConfig`` value (the message names it).
+        ScenarioError: an unknown scenario name or an invalid scenario file.
+
+    Example::
+
+        import numpy as np
+        import dogwalk_env
+
+        env = dogwalk_env.parallel_env(scenario="case2", sensor_noise=True, formation_grace=3.0)
+        obs, infos = env.reset(seed=0)        # obs["asv"], obs["auv"]: float32 arrays
+        while env.agents:
+            actions = {a: np.zeros(env.action_space(a).shape, np.float32) for a in env.agents}
+            obs, rewards, terminations, truncations, infos = env.step(actions)
+        print(infos["asv"]["outcome"])        # "success", "collision", "formation_broken" or "timeout"
+    """
     return DogWalkParallelEnv(
         scenario=scenario,
         control=control,
@@ -56,7 +133,20 @@ def parallel_env(
 
 
 def env(**kwargs: Any) -> Any:
-    """The environment as a PettingZoo AEC env (``parallel_to_aec`` of :func:`parallel_env`)."""
-    from pettingzoo.utils.conversions import parallel_to_aec
+    """The environment as a PettingZoo ``AECEnv``: the agents act in turn, ``"asv"`` then ``"auv"``, and
+    the simulation steps once both have acted (``dogwalk_env.dogwalk_v0.env``, the ``parallel_to_aec`` of
+    :func:`parallel_env` in PettingZoo's ``OrderEnforcingWrapper``). A bad action (not numeric, wrong
+    shape, not finite) raises the ParallelEnv's ValueError when it is given and is not kept: it is still
+    that agent's turn. The arguments are those of :func:`parallel_env`.
 
-    return parallel_to_aec(parallel_env(**kwargs))
+    Example::
+
+        aec = dogwalk_env.env(scenario="case1")
+        aec.reset(seed=0)
+        for agent in aec.agent_iter():
+            obs, reward, terminated, truncated, info = aec.last()
+            aec.step(None if terminated or truncated else aec.action_space(agent).sample())
+    """
+    from dogwalk_env import dogwalk_v0
+
+    return dogwalk_v0.env(**kwargs)
