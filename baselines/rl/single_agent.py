@@ -6,6 +6,10 @@ with the dog walking walker as its partner.
 
     env = SingleAgentEnv(agent="auv", partner=DOG_WALKING, scenario="random")
 
+With Gymnasium's registry (importing this module registers the id; the ``"module:id"`` form imports it)::
+
+    env = gymnasium.make("dogwalk_baselines.rl.single_agent:dogwalk_env/SingleAgent-v0", agent="auv")
+
 For training, :class:`dogwalk_baselines.rl.vec_env.DogWalkVecEnv` runs N tanks of the batched engine
 in one call and is what ``dogwalk train`` uses; this view is for Gymnasium tools that want one env.
 """
@@ -18,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 import dogwalk_env
+from dogwalk_env.dogwalk_v0 import check_action
 from dogwalk_env.env import AGENTS
 from dogwalk_policies.dog_walking import DOG_WALKING
 from dogwalk_policies.learned import normalize_observation
@@ -34,7 +39,15 @@ class SingleAgentEnv(gym.Env):
             other agent is used.
         normalize_observations: Scale every observation entry from its Box bounds to [-1, 1] (the
             bounds are finite: each reading saturates like its sensor), a fixed, stateless normalisation.
+            The bounds are this env's own: position-like entries depend on its tank (the ASV's ``pose``
+            on the length and width, its ``waypoint`` and ``target`` on the diagonal, the AUV's
+            ``depth`` on the depth), so in a differently sized tank they read as fractions of that
+            tank, not as the same metres; see "Observation bounds and other tanks" in
+            ``help(dogwalk_env.parallel_env)``.
         **env_kwargs: Arguments of :func:`dogwalk_env.parallel_env` (scenario, control, sensor_noise, ...).
+
+    A rejected action (the env's ValueError: not numeric, wrong shape, not finite) changes nothing: it
+    is checked before the scripted partner acts, so the partner's state is as if it had never come.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
@@ -82,6 +95,9 @@ class SingleAgentEnv(gym.Env):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         if self._partner_obs is None:
             raise RuntimeError("step() called before reset(); call reset() first")
+        if not self.par_env.agents:
+            raise RuntimeError("the episode has ended; call reset() to start a new one")
+        check_action(self.par_env, self.agent, action)  # before the partner acts: a rejection changes nothing
         actions = {self.agent: action, self.partner_agent: self.partner.act(self._partner_obs)}
         obs, rewards, terms, truncs, infos = self.par_env.step(actions)
         self._partner_obs = obs[self.partner_agent]
@@ -98,3 +114,18 @@ class SingleAgentEnv(gym.Env):
 
     def close(self) -> None:
         self.par_env.close()
+
+
+#: The Gymnasium id of :class:`SingleAgentEnv` (its keywords are the class's: ``agent``, ``partner``, ...).
+ENV_ID = "dogwalk_env/SingleAgent-v0"
+
+
+def register_envs() -> None:
+    """Register :data:`ENV_ID` with Gymnasium (done when this module is imported; calling it again is a
+    no-op). Gymnasium 1.x has no plugin entry points: an id from outside Gymnasium is registered by
+    importing its module, e.g. through ``gymnasium.make("<module>:<id>")``."""
+    if ENV_ID not in gym.registry:
+        gym.register(id=ENV_ID, entry_point=SingleAgentEnv)
+
+
+register_envs()

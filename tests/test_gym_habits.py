@@ -1,0 +1,140 @@
+"""Gymnasium / PettingZoo habits (issue 14, items 3, 4, 13): a rejected action changes nothing (the
+single-agent view and the AEC env), ``gymnasium.make`` of the single-agent view, the ``dogwalk_v0``
+module PettingZoo users import, and the manual behind ``help(dogwalk_env.parallel_env)``."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import api_test, parallel_api_test
+
+import dogwalk_env
+from dogwalk_baselines.rl.single_agent import ENV_ID, SingleAgentEnv
+from dogwalk_env import dogwalk_v0
+from dogwalk_policies.dog_walking import DOG_WALKING
+
+
+# ------------------------------------------------------- item 3: the single-agent view, a rejected action
+@pytest.mark.parametrize("agent", ["auv", "asv"])
+def test_single_agent_rejected_action_changes_nothing(agent):
+    """One env gets a NaN action (rejected with the env's ValueError), its twin never sees it; then both
+    step the same actions: the scripted partner must not have acted on the rejected step (before the
+    fix, the dog walking ASV partner's state made the auv twins differ 98 steps later)."""
+    twins = [SingleAgentEnv(agent=agent, partner=DOG_WALKING, scenario="case1") for _ in range(2)]
+    for e in twins:
+        e.reset(seed=3)
+    bad = np.zeros(twins[0].action_space.shape, np.float32)
+    bad[1] = np.nan
+    with pytest.raises(ValueError, match=rf"action for agent '{agent}' element 1 .* is nan"):
+        twins[0].step(bad)
+    with pytest.raises(ValueError, match=rf"action for agent '{agent}' must have shape"):
+        twins[0].step(np.zeros(len(bad) + 1, np.float32))
+    rng = np.random.default_rng(5)
+    for k in range(100):
+        action = (0.3 * rng.uniform(-1.0, 1.0, bad.shape)).astype(np.float32)
+        (o0, r0, t0, u0, _), (o1, r1, t1, u1, _) = (e.step(action) for e in twins)
+        assert o0.tobytes() == o1.tobytes(), f"step {k}: observations differ"
+        assert (r0, t0, u0) == (r1, t1, u1)
+        if t0 or u0:
+            break
+
+
+def test_single_agent_step_after_the_end_is_refused_before_the_partner_acts():
+    env = SingleAgentEnv(agent="auv", partner=DOG_WALKING, scenario="case1", formation_grace=0.0)
+    env.reset(seed=0)
+    action = np.ones(env.action_space.shape, np.float32)
+    for _ in range(3000):
+        if any(env.step(action)[2:4]):
+            break
+    record = env.partner.record
+    with pytest.raises(RuntimeError, match="episode has ended"):
+        env.step(action)
+    assert env.partner.record is record
+
+
+# --------------------------------------------------------------- item 4: the AEC env, a rejected action
+def _aec_trace(env, n_cycles, bad_at=None):
+    """Observations of ``n_cycles`` AEC cycles with fixed actions; ``bad_at = (cycle, agent)`` first tries
+    a NaN action for that agent in that cycle (which must raise and leave nothing buffered)."""
+    env.reset(seed=1)
+    rng = np.random.default_rng(2)
+    trace = []
+    for cycle in range(n_cycles):
+        for agent in env.agent_iter(max_iter=len(env.possible_agents)):
+            obs, _, term, trunc, _ = env.last()
+            trace.append(np.asarray(obs).tobytes())
+            if term or trunc:
+                env.step(None)
+                continue
+            action = rng.uniform(-1.0, 1.0, env.action_space(agent).shape).astype(np.float32)
+            if bad_at == (cycle, agent):
+                nan = action.copy()
+                nan[0] = np.nan
+                with pytest.raises(ValueError, match=rf"action for agent '{agent}' element 0 .* is nan"):
+                    env.step(nan)
+                assert env.agent_selection == agent  # still this agent's turn
+            env.step(action)
+    return trace
+
+
+@pytest.mark.parametrize("bad_agent", ["asv", "auv"])
+def test_aec_rejected_action_changes_nothing(bad_agent):
+    clean = _aec_trace(dogwalk_env.env(scenario="case1"), 30)
+    rejected = _aec_trace(dogwalk_env.env(scenario="case1"), 30, bad_at=(3, bad_agent))
+    assert rejected == clean
+
+
+def test_aec_rejects_a_wrong_shape_when_given():
+    env = dogwalk_env.env(scenario="case1")
+    env.reset(seed=0)
+    assert env.agent_selection == "asv"
+    with pytest.raises(ValueError, match="action for agent 'asv' must have shape"):
+        env.step(np.zeros(6, np.float32))
+    env.step(np.zeros(3, np.float32))
+    env.step(np.zeros(6, np.float32))  # the auv's step runs the env; it must not see the rejected action
+
+
+def test_aec_api_still_passes():
+    api_test(dogwalk_env.env(scenario="case3"), num_cycles=100)
+
+
+# ------------------------------------------------------------------ item 13: gymnasium.make, dogwalk_v0
+def test_gymnasium_make_single_agent_view(capsys):
+    env = gymnasium.make(ENV_ID, agent="auv", scenario="random")
+    assert isinstance(env.unwrapped, SingleAgentEnv)
+    assert env.unwrapped.agent == "auv" and env.unwrapped.par_env._random_scenarios
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    env.close()
+    gymnasium.pprint_registry()
+    assert ENV_ID in capsys.readouterr().out
+
+
+def test_gymnasium_make_with_the_module_prefix():
+    """Gymnasium 1.x's own habit for third-party ids: ``"module:Id"`` imports the module that registers."""
+    env = gymnasium.make(f"dogwalk_baselines.rl.single_agent:{ENV_ID}", agent="asv", scenario="case1")
+    assert env.unwrapped.agent == "asv"
+    env.close()
+
+
+def test_dogwalk_v0_module_follows_pettingzoo_conventions():
+    assert dogwalk_env.parallel_env().metadata["name"] == dogwalk_v0.__name__.rpartition(".")[2]
+    parallel_api_test(dogwalk_v0.parallel_env(scenario="case2", sensor_noise=True), num_cycles=100)
+    api_test(dogwalk_v0.env(scenario="case2"), num_cycles=100)
+    raw = dogwalk_v0.raw_env(scenario="case2")
+    assert isinstance(raw, dogwalk_v0.DogWalkAECEnv)  # raw_env: the AEC env without the default wrappers
+    assert type(dogwalk_v0.env()).__name__ == "OrderEnforcingWrapper"
+    assert isinstance(dogwalk_v0.env().unwrapped, dogwalk_env.DogWalkParallelEnv)
+
+
+def test_parallel_env_docstring_is_the_manual():
+    doc = dogwalk_env.parallel_env.__doc__
+    for needle in ("scenario", "control", "sensor_noise", "terminate_on_formation_break", "render_mode",
+                   "overrides", "velocity", "wrench", "random", "rgb_array", "human", "Example",
+                   "normalize_observation", "observation_space"):
+        assert needle in doc, needle
+    for field in dogwalk_env.EnvConfig.field_names():
+        assert field in doc, f"EnvConfig field {field!r} missing from the parallel_env manual"
