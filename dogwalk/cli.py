@@ -262,6 +262,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             print(f"{PROG} evaluate: interrupted{kept}", file=sys.stderr)
             return 130
     print(stats.format_table(ev.summary))
+    note = stats.collision_note(ev.episodes)
+    if note is not None:
+        print(note)
     if json_path is not None:
         evaluation.write_json(json_path, ev)
         print(f"wrote {json_path}", file=sys.stderr)

@@ -109,3 +109,18 @@ def format_table(rows: Sequence[Mapping[str, Any]]) -> str:
 
     rule = "  ".join("-" * w for w in widths)
     return "\n".join([fmt(cells[0]), rule, *(fmt(line) for line in cells[1:])])
+
+
+def collision_note(records: Sequence[Mapping[str, Any]]) -> str | None:
+    """One line saying what the collisions were with (the table's "min clear m" is the AUV's clearance to
+    obstacles, so a wall or robot hit would otherwise look like a contradiction); None without any."""
+    counts: dict[str, dict[str, int]] = {}
+    for rec in records:
+        for agent, hit in (rec.get("collision_with") or {}).items():
+            key = f"{rec['policy']} on {rec['scenario']}"
+            counts.setdefault(key, {})
+            counts[key][f"{agent.upper()}-{hit}"] = counts[key].get(f"{agent.upper()}-{hit}", 0) + 1
+    if not counts:
+        return None
+    parts = [f"{key}: " + ", ".join(f"{n} {what}" for what, n in sorted(hits.items())) for key, hits in counts.items()]
+    return "collisions (robot-what it hit; 'min clear m' is to obstacles only): " + "; ".join(parts)

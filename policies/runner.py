@@ -52,6 +52,7 @@ class EpisodeResult:
         reward: Sum of the team reward.
         levels_used: Levels any controller was at (from the controllers' own ``levels()``).
         collision_with: {agent: what it hit} at the end ("none" unless the outcome is a collision).
+        min_wall_clearance: Least hull distance of either robot to a tank wall over the episode (m).
         observations: {agent: [T, obs_dim]} what each controller saw (kept traces only, else empty).
         records: {agent: [ControllerRecord per action]} (kept traces only, else empty).
         fields: {agent: observation field map} (kept traces only).
@@ -71,6 +72,7 @@ class EpisodeResult:
     reward: float
     levels_used: list[int]
     collision_with: dict[str, str] = field(default_factory=dict)
+    min_wall_clearance: float = float("inf")
     observations: dict[str, np.ndarray] = field(default_factory=dict)
     records: dict[str, list[ControllerRecord]] = field(default_factory=dict)
     fields: dict[str, dict[str, slice]] = field(default_factory=dict)
@@ -117,6 +119,10 @@ class EpisodeResult:
             "time_outside_safe_s": round(self.time_outside_safe_s("asv"), 3),
             "reward": round(self.reward, 3),
             "auv_time_outside_safe_s": round(self.time_outside_safe_s("auv"), 3),
+            # What a collision was with: min_clearance_m is to obstacles only, so a wall hit shows here.
+            "collision_with": {a: hit for a, hit in self.collision_with.items() if hit != "none"},
+            "min_wall_clearance_m": (None if not np.isfinite(self.min_wall_clearance)
+                                     else round(self.min_wall_clearance, 3)),
         }
 
 
@@ -220,9 +226,12 @@ def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], no
     trace_obs: dict[int, dict[str, list[np.ndarray]]] = {k: {a: [obs[a][k].copy()] for a in agents} for k in kept}
     trace_rec: dict[int, dict[str, list[ControllerRecord]]] = {k: {a: [] for a in agents} for k in kept}
 
+    wall = np.full(n, np.inf)
+
     def store(t: int, info: Mapping[str, Any]) -> None:
         times[t] = info["time"]
         clearance[t] = info["clearance"]["auv"]
+        np.minimum(wall, np.minimum(info["wall_clearance"]["asv"], info["wall_clearance"]["auv"]), out=wall)
         for a in agents:
             xyz[a][t] = info["true_pose"][a][:, :3]
             seen[a][t] = info["tag_in_safe_area"][a]
@@ -282,7 +291,7 @@ def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], no
             times=times[:m, k].copy(), asv_poses=xyz["asv"][:m, k].copy(), auv_poses=xyz["auv"][:m, k].copy(),
             clearance=clearance[:m, k].copy(), tag_in_safe={a: seen[a][:m, k].copy() for a in agents},
             reward=float(total[k]), levels_used=[lvl for lvl in range(3) if levels[k] >> lvl & 1],
-            collision_with={a: hit_names[int(collided[a][k])] for a in agents},
+            collision_with={a: hit_names[int(collided[a][k])] for a in agents}, min_wall_clearance=float(wall[k]),
             observations={a: np.array(v) for a, v in trace_obs[k].items()} if k in trace_obs else {},
             records=trace_rec.get(k, {}),
             fields={a: dict(env.observation_fields(a)) for a in agents} if k in trace_obs else {},

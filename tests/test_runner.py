@@ -107,3 +107,20 @@ def test_long_episodes_get_smaller_batches() -> None:
     assert tanks_per_batch([short] * 2000, 1024, 0.1) == 1024
     n = tanks_per_batch([short, long], 1024, 0.1)
     assert 1 <= n < 1024 and n * (step_cap(3600.0, 0.1) + 1) * 80 <= TRACE_BUDGET
+
+
+def test_a_collision_record_says_what_was_hit() -> None:
+    """collision_with names what the robot hit, and the clearance to that thing is ~0 (no 'min clear
+    1.2 m' beside a wall hit without saying so)."""
+    tanks = [random_tank(0, i) for i in range(6)]
+    results = run_episodes(registry.get("random"), tanks, list(range(6)))
+    hits = [r.summary() for r in results if r.outcome == "collision"]
+    assert hits  # random actions hit something in these tanks
+    for rec in hits:
+        (agent, what), = rec["collision_with"].items()
+        assert agent in ("asv", "auv") and what in ("wall", "floor", "surface", "obstacle", "robot")
+        if what == "wall":
+            assert rec["min_wall_clearance_m"] <= 0.02
+        if what == "obstacle":
+            assert rec["min_clearance_m"] <= 0.02
+    assert all(r.summary()["collision_with"] == {} for r in results if r.outcome != "collision")
