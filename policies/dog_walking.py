@@ -18,7 +18,7 @@ views of :mod:`dogwalk_policies.batched`, so single and batched runs give the sa
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 
@@ -97,33 +97,71 @@ class AUVController(Controller):
         return action
 
 
-def make_dog_walking(env: Any, config: DogWalkingConfig | None = None) -> MultiAgentPolicy:
-    """The dog walking policy for ``env`` (reads only its static metadata)."""
+#: Mechanisms of the hierarchy that can be switched off one at a time (``dogwalk study`` ablations).
+#: Each names what it removes; the controllers' options and config fields they set are in
+#: :func:`mechanism_options`.
+MECHANISMS: Final[tuple[str, ...]] = ("weighting", "algorithm_i", "lambda_inference", "avoidance_memory")
+
+
+def mechanism_options(off: frozenset[str] | set[str] | tuple[str, ...] = (), config: DogWalkingConfig | None = None,
+                      ) -> tuple[dict[str, bool], dict[str, bool], DogWalkingConfig]:
+    """(ASV options, AUV options, config) that switch the mechanisms in ``off`` off:
+
+    * ``weighting``: the ASV's Level 1 weighting, eqs. (5)-(6) (K_P = K_V always);
+    * ``algorithm_i``: the ASV's Level 2 turn, Algorithm I (the walker never yanks back);
+    * ``lambda_inference``: the AUV's reading of that turn, eq. (7) (lambda stays ``lam0``);
+    * ``avoidance_memory``: the AUV's avoidance memory (docs/controllers.md): no hold after the sonar
+      loses the obstacle (``avoid_hold = 0``) and none while it is still near (``d_hold = d_safe``), so
+      eq. (4) acts alone.
+    """
+    unknown = sorted(set(off) - set(MECHANISMS))
+    if unknown:
+        raise ValueError(f"unknown mechanism(s) {unknown}; known: {list(MECHANISMS)}")
+    asv = {"weighting": "weighting" not in off, "level2": "algorithm_i" not in off}
+    auv = {"level2": "lambda_inference" not in off}
     cfg = config or DogWalkingConfig()
+    if "avoidance_memory" in off:
+        cfg = cfg.replace(avoid_hold=0.0, d_hold=cfg.d_safe)
+    return asv, auv, cfg
+
+
+def make_dog_walking(env: Any, config: DogWalkingConfig | None = None, off: tuple[str, ...] = (),
+                     name: str = "dog_walking") -> MultiAgentPolicy:
+    """The dog walking policy for ``env`` (reads only its static metadata), with the mechanisms in
+    ``off`` switched off (:func:`mechanism_options`)."""
+    asv, auv, cfg = mechanism_options(off, config)
     dt, safe = env.config.dt, tuple(env.config.safe_area)
     return MultiAgentPolicy(
-        {"asv": ASVController(env.observation_fields("asv"), dt, safe, cfg),
-         "auv": AUVController(env.observation_fields("auv"), dt, safe, cfg)},
-        name="dog_walking",
+        {"asv": ASVController(env.observation_fields("asv"), dt, safe, cfg, **asv),
+         "auv": AUVController(env.observation_fields("auv"), dt, safe, cfg, **auv)},
+        name=name,
     )
 
 
-def make_batched_dog_walking(env: Any, n_envs: int | None = None,
-                             config: DogWalkingConfig | None = None) -> BatchedPolicy:
+def make_batched_dog_walking(env: Any, n_envs: int | None = None, config: DogWalkingConfig | None = None,
+                             off: tuple[str, ...] = (), name: str = "dog_walking") -> BatchedPolicy:
     """The dog walking policy over ``n_envs`` tanks (default ``env.n_envs``) of a batched ``env``."""
-    cfg = config or DogWalkingConfig()
+    asv, auv, cfg = mechanism_options(off, config)
     dt, safe, n = env.config.dt, tuple(env.config.safe_area), int(n_envs if n_envs is not None else env.n_envs)
     return BatchedPolicy(
-        {"asv": BatchedASVController(env.observation_fields("asv"), dt, safe, cfg, n),
-         "auv": BatchedAUVController(env.observation_fields("auv"), dt, safe, cfg, n)},
-        name="dog_walking",
+        {"asv": BatchedASVController(env.observation_fields("asv"), dt, safe, cfg, n, **asv),
+         "auv": BatchedAUVController(env.observation_fields("auv"), dt, safe, cfg, n, **auv)},
+        name=name,
     )
 
 
-#: The dog walking policy (paper Section IV) with the default :class:`DogWalkingConfig`.
-DOG_WALKING = PolicySpec(
-    "dog_walking",
-    make_dog_walking,
-    lambda env, n: make_batched_dog_walking(env, n),
-    description="the paper's dog walking controllers (Levels 0-2 and the formation constraint)",
-)
+def dog_walking_spec(config: DogWalkingConfig | None = None, off: tuple[str, ...] = (),
+                     name: str = "dog_walking") -> PolicySpec:
+    """Dog walking with ``config`` and the mechanisms in ``off`` switched off, in both forms."""
+    off = tuple(sorted(set(off)))
+    mechanism_options(off)  # unknown names fail here, not at the first episode
+    return PolicySpec(
+        name,
+        lambda env: make_dog_walking(env, config, off, name),
+        lambda env, n: make_batched_dog_walking(env, n, config, off, name),
+        description="the paper's dog walking controllers" + (f" without {', '.join(off)}" if off else ""),
+    )
+
+
+#: The dog walking policy (paper Section V) with the default :class:`DogWalkingConfig`.
+DOG_WALKING = dog_walking_spec()
