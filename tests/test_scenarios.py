@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -620,3 +621,107 @@ def test_random_gives_up_with_runtime_error(monkeypatch: pytest.MonkeyPatch) -> 
     monkeypatch.setattr(random_tanks, "corridor_exists", lambda *args, **kwargs: False)
     with pytest.raises(RuntimeError, match="attempts"):
         random_scenario(0)
+
+
+# --------------------------------------------------------------------------------------------------
+# Malformed files (issue 14 item 6): every failure is a one-line ScenarioError naming the file
+# --------------------------------------------------------------------------------------------------
+def _case2_text() -> str:
+    """case2 as YAML with flow-style leaves: ``tank: {length: 5.0, ...}``, ``path: [[4.4, 2.0]]``."""
+    return yaml.safe_dump(load("case2").to_dict(), sort_keys=False, default_flow_style=None)
+
+
+def _with_line(key: str, value: str) -> Callable[[], bytes]:
+    """case2 as YAML text with the top-level line ``key: ...`` replaced by ``key: value``."""
+
+    def make() -> bytes:
+        lines = [f"{key}: {value}" if line.startswith(f"{key}:") else line for line in _case2_text().splitlines()]
+        return ("\n".join(lines) + "\n").encode("utf-8")
+
+    return make
+
+
+def _nested(depth: int) -> str:
+    return "[" * depth + "]" * depth
+
+
+_BIG = "9" * 400  # a 400-digit integer: float() of it overflows
+
+# (id, file bytes, texts the one-line message must contain besides the file name)
+MALFORMED: list[tuple[str, Callable[[], bytes], tuple[str, ...]]] = [
+    ("unhashable key", lambda: (_case2_text() + "? [a, b]\n: 1\n").encode(), ("key", "line")),
+    ("unhashable nested key", lambda: _case2_text().replace("tank: {", "tank: {? {a: 1} : 2, ").encode(),
+     ("key", "line")),
+    ("400-digit time_limit", _with_line("time_limit", _BIG), ("time_limit",)),
+    ("400-digit tank length", lambda: _case2_text().replace("length: 5.0", f"length: {_BIG}").encode(),
+     ("tank.length",)),
+    ("400-digit radius", lambda: _case2_text().replace("radius: 0.55", f"radius: -{_BIG}").encode(),
+     ("obstacles[0].radius",)),
+    ("400-digit current", _with_line("current", f"[{_BIG}, 0, 0]"), ("current[0]",)),
+    ("400-digit waypoint", lambda: _case2_text().replace("- [4.4, 2.0]", f"- [{_BIG}, 2.0]").encode(),
+     ("path[0][0]",)),
+    # Python refuses to read integers over 4300 digits: YAML construction fails, so the line is named.
+    ("5000-digit integer", _with_line("time_limit", "9" * 5000), ("5000-character int", "line")),
+    ("1000-deep nesting", _with_line("description", _nested(1000)), ("nest",)),
+    ("100000-deep nesting", _with_line("description", _nested(100_000)), ("nest",)),
+    ("non-UTF-8 byte", lambda: _case2_text().encode().replace(b"name: case2", b"name: case\xff2"),
+     ("UTF-8", "line")),
+    ("UTF-16 file", lambda: _case2_text().encode("utf-16"), ("UTF-8",)),
+    ("impossible date", _with_line("time_limit", "2001-13-45"), ("2001-13-45", "line", "month")),
+    ("NUL character", lambda: _case2_text().replace("name: case2", "name: a\0b").encode(), ("YAML",)),
+    ("syntax error", lambda: b"name: [unclosed\n", ("YAML", "line")),
+    ("tab indentation", lambda: b"name: x\ntank:\n\tlength: 5\n", ("YAML",)),
+    ("unknown tag", lambda: _case2_text().replace("name: case2", "name: !!python/object:os.system x").encode(),
+     ("YAML",)),
+    ("binary name", lambda: _case2_text().replace("name: case2", "name: !!binary '@@@'").encode(), ("name",)),
+    ("key with a line break", lambda: (_case2_text() + '"bad\\nkey": 1\n').encode(), ("unknown key",)),
+    ("huge implicit key", lambda: (_case2_text() + "k" * 100_000 + ": 1\n").encode(), ("YAML",)),
+    ("huge explicit key", lambda: (_case2_text() + "? " + "k" * 100_000 + "\n: 1\n").encode(), ("unknown key",)),
+    ("self-referencing value", lambda: _case2_text().replace("name: case2", "name: &s [*s]").encode(), ("name",)),
+    # Nine levels of nine aliases: 9**9 leaves if anything walked or printed the value in full.
+    ("alias bomb", lambda: _case2_text().replace(
+        "name: case2", "name: [&a0 [x,x,x,x,x,x,x,x,x], " + ", ".join(
+            f"&a{k} [{', '.join([f'*a{k - 1}'] * 9)}]" for k in range(1, 9)) + "]").encode(), ("name",)),
+    ("empty file", lambda: b"", ("<top level>",)),
+    ("a bare list", lambda: b"[1, 2, 3]\n", ("<top level>",)),
+    ("file over 1 MiB", lambda: (_case2_text() + "#" * (1 << 20) + "\n").encode(), ("MiB",)),
+]
+
+
+@pytest.mark.parametrize(("make", "needles"), [m[1:] for m in MALFORMED], ids=[m[0] for m in MALFORMED])
+def test_malformed_file_is_a_one_line_scenario_error(tmp_path: Path, make: Callable[[], bytes],
+                                                     needles: tuple[str, ...]) -> None:
+    path = tmp_path / "bad-input.yaml"
+    path.write_bytes(make())
+    started = time.perf_counter()
+    with pytest.raises(ScenarioError) as info:
+        load(path)
+    assert time.perf_counter() - started < 5.0  # nothing walks or prints an alias bomb in full
+    message = str(info.value)
+    assert len(message.splitlines()) == 1, message
+    assert len(message) < 600, message
+    assert str(path) in message and info.value.source == str(path)
+    for needle in needles:
+        assert needle in message, (needle, message)
+
+
+@pytest.mark.parametrize("value", [10**400, -(10**400), 10**5000], ids=["1e400", "-1e400", "1e5000"])
+def test_huge_integers_from_code_are_scenario_errors(value: int) -> None:
+    data = load("case2").to_dict()
+    data["time_limit"] = value
+    with pytest.raises(ScenarioError, match="time_limit") as info:
+        Scenario.from_dict(data)
+    assert len(str(info.value)) < 600
+    with pytest.raises(ScenarioError, match="radius"):
+        Cylinder(x=1.0, y=1.0, radius=value, z_min=-1.0, z_max=0.0)
+
+
+def test_yaml_syntax_error_keeps_its_detail_on_one_line(tmp_path: Path) -> None:
+    path = tmp_path / "syntax.yaml"
+    path.write_text("name: x\npath: [[1.0, 2.0]\ntank: {}\n")
+    with pytest.raises(ScenarioError) as info:
+        load(path)
+    message = str(info.value)
+    assert len(message.splitlines()) == 1
+    # PyYAML's own wording (problem, where, context) is kept, with 1-based line numbers.
+    assert "while parsing a flow sequence" in message and "line 2" in message, message

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import math
 import numbers
+import reprlib
 from collections.abc import Mapping, Sequence
+from typing import Final
 
 import numpy as np
 
@@ -35,7 +37,8 @@ class ScenarioError(ValueError):
     def __str__(self) -> str:
         where = f"{self.source}: " if self.source else ""
         body = f"{self.field}: {self.detail}" if self.detail else self.field
-        return where + body
+        # One line whatever the parts hold (a YAML key or a file name may contain a line break).
+        return " ".join((where + body).splitlines())
 
     def within(self, prefix: str) -> ScenarioError:
         """The same error with its field path nested under ``prefix`` (``"tank"`` -> ``"tank.length"``)."""
@@ -51,12 +54,37 @@ class ScenarioError(ValueError):
         return ScenarioError(self.field, self.detail, source)
 
 
+# Bounded repr for messages: a value from YAML may be deeply nested, self-referencing or an alias bomb
+# (nine levels of nine aliases are 9**9 leaves), so it is never printed or walked in full.
+_SHORT_REPR: Final[reprlib.Repr] = reprlib.Repr()
+_SHORT_REPR.maxlevel, _SHORT_REPR.maxlist, _SHORT_REPR.maxdict, _SHORT_REPR.maxtuple = 2, 4, 4, 4
+_SHORT_REPR.maxstring, _SHORT_REPR.maxother, _SHORT_REPR.maxlong = 40, 40, 40
+
+
+def _short(value: object) -> str:
+    """Bounded ``repr`` of ``value`` for messages (at most 60 characters)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 160:
+        # repr() of a huge int is slow, and refused beyond 4300 digits: count them instead.
+        digits = int(value.bit_length() * math.log10(2))
+        digits += abs(value) >= 10**digits
+        return f"<{'-' if value < 0 else ''}{digits}-digit integer>"
+    try:
+        text = _SHORT_REPR.repr(value)
+    except Exception:  # noqa: BLE001 -- a broken __repr__ must not hide the real error
+        text = "<unprintable>"
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def _describe(value: object) -> str:
     """Short ``type value`` text for error messages."""
-    text = repr(value)
-    if len(text) > 60:
-        text = text[:57] + "..."
-    return f"{type(value).__name__} {text}"
+    return f"{type(value).__name__} {_short(value)}"
+
+
+def _key_text(key: object) -> str:
+    """A mapping key as it appears in a field path: a short name as is, anything else shortened."""
+    if isinstance(key, str) and len(key) <= 40 and key.isprintable():
+        return key
+    return _short(key)
 
 
 def _real(value: object, name: str, unit: str = "") -> float:
@@ -72,7 +100,10 @@ def _real(value: object, name: str, unit: str = "") -> float:
             except ValueError:
                 pass
         raise ScenarioError(name, f"must be a number{unit_txt}, got {_describe(value)}{hint}")
-    out = float(value)
+    try:
+        out = float(value)
+    except (OverflowError, ValueError, TypeError):  # e.g. a 400-digit integer
+        raise ScenarioError(name, f"must be a finite number{unit_txt}, got {_describe(value)}") from None
     if not math.isfinite(out):
         raise ScenarioError(name, f"must be a finite number{unit_txt}, got {out!r}")
     return out
@@ -95,8 +126,8 @@ def _check_keys(data: object, where: str, required: Sequence[str], optional: Seq
     for key in data:
         if key not in allowed:
             raise ScenarioError(
-                f"{prefix}{key}",
-                f"unknown key {key!r}; allowed keys are {', '.join(allowed)}",
+                f"{prefix}{_key_text(key)}",
+                f"unknown key {_short(key)}; allowed keys are {', '.join(allowed)}",
             )
     for key in required:
         if key not in data:
@@ -110,7 +141,9 @@ def _check_keys(data: object, where: str, required: Sequence[str], optional: Seq
 
 def _is_sequence(value: object) -> bool:
     """A list/tuple/array-like, but not a string, bytes or mapping."""
-    return isinstance(value, (Sequence, np.ndarray)) and not isinstance(value, (str, bytes, Mapping))
+    if isinstance(value, np.ndarray):
+        return value.ndim >= 1
+    return isinstance(value, Sequence) and not isinstance(value, (str, bytes, Mapping))
 
 
 def _set(obj: object, name: str, value: object) -> None:

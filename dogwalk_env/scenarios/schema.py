@@ -426,6 +426,8 @@ class Scenario:
             return cls._from_dict(data)
         except ScenarioError as err:
             raise err.from_source(source) from None
+        except RecursionError:  # a value nested thousands deep, built in code
+            raise ScenarioError("<top level>", "lists or mappings nested too deeply", source) from None
 
     @classmethod
     def _from_dict(cls, data: Mapping[str, Any]) -> Scenario:
