@@ -7,6 +7,7 @@ the module under test, so a wrong clearance or side in the module makes these te
 from __future__ import annotations
 
 import copy
+import hashlib
 import math
 import time
 from collections.abc import Callable
@@ -725,3 +726,144 @@ def test_yaml_syntax_error_keeps_its_detail_on_one_line(tmp_path: Path) -> None:
     assert len(message.splitlines()) == 1
     # PyYAML's own wording (problem, where, context) is kept, with 1-based line numbers.
     assert "while parsing a flow sequence" in message and "line 2" in message, message
+
+
+# --------------------------------------------------------------------------------------------------
+# Physical bounds (issue 14 item 6): every number has one, and the message says it
+# --------------------------------------------------------------------------------------------------
+def _many_obstacles(n: int) -> Callable[[dict], None]:
+    def mutate(d: dict) -> None:
+        d["obstacles"] = [{"shape": "cylinder", "x": 0.1 + 0.04 * (k % 120), "y": 0.1, "radius": 0.02,
+                           "z_min": -2.5, "z_max": -2.0} for k in range(n)]
+
+    return mutate
+
+
+# (id, mutation of case2's dict, texts the message must contain)
+OUT_OF_BOUNDS: list[tuple[str, Callable[[dict], None], tuple[str, ...]]] = [
+    ("current 27 m/s", _put([27.0, 0.0, 0.0], "current"), ("current", "0.5 m/s")),
+    ("current 0.4 + 0.4", _put([0.4, 0.4, 0.0], "current"), ("current", "0.5 m/s")),
+    ("vertical current", _put([0.0, 0.0, -0.6], "current"), ("current", "0.5 m/s")),
+    ("current 1e308 x 3", _put([1e308, 1e308, 1e308], "current"), ("current",)),
+    ("asv yaw 1e20", _put(1e20, "asv", "yaw"), ("asv.yaw", "[-pi, pi]")),
+    ("auv yaw -4", _put(-4.0, "auv", "yaw"), ("auv.yaw", "[-pi, pi]")),
+    ("box yaw 2 pi", _append_obstacle({**_BOX, "yaw": 2 * math.pi}), ("obstacles[1].yaw", "[-pi, pi]")),
+    ("tank 1e40 m", _put(1e40, "tank", "length"), ("tank.length", "100")),
+    ("tank 101 m wide", _put(101.0, "tank", "width"), ("tank.width", "100")),
+    ("tank 0.9 m long", _put(0.9, "tank", "length"), ("tank.length", "[1.0, 100.0]")),
+    ("tank 51 m deep", _put(51.0, "tank", "depth"), ("tank.depth", "[0.5, 50.0]")),
+    ("tank 0.4 m deep", _put(0.4, "tank", "depth"), ("tank.depth", "[0.5, 50.0]")),
+    ("400-digit tank depth", _put(10**400, "tank", "depth"), ("tank.depth",)),
+    ("time_limit 1e12 s", _put(1e12, "time_limit"), ("time_limit", "3600")),
+    ("time_limit 3600.5 s", _put(3600.5, "time_limit"), ("time_limit", "3600")),
+    ("obstacle x 1e30", _set_obstacle(x=1e30), ("obstacles[0].x",)),
+    ("obstacle y -1", _set_obstacle(y=-1.0), ("obstacles[0].y",)),
+    ("radius 1e300", _set_obstacle(radius=1e300), ("obstacles[0].radius",)),
+    ("z_min -1e300", _set_obstacle(z_min=-1e300), ("obstacles[0].z_min",)),
+    ("box side 1e300", _append_obstacle({**_BOX, "size_x": 1e300}), ("obstacles[1].size_x",)),
+    ("box side 1e-300 wide but 1e300 long", _append_obstacle({**_BOX, "size_x": 1e-300, "size_y": 1e300}),
+     ("obstacles[1].size_y",)),
+    ("asv x 1e300", _put(1e300, "asv", "x"), ("asv.x",)),
+    ("auv z -1e300", _put(-1e300, "auv", "z"), ("auv.z",)),
+    ("waypoint 1e300", _put([[1e300, 2.0]], "path"), ("path[0]",)),
+    ("101 obstacles", _many_obstacles(101), ("obstacles", "100")),
+    ("101 waypoints", _put([[4.4, 2.0]] * 101, "path"), ("path", "100")),
+    ("name 101 characters", _put("n" * 101, "name"), ("name", "100")),
+    ("name with a line break", _put("case\n2", "name"), ("name",)),
+    ("description 10001 characters", _put("d" * 10_001, "description"), ("description", "10000")),
+]
+
+
+@pytest.mark.parametrize(("mutate", "needles"), [r[1:] for r in OUT_OF_BOUNDS], ids=[r[0] for r in OUT_OF_BOUNDS])
+def test_out_of_bounds_values_are_refused(mutate: Callable[[dict], None], needles: tuple[str, ...]) -> None:
+    data = copy.deepcopy(load("case2").to_dict())
+    mutate(data)
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_dict(data, source="case2-mutated")
+    message = str(info.value)
+    assert len(message.splitlines()) == 1 and "case2-mutated" in message
+    for needle in needles:
+        assert needle in message, (needle, message)
+
+
+def _big_tank(d: dict) -> None:
+    d["tank"] = {"length": 100.0, "width": 100.0, "depth": 50.0}
+    d["path"] = [[99.5, 99.5]]
+
+
+def _small_tank(d: dict) -> None:
+    d.update(tank={"length": 1.0, "width": 1.0, "depth": 0.5}, obstacles=[], path=[[0.5, 0.5]])
+    d["asv"].update(x=0.5, y=0.5)
+    d["auv"].update(x=0.5, y=0.5, z=-0.25)
+
+
+WITHIN_BOUNDS: list[tuple[str, Callable[[dict], None]]] = [
+    ("current of exactly 0.5 m/s", _put([0.3, -0.4, 0.0], "current")),
+    ("yaws at +-pi", lambda d: (d["asv"].update(yaw=math.pi), d["auv"].update(yaw=-math.pi))),
+    ("box yaw pi", _append_obstacle({**_BOX, "yaw": math.pi})),
+    ("the largest tank", _big_tank),
+    ("the smallest tank", _small_tank),
+    ("time_limit 3600 s", _put(3600, "time_limit")),
+    ("100 obstacles", _many_obstacles(100)),
+    ("100 waypoints", _put([[4.4, 2.0]] * 100, "path")),
+    ("name of 100 characters", _put("n" * 100, "name")),
+]
+
+
+@pytest.mark.parametrize("mutate", [a[1] for a in WITHIN_BOUNDS], ids=[a[0] for a in WITHIN_BOUNDS])
+def test_values_on_their_bounds_are_accepted(mutate: Callable[[dict], None]) -> None:
+    data = copy.deepcopy(load("case2").to_dict())
+    mutate(data)
+    scenario = Scenario.from_dict(data)
+    assert Scenario.from_dict(scenario.to_dict()) == scenario
+
+
+def test_rounded_pi_yaw_is_clamped() -> None:
+    # 3.14159265359 is pi rounded to 11 decimals, 2e-13 above math.pi: kept, as exactly pi.
+    assert ASVStart(x=1.0, y=1.0, yaw=3.14159265359).yaw == math.pi
+    assert Box(x=1.0, y=1.0, size_x=0.5, size_y=0.5, z_min=-1.0, z_max=0.0, yaw=-3.14159265359).yaw == -math.pi
+    with pytest.raises(ScenarioError, match=r"yaw.*\[-pi, pi\]"):
+        ASVStart(x=1.0, y=1.0, yaw=3.1416)
+
+
+def test_replace_checks_the_bounds_too() -> None:
+    base = load("case1")
+    assert base.replace(time_limit=3600.0).time_limit == 3600.0
+    assert base.replace(time_limit=25.5).time_limit == 25.5
+    with pytest.raises(ScenarioError, match="time_limit"):
+        base.replace(time_limit=1e9)
+    with pytest.raises(ScenarioError, match="current"):
+        base.replace(current=(0.0, 1.0, 0.0))
+    with pytest.raises(ScenarioError, match="obstacles"):
+        base.replace(obstacles=base.obstacles * 101)
+    with pytest.raises(ScenarioError, match=r"length: must be in \[1.0, 100.0\] m"):
+        Tank(length=1e40, width=4.0, depth=2.5)
+
+
+# --------------------------------------------------------------------------------------------------
+# The stricter checks change nothing that was valid: built-ins and random tanks, bit for bit
+# --------------------------------------------------------------------------------------------------
+#: sha256 of the reprs, recorded before the bounds and meaning checks of issue 14 item 6 were added.
+BUILTIN_FINGERPRINT = "3b76e553b3fc4780487e0b0decff3a16140f7b57897e7532192dff80b16d3979"
+RANDOM_FINGERPRINT = "d965e871d08e6480b55284908cb7e71f6fb9356f17f7f42acf9c80fd38afbd0f"
+
+
+def test_builtins_unchanged_and_revalidate() -> None:
+    digest = hashlib.sha256()
+    for name in BUILTINS:
+        scenario = load(name)
+        digest.update(repr(scenario).encode())
+        assert Scenario.from_dict(scenario.to_dict()) == scenario
+        assert scenario.replace() == scenario
+    assert digest.hexdigest() == BUILTIN_FINGERPRINT
+
+
+@pytest.mark.slow
+def test_500_random_tanks_per_family_unchanged_and_revalidate() -> None:
+    digest = hashlib.sha256()
+    for family in ((1, 1), (1, 3), (0, 10)):  # the obstacle-count families the project uses
+        for seed in range(500):  # bounded: 1500 tanks, a few seconds
+            scenario = random_scenario(seed, n_obstacles=family)
+            digest.update(repr(scenario).encode())
+            assert Scenario.from_dict(scenario.to_dict()) == scenario
+    assert digest.hexdigest() == RANDOM_FINGERPRINT

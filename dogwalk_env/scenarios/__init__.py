@@ -1,14 +1,21 @@
 """Scenarios: the tank, its obstacles, the robots' start poses, the ASV's surface path and the time limit.
 
 The public API is re-exported here; each concern lives in its own module (imports point down only:
-``fields`` <- ``schema`` <- ``corridor`` <- ``random_tanks``, and ``schema`` <- ``files``):
+``limits`` <- ``fields`` <- ``shapes`` <- ``schema`` <- ``corridor`` <- ``random_tanks``, ``surface`` <-
+``schema``, and ``schema`` <- ``files``):
 
+* :mod:`~dogwalk_env.scenarios.limits`: the physical bound on every number (tank size, current, time
+  limit, counts, yaws), each with its reason.
 * :mod:`~dogwalk_env.scenarios.fields`: :class:`ScenarioError` and the field-level checks (numbers,
-  mappings, sequences) behind every validation message.
-* :mod:`~dogwalk_env.scenarios.schema`: the validated dataclasses (:class:`Tank`, :class:`Cylinder`,
-  :class:`Box`, :class:`ASVStart`, :class:`AUVStart`, :class:`Scenario`), the frames and the YAML schema.
+  ranges, mappings, sequences) behind every validation message.
+* :mod:`~dogwalk_env.scenarios.shapes`: the validated components (:class:`Tank`, :class:`Cylinder`,
+  :class:`Box`, :class:`ASVStart`, :class:`AUVStart`).
+* :mod:`~dogwalk_env.scenarios.surface`: whether the ASV's hull can get from its start to a point past
+  the obstacles that reach its draft (the "target behind a wall" check).
+* :mod:`~dogwalk_env.scenarios.schema`: the validated :class:`Scenario`, the frames and the YAML schema.
 * :mod:`~dogwalk_env.scenarios.files`: YAML reading (:func:`from_yaml`), the built-in scenarios
-  (:func:`names`, whose YAML files sit next to these modules) and :func:`load`.
+  (:func:`names`, whose YAML files sit next to these modules) and :func:`load`. Whatever a file holds,
+  loading it raises nothing but :class:`ScenarioError` (or ``FileNotFoundError`` for a missing file).
 * :mod:`~dogwalk_env.scenarios.corridor`: :func:`corridor_exists`, the AUV corridor (feasibility) search.
 * :mod:`~dogwalk_env.scenarios.random_tanks`: :func:`random_scenario`, seeded random cluttered tanks.
 """

@@ -15,6 +15,8 @@ from typing import Final
 
 import numpy as np
 
+from dogwalk_env.scenarios.limits import YAW_SLACK
+
 __all__ = ["ScenarioError"]
 
 
@@ -109,12 +111,23 @@ def _real(value: object, name: str, unit: str = "") -> float:
     return out
 
 
-def _positive(value: object, name: str, unit: str = "m") -> float:
-    """``value`` as a finite float > 0."""
+def _bounded(value: object, name: str, unit: str, lo: float, hi: float, why: str, lo_open: bool = False) -> float:
+    """``value`` as a finite float in [lo, hi] (or (lo, hi] with ``lo_open``); ``why`` says the reason."""
     out = _real(value, name, unit)
-    if out <= 0.0:
-        raise ScenarioError(name, f"must be > 0 ({unit}), got {out!r}")
+    if not ((lo < out) if lo_open else (lo <= out)) or not out <= hi:
+        bracket = "(" if lo_open else "["
+        raise ScenarioError(name, f"must be in {bracket}{lo!r}, {hi!r}] {unit} ({why}), got {out!r}")
     return out
+
+
+def _angle(value: object, name: str) -> float:
+    """A yaw (rad) in [-pi, pi]; within YAW_SLACK of +-pi it is stored as +-pi, further out refused."""
+    out = _real(value, name, "rad")
+    if abs(out) > math.pi + YAW_SLACK:
+        raise ScenarioError(
+            name, f"must be in [-pi, pi] rad (angles are not wrapped: write 4.71 as -1.571), got {out!r}"
+        )
+    return max(-math.pi, min(math.pi, out))
 
 
 def _check_keys(data: object, where: str, required: Sequence[str], optional: Sequence[str] = ()) -> Mapping:
@@ -149,9 +162,3 @@ def _is_sequence(value: object) -> bool:
 def _set(obj: object, name: str, value: object) -> None:
     """Store a normalised value on a frozen dataclass from ``__post_init__``."""
     object.__setattr__(obj, name, value)
-
-
-def _normalise_reals(obj: object, names_units: Mapping[str, str]) -> None:
-    """Replace each named field of ``obj`` by its value as a finite float."""
-    for name, unit in names_units.items():
-        _set(obj, name, _real(getattr(obj, name), name, unit))

@@ -74,10 +74,13 @@ def _random_obstacle(rng: np.random.Generator, points: np.ndarray, tank: Tank) -
         z_max = float(rng.uniform(*_RANDOM_Z_MAX))
         common = {"x": float(x), "y": float(y), "z_min": -tank.depth, "z_max": z_max}
         obstacle: Obstacle
-        if is_box:
-            obstacle = Box(size_x=float(size_x), size_y=float(size_y), yaw=yaw, **common)
-        else:
-            obstacle = Cylinder(radius=radius, **common)
+        try:
+            if is_box:
+                obstacle = Box(size_x=float(size_x), size_y=float(size_y), yaw=yaw, **common)
+            else:
+                obstacle = Cylinder(radius=radius, **common)
+        except ScenarioError:  # centre outside the tank (x or y < 0): its footprint cannot fit either
+            continue
         x_lo, x_hi, y_lo, y_hi = obstacle.extent()
         if x_lo >= 0.0 and y_lo >= 0.0 and x_hi <= tank.length and y_hi <= tank.width:
             return obstacle

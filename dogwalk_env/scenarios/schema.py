@@ -3,7 +3,11 @@
 A scenario is plain data, validated when it is built (``__post_init__``), whether it comes from a
 YAML file, a dict or code. Every refusal is a :class:`ScenarioError` that names the field path
 (``obstacles[1].radius``), says what is allowed, and names the source file when there is one.
-Nothing is silently fixed: a scenario either describes a possible start or it is refused.
+Nothing is silently fixed: a scenario either describes a possible start or it is refused (the one
+exception: a yaw within 1e-6 rad of +-pi, a rounded pi, is stored as +-pi). Every number has a physical
+bound (:mod:`~dogwalk_env.scenarios.limits` gives each with its reason): tank 1-100 m long and wide and
+0.5-50 m deep, positions inside it, sizes positive and inside it, yaws in [-pi, pi] (not wrapped),
+current at most 0.5 m/s, time limit in (0, 3600] s, at most 100 obstacles and 100 waypoints.
 
 Frames (README, "Frames"): world x along the tank length, y across, z up; the surface is z = 0 and the
 floor z = -depth, so the interior is 0 <= x <= length, 0 <= y <= width, -depth <= z <= 0. Yaw is
@@ -30,20 +34,42 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Final, Union
+from typing import Any, Final
 
 import numpy as np
 
-from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL, footprint_radius
 from dogwalk_env.scenarios.fields import (
     ScenarioError,
+    _bounded,
     _check_keys,
     _describe,
     _is_sequence,
-    _normalise_reals,
-    _positive,
     _real,
     _set,
+)
+from dogwalk_env.scenarios.limits import (
+    MAX_CURRENT,
+    MAX_DESCRIPTION_CHARS,
+    MAX_NAME_CHARS,
+    MAX_OBSTACLES,
+    MAX_TIME_LIMIT,
+    MAX_WAYPOINTS,
+)
+from dogwalk_env.scenarios.shapes import (
+    _GEOM_EPS,
+    _SHAPES,
+    ASV_HALF_BEAM,
+    ASV_RADIUS,
+    AUV_HALF_HEIGHT,
+    AUV_RADIUS,
+    ASVStart,
+    AUVStart,
+    Box,
+    Cylinder,
+    Obstacle,
+    Tank,
+    _blocks_asv,
+    _blocks_auv_band,
 )
 
 __all__ = [
@@ -59,166 +85,6 @@ __all__ = [
     "ScenarioError",
     "Tank",
 ]
-
-# Circumscribed hull radii (m) used as clearances, and the AUV's half height (m) for its z-extent.
-ASV_RADIUS: Final[float] = footprint_radius(ASV_HULL)
-AUV_RADIUS: Final[float] = footprint_radius(AUV_HULL)
-AUV_HALF_HEIGHT: Final[float] = 0.5 * AUV_HULL[2]
-
-# Slack (m) for inclusive geometric bounds ("at least r from the wall", "footprint inside the tank") so a
-# configuration placed exactly on a bound is not refused because of floating-point rounding.
-_GEOM_EPS: Final[float] = 1e-9
-
-
-# --------------------------------------------------------------------------------------------------
-# Components
-# --------------------------------------------------------------------------------------------------
-@dataclass(frozen=True, kw_only=True)
-class Tank:
-    """Rectangular tank; the interior is 0 <= x <= length, 0 <= y <= width, -depth <= z <= 0 (m)."""
-
-    length: float
-    width: float
-    depth: float
-
-    def __post_init__(self) -> None:
-        for name in ("length", "width", "depth"):
-            _set(self, name, _positive(getattr(self, name), name, "m"))
-
-
-def _check_z_range(obj: Cylinder | Box) -> None:
-    """Shared z-extent check: z_min < z_max (m)."""
-    _normalise_reals(obj, {"z_min": "m", "z_max": "m"})
-    if not obj.z_min < obj.z_max:
-        raise ScenarioError("z_min", f"must be < z_max, got z_min={obj.z_min!r}, z_max={obj.z_max!r}")
-
-
-@dataclass(frozen=True, kw_only=True)
-class Cylinder:
-    """Vertical cylinder centred at (x, y) occupying z_min <= z <= z_max (m)."""
-
-    x: float
-    y: float
-    radius: float
-    z_min: float
-    z_max: float
-
-    def __post_init__(self) -> None:
-        _normalise_reals(self, {"x": "m", "y": "m"})
-        _set(self, "radius", _positive(self.radius, "radius", "m"))
-        _check_z_range(self)
-
-    @property
-    def shape(self) -> str:
-        """YAML shape tag."""
-        return "cylinder"
-
-    def row(self) -> list[float]:
-        """Packed row [shape, x, y, hx, hy, z_min, z_max, yaw] (see Scenario.obstacle_array); yaw is unused -> 0."""
-        return [0.0, self.x, self.y, self.radius, self.radius, self.z_min, self.z_max, 0.0]
-
-    def footprint_distance(self, x: Any, y: Any) -> Any:
-        """Signed horizontal distance (m) from (x, y) to the footprint: < 0 inside. Works on arrays."""
-        dx = np.asarray(x, dtype=float) - self.x
-        dy = np.asarray(y, dtype=float) - self.y
-        return np.hypot(dx, dy) - self.radius
-
-    def extent(self) -> tuple[float, float, float, float]:
-        """Footprint bounding box (x_lo, x_hi, y_lo, y_hi) (m)."""
-        r = self.radius
-        return self.x - r, self.x + r, self.y - r, self.y + r
-
-
-@dataclass(frozen=True, kw_only=True)
-class Box:
-    """Box centred at (x, y) with sides size_x, size_y along its own axes, rotated by yaw (rad, CCW)."""
-
-    x: float
-    y: float
-    size_x: float
-    size_y: float
-    z_min: float
-    z_max: float
-    yaw: float = 0.0
-
-    def __post_init__(self) -> None:
-        _normalise_reals(self, {"x": "m", "y": "m", "yaw": "rad"})
-        _set(self, "size_x", _positive(self.size_x, "size_x", "m"))
-        _set(self, "size_y", _positive(self.size_y, "size_y", "m"))
-        _check_z_range(self)
-
-    @property
-    def shape(self) -> str:
-        """YAML shape tag."""
-        return "box"
-
-    def row(self) -> list[float]:
-        """Packed row [shape, x, y, hx, hy, z_min, z_max, yaw] with half sizes (see Scenario.obstacle_array)."""
-        return [1.0, self.x, self.y, 0.5 * self.size_x, 0.5 * self.size_y, self.z_min, self.z_max, self.yaw]
-
-    def corners(self) -> tuple[tuple[float, float], ...]:
-        """World (x, y) of the four footprint corners, counter-clockwise from the (+x, +y) local corner."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        hx, hy = 0.5 * self.size_x, 0.5 * self.size_y
-        local = ((hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy))
-        return tuple((self.x + c * u - s * v, self.y + s * u + c * v) for u, v in local)
-
-    def footprint_distance(self, x: Any, y: Any) -> Any:
-        """Signed horizontal distance (m) from (x, y) to the footprint: < 0 inside. Works on arrays."""
-        dx = np.asarray(x, dtype=float) - self.x
-        dy = np.asarray(y, dtype=float) - self.y
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        # World offset into the box's own axes (rotate by -yaw), then the usual rectangle SDF.
-        qx = np.abs(c * dx + s * dy) - 0.5 * self.size_x
-        qy = np.abs(-s * dx + c * dy) - 0.5 * self.size_y
-        outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
-        inside = np.minimum(np.maximum(qx, qy), 0.0)
-        return outside + inside
-
-    def extent(self) -> tuple[float, float, float, float]:
-        """Footprint bounding box (x_lo, x_hi, y_lo, y_hi) of the rotated corners (m)."""
-        xs, ys = zip(*self.corners())
-        return min(xs), max(xs), min(ys), max(ys)
-
-
-Obstacle = Union[Cylinder, Box]
-_SHAPES: Final[dict[str, type[Cylinder] | type[Box]]] = {"cylinder": Cylinder, "box": Box}
-
-
-@dataclass(frozen=True, kw_only=True)
-class ASVStart:
-    """ASV start pose on the surface: position (m) and yaw (rad)."""
-
-    x: float
-    y: float
-    yaw: float = 0.0
-
-    def __post_init__(self) -> None:
-        _normalise_reals(self, {"x": "m", "y": "m", "yaw": "rad"})
-
-
-@dataclass(frozen=True, kw_only=True)
-class AUVStart:
-    """AUV start pose: position (m, z < 0 underwater) and yaw (rad); roll and pitch start at 0."""
-
-    x: float
-    y: float
-    z: float
-    yaw: float = 0.0
-
-    def __post_init__(self) -> None:
-        _normalise_reals(self, {"x": "m", "y": "m", "z": "m", "yaw": "rad"})
-
-
-def _blocks_auv_band(obstacle: Obstacle, z: float) -> bool:
-    """Whether the obstacle's z-range overlaps the AUV hull's z-extent when its centre is at depth z."""
-    return obstacle.z_min <= z + AUV_HALF_HEIGHT and obstacle.z_max >= z - AUV_HALF_HEIGHT
-
-
-def _blocks_asv(obstacle: Obstacle) -> bool:
-    """Whether the obstacle reaches up into the ASV's draft (ASV hull spans -ASV_DRAFT <= z <= 0)."""
-    return obstacle.z_max > -ASV_DRAFT
-
 
 # --------------------------------------------------------------------------------------------------
 # Scenario
@@ -266,8 +132,17 @@ class Scenario:
     def _check_types(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
             raise ScenarioError("name", f"must be a non-empty string, got {_describe(self.name)}")
+        if len(self.name) > MAX_NAME_CHARS or not self.name.isprintable():
+            raise ScenarioError(
+                "name",
+                f"must be one line of at most {MAX_NAME_CHARS} printable characters, got {_describe(self.name)}",
+            )
         if not isinstance(self.description, str):
             raise ScenarioError("description", f"must be a string, got {_describe(self.description)}")
+        if len(self.description) > MAX_DESCRIPTION_CHARS:
+            raise ScenarioError(
+                "description", f"must be at most {MAX_DESCRIPTION_CHARS} characters, got {len(self.description)}"
+            )
         for attr, cls in (("tank", Tank), ("asv", ASVStart), ("auv", AUVStart)):
             if not isinstance(getattr(self, attr), cls):
                 raise ScenarioError(attr, f"must be a {cls.__name__}, got {_describe(getattr(self, attr))}")
@@ -280,17 +155,29 @@ class Scenario:
                 raise ScenarioError(
                     f"obstacles[{i}]", f"must be a Cylinder or a Box, got {_describe(obstacle)}"
                 )
+        _check_count("obstacles", self.obstacles, MAX_OBSTACLES)
         _set(self, "obstacles", tuple(self.obstacles))
-        _set(self, "time_limit", _positive(self.time_limit, "time_limit", "s"))
+        why = "the episode runner's per-step buffers grow with it; the longest built-in is 300 s"
+        time_limit = _bounded(self.time_limit, "time_limit", "s", 0.0, MAX_TIME_LIMIT, why, lo_open=True)
+        _set(self, "time_limit", time_limit)
         if not _is_sequence(self.current) or len(self.current) != 3:
             raise ScenarioError(
                 "current", f"must be a list of 3 numbers [vx, vy, vz] (m/s), got {_describe(self.current)}"
             )
-        _set(self, "current", tuple(_real(v, f"current[{k}]", "m/s") for k, v in enumerate(self.current)))
+        current = tuple(_real(v, f"current[{k}]", "m/s") for k, v in enumerate(self.current))
+        speed = math.hypot(*current)  # no overflow: hypot scales
+        if not speed <= MAX_CURRENT:
+            raise ScenarioError(
+                "current",
+                f"speed |{list(current)}| = {speed:.3g} m/s must be <= {MAX_CURRENT} m/s (the AUV's top speed: "
+                "against a faster current neither robot makes headway)",
+            )
+        _set(self, "current", current)
         if not _is_sequence(self.path) or len(self.path) == 0:
             raise ScenarioError(
                 "path", f"must be a non-empty list of [x, y] waypoints (m), got {_describe(self.path)}"
             )
+        _check_count("path", self.path, MAX_WAYPOINTS)
         waypoints = []
         for i, waypoint in enumerate(self.path):
             if not _is_sequence(waypoint) or len(waypoint) != 2:
@@ -438,6 +325,7 @@ class Scenario:
             raise ScenarioError(
                 "obstacles", f"must be a list of obstacles (use [] for none), got {_describe(raw_obstacles)}"
             )
+        _check_count("obstacles", raw_obstacles, MAX_OBSTACLES)  # before building a million of them
         obstacles = tuple(_build_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(raw_obstacles))
         asv = _build(ASVStart, top["asv"], "asv", ("x", "y"), ("yaw",))
         auv = _build(AUVStart, top["auv"], "auv", ("x", "y", "z"), ("yaw",))
@@ -460,6 +348,15 @@ class Scenario:
             if key not in allowed:
                 raise ScenarioError(key, f"unknown Scenario field {key!r}; allowed: {', '.join(allowed)}")
         return dataclasses.replace(self, **changes)
+
+
+def _check_count(where: str, items: Sequence, most: int) -> None:
+    """At most ``most`` obstacles or waypoints (dogwalk_env.scenarios.limits: the batched engine pads
+    every tank's arrays to the largest count)."""
+    if len(items) > most:
+        raise ScenarioError(
+            where, f"must have at most {most} entries (the batched engine's arrays), got {len(items)}"
+        )
 
 
 def _build(cls: type, data: object, where: str, required: Sequence[str], optional: Sequence[str] = ()) -> Any:
