@@ -867,3 +867,116 @@ def test_500_random_tanks_per_family_unchanged_and_revalidate() -> None:
             digest.update(repr(scenario).encode())
             assert Scenario.from_dict(scenario.to_dict()) == scenario
     assert digest.hexdigest() == RANDOM_FINGERPRINT
+
+
+# --------------------------------------------------------------------------------------------------
+# Meaningless scenarios (issue 14 item 6): waypoints the ASV can never reach
+# --------------------------------------------------------------------------------------------------
+def _surface(shape: str = "cylinder", **fields: float) -> dict:
+    """An obstacle from the floor of case2's tank up through the surface."""
+    return {"shape": shape, "z_min": -2.5, "z_max": 0.0, **({"yaw": 0.0} if shape == "box" else {}), **fields}
+
+
+def _wall_across(x: float, gap: float = 0.0, y_gap: float = 2.0, z_max: float = 0.0) -> Callable[[dict], None]:
+    """A 0.2 m thick wall across the 4 m wide tank at ``x``, with a gap of ``gap`` m centred on ``y_gap``."""
+
+    def mutate(d: dict) -> None:
+        lo, hi = y_gap - 0.5 * gap, y_gap + 0.5 * gap
+        for y0, y1 in ((0.0, lo), (hi, 4.0)):
+            if y1 - y0 > 0.0:
+                d["obstacles"].append(_surface("box", x=x, y=0.5 * (y0 + y1), size_x=0.2, size_y=y1 - y0,
+                                               z_max=z_max))
+
+    return mutate
+
+
+def _ring_around(x: float, y: float, inner: float) -> Callable[[dict], None]:
+    """Four surface boxes closing a square of side ``2 * inner`` around (x, y)."""
+
+    def mutate(d: dict) -> None:
+        t, side = 0.1, 2 * inner + 0.2
+        d["obstacles"] += [
+            _surface("box", x=x, y=y + inner + 0.5 * t, size_x=side, size_y=t),
+            _surface("box", x=x, y=y - inner - 0.5 * t, size_x=side, size_y=t),
+            _surface("box", x=x + inner + 0.5 * t, y=y, size_x=t, size_y=side),
+            _surface("box", x=x - inner - 0.5 * t, y=y, size_x=t, size_y=side),
+        ]
+
+    return mutate
+
+
+def _then(*mutations: Callable[[dict], None]) -> Callable[[dict], None]:
+    def mutate(d: dict) -> None:
+        for m in mutations:
+            m(d)
+
+    return mutate
+
+
+HALF_BEAM_ASV = 0.5 * min(ASV_HULL[0], ASV_HULL[1])  # the disk the ASV hull covers at any heading
+
+# (id, mutation of case2, field named, text). case2: start (0.6, 2.0), target (4.4, 2.0), tank 5 x 4.
+MEANINGLESS: list[tuple[str, Callable[[dict], None], str, str]] = [
+    ("target inside a surface-piercing cylinder", _append_obstacle(_surface(x=4.4, y=2.0, radius=0.3)),
+     "path[0]", "inside obstacles[1]"),
+    ("target inside a box reaching the ASV's draft", _append_obstacle(
+        {**_surface("box", x=4.4, y=2.0, size_x=0.3, size_y=0.3), "z_min": -0.5, "z_max": -0.05}),
+     "path[0]", "inside obstacles[1]"),
+    ("target against a surface cylinder", _append_obstacle(_surface(x=4.4, y=2.5 + 0.1, radius=0.5)),
+     "path[0]", "from obstacles[1]"),
+    ("waypoint inside a surface buoy", _then(_append_obstacle(_surface(x=3.0, y=2.0, radius=0.3)),
+                                             _put([[3.0, 2.0], [4.4, 2.0]], "path")), "path[0]", "inside"),
+    ("second waypoint inside a surface buoy", _then(_append_obstacle(_surface(x=3.5, y=3.0, radius=0.3)),
+                                                    _put([[4.4, 2.0], [3.5, 3.0], [4.4, 2.0]], "path")),
+     "path[1]", "inside"),
+    ("target behind a wall across the tank", _wall_across(3.5), "path[0]", "cut off"),
+    ("target behind a wall reaching the ASV's draft", _wall_across(3.5, z_max=-0.05), "path[0]", "cut off"),
+    # Under 0.43 m (the beam less the grid's half diagonal, both sides) a gap is always refused; between
+    # that and the 0.5 m beam it may be accepted (the check errs towards accepting), from 0.5 m it is.
+    ("target behind a wall with a 0.4 m gap", _wall_across(3.5, gap=0.4), "path[0]", "cut off"),
+    ("target inside a ring of boxes", _ring_around(4.4, 2.0, 0.4), "path[0]", "cut off"),
+    ("first waypoint behind a wall, target not", _then(_wall_across(3.5), _put([[4.4, 2.0], [3.0, 2.0]], "path")),
+     "path[0]", "cut off"),
+]
+
+
+@pytest.mark.parametrize(("mutate", "field", "needle"), [m[1:] for m in MEANINGLESS], ids=[m[0] for m in MEANINGLESS])
+def test_unreachable_waypoints_are_refused(mutate: Callable[[dict], None], field: str, needle: str) -> None:
+    data = copy.deepcopy(load("case2").to_dict())
+    mutate(data)
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_dict(data, source="case2-mutated")
+    assert info.value.field == field, str(info.value)
+    assert needle in str(info.value) and len(str(info.value).splitlines()) == 1
+
+
+MEANINGFUL: list[tuple[str, Callable[[dict], None]]] = [
+    # The hull (0.5 m beam) fits through a gap of exactly its beam: the check errs only towards accepting.
+    ("wall with a gap of the ASV's beam", _wall_across(3.5, gap=2 * HALF_BEAM_ASV)),
+    ("wall with a gap near a side wall", _wall_across(3.5, gap=0.6, y_gap=0.3)),
+    ("submerged wall across the tank (the ASV passes over)", _wall_across(3.5, z_max=-0.3)),
+    ("target just over the half beam from a surface buoy",
+     _append_obstacle(_surface(x=4.4, y=2.0 + 0.3 + HALF_BEAM_ASV + 1e-6, radius=0.3))),
+    ("ring with the target outside it", _ring_around(3.0, 3.0, 0.45)),
+    ("surface buoy between start and target", _append_obstacle(_surface(x=3.5, y=2.6, radius=0.4))),
+]
+
+
+@pytest.mark.parametrize("mutate", [m[1] for m in MEANINGFUL], ids=[m[0] for m in MEANINGFUL])
+def test_reachable_waypoints_are_accepted(mutate: Callable[[dict], None]) -> None:
+    data = copy.deepcopy(load("case2").to_dict())
+    mutate(data)
+    Scenario.from_dict(data)
+
+
+def test_reachability_in_the_largest_tank() -> None:
+    """A 100 m tank is gridded coarser (0.25 m) and stays quick; a true cut-off is still found."""
+    base = load("empty").to_dict()
+    base.update(tank={"length": 100.0, "width": 100.0, "depth": 2.5}, path=[[99.0, 99.0]])
+    wall = {"shape": "box", "x": 50.0, "y": 50.0, "size_x": 0.2, "size_y": 100.0, "z_min": -2.5, "z_max": 0.0}
+    gap = [{**wall, "y": 25.0 - 0.25, "size_y": 50.0 - 0.5}, {**wall, "y": 75.0 + 0.25, "size_y": 50.0 - 0.5}]
+    started = time.perf_counter()
+    Scenario.from_dict({**base, "obstacles": gap})  # a gap of exactly the beam at y = 50
+    with pytest.raises(ScenarioError, match="cut off"):
+        Scenario.from_dict({**base, "obstacles": [wall]})
+    assert time.perf_counter() - started < 5.0

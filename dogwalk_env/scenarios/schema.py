@@ -38,6 +38,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from dogwalk_env.hulls import ASV_DRAFT
 from dogwalk_env.scenarios.fields import (
     ScenarioError,
     _bounded,
@@ -71,6 +72,7 @@ from dogwalk_env.scenarios.shapes import (
     _blocks_asv,
     _blocks_auv_band,
 )
+from dogwalk_env.scenarios.surface import first_cut_off
 
 __all__ = [
     "ASVStart",
@@ -257,6 +259,20 @@ class Scenario:
                     "walls: "
                     f"x in [{r:.3f}, {length - r:.3f}], y in [{r:.3f}, {width - r:.3f}]",
                 )
+        # Obstacles reaching the ASV's draft are walls to it: its hull (at least the disk of its half beam,
+        # whatever the heading) cannot sit on a waypoint inside or against one.
+        walls = {j: o for j, o in enumerate(self.obstacles) if _blocks_asv(o)}
+        for i, (x, y) in enumerate(self.path):
+            for j, obstacle in walls.items():
+                gap = float(obstacle.footprint_distance(x, y))
+                if gap < ASV_HALF_BEAM - _GEOM_EPS:
+                    where = "inside" if gap <= 0.0 else f"{gap:.3f} m from"
+                    raise ScenarioError(
+                        f"path[{i}]",
+                        f"waypoint ({x}, {y}) is {where} obstacles[{j}] "
+                        f"({obstacle.shape}, z_max = {obstacle.z_max}), which reaches the ASV's draft: keep "
+                        f"waypoints at least the ASV's half beam {ASV_HALF_BEAM:.3f} m from such obstacles",
+                    )
         # The AUV is led to the target at its start depth; a target inside an obstacle can never be reached.
         tx, ty = self.path[-1]
         last = len(self.path) - 1
@@ -267,6 +283,16 @@ class Scenario:
                     f"target ({tx}, {ty}) at the AUV depth z = {self.auv.z} lies inside obstacles[{i}] "
                     f"({obstacle.shape}); move the target or the obstacle",
                 )
+        # A waypoint behind a wall of such obstacles: the ASV can never get there (surface.py: never wrong).
+        start = (self.asv.x, self.asv.y)
+        k = first_cut_off(length, width, start, self.path, list(walls.values()), ASV_HALF_BEAM)
+        if k is not None:
+            raise ScenarioError(
+                f"path[{k}]",
+                f"waypoint {self.path[k]} is cut off from the ASV start {start} by the walls and the obstacles "
+                f"reaching the ASV's draft (z_max > -{ASV_DRAFT} m): no passage as wide as the ASV's beam "
+                f"({2 * ASV_HALF_BEAM:.2f} m) leads there",
+            )
 
     # -- derived quantities -----------------------------------------------------------------------
     @property
