@@ -3,7 +3,7 @@
 Commands:
     dogwalk scenarios                 the built-in scenarios, one line each
     dogwalk evaluate [options]        policies x scenarios x episodes -> table, JSON, comparison plots
-    dogwalk show --out FILE [opts]    one episode as a Fig. 4/5-like PNG, or a GIF/MP4 animation
+    dogwalk show --out FILE [opts]    one episode as a Fig. 4/5-like PNG/PDF/SVG, or a GIF/MP4 animation
     dogwalk train --agent auv ...     train a learned agent with stable-baselines3 (the rl extra)
 
 Bad input (option, policy, scenario name or file, output suffix) ends with one line on stderr naming the
@@ -28,7 +28,8 @@ from dogwalk_env.scenarios import ScenarioError, load, names
 from dogwalk_policies.spec import PolicySpec
 
 PROG = "dogwalk"
-SHOW_SUFFIXES = (".png", ".gif", ".mp4")
+SHOW_SUFFIXES = (".png", ".pdf", ".svg", ".gif", ".mp4")  # figures (raster, vector, vector), animations
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,6 +53,13 @@ def _int_at_least(lo: int) -> Callable[[str], int]:
     return parse
 
 
+def plotting_choices() -> tuple[str, ...]:
+    """The values of ``evaluate --plots-episodes`` (:data:`dogwalk.plotting.PLOT_EPISODES`)."""
+    from dogwalk.plotting import PLOT_EPISODES
+
+    return PLOT_EPISODES
+
+
 def _add_common(p: argparse.ArgumentParser, seed_help: str) -> None:
     p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S", help=seed_help)
     p.add_argument("--noise", action="store_true", help="turn on sensor noise and tag dropout")
@@ -61,9 +69,17 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``dogwalk``."""
     parser = _Parser(prog=PROG, description="Evaluate, compare and show ASV-AUV 'dog walking' controllers.")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="{scenarios,evaluate,show,train}", required=True)
+    sub = parser.add_subparsers(dest="command", metavar="{scenarios,evaluate,show,study,train}", required=True)
 
-    p = sub.add_parser("scenarios", help="list the built-in scenarios")
+    p = sub.add_parser("scenarios", help="list the built-in scenarios, or export a random tank as YAML",
+                       description="List the built-in scenarios; with --export, write one tank as a YAML file.")
+    p.add_argument("--export", metavar="FAMILY", help="a random family (random, random:K, random:MIN-MAX) or a "
+                   "built-in name to write as YAML")
+    p.add_argument("--index", type=_int_at_least(0), default=0, metavar="K",
+                   help="tank K of the family (evaluate's episode K; default 0)")
+    p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
+                   help="the run's base seed S (tank K of seed S; evaluate it with --seed S+K; default 0)")
+    p.add_argument("--out", metavar="FILE", help="the YAML file to write (with --export)")
     p.set_defaults(func=_cmd_scenarios)
 
     p = sub.add_parser(
@@ -74,13 +90,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"registered policy name or model path; repeatable (default: "
                         f"{' '.join(evaluation.DEFAULT_POLICIES)})")
     p.add_argument("--scenario", action="append", metavar="NAME_OR_FILE",
-                   help=f"built-in name, 'random' (seeded random tanks) or a YAML file; repeatable (default: "
+                   help=f"built-in name, a YAML file, or seeded random tanks: 'random' (1-3 obstacles), "
+                        f"'random:K' (K obstacles) or 'random:MIN-MAX'; repeatable (default: "
                         f"{' '.join(evaluation.DEFAULT_SCENARIOS)})")
     p.add_argument("--episodes", type=_int_at_least(1), default=1, metavar="N",
                    help="episodes per policy and scenario (default 1)")
     _add_common(p, "base seed: episode i uses seed S + i, and random tank i is fixed by (S, i) (default 0)")
     p.add_argument("--json", metavar="FILE", help="write {'meta', 'episodes', 'summary'} as JSON")
-    p.add_argument("--plots", metavar="DIR", help="write one comparison figure per scenario (episode 0)")
+    p.add_argument("--plots", metavar="DIR",
+                   help="write comparison figures (one panel per policy) to DIR: DIR/<scenario>.png for episode 0, "
+                        "DIR/<scenario>_ep<i>.png with --plots-episodes failures or all")
+    p.add_argument("--plots-episodes", choices=plotting_choices(), default="first", metavar="{first,failures,all}",
+                   help="which episodes --plots draws: first (episode 0, default), failures (every episode in which "
+                        "some policy did not succeed) or all; failures and all re-run those episodes to keep "
+                        "their traces")
     p.add_argument("--workers", type=_int_at_least(1), default=1, metavar="K",
                    help="run episodes in K processes; results are identical to K = 1 (default 1)")
     p.add_argument("--no-batch", action="store_true",
@@ -90,13 +113,32 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "show", help="draw one episode (PNG) or animate it (GIF/MP4)",
-        description="Run one episode (episode 0 of seed S) and draw it (.png) or animate it (.gif, .mp4).",
+        description="Run one episode (episode 0 of seed S) and draw it (.png raster; .pdf, .svg vector) or "
+                    "animate it (.gif, .mp4; annotated with a clock, scale bar, robot labels and a legend).",
     )
     p.add_argument("--policy", default="dog_walking", metavar="NAME_OR_PATH", help="policy (default dog_walking)")
     p.add_argument("--scenario", default="case1", metavar="NAME_OR_FILE", help="scenario (default case1)")
     _add_common(p, "episode seed; a random tank is the one of 'evaluate --seed S' episode 0 (default 0)")
-    p.add_argument("--out", required=True, metavar="FILE", help="output file ending in .png, .gif or .mp4")
+    p.add_argument("--out", required=True, metavar="FILE",
+                   help="output file ending in .png, .pdf, .svg (figure) or .gif, .mp4 (animation)")
+    p.add_argument("--dpi", type=_int_at_least(1), default=None, metavar="N",
+                   help="resolution of a .png figure in dots per inch (default 150; .pdf and .svg are vector)")
     p.set_defaults(func=_cmd_show)
+
+    p = sub.add_parser(
+        "study", help="ablations and parameter sweeps with 95%% intervals (locally or on Ray)",
+        description="Run a study (variants x scenario families x episodes) and write its JSON, CSV and figures.",
+    )
+    p.add_argument("spec", metavar="SPEC", help="a built-in study (paper_ablation, sensitivity, noise) or a YAML file")
+    p.add_argument("--episodes", type=_int_at_least(1), metavar="N", help="episodes per variant and family "
+                   "(default: the spec's)")
+    p.add_argument("--seed", type=_int_at_least(0), metavar="S", help="base seed (default: the spec's)")
+    p.add_argument("--out", default=None, metavar="DIR", help="output folder (default runs/study/<name>)")
+    p.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                   help="fan the variants out over Ray: ADDRESS of a cluster ('auto' for `ray start --head` "
+                        "here), or none to start Ray in this process; results equal the local run")
+    p.add_argument("--no-figures", action="store_true", help="write the JSON and CSV only")
+    p.set_defaults(func=_cmd_study)
 
     p = sub.add_parser(
         "train", help="train one robot with stable-baselines3, the other scripted",
@@ -135,6 +177,8 @@ def build_parser() -> argparse.ArgumentParser:
 # Commands
 # ---------------------------------------------------------------------------------------------------
 def _cmd_scenarios(args: argparse.Namespace) -> int:
+    if args.export is not None or args.out is not None:
+        return _export_scenario(args)
     rows = []
     for name in names():
         sc = load(name)
@@ -147,6 +191,55 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     widths = [max(len(r[c]) for r in rows) for c in range(4)]
     for r in rows:
         print("  ".join(v.ljust(w) for v, w in zip(r[:4], widths)) + "  " + _shorten(r[4], 90))
+    return 0
+
+
+def _export_scenario(args: argparse.Namespace) -> int:
+    """Write tank ``--index`` of ``--export`` (seed ``--seed``) as YAML: evaluating that file with
+    ``--seed S+K`` replays evaluate's episode K exactly."""
+    import yaml
+
+    if args.export is None or args.out is None:
+        raise EvaluationError("--export FAMILY and --out FILE go together")
+    out = check_output_file(args.out, "--out", (".yaml", ".yml"))
+    assert out is not None
+    src = families.resolve_scenario(args.export)
+    tank = families.scenario_for(src.source, args.seed, args.index)
+    if families.parse_random(args.export) is not None:
+        tank = tank.replace(name=f"{args.export.replace(':', '_')}_s{args.seed}_k{args.index}")
+    text = yaml.safe_dump(tank.to_dict(), sort_keys=False)
+    from dogwalk_env.scenarios import Scenario
+
+    if Scenario.from_dict(yaml.safe_load(text)).to_dict() != tank.to_dict():  # pragma: no cover - round-trip bug
+        raise EvaluationError("the exported YAML does not load back to the same tank")
+    from dogwalk.study.report import _atomic_write
+
+    _atomic_write(out, text)
+    print(f"wrote {out}: tank {args.index} of {args.export} (seed {args.seed}); replay it with "
+          f"{PROG} evaluate --scenario {out} --seed {args.seed + args.index}")
+    return 0
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from dogwalk import study as study_pkg
+    from dogwalk.study import report
+    from dogwalk.study.run import run_study
+
+    study = study_pkg.load_study(args.spec).with_episodes(args.episodes, args.seed)
+    out = check_output_dir(args.out or str(Path("runs") / "study" / _safe_name(study.name)), "--out")
+    assert out is not None
+    if not args.no_figures:
+        from dogwalk import plotting
+
+        plotting._figure((1.0, 1.0))  # fail before running anything if matplotlib is missing
+    where = "locally" if args.ray is None else (f"on Ray at {args.ray}" if args.ray else "on Ray in this process")
+    print(f"{study.name}: {len(study.variants)} variant(s) x {len(study.families)} family(ies) x {study.episodes} "
+          f"episode(s) = {study.total_episodes} episodes, {where}", file=sys.stderr)
+    result = run_study(study, ray_address=args.ray or None, local_ray=args.ray == "")
+    rows = [{**r, "policy": r["variant"], "scenario": r["family"]} for r in result.summary]
+    print(stats.format_table(rows))
+    paths = report.write_all(result, out, figures=not args.no_figures)
+    print(f"wrote {len(paths)} file(s) to {out} in {result.meta['wall_s']:.1f} s", file=sys.stderr)
     return 0
 
 
@@ -249,7 +342,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
                 seed=args.seed,
                 noise=args.noise,
                 workers=args.workers,
-                keep_first_traces=plots_dir is not None,
+                keep_first_traces=plots_dir is not None and args.plots_episodes == "first",
                 batch=not args.no_batch,
                 cancel=interrupt,
             )
@@ -269,17 +362,39 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         evaluation.write_json(json_path, ev)
         print(f"wrote {json_path}", file=sys.stderr)
     if plotting is not None and plots_dir is not None:
-        out_dir = plots_dir
-        out_dir.mkdir(parents=True, exist_ok=True)
-        sources = {s.scenario: s.source for s in ev.specs}
-        for label, source in sources.items():
-            idx = [s.index for s in ev.specs if s.scenario == label and s.episode == 0]
-            results = [ev.traces[i] for i in idx]
-            scenario = families.scenario_for(source, args.seed, 0)
-            fig = plotting.comparison_figure(results, scenario)
-            path = plotting.save_figure(fig, out_dir / f"{_safe_name(label)}.png")
-            print(f"wrote {path}", file=sys.stderr)
+        _write_plots(plotting, ev, args, plots_dir)
     return 0
+
+
+def _write_plots(plotting: Any, ev: evaluation.Evaluation, args: argparse.Namespace, out_dir: Path) -> None:
+    """The ``--plots`` figures: per scenario label, one comparison figure per chosen episode. Episode 0's
+    traces were kept by the run; for ``--plots-episodes failures/all`` the chosen episodes are run again
+    (same seeds, same records) with their traces, a few at a time."""
+    which = args.plots_episodes
+    out_dir.mkdir(parents=True, exist_ok=True)
+    chosen = plotting.episodes_to_plot(ev.episodes, which)
+    if not chosen:
+        print(f"{PROG} evaluate: no episodes to plot (--plots-episodes {which}: every episode succeeded)",
+              file=sys.stderr)
+        return
+    sources = {s.scenario: s.source for s in ev.specs}
+    chunk = 16  # episodes re-run (and held in memory) at once
+    for label, episodes in chosen.items():
+        for lo in range(0, len(episodes), chunk):
+            part = set(episodes[lo : lo + chunk])
+            specs = [s for s in ev.specs if s.scenario == label and s.episode in part]
+            if which == "first":
+                traces = ev.traces
+            else:
+                _, traces = evaluation.run_specs(specs, workers=args.workers, keep_trace=lambda _s: True,
+                                                 batch=not args.no_batch)
+            for i in sorted(part):
+                results = [traces[s.index] for s in specs if s.episode == i]
+                scenario = families.scenario_for(sources[label], args.seed, i)
+                fig = plotting.comparison_figure(results, scenario, label=label, episode=i)
+                name = f"{_safe_name(label)}.png" if which == "first" else f"{_safe_name(label)}_ep{i}.png"
+                path = plotting.save_figure(fig, out_dir / name)
+                print(f"wrote {path}", file=sys.stderr)
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
@@ -287,22 +402,29 @@ def _cmd_show(args: argparse.Namespace) -> int:
     assert out is not None  # --out is required
     suffix = out.suffix.lower()
     from dogwalk import plotting
+    from dogwalk_policies.runner import run_episode
 
-    if suffix == ".png":
+    if suffix in FIGURE_SUFFIXES:
         plotting._figure((1.0, 1.0))  # fail early if matplotlib is missing
     policy = evaluation.resolve_policy(args.policy)
     src = families.resolve_scenario(args.scenario)
     scenario = families.scenario_for(src.source, args.seed, 0)
     evaluation.check_policy_builds(policy, scenario)
-    if suffix == ".png":
-        from dogwalk_policies.runner import run_episode
-
-        result = run_episode(registry.get(policy), scenario, seed=args.seed, sensor_noise=args.noise)
-        plotting.save_figure(plotting.episode_figure(result, scenario), out)
-        print(f"wrote {out}: {result.policy} on {result.scenario}, {result.outcome} at t = {result.time_s:.1f} s")
+    spec = registry.get(policy)
+    if suffix in FIGURE_SUFFIXES:
+        result = run_episode(spec, scenario, seed=args.seed, sensor_noise=args.noise)
+        plotting.save_figure(plotting.episode_figure(result, scenario, label=src.label), out, dpi=args.dpi)
+        print(f"wrote {out}: {result.policy} on {src.label}, {result.outcome} at t = {result.time_s:.1f} s")
     else:
-        n = plotting.write_animation(plotting.render_frames(registry.get(policy), scenario, args.seed, args.noise), out)
-        print(f"wrote {out}: {n} frames")
+        # The episode once through the runner (no trace: fast) gives the frames' clock, the robots' positions
+        # for their labels and the outcome; the frames themselves come from render_frames.
+        result = run_episode(spec, scenario, seed=args.seed, sensor_noise=args.noise, keep_trace=False)
+        title = f"{result.policy} on {src.label}, seed {args.seed}, noise {'on' if args.noise else 'off'}"
+        frames = plotting.render_frames(spec, scenario, args.seed, args.noise)
+        n = plotting.write_animation(plotting.annotate_frames(frames, scenario, result, title=title), out)
+        speed = plotting.playback_speedup()
+        print(f"wrote {out}: {n} frames, one per {plotting.FRAME_EVERY_S:g} s at {plotting.ANIMATION_FPS} "
+              f"frames/s ({speed:g}x real time); {result.outcome} at t = {result.time_s:.1f} s")
     return 0
 
 

@@ -38,11 +38,11 @@ def _mean(values: Sequence[float]) -> float | None:
     return round(float(np.mean(vals)), 3) if vals else None
 
 
-def summarize(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """One row per (policy, scenario), in first-seen order of the records."""
+def summarize(records: Sequence[Mapping[str, Any]], by: tuple[str, str] = ("policy", "scenario")) -> list[dict[str, Any]]:
+    """One row per (policy, scenario) -- or per the two record keys ``by`` -- in first-seen order."""
     groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
     for rec in records:
-        groups.setdefault((rec["policy"], rec["scenario"]), []).append(rec)
+        groups.setdefault((rec[by[0]], rec[by[1]]), []).append(rec)
     rows = []
     for (pol, sc), recs in groups.items():
         n = len(recs)
@@ -50,8 +50,8 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         lo, hi = wilson_interval(count["success"], n)
         clearances = [r["min_clearance_m"] for r in recs if r["min_clearance_m"] is not None]
         rows.append({
-            "policy": pol,
-            "scenario": sc,
+            by[0]: pol,
+            by[1]: sc,
             "episodes": n,
             "successes": count["success"],
             "success_rate": round(count["success"] / n, 4),

@@ -1,0 +1,220 @@
+"""A study's output: one JSON, a CSV of the summary, and the figures (vector PDF and PNG).
+
+* ``study.json``: ``{"meta", "episodes", "summary"}``; each episode record is the ``dogwalk evaluate``
+  record plus ``variant``, ``family``, ``base_seed`` and ``replay`` (what reproduces it); each summary row
+  is the evaluate summary row keyed by ``variant`` and ``family``.
+* ``summary.csv``: the summary rows, one per (variant, family).
+* ``sweep_<parameter>.pdf/.png``: success rate against each swept parameter with its Wilson 95% band,
+  one line per policy, one panel per family.
+* ``variants.pdf/.png``: success rate per variant and family (grouped bars with 95% intervals).
+* ``outcomes.pdf/.png``: the outcome breakdown (success / collision / formation broken / timeout) stacked,
+  one panel per family.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, Final
+
+from dogwalk.study.run import StudyResult
+
+OUTCOME_COLOURS: Final[dict[str, str]] = {"success_rate": "#2ca02c", "collision_rate": "#d62728",
+                                          "formation_break_rate": "#9467bd", "timeout_rate": "#7f7f7f"}
+OUTCOME_LABELS: Final[dict[str, str]] = {"success_rate": "success", "collision_rate": "collision",
+                                         "formation_break_rate": "formation broken", "timeout_rate": "timeout"}
+#: How a swept parameter is labelled on an axis (mathtext symbols, units).
+AXIS_LABELS: Final[dict[str, str]] = {
+    "config.t_o": r"interval time $t_o$ (s)", "config.beta": r"weighting coefficient $\beta$",
+    "config.d_wall_safe": r"wall safe distance $d^S_S$ (m)", "config.d_safe": r"obstacle safe distance $d^U_S$ (m)",
+    "env.safe_area": r"$\Omega_S$ half-size (normalised image x)", "env.noise_scale": "sensor noise (x default levels)",
+    "env.current": r"current along the tank $x$ (m/s)",
+}
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(result: StudyResult, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    doc = {"meta": result.meta, "episodes": result.episodes, "summary": result.summary}
+    _atomic_write(path, json.dumps(doc, indent=1) + "\n")
+    return path
+
+
+def write_csv(result: StudyResult, path: Path) -> Path:
+    import io
+
+    rows = result.summary
+    buf = io.StringIO()
+    keys = list(rows[0]) if rows else []
+    writer = csv.DictWriter(buf, fieldnames=keys)
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{row[k][0]};{row[k][1]}" if isinstance(row[k], list) else row[k]) for k in keys})
+    _atomic_write(path, buf.getvalue())
+    return path
+
+
+def _figure(figsize: tuple[float, float]) -> Any:
+    from dogwalk.plotting import _figure as figure
+
+    return figure(figsize)
+
+
+def _save(fig: Any, stem: Path) -> list[Path]:
+    out = []
+    for suffix in (".pdf", ".png"):
+        p = stem.with_suffix(suffix)
+        fig.savefig(p, dpi=150)
+        out.append(p)
+    return out
+
+
+def _rows(result: StudyResult) -> dict[tuple[str, str], Mapping[str, Any]]:
+    return {(r["variant"], r["family"]): r for r in result.summary}
+
+
+def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
+    """One figure per swept parameter: success rate vs value, band = Wilson 95% interval."""
+    study, rows = result.study, _rows(result)
+    params = sorted({v.swept[0] for v in study.variants if v.swept is not None and _numeric(v.swept[1])})
+    paths: list[Path] = []
+    for param in params:
+        variants = [v for v in study.variants if v.swept is not None and v.swept[0] == param]
+        policies = list(dict.fromkeys(v.policy for v in variants))
+        fams = list(study.families)
+        fig = _figure((3.6 * len(fams), 3.2))
+        axes = [fig.add_subplot(1, len(fams), k + 1) for k in range(len(fams))]
+        for ax, fam in zip(axes, fams):
+            for pol in policies:
+                pts = sorted((_numeric(v.swept[1]), rows[(v.label, fam)]) for v in variants if v.policy == pol)
+                xs = [x for x, _ in pts]
+                ys = [r["success_rate"] for _, r in pts]
+                lo = [r["success_ci95"][0] for _, r in pts]
+                hi = [r["success_ci95"][1] for _, r in pts]
+                (line,) = ax.plot(xs, ys, marker="o", label=f"{pol} (success rate)")
+                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2, label=f"{pol} (Wilson 95% interval)")
+            default = _default_value(param)
+            if default is not None:
+                ax.axvline(default, color="black", ls=":", lw=1, label="default value")
+            ax.set_title(f"{fam}, n = {study.episodes} per point", fontsize=9)
+            ax.set_xlabel(AXIS_LABELS.get(param, param))
+            ax.set_ylim(-0.02, 1.02)
+            ax.grid(alpha=0.3)
+        axes[0].set_ylabel("success rate")
+        axes[-1].legend(fontsize=7, loc="best")
+        fig.suptitle(f"{study.name}: sensitivity to {AXIS_LABELS.get(param, param)} (seed {study.seed})", fontsize=10)
+        paths += _save(fig, out_dir / f"sweep_{param.split('.')[-1]}")
+    return paths
+
+
+def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
+    """Success rate of every variant on every family: grouped bars with Wilson 95% intervals."""
+    study, rows = result.study, _rows(result)
+    labels = [v.label for v in study.variants]
+    fams = list(study.families)
+    n = len(labels)
+    width = 0.8 / n
+    fig = _figure((max(6.0, 1.1 * len(fams) * max(1.0, n / 5)), 3.8))
+    ax = fig.add_subplot(1, 1, 1)
+    cmap = _colours(n)
+    for k, lab in enumerate(labels):
+        xs = [f + (k - (n - 1) / 2) * width for f in range(len(fams))]
+        rates = [rows[(lab, fam)]["success_rate"] for fam in fams]
+        lo = [r - rows[(lab, fam)]["success_ci95"][0] for fam, r in zip(fams, rates)]
+        hi = [rows[(lab, fam)]["success_ci95"][1] - r for fam, r in zip(fams, rates)]
+        ax.bar(xs, rates, width=width, color=cmap[k], label=lab)
+        ax.errorbar(xs, rates, yerr=[lo, hi], fmt="none", ecolor="black", elinewidth=0.8, capsize=2)
+    ax.set_xticks(range(len(fams)), fams)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate (bars: Wilson 95% interval)")
+    ax.set_title(f"{study.name}: success rate per variant, n = {study.episodes} episodes per bar (seed {study.seed})",
+                 fontsize=9)
+    ax.legend(fontsize=7, ncols=min(4, n), loc="upper center", bbox_to_anchor=(0.5, -0.12))
+    ax.grid(axis="y", alpha=0.3)
+    return _save(fig, out_dir / "variants")
+
+
+def outcome_figure(result: StudyResult, out_dir: Path) -> list[Path]:
+    """How the episodes ended (success / collision / formation broken / timeout), per variant and family."""
+    study, rows = result.study, _rows(result)
+    labels = [v.label for v in study.variants]
+    fams = list(study.families)
+    cols = min(3, len(fams))
+    nrows = -(-len(fams) // cols)
+    fig = _figure((max(3.2, 0.35 * len(labels) + 1.2) * cols, 3.0 * nrows + 0.6))
+    for k, fam in enumerate(fams):
+        ax = fig.add_subplot(nrows, cols, k + 1)
+        bottom = [0.0] * len(labels)
+        for key, colour in OUTCOME_COLOURS.items():
+            vals = [rows[(lab, fam)][key] for lab in labels]
+            ax.bar(range(len(labels)), vals, bottom=bottom, color=colour, label=OUTCOME_LABELS[key])
+            bottom = [b + v for b, v in zip(bottom, vals)]
+        ax.set_ylim(0, 1.02)
+        ax.set_title(f"{fam}, n = {study.episodes}", fontsize=9)
+        ax.set_xticks(range(len(labels)), labels, rotation=60, ha="right", fontsize=7)
+        if k % cols == 0:
+            ax.set_ylabel("fraction of episodes")
+        if k == 0:
+            ax.legend(fontsize=7, loc="lower left")
+    fig.suptitle(f"{study.name}: outcome breakdown (seed {study.seed})", fontsize=10)
+    return _save(fig, out_dir / "outcomes")
+
+
+def _colours(n: int) -> list[Any]:
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab10" if n <= 10 else "tab20"]
+    return [cmap(k % cmap.N) for k in range(n)]
+
+
+def _numeric(value: Any) -> float | None:
+    if isinstance(value, bool):
+        return float(value)
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, (list, tuple)) and value and isinstance(value[0], (int, float)):
+        return float(value[0])  # a vector parameter (current, safe_area): plotted against its first entry
+    return None
+
+
+def _default_value(param: str) -> float | None:
+    import dataclasses
+
+    from dogwalk_env.config import EnvConfig
+    from dogwalk_policies.config import DogWalkingConfig
+
+    head, _, name = param.partition(".")
+    cls = {"config": DogWalkingConfig, "env": EnvConfig}.get(head)
+    if cls is None:
+        return None
+    defaults = {f.name: f.default for f in dataclasses.fields(cls)}
+    if name == "noise_scale":
+        return 1.0
+    if name == "current":
+        return 0.0
+    return _numeric(defaults.get(name))
+
+
+def write_all(result: StudyResult, out_dir: Path, figures: bool = True) -> list[Path]:
+    """Everything under ``out_dir``; returns the paths written."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [write_json(result, out_dir / "study.json"), write_csv(result, out_dir / "summary.csv")]
+    if figures:
+        paths += sweep_figures(result, out_dir)
+        paths += variant_figure(result, out_dir)
+        paths += outcome_figure(result, out_dir)
+    return paths

@@ -1,0 +1,123 @@
+"""Running a study: every (variant, family) unit through the one episode runner, locally or on Ray.
+
+Episode ``i`` of family ``F`` in a study with seed ``S`` is the evaluate episode ``i`` of
+``dogwalk evaluate --scenario F --seed S``: the tank is :func:`dogwalk.families.scenario_for` ``(F, S, i)``
+and the env and policy seed is ``S + i``. A unit depends on nothing but (variant, family, episodes,
+seed), so units can run anywhere, in any order: a Ray run gives the same records bit for bit.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from dogwalk.families import parse_random, resolve_scenario, scenario_for
+from dogwalk.stats import summarize
+from dogwalk.study.spec import Study, Variant
+from dogwalk_env.scenarios import Scenario
+from dogwalk_policies.runner import run_episodes
+
+
+@dataclass(kw_only=True)
+class StudyResult:
+    """Records of every episode (spec order) and one summary row per (variant, family)."""
+
+    study: Study
+    episodes: list[dict[str, Any]]
+    summary: list[dict[str, Any]]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+def unit_tanks(family: str, seed: int, episodes: int, variant: Variant) -> list[Scenario]:
+    """The tanks of one unit (the variant's current applied to each)."""
+    tanks = [scenario_for(resolve_scenario(family).source, seed, i) for i in range(episodes)]
+    if variant.current is not None:
+        tanks = [t.replace(current=variant.current) for t in tanks]
+    return tanks
+
+
+def run_unit(variant: Variant, family: str, episodes: int, seed: int,
+             on_done: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
+    """The records of ``variant`` on ``episodes`` episodes of ``family`` (base seed ``seed``)."""
+    tanks = unit_tanks(family, seed, episodes, variant)
+    results = run_episodes(variant.policy_spec(), tanks, [seed + i for i in range(episodes)],
+                           sensor_noise=variant.sensor_noise, env_kwargs=variant.env_kwargs(), on_done=on_done)
+    source = resolve_scenario(family).source
+    records = []
+    for i, res in enumerate(results):
+        rec = res.summary()
+        rec.update(policy=variant.policy, scenario=family, episode=i)
+        records.append({
+            "variant": variant.label, "family": family, "episode": i, "seed": seed + i, "base_seed": seed,
+            # What replays the episode exactly (dogwalk show --from FILE --episode K).
+            "replay": {"family": family, "source": source, "tank": i if parse_random(family) is not None else None,
+                       "base_seed": seed, "seed": seed + i, "variant": variant.overrides()},
+            **{k: v for k, v in rec.items() if k not in ("episode", "seed")},
+        })
+    return records
+
+
+def _units(study: Study) -> list[tuple[Variant, str]]:
+    return [(v, f) for v in study.variants for f in study.families]
+
+
+def run_study(study: Study, *, progress: bool | None = None, ray_address: str | None = None,
+              local_ray: bool = False) -> StudyResult:
+    """Run every unit and summarise.
+
+    Args:
+        study: What to run.
+        progress: A progress bar over all episodes, with an ETA (None: when stderr is a terminal).
+        ray_address: Fan the units out over this Ray cluster (``"auto"``: the one ``ray start`` made here).
+        local_ray: Start a Ray runtime in this process instead of joining one (``--ray`` without address).
+    """
+    from tqdm import tqdm
+
+    units = _units(study)
+    show = sys.stderr.isatty() if progress is None else bool(progress)
+    bar = tqdm(total=study.total_episodes, desc=study.name, unit="ep", file=sys.stderr, disable=not show,
+               smoothing=0.05)
+    start = time.perf_counter()
+    try:
+        if ray_address is None and not local_ray:
+            chunks = [run_unit(v, f, study.episodes, study.seed, bar.update) for v, f in units]
+        else:
+            chunks = _run_on_ray(units, study, ray_address, bar)
+    finally:
+        bar.close()
+    records = [rec for chunk in chunks for rec in chunk]
+    meta = {"study": study.name, "description": study.description, "families": list(study.families),
+            "episodes_per_unit": study.episodes, "seed": study.seed,
+            "variants": {v.label: v.overrides() for v in study.variants},
+            "wall_s": round(time.perf_counter() - start, 2), "ray": ray_address or ("local" if local_ray else None)}
+    return StudyResult(study=study, episodes=records, summary=summarize(records, by=("variant", "family")), meta=meta)
+
+
+def _run_on_ray(units: Sequence[tuple[Variant, str]], study: Study, address: str | None, bar: Any) -> list[list[dict]]:
+    """One Ray task per unit; results gathered in unit order (the order does not change a record)."""
+    try:
+        import ray
+    except ImportError:
+        raise ImportError('--ray needs the ray extra: pip install -e ".[ray]" (from the repository\'s folder)') from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        # address None starts a Ray runtime in this process; "auto" joins the one `ray start --head` made.
+        ray.init(address=address, log_to_driver=False, include_dashboard=False, configure_logging=False)
+    try:
+        task = ray.remote(num_cpus=1)(run_unit)
+        refs = [task.remote(v, f, study.episodes, study.seed) for v, f in units]
+        out: list[list[dict]] = [[] for _ in refs]
+        index = {ref: k for k, ref in enumerate(refs)}
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            k = index[ready[0]]
+            out[k] = ray.get(ready[0])
+            bar.update(len(out[k]))
+        return out
+    finally:
+        if started_here:
+            ray.shutdown()

@@ -1,0 +1,166 @@
+"""dogwalk study: spec validation, the built-in studies, the run and its output, Ray = local bit for bit."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from dogwalk import cli
+from dogwalk.families import random_tank
+from dogwalk.study import StudyError, builtin_names, load_study, parse_study, run_study
+from dogwalk.study import report
+from dogwalk.study.run import run_unit
+from dogwalk_policies.runner import run_episodes
+
+SMALL = {
+    "name": "small", "episodes": 3, "seed": 7, "families": ["random:1", "case1"],
+    "variants": [{"name": "dw", "policy": "dog_walking", "env": {"sensor_noise": True}},
+                 {"name": "no memory", "policy": "dog_walking", "without": ["avoidance_memory"]}],
+}
+
+
+def _with(**changes: object) -> dict:
+    return {**SMALL, **changes}
+
+
+# ----------------------------------------------------------------------------------------- validation
+@pytest.mark.parametrize("doc, needle", [
+    (_with(episods=3), "unknown field(s) ['episods']"),
+    (_with(variants=[{"policy": "dog_walking", "without": ["levl2"]}]), "unknown switch(es) ['levl2']"),
+    (_with(variants=[{"policy": "dog_walking", "config": {"t0": 4}}]), "unknown DogWalkingConfig field(s) ['t0']"),
+    (_with(variants=[{"policy": "dog_walking", "env": {"camera_latency": 0.1}}]), "unknown env setting(s)"),
+    (_with(variants=[{"policy": "dog_walking", "config": {"beta": 2.0}}]), "beta"),
+    (_with(variants=[{"policy": "nobody"}]), "policy 'nobody' unknown"),
+    (_with(variants=[{"policy": "random", "config": {"t_o": 2.0}}]), "takes no config"),
+    (_with(variants=[], grid=None), "has no variant"),
+    (_with(variants=None, grid={}), "grid"),
+    (_with(variants=None, grid={"config.t_o": []}), "config.t_o must be a non-empty list"),
+    (_with(families=["random:x"]), "families[0]"),
+    (_with(families=[]), "families must be a non-empty list"),
+    (_with(episodes=0), "episodes must be an integer >= 1"),
+    (_with(variants=[{"name": "a"}, {"name": "a"}]), "unique"),
+    (_with(variants=None, sweeps=[{"parameter": "t_o", "values": [1]}]), "config.FIELD or env.FIELD"),
+    (_with(variants=[{"policy": "dog_walking", "env": {"current": [3.0, 0, 0]}}]), "current"),
+])
+def test_bad_specs_name_the_field(doc: dict, needle: str) -> None:
+    with pytest.raises(StudyError) as exc:
+        parse_study(doc, "spec.yaml")
+    msg = str(exc.value)
+    assert needle in msg and "spec.yaml" in msg and "\n" not in msg
+
+
+def test_builtin_studies_load_and_expand() -> None:
+    assert builtin_names() == ["noise", "paper_ablation", "sensitivity"]
+    ablation = load_study("paper_ablation")
+    assert {"dog walking", "IBVS baseline", "no weighting", "no Algorithm I", "no lambda inference",
+            "no avoidance memory", "no formation constraint"} == {v.label for v in ablation.variants}
+    assert "random:1" in ablation.families and ablation.seed >= 10000  # held-out tanks
+    sens = load_study("sensitivity")
+    swept = {v.swept[0] for v in sens.variants}
+    assert {"config.t_o", "config.beta", "config.d_wall_safe", "env.safe_area", "env.noise_scale",
+            "env.current"} == swept
+    noise = load_study("noise")
+    assert {v.swept[1] for v in noise.variants} == {0.0, 0.5, 1.0, 2.0, 4.0, 8.0}
+    with pytest.raises(StudyError, match="unknown study 'nope'"):
+        load_study("nope")
+
+
+def test_grid_expands_to_the_product() -> None:
+    study = parse_study({"families": ["case1"], "episodes": 1,
+                         "grid": {"policy": ["dog_walking", "ibvs"], "config.t_o": [2.0, 4.0, 8.0]}})
+    assert len(study.variants) == 6
+    assert {(v.policy, dict(v.config)["t_o"]) for v in study.variants} == {
+        (p, t) for p in ("dog_walking", "ibvs") for t in (2.0, 4.0, 8.0)}
+
+
+# ------------------------------------------------------------------------------------------------ run
+@pytest.fixture(scope="module")
+def small_result():
+    return run_study(parse_study(SMALL), progress=False)
+
+
+def test_records_are_evaluate_records_plus_the_variant(small_result) -> None:
+    recs = small_result.episodes
+    assert len(recs) == 2 * 2 * 3
+    assert [(r["variant"], r["family"], r["episode"], r["seed"]) for r in recs[:3]] == [
+        ("dw", "random:1", 0, 7), ("dw", "random:1", 1, 8), ("dw", "random:1", 2, 9)]
+    for rec in recs:
+        assert rec["replay"]["seed"] == rec["seed"] and rec["replay"]["base_seed"] == 7
+        assert {"outcome", "success", "time_s", "levels_used", "collision_with"} <= set(rec)
+    rows = {(r["variant"], r["family"]): r for r in small_result.summary}
+    assert set(rows) == {(v, f) for v in ("dw", "no memory") for f in ("random:1", "case1")}
+    for (v, f), row in rows.items():
+        ends = [r["success"] for r in recs if r["variant"] == v and r["family"] == f]
+        assert row["successes"] == sum(ends) and row["episodes"] == 3
+        lo, hi = row["success_ci95"]
+        assert lo <= row["success_rate"] <= hi
+
+
+def test_a_unit_equals_the_runner_on_the_same_tanks() -> None:
+    """Episode i of family F with seed S is evaluate's episode i: tank (S, i), seed S + i."""
+    study = parse_study(SMALL)
+    recs = run_unit(study.variants[0], "random:1", 3, 7)
+    direct = run_episodes(study.variants[0].policy_spec(), [random_tank(7, i, (1, 1)) for i in range(3)], [7, 8, 9],
+                          sensor_noise=True)
+    assert [r["outcome"] for r in recs] == [d.outcome for d in direct]
+    assert [r["reward"] for r in recs] == [d.summary()["reward"] for d in direct]
+
+
+def test_output_files(small_result, tmp_path: Path) -> None:
+    paths = report.write_all(small_result, tmp_path)
+    doc = json.loads((tmp_path / "study.json").read_text())
+    assert set(doc) == {"meta", "episodes", "summary"} and doc["meta"]["study"] == "small"
+    rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
+    assert len(rows) == 4 and {"variant", "family", "success_rate", "success_ci95"} <= set(rows[0])
+    assert (tmp_path / "variants.pdf").read_bytes()[:4] == b"%PDF" and (tmp_path / "outcomes.png").exists()
+    assert all(p.exists() for p in paths)
+
+
+def test_sweep_figure_is_drawn(tmp_path: Path) -> None:
+    study = parse_study({"families": ["case1"], "episodes": 1, "sweeps": [
+        {"parameter": "config.t_o", "values": [2.0, 4.0], "policies": ["dog_walking", "ibvs"]}]})
+    result = run_study(study, progress=False)
+    paths = report.sweep_figures(result, tmp_path)
+    assert [p.name for p in paths] == ["sweep_t_o.pdf", "sweep_t_o.png"]
+
+
+def test_cli_study_with_overrides(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    spec = tmp_path / "s.yaml"
+    import yaml
+
+    spec.write_text(yaml.safe_dump(SMALL))
+    assert cli.main(["study", str(spec), "--episodes", "2", "--seed", "3", "--out", str(tmp_path / "out"),
+                     "--no-figures"]) == 0
+    doc = json.loads((tmp_path / "out" / "study.json").read_text())
+    assert len(doc["episodes"]) == 2 * 2 * 2 and doc["meta"]["seed"] == 3
+    assert "dw" in capsys.readouterr().out
+    assert cli.main(["study", str(tmp_path / "missing.yaml")]) == 1
+    assert "unknown study" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------------------------------ Ray
+@pytest.fixture(scope="module")
+def ray_cluster():
+    """Join the cluster .ci/run started (`ray start --head`), or start one here and stop it after."""
+    pytest.importorskip("ray", reason="the ray extra is not installed (pip install -e '.[ray]')")
+    ray_exe = shutil.which("ray") or str(Path(sys.executable).with_name("ray"))
+    up = subprocess.run([ray_exe, "status"], capture_output=True, text=True, timeout=60).returncode == 0
+    if not up:
+        subprocess.run([ray_exe, "start", "--head", "--num-cpus", "2", "--disable-usage-stats"], check=True,
+                       capture_output=True, timeout=180)
+    yield "auto"
+    if not up:
+        subprocess.run([ray_exe, "stop", "--force"], capture_output=True, timeout=120)
+
+
+def test_ray_run_equals_the_local_run(ray_cluster: str, small_result) -> None:
+    remote = run_study(parse_study(SMALL), progress=False, ray_address=ray_cluster)
+    assert remote.episodes == small_result.episodes
+    assert remote.summary == small_result.summary
+    assert remote.meta["ray"] == "auto"
