@@ -100,15 +100,20 @@ class Scenario:
     """A validated scenario: tank, obstacles, robot starts, ASV surface path and time limit.
 
     Attributes:
-        name: non-empty identifier.
+        name: non-empty identifier, one line of at most 100 characters.
         tank: the tank box.
-        obstacles: any number of cylinders and boxes, each entirely inside the tank.
+        obstacles: up to 100 cylinders and boxes, each entirely inside the tank.
         asv: ASV start on the surface (its hull must clear the walls and any obstacle reaching its draft).
         auv: AUV start (its hull must clear the walls, floor, surface and obstacles in its depth band).
-        path: surface waypoints for the ASV's planner (m); the last one is the target.
-        time_limit: episode length (s).
-        current: water current (m/s), world frame.
-        description: free text: what the scenario is for.
+        path: 1 to 100 surface waypoints for the ASV's planner (m); the last one is the target. Each keeps
+            the ASV's footprint radius from the walls and its half beam from obstacles reaching its draft,
+            and none is cut off from the ASV start by such obstacles; the target is not inside an
+            obstacle at the AUV's depth. (Whether the AUV finds a way round submerged obstacles is
+            :func:`~dogwalk_env.scenarios.corridor.corridor_exists`'s question, not a validity rule: a
+            scenario where it cannot is a legitimate test of getting stuck.)
+        time_limit: episode length (s), in (0, 3600].
+        current: water current (m/s), world frame, speed at most 0.5 m/s.
+        description: free text: what the scenario is for (at most 10 000 characters).
     """
 
     name: str
