@@ -112,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser(
-        "show", help="draw one episode (PNG) or animate it (GIF/MP4)",
+        "show", help="draw one episode (PNG, PDF, SVG) or animate it (GIF, MP4)",
         description="Run one episode (episode 0 of seed S) and draw it (.png raster; .pdf, .svg vector) or "
                     "animate it (.gif, .mp4; annotated with a clock, scale bar, robot labels and a legend).",
     )
