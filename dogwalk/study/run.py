@@ -8,6 +8,7 @@ seed), so units can run anywhere, in any order: a Ray run gives the same records
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -31,9 +32,15 @@ class StudyResult:
     meta: dict[str, Any] = field(default_factory=dict)
 
 
+@functools.lru_cache(maxsize=16)
+def _family_tanks(family: str, seed: int, episodes: int) -> tuple[Scenario, ...]:
+    # Every variant runs the same tanks; a random tank takes ~3 ms to draw and check, so draw them once.
+    return tuple(scenario_for(resolve_scenario(family).source, seed, i) for i in range(episodes))
+
+
 def unit_tanks(family: str, seed: int, episodes: int, variant: Variant) -> list[Scenario]:
     """The tanks of one unit (the variant's current applied to each)."""
-    tanks = [scenario_for(resolve_scenario(family).source, seed, i) for i in range(episodes)]
+    tanks = list(_family_tanks(family, seed, episodes))
     if variant.current is not None:
         tanks = [t.replace(current=variant.current) for t in tanks]
     return tanks
