@@ -4,7 +4,8 @@ Everything in this module uses Fossen's conventions (Fossen 2021, *Handbook of M
 Hydrodynamics and Motion Control*, 2nd ed.): the world frame is NED (x north, y east, z down), the body
 frame is FRD (x forward, y starboard, z down), ``eta = [x, y, z, phi, theta, psi]`` and
 ``nu = [u, v, w, p, q, r]``. The rest of the package works in the tank's z-up world frame and the FLU
-body frame; :data:`FLU_FROM_FRD` converts both poses and velocities (a rotation by pi about x).
+body frame; :mod:`dogwalk_env.physics.frames` converts both poses and velocities (a rotation by pi
+about x).
 
 Equations (Fossen 2021, eqs. 2.40 and 6.52 with the current entering through nu_r, eq. 10.6)::
 
@@ -21,10 +22,6 @@ from typing import Final
 
 import numba as nb
 import numpy as np
-
-#: Sign map between the tank frame (z up, FLU body) and Fossen's NED/FRD: a rotation by pi about x.
-#: It maps ``eta`` and ``nu`` (and ``tau``) elementwise in both directions; it is its own inverse.
-FLU_FROM_FRD: Final[np.ndarray] = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
 
 #: Standard gravity (m/s^2).
 GRAVITY: Final[float] = 9.81

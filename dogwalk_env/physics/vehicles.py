@@ -15,7 +15,8 @@ from typing import Final
 import numpy as np
 
 from dogwalk_env.hulls import ASV_HULL, AUV_HULL
-from dogwalk_env.physics.fossen import GRAVITY, FLU_FROM_FRD, mass_matrix_rigid_body
+from dogwalk_env.physics.fossen import GRAVITY, mass_matrix_rigid_body
+from dogwalk_env.physics.frames import FLU_FROM_FRD
 
 #: Degrees of freedom in Fossen's order.
 DOF_NAMES: Final[tuple[str, ...]] = ("surge", "sway", "heave", "roll", "pitch", "yaw")
