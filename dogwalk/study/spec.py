@@ -40,6 +40,7 @@ from dogwalk.errors import EvaluationError
 from dogwalk.families import resolve_scenario
 from dogwalk_baselines.ibvs import BASELINE_OFF
 from dogwalk_env.config import EnvConfig
+from dogwalk_env.scenarios.limits import MAX_CURRENT
 from dogwalk_policies.config import DogWalkingConfig
 from dogwalk_policies.dog_walking import MECHANISMS, dog_walking_spec
 from dogwalk_policies.spec import PolicySpec
@@ -294,9 +295,10 @@ def _check_env(env: Mapping[str, Any], where: str) -> None:
             raise StudyError(f"{where}: noise_scale must be a number in [0, 20], got {s!r}")
     if "current" in env:
         c = env["current"]
-        if (not isinstance(c, list) or len(c) != 3 or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                                               and abs(x) <= 0.5 for x in c)):
-            raise StudyError(f"{where}: current must be [x, y, z] in m/s with |each| <= 0.5, got {c!r}")
+        if (not isinstance(c, list) or len(c) != 3
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in c)
+                or math.hypot(*c) > MAX_CURRENT):
+            raise StudyError(f"{where}: current must be [x, y, z] in m/s with a speed <= {MAX_CURRENT}, got {c!r}")
 
 
 def _auto_label(policy: str, off: Sequence[str], config: Mapping[str, Any], env: Mapping[str, Any]) -> str:
