@@ -478,7 +478,8 @@ def _legend_items() -> list[tuple[str, tuple[int, int, int], str]]:
         ("ASV trail", r.ASV_TRAIL_COLOUR, "line"), ("AUV trail", r.AUV_TRAIL_COLOUR, "line"),
         ("planned path", r.PATH_COLOUR, "line"), ("target", r.TARGET_COLOUR, "box"),
         ("camera sees tag", r.FOOTPRINT_SEEN_COLOUR, "frame"), ("camera lost tag", r.FOOTPRINT_UNSEEN_COLOUR, "frame"),
-        ("obstacle blocks auv", r.OBSTACLE_BLOCKING_COLOUR, "box"), ("obstacle below auv", r.OBSTACLE_BELOW_COLOUR, "box"),
+        ("obstacle blocks auv", r.OBSTACLE_BLOCKING_COLOUR, "box"),
+        ("obstacle below auv", r.OBSTACLE_BELOW_COLOUR, "box"),
         ("sonar beams", r.SONAR_RAY_COLOUR, "line"), ("sonar returns", r.SONAR_HIT_COLOUR, "dot"),
     ]
 
@@ -519,7 +520,8 @@ def _text(img: np.ndarray, row: int, col: int, text: str, fs: int, colour: tuple
     mask = np.repeat(np.repeat(text_mask(text), fs, axis=0), fs, axis=1)
     h, w = mask.shape
     if box is not None:
-        r0, r1, c0, c1 = max(row - fs, 0), min(row + h + fs, img.shape[0]), max(col - fs, 0), min(col + w + fs, img.shape[1])
+        r0, r1 = max(row - fs, 0), min(row + h + fs, img.shape[0])
+        c0, c1 = max(col - fs, 0), min(col + w + fs, img.shape[1])
         if r0 < r1 and c0 < c1:
             img[r0:r1, c0:c1] = box
     r0, r1, c0, c1 = max(row, 0), min(row + h, img.shape[0]), max(col, 0), min(col + w, img.shape[1])
@@ -579,7 +581,8 @@ def _label_robots(img: np.ndarray, lay: Any, asv_xy: Any, auv_xyz: Any, fs: int)
 
     adv = 4 * fs
     text_w, text_h = 3 * adv - fs, 5 * fs
-    reach = {"ASV": 0.5 * float(np.hypot(ASV_HULL[0], ASV_HULL[1])), "AUV": 0.5 * float(np.hypot(AUV_HULL[0], AUV_HULL[1]))}
+    reach = {"ASV": 0.5 * float(np.hypot(ASV_HULL[0], ASV_HULL[1])),  # half-diagonals: clear of the hull at any yaw
+             "AUV": 0.5 * float(np.hypot(AUV_HULL[0], AUV_HULL[1]))}
     below = {"ASV": 0.5 * ASV_HULL[2], "AUV": 0.5 * AUV_HULL[2]}
     colours = {"ASV": r.ASV_COLOUR, "AUV": r.AUV_COLOUR}
     pos = {name: np.asarray(p, dtype=float) for name, p in (("ASV", asv_xy), ("AUV", auv_xyz)) if p is not None}
@@ -642,7 +645,7 @@ def annotate_frame(frame: np.ndarray, scenario: Scenario, t_s: float, *, speedup
     header[row : row + 5 * fs, c1 - fs : c1] = _TEXT
     _text(header, row, c0 - fs - len(scale_label) * adv, scale_label, fs, _TEXT)
 
-    body = frame.copy()
+    body = frame.astype(np.uint8, copy=True)
     if lay.height == h:
         _label_robots(body, lay, asv_xy, auv_xyz, fs)
 
