@@ -1,7 +1,7 @@
 """Numba's on-disk cache, keyed by the package's source.
 
 ``cache=True`` keys a compiled function by its own file's timestamp only, so a kernel that inlines code
-from another module (``core.step`` inlines the physics and sensor kernels) would keep running stale
+from another module (``engine.tank.step`` inlines the physics and sensor kernels) would keep running stale
 machine code after that other module changed. Compiling into a directory named after a hash of the
 kernel modules' sources makes any change to them start a fresh cache (edits elsewhere, e.g. the CLI,
 keep it).
@@ -16,8 +16,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
-#: The modules whose code or constants end up in compiled kernels (glob patterns under the package).
-KERNEL_SOURCES = ("physics/*.py", "core.py", "batched.py", "geometry.py", "sensors.py", "config.py", "hulls.py", "noise.py")
+#: The modules whose code or constants end up in compiled kernels (glob patterns under the package):
+#: the engine's kernels, the layouts and NamedTuples they compile against, and what they inline.
+KERNEL_SOURCES = ("engine/*.py", "layout.py", "physics/*.py", "geometry.py", "sensors.py", "hulls.py", "noise.py")
 
 
 def source_hash() -> str:

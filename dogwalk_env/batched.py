@@ -1,10 +1,11 @@
 """A batched simulator: N independent tanks stepped by one compiled, thread-parallel call.
 
 Every tank runs the same per-tank kernels as :class:`dogwalk_env.env.DogWalkParallelEnv`
-(:func:`dogwalk_env.core.step` for physics and sensors, :func:`dogwalk_env.core.episode_step` for
-rewards, formation timers, the waypoint planner and episode ends), inside one ``numba.prange`` loop
-over tanks. Tank i, seeded as documented in :class:`BatchedDogWalkEnv`, gives the same trajectory as
-a single env reset with the corresponding seed (``tests/test_batched.py`` checks it).
+(:func:`dogwalk_env.engine.tank.step_into` for physics and sensors,
+:func:`dogwalk_env.engine.scoring.episode_step_into` for rewards, formation timers, the waypoint planner
+and episode ends), inside one ``numba.prange`` loop over tanks (:mod:`dogwalk_env.engine.batch`). Tank
+i, seeded as documented in :class:`BatchedDogWalkEnv`, gives the same trajectory as a single env reset
+with the corresponding seed (``tests/test_batched.py`` checks it).
 """
 
 from __future__ import annotations
@@ -17,26 +18,43 @@ import numba as nb
 import numpy as np
 from gymnasium import spaces
 
-from dogwalk_env import core, noise
-from dogwalk_env.config import EnvConfig, pack_sensors
-from dogwalk_env.env import (
+from dogwalk_env import noise
+from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
+from dogwalk_env.engine import tank
+from dogwalk_env.engine.batch import STATUS_BAD_ACTION, batch_reset, batch_step, info_flags
+from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
+from dogwalk_env.env import DogWalkParallelEnv, PhysicsError, make_physics, make_scene
+from dogwalk_env.layout import (
     ACTION_DOFS,
     AGENTS,
-    CONTROL_MODES,
+    ASV,
+    ASV_OBS_DIM,
+    AUV,
+    AUV_OBS_DIM,
+    AUX_DIM,
+    F_COLLISION,
+    F_TAG_SAFE,
+    F_TAG_VISIBLE,
+    N_TERMS,
+    OBSTACLE_SIZE,
+    OUTCOME_RUNNING,
+    OUTCOME_TIMEOUT,
     OUTCOMES,
-    PITCH_LIMIT,
-    DogWalkParallelEnv,
-    PhysicsError,
+    REWARD_TERMS,
+    STATE_DIM,
+    X_ASV_POSE,
+    X_ASV_VEL,
+    X_AUV_POSE,
+    X_AUV_VEL,
+    X_CLEARANCE,
+    X_WALL_CLEARANCE,
 )
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 
-#: Outcome codes in ``infos["outcome"]``: -1 while running, else an index into OUTCOMES.
-OUTCOME_RUNNING: Final[int] = core.OUTCOME_RUNNING
+__all__ = ["OUTCOME_RUNNING", "BatchedDogWalkEnv", "tank_seed"]
 
-_ASV_DIM = core.ASV_OBS_DIM
 #: Chunks of tanks per thread in the batch step's parallel loop (balances uneven resets).
 _CHUNKS_PER_THREAD: Final[int] = 4
-_AUV_DIM = core.AUV_OBS_DIM
 
 
 def tank_seed(seed: int | None, index: int) -> np.random.SeedSequence:
@@ -48,269 +66,6 @@ def tank_seed(seed: int | None, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed, spawn_key=(index,))
 
 
-# --------------------------------------------------------------------------------------------------
-# Compiled batch kernels
-# --------------------------------------------------------------------------------------------------
-@nb.njit(cache=True)
-def _reset_tank(
-    i: int, slot: int, starts: np.ndarray, obstacles: np.ndarray, n_obs: np.ndarray, tanks: np.ndarray,
-    paths: np.ndarray, rests: np.ndarray, n_path: np.ndarray, sp: np.ndarray, ep: np.ndarray, key: np.uint64,
-    noisy: bool, noise_buf: np.ndarray, work: np.ndarray,
-    state_out: np.ndarray, obs_asv: np.ndarray, obs_auv: np.ndarray, aux_out: np.ndarray,
-) -> tuple[int, float]:
-    """Reset tank i to the scenario in ``slot``: at rest at its start poses, its sensors read with noise
-    row 0 of the episode ``key`` (``work``: core.step_work_size scratch); returns (waypoint, distance to go)."""
-    if noisy:
-        noise.noise_row_into(key, 0, core.N_NORMALS, noise_buf)
-    state = state_out[i]
-    for k in range(2):
-        for j in range(core.STATE_DIM):
-            state[k, j] = 0.0
-        for j in range(6):
-            state[k, core.ETA + j] = starts[i, slot, k, j] * core._SIGN[j]
-    npth = n_path[i, slot]
-    path = paths[i, slot, :npth]
-    core.sense_into(state, sp, obstacles[i, slot, : n_obs[i, slot]], tanks[i, slot], path[0], path[npth - 1],
-                    noise_buf, noisy, obs_asv[i], obs_auv[i], aux_out[i], work[core.PHYSICS_WORK :])
-    return core.episode_start(aux_out[i], obs_asv[i], path, rests[i, slot, :npth], ep)
-
-
-@nb.njit(cache=True, parallel=True)
-def batch_reset(
-    reset_mask: np.ndarray, state: np.ndarray, slot: np.ndarray, starts: np.ndarray, obstacles: np.ndarray,
-    n_obs: np.ndarray, tanks: np.ndarray, paths: np.ndarray, rests: np.ndarray, n_path: np.ndarray,
-    sp: np.ndarray, ep: np.ndarray, noise_key: np.ndarray, noisy: bool,
-    obs_asv: np.ndarray, obs_auv: np.ndarray, aux: np.ndarray, waypoint: np.ndarray, dist: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Reset the tanks in ``reset_mask`` (scenario ``slot[i]``, noise row 0 of episode key ``noise_key[i]``).
-
-    Returns new (state, obs_asv, obs_auv, aux, waypoint, dist, noise_row); other tanks are copied.
-    """
-    n = state.shape[0]
-    state_out = state.copy()
-    obs_asv = obs_asv.copy()
-    obs_auv = obs_auv.copy()
-    aux = aux.copy()
-    waypoint = waypoint.copy()
-    dist = dist.copy()
-    noise_row = np.zeros(n, dtype=np.int64)
-    for i in nb.prange(n):
-        if reset_mask[i]:
-            noise_buf = np.zeros(core.NOISE_DIM)
-            work = np.empty(core.step_work_size(sp))
-            wp, d = _reset_tank(i, slot[i], starts, obstacles, n_obs, tanks, paths, rests, n_path, sp, ep,
-                                noise_key[i], noisy, noise_buf, work, state_out, obs_asv, obs_auv, aux)
-            waypoint[i] = wp
-            dist[i] = d
-            noise_row[i] = 1
-    return state_out, obs_asv, obs_auv, aux, waypoint, dist, noise_row
-
-
-@nb.njit(cache=True, parallel=True)
-def batch_step(
-    state: np.ndarray, actions_asv: np.ndarray, actions_auv: np.ndarray, asv_dofs: np.ndarray, auv_dofs: np.ndarray,
-    mode: int, p_asv: np.ndarray, p_auv: np.ndarray, n_substeps: int,
-    dt_sub: float, pitch_limit: float, sp: np.ndarray, ep: np.ndarray,
-    slot: np.ndarray, flip_slot: bool, starts: np.ndarray, obstacles: np.ndarray, n_obs: np.ndarray,
-    tanks: np.ndarray, paths: np.ndarray, rests: np.ndarray, n_path: np.ndarray, currents: np.ndarray,
-    time_limits: np.ndarray,
-    noise_key: np.ndarray, noise_row: np.ndarray, noisy: bool,
-    time: np.ndarray, unseen: np.ndarray, waypoint: np.ndarray, dist: np.ndarray,
-    auto_reset: bool, ended: np.ndarray, obs_asv_prev: np.ndarray, obs_auv_prev: np.ndarray, aux_prev: np.ndarray,
-    n_chunks: int,
-) -> tuple:
-    """One control step of every tank, with auto-reset of the tanks whose episode ended.
-
-    With ``auto_reset``, a finished tank switches to scenario slot ``1 - slot[i]`` when ``flip_slot``
-    (random family; the caller then draws a new scenario into the old slot) and to its next noise key
-    (:func:`dogwalk_env.noise.next_key`), and is reset; its step results are kept in the ``final_*``
-    outputs. Without it, a finished tank keeps its step results in both outputs, and a frozen tank
-    (``ended[i]`` its outcome code, -1 for a running one) is not simulated: its state, observations
-    (``obs_*_prev``, ``aux_prev``), time, planner and noise position are copied, reward and terms are 0
-    and its outcome is ``ended[i]``.
-
-    The actions are the agents' [N, act_dim] arrays (float64), clipped to [-1, 1] and placed at their
-    Fossen DoFs here; a tank with a non-finite action gets status STATUS_BAD_ACTION (status_robot: the
-    agent) and is not stepped.
-
-    Returns a tuple of new arrays: (status [N], status_robot [N], state, obs_asv, obs_auv, aux,
-    final_obs_asv, final_obs_auv, final_aux, reward [N], terms [N, 6], outcome [N], final_time,
-    final_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row, terms_now [N, 6],
-    outcome_now [N], flags [N, 6], final_flags [N, 6]): ``*_now`` are the top-level infos' (0 and
-    OUTCOME_RUNNING for a tank reset in this step), flags the infos' per-robot collision codes, tag
-    visibility and safe-area bits of aux and final_aux (:func:`_info_flags`). On a non-OK status the
-    tank's outputs are undefined and the caller must discard the batch. ``n_chunks``: how many
-    blocks of consecutive tanks the parallel loop hands out (a few per thread); the results do not
-    depend on it.
-    """
-    n = state.shape[0]
-    status = np.zeros(n, dtype=np.int64)
-    status_robot = np.full(n, -1, dtype=np.int64)
-    state_out = np.empty_like(state)
-    obs_asv = np.empty((n, _ASV_DIM), dtype=np.float32)
-    obs_auv = np.empty((n, _AUV_DIM), dtype=np.float32)
-    aux_out = np.empty((n, core.AUX_DIM))
-    f_asv = np.empty((n, _ASV_DIM), dtype=np.float32)
-    f_auv = np.empty((n, _AUV_DIM), dtype=np.float32)
-    f_aux = np.empty((n, core.AUX_DIM))
-    reward = np.empty(n)
-    terms = np.empty((n, 6))
-    outcome = np.empty(n, dtype=np.int64)
-    f_time = np.empty(n)
-    f_waypoint = np.empty(n, dtype=np.int64)
-    time_out = np.empty(n)
-    unseen_out = np.empty((n, 2))
-    waypoint_out = np.empty(n, dtype=np.int64)
-    dist_out = np.empty(n)
-    slot_out = slot.copy()
-    noise_key_out = noise_key.copy()
-    noise_row_out = noise_row.copy()
-    terms_now = np.empty((n, 6))
-    outcome_now = np.empty(n, dtype=np.int64)
-    flags = np.empty((n, 6), dtype=np.int64)
-    f_flags = np.empty((n, 6), dtype=np.int64)
-    # Chunks of consecutive tanks, a few per thread: each chunk's scratch (sonar beams, thruster
-    # commands, the noise row) stays in cache instead of one scratch row per tank.
-    n_chunks = max(1, min(n, n_chunks))
-    for c in nb.prange(n_chunks):
-        work = np.empty(core.step_work_size(sp))
-        noise_buf = np.zeros(core.NOISE_DIM)  # the tank's noise row (zeros without noise)
-        command = np.zeros((2, 6))
-        for i in range(c * n // n_chunks, (c + 1) * n // n_chunks):
-            bad = _decode_tank(actions_asv, actions_auv, i, asv_dofs, auv_dofs, command)
-            if bad >= 0:
-                status[i] = STATUS_BAD_ACTION
-                status_robot[i] = bad
-                continue
-            if ended[i] != core.OUTCOME_RUNNING:  # frozen (auto_reset off): no physics until the next reset()
-                state_out[i] = state[i]
-                obs_asv[i] = obs_asv_prev[i]
-                obs_auv[i] = obs_auv_prev[i]
-                aux_out[i] = aux_prev[i]
-                f_asv[i] = obs_asv_prev[i]
-                f_auv[i] = obs_auv_prev[i]
-                f_aux[i] = aux_prev[i]
-                reward[i] = 0.0
-                terms[i] = 0.0
-                outcome[i] = ended[i]
-                f_time[i] = time[i]
-                f_waypoint[i] = waypoint[i]
-                time_out[i] = time[i]
-                unseen_out[i] = unseen[i]
-                waypoint_out[i] = waypoint[i]
-                dist_out[i] = dist[i]
-                terms_now[i] = 0.0
-                outcome_now[i] = ended[i]
-                _info_flags(aux_out[i], flags[i])
-                _info_flags(f_aux[i], f_flags[i])
-                continue
-            s = slot[i]
-            npth = n_path[i, s]
-            path = paths[i, s, :npth]
-            rest = rests[i, s, :npth]
-            obs = obstacles[i, s, : n_obs[i, s]]
-            wp = waypoint[i]
-            if noisy:
-                noise.noise_row_into(noise_key[i], noise_row[i], core.N_NORMALS, noise_buf)
-            # The step's results go straight into the final_* rows (they are the step's observations).
-            st, robot = core.step_into(
-                state[i], command, mode, p_asv, p_auv, n_substeps, dt_sub, currents[i, s], pitch_limit, sp, obs,
-                tanks[i, s], path[wp], path[npth - 1], noise_buf, noisy, state_out[i], f_asv[i], f_auv[i], f_aux[i],
-                work)
-            if st != core.STATUS_OK:
-                status[i] = st
-                status_robot[i] = robot
-                continue
-            rw, oc, t_new, un_asv, un_auv, wp_new, d_new = core.episode_step_into(
-                f_aux[i], command, f_asv[i], path, rest, ep, time_limits[i, s], time[i], unseen[i, 0], unseen[i, 1],
-                wp, dist[i], terms[i])
-            reward[i] = rw
-            outcome[i] = oc
-            f_time[i] = t_new
-            f_waypoint[i] = wp_new
-            _info_flags(f_aux[i], f_flags[i])
-            if oc == core.OUTCOME_RUNNING or not auto_reset:
-                terms_now[i] = terms[i]
-                outcome_now[i] = oc
-                obs_asv[i] = f_asv[i]
-                obs_auv[i] = f_auv[i]
-                aux_out[i] = f_aux[i]
-                time_out[i] = t_new
-                unseen_out[i, 0] = un_asv
-                unseen_out[i, 1] = un_auv
-                waypoint_out[i] = wp_new
-                dist_out[i] = d_new
-                noise_row_out[i] = noise_row[i] + 1
-            else:
-                s_new = 1 - s if flip_slot else s
-                key = noise.next_key(noise_key[i])
-                slot_out[i] = s_new
-                noise_key_out[i] = key
-                wp0, d0 = _reset_tank(i, s_new, starts, obstacles, n_obs, tanks, paths, rests, n_path, sp, ep,
-                                      key, noisy, noise_buf, work, state_out, obs_asv, obs_auv, aux_out)
-                time_out[i] = 0.0
-                unseen_out[i, 0] = 0.0
-                unseen_out[i, 1] = 0.0
-                waypoint_out[i] = wp0
-                dist_out[i] = d0
-                noise_row_out[i] = 1
-                terms_now[i] = 0.0
-                outcome_now[i] = core.OUTCOME_RUNNING
-            _info_flags(aux_out[i], flags[i])
-    return (status, status_robot, state_out, obs_asv, obs_auv, aux_out, f_asv, f_auv, f_aux, reward, terms, outcome,
-            f_time, f_waypoint, time_out, unseen_out, waypoint_out, dist_out, slot_out, noise_key_out,
-            noise_row_out, terms_now, outcome_now, flags, f_flags)
-
-
-@nb.njit(cache=True)
-def _decode_tank(actions_asv: np.ndarray, actions_auv: np.ndarray, i: int, asv_dofs: np.ndarray,
-                 auv_dofs: np.ndarray, command: np.ndarray) -> int:
-    """Tank i's [2, 6] command in Fossen DoF order (clipped to [-1, 1], 0 elsewhere) into ``command``;
-    returns -1, or the index of the first agent with a non-finite action (``command`` is then unused)."""
-    for k in range(6):
-        command[0, k] = 0.0
-        command[1, k] = 0.0
-    for j in range(asv_dofs.shape[0]):
-        a = actions_asv[i, j]
-        if not np.isfinite(a):
-            return 0
-        command[0, asv_dofs[j]] = min(max(a, -1.0), 1.0)
-    for j in range(auv_dofs.shape[0]):
-        a = actions_auv[i, j]
-        if not np.isfinite(a):
-            return 1
-        command[1, auv_dofs[j]] = min(max(a, -1.0), 1.0)
-    return -1
-
-
-@nb.njit(cache=True)
-def _info_flags_rows(aux: np.ndarray) -> np.ndarray:
-    """[N, 6] :func:`_info_flags` of every aux row."""
-    out = np.empty((aux.shape[0], 6), dtype=np.int64)
-    for i in range(aux.shape[0]):
-        _info_flags(aux[i], out[i])
-    return out
-
-
-#: The batch step's status for a tank with a non-finite action (beside core.STATUS_*).
-STATUS_BAD_ACTION: Final[int] = 3
-
-
-@nb.njit(cache=True)
-def _info_flags(aux: np.ndarray, out: np.ndarray) -> None:
-    """The integer infos of one aux row: collision codes (asv, auv), tag visible (asv, auv), tag in the
-    safe area (asv, auv), so that building the infos reads no aux column."""
-    out[0] = int(aux[core.X_ASV_COLL])
-    out[1] = int(aux[core.X_AUV_COLL])
-    out[2] = 1 if aux[core.X_ASV_SEES] > 0.5 else 0
-    out[3] = 1 if aux[core.X_AUV_SEES] > 0.5 else 0
-    out[4] = 1 if aux[core.X_ASV_SAFE] > 0.5 else 0
-    out[5] = 1 if aux[core.X_AUV_SAFE] > 0.5 else 0
-
-
-# --------------------------------------------------------------------------------------------------
-# The batched env
-# --------------------------------------------------------------------------------------------------
 class BatchedDogWalkEnv:
     """N independent dog-walking tanks stepped per call; arrays shaped ``[N, ...]`` per agent.
 
@@ -330,7 +85,7 @@ class BatchedDogWalkEnv:
     | ``time`` | [N] | episode time (s) |
     | ``waypoint_index`` | [N] int | the ASV planner's waypoint |
     | ``outcome`` | [N] int | -1 running, else index into ``OUTCOMES`` (``outcome_names`` gives strings) |
-    | ``collision_with`` | {agent: [N] int} | index into ``core.COLLISION_NAMES`` |
+    | ``collision_with`` | {agent: [N] int} | index into ``layout.COLLISION_NAMES`` |
     | ``tag_visible``, ``tag_in_safe_area`` | {agent: [N] bool} | ground truth for the agent's camera |
     | ``clearance``, ``wall_clearance`` | {agent: [N]} | hull distances (m) |
     | ``final_obs`` | {agent: [N, obs_dim]} | step only: the last observation of the episode that ended |
@@ -412,12 +167,12 @@ class BatchedDogWalkEnv:
         if not isinstance(auto_reset, (bool, np.bool_)):
             raise ValueError(f"auto_reset must be True or False, got {auto_reset!r}")
         self.auto_reset = bool(auto_reset)
-        self._mode = CONTROL_MODES[control]
-        self._p_asv = self._proto._p_asv
-        self._p_auv = self._proto._p_auv
-        self._sp = pack_sensors(self.config)
-        self._ep = core.pack_episode(self.config, self.terminate_on_formation_break)
-        self._dofs = {a: np.array([i for _, i in ACTION_DOFS[a]], dtype=np.int64) for a in AGENTS}
+        dofs = {a: np.array([i for _, i in ACTION_DOFS[a]], dtype=np.int64) for a in AGENTS}
+        self._physics = make_physics(self._proto.vehicles, control, self.config)
+        self._params = BatchParams(
+            sensors=pack_sensors(self.config), episode=pack_episode(self.config, self.terminate_on_formation_break),
+            asv_dofs=dofs["asv"], auv_dofs=dofs["auv"], noisy=self.sensor_noise, auto_reset=self.auto_reset,
+            flip_slot=self._random)
         self._seed = seed
         self._rngs: list[np.random.Generator] | None = None
         self._noise_rngs: list[np.random.Generator] = []
@@ -430,7 +185,7 @@ class BatchedDogWalkEnv:
             for s in (0, 1):
                 self._write_scenario(i, s, sc)
             self.scenarios[i] = sc
-        self._state: np.ndarray | None = None
+        self._tanks: Tanks | None = None  # every tank's state between calls, after the first reset()
 
     # ------------------------------------------------------------------------------------- spaces
     def observation_space(self, agent: str) -> spaces.Box:
@@ -454,50 +209,46 @@ class BatchedDogWalkEnv:
     # --------------------------------------------------------------------------------- scenarios
     def _alloc_scenarios(self, max_obs: int, max_path: int) -> None:
         n = self.n_envs
-        self._obstacles = np.zeros((n, 2, max_obs, 8))
-        self._n_obs = np.zeros((n, 2), dtype=np.int64)
-        self._tanks = np.zeros((n, 2, 3))
-        self._paths = np.zeros((n, 2, max_path, 2))
-        self._rests = np.zeros((n, 2, max_path))
-        self._n_path = np.ones((n, 2), dtype=np.int64)
-        self._currents = np.zeros((n, 2, 3))
-        self._time_limits = np.ones((n, 2))
-        self._starts = np.zeros((n, 2, 2, 6))
-        self._slot = np.zeros(n, dtype=np.int64)
+        self._slots = Slots(
+            starts=np.zeros((n, 2, 2, 6)), obstacles=np.zeros((n, 2, max_obs, OBSTACLE_SIZE)),
+            n_obs=np.zeros((n, 2), dtype=np.int64), tanks=np.zeros((n, 2, 3)), paths=np.zeros((n, 2, max_path, 2)),
+            rests=np.zeros((n, 2, max_path)), n_path=np.ones((n, 2), dtype=np.int64), currents=np.zeros((n, 2, 3)),
+            time_limits=np.ones((n, 2)))
 
     def _grow(self, max_obs: int, max_path: int) -> None:
         """Enlarge the padded obstacle/path capacity, keeping the stored scenarios."""
-        old = (self._obstacles, self._paths, self._rests)
-        m0, p0 = old[0].shape[2], old[1].shape[2]
-        self._obstacles = np.zeros((self.n_envs, 2, max(max_obs, m0), 8))
-        self._obstacles[:, :, :m0] = old[0]
-        self._paths = np.zeros((self.n_envs, 2, max(max_path, p0), 2))
-        self._paths[:, :, :p0] = old[1]
-        self._rests = np.zeros((self.n_envs, 2, max(max_path, p0)))
-        self._rests[:, :, :p0] = old[2]
+        old = self._slots
+        m0, p0 = old.obstacles.shape[2], old.paths.shape[2]
+        obstacles = np.zeros((self.n_envs, 2, max(max_obs, m0), OBSTACLE_SIZE))
+        obstacles[:, :, :m0] = old.obstacles
+        paths = np.zeros((self.n_envs, 2, max(max_path, p0), 2))
+        paths[:, :, :p0] = old.paths
+        rests = np.zeros((self.n_envs, 2, max(max_path, p0)))
+        rests[:, :, :p0] = old.rests
+        self._slots = old._replace(obstacles=obstacles, paths=paths, rests=rests)
 
     def _write_scenario(self, i: int, s: int, sc: Scenario) -> None:
-        obstacles = sc.obstacle_array()
-        path = np.array(sc.path, dtype=np.float64).reshape(-1, 2)
-        if len(obstacles) > self._obstacles.shape[2] or len(path) > self._paths.shape[2]:
-            self._grow(2 * len(obstacles), 2 * len(path))
-        self._obstacles[i, s, : len(obstacles)] = obstacles
-        self._n_obs[i, s] = len(obstacles)
-        self._tanks[i, s] = (sc.tank.length, sc.tank.width, sc.tank.depth)
-        self._paths[i, s, : len(path)] = path
-        self._rests[i, s, : len(path)] = core.path_tables(path)
-        self._n_path[i, s] = len(path)
-        self._currents[i, s] = sc.current
-        self._time_limits[i, s] = sc.time_limit
-        self._starts[i, s, 0] = (sc.asv.x, sc.asv.y, 0.0, 0.0, 0.0, sc.asv.yaw)
-        self._starts[i, s, 1] = (sc.auv.x, sc.auv.y, sc.auv.z, 0.0, 0.0, sc.auv.yaw)
+        scene = make_scene(sc)  # the single env's packing of a scenario, written into slot s of tank i
+        n_obs, n_path = len(scene.obstacles), len(scene.path)
+        if n_obs > self._slots.obstacles.shape[2] or n_path > self._slots.paths.shape[2]:
+            self._grow(2 * n_obs, 2 * n_path)
+        slots = self._slots
+        slots.obstacles[i, s, :n_obs] = scene.obstacles
+        slots.n_obs[i, s] = n_obs
+        slots.tanks[i, s] = scene.tank
+        slots.paths[i, s, :n_path] = scene.path
+        slots.rests[i, s, :n_path] = scene.rest
+        slots.n_path[i, s] = n_path
+        slots.currents[i, s] = scene.current
+        slots.time_limits[i, s] = scene.time_limit
+        slots.starts[i, s] = scene.start
 
-    def _refill_scenario(self, i: int) -> None:
-        """Random family: the tank switched slots; draw its next scenario into the other slot."""
+    def _refill_scenario(self, i: int, slot: int) -> None:
+        """Random family: tank i moved to ``slot``; draw its next scenario into the other slot."""
         self.scenarios[i] = self._next_scenarios[i]
         nxt = random_scenario(self._scenario_rngs[i], n_obstacles=self.config.random_obstacles)
         self._next_scenarios[i] = nxt
-        self._write_scenario(i, 1 - int(self._slot[i]), nxt)
+        self._write_scenario(i, 1 - slot, nxt)
 
     # ------------------------------------------------------------------------------------- reset
     def _check_seeds(self, seeds: Any) -> list[int]:
@@ -537,101 +288,86 @@ class BatchedDogWalkEnv:
                 seed = self._seed
             tank_seeds = [tank_seed(seed, i) for i in range(n)]
         reseed = seeds is not None or seed is not None or self._rngs is None
+        slot = np.zeros(n, dtype=np.int64) if self._tanks is None else self._tanks.slot.copy()
         if reseed:
             self._rngs = [np.random.default_rng(s) for s in tank_seeds]
             pairs = [rng.spawn(2) for rng in self._rngs]
             self._noise_rngs = [p[0] for p in pairs]
             self._scenario_rngs = [p[1] for p in pairs]
-            self._noise_key = np.array([noise.first_key(r) for r in self._noise_rngs], dtype=np.uint64)
+            keys = np.array([noise.first_key(r) for r in self._noise_rngs], dtype=np.uint64)
             if self._random:
                 for i in range(n):
                     self._next_scenarios[i] = random_scenario(self._scenario_rngs[i],
                                                               n_obstacles=self.config.random_obstacles)
                     self._write_scenario(i, 1, self._next_scenarios[i])
-                self._slot[:] = 0  # flipped to 1 below
+                slot[:] = 0  # flipped to 1 below
+        else:
+            assert self._tanks is not None  # a reset without a seed follows a seeded one
+            keys = self._tanks.noise_key
         # Every tank moves to its next scenario and noise key, as the single env's reset() does.
         if self._random:
-            self._slot = 1 - self._slot
+            slot = 1 - slot
             for i in range(n):
-                self._refill_scenario(i)
-        self._noise_key = noise.next_keys(self._noise_key)
-        empty_state = np.zeros((n, 2, core.STATE_DIM))
-        (self._state, obs_asv, obs_auv, self._aux, self._waypoint, self._dist, self._noise_row) = batch_reset(
-            np.ones(n, dtype=np.bool_), empty_state, self._slot, self._starts, self._obstacles, self._n_obs,
-            self._tanks, self._paths, self._rests, self._n_path, self._sp, self._ep, self._noise_key,
-            self.sensor_noise, np.zeros((n, _ASV_DIM), np.float32), np.zeros((n, _AUV_DIM), np.float32),
-            np.zeros((n, core.AUX_DIM)), np.zeros(n, dtype=np.int64), np.zeros(n))
-        self._time = np.zeros(n)
-        self._unseen = np.zeros((n, 2))
-        self._ended = np.full(n, OUTCOME_RUNNING, dtype=np.int64)  # outcome of each frozen tank, else -1
-        self._keep_obs(obs_asv, obs_auv)
-        obs = {"asv": obs_asv, "auv": obs_auv}
-        infos = self._infos(self._aux, np.zeros((n, 6)), self._time, self._waypoint,
-                            np.full(n, OUTCOME_RUNNING, dtype=np.int64))
+                self._refill_scenario(i, int(slot[i]))
+        empty = Tanks(
+            state=np.zeros((n, 2, STATE_DIM)), obs_asv=np.zeros((n, ASV_OBS_DIM), np.float32),
+            obs_auv=np.zeros((n, AUV_OBS_DIM), np.float32), aux=np.zeros((n, AUX_DIM)), time=np.zeros(n),
+            unseen=np.zeros((n, 2)), waypoint=np.zeros(n, dtype=np.int64), dist=np.zeros(n), slot=slot,
+            noise_key=noise.next_keys(keys), noise_row=np.zeros(n, dtype=np.int64),
+            ended=np.full(n, OUTCOME_RUNNING, dtype=np.int64))
+        # Plain tuples cross into the kernels fastest (engine.structs).
+        tanks = batch_reset(np.ones(n, dtype=np.bool_), tuple(empty), tuple(self._params), tuple(self._slots))
+        self._keep(tanks)
+        obs = {"asv": tanks.obs_asv, "auv": tanks.obs_auv}
+        infos = self._infos(Rows(tanks.obs_asv, tanks.obs_auv, tanks.aux, np.zeros((n, N_TERMS)), tanks.time,
+                                 tanks.waypoint, np.full(n, OUTCOME_RUNNING, dtype=np.int64), info_flags(tanks.aux)))
         return obs, infos
 
-    def _keep_obs(self, obs_asv: np.ndarray, obs_auv: np.ndarray) -> None:
-        """Without auto-reset, keep copies of the returned observations (a frozen tank repeats its last)."""
-        if self.auto_reset:  # never read: no tank is ever frozen
-            self._obs_prev = (obs_asv, obs_auv)
-        else:  # copies: the caller may write into the arrays it was given
-            self._obs_prev = (obs_asv.copy(), obs_auv.copy())
+    def _keep(self, tanks: Tanks) -> None:
+        """Keep the tanks for the next call; without auto-reset, with copies of the observations returned
+        (a frozen tank repeats its last, and the caller may write into the arrays it was given)."""
+        if not self.auto_reset:  # with auto-reset no tank is ever frozen: they are never read
+            tanks = tanks._replace(obs_asv=tanks.obs_asv.copy(), obs_auv=tanks.obs_auv.copy())
+        self._tanks = tanks
 
     @property
     def finished(self) -> np.ndarray:
         """Which tanks are frozen after their episode ended (always False with ``auto_reset``), a copy."""
-        if self._state is None:
+        if self._tanks is None:
             return np.zeros(self.n_envs, dtype=bool)
-        return self._ended != OUTCOME_RUNNING
+        return self._tanks.ended != OUTCOME_RUNNING
 
     # -------------------------------------------------------------------------------------- step
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """Step every tank by ``dt``; finished tanks are auto-reset or frozen (see the class docstring)."""
-        if self._state is None:
+        before = self._tanks
+        if before is None:
             raise RuntimeError("step() called before reset(); call reset() first")
         actions_asv, actions_auv = self._action_arrays(actions)
-        cfg = self.config
-        out = batch_step(
-            self._state, actions_asv, actions_auv, self._dofs["asv"], self._dofs["auv"], self._mode, self._p_asv,
-            self._p_auv, cfg.substeps, cfg.dt / cfg.substeps,
-            PITCH_LIMIT, self._sp, self._ep, self._slot, self._random, self._starts, self._obstacles, self._n_obs,
-            self._tanks, self._paths, self._rests, self._n_path, self._currents, self._time_limits,
-            self._noise_key, self._noise_row, self.sensor_noise, self._time, self._unseen, self._waypoint,
-            self._dist, self.auto_reset, self._ended, self._obs_prev[0], self._obs_prev[1], self._aux,
-            _CHUNKS_PER_THREAD * nb.get_num_threads())
-        (status, status_robot, state, obs_asv, obs_auv, aux, f_asv, f_auv, f_aux, reward, terms, outcome, f_time,
-         f_waypoint, time, unseen, waypoint, dist, slot, noise_key, noise_row, terms_now, outcome_now, flags,
-         f_flags) = out
+        out = batch_step(tuple(self._params), tuple(self._physics), tuple(self._slots), tuple(before), actions_asv,
+                         actions_auv, _CHUNKS_PER_THREAD * nb.get_num_threads())
+        status = out.status
         if status.any():  # nothing is kept: the batch's state, generators and noise stay as they were
             bad = np.flatnonzero(status)
             if (status == STATUS_BAD_ACTION).any():
                 self._raise_bad_action(actions_asv, actions_auv)
-            self._raise_physics_error(int(bad[0]), int(status[bad[0]]), int(status_robot[bad[0]]))
+            self._raise_physics_error(int(bad[0]), int(status[bad[0]]), int(out.status_robot[bad[0]]))
+        now, final = out.now(), out.final
+        outcome = final.outcome
         done = outcome != OUTCOME_RUNNING
-        self._state, self._aux, self._time, self._unseen = state, aux, time, unseen
-        self._waypoint, self._dist, self._noise_row, self._noise_key = waypoint, dist, noise_row, noise_key
-        obs = {"asv": obs_asv, "auv": obs_auv}
-        terminated = done & (outcome != core.OUTCOME_TIMEOUT)
-        truncated = outcome == core.OUTCOME_TIMEOUT
-        rewards = {"asv": reward, "auv": reward.copy()}
-        if not self.auto_reset:
-            ended_now = done & (self._ended == OUTCOME_RUNNING)
-            self._ended = outcome.copy()
-            self._keep_obs(obs_asv, obs_auv)
-            infos = self._infos(aux, terms_now, time, waypoint, outcome_now, flags)
-            infos["final_obs"] = {"asv": f_asv, "auv": f_auv}
-            infos["final_info"] = self._infos(f_aux, terms, f_time, f_waypoint, outcome, f_flags)
-            infos["_final_obs"] = ended_now
-            return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
-                {"asv": truncated, "auv": truncated.copy()}, infos
-        self._slot = slot
-        if self._random:
+        self._keep(out.tanks)
+        if self._random and self.auto_reset:  # each tank that ended moved slots: refill the one it left
             for i in np.flatnonzero(done):
-                self._refill_scenario(int(i))
-        infos = self._infos(aux, terms_now, time, waypoint, outcome_now, flags)
-        infos["final_obs"] = {"asv": f_asv, "auv": f_auv}
-        infos["final_info"] = self._infos(f_aux, terms, f_time, f_waypoint, outcome, f_flags)
-        infos["_final_obs"] = done
+                self._refill_scenario(int(i), int(out.tanks.slot[i]))
+        obs = {"asv": now.obs_asv, "auv": now.obs_auv}
+        terminated = done & (outcome != OUTCOME_TIMEOUT)
+        truncated = outcome == OUTCOME_TIMEOUT
+        rewards = {"asv": out.reward, "auv": out.reward.copy()}
+        infos = self._infos(now)
+        infos["final_obs"] = {"asv": final.obs_asv, "auv": final.obs_auv}
+        infos["final_info"] = self._infos(final)
+        # Tanks that ended in this step (without auto-reset, not those frozen before it).
+        infos["_final_obs"] = done if self.auto_reset else done & (before.ended == OUTCOME_RUNNING)
         return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
             {"asv": truncated, "auv": truncated.copy()}, infos
 
@@ -672,40 +408,40 @@ class BatchedDogWalkEnv:
 
     def _raise_physics_error(self, i: int, status: int, robot: int) -> None:
         agent = AGENTS[robot]
-        t = float(self._time[i]) + self.config.dt
-        if status == core.STATUS_NONFINITE:
+        assert self._tanks is not None
+        t = float(self._tanks.time[i]) + self.config.dt
+        if status == tank.STATUS_NONFINITE:
             raise PhysicsError(f"tank {i}: the {agent} state became non-finite at t={t:.2f} s; the previous "
                                "state of every tank is kept")
-        raise PhysicsError(f"tank {i}: the {agent} pitched beyond +-{math.degrees(PITCH_LIMIT):.0f} deg at "
+        raise PhysicsError(f"tank {i}: the {agent} pitched beyond +-{math.degrees(tank.PITCH_LIMIT):.0f} deg at "
                            f"t={t:.2f} s (Euler-angle singularity, Fossen 2021, eq. 2.28); the previous state of "
                            "every tank is kept")
 
-    def _infos(self, aux: np.ndarray, terms: np.ndarray, time: np.ndarray, waypoint: np.ndarray,
-               outcome: np.ndarray, flags: np.ndarray | None = None) -> dict[str, Any]:
-        """The infos dict of one set of rows; ``flags`` [N, 6] from the kernel (_info_flags), else from aux."""
-        if flags is None:
-            flags = _info_flags_rows(aux)
-        pose = {"asv": aux[:, core.X_ASV_POSE : core.X_ASV_POSE + 6], "auv": aux[:, core.X_AUV_POSE : core.X_AUV_POSE + 6]}
-        vel = {"asv": aux[:, core.X_ASV_VEL : core.X_ASV_VEL + 6], "auv": aux[:, core.X_AUV_VEL : core.X_AUV_VEL + 6]}
+    @staticmethod
+    def _infos(rows: Rows) -> dict[str, Any]:
+        """The infos dict of one set of rows (arrays and views of them, no copies)."""
+        aux, flags = rows.aux, rows.flags
         return {
-            "true_pose": pose,
-            "true_velocity": vel,
-            "reward_terms": {name: terms[:, k] for k, name in enumerate(core.REWARD_TERMS)},
-            "time": time,
-            "waypoint_index": waypoint,
-            "outcome": outcome,
-            "collision_with": {"asv": flags[:, 0], "auv": flags[:, 1]},
-            "tag_visible": {"asv": flags[:, 2] != 0, "auv": flags[:, 3] != 0},
-            "tag_in_safe_area": {"asv": flags[:, 4] != 0, "auv": flags[:, 5] != 0},
-            "clearance": {"asv": aux[:, core.X_ASV_CLEAR], "auv": aux[:, core.X_AUV_CLEAR]},
-            "wall_clearance": {"asv": aux[:, core.X_ASV_WALL], "auv": aux[:, core.X_AUV_WALL]},
+            "true_pose": {"asv": aux[:, X_ASV_POSE : X_ASV_POSE + 6], "auv": aux[:, X_AUV_POSE : X_AUV_POSE + 6]},
+            "true_velocity": {"asv": aux[:, X_ASV_VEL : X_ASV_VEL + 6], "auv": aux[:, X_AUV_VEL : X_AUV_VEL + 6]},
+            "reward_terms": {name: rows.terms[:, k] for k, name in enumerate(REWARD_TERMS)},
+            "time": rows.time,
+            "waypoint_index": rows.waypoint,
+            "outcome": rows.outcome,
+            "collision_with": {"asv": flags[:, F_COLLISION + ASV], "auv": flags[:, F_COLLISION + AUV]},
+            "tag_visible": {"asv": flags[:, F_TAG_VISIBLE + ASV] != 0, "auv": flags[:, F_TAG_VISIBLE + AUV] != 0},
+            "tag_in_safe_area": {"asv": flags[:, F_TAG_SAFE + ASV] != 0, "auv": flags[:, F_TAG_SAFE + AUV] != 0},
+            "clearance": {"asv": aux[:, X_CLEARANCE + ASV], "auv": aux[:, X_CLEARANCE + AUV]},
+            "wall_clearance": {"asv": aux[:, X_WALL_CLEARANCE + ASV], "auv": aux[:, X_WALL_CLEARANCE + AUV]},
         }
 
     # ----------------------------------------------------------------------------------- global
     @property
     def time(self) -> np.ndarray:
         """Episode time of each tank (s), a copy."""
-        return self._time.copy()
+        if self._tanks is None:
+            raise RuntimeError("time read before reset()")
+        return self._tanks.time.copy()
 
     def close(self) -> None:
         """Nothing to release (kept for symmetry with the single env)."""

@@ -8,11 +8,33 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, fields
-from typing import Any, Final
+from typing import Any
 
 import numpy as np
 
 from dogwalk_env import sensors
+from dogwalk_env.layout import (
+    EPISODE_PARAMS,
+    NOISE_NAMES,
+    S_CX,
+    S_CY,
+    S_FX,
+    S_FY,
+    S_HEIGHT,
+    S_LIDAR_BEAMS,
+    S_LIDAR_RMAX,
+    S_SAFE_X,
+    S_SAFE_Y,
+    S_SONAR_BEAMS,
+    S_SONAR_HFOV,
+    S_SONAR_RMAX,
+    S_SONAR_RMIN,
+    S_SONAR_VFOV,
+    S_TAG_RANGE,
+    S_WIDTH,
+    SENSOR_PARAMS,
+    SENSOR_SIZE,
+)
 
 
 def check_number(
@@ -147,32 +169,11 @@ class EnvConfig:
 
 
 # ---------------------------------------------------------------------------------------------------
-# Packed sensor parameters for the compiled step (indices into one float64 array).
+# Packed parameters for the compiled kernels (layouts: dogwalk_env.layout SENSOR_PARAMS, EPISODE_PARAMS)
 # ---------------------------------------------------------------------------------------------------
-S_WIDTH, S_HEIGHT, S_FX, S_FY, S_CX, S_CY, S_TAG_RANGE, S_SAFE_X, S_SAFE_Y = range(9)
-S_SONAR_BEAMS, S_SONAR_HFOV, S_SONAR_VFOV, S_SONAR_RMIN, S_SONAR_RMAX, S_LIDAR_BEAMS, S_LIDAR_RMAX = range(9, 16)
-S_NOISE = 16  # start of the noise standard deviations, in NOISE order below
-NOISE_NAMES: Final[tuple[str, ...]] = (
-    "pixel_noise_px",
-    "tag_yaw_noise",
-    "sonar_range_noise",
-    "sonar_bearing_noise",
-    "lidar_range_noise",
-    "pose_xy_noise",
-    "pose_yaw_noise",
-    "velocity_noise",
-    "depth_noise",
-    "attitude_noise",
-    "rate_noise",
-    "tag_dropout",
-)
-SENSOR_SIZE: Final[int] = S_NOISE + len(NOISE_NAMES)
-#: Start of the sonar fan (sensors.sonar_fan) in the packed array; its length is 2 sonar_beams.
-S_SONAR_FAN: Final[int] = SENSOR_SIZE
-
-
 def pack_sensors(config: EnvConfig) -> np.ndarray:
-    """Sensor parameters as one float64 array for the compiled step."""
+    """Sensor parameters as one float64 array for the compiled step (layout.SENSOR_PARAMS, then the
+    sonar fan)."""
     out = np.zeros(SENSOR_SIZE)
     f = config.focal_px
     out[S_WIDTH], out[S_HEIGHT] = config.camera_width, config.camera_height
@@ -185,7 +186,16 @@ def pack_sensors(config: EnvConfig) -> np.ndarray:
     out[S_SONAR_VFOV] = math.radians(config.sonar_vfov_deg)
     out[S_SONAR_RMIN], out[S_SONAR_RMAX] = config.sonar_min_range, config.sonar_max_range
     out[S_LIDAR_BEAMS], out[S_LIDAR_RMAX] = config.lidar_beams, config.lidar_max_range
-    for i, name in enumerate(NOISE_NAMES):
-        out[S_NOISE + i] = getattr(config, name)
+    for name in NOISE_NAMES:  # the noise levels are packed under their EnvConfig names
+        out[SENSOR_PARAMS.start(name)] = getattr(config, name)
     # The sonar's beam bearings (cos, then sin), after the fixed part: [S_SONAR_FAN, S_SONAR_FAN + 2 beams).
     return np.concatenate([out, sensors.sonar_fan(config.sonar_beams, out[S_SONAR_HFOV])])
+
+
+def pack_episode(config: EnvConfig, terminate_on_formation_break: bool) -> np.ndarray:
+    """Episode parameters as one float64 array for the scoring kernel (layout.EPISODE_PARAMS)."""
+    out = np.zeros(EPISODE_PARAMS.size)
+    for name in EPISODE_PARAMS.names:  # EnvConfig attributes, but for the env's own option
+        value = terminate_on_formation_break if name == "terminate_on_formation_break" else getattr(config, name)
+        out[EPISODE_PARAMS.start(name)] = float(value)
+    return out

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 from collections import deque
 from collections.abc import Mapping
 from types import MappingProxyType
@@ -12,28 +13,51 @@ import numpy as np
 from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
-from dogwalk_env import core, noise
-from dogwalk_env.config import S_CX, S_CY, S_FX, EnvConfig, pack_sensors
-from dogwalk_env.physics import MODE_VELOCITY, MODE_WRENCH, bluerov2_heavy, mallard, pack
+from dogwalk_env import noise
+from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
+from dogwalk_env.engine import scoring, tank
+from dogwalk_env.engine.structs import Episode, Physics, Scene
+from dogwalk_env.engine.tank import PITCH_LIMIT
+from dogwalk_env.layout import (
+    ACTION_DOFS,
+    AGENTS,
+    ASV,
+    AUV,
+    COLLISION_NAMES,
+    ETA,
+    N_NORMALS,
+    NOISE_DIM,
+    OBSERVATIONS,
+    OUTCOME_COLLISION,
+    OUTCOME_FORMATION_BROKEN,
+    OUTCOME_RUNNING,
+    OUTCOME_SUCCESS,
+    OUTCOME_TIMEOUT,
+    OUTCOMES,
+    REWARD_TERMS,
+    S_CX,
+    S_CY,
+    S_FX,
+    X_ASV_POSE,
+    X_ASV_VEL,
+    X_AUV_POSE,
+    X_AUV_VEL,
+    X_CLEARANCE,
+    X_COLLISION,
+    X_TAG_SAFE,
+    X_TAG_SEEN,
+    X_WALL_CLEARANCE,
+    observation_bounds,
+    observation_table,
+)
+from dogwalk_env.physics import MODE_VELOCITY, MODE_WRENCH, VehicleModel, bluerov2_heavy, mallard, pack
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 
-AGENTS: Final[tuple[str, str]] = ("asv", "auv")
-#: Controlled body-frame DoFs per agent, in action order, with their index in Fossen's order.
-ACTION_DOFS: Final[Mapping[str, tuple[tuple[str, int], ...]]] = MappingProxyType({
-    "asv": (("surge", 0), ("sway", 1), ("yaw", 5)),
-    "auv": (("surge", 0), ("sway", 1), ("heave", 2), ("roll", 3), ("pitch", 4), ("yaw", 5)),
-})
-#: Observation fields per agent: (name, size), in order.
-OBSERVATION_LAYOUT: Final[Mapping[str, tuple[tuple[str, int], ...]]] = MappingProxyType({
-    "asv": (("tag_pixel", 2), ("tag_detected", 1), ("tag_yaw", 1), ("wall_distance", 1), ("pose", 3),
-            ("velocity", 3), ("waypoint", 2), ("target", 2)),
-    "auv": (("tag_pixel", 2), ("tag_detected", 1), ("tag_yaw", 1), ("sonar_range", 1), ("sonar_bearing", 1),
-            ("depth", 1), ("roll", 1), ("pitch", 1), ("angular_rates", 3)),
-})
-OUTCOMES: Final[tuple[str, ...]] = ("success", "collision", "formation_broken", "timeout")
+__all__ = ["ACTION_DOFS", "AGENTS", "CONTROL_MODES", "OUTCOMES", "PITCH_LIMIT", "DogWalkParallelEnv", "PhysicsError",
+           "make_physics", "make_scene"]
+
 CONTROL_MODES: Final[Mapping[str, int]] = MappingProxyType({"velocity": MODE_VELOCITY, "wrench": MODE_WRENCH})
-#: Largest |pitch| (rad) before the zyx Euler-angle kinematics become singular (Fossen 2021, eq. 2.28).
-PITCH_LIMIT: Final[float] = math.radians(89.0)
+_FIELDS: Final[Mapping[str, Mapping[str, slice]]] = MappingProxyType({a: OBSERVATIONS[a].slices for a in AGENTS})
 
 
 class PhysicsError(RuntimeError):
@@ -41,15 +65,25 @@ class PhysicsError(RuntimeError):
     last valid state."""
 
 
-def _fields(agent: str) -> Mapping[str, slice]:
-    out, pos = {}, 0
-    for name, size in OBSERVATION_LAYOUT[agent]:
-        out[name] = slice(pos, pos + size)
-        pos += size
-    return MappingProxyType(out)
+def make_physics(vehicles: Mapping[str, VehicleModel], control: str, config: EnvConfig) -> Physics:
+    """The kernels' :class:`~dogwalk_env.engine.structs.Physics` of an env's vehicles, control mode and timing."""
+    return Physics(pack(vehicles["asv"]), pack(vehicles["auv"]), int(CONTROL_MODES[control]), int(config.substeps),
+                   config.dt / config.substeps, PITCH_LIMIT)
 
 
-_FIELDS: Final[Mapping[str, Mapping[str, slice]]] = MappingProxyType({a: _fields(a) for a in AGENTS})
+def make_scene(scenario: Scenario) -> Scene:
+    """The kernels' :class:`~dogwalk_env.engine.structs.Scene` of a scenario (float64, C-contiguous)."""
+    path = np.array(scenario.path, dtype=np.float64).reshape(-1, 2)
+    asv, auv = scenario.asv, scenario.auv
+    return Scene(
+        obstacles=np.ascontiguousarray(scenario.obstacle_array(), dtype=np.float64),
+        tank=np.array([scenario.tank.length, scenario.tank.width, scenario.tank.depth]),
+        path=path,
+        rest=scoring.path_tables(path),  # path length left after each waypoint
+        current=np.array(scenario.current, dtype=np.float64),
+        start=np.array([[asv.x, asv.y, 0.0, 0.0, 0.0, asv.yaw], [auv.x, auv.y, auv.z, 0.0, 0.0, auv.yaw]]),
+        time_limit=float(scenario.time_limit),
+    )
 
 
 class DogWalkParallelEnv(ParallelEnv):
@@ -85,26 +119,9 @@ class DogWalkParallelEnv(ParallelEnv):
     ## Observation space
     ``Box(float32)`` per agent; ``observation_fields(agent)`` maps each name to its slice. Only what the
     agent's own sensors measure. A tag that is not detected reads pixel (0, 0), yaw 0, detected 0.
+    The fields are defined once, in :mod:`dogwalk_env.layout`:
 
-    | agent | idx   | field         | meaning (sensor)                                            | unit |
-    |-------|-------|---------------|-------------------------------------------------------------|------|
-    | asv   | 0-1   | tag_pixel     | AUV tag in the down camera, (u-cx)/cx, (v-cy)/cy; +x right (starboard), +y down (aft) | -    |
-    | asv   | 2     | tag_detected  | 1 if the AUV tag is decoded                                 | -    |
-    | asv   | 3     | tag_yaw       | AUV heading relative to the ASV heading (AprilTag pose)     | rad  |
-    | asv   | 4     | wall_distance | signed nearest-wall distance d_W (LiDAR): < 0 wall on the left, > 0 right | m |
-    | asv   | 5-7   | pose          | x, y, yaw estimate (LiDAR localisation), tank frame         | m, rad |
-    | asv   | 8-10  | velocity      | body surge u, sway v (left +), yaw rate r (CCW +)            | m/s, rad/s |
-    | asv   | 11-12 | waypoint      | planner's current waypoint in the ASV body frame (fwd, left) | m   |
-    | asv   | 13-14 | target        | final target in the ASV body frame (fwd, left)              | m    |
-    | auv   | 0-1   | tag_pixel     | ASV tag in the up camera, normalised; +x right = AUV's left, +y down = aft | - |
-    | auv   | 2     | tag_detected  | 1 if the ASV tag is decoded                                 | -    |
-    | auv   | 3     | tag_yaw       | ASV heading relative to the AUV heading                     | rad  |
-    | auv   | 4     | sonar_range   | nearest sonar return d_O (obstacles and walls), max range if none | m |
-    | auv   | 5     | sonar_bearing | bearing of that return, CCW + (left), 0 if none             | rad  |
-    | auv   | 6     | depth         | pressure depth below the surface (positive down)            | m    |
-    | auv   | 7     | roll          | IMU roll                                                    | rad  |
-    | auv   | 8     | pitch         | IMU pitch (FLU: positive nose down)                          | rad  |
-    | auv   | 9-11  | angular_rates | IMU body rates p, q, r (FLU)                                | rad/s |
+    {observation_table}
 
     ## Rewards
     One team reward, the same for both agents, the sum of ``infos[agent]["reward_terms"]``:
@@ -171,11 +188,9 @@ class DogWalkParallelEnv(ParallelEnv):
             random_scenario(0, n_obstacles=self.config.random_obstacles) if self._random_scenarios else load(scenario)
         )
         self.vehicles = {"asv": mallard(), "auv": bluerov2_heavy()}
-        self._p_asv = pack(self.vehicles["asv"])
-        self._p_auv = pack(self.vehicles["auv"])
+        self._physics = make_physics(self.vehicles, control, self.config)
         self._sensor_params = pack_sensors(self.config)
-        self._mode = CONTROL_MODES[control]
-        self._episode_params = core.pack_episode(self.config, self.terminate_on_formation_break)
+        self._episode_params = pack_episode(self.config, self.terminate_on_formation_break)
 
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
@@ -187,7 +202,7 @@ class DogWalkParallelEnv(ParallelEnv):
         self._rng: np.random.Generator | None = None
         self._noise_rng: np.random.Generator | None = None
         self._noise_key = np.uint64(0)
-        self._noise_buf = np.zeros(core.NOISE_DIM)
+        self._noise_buf = np.zeros(NOISE_DIM)
         self._scenario_rng: np.random.Generator | None = None
         self._state: np.ndarray | None = None
         self._viewer: Any = None
@@ -195,35 +210,8 @@ class DogWalkParallelEnv(ParallelEnv):
 
     # ----------------------------------------------------------------------------------------- spaces
     def _make_observation_space(self, agent: str) -> spaces.Box:
-        """Finite bounds: every reading saturates as its sensor does (see core.sense)."""
-        cfg, tank = self.config, self.scenario.tank
-        f = _FIELDS[agent]
-        lo = np.zeros(sum(n for _, n in OBSERVATION_LAYOUT[agent]), dtype=np.float32)
-        hi = np.zeros_like(lo)
-
-        def bound(name: str, low: Any, high: Any) -> None:
-            lo[f[name]], hi[f[name]] = low, high
-
-        bound("tag_pixel", -1.0, 1.0)
-        bound("tag_detected", 0.0, 1.0)
-        bound("tag_yaw", -np.pi, np.pi)
-        if agent == "asv":
-            reach = math.hypot(tank.length, tank.width)
-            bound("wall_distance", -cfg.lidar_max_range, cfg.lidar_max_range)
-            bound("pose", [0.0, 0.0, -np.pi], [tank.length, tank.width, np.pi])
-            v, r = core.VELOCITY_LIMIT, core.RATE_LIMIT
-            bound("velocity", [-v, -v, -r], [v, v, r])
-            bound("waypoint", -reach, reach)
-            bound("target", -reach, reach)
-        else:
-            half = math.radians(cfg.sonar_hfov_deg) / 2
-            bound("sonar_range", cfg.sonar_min_range, cfg.sonar_max_range)
-            bound("sonar_bearing", -half, half)
-            bound("depth", 0.0, tank.depth)
-            bound("roll", -np.pi, np.pi)
-            bound("pitch", -np.pi, np.pi)
-            bound("angular_rates", -core.RATE_LIMIT, core.RATE_LIMIT)
-        return spaces.Box(lo, hi, dtype=np.float32)
+        """Finite bounds: every reading saturates as its sensor does (layout.observation_bounds)."""
+        return spaces.Box(*observation_bounds(agent, self.config, self.scenario.tank), dtype=np.float32)
 
     def observation_space(self, agent: str) -> spaces.Box:
         """The agent's observation space (the same object every call)."""
@@ -245,12 +233,7 @@ class DogWalkParallelEnv(ParallelEnv):
     # ------------------------------------------------------------------------------------------ reset
     def _set_scenario(self, scenario: Scenario) -> None:
         self.scenario = scenario
-        self._obstacles = np.ascontiguousarray(scenario.obstacle_array(), dtype=np.float64)
-        self._tank = np.array([scenario.tank.length, scenario.tank.width, scenario.tank.depth])
-        self._path = np.array(scenario.path, dtype=np.float64).reshape(-1, 2)
-        self._target = self._path[-1].copy()
-        self._current = np.array(scenario.current, dtype=np.float64)
-        self._rest = core.path_tables(self._path)  # path length left after each waypoint
+        self._scene = make_scene(scenario)
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         """Start an episode at the scenario's start poses; ``seed`` seeds the one generator of the env."""
@@ -260,15 +243,9 @@ class DogWalkParallelEnv(ParallelEnv):
             self._noise_key = noise.first_key(self._noise_rng)
         if self._random_scenarios:
             self._set_scenario(random_scenario(self._scenario_rng, n_obstacles=self.config.random_obstacles))
-        sc = self.scenario
-        state = np.zeros((2, core.STATE_DIM))
-        state[core.ASV, core.ETA : core.NU] = np.array([sc.asv.x, sc.asv.y, 0.0, 0.0, 0.0, sc.asv.yaw]) * core._SIGN
-        state[core.AUV, core.ETA : core.NU] = np.array([sc.auv.x, sc.auv.y, sc.auv.z, 0.0, 0.0, sc.auv.yaw]) * core._SIGN
-        self._state = state
+        self._state = tank.start_state(self._scene.start)
         self.agents = list(AGENTS)
-        self._time = 0.0
-        self._waypoint = 0
-        self._unseen_asv = self._unseen_auv = 0.0
+        self._episode = Episode(0.0, 0.0, 0.0, 0, 0.0)  # the first reading sees waypoint 0
         # Every episode gets the next noise key; its rows are drawn in the kernels (dogwalk_env.noise).
         self._noise_key = np.uint64(noise.next_key(self._noise_key))
         self._noise_row = 0
@@ -276,10 +253,9 @@ class DogWalkParallelEnv(ParallelEnv):
         self._trail = {a: deque(maxlen=self.config.trail_length) for a in AGENTS}
         obs, aux = self._sense()
         self._last_aux = aux
-        self._waypoint, self._dist_to_go = core.episode_start(
-            aux, obs["asv"], self._path, self._rest, self._episode_params)
+        self._episode = scoring.episode_start(aux, obs["asv"], tuple(self._scene), self._episode_params)
         self._record_trail(aux)
-        infos = self._infos(aux, dict.fromkeys(core.REWARD_TERMS, 0.0), "none", "none")
+        infos = self._infos(aux, dict.fromkeys(REWARD_TERMS, 0.0), "none", "none")
         if self.render_mode == "human":
             self.render()
         return obs, infos
@@ -294,32 +270,28 @@ class DogWalkParallelEnv(ParallelEnv):
                 f"the episode has ended (outcome: {self._outcome}); call reset() to start a new one"
             )
         command = self._decode_actions(actions)
-        cfg = self.config
         noisy = self.sensor_noise
-        new_state, status, robot, obs_asv, obs_auv, aux = core.step(
-            self._state, command, self._mode, self._p_asv, self._p_auv, cfg.substeps, cfg.dt / cfg.substeps,
-            self._current, PITCH_LIMIT, self._sensor_params, self._obstacles, self._tank,
-            self._path[self._waypoint], self._target, self._noise() if noisy else _NO_NOISE, noisy,
-        )
-        if status != core.STATUS_OK:
+        # Plain tuples cross into the kernels fastest (engine.structs).
+        new_state, status, robot, obs_asv, obs_auv, aux = tank.step(
+            self._state, command, tuple(self._physics), self._sensor_params, tuple(self._scene), self._episode.waypoint,
+            self._noise() if noisy else _NO_NOISE, noisy)
+        if status != tank.STATUS_OK:
             self._raise_physics_error(new_state, status, robot)
         self._state = new_state
         self._noise_row += 1  # only a step that happened uses up its noise row (as the batched env)
         obs = {"asv": obs_asv, "auv": obs_auv}
         self._last_aux = aux
         # Rewards, episode ends and the ASV planner: one compiled kernel shared with the batched env.
-        (terms_arr, reward, code, self._time, self._unseen_asv, self._unseen_auv, self._waypoint,
-         self._dist_to_go) = core.episode_step(
-            aux, command, obs_asv, self._path, self._rest, self._episode_params, self.scenario.time_limit,
-            self._time, self._unseen_asv, self._unseen_auv, self._waypoint, self._dist_to_go)
-        terms = dict(zip(core.REWARD_TERMS, terms_arr.tolist()))
-        coll_asv, coll_auv = int(aux[core.X_ASV_COLL]), int(aux[core.X_AUV_COLL])
-        terminated = code in (core.OUTCOME_SUCCESS, core.OUTCOME_COLLISION, core.OUTCOME_FORMATION_BROKEN)
-        truncated = code == core.OUTCOME_TIMEOUT
-        if code != core.OUTCOME_RUNNING:
+        terms_arr, reward, code, self._episode = scoring.episode_step(
+            aux, command, obs_asv, tuple(self._scene), self._episode_params, tuple(self._episode))
+        terms = dict(zip(REWARD_TERMS, terms_arr.tolist()))
+        coll_asv, coll_auv = int(aux[X_COLLISION + ASV]), int(aux[X_COLLISION + AUV])
+        terminated = code in (OUTCOME_SUCCESS, OUTCOME_COLLISION, OUTCOME_FORMATION_BROKEN)
+        truncated = code == OUTCOME_TIMEOUT
+        if code != OUTCOME_RUNNING:
             self._outcome = OUTCOMES[code]
         self._record_trail(aux)
-        infos = self._infos(aux, terms, core.COLLISION_NAMES[coll_asv], core.COLLISION_NAMES[coll_auv])
+        infos = self._infos(aux, terms, COLLISION_NAMES[coll_asv], COLLISION_NAMES[coll_auv])
         rewards = {"asv": reward, "auv": reward}
         terminations = {"asv": terminated, "auv": terminated}
         truncations = {"asv": truncated, "auv": truncated}
@@ -365,55 +337,54 @@ class DogWalkParallelEnv(ParallelEnv):
     def _raise_physics_error(self, new_state: np.ndarray, status: int, robot: int) -> None:
         agent = AGENTS[robot]
         row = new_state[robot]
-        if status == core.STATUS_NONFINITE:
+        if status == tank.STATUS_NONFINITE:
             raise PhysicsError(
-                f"the {agent} state became non-finite at t={self._time:.2f} s (eta={row[:6]}, nu={row[6:12]}); "
+                f"the {agent} state became non-finite at t={self.time:.2f} s (eta={row[:6]}, nu={row[6:12]}); "
                 "the previous state is kept"
             )
         raise PhysicsError(
-            f"the {agent} pitched to {math.degrees(row[core.ETA + 4]):.1f} deg at t={self._time:.2f} s: the zyx "
+            f"the {agent} pitched to {math.degrees(row[ETA + 4]):.1f} deg at t={self.time:.2f} s: the zyx "
             "Euler-angle kinematics (Fossen 2021, eq. 2.28) are singular at +-90 deg; the previous state is kept"
         )
 
     def _noise(self) -> np.ndarray:
         """This episode's noise row for the current reading (:func:`dogwalk_env.noise.noise_row_into`);
         the caller moves ``_noise_row`` on once the reading is kept."""
-        noise.noise_row_into(self._noise_key, self._noise_row, core.N_NORMALS, self._noise_buf)
+        noise.noise_row_into(self._noise_key, self._noise_row, N_NORMALS, self._noise_buf)
         return self._noise_buf
 
     # ------------------------------------------------------------------------------------- internals
     def _sense(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
         noisy = self.sensor_noise
-        obs_asv, obs_auv, aux = core.sense(
-            self._state, self._sensor_params, self._obstacles, self._tank, self._path[self._waypoint], self._target,
-            self._noise() if noisy else _NO_NOISE, noisy,
-        )
+        obs_asv, obs_auv, aux = tank.sense(self._state, self._sensor_params, tuple(self._scene),
+                                           self._episode.waypoint, self._noise() if noisy else _NO_NOISE, noisy)
         self._noise_row += 1
         return {"asv": obs_asv, "auv": obs_auv}, aux
 
     def _infos(self, aux: np.ndarray, terms: dict[str, float], coll_asv: str, coll_auv: str) -> dict[str, dict]:
         infos = {}
+        episode = self._episode
         for k, agent in enumerate(AGENTS):
-            pose = core.X_ASV_POSE if k == 0 else core.X_AUV_POSE
-            vel = core.X_ASV_VEL if k == 0 else core.X_AUV_VEL
+            pose = X_ASV_POSE if k == ASV else X_AUV_POSE
+            vel = X_ASV_VEL if k == ASV else X_AUV_VEL
             infos[agent] = {
                 "true_pose": aux[pose : pose + 6].copy(),
                 "true_velocity": aux[vel : vel + 6].copy(),
                 "reward_terms": dict(terms),
-                "time": self._time,
+                "time": episode.time,
                 "outcome": self._outcome,
-                "collision_with": coll_asv if k == 0 else coll_auv,
-                "tag_visible": bool(aux[core.X_ASV_SEES + k] > 0.5),
-                "tag_in_safe_area": bool(aux[core.X_ASV_SAFE + k] > 0.5),
-                "clearance": float(aux[core.X_ASV_CLEAR if k == 0 else core.X_AUV_CLEAR]),
-                "wall_clearance": float(aux[core.X_ASV_WALL if k == 0 else core.X_AUV_WALL]),
-                "waypoint_index": self._waypoint,
+                "collision_with": coll_asv if k == ASV else coll_auv,
+                "tag_visible": bool(aux[X_TAG_SEEN + k] > 0.5),
+                "tag_in_safe_area": bool(aux[X_TAG_SAFE + k] > 0.5),
+                "clearance": float(aux[X_CLEARANCE + k]),
+                "wall_clearance": float(aux[X_WALL_CLEARANCE + k]),
+                "waypoint_index": episode.waypoint,
             }
         return infos
 
     def _record_trail(self, aux: np.ndarray) -> None:
-        self._trail["asv"].append(aux[core.X_ASV_POSE : core.X_ASV_POSE + 3].copy())
-        self._trail["auv"].append(aux[core.X_AUV_POSE : core.X_AUV_POSE + 3].copy())
+        self._trail["asv"].append(aux[X_ASV_POSE : X_ASV_POSE + 3].copy())
+        self._trail["auv"].append(aux[X_AUV_POSE : X_AUV_POSE + 3].copy())
 
     # ----------------------------------------------------------------------------------------- global
     def state(self) -> np.ndarray:
@@ -421,15 +392,16 @@ class DogWalkParallelEnv(ParallelEnv):
         pose (6), AUV body velocity (6), target xy (2), current waypoint xy (2), time (1). Tank/FLU frames."""
         if self._state is None:
             raise RuntimeError("state() called before reset()")
-        aux = self._last_aux
+        aux, path, episode = self._last_aux, self._scene.path, self._episode
         return np.concatenate([
-            aux[core.X_ASV_POSE : core.X_AUV_VEL + 6], self._target, self._path[self._waypoint], [self._time]
+            aux[X_ASV_POSE : X_ASV_POSE + 6], aux[X_ASV_VEL : X_ASV_VEL + 6], aux[X_AUV_POSE : X_AUV_POSE + 6],
+            aux[X_AUV_VEL : X_AUV_VEL + 6], path[-1], path[episode.waypoint], [episode.time]
         ]).astype(np.float32)
 
     @property
     def time(self) -> float:
         """Simulated time since reset (s)."""
-        return self._time
+        return self._episode.time
 
     @property
     def outcome(self) -> str | None:
@@ -459,31 +431,32 @@ class DogWalkParallelEnv(ParallelEnv):
         from dogwalk_env.sensors import sonar_nearest
 
         aux, cfg = self._last_aux, self.config
-        asv = aux[core.X_ASV_POSE : core.X_ASV_POSE + 6]
-        auv = aux[core.X_AUV_POSE : core.X_AUV_POSE + 6]
+        asv = aux[X_ASV_POSE : X_ASV_POSE + 6]
+        auv = aux[X_AUV_POSE : X_AUV_POSE + 6]
+        scene, mount = self._scene, tank.SONAR_OFFSET
         hfov = math.radians(cfg.sonar_hfov_deg)
-        _, _, ranges = sonar_nearest(auv, core.SONAR_OFFSET, cfg.sonar_beams, hfov, math.radians(cfg.sonar_vfov_deg),
-                                     cfg.sonar_min_range, cfg.sonar_max_range, self._obstacles, self._tank[0], self._tank[1])
+        _, _, ranges = sonar_nearest(auv, mount, cfg.sonar_beams, hfov, math.radians(cfg.sonar_vfov_deg),
+                                     cfg.sonar_min_range, cfg.sonar_max_range, scene.obstacles, scene.tank[0],
+                                     scene.tank[1])
         c, s = math.cos(auv[5]), math.sin(auv[5])
-        origin = auv[:3] + np.array([c * core.SONAR_OFFSET[0] - s * core.SONAR_OFFSET[1],
-                                     s * core.SONAR_OFFSET[0] + c * core.SONAR_OFFSET[1], core.SONAR_OFFSET[2]])
+        origin = auv[:3] + np.array([c * mount[0] - s * mount[1], s * mount[0] + c * mount[1], mount[2]])
         return RenderFrame(
-            tank=tuple(self._tank),
-            obstacles=self._obstacles,
-            path=self._path,
+            tank=tuple(scene.tank),
+            obstacles=scene.obstacles,
+            path=scene.path,
             asv_pose=asv.copy(),
             auv_pose=auv.copy(),
             asv_trail=np.array(self._trail["asv"])[:, :2],
             auv_trail=np.array(self._trail["auv"]),
-            asv_footprint=self._footprint(asv, core.ASV_CAMERA_OFFSET, "asv", auv[2] + core.AUV_TAG_OFFSET[2]),
-            auv_footprint=self._footprint(auv, core.AUV_CAMERA_OFFSET, "auv", core.ASV_TAG_OFFSET[2]),
+            asv_footprint=self._footprint(asv, tank.ASV_CAMERA_OFFSET, "asv", auv[2] + tank.AUV_TAG_OFFSET[2]),
+            auv_footprint=self._footprint(auv, tank.AUV_CAMERA_OFFSET, "auv", tank.ASV_TAG_OFFSET[2]),
             sonar_origin=origin,
             sonar_bearings=auv[5] + np.linspace(-hfov / 2, hfov / 2, cfg.sonar_beams),
             sonar_ranges=np.asarray(ranges),
             sonar_max_range=cfg.sonar_max_range,
-            asv_sees_tag=bool(aux[core.X_ASV_SEES] > 0.5),
-            auv_sees_tag=bool(aux[core.X_AUV_SEES] > 0.5),
-            time=self._time,
+            asv_sees_tag=bool(aux[X_TAG_SEEN + ASV] > 0.5),
+            auv_sees_tag=bool(aux[X_TAG_SEEN + AUV] > 0.5),
+            time=self.time,
             status=self._outcome or "running",
         )
 
@@ -511,4 +484,7 @@ class DogWalkParallelEnv(ParallelEnv):
             self._viewer = None
 
 
-_NO_NOISE: Final[np.ndarray] = np.zeros(core.NOISE_DIM)  # writable: numba compiles one specialisation
+_NO_NOISE: Final[np.ndarray] = np.zeros(NOISE_DIM)  # writable: numba compiles one specialisation
+# The observation table is the layout's (one definition of every field).
+DogWalkParallelEnv.__doc__ = (DogWalkParallelEnv.__doc__ or "").replace(
+    "    {observation_table}", textwrap.indent(observation_table(), "    "))

@@ -20,12 +20,20 @@ import math
 import numba as nb
 import numpy as np
 
+# Column indices of a packed obstacle row and the shape codes (layout.OBSTACLE; README, "Frames").
+from dogwalk_env.layout import (  # noqa: F401  (re-exported: the obstacle row's names)
+    OBS_HX,
+    OBS_HY,
+    OBS_SHAPE,
+    OBS_X,
+    OBS_Y,
+    OBS_YAW,
+    OBS_ZMAX,
+    OBS_ZMIN,
+    SHAPE_BOX,
+    SHAPE_CYLINDER,
+)
 from dogwalk_env.physics.fossen import rzyx
-
-# Column indices of a packed obstacle row (README, "Frames").
-OBS_SHAPE, OBS_X, OBS_Y, OBS_HX, OBS_HY, OBS_ZMIN, OBS_ZMAX, OBS_YAW = range(8)
-SHAPE_CYLINDER = 0
-SHAPE_BOX = 1
 
 _TWO_PI = 2.0 * math.pi
 # Direction components below this are treated as parallel to a slab/wall (avoids 1/0 in the slab test).

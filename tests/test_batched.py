@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import dogwalk_env
-from dogwalk_env import core
+from dogwalk_env.layout import REWARD_TERMS
 from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
 from dogwalk_env.scenarios import load, random_scenario
 from dogwalk_env.sensors import lidar_nearest_wall, lidar_wall_distance
@@ -49,7 +49,7 @@ def _compare_with_single(scenario, noise: bool, n: int, steps: int, scale: float
                 assert te[a] == term[a][i] and tr[a] == trunc[a][i]
                 assert info[a]["clearance"] == final["clearance"][a][i]
                 assert info[a]["tag_visible"] == final["tag_visible"][a][i]
-            for k, name in enumerate(core.REWARD_TERMS):
+            for name in REWARD_TERMS:
                 assert abs(info["asv"]["reward_terms"][name] - final["reward_terms"][name][i]) <= 1e-12
             assert info["asv"]["outcome"] == BatchedDogWalkEnv.outcome_names(final["outcome"])[i]
             assert info["asv"]["waypoint_index"] == final["waypoint_index"][i]
@@ -263,8 +263,8 @@ def test_fast_physics_paths_equal_the_dense_loop_in_an_episode():
     scenario = load("obscured_tank")
     fast = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=True)
     dense = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=True)
-    dense._p_asv = _path_variants(dense._p_asv)["dense"]
-    dense._p_auv = _path_variants(dense._p_auv)["dense"]
+    physics = dense._physics
+    dense._physics = physics._replace(asv=_path_variants(physics.asv)["dense"], auv=_path_variants(physics.auv)["dense"])
     rng = np.random.default_rng(2)
     o1, _ = fast.reset(seed=5)
     o2, _ = dense.reset(seed=5)
@@ -368,7 +368,7 @@ def test_reset_seeds_equals_single_envs_over_full_episodes(scenario):
                     _assert_rows_equal(obs, infos, i, o, info)
                     assert rew["asv"][i] == 0.0 and not infos["_final_obs"][i]
                     assert (term["asv"][i], trunc["asv"][i]) == (te, tr) and te != tr
-                    assert all(infos["reward_terms"][k][i] == 0.0 for k in core.REWARD_TERMS)
+                    assert all(infos["reward_terms"][k][i] == 0.0 for k in REWARD_TERMS)
             assert batch.finished.tolist() == [not env.agents for env in singles]
             if batch.finished.all():
                 break
@@ -440,11 +440,11 @@ def test_frozen_tank_draws_no_noise_before_its_next_reset():
         batch.step(zero)
         if batch.finished.all():
             break
-    assert step == 255 and (batch._noise_row == 256).all()
-    keys = batch._noise_key.copy()
+    assert step == 255 and (batch._tanks.noise_row == 256).all()
+    keys = batch._tanks.noise_key.copy()
     for _ in range(3):
         batch.step(zero)  # frozen steps
-    assert (batch._noise_row == 256).all() and (batch._noise_key == keys).all()
+    assert (batch._tanks.noise_row == 256).all() and (batch._tanks.noise_key == keys).all()
     for env in singles:
         for _ in range(MAX_STEPS):
             env.step({a: zero[a][0] for a in AGENTS})
