@@ -83,8 +83,9 @@ def test_evaluate_end_to_end(short_yaml: str, tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert "success [95% CI]" in lines[0]
-    rows = [ln.split()[:3] for ln in lines[2:]]
+    rows = [ln.split()[:3] for ln in lines[2:4]]
     assert rows == [["random", "empty", "2"], ["random", "short", "2"]]
+    assert all(ln.startswith("collisions (") for ln in lines[4:])  # at most the line saying what was hit
     assert "\r" not in proc.stderr and "ep/s" not in proc.stderr  # no progress bar: stderr is not a terminal
     doc = json.loads(out.read_text())
     assert set(doc) == {"meta", "episodes", "summary"}

@@ -33,7 +33,7 @@ class HumanViewer:
             import matplotlib.pyplot as plt
         except ImportError as exc:
             raise RuntimeError(
-                "render_mode='human' needs matplotlib: pip install matplotlib (or pip install 'dogwalk-env[viz]')"
+                "render_mode='human' needs matplotlib: pip install matplotlib (or pip install -e ".[viz]" (from the repository's folder))"
             ) from exc
         backend = str(matplotlib.get_backend()).lower()
         if backend in _NON_INTERACTIVE_BACKENDS:
