@@ -25,6 +25,8 @@ from typing import Final
 import numba as nb
 import numpy as np
 
+from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION
+
 # Zone codes (strings in :mod:`policies.blocks`).
 ZONE_SAFE: Final[int] = 0  # Omega_S
 ZONE_INTEGRATION: Final[int] = 1  # Omega_I
@@ -260,9 +262,11 @@ ASV_STATE: Final[tuple[str, ...]] = (
 ASV_BUF: Final[int] = len(ASV_STATE)
 #: ASV record row: level, K_P / K_V, zone code, avoiding, window integral, mu, turns fired.
 ASV_RECORD: Final[tuple[str, ...]] = ("level", "k_ratio", "zone", "avoiding", "k_integral", "mu", "turns")
-#: ASV observation fields read (their start indices are passed as ``ix``).
-ASV_FIELDS: Final[tuple[str, ...]] = ("tag_pixel", "tag_detected", "tag_yaw", "wall_distance", "pose", "velocity",
-                                      "waypoint")
+#: ASV observation fields read, in ``ix`` order (``ix[F_*]`` is the field's start in an observation row,
+#: from the env's ``observation_fields``). The sizes the kernel assumes are checked against the one
+#: definition of the layout, :data:`dogwalk_env.layout.ASV_OBSERVATION`, at import.
+ASV_FIELDS: Final[tuple[str, ...]] = ASV_OBSERVATION.require(
+    tag_pixel=2, tag_detected=1, tag_yaw=1, wall_distance=1, pose=3, velocity=3, waypoint=2)
 (F_TAG, F_DET, F_TAG_YAW, F_WALL, F_POSE, F_VEL, F_WP) = range(len(ASV_FIELDS))
 
 AUV_PARAMS: Final[tuple[str, ...]] = (
@@ -283,7 +287,9 @@ AUV_STATE: Final[tuple[str, ...]] = (
  S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT) = range(len(AUV_STATE))
 AUV_BUF: Final[int] = len(AUV_STATE)
 AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold")
-AUV_FIELDS: Final[tuple[str, ...]] = ("tag_pixel", "tag_detected", "tag_yaw", "sonar_range", "depth", "roll", "pitch")
+#: AUV observation fields read, in ``ix`` order (checked against dogwalk_env.layout.AUV_OBSERVATION).
+AUV_FIELDS: Final[tuple[str, ...]] = AUV_OBSERVATION.require(
+    tag_pixel=2, tag_detected=1, tag_yaw=1, sonar_range=1, depth=1, roll=1, pitch=1)
 (G_TAG, G_DET, G_TAG_YAW, G_SONAR, G_DEPTH, G_ROLL, G_PITCH) = range(len(AUV_FIELDS))
 
 
