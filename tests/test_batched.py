@@ -182,7 +182,7 @@ def test_fast_lidar_equals_full_scan():
 
 
 def test_sb3_vec_env_conventions_and_ppo_smoke():
-    from stable_baselines3 import PPO
+    PPO = pytest.importorskip("stable_baselines3").PPO  # the rl extra
 
     from dogwalk_env.vec_env import DogWalkVecEnv
 
