@@ -118,7 +118,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--policy", default="dog_walking", metavar="NAME_OR_PATH", help="policy (default dog_walking)")
     p.add_argument("--scenario", default="case1", metavar="NAME_OR_FILE", help="scenario (default case1)")
-    _add_common(p, "episode seed; a random tank is the one of 'evaluate --seed S' episode 0 (default 0)")
+    _add_common(p, "base seed S: the episode is 'evaluate --seed S' episode K (tank (S, K), seed S + K; default 0)")
+    p.add_argument("--tank", type=_int_at_least(0), default=0, metavar="K",
+                   help="episode K of the scenario family (for random families: tank K; default 0)")
+    p.add_argument("--from", dest="from_file", metavar="FILE.json",
+                   help="replay an episode of a dogwalk evaluate --json or dogwalk study file (with --episode)")
+    p.add_argument("--episode", type=_int_at_least(0), default=None, metavar="K",
+                   help="with --from: the position of the episode in the file's 'episodes' list")
     p.add_argument("--out", required=True, metavar="FILE",
                    help="output file ending in .png, .pdf, .svg (figure) or .gif, .mp4 (animation)")
     p.add_argument("--dpi", type=_int_at_least(1), default=None, metavar="N",
@@ -402,25 +408,32 @@ def _cmd_show(args: argparse.Namespace) -> int:
     assert out is not None  # --out is required
     suffix = out.suffix.lower()
     from dogwalk import plotting
-    from dogwalk_policies.runner import run_episode
+
+    from dogwalk import replay
 
     if suffix in FIGURE_SUFFIXES:
         plotting._figure((1.0, 1.0))  # fail early if matplotlib is missing
-    policy = evaluation.resolve_policy(args.policy)
-    src = families.resolve_scenario(args.scenario)
-    scenario = families.scenario_for(src.source, args.seed, 0)
-    evaluation.check_policy_builds(policy, scenario)
-    spec = registry.get(policy)
+    if args.from_file is not None:
+        if args.episode is None:
+            raise EvaluationError("--from FILE needs --episode K (the episode's position in the file)")
+        ep = replay.from_record(replay.load_record(args.from_file, args.episode))
+    else:
+        if args.episode is not None:
+            raise EvaluationError("--episode goes with --from FILE; for a tank of a family use --tank K")
+        policy = evaluation.resolve_policy(args.policy)
+        ep = replay.from_family(policy, args.scenario, args.tank, args.seed, args.noise)
+        evaluation.check_policy_builds(policy, ep.scenario)
+    spec, scenario, seed, noise = ep.policy, ep.scenario, ep.seed, ep.sensor_noise
     if suffix in FIGURE_SUFFIXES:
-        result = run_episode(spec, scenario, seed=args.seed, sensor_noise=args.noise)
-        plotting.save_figure(plotting.episode_figure(result, scenario, label=src.label), out, dpi=args.dpi)
-        print(f"wrote {out}: {result.policy} on {src.label}, {result.outcome} at t = {result.time_s:.1f} s")
+        result = ep.run()
+        plotting.save_figure(plotting.episode_figure(result, scenario, label=ep.label), out, dpi=args.dpi)
+        print(f"wrote {out}: {result.policy} on {ep.label}, {result.outcome} at t = {result.time_s:.1f} s")
     else:
         # The episode once through the runner (no trace: fast) gives the frames' clock, the robots' positions
         # for their labels and the outcome; the frames themselves come from render_frames.
-        result = run_episode(spec, scenario, seed=args.seed, sensor_noise=args.noise, keep_trace=False)
-        title = f"{result.policy} on {src.label}, seed {args.seed}, noise {'on' if args.noise else 'off'}"
-        frames = plotting.render_frames(spec, scenario, args.seed, args.noise)
+        result = ep.run(keep_trace=False)
+        title = f"{result.policy} on {ep.label}, seed {seed}, noise {'on' if noise else 'off'}"
+        frames = plotting.render_frames(spec, scenario, seed, noise, env_kwargs=ep.env_kwargs)
         n = plotting.write_animation(plotting.annotate_frames(frames, scenario, result, title=title), out)
         speed = plotting.playback_speedup()
         print(f"wrote {out}: {n} frames, one per {plotting.FRAME_EVERY_S:g} s at {plotting.ANIMATION_FPS} "

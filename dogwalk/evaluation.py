@@ -146,9 +146,15 @@ def make_specs(
 
 
 def episode_record(spec: EpisodeSpec, result: EpisodeResult) -> dict[str, Any]:
-    """The JSON record of one episode: ``EpisodeResult.summary()`` labelled by the spec."""
+    """The JSON record of one episode: ``EpisodeResult.summary()`` labelled by the spec, with what replays
+    it (``dogwalk show --from FILE --episode K``; :mod:`dogwalk.replay`)."""
+    from dogwalk.replay import replay_info
+
     rec = result.summary()
     rec.update(policy=spec.policy, scenario=spec.scenario, episode=spec.episode)
+    rec["replay"] = replay_info(spec.scenario, spec.source, spec.episode, spec.base_seed,
+                                {"policy": spec.policy, "without": [], "config": {},
+                                 "env": {"sensor_noise": True} if spec.noise else {}})
     order = ("policy", "scenario", "episode", "seed")
     return {**{k: rec[k] for k in order}, **{k: v for k, v in rec.items() if k not in order}}
 

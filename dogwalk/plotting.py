@@ -426,6 +426,7 @@ def episodes_to_plot(records: Iterable[Mapping[str, Any]], which: str) -> dict[s
 # ---------------------------------------------------------------------------------------------------
 def render_frames(
     policy: Any, scenario: Scenario, seed: int = 0, sensor_noise: bool = False, frame_every_s: float = FRAME_EVERY_S,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> Iterator[np.ndarray]:
     """Run one episode as :func:`dogwalk_policies.runner.run_episode` does and yield ``rgb_array`` frames.
 
@@ -439,7 +440,8 @@ def render_frames(
     import dogwalk_env
     from dogwalk_policies.runner import step_cap
 
-    env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=sensor_noise, render_mode="rgb_array")
+    env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=sensor_noise, render_mode="rgb_array",
+                                   **(env_kwargs or {}))
     try:
         pol = policy.make(env)
         obs, _ = env.reset(seed=seed)

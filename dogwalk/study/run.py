@@ -15,7 +15,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from dogwalk.families import parse_random, resolve_scenario, scenario_for
+from dogwalk.families import resolve_scenario, scenario_for
+from dogwalk.replay import replay_info
 from dogwalk.stats import summarize
 from dogwalk.study.spec import Study, Variant
 from dogwalk_env.scenarios import Scenario
@@ -60,8 +61,7 @@ def run_unit(variant: Variant, family: str, episodes: int, seed: int,
         records.append({
             "variant": variant.label, "family": family, "episode": i, "seed": seed + i, "base_seed": seed,
             # What replays the episode exactly (dogwalk show --from FILE --episode K).
-            "replay": {"family": family, "source": source, "tank": i if parse_random(family) is not None else None,
-                       "base_seed": seed, "seed": seed + i, "variant": variant.overrides()},
+            "replay": replay_info(family, source, i, seed, variant.overrides()),
             **{k: v for k, v in rec.items() if k not in ("episode", "seed")},
         })
     return records

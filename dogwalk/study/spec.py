@@ -265,6 +265,13 @@ def _variant(entry: Any, where: str, label: str | None = None, swept: tuple[str,
                    env=tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in env.items())), swept=swept)
 
 
+def variant_from_overrides(overrides: Mapping[str, Any], label: str) -> Variant:
+    """A variant back from :meth:`Variant.overrides` (what a record's ``replay`` carries), validated."""
+    if not isinstance(overrides, Mapping):
+        raise StudyError(f"variant overrides must be a mapping, got {type(overrides).__name__}")
+    return _variant({"name": label, **overrides}, f"variant {label!r}")
+
+
 def _check_config(config: Mapping[str, Any], where: str) -> None:
     known = DogWalkingConfig.field_names()
     unknown = sorted(set(config) - set(known))
