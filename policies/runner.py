@@ -24,6 +24,7 @@ import numpy as np
 
 from dogwalk_env.batched import BatchedDogWalkEnv
 from dogwalk_env.config import EnvConfig
+from dogwalk_env.layout import COLLISION_NAMES
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.base import ControllerRecord
 from dogwalk_policies.spec import PolicySpec
@@ -305,9 +306,7 @@ def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], no
 
 def collision_names() -> tuple[str, ...]:
     """What ``infos["collision_with"]`` codes mean (index -> name)."""
-    from dogwalk_env import core
-
-    return tuple(core.COLLISION_NAMES)
+    return tuple(COLLISION_NAMES)
 
 
 def run_episode(policy: PolicySpec, scenario: Scenario, seed: int = 0, *, sensor_noise: bool = False,
