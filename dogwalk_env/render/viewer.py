@@ -33,7 +33,8 @@ class HumanViewer:
             import matplotlib.pyplot as plt
         except ImportError as exc:
             raise RuntimeError(
-                "render_mode='human' needs matplotlib: pip install matplotlib (or pip install -e ".[viz]" (from the repository's folder))"
+                "render_mode='human' needs matplotlib: pip install matplotlib (or, from the repository's folder, "
+                'pip install -e ".[viz]")'
             ) from exc
         backend = str(matplotlib.get_backend()).lower()
         if backend in _NON_INTERACTIVE_BACKENDS:
