@@ -4,9 +4,10 @@ Random actions (drawn before timing), resets excluded from the timed total. Prin
 their ratio; ``--json FILE`` writes one record per row:
 ``{name, n_envs, env_steps_per_s, peer, peer_env_steps_per_s, ratio}``. ``--batched`` adds the rows of
 ``bench_batched.py`` (the batched env vs VMAS at N = 1, 64, 1024, 4096 and SB3 PPO throughput) to the
-same run and file.
+same run and file; ``--rllib`` adds those of ``bench_rllib.py`` (RLlib's sampling rate with the batched
+env runner beside RLlib's PettingZoo wrapper; needs ray[rllib]).
 
-    python benchmarks/bench_env.py --steps 20000 --batched --json bench.json
+    python benchmarks/bench_env.py --steps 20000 --batched --rllib --json bench.json
 """
 
 from __future__ import annotations
@@ -75,6 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=3, help="alternating repeats; the best of each is kept")
     parser.add_argument("--scenario", default="obscured_tank")
     parser.add_argument("--batched", action="store_true", help="also run bench_batched.py's rows (needs vmas, torch)")
+    parser.add_argument("--rllib", action="store_true", help="also run bench_rllib.py's rows (needs ray[rllib])")
     parser.add_argument("--json", default=None, help="write the records to this file")
     args = parser.parse_args(argv)
 
@@ -102,6 +104,10 @@ def main(argv: list[str] | None = None) -> int:
         # Its rows run in worker processes of their own (numba and torch threads each get the cores).
         records.extend(bench_batched.measure([1, 64, 1024, 4096], args.scenario, threads=2, ppo_envs=8,
                                              ppo_timesteps=8192, repeats=args.repeats))
+    if args.rllib:
+        import bench_rllib
+
+        records.extend(bench_rllib.measure(args.scenario, repeats=max(1, args.repeats - 1)))
     write_json(args.json, records)
     return 0
 

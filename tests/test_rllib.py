@@ -1,0 +1,233 @@
+"""The RLlib envs and env runner of dogwalk_baselines.rllib (skipped without ray[rllib]).
+
+RLlib's own env check passes; the runner's episodes hold exactly the batched engine's observations,
+rewards and ends for the actions it sent (replayed on a fresh engine); its fast episodes equal RLlib's
+constructor's; ends are team-wide (a case where only the AUV collides); MAPPO's global state is the
+single env's ``state()`` and its actors never read it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("ray.rllib", reason="needs ray[rllib]: pip install \"ray[rllib]==2.60.0\" (pins gymnasium 1.2.2)")
+pytest.importorskip("torch", reason="needs torch (the rl extra)")
+
+import torch  # noqa: E402
+from ray.rllib.core.columns import Columns  # noqa: E402
+from ray.rllib.utils.pre_checks.env import check_multiagent_environments  # noqa: E402
+
+from dogwalk_baselines.rllib import config as rl_config  # noqa: E402
+from dogwalk_baselines.rllib.env import (  # noqa: E402
+    BatchedDogWalkVectorEnv,
+    DogWalkMultiAgentEnv,
+    normalize_state,
+    team_ends,
+)
+from dogwalk_baselines.rllib.env_runner import BatchedEnvRunner  # noqa: E402
+from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed  # noqa: E402
+from dogwalk_env.env import AGENTS, DogWalkParallelEnv  # noqa: E402
+from dogwalk_policies.learned import normalize_observation  # noqa: E402
+from dogwalk_policies.team_module import TeamPPOModule  # noqa: E402
+
+
+def _runner(algo: str = "ippo", scenario: str = "case1", n_envs: int = 3, **env: object) -> BatchedEnvRunner:
+    cfg = rl_config.ppo_config(algo, {**rl_config.env_config(algo, scenario), **env}, n_envs=n_envs, fragment=16,
+                               seed=7)
+    return BatchedEnvRunner(config=cfg)
+
+
+# ------------------------------------------------------------------------------------------ checks
+@pytest.mark.parametrize("global_state", [False, True])
+def test_rllib_env_check_passes(global_state: bool) -> None:
+    env = DogWalkMultiAgentEnv({"scenario": "case1", "global_state": global_state})
+    check_multiagent_environments(env)
+    obs, _ = env.reset(seed=0)
+    for a in AGENTS:
+        assert env.observation_spaces[a].contains(obs[a])
+    assert env.observation_spaces["asv"] != env.observation_spaces["auv"]  # each robot its own space
+    assert env.action_spaces["asv"].shape != env.action_spaces["auv"].shape
+
+
+def test_team_ends_one_done_dict_for_mixed_flags() -> None:
+    # RLlib's PettingZoo wrapper: __all__ = all(...) per dict, so this episode would never end.
+    term, trunc = team_ends({"asv": True, "auv": False}, {"asv": False, "auv": True})
+    assert term == {"asv": True, "auv": True, "__all__": True} and not any(trunc.values())
+    term, trunc = team_ends({"asv": False, "auv": False}, {"asv": False, "auv": True})
+    assert not any(term.values()) and trunc == {"asv": True, "auv": True, "__all__": True}
+    term, trunc = team_ends({"asv": False, "auv": False}, {"asv": False, "auv": False})
+    assert not term["__all__"] and not trunc["__all__"]
+
+
+# --------------------------------------------------------------------------------- step for step
+def _record(runner: BatchedEnvRunner) -> list:
+    """Wrap the runner's env step to keep the actions it sent."""
+    sent: list = []
+    step = runner.env.step
+
+    def recording(actions: dict) -> tuple:
+        sent.append({a: np.array(v) for a, v in actions.items()})
+        return step(actions)
+
+    runner.env.step = recording  # type: ignore[method-assign]
+    return sent
+
+
+def _segments(done: np.ndarray, steps: int) -> list[tuple[int, int, int, bool]]:
+    """(tank, t0, t1, ended) in the runner's order: finished episodes tank by tank, then ongoing chunks."""
+    ended, ongoing = [], []
+    for i in range(done.shape[1]):
+        t0 = 0
+        for e in np.flatnonzero(done[:, i]):
+            ended.append((i, t0, int(e) + 1, True))
+            t0 = int(e) + 1
+        if t0 < steps:
+            ongoing.append((i, t0, steps, False))
+    return ended + ongoing
+
+
+@pytest.mark.parametrize("algo", ["ippo", "mappo"])
+def test_episodes_equal_the_engine_step_for_step(algo: str) -> None:
+    n, steps = 3, 150
+    runner = _runner(algo, "case1", n)
+    sent = _record(runner)
+    episodes = runner.sample(num_timesteps=n * steps, explore=True)
+    assert len(sent) == steps
+    # Replay the sent actions on a fresh engine seeded as the runner's env.
+    engine = BatchedDogWalkEnv(n, scenario="case1", seed=runner._seed)
+    raw, _ = engine.reset()
+    obs_rows, rew, term, trunc, done, final = [raw], [], [], [], [], []
+    for actions in sent:
+        raw, r, te, tr, info = engine.step(actions)
+        obs_rows.append(raw)
+        rew.append(r["asv"])
+        term.append(te["asv"])
+        trunc.append(tr["auv"])
+        done.append(info["_final_obs"])
+        final.append(info["final_obs"])
+    done_a = np.array(done)
+    assert done_a.any(), "the test needs an episode that ends inside the sample"
+    segments = _segments(done_a, steps)
+    assert len(episodes) == len(segments)
+    space = {a: engine.observation_space(a) for a in AGENTS}
+    for ep, (i, t0, t1, ended) in zip(episodes, segments):
+        assert ep.is_done == ended and len(ep) == t1 - t0
+        if ended:
+            assert ep.is_terminated == bool(term[t1 - 1][i]) and ep.is_truncated == bool(trunc[t1 - 1][i])
+        for a in AGENTS:
+            sa = ep.agent_episodes[a]
+            lo, span = space[a].low.astype(np.float64), (space[a].high - space[a].low).astype(np.float64)
+            want = [obs_rows[k][a][i] for k in range(t0, t1)]
+            want.append(final[t1 - 1][a][i] if ended else obs_rows[t1][a][i])
+            got = sa.get_observations(slice(None))
+            got = got["obs"] if algo == "mappo" else got
+            np.testing.assert_array_equal(got, normalize_observation(np.array(want), lo, span))
+            np.testing.assert_array_equal(sa.get_rewards(slice(None)), np.array([rew[k][i] for k in range(t0, t1)]))
+            np.testing.assert_array_equal(np.clip(sa.get_actions(slice(None)), -1, 1),
+                                          np.array([sent[k][a][i] for k in range(t0, t1)]))
+            assert sa.is_terminated == ep.is_terminated and sa.is_truncated == ep.is_truncated
+    metrics = runner.get_metrics()
+    assert int(metrics["num_env_steps_sampled_lifetime"]) == n * steps
+
+
+def test_fast_episodes_equal_rllibs_constructor() -> None:
+    runner = _runner("mappo", "case1", 3)
+    pairs = []
+    fast = BatchedEnvRunner._episode
+
+    def both(self: BatchedEnvRunner, *args: object) -> object:
+        ep = fast(self, *args)
+        pairs.append((ep, self._episode_by_constructor(*args)))
+        return ep
+
+    runner._episode = both.__get__(runner)  # type: ignore[method-assign]
+    runner.sample(num_timesteps=3 * 150, explore=True)
+    assert any(ep.is_done for ep, _ in pairs) and any(not ep.is_done for ep, _ in pairs)
+    for ep, ref in pairs:
+        _assert_same(ep.get_state(), ref.get_state())
+
+
+def _assert_same(x: object, y: object, path: str = "") -> None:
+    if isinstance(x, dict):
+        assert isinstance(y, dict) and set(x) == set(y), (path, set(x) ^ set(y))
+        for k in x:
+            _assert_same(x[k], y[k], f"{path}/{k}")
+    elif isinstance(x, (list, tuple)):
+        assert type(x) is type(y) and len(x) == len(y), path
+        for k, (u, v) in enumerate(zip(x, y)):
+            _assert_same(u, v, f"{path}[{k}]")
+    elif isinstance(x, np.ndarray):
+        assert isinstance(y, np.ndarray) and x.dtype == y.dtype and np.array_equal(x, y), path
+    else:
+        assert type(x) is type(y) and x == y, (path, x, y)
+
+
+# ----------------------------------------------------------------------------------- team ends
+def test_episode_ends_for_both_when_only_the_auv_collides() -> None:
+    """case1's cylinder is submerged: driving both robots straight ahead, the AUV hits it and the ASV
+    passes over; the episode ends at that step for both robots, terminated."""
+    runner = _runner("ippo", "case1", 2, terminate_on_formation_break=False)
+    ahead = {a: np.zeros((2, runner.env.single_action_spaces[a].shape[0]), np.float32) for a in AGENTS}
+    for a in AGENTS:
+        ahead[a][:, 0] = 1.0  # surge
+    runner._act = lambda obs, explore, random_actions: {a: {Columns.ACTIONS: ahead[a]} for a in AGENTS}  # type: ignore[method-assign]
+    seen: list = []
+    step = runner.env.batched.step
+
+    def keep(actions: dict) -> tuple:
+        out = step(actions)
+        seen.append(out[4])
+        return out
+
+    runner.env.batched.step = keep  # type: ignore[method-assign]
+    episodes = runner.sample(num_timesteps=2 * 400, explore=False)
+    ended = [ep for ep in episodes if ep.is_done]
+    assert ended, "the AUV should have collided within 40 s"
+    for ep in ended:
+        assert ep.is_terminated and not ep.is_truncated
+        lengths = {a: len(ep.agent_episodes[a]) for a in AGENTS}
+        assert lengths["asv"] == lengths["auv"] == len(ep)
+        assert all(ep.agent_episodes[a].is_terminated for a in AGENTS)
+    step_end = next(k for k, info in enumerate(seen) if info["_final_obs"].any())
+    info = seen[step_end]["final_info"]
+    i = int(np.flatnonzero(seen[step_end]["_final_obs"])[0])
+    assert BatchedDogWalkEnv.outcome_names(info["outcome"])[i] == "collision"
+    assert info["collision_with"]["auv"][i] != 0 and info["collision_with"]["asv"][i] == 0  # the AUV alone
+
+
+# ------------------------------------------------------------------------------------------ MAPPO
+def test_global_state_is_the_single_envs_state() -> None:
+    venv = BatchedDogWalkVectorEnv(2, scenario="random", random_obstacles=(1, 1), seed=3, global_state=True)
+    obs = venv.reset()
+    for i in range(2):
+        single = DogWalkParallelEnv(scenario="random", random_obstacles=(1, 1))
+        single.reset(seed=tank_seed(3, i))
+        sc = single.scenario
+        tank = np.array([[sc.tank.length, sc.tank.width, sc.tank.depth]])
+        want = normalize_state(single.state()[None], tank, np.array([sc.time_limit]))[0]
+        np.testing.assert_allclose(obs["asv"]["state"][i], want, atol=1e-6)
+        np.testing.assert_array_equal(obs["asv"]["state"][i], obs["auv"]["state"][i])
+
+
+def test_mappo_actor_reads_its_own_observation_only() -> None:
+    spec = rl_config.module_specs("mappo", rl_config.env_config("mappo", "case1"))
+    for a in AGENTS:
+        module = spec.rl_module_specs[a].build()
+        assert isinstance(module, TeamPPOModule) and module.critic_kind == "central"
+        space = module.observation_space
+        own = torch.as_tensor(np.stack([space["obs"].sample() for _ in range(5)]))
+        states = [torch.as_tensor(np.stack([space["state"].sample() for _ in range(5)])) for _ in range(2)]
+        outs = [module.forward_inference({Columns.OBS: {"obs": own, "state": s}})[Columns.ACTION_DIST_INPUTS]
+                for s in states]
+        torch.testing.assert_close(outs[0], outs[1])
+        # The critic does read the state; the inference-only module (env runners) has no critic at all.
+        values = [module.compute_values({Columns.OBS: {"obs": own, "state": s}}) for s in states]
+        assert not torch.allclose(values[0], values[1])
+        light = spec.rl_module_specs[a].build()
+        light = type(light)(observation_space=space, action_space=light.action_space, inference_only=True,
+                            model_config=spec.rl_module_specs[a].model_config)
+        assert not hasattr(light, "vf")
+    # The env runner hands the actors {"obs": own} only (a module reading the state would fail).
+    runner = _runner("mappo", "case1", 2)
+    runner.sample(num_timesteps=2 * 4, explore=True)
