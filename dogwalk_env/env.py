@@ -15,8 +15,8 @@ from pettingzoo import ParallelEnv
 
 from dogwalk_env import noise
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
-from dogwalk_env.engine import scoring, tank
-from dogwalk_env.engine.structs import Episode, Physics, Scene
+from dogwalk_env.engine import envstep, scoring, tank
+from dogwalk_env.engine.structs import Physics, Scene
 from dogwalk_env.engine.tank import PITCH_LIMIT
 from dogwalk_env.layout import (
     ACTION_DOFS,
@@ -25,8 +25,6 @@ from dogwalk_env.layout import (
     AUV,
     COLLISION_NAMES,
     ETA,
-    N_NORMALS,
-    NOISE_DIM,
     OBSERVATIONS,
     OUTCOME_COLLISION,
     OUTCOME_FORMATION_BROKEN,
@@ -202,7 +200,6 @@ class DogWalkParallelEnv(ParallelEnv):
         self._rng: np.random.Generator | None = None
         self._noise_rng: np.random.Generator | None = None
         self._noise_key = np.uint64(0)
-        self._noise_buf = np.zeros(NOISE_DIM)
         self._scenario_rng: np.random.Generator | None = None
         self._state: np.ndarray | None = None
         self._viewer: Any = None
@@ -243,17 +240,17 @@ class DogWalkParallelEnv(ParallelEnv):
             self._noise_key = noise.first_key(self._noise_rng)
         if self._random_scenarios:
             self._set_scenario(random_scenario(self._scenario_rng, n_obstacles=self.config.random_obstacles))
-        self._state = tank.start_state(self._scene.start)
         self.agents = list(AGENTS)
-        self._episode = Episode(0.0, 0.0, 0.0, 0, 0.0)  # the first reading sees waypoint 0
         # Every episode gets the next noise key; its rows are drawn in the kernels (dogwalk_env.noise).
         self._noise_key = np.uint64(noise.next_key(self._noise_key))
-        self._noise_row = 0
         self._outcome: str | None = None
         self._trail = {a: deque(maxlen=self.config.trail_length) for a in AGENTS}
-        obs, aux = self._sense()
+        # Plain tuples cross into the kernels fastest (engine.structs).
+        self._state, obs_asv, obs_auv, aux, self._episode = envstep.reset(
+            self._sensor_params, tuple(self._scene), self._episode_params, self._noise_key, self.sensor_noise)
+        self._noise_row = 1  # the first reading used row 0
+        obs = {"asv": obs_asv, "auv": obs_auv}
         self._last_aux = aux
-        self._episode = scoring.episode_start(aux, obs["asv"], tuple(self._scene), self._episode_params)
         self._record_trail(aux)
         infos = self._infos(aux, dict.fromkeys(REWARD_TERMS, 0.0), "none", "none")
         if self.render_mode == "human":
@@ -270,20 +267,18 @@ class DogWalkParallelEnv(ParallelEnv):
                 f"the episode has ended (outcome: {self._outcome}); call reset() to start a new one"
             )
         command = self._decode_actions(actions)
-        noisy = self.sensor_noise
-        # Plain tuples cross into the kernels fastest (engine.structs).
-        new_state, status, robot, obs_asv, obs_auv, aux = tank.step(
-            self._state, command, tuple(self._physics), self._sensor_params, tuple(self._scene), self._episode.waypoint,
-            self._noise() if noisy else _NO_NOISE, noisy)
+        # Physics, sensing, rewards, episode ends and the ASV planner: one compiled call, the per-tank
+        # step of the batched env too. Plain tuples cross into the kernels fastest (engine.structs).
+        (new_state, status, robot, obs_asv, obs_auv, aux, terms_arr, reward, code, episode) = envstep.step(
+            self._state, command, tuple(self._physics), self._sensor_params, tuple(self._scene), self._episode_params,
+            tuple(self._episode), self._noise_key, self._noise_row, self.sensor_noise)
         if status != tank.STATUS_OK:
             self._raise_physics_error(new_state, status, robot)
         self._state = new_state
         self._noise_row += 1  # only a step that happened uses up its noise row (as the batched env)
+        self._episode = episode
         obs = {"asv": obs_asv, "auv": obs_auv}
         self._last_aux = aux
-        # Rewards, episode ends and the ASV planner: one compiled kernel shared with the batched env.
-        terms_arr, reward, code, self._episode = scoring.episode_step(
-            aux, command, obs_asv, tuple(self._scene), self._episode_params, tuple(self._episode))
         terms = dict(zip(REWARD_TERMS, terms_arr.tolist()))
         coll_asv, coll_auv = int(aux[X_COLLISION + ASV]), int(aux[X_COLLISION + AUV])
         terminated = code in (OUTCOME_SUCCESS, OUTCOME_COLLISION, OUTCOME_FORMATION_BROKEN)
@@ -347,20 +342,7 @@ class DogWalkParallelEnv(ParallelEnv):
             "Euler-angle kinematics (Fossen 2021, eq. 2.28) are singular at +-90 deg; the previous state is kept"
         )
 
-    def _noise(self) -> np.ndarray:
-        """This episode's noise row for the current reading (:func:`dogwalk_env.noise.noise_row_into`);
-        the caller moves ``_noise_row`` on once the reading is kept."""
-        noise.noise_row_into(self._noise_key, self._noise_row, N_NORMALS, self._noise_buf)
-        return self._noise_buf
-
     # ------------------------------------------------------------------------------------- internals
-    def _sense(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        noisy = self.sensor_noise
-        obs_asv, obs_auv, aux = tank.sense(self._state, self._sensor_params, tuple(self._scene),
-                                           self._episode.waypoint, self._noise() if noisy else _NO_NOISE, noisy)
-        self._noise_row += 1
-        return {"asv": obs_asv, "auv": obs_auv}, aux
-
     def _infos(self, aux: np.ndarray, terms: dict[str, float], coll_asv: str, coll_auv: str) -> dict[str, dict]:
         infos = {}
         episode = self._episode
@@ -484,7 +466,6 @@ class DogWalkParallelEnv(ParallelEnv):
             self._viewer = None
 
 
-_NO_NOISE: Final[np.ndarray] = np.zeros(NOISE_DIM)  # writable: numba compiles one specialisation
 # The observation table is the layout's (one definition of every field).
 DogWalkParallelEnv.__doc__ = (DogWalkParallelEnv.__doc__ or "").replace(
     "    {observation_table}", textwrap.indent(observation_table(), "    "))

@@ -1,8 +1,7 @@
 """The batch kernels: N independent tanks stepped (or reset) by one compiled, thread-parallel call.
 
-Every tank runs the per-tank kernels of the single env, :func:`dogwalk_env.engine.tank.step_into` for
-physics and sensors and :func:`dogwalk_env.engine.scoring.episode_step_into` for the episode, inside
-one ``numba.prange`` loop. The inputs and outputs are the NamedTuples of
+Every tank runs the single env's per-tank step, :func:`dogwalk_env.engine.envstep.step_into` (the tank
+step, then its scoring), inside one ``numba.prange`` loop. The inputs and outputs are the NamedTuples of
 :mod:`dogwalk_env.engine.structs`; the kernels return new arrays and never write their inputs.
 """
 
@@ -14,7 +13,7 @@ import numba as nb
 import numpy as np
 
 from dogwalk_env import noise
-from dogwalk_env.engine import scoring, tank
+from dogwalk_env.engine import envstep, tank
 from dogwalk_env.engine.structs import BatchParams, Episode, Physics, Rows, Scene, Slots, StepResult, Tanks
 from dogwalk_env.layout import (
     ASV,
@@ -26,7 +25,6 @@ from dogwalk_env.layout import (
     F_TAG_SAFE,
     F_TAG_VISIBLE,
     FLAGS_DIM,
-    N_NORMALS,
     N_TERMS,
     NOISE_DIM,
     OUTCOME_RUNNING,
@@ -91,16 +89,10 @@ def _decode_tank(actions_asv: np.ndarray, actions_auv: np.ndarray, i: int, param
 def _reset_tank(i: int, slot: int, key: np.uint64, params: BatchParams, slots: Slots, noise_buf: np.ndarray,
                 work: np.ndarray, state: np.ndarray, obs_asv: np.ndarray, obs_auv: np.ndarray,
                 aux: np.ndarray) -> Episode:
-    """Reset tank i to the scenario in ``slot``: at rest at its start poses, its sensors read with noise
-    row 0 of the episode ``key`` into row i of the outputs (``work``: tank.step_work_size scratch);
-    returns the new episode state."""
-    if params.noisy:
-        noise.noise_row_into(key, 0, N_NORMALS, noise_buf)
-    scene = _scene(slots, i, slot)
-    tank.start_state_into(scene.start, state[i])
-    tank.sense_into(state[i], params.sensors, scene, 0, noise_buf, params.noisy, obs_asv[i], obs_auv[i], aux[i],
-                    work[tank.PHYSICS_WORK :])
-    return scoring.episode_start(aux[i], obs_asv[i], scene, params.episode)
+    """Reset tank i to the scenario in ``slot`` with episode ``key`` into row i of the outputs
+    (envstep.reset_into; ``work``: tank.step_work_size scratch); returns the new episode state."""
+    return envstep.reset_into(_scene(slots, i, slot), params.sensors, params.episode, key, params.noisy, noise_buf,
+                              work[tank.PHYSICS_WORK :], state[i], obs_asv[i], obs_auv[i], aux[i])
 
 
 @nb.njit(cache=True)
@@ -237,21 +229,17 @@ def _step_chunk(lo: int, hi: int, actions_asv: np.ndarray, actions_auv: np.ndarr
             after.dist[i] = tanks.dist[i]
             continue
         s = tanks.slot[i]
-        scene = _scene(slots, i, s)
-        if noisy:
-            noise.noise_row_into(tanks.noise_key[i], tanks.noise_row[i], N_NORMALS, noise_buf)
+        before = Episode(tanks.time[i], tanks.unseen[i, ASV], tanks.unseen[i, AUV], tanks.waypoint[i],
+                         tanks.dist[i])
         # The step's results go straight into the final rows (they are the step's observations).
-        st, robot = tank.step_into(tanks.state[i], command, physics, sp, scene, tanks.waypoint[i],
-                                   noise_buf, noisy, after.state[i], final.obs_asv[i], final.obs_auv[i],
-                                   final.aux[i], work)
+        st, robot, rw, oc, e = envstep.step_into(
+            tanks.state[i], command, physics, sp, _scene(slots, i, s), ep, before, tanks.noise_key[i],
+            tanks.noise_row[i], noisy, noise_buf, work, after.state[i], final.obs_asv[i], final.obs_auv[i],
+            final.aux[i], final.terms[i])
         if st != tank.STATUS_OK:
             status[i] = st
             status_robot[i] = robot
             continue
-        before = Episode(tanks.time[i], tanks.unseen[i, ASV], tanks.unseen[i, AUV], tanks.waypoint[i],
-                         tanks.dist[i])
-        rw, oc, e = scoring.episode_step_into(final.aux[i], command, final.obs_asv[i], scene, ep, before,
-                                              final.terms[i])
         reward[i] = rw
         final.outcome[i] = oc
         final.time[i] = e.time

@@ -161,14 +161,6 @@ def start_state_into(start: np.ndarray, state: np.ndarray) -> None:
 
 
 @nb.njit(cache=True)
-def start_state(start: np.ndarray) -> np.ndarray:
-    """:func:`start_state_into` as a new array."""
-    state = np.empty((2, STATE_DIM))
-    start_state_into(start, state)
-    return state
-
-
-@nb.njit(cache=True)
 def world_pose(state: np.ndarray, k: int) -> np.ndarray:
     """Pose [x, y, z, roll, pitch, yaw] of robot k in the tank frame (z up, yaw CCW)."""
     pose = np.empty(6)
