@@ -32,7 +32,7 @@ from typing import Any, Final
 
 import numpy as np
 
-from dogwalk_env.physics.actuation import ROW_ETA, ROW_INTEGRAL, ROW_NU, ROW_SIZE, ROW_THRUST
+from dogwalk_env.physics.integrator import ROW_ETA, ROW_INTEGRAL, ROW_NU, ROW_SIZE, ROW_THRUST
 
 #: Bounds of a field for one env: (config, scenario tank) -> (low, high), scalars or one per entry.
 Bounds = Callable[[Any, Any], tuple[Any, Any]]
@@ -195,7 +195,7 @@ ACTION_DOFS: Final[Mapping[str, tuple[tuple[str, int], ...]]] = MappingProxyType
 #: The agents, in the order of a tank's [2, STATE_DIM] state rows and of every per-robot pair below.
 AGENTS: Final[tuple[str, str]] = ("asv", "auv")
 ASV, AUV = 0, 1
-#: A state row is the physics' vehicle row (physics.actuation ROW_*): eta (NED), nu (FRD), each
+#: A state row is the physics' vehicle row (physics.integrator ROW_*): eta (NED), nu (FRD), each
 #: thruster's actual thrust (padded to MAX_THRUSTERS), the autopilot integrators.
 ETA, NU, THRUST, INTEGRAL = ROW_ETA, ROW_NU, ROW_THRUST, ROW_INTEGRAL
 STATE_DIM: Final[int] = ROW_SIZE

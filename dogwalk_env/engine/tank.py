@@ -113,7 +113,7 @@ from dogwalk_env.layout import (
     X_WALL_CLEARANCE,
     X_WALL_DISTANCE,
 )
-from dogwalk_env.physics.actuation import substeps_row
+from dogwalk_env.physics.integrator import substeps_row
 from dogwalk_env.physics.frames import fossen_from_tank_into, fossen_from_tank_xyz, tank_from_fossen_into
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
 from dogwalk_env.sensors import (

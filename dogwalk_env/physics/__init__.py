@@ -1,7 +1,7 @@
 """Fossen 6-DoF vehicle physics (NED/FRD internally; see :mod:`dogwalk_env.physics.fossen`), and the
 conversions to the tank's frames (:mod:`dogwalk_env.physics.frames`)."""
 
-from dogwalk_env.physics.actuation import MODE_VELOCITY, MODE_WRENCH, allocate, vehicle_step
+from dogwalk_env.physics.actuation import MODE_VELOCITY, MODE_WRENCH, allocate
 from dogwalk_env.physics.frames import (
     FLU_FROM_FRD,
     fossen_from_tank,
@@ -10,6 +10,7 @@ from dogwalk_env.physics.frames import (
     tank_from_fossen,
     tank_from_fossen_into,
 )
+from dogwalk_env.physics.integrator import vehicle_step
 from dogwalk_env.physics.vehicles import DOF_NAMES, VehicleModel, bluerov2_heavy, mallard, pack
 
 __all__ = [

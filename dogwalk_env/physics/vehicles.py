@@ -239,7 +239,8 @@ def mallard() -> VehicleModel:
 
 
 # ---------------------------------------------------------------------------------------------------
-# Packing for the compiled step: one flat float64 array per vehicle, read by offset in actuation.py.
+# Packing for the compiled step: one flat float64 array per vehicle, read by offset in actuation.py and
+# integrator.py.
 # ---------------------------------------------------------------------------------------------------
 _LAYOUT: Final[tuple[tuple[str, int], ...]] = (
     ("M", 36),
@@ -259,7 +260,7 @@ _LAYOUT: Final[tuple[tuple[str, int], ...]] = (
     ("T_PINV", MAX_THRUSTERS * 6),
     ("F_MIN", MAX_THRUSTERS),
     ("F_MAX", MAX_THRUSTERS),
-    # Derived for speed (actuation.vehicle_step_into); appended so the offsets above are unchanged.
+    # Derived for speed (integrator.vehicle_step_into); appended so the offsets above are unchanged.
     ("M_SYM", 36),  # 0.5 (M + M^T), the part of M that C(nu) depends on (Fossen 2021, eq. 3.46)
     ("N_THR", 1),  # number of real (unpadded) thrusters
     ("DIAG", 1),  # 1.0 when M, 0.5 (M + M^T) and M^-1 are exactly diagonal (enables the diagonal path)
@@ -306,7 +307,7 @@ def pack(model: VehicleModel) -> np.ndarray:
     m_sym = 0.5 * (m + m.T)
     off = ~np.eye(6, dtype=bool)
     diagonal = bool(np.all(m[off] == 0.0) and np.all(m_sym[off] == 0.0) and np.all(model.mass_matrix_inv[off] == 0.0))
-    # The planar path (actuation._substeps_planar) skips heave, roll and pitch. It needs them to stay
+    # The planar path (integrator._substeps_planar) skips heave, roll and pitch. It needs them to stay
     # exactly at rest: frozen by the mask, no thruster force in them, no command or autopilot in them,
     # and no restoring force at zero roll and pitch (g(eta) rows 3-5, Fossen 2021, eq. 4.6). The
     # products are formed in float64 as the compiled step forms them.
