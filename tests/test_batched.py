@@ -181,38 +181,6 @@ def test_fast_lidar_equals_full_scan():
             lidar_wall_distance(x, y, yaw, n, r_max, length, width)[0]
 
 
-def test_sb3_vec_env_conventions_and_ppo_smoke():
-    PPO = pytest.importorskip("stable_baselines3").PPO  # the rl extra
-
-    from dogwalk_env.vec_env import DogWalkVecEnv
-
-    sc = load("empty").replace(time_limit=1.0)
-    venv = DogWalkVecEnv(4, learner="auv", scenario=sc, sensor_noise=True)
-    venv.seed(3)
-    obs = venv.reset()
-    assert obs.shape == (4, 12) and obs.dtype == np.float32
-    assert venv.observation_space.contains(obs[0])
-    for step in range(1, MAX_STEPS):
-        venv.step_async(np.zeros((4, 6), np.float32))
-        obs, rew, dones, infos = venv.step_wait()
-        assert rew.shape == (4,) and dones.shape == (4,) and len(infos) == 4
-        if dones.any():
-            break
-    assert step == 10 and dones.all()
-    assert all(info["TimeLimit.truncated"] and info["outcome"] == "timeout" for info in infos)
-    assert infos[0]["terminal_observation"].shape == (12,)
-    calls = []
-
-    def partner(o: np.ndarray) -> np.ndarray:
-        calls.append(o.shape)
-        return np.zeros((o.shape[0], 3))
-
-    venv = DogWalkVecEnv(4, learner="auv", partner=partner, scenario="case1", seed=0)
-    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
-    model.learn(256)
-    assert calls and calls[0] == (4, 15)
-
-
 def _path_variants(p: np.ndarray) -> dict[str, np.ndarray]:
     """The packed vehicle with its fast paths switched off: dense (any M), diagonal (no planar path)."""
     from dogwalk_env.physics.vehicles import OFFSETS

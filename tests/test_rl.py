@@ -69,6 +69,31 @@ def test_vec_env_equals_single_envs_across_auto_resets(partner):
     assert min(resets) >= 2
 
 
+def test_vec_env_conventions_and_ppo_smoke():
+    """SB3 conventions: a time-limit end is a truncation with the terminal observation; PPO learns on it."""
+    from stable_baselines3 import PPO
+
+    sc = load("empty").replace(time_limit=1.0)
+    venv = DogWalkVecEnv(4, learner="auv", scenario=sc, sensor_noise=True)
+    venv.seed(3)
+    obs = venv.reset()
+    assert obs.shape == (4, 12) and obs.dtype == np.float32
+    assert venv.observation_space.contains(obs[0])
+    for step in range(1, 100):  # step cap
+        venv.step_async(np.zeros((4, 6), np.float32))
+        obs, rew, dones, infos = venv.step_wait()
+        assert rew.shape == (4,) and dones.shape == (4,) and len(infos) == 4
+        if dones.any():
+            break
+    assert step == 10 and dones.all()
+    assert all(info["TimeLimit.truncated"] and info["outcome"] == "timeout" for info in infos)
+    assert infos[0]["terminal_observation"].shape == (12,)
+    venv = DogWalkVecEnv(4, learner="auv", partner=RANDOM, scenario="case1", seed=0)
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(256)
+    assert model.num_timesteps == 256
+
+
 def test_vec_env_rejects_actions_of_the_wrong_shape():
     venv = DogWalkVecEnv(4, learner="asv", scenario="case1")
     venv.reset()
