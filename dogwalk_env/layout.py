@@ -119,7 +119,7 @@ def _half_sonar(cfg: Any) -> float:
     return math.radians(cfg.sonar_hfov_deg) / 2
 
 
-#: The ASV's observation: its camera, LiDAR, localisation and planner (paper Section IV-B.1).
+#: The ASV's observation: its camera, LiDAR, localisation and planner.
 ASV_OBSERVATION: Final[Layout] = Layout("asv observation", [
     Field("tag_pixel", 2, "-", "AUV tag in the down camera, (u-cx)/cx, (v-cy)/cy; +x right (starboard), +y down "
           "(aft)", lambda c, t: (-1.0, 1.0)),
@@ -135,7 +135,7 @@ ASV_OBSERVATION: Final[Layout] = Layout("asv observation", [
           lambda c, t: (-_reach(t), _reach(t))),
     Field("target", 2, "m", "final target in the ASV body frame (fwd, left)", lambda c, t: (-_reach(t), _reach(t))),
 ])
-#: The AUV's observation: its camera, sonar, pressure sensor and IMU (paper Section IV-B.2).
+#: The AUV's observation: its camera, sonar, pressure sensor and IMU.
 AUV_OBSERVATION: Final[Layout] = Layout("auv observation", [
     Field("tag_pixel", 2, "-", "ASV tag in the up camera, normalised; +x right = AUV's left, +y down = aft",
           lambda c, t: (-1.0, 1.0)),

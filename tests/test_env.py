@@ -295,3 +295,24 @@ def test_rgb_render():
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     env.step({"asv": np.array([1.0, 0, 0]), "auv": np.array([1.0, 0, 0, 0, 0, 0])})
     assert not np.array_equal(env.render(), frame)
+
+
+def test_observation_layout_is_defined_once():
+    """The env's fields, spaces and docstring table, and the controllers' field sizes, all read dogwalk_env.layout."""
+    from dogwalk_env import layout
+
+    env = dogwalk_env.parallel_env(scenario="case2")
+    for agent in env.possible_agents:
+        fields = env.observation_fields(agent)
+        assert dict(fields) == dict(layout.OBSERVATIONS[agent].slices)
+        assert env.observation_space(agent).shape == (layout.OBSERVATIONS[agent].size,)
+        for name in fields:
+            assert f"| {agent:<5} |" in env.__doc__ and f"| {name:<13} |" in env.__doc__
+    obs, _ = env.reset(seed=0)
+    wp = obs["asv"][env.observation_fields("asv")["waypoint"]]
+    assert wp.tolist() == obs["asv"][layout.OA_WAYPOINT : layout.OA_WAYPOINT + 2].tolist()
+    assert layout.ASV_OBSERVATION.require(pose=3) == ("pose",)
+    with pytest.raises(ValueError, match="'pose' has 3 entries, the reader expects 2"):
+        layout.ASV_OBSERVATION.require(pose=2)
+    with pytest.raises(KeyError, match="no field 'sonar_range'"):
+        layout.ASV_OBSERVATION.start("sonar_range")

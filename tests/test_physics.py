@@ -218,3 +218,27 @@ def test_attitude_envelope_leaves_ordinary_setpoints_unchanged_and_bounds_the_eu
         for angle, rate in ((phi, phi_dot), (theta, theta_dot)):
             assert rate <= ENVELOPE_GAIN * (ATTITUDE_LIMIT - angle) + 1e-12
             assert rate >= -ENVELOPE_GAIN * (ATTITUDE_LIMIT + angle) - 1e-12
+
+
+def test_frame_conversions_are_exact_sign_flips_and_their_own_inverse():
+    from dogwalk_env.physics import (
+        FLU_FROM_FRD,
+        fossen_from_tank,
+        fossen_from_tank_into,
+        fossen_from_tank_xyz,
+        tank_from_fossen,
+        tank_from_fossen_into,
+    )
+
+    rng = np.random.default_rng(0)
+    v = rng.normal(0.0, 3.0, 6)
+    ned = fossen_from_tank(v)
+    assert ned.tolist() == [v[0], -v[1], -v[2], v[3], -v[4], -v[5]]  # a rotation by pi about x
+    assert tank_from_fossen(ned).tobytes() == v.tobytes()
+    out = np.empty(6)
+    fossen_from_tank_into(v, out)
+    assert out.tobytes() == ned.tobytes()
+    tank_from_fossen_into(ned, out)
+    assert out.tobytes() == v.tobytes()
+    assert fossen_from_tank_xyz(*v[:3]) == tuple(ned[:3])
+    assert (FLU_FROM_FRD * FLU_FROM_FRD == 1.0).all()
