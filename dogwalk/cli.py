@@ -147,21 +147,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_study)
 
     p = sub.add_parser(
-        "train", help="train one robot with stable-baselines3, the other scripted",
-        description="Vectorised SB3 training of one agent beside a scripted partner, with held-out evaluation, "
-                    "checkpoints, a CSV learning curve and its plot (needs the rl extra).",
+        "train", help="train one robot with stable-baselines3 (ppo, sac), or both with RLlib (ippo, mappo)",
+        description="Vectorised SB3 training of one agent beside a scripted partner (--algo ppo|sac, the rl "
+                    "extra), or of both robots with RLlib's PPO on the batched engine (--algo ippo: a module per "
+                    "robot; mappo: the same actors, critics on the global state; needs ray[rllib]); with held-out "
+                    "evaluation, checkpoints, a CSV learning curve and its plot.",
     )
-    p.add_argument("--agent", choices=("auv", "asv"), default="auv", help="the learner (default auv)")
-    p.add_argument("--algo", choices=("ppo", "sac"), default="ppo", help="algorithm (default ppo)")
+    p.add_argument("--agent", choices=("auv", "asv"), default="auv", help="the learner (default auv; ppo/sac)")
+    p.add_argument("--algo", choices=("ppo", "sac", "ippo", "mappo"), default="ppo", help="algorithm (default ppo)")
     p.add_argument("--partner", default="dog_walking", metavar="NAME",
-                   help="scripted controller of the other robot (default dog_walking)")
+                   help="scripted controller of the other robot (default dog_walking; ppo/sac)")
     p.add_argument("--scenario", action="append", metavar="NAME_OR_FILE|random",
                    help="training scenario(s), repeatable (default: random single-obstacle tanks)")
     p.add_argument("--obstacles", type=_int_at_least(0), nargs=2, default=(1, 1), metavar=("MIN", "MAX"),
                    help="obstacles per random tank (default 1 1)")
     p.add_argument("--timesteps", type=_int_at_least(1), default=200_000, metavar="N", help="total steps")
-    p.add_argument("--envs", type=_int_at_least(1), default=8, metavar="K",
-                   help="tanks stepped together by the batched engine (default 8)")
+    p.add_argument("--envs", type=_int_at_least(1), default=None, metavar="K",
+                   help="tanks stepped together by the batched engine (default 8; ippo/mappo: 64 per runner)")
     p.add_argument("--vec-env", choices=("batched", "subproc", "dummy"), default="batched",
                    help="batched engine (default), or SB3's SubprocVecEnv / DummyVecEnv of single envs")
     p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S", help="seed (default 0)")
@@ -172,6 +174,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="held-out episodes per evaluation (default 10)")
     p.add_argument("--gamma", type=float, default=0.99, metavar="G", help="discount factor (default 0.99)")
     p.add_argument("--learning-rate", type=float, default=3e-4, metavar="LR", help="learning rate (default 3e-4)")
+    p.add_argument("--runners", type=_int_at_least(0), default=0, metavar="K",
+                   help="ippo/mappo: remote RLlib env runners (default 0: sample in this process)")
+    p.add_argument("--ray", default=None, metavar="ADDRESS",
+                   help="ippo/mappo: join a running Ray cluster (ADDRESS, or 'auto' for `ray start --head` here); "
+                        "default: start Ray in this process")
     p.add_argument("--out", default="runs/train", metavar="DIR", help="output directory (default runs/train)")
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint "
                    "(its saved config is used; --timesteps sets the new total)")
@@ -407,9 +414,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     out = check_output_file(args.out, "--out", SHOW_SUFFIXES)
     assert out is not None  # --out is required
     suffix = out.suffix.lower()
-    from dogwalk import plotting
-
-    from dogwalk import replay
+    from dogwalk import animation, plotting, replay
 
     if suffix in FIGURE_SUFFIXES:
         plotting._figure((1.0, 1.0))  # fail early if matplotlib is missing
@@ -433,10 +438,10 @@ def _cmd_show(args: argparse.Namespace) -> int:
         # for their labels and the outcome; the frames themselves come from render_frames.
         result = ep.run(keep_trace=False)
         title = f"{result.policy} on {ep.label}, seed {seed}, noise {'on' if noise else 'off'}"
-        frames = plotting.render_frames(spec, scenario, seed, noise, env_kwargs=ep.env_kwargs)
-        n = plotting.write_animation(plotting.annotate_frames(frames, scenario, result, title=title), out)
-        speed = plotting.playback_speedup()
-        print(f"wrote {out}: {n} frames, one per {plotting.FRAME_EVERY_S:g} s at {plotting.ANIMATION_FPS} "
+        frames = animation.render_frames(spec, scenario, seed, noise, env_kwargs=ep.env_kwargs)
+        n = animation.write_animation(animation.annotate_frames(frames, scenario, result, title=title), out)
+        speed = animation.playback_speedup()
+        print(f"wrote {out}: {n} frames, one per {animation.FRAME_EVERY_S:g} s at {animation.ANIMATION_FPS} "
               f"frames/s ({speed:g}x real time); {result.outcome} at t = {result.time_s:.1f} s")
     return 0
 
@@ -444,7 +449,25 @@ def _cmd_show(args: argparse.Namespace) -> int:
 def _cmd_train(args: argparse.Namespace) -> int:
     from dogwalk_baselines.rl import sb3
     from dogwalk_policies.learned import require_rl
+    from dogwalk_policies.learned_team import is_team_run, require_rllib
 
+    if args.algo in ("ippo", "mappo") or (args.resume and is_team_run(args.resume)):  # both robots, on RLlib
+        require_rllib()
+        from dogwalk_baselines.rllib.train import TeamTrainConfig
+        from dogwalk_baselines.rllib.train import train as train_team
+
+        scenarios = sb3.parse_scenarios(args.scenario)
+        for sc in scenarios:
+            if sc != families.RANDOM:
+                load(sc)
+        config = TeamTrainConfig(
+            algo=args.algo if args.algo in ("ippo", "mappo") else "mappo", scenarios=scenarios,
+            n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs or 64, runners=args.runners,
+            seed=args.seed, sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
+            gamma=args.gamma, lr=args.learning_rate, out=args.out)
+        out = train_team(config, resume=args.resume, ray_address=args.ray)
+        print(f"wrote {out} (evaluate it with: {PROG} evaluate --policy {out})")
+        return 0
     require_rl()
     scenarios = sb3.parse_scenarios(args.scenario)
     for sc in scenarios:
@@ -457,7 +480,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     else:
         config = sb3.TrainConfig(
             agent=args.agent, algo=args.algo, partner=args.partner, scenarios=scenarios,
-            n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs, vec_env=args.vec_env,
+            n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs or 8, vec_env=args.vec_env,
             seed=args.seed, sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
             out=args.out, gamma=args.gamma, learning_rate=args.learning_rate,
         )

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
-from dogwalk import cli, plotting, registry
+from dogwalk import animation, cli, plotting, registry
 from dogwalk_env.scenarios import load, names
 from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
 from dogwalk_policies.spec import PolicySpec
@@ -158,10 +158,10 @@ def test_show_gif_frames(short_yaml: str, tmp_path: Path) -> None:
     frames = iio.imread(out, index=None)
     # One frame at reset, one every FRAME_EVERY_S of simulated time, and the last step.
     steps = round(episode("random", short_yaml, seed=2).time_s / 0.1)
-    every = round(plotting.FRAME_EVERY_S / 0.1)
+    every = round(animation.FRAME_EVERY_S / 0.1)
     assert frames.shape[0] == 1 + steps // every + (1 if steps % every else 0)
     assert frames.shape[0] >= 3
-    assert frames.shape[2] == math.ceil(800 / plotting.ANIMATION_SHRINK)  # the env's 800 px frames, shrunk
+    assert frames.shape[2] == math.ceil(800 / animation.ANIMATION_SHRINK)  # the env's 800 px frames, shrunk
     assert not np.array_equal(frames[0], frames[-1])  # the robots moved / the clock advanced
 
 

@@ -26,7 +26,7 @@ import yaml
 pytest.importorskip("matplotlib")
 pytest.importorskip("imageio")
 
-from dogwalk import cli, plotting  # noqa: E402
+from dogwalk import animation, cli, plotting  # noqa: E402
 from dogwalk import registry  # noqa: E402
 from dogwalk_env.hulls import ASV_DRAFT  # noqa: E402
 from dogwalk_env.scenarios import load  # noqa: E402
@@ -269,22 +269,22 @@ def test_titles_carry_label_seed_and_noise(tmp_path: Path, monkeypatch: pytest.M
 def test_annotated_frames_show_clock_scale_labels_and_legend(short_yaml: str) -> None:
     sc = load(short_yaml)
     res = episode("random", short_yaml)
-    raw = next(iter(plotting.render_frames(registry.get("random"), sc, 0)))
-    a = plotting.annotate_frame(raw, sc, 1.0, speedup=5.0, asv_xy=res.asv_poses[0], auv_xyz=res.auv_poses[0])
-    b = plotting.annotate_frame(raw, sc, 12.5, speedup=5.0, asv_xy=res.asv_poses[0], auv_xyz=res.auv_poses[0])
+    raw = next(iter(animation.render_frames(registry.get("random"), sc, 0)))
+    a = animation.annotate_frame(raw, sc, 1.0, speedup=5.0, asv_xy=res.asv_poses[0], auv_xyz=res.auv_poses[0])
+    b = animation.annotate_frame(raw, sc, 12.5, speedup=5.0, asv_xy=res.asv_poses[0], auv_xyz=res.auv_poses[0])
     assert a.shape == b.shape and a.shape[1] == raw.shape[1] and a.shape[0] > raw.shape[0]
     rows, cols = np.nonzero(np.any(a != b, axis=2))
     assert rows.size > 0  # the clock changed ...
-    box = plotting.clock_box(raw.shape[1])
+    box = animation.clock_box(raw.shape[1])
     assert rows.min() >= box[0] and rows.max() < box[1] and cols.min() >= box[2] and cols.max() < box[3]  # ... only
-    texts = plotting.frame_texts(12.5, 5.0)
+    texts = animation.frame_texts(12.5, 5.0)
     assert "t = 12.5 s" in texts and "playback 5x" in texts and "1 m" in texts
-    assert plotting.playback_speedup(plotting.FRAME_EVERY_S, plotting.ANIMATION_FPS) == 5.0
-    legend = [label for label, _ in plotting.frame_legend()]
+    assert animation.playback_speedup(animation.FRAME_EVERY_S, animation.ANIMATION_FPS) == 5.0
+    legend = [label for label, _ in animation.frame_legend()]
     for needle in ("ASV", "AUV", "target", "planned path", "sees tag", "sonar"):
         assert any(needle.lower() in lab.lower() for lab in legend), (needle, legend)
     # The robot labels are drawn: frames with and without positions differ outside the clock.
-    c = plotting.annotate_frame(raw, sc, 12.5, speedup=5.0)
+    c = animation.annotate_frame(raw, sc, 12.5, speedup=5.0)
     assert np.any(b != c)
 
 
@@ -294,10 +294,10 @@ def test_show_gif_is_annotated(short_yaml: str, tmp_path: Path) -> None:
     out = tmp_path / "anim.gif"
     assert cli.main(["show", "--policy", "random", "--scenario", short_yaml, "--out", str(out)]) == 0
     frames = iio.imread(out, index=None)
-    raw = next(iter(plotting.render_frames(registry.get("random"), load(short_yaml), 0)))
-    assert frames.shape[1] > raw.shape[0] // plotting.ANIMATION_SHRINK  # header and legend added
-    box = plotting.clock_box(raw.shape[1])
-    s = plotting.ANIMATION_SHRINK
+    raw = next(iter(animation.render_frames(registry.get("random"), load(short_yaml), 0)))
+    assert frames.shape[1] > raw.shape[0] // animation.ANIMATION_SHRINK  # header and legend added
+    box = animation.clock_box(raw.shape[1])
+    s = animation.ANIMATION_SHRINK
     clock = (slice(box[0] // s, box[1] // s), slice(box[2] // s, box[3] // s))
     assert not np.array_equal(frames[1][clock], frames[2][clock])  # the clock ticks between frames
 
@@ -311,7 +311,7 @@ def test_mp4_writes_without_resize_warning(tmp_path: Path, caplog: pytest.LogCap
     out = tmp_path / "a.mp4"
     with caplog.at_level(logging.WARNING), warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert plotting.write_animation(frames, out) == 3
+        assert animation.write_animation(frames, out) == 3
     assert not [r for r in caplog.records if "macro_block_size" in r.getMessage()], caplog.text
     assert "macro_block_size" not in capfd.readouterr().err
     back = iio.imread(out, index=None)
