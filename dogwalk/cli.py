@@ -23,6 +23,7 @@ from typing import Any, NoReturn
 
 from dogwalk import evaluation, families, registry, stats
 from dogwalk.errors import EvaluationError
+from dogwalk.outputs import Interrupt, check_output_dir, check_output_file
 from dogwalk_env import __version__
 from dogwalk_env.scenarios import ScenarioError, load, names
 from dogwalk_policies.spec import PolicySpec
@@ -264,80 +265,6 @@ def _safe_name(label: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", label).strip("_") or "scenario"
 
 
-def check_output_file(value: str | None, option: str, suffixes: Sequence[str] | None = None) -> Path | None:
-    """Check an output file before any work is done: a name, an allowed suffix, not a folder, and a
-    folder that exists (or can be made) and can be written. Raises EvaluationError naming the option."""
-    if value is None:
-        return None
-    if not value.strip():
-        raise EvaluationError(f"{option} needs a file name, got an empty string")
-    path = Path(value)
-    if suffixes is not None and path.suffix.lower() not in suffixes:
-        raise EvaluationError(f"{option} must end in {', '.join(suffixes)}, got {value!r}")
-    if path.is_dir():
-        raise EvaluationError(f"{option} {value!r} is a folder; give a file name")
-    _check_writable_dir(path.parent, option, value)
-    return path
-
-
-def check_output_dir(value: str | None, option: str) -> Path | None:
-    """As :func:`check_output_file`, for an output folder."""
-    if value is None:
-        return None
-    if not value.strip():
-        raise EvaluationError(f"{option} needs a folder name, got an empty string")
-    path = Path(value)
-    if path.exists() and not path.is_dir():
-        raise EvaluationError(f"{option} {value!r} is a file; give a folder")
-    _check_writable_dir(path, option, value)
-    return path
-
-
-def _check_writable_dir(folder: Path, option: str, value: str) -> None:
-    """Make the folder if needed and write a probe file in it (os.access says yes to root everywhere)."""
-    import tempfile
-
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=folder):
-            pass
-    except OSError as exc:
-        reason = exc.strerror or type(exc).__name__
-        raise EvaluationError(f"{option} {value!r}: cannot write in {folder} ({reason})") from None
-
-
-class _Interrupt:
-    """While active, Ctrl-C sets a flag that the run polls between steps (no traceback from inside a
-    compiled kernel); a second Ctrl-C stops at once."""
-
-    def __init__(self) -> None:
-        self.requested = False
-        self._previous: Any = None
-
-    def __enter__(self) -> _Interrupt:
-        import signal
-
-        def handler(signum: int, frame: Any) -> None:
-            if self.requested:
-                raise KeyboardInterrupt
-            self.requested = True
-
-        try:
-            self._previous = signal.signal(signal.SIGINT, handler)
-        except ValueError:  # not the main thread: leave Ctrl-C as it is
-            self._previous = None
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        import signal
-
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
-
-    def __call__(self) -> bool:
-        return self.requested
-
-
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     json_path = check_output_file(args.json, "--json")
     plots_dir = check_output_dir(args.plots, "--plots")
@@ -346,7 +273,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         from dogwalk import plotting
 
         plotting._figure((1.0, 1.0))  # fail before running anything if matplotlib is missing
-    with _Interrupt() as interrupt:
+    with Interrupt() as interrupt:
         try:
             ev = evaluation.evaluate(
                 policies=args.policy or evaluation.DEFAULT_POLICIES,
