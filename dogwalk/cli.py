@@ -450,6 +450,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version (0) or a malformed command line (2)
         return exc.code if isinstance(exc.code, int) else 2
     try:
+        if args.command in ("evaluate", "show", "study", "train"):
+            from dogwalk_env._jit_cache import warn_if_cold
+
+            warn_if_cold()  # the first run compiles for a minute or two: say so instead of sitting silent
         return int(args.func(args))
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

@@ -1,44 +1,219 @@
-"""Numba's on-disk cache, keyed by the package's source.
+"""Numba's on-disk cache for the package's kernels: keyed by source, shared by clones, checked, never fatal.
 
-``cache=True`` keys a compiled function by its own file's timestamp only, so a kernel that inlines code
-from another module (``engine.tank.step`` inlines the physics and sensor kernels) would keep running stale
-machine code after that other module changed. Compiling into a directory named after a hash of the
-kernel modules' sources makes any change to them start a fresh cache (edits elsewhere, e.g. the CLI,
-keep it).
+* **Keyed by the kernel sources.** A kernel that inlines code from another module (``engine.tank.step``
+  inlines the physics and sensor kernels) would keep running stale machine code after that module
+  changed, since numba stamps each function by its own file. The cache lives in a folder named after a
+  hash of every kernel module's source, so any change to them starts a fresh cache.
+* **The same for every clone.** Numba files a cache under a hash of the source file's absolute folder,
+  so a second clone of the same sources compiled everything again (1-2 min). :class:`PackageCacheLocator`
+  files it under the folder's path inside the package instead.
+* **Checked.** A damaged cache file (truncated, zero-length, garbage, a flipped bit, a folder in its
+  place) made every later run fail inside numba. :func:`check_cache` finds them (each file unpickles,
+  and matches the checksum recorded when it was written), removes them with a one-line warning, and
+  numba rebuilds those kernels.
+* **Never fatal.** With no writable cache folder (a read-only install and an unwritable home) the
+  kernels are cached in a temporary folder for this process, with a one-line warning, instead of
+  numba's ``no locator available`` error at import.
 """
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
+import json
 import os
+import pickle
+import sys
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
+
+from numba.core.caching import CacheImpl, _CacheLocator, _SourceFileBackedLocatorMixin
 
 _PACKAGE = Path(__file__).resolve().parent
 #: The modules whose code or constants end up in compiled kernels (glob patterns under the package):
 #: the engine's kernels, the layouts and NamedTuples they compile against, and what they inline.
 KERNEL_SOURCES = ("engine/*.py", "layout.py", "physics/*.py", "geometry.py", "sensors.py", "hulls.py", "noise.py")
+#: Caches of other source versions unused for this long are removed (s).
+STALE_AFTER_S = 7 * 24 * 3600.0
+#: Checksums of the cache files as written (to catch a flipped bit that still unpickles).
+MANIFEST = "manifest.json"
+_CACHE_SUFFIXES = (".nbi", ".nbc")
 
 
-def source_hash() -> str:
-    """Short hash of the kernel modules' sources (paths and contents)."""
+def source_hash(roots: tuple[tuple[Path, tuple[str, ...]], ...] | None = None) -> str:
+    """Short hash of the kernel modules' sources (paths and contents) of every registered root."""
     digest = hashlib.sha1()
-    paths = {p for pattern in KERNEL_SOURCES for p in _PACKAGE.glob(pattern)}
-    for path in sorted(paths):
-        digest.update(str(path.relative_to(_PACKAGE)).encode())
-        digest.update(path.read_bytes())
+    for root, patterns in roots or tuple(_ROOTS.items()):
+        paths = {p for pattern in patterns for p in root.glob(pattern)}
+        for path in sorted(paths):
+            digest.update(f"{root.name}/{path.relative_to(root)}".encode())
+            digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 
+def cache_base() -> Path:
+    """``$XDG_CACHE_HOME/dogwalk_env`` (``~/.cache`` by default)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "dogwalk_env"
+
+
 def cache_dir() -> Path:
-    """``$XDG_CACHE_HOME/dogwalk_env/numba-<source hash>`` (``~/.cache`` by default)."""
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "dogwalk_env" / f"numba-{source_hash()}"
+    """``<cache_base>/numba-<source hash>``: this source version's cache."""
+    return cache_base() / f"numba-{source_hash()}"
 
 
-#: Caches of other source versions unused for this long are removed (s).
-STALE_AFTER_S = 7 * 24 * 3600.0
+#: Package folders whose kernels this module caches -> the kernel source patterns under them.
+_ROOTS: dict[Path, tuple[str, ...]] = {_PACKAGE: KERNEL_SOURCES}
+_state: dict[str, Any] = {"target": None, "fallback": None, "warned": set()}
+
+
+def register_root(root: Path, patterns: tuple[str, ...]) -> None:
+    """Cache the kernels under ``root`` here too (the controllers' kernels register their package).
+
+    Call before any of their functions is decorated. Their sources join the hash of the next
+    :func:`package_cache`.
+    """
+    _ROOTS[Path(root).resolve()] = tuple(patterns)
+
+
+def _warn_once(key: str, message: str) -> None:
+    """One line on stderr, once per process (a Python warning would add a second line of source)."""
+    if key not in _state["warned"]:
+        _state["warned"].add(key)
+        print(f"{message}", file=sys.stderr, flush=True)
+
+
+def _fallback_dir() -> str:
+    if _state["fallback"] is None:
+        _state["fallback"] = tempfile.mkdtemp(prefix="dogwalk_env-numba-")
+    return str(_state["fallback"])
+
+
+class PackageCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
+    """Numba cache locator for the registered package folders: ``<target>/<package>/<subfolder>``."""
+
+    def __init__(self, py_func: Any, py_file: str, root: Path, target: str) -> None:
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        rel = Path(py_file).resolve().parent.relative_to(root)
+        self._cache_path = os.path.join(target, root.name, *rel.parts)
+
+    def get_cache_path(self) -> str:
+        return self._cache_path
+
+    @classmethod
+    def from_function(cls, py_func: Any, py_file: str) -> PackageCacheLocator | None:
+        path = Path(py_file).resolve()
+        root = next((r for r in _ROOTS if r in path.parents), None)
+        if root is None or _state["target"] is None:
+            return None  # not ours: numba's own locators take it
+        self = cls(py_func, py_file, root, _state["target"])
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            _warn_once("fallback", f"dogwalk_env: warning: cannot write the kernel cache in {_state['target']}; compiling "
+                                   f"into {_fallback_dir()} for this process only (set XDG_CACHE_HOME to a "
+                                   "writable folder to keep the compiled kernels)")
+            self = cls(py_func, py_file, root, _fallback_dir())
+            try:
+                self.ensure_cache_path()
+            except OSError:
+                return None
+        return self
+
+
+def _install_locator() -> None:
+    # Numba picks the first locator whose from_function accepts a function; ours accepts only the
+    # registered package folders, so numba's own order applies to everything else.
+    if PackageCacheLocator not in CacheImpl._locator_classes:
+        CacheImpl._locator_classes.insert(0, PackageCacheLocator)
+
+
+def _file_ok(path: Path, expected: str | None) -> bool:
+    """The file unpickles as numba wrote it, and matches its recorded checksum."""
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return False
+    if not data:
+        return False
+    if expected is not None:
+        return hashlib.sha256(data).hexdigest() == expected
+    try:
+        if path.suffix == ".nbi":
+            import io
+
+            stream = io.BytesIO(data)
+            pickle.load(stream)  # the numba version
+            pickle.loads(stream.read())  # (source stamp, overloads)
+        else:
+            pickle.loads(data)
+    except Exception:  # noqa: BLE001 -- any failure to unpickle means a damaged file
+        return False
+    return True
+
+
+def _read_manifest(target: Path) -> dict[str, str]:
+    try:
+        data = json.loads((target / MANIFEST).read_text(encoding="utf-8"))
+        return {str(k): str(v) for k, v in data.items()} if isinstance(data, dict) else {}
+    except (OSError, ValueError):
+        return {}
+
+
+def check_cache(target: Path) -> list[str]:
+    """Remove damaged cache files under ``target`` (and every file of the same function); returns the
+    removed paths, relative to ``target``. A folder where a cache file belongs counts as damaged."""
+    import shutil
+
+    manifest = _read_manifest(target)
+    bad_stems: set[Path] = set()
+    removed: list[str] = []
+    for path in sorted(target.rglob("*")):
+        if path.name == MANIFEST or path.suffix not in _CACHE_SUFFIXES:
+            continue
+        rel = str(path.relative_to(target))
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(rel)
+            bad_stems.add(path.parent / path.name.split(".py")[0])
+        elif not _file_ok(path, manifest.get(rel)):
+            bad_stems.add(path.parent / path.name.split(".py")[0])
+    for stem in bad_stems:  # the index and every data file of that function go together
+        for path in stem.parent.glob(f"{stem.name}.py*"):
+            if path.suffix in _CACHE_SUFFIXES and path.is_file():
+                path.unlink(missing_ok=True)
+                removed.append(str(path.relative_to(target)))
+    if removed:
+        _write_manifest(target, {k: v for k, v in manifest.items() if k not in removed})
+    return sorted(set(removed))
+
+
+def _write_manifest(target: Path, manifest: dict[str, str]) -> None:
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".manifest.", dir=target)
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(manifest, fh)
+        os.replace(tmp, target / MANIFEST)
+    except OSError:
+        pass  # a read-only cache still works; its files are then only checked by unpickling
+
+
+def record_manifest(target: Path | None = None) -> None:
+    """Record the checksum of every cache file not yet in the manifest (at exit of each process)."""
+    target = target or (Path(_state["target"]) if _state["target"] else None)
+    if target is None or not target.is_dir():
+        return
+    manifest = _read_manifest(target)
+    changed = False
+    for path in target.rglob("*"):
+        rel = str(path.relative_to(target))
+        if path.is_file() and path.suffix in _CACHE_SUFFIXES and rel not in manifest and _file_ok(path, None):
+            manifest[rel] = hashlib.sha256(path.read_bytes()).hexdigest()
+            changed = True
+    if changed:
+        _write_manifest(target, manifest)
 
 
 def _prune(current: Path) -> None:
@@ -52,29 +227,47 @@ def _prune(current: Path) -> None:
             shutil.rmtree(other, ignore_errors=True)
 
 
+def is_cold() -> bool:
+    """Whether this source version has no compiled kernels cached yet (the next run compiles them)."""
+    target = _state["target"]
+    return target is None or not any(Path(target).rglob("*.nbi"))
+
+
 @contextlib.contextmanager
 def package_cache() -> Iterator[None]:
-    """While importing the package's kernels, point numba's cache at :func:`cache_dir`.
+    """Set up the cache for the package's kernels while they are imported (decorated).
 
-    The user's own setting is restored afterwards (the directory is fixed per function when it is
-    decorated). If ``NUMBA_CACHE_DIR`` is set, or the directory cannot be created, nothing changes.
+    ``NUMBA_CACHE_DIR`` set by the user wins (numba's own locator then files the kernels). Otherwise the
+    kernels go to :func:`cache_dir`, checked for damage first.
     """
-    import numba
-
     if os.environ.get("NUMBA_CACHE_DIR"):
         yield
         return
+    target = cache_dir()
     try:
-        target = cache_dir()
         target.mkdir(parents=True, exist_ok=True)
         os.utime(target)  # mark this version as in use
         _prune(target)
+        removed = check_cache(target)
+        if removed:
+            _warn_once("damaged", f"dogwalk_env: warning: removed {len(removed)} damaged file(s) of the compiled-kernel cache "
+                                  f"in {target} ({removed[0]}{', ...' if len(removed) > 1 else ''}); those kernels are "
+                                  "compiled again")
     except OSError:
-        yield
-        return
-    previous = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = str(target)
-    try:
-        yield
-    finally:
-        numba.config.CACHE_DIR = previous
+        pass  # unwritable: the locator falls back to a temporary folder, with a warning
+    _state["target"] = str(target)
+    _install_locator()
+    import atexit
+
+    atexit.register(record_manifest)
+    yield
+
+
+def warn_if_cold(stream: Any = None) -> bool:
+    """Say on ``stream`` (stderr) that the first run compiles the kernels; True if it does."""
+    if not is_cold():
+        return False
+    print("dogwalk_env: compiling the simulator's kernels for this source version (first run only, about "
+          "1-2 minutes on 2 cores; cached for later runs and other clones of the same sources)",
+          file=stream or sys.stderr, flush=True)
+    return True

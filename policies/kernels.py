@@ -20,12 +20,18 @@ reference did with ``float(obs[i])``.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Final
 
 import numba as nb
 import numpy as np
 
+from dogwalk_env._jit_cache import register_root
 from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION
+
+# The controllers' kernels share the simulator's kernel cache (one per source version, the same for
+# every clone), instead of numba's in-tree __pycache__ keyed by this checkout's absolute path.
+register_root(Path(__file__).resolve().parent, ("kernels.py",))
 
 # Zone codes (strings in :mod:`policies.blocks`).
 ZONE_SAFE: Final[int] = 0  # Omega_S

@@ -1,0 +1,128 @@
+"""The compiled-kernel cache: damage is found and rebuilt, an unwritable cache is not fatal, and the cache
+does not depend on where the checkout is (issue 14 items 1, 2 and 11)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import dogwalk_env  # noqa: F401  (sets the cache up)
+from dogwalk_env import _jit_cache
+from dogwalk_env.sensors import lidar_wall_distance
+
+# A small kernel called from Python, so a subprocess that calls it reads its cache files.
+PROBE = ("from dogwalk_env.sensors import lidar_wall_distance as f;"
+         "print(f(1.0, 2.0, 0.3, 36, 10.0, 5.0, 4.0)[0])")
+
+
+def _warm_copy(tmp_path: Path) -> tuple[Path, Path]:
+    """A copy of this source version's warm cache under tmp_path (as XDG_CACHE_HOME); (home, its target)."""
+    lidar_wall_distance(1.0, 2.0, 0.3, 36, 10.0, 5.0, 4.0)  # compiled and cached here
+    src = _jit_cache.cache_dir()
+    home = tmp_path / "xdg"
+    dst = home / "dogwalk_env" / src.name
+    shutil.copytree(src, dst)
+    return home, dst
+
+
+def _probe_files(target: Path) -> list[Path]:
+    files = sorted((target / "dogwalk_env").glob("sensors.lidar_wall_distance-*.py*"))
+    assert any(f.suffix == ".nbi" for f in files) and any(f.suffix == ".nbc" for f in files)
+    return files
+
+
+def _run(home: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "XDG_CACHE_HOME": str(home)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    return subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, env=env, timeout=300)
+
+
+def _damage(path: Path, kind: str) -> None:
+    data = path.read_bytes()
+    if kind == "zero":
+        path.write_bytes(b"")
+    elif kind == "garbage":
+        path.write_bytes(os.urandom(len(data)))
+    elif kind == "truncated":
+        path.write_bytes(data[: len(data) // 2])
+    elif kind == "bitflip":
+        k = len(data) // 2
+        path.write_bytes(data[:k] + bytes([data[k] ^ 0x10]) + data[k + 1:])
+    elif kind == "directory":
+        path.unlink()
+        path.mkdir()
+        (path / "x").write_text("x")
+
+
+@pytest.mark.parametrize("kind, suffix", [("zero", ".nbi"), ("garbage", ".nbi"), ("truncated", ".nbi"),
+                                          ("bitflip", ".nbc"), ("truncated", ".nbc"), ("garbage", ".nbc"),
+                                          ("directory", ".nbi")])
+def test_a_damaged_cache_file_is_removed_with_one_warning(tmp_path: Path, kind: str, suffix: str) -> None:
+    """check_cache finds each kind of damage and removes that function's files, nothing else."""
+    _, target = _warm_copy(tmp_path)
+    _jit_cache.record_manifest(target)  # as the process that wrote the files does at exit
+    victim = next(f for f in _probe_files(target) if f.suffix == suffix)
+    others = {p for p in target.rglob("*.nb?") if p not in _probe_files(target)}
+    _damage(victim, kind)
+    removed = _jit_cache.check_cache(target)
+    assert removed and all("sensors.lidar_wall_distance-" in r for r in removed)
+    assert not any(target.glob("dogwalk_env/sensors.lidar_wall_distance-*"))
+    assert {p for p in target.rglob("*.nb?")} == others  # the rest of the cache is kept
+
+
+def test_a_run_after_damage_warns_once_and_rebuilds(tmp_path: Path) -> None:
+    home, target = _warm_copy(tmp_path)
+    expected = repr(lidar_wall_distance(1.0, 2.0, 0.3, 36, 10.0, 5.0, 4.0)[0])
+    index = next(f for f in _probe_files(target) if f.suffix == ".nbi")
+    index.write_bytes(index.read_bytes()[:10])  # truncated: numba's own loader raised EOFError here
+    out = _run(home)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == expected.strip("'")
+    assert out.stderr.strip().splitlines() == [ln for ln in out.stderr.strip().splitlines() if "damaged" in ln]
+    assert len(out.stderr.strip().splitlines()) == 1 and "dogwalk_env: warning: removed" in out.stderr
+    again = _run(home)  # rebuilt: the next run is clean
+    assert again.returncode == 0 and again.stderr.strip() == ""
+
+
+def test_an_unwritable_cache_folder_is_not_fatal(tmp_path: Path) -> None:
+    """XDG_CACHE_HOME names a file (nothing can be made there): the kernels compile into a temporary
+    folder for the process, with a one-line warning, instead of numba's 'no locator available'."""
+    blocker = tmp_path / "not_a_dir"
+    blocker.write_text("x")
+    out = _run(blocker)
+    assert out.returncode == 0, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "dogwalk_env: warning: cannot write the kernel cache" in lines[0]
+    assert out.stdout.strip() == repr(lidar_wall_distance(1.0, 2.0, 0.3, 36, 10.0, 5.0, 4.0)[0])
+
+
+def test_the_cache_does_not_depend_on_the_checkout_path() -> None:
+    """Files are kept under the folder's path inside the package, so a second clone of the same sources
+    finds them (numba's default keys them by a hash of the absolute path)."""
+    disp = lidar_wall_distance
+    locator = _jit_cache.PackageCacheLocator.from_function(disp.py_func, disp.py_func.__code__.co_filename)
+    assert locator is not None
+    path = Path(locator.get_cache_path())
+    assert path == _jit_cache.cache_dir() / "dogwalk_env"
+    assert str(Path(dogwalk_env.__file__).resolve().parent) not in str(path.relative_to(_jit_cache.cache_base()))
+
+
+def test_cold_cache_is_announced(tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(_jit_cache._state, "target", str(tmp_path / "empty"))
+    assert _jit_cache.is_cold() and _jit_cache.warn_if_cold()
+    assert "compiling the simulator's kernels" in capsys.readouterr().err
+    monkeypatch.setitem(_jit_cache._state, "target", str(_jit_cache.cache_dir()))
+    assert not _jit_cache.warn_if_cold()
+
+
+def test_manifest_records_checksums_of_written_files(tmp_path: Path) -> None:
+    _, target = _warm_copy(tmp_path)
+    (target / _jit_cache.MANIFEST).unlink(missing_ok=True)
+    _jit_cache.record_manifest(target)
+    manifest = _jit_cache._read_manifest(target)
+    assert manifest and all((target / rel).is_file() for rel in manifest)
