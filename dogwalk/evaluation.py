@@ -57,12 +57,14 @@ class EvaluationInterrupted(Exception):
 
 
 def resolve_policy(value: str) -> str:
-    """Check a ``--policy`` value (a registered name or an existing model file) and return it.
+    """Check a ``--policy`` value (a registered name, an existing model file or a team run) and return it.
 
     Raises:
         UnknownPolicyError: anything else; the message lists the known names.
     """
-    if value in registry.policy_names() or os.path.isfile(value):
+    from dogwalk_policies.learned_team import is_team_run
+
+    if value in registry.policy_names() or os.path.isfile(value) or is_team_run(value):  # team: a run folder
         return value
     hint = " (no such file)" if Path(value).suffix.lower() in registry.MODEL_SUFFIXES else ""
     raise registry.UnknownPolicyError(f"unknown policy {value!r}{hint}; known policies: "

@@ -48,7 +48,9 @@ def is_model_path(value: str) -> bool:
 
 
 def get(name: str) -> PolicySpec:
-    """The spec of a registered name, a shipped learned model, or a ``model.zip`` path.
+    """The spec of a registered name, a shipped learned model, a ``model.zip`` path, or a team run directory
+    (``RUN_DIR`` both robots learned; ``RUN_DIR:auv`` / ``RUN_DIR:asv`` that robot learned beside
+    dog_walking's other one, ``RUN_DIR:auv:PARTNER`` beside PARTNER's).
 
     Raises:
         UnknownPolicyError: anything else.
@@ -57,6 +59,13 @@ def get(name: str) -> PolicySpec:
     """
     if name in _SCRIPTED:
         return _SCRIPTED[name]
+    from dogwalk_policies.learned_team import is_team_run
+
+    if is_team_run(name):  # a `dogwalk train --algo ippo|mappo` run: RUN_DIR, RUN_DIR:auv, RUN_DIR:asv[:PARTNER]
+        from dogwalk_policies.learned_team import load_team, parse_team, team_spec
+
+        run, learned, partner = parse_team(name)
+        return team_spec(load_team(run), learned, get(partner) if len(learned) < 2 else None)
     if name in LEARNED or is_model_path(name):
         from dogwalk_policies.learned import learned_spec, load_model
 

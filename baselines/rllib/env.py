@@ -31,7 +31,7 @@ from ray.rllib.env.vector.vector_multi_agent_env import VectorMultiAgentEnv
 
 from dogwalk_env.batched import BatchedDogWalkEnv
 from dogwalk_env.env import AGENTS, DogWalkParallelEnv
-from dogwalk_env.scenarios import Scenario
+from dogwalk_env.scenarios import Scenario, load
 from dogwalk_policies.learned import normalize_observation
 
 #: Entries of the global state (dogwalk_env.env.DogWalkParallelEnv.state): poses and FLU body velocities
@@ -178,7 +178,7 @@ class BatchedDogWalkVectorEnv(VectorMultiAgentEnv):
         seed: Batch seed of the first reset (tank i: ``dogwalk_env.batched.tank_seed(seed, i)``).
         global_state: Add the scaled global state to each robot's observation (MAPPO's critic).
         **env_kwargs: :class:`~dogwalk_env.batched.BatchedDogWalkEnv`'s keywords (scenario, sensor_noise,
-            EnvConfig overrides such as ``random_obstacles``).
+            EnvConfig overrides such as ``random_obstacles``); a list of scenarios is cycled over the N tanks.
     """
 
     def __init__(self, num_envs: int, seed: int | None = None, global_state: bool = False,
@@ -187,6 +187,9 @@ class BatchedDogWalkVectorEnv(VectorMultiAgentEnv):
         if "auto_reset" in env_kwargs:
             raise TypeError("BatchedDogWalkVectorEnv always auto-resets finished tanks; do not pass auto_reset")
         use_workqueue_beside_torch()
+        scenario = env_kwargs.get("scenario")
+        if isinstance(scenario, (list, tuple)):  # names or scenarios, cycled over the tanks
+            env_kwargs["scenario"] = [load(scenario[i % len(scenario)]) for i in range(int(num_envs))]
         self.batched = BatchedDogWalkEnv(num_envs, seed=seed, **env_kwargs)
         self.num_envs = self.batched.n_envs
         self.global_state = bool(global_state)
@@ -202,6 +205,10 @@ class BatchedDogWalkVectorEnv(VectorMultiAgentEnv):
         self._tank = np.ones((n, 3))
         self._limit = np.ones(n)
         self._paths: list[np.ndarray] = [np.zeros((1, 2))] * n
+
+    def observation_bounds(self) -> dict[str, tuple[list[float], list[float]]]:
+        """Each robot's raw observation bounds (low, high) that the normalisation maps to [-1, 1]."""
+        return {a: (lo.tolist(), (lo + span).tolist()) for a, (lo, span) in self._bounds.items()}
 
     # ---------------------------------------------------------------------------------- state
     def _refresh(self, rows: Sequence[int] | np.ndarray) -> None:

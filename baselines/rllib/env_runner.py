@@ -30,6 +30,7 @@ import uuid
 from collections.abc import Mapping
 from typing import Any
 
+import numba
 import numpy as np
 import torch
 from ray.rllib.core.columns import Columns
@@ -75,8 +76,9 @@ class BatchedEnvRunner(MultiAgentEnvRunner):
     def __init__(self, config: Any, **kwargs: Any) -> None:
         self._track: dict[str, Any] = {}
         super().__init__(config=config, **kwargs)
-        if self.worker_index:  # a remote actor: small MLPs, one thread (the engine has its own)
+        if self.worker_index:  # a remote actor: its share of the cores for torch and the engine's threads
             torch.set_num_threads(1)
+            numba.set_num_threads(max(1, min(numba.config.NUMBA_NUM_THREADS, int(self.config.num_cpus_per_env_runner))))
 
     # ------------------------------------------------------------------------------ env, spaces
     def make_env(self) -> None:

@@ -1,0 +1,308 @@
+"""``dogwalk train --algo ippo|mappo``: both robots learn with RLlib's PPO, fed by the batched engine.
+
+``train(TeamTrainConfig(...))`` builds :func:`dogwalk_baselines.rllib.config.ppo_config`'s Algorithm
+(in this process, on a local Ray, or on a running cluster with ``ray_address``), calls ``train()``
+until ``timesteps`` env steps (RLlib's ``num_env_steps_sampled_lifetime``) are sampled, and every
+``eval_every`` steps saves an RLlib checkpoint and evaluates it on held-out tanks through the one
+episode runner, loading the team from that checkpoint exactly as ``dogwalk evaluate --policy RUN_DIR``
+does (:mod:`dogwalk_policies.learned_team`). ``train(..., resume=DIR)`` restores the last checkpoint
+(modules, optimisers, counters) and continues to the new total.
+
+Output directory::
+
+    DIR/config.json               the TeamTrainConfig
+    DIR/team.json                 algorithm, checkpoint to act with (the latest), observation bounds
+    DIR/checkpoints/step_N/       RLlib Algorithm checkpoints (modules under learner_group/learner/rl_module/)
+    DIR/learning_curve.csv        timesteps, wall_s (training time, evaluations excluded), eval_* (held-out),
+                                  train_* (training episodes: success rate, team return, episodes so far)
+    DIR/learning_curve.png        the curve (needs matplotlib)
+
+Reproducibility: RLlib seeds each env runner (``seed + runner index``: its tanks and torch) and the
+learner. With the default ``runners=0`` a run is repeatable in the same environment; with remote
+runners the order in which their samples arrive, and so the result, can vary.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dogwalk_baselines.rl.sb3 import EVAL_SEED_OFFSET, held_out_tanks, plot_learning_curve
+from dogwalk_baselines.rllib import config as rl_config
+from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
+from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
+from dogwalk_policies.learned_team import TEAM_FILE, load_team, team_spec
+from dogwalk_policies.runner import run_episodes
+
+#: The curve's columns.
+CURVE_FIELDS = ("timesteps", "wall_s", "eval_success_rate", "eval_return", "eval_length", "train_success_rate",
+                "train_return", "train_episodes")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TeamTrainConfig:
+    """Everything a team run depends on (saved as ``config.json``).
+
+    Attributes:
+        algo: ``"ippo"`` (a PPO module per robot, critic on its own observation) or ``"mappo"`` (the same
+            actors, critics on the env's global state too).
+        scenarios: ``("random",)`` (random tanks with ``n_obstacles``) or scenario names/paths (cycled over
+            the tanks).
+        n_obstacles: Obstacles per random tank (min, max).
+        timesteps: Env steps to sample in all (RLlib's count; a step moves both robots of one tank).
+        n_envs: Tanks per env runner (one compiled call steps them all).
+        runners: Remote env runners (0: sample in the driver).
+        fragment: Steps per tank per sample; a train batch is ``max(runners, 1) * n_envs * fragment``.
+        seed: RLlib's seed (runner k: ``seed + k``).
+        sensor_noise: Train with sensor noise.
+        eval_every: Checkpoint and held-out evaluation period in env steps.
+        eval_episodes: Held-out episodes per evaluation (seeds ``EVAL_SEED_OFFSET + k``).
+        hidden, lr, gamma, lambda_, minibatch, epochs: Networks and PPO's hyperparameters (RLlib's meanings).
+        out: Output directory.
+    """
+
+    algo: str = "mappo"
+    scenarios: tuple[str, ...] = ("random",)
+    n_obstacles: tuple[int, int] = (1, 1)
+    timesteps: int = 1_000_000
+    n_envs: int = 64
+    runners: int = 0
+    fragment: int = 128
+    seed: int = 0
+    sensor_noise: bool = False
+    eval_every: int = 100_000
+    eval_episodes: int = 50
+    hidden: tuple[int, ...] = (64, 64)
+    lr: float = 3e-4
+    gamma: float = 0.99
+    lambda_: float = 0.95
+    minibatch: int = 1024
+    epochs: int = 5
+    out: str = "runs/team"
+
+    def __post_init__(self) -> None:
+        if self.algo not in rl_config.ALGOS:
+            raise ValueError(f"algo must be one of {sorted(rl_config.ALGOS)}, got {self.algo!r}")
+        for name in ("timesteps", "n_envs", "fragment", "eval_every", "eval_episodes", "minibatch", "epochs"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if isinstance(self.runners, bool) or not isinstance(self.runners, int) or self.runners < 0:
+            raise ValueError(f"runners must be an integer >= 0, got {self.runners!r}")
+        if not (0.0 < self.gamma < 1.0) or not (0.0 < self.lambda_ <= 1.0) or not (0.0 < self.lr < 1.0):
+            raise ValueError(f"need 0 < gamma < 1, 0 < lambda_ <= 1, 0 < lr < 1; got {self.gamma}, {self.lambda_}, {self.lr}")
+        if not self.scenarios or ("random" in self.scenarios and len(self.scenarios) > 1):
+            raise ValueError("scenarios must be ('random',) or scenario names, not both")
+        lo, hi = self.n_obstacles
+        if not 0 <= lo <= hi:
+            raise ValueError(f"n_obstacles must be (min, max) with 0 <= min <= max, got {self.n_obstacles}")
+        object.__setattr__(self, "scenarios", tuple(self.scenarios))
+        object.__setattr__(self, "n_obstacles", (int(lo), int(hi)))
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+
+    def to_json(self) -> dict[str, Any]:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> TeamTrainConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown TeamTrainConfig field(s) {unknown}; known: {sorted(known)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+
+    def env_config(self) -> dict[str, Any]:
+        """RLlib's ``env_config`` of the run."""
+        scenario: Any = "random" if self.scenarios == ("random",) else list(self.scenarios)
+        return rl_config.env_config(self.algo, scenario, self.n_obstacles, self.sensor_noise)
+
+    def algorithm_config(self) -> Any:
+        """The run's RLlib ``PPOConfig``."""
+        return rl_config.ppo_config(self.algo, self.env_config(), n_envs=self.n_envs, runners=self.runners,
+                                    fragment=self.fragment, minibatch=self.minibatch, epochs=self.epochs, lr=self.lr,
+                                    gamma=self.gamma, lambda_=self.lambda_, hidden=self.hidden, seed=self.seed)
+
+
+def saved_config(run_dir: str | Path) -> TeamTrainConfig:
+    """The :class:`TeamTrainConfig` a run directory was trained with."""
+    path = Path(run_dir) / "config.json"
+    if not path.exists():
+        raise FileNotFoundError(f"cannot resume: {path} does not exist")
+    return TeamTrainConfig.from_json(json.loads(path.read_text()))
+
+
+def checkpoints(run_dir: str | Path) -> list[Path]:
+    """The run's checkpoints, oldest first."""
+    found = [p for p in (Path(run_dir) / "checkpoints").glob("step_*") if p.is_dir()]
+    return sorted(found, key=lambda p: int(p.name.split("_")[1]))
+
+
+def evaluate_checkpoint(config: TeamTrainConfig, run_dir: Path, checkpoint: Path, episodes: int,
+                        seed_offset: int = EVAL_SEED_OFFSET) -> dict[str, float]:
+    """Held-out episodes of the team loaded from ``checkpoint`` (success rate, mean return and length)."""
+    team = load_team(str(run_dir), str(checkpoint))
+    tanks = held_out_tanks(config, episodes, seed_offset)  # type: ignore[arg-type]
+    results = run_episodes(team_spec(team), tanks, [seed_offset + k for k in range(episodes)],
+                           sensor_noise=config.sensor_noise)
+    return {"eval_success_rate": sum(r.success for r in results) / episodes,
+            "eval_return": float(np.mean([r.reward for r in results])),
+            "eval_length": float(np.mean([len(r.times) - 1 for r in results]))}
+
+
+def _start_ray(address: str | None, runners: int) -> bool:
+    """Connect to ``address`` or start Ray in this process; True when this call started it."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
+    if address:
+        # `ray start` turns token authentication on (RAY_AUTH_MODE=token), but a driver joining it reads the
+        # mode from its own environment, so without it every call is refused ("Authentication token is
+        # missing"). With the mode unset and a token saved (~/.ray/auth_token, where `ray start` puts it),
+        # turn it on as a local `ray.init()` does: Ray's own helper, which also refreshes the config Ray
+        # read at import (setting the variable alone comes too late once ray is imported).
+        try:
+            from ray._private.authentication.authentication_token_setup import (
+                maybe_enable_token_auth_if_token_available,
+            )
+
+            maybe_enable_token_auth_if_token_available(warn_if_disabled=False)
+        except ImportError:  # another Ray version: the variable, read by whatever starts after it
+            if "RAY_AUTH_MODE" not in os.environ and (Path.home() / ".ray" / "auth_token").is_file():
+                os.environ["RAY_AUTH_MODE"] = "token"
+        ray.init(address=address, **kwargs)
+    else:
+        # "local": a Ray of this process's own, even where another one runs on this machine (a bare
+        # ray.init() would join that one).
+        ray.init(address="local", num_cpus=max(2, runners + 1), **kwargs)
+    return True
+
+
+def _warm_kernels(env_cfg: dict[str, Any]) -> None:
+    """Compile (or load) the engine's kernels here once, so the runners load them from the disk cache
+    instead of each compiling them (15-30 s each from an empty cache)."""
+    env = BatchedDogWalkVectorEnv(1, **env_cfg)
+    env.reset(seed=0)
+    env.step({a: np.zeros((1, s.shape[0]), np.float32) for a, s in env.single_action_spaces.items()})
+
+
+def _bar(config: TeamTrainConfig, initial: int) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=config.timesteps, initial=initial, unit="step", file=sys.stderr, dynamic_ncols=True,
+                disable=not sys.stderr.isatty(), desc=config.algo)
+
+
+def train(config: TeamTrainConfig | None = None, resume: str | Path | None = None,
+          ray_address: str | None = None) -> Path:
+    """Train (or resume) and return the output directory (module docstring).
+
+    Args:
+        config: The run (for a resume only its ``timesteps`` is read: the new total).
+        resume: A run directory to continue from its last checkpoint.
+        ray_address: A running Ray cluster to join (``ray start --head`` prints it; ``"auto"`` finds a local
+            one); None starts Ray in this process.
+    """
+    import torch
+    from ray.rllib.utils.metrics import ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME
+
+    if resume is not None:
+        out = Path(resume)
+        saved = saved_config(out)
+        config = dataclasses.replace(saved, timesteps=config.timesteps) if config is not None else saved
+        done = checkpoints(out)
+        if not done:
+            raise FileNotFoundError(f"cannot resume: no checkpoints in {out / 'checkpoints'}")
+    else:
+        config = config if config is not None else TeamTrainConfig()
+        out = Path(config.out)
+        done = []
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(config.to_json(), indent=2))
+    env_cfg = config.env_config()
+    bounds = BatchedDogWalkVectorEnv(1, **env_cfg).observation_bounds()
+    torch.set_num_threads(1)  # small MLPs: more threads only contend with the engine's on few cores
+    _warm_kernels(env_cfg)
+    started = _start_ray(ray_address, config.runners)
+    algo = config.algorithm_config().build_algo()
+    wall_offset = 0.0
+    if done:
+        algo.restore_from_path(str(done[-1].resolve()))
+        curve_rows = _read_curve(out)
+        wall_offset = float(curve_rows[-1]["wall_s"]) if curve_rows else 0.0
+    start = time.perf_counter()
+    steps = _steps(algo) if done else 0
+    next_eval = (steps // config.eval_every + 1) * config.eval_every
+    last_ckpt = int(done[-1].name.split("_")[1]) if done else -1
+    bar = _bar(config, steps)
+    train_stats: dict[str, float] = {}
+    try:
+        while steps < config.timesteps:
+            result = algo.train()
+            runners = result.get(ENV_RUNNER_RESULTS, {})
+            before, steps = steps, int(runners.get(NUM_ENV_STEPS_SAMPLED_LIFETIME, steps))
+            train_stats = {"train_success_rate": float(runners.get(SUCCESS_KEY, float("nan"))),
+                           "train_return": float(runners.get("episode_return_mean", float("nan"))),
+                           "train_episodes": int(runners.get("num_episodes_lifetime", 0))}
+            rate = (steps - before) / max(float(result.get("time_this_iter_s", 0.0)), 1e-9)
+            bar.set_postfix_str(f"{rate:,.0f} steps/s, success {train_stats['train_success_rate']:.2f}")
+            bar.update(steps - before)
+            if steps >= next_eval:
+                next_eval = (steps // config.eval_every + 1) * config.eval_every
+                paused = time.perf_counter()
+                _checkpoint(algo, config, out, steps, wall_offset + paused - start, train_stats, bounds)
+                start += time.perf_counter() - paused  # the curve's wall clock is training time only
+                last_ckpt = steps
+        if steps != last_ckpt:
+            _checkpoint(algo, config, out, steps, wall_offset + time.perf_counter() - start, train_stats, bounds)
+    finally:
+        bar.close()
+        algo.stop()
+        if started:
+            import ray
+
+            ray.shutdown()
+    plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
+    return out
+
+
+def _steps(algo: Any) -> int:
+    from ray.rllib.utils.metrics import ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME
+
+    return int(algo.metrics.peek((ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME), default=0))
+
+
+def _read_curve(out: Path) -> list[dict[str, str]]:
+    path = out / "learning_curve.csv"
+    return list(csv.DictReader(path.open())) if path.exists() else []
+
+
+def _checkpoint(algo: Any, config: TeamTrainConfig, out: Path, steps: int, wall: float,
+                train_stats: dict[str, float], bounds: dict[str, Any]) -> None:
+    """Save an RLlib checkpoint, point team.json at it, evaluate it held out and append the curve row."""
+    path = out / "checkpoints" / f"step_{steps}"
+    algo.save_to_path(str(path.resolve()))
+    meta = {"algo": config.algo, "checkpoint": str(path.relative_to(out)), "observation_bounds": bounds,
+            "timesteps": steps}
+    (out / TEAM_FILE).write_text(json.dumps(meta, indent=2))
+    row: dict[str, Any] = {"timesteps": steps, "wall_s": round(wall, 2),
+                           **evaluate_checkpoint(config, out, path, config.eval_episodes), **train_stats}
+    csv_path = out / "learning_curve.csv"
+    new = not csv_path.exists()
+    with csv_path.open("a", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(CURVE_FIELDS))
+        if new:
+            writer.writeheader()
+        writer.writerow({k: row.get(k, "") for k in CURVE_FIELDS})
+    print(f"{config.algo} step {steps:,}: held-out success {row['eval_success_rate']:.2f}, return "
+          f"{row['eval_return']:.2f} ({wall:.0f} s)", file=sys.stderr, flush=True)

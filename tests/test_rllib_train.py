@@ -1,0 +1,125 @@
+"""`dogwalk train --algo ippo|mappo` end to end, CI-sized (skipped without ray[rllib]): train, checkpoint,
+resume and evaluate the team (both learned, and the mixed pairs), in this process and against a local
+Ray cluster the test starts. No timing assertions.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("ray.rllib", reason="needs ray[rllib]: pip install \"ray[rllib]==2.60.0\" (pins gymnasium 1.2.2)")
+pytest.importorskip("torch", reason="needs torch (the rl extra)")
+
+from dogwalk import registry  # noqa: E402
+from dogwalk.cli import main  # noqa: E402
+from dogwalk_policies.learned_team import TEAM_FILE, parse_team  # noqa: E402
+
+#: One train iteration is 16 tanks x 128 steps = 2,048 env steps.
+TRAIN = ["--scenario", "case1", "--envs", "16", "--eval-every", "2048", "--eval-episodes", "2", "--seed", "3"]
+
+
+def _train(out: Path, algo: str, timesteps: int, *extra: str) -> None:
+    assert main(["train", "--algo", algo, *TRAIN, "--timesteps", str(timesteps), "--out", str(out), *extra]) == 0
+
+
+def _check_run(out: Path, algo: str, steps: list[int]) -> None:
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["algo"] == algo and cfg["scenarios"] == ["case1"] and cfg["seed"] == 3
+    meta = json.loads((out / TEAM_FILE).read_text())
+    assert meta["algo"] == algo and meta["checkpoint"] == f"checkpoints/step_{steps[-1]}"
+    assert set(meta["observation_bounds"]) == {"asv", "auv"}
+    rows = list(csv.DictReader((out / "learning_curve.csv").open()))
+    assert [int(r["timesteps"]) for r in rows] == steps
+    for r in rows:
+        assert 0.0 <= float(r["eval_success_rate"]) <= 1.0
+        assert float(r["wall_s"]) > 0
+    assert [p.name for p in sorted((out / "checkpoints").iterdir())] == sorted(f"step_{s}" for s in steps)
+    pytest.importorskip("matplotlib")
+    assert (out / "learning_curve.png").stat().st_size > 0
+
+
+def _evaluate(out: Path, tmp_path: Path) -> None:
+    """Both robots learned and the two mixed pairs, in the evaluate schema."""
+    report = tmp_path / f"{out.name}.json"
+    policies = [str(out), f"{out}:auv", f"{out}:asv:ibvs"]
+    args = ["evaluate", "--scenario", "case1", "--episodes", "2", "--json", str(report)]
+    assert main([*args, *[x for p in policies for x in ("--policy", p)]]) == 0
+    data = json.loads(report.read_text())
+    assert [row["policy"] for row in data["summary"]] == policies
+    assert {"success_rate", "success_ci95", "collision_rate", "timeout_rate"} <= set(data["summary"][0])
+    assert len(data["episodes"]) == 6 and all(e["outcome"] in ("success", "collision", "formation_broken", "timeout")
+                                              for e in data["episodes"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["ippo", "mappo"])
+def test_train_resume_evaluate_in_process(algo: str, tmp_path: Path) -> None:
+    out = tmp_path / algo
+    _train(out, algo, 2048)
+    _check_run(out, algo, [2048])
+    assert main(["train", "--resume", str(out), "--timesteps", "4096"]) == 0  # the saved config; new total
+    _check_run(out, algo, [2048, 4096])
+    spec = registry.get(str(out))
+    assert spec.compiled_batch and spec.name == f"{algo}:{out}"
+    assert parse_team(f"{out}:auv") == (str(out), ("auv",), "dog_walking")
+    _evaluate(out, tmp_path)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture
+def ray_cluster(tmp_path_factory: pytest.TempPathFactory):
+    """A one-node cluster of its own: `ray start --head --num-cpus 2 --disable-usage-stats --block`, stopped
+    by ending that process (`ray stop` would stop every Ray on the machine, other users' too)."""
+    ray_cli = shutil.which("ray") or str(Path(sys.executable).with_name("ray"))
+    if not Path(ray_cli).exists():
+        pytest.skip("the ray command is not installed (ray[rllib])")
+    port = _free_port()
+    temp = Path("/tmp") / f"dwray{os.getpid()}"  # short: Ray's socket paths live under it
+    log = tmp_path_factory.mktemp("ray") / "ray.log"
+    with log.open("w") as fh:
+        head = subprocess.Popen([ray_cli, "start", "--head", "--num-cpus", "2", "--disable-usage-stats", "--port",
+                                 str(port), "--include-dashboard", "false", "--temp-dir", str(temp), "--block"],
+                                stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while "Ray runtime started" not in log.read_text():
+            if head.poll() is not None or time.monotonic() > deadline:
+                pytest.fail(f"ray start failed:\n{log.read_text()[-2000:]}")
+            time.sleep(0.5)
+        yield f"127.0.0.1:{port}"
+    finally:
+        head.send_signal(signal.SIGTERM)
+        try:
+            head.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(head.pid, signal.SIGKILL)
+        shutil.rmtree(temp, ignore_errors=True)
+
+
+@pytest.mark.slow
+def test_train_resume_evaluate_on_a_ray_cluster(ray_cluster: str, tmp_path: Path) -> None:
+    import ray
+
+    out = tmp_path / "mappo_cluster"
+    _train(out, "mappo", 2048, "--ray", ray_cluster, "--runners", "1")
+    _check_run(out, "mappo", [2048])
+    assert not ray.is_initialized()  # the driver left the cluster
+    assert main(["train", "--resume", str(out), "--timesteps", "4096", "--ray", ray_cluster]) == 0
+    _check_run(out, "mappo", [2048, 4096])
+    _evaluate(out, tmp_path)
