@@ -13,9 +13,8 @@ Rows (``--json FILE`` writes them as ``{name, n_envs, env_steps_per_s, peer, pee
 Each peer runs in its own fresh worker process (``--worker``), alternating ours / peer ``--repeats``
 times; a row keeps each side's best repeat. Separate processes keep numba's and torch's thread pools
 (two OpenMP runtimes) from competing for the two cores, and alternating spreads any background load
-over both sides. Both libraries get ``--threads`` threads (default 2) and their default threading,
-except that the PPO row's ``DogWalkVecEnv`` switches numba to its workqueue layer beside torch, as it
-does for users (:func:`dogwalk_baselines.rl.vec_env.use_workqueue_beside_torch`).
+over both sides. Both libraries get ``--threads`` threads (default 2) and their default threading (numba's OpenMP layer
+with the passive wait policy dogwalk_env sets, :mod:`dogwalk_env.threads`).
 
     python benchmarks/bench_batched.py --json bench_batched.json
 """
@@ -131,10 +130,6 @@ def _time_ppo(which: str, n: int, timesteps: int, scenario: str) -> dict[str, fl
 def _worker(args: argparse.Namespace) -> None:
     """Run one side's measurements in this process and print them as one JSON line."""
     threads = args.threads
-    if args.worker == "ppo-ours":
-        from dogwalk_baselines.rl.vec_env import use_workqueue_beside_torch
-
-        use_workqueue_beside_torch()  # what DogWalkVecEnv does; set here before numba's threads start
     if args.worker in ("ours", "ppo-ours"):
         import numba
 

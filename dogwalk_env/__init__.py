@@ -13,13 +13,17 @@ from __future__ import annotations
 
 from typing import Any
 
-from dogwalk_env._jit_cache import package_cache
+from dogwalk_env.threads import apply_wait_policy
+
+apply_wait_policy()  # before any OpenMP runtime starts (see dogwalk_env.threads)
+
+from dogwalk_env._jit_cache import package_cache  # noqa: E402
 
 with package_cache():  # compiled kernels are cached per source version (see _jit_cache)
-    from dogwalk_env import batched, core, geometry, physics, sensors  # noqa: F401  (compile-cached modules)
+    from dogwalk_env import batched, geometry, physics, sensors  # noqa: F401  (compile-cached modules)
     from dogwalk_env.config import EnvConfig
     from dogwalk_env.env import AGENTS, OUTCOMES, DogWalkParallelEnv, PhysicsError
-from dogwalk_env.scenarios import Scenario, ScenarioError
+from dogwalk_env.scenarios import Scenario, ScenarioError  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -17,11 +17,9 @@ benchmarks/README.md).
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from typing import Any
 
-import numba
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import (
@@ -35,22 +33,6 @@ from dogwalk_env.env import AGENTS
 from dogwalk_policies.dog_walking import DOG_WALKING
 from dogwalk_policies.learned import normalize_observation
 from dogwalk_policies.spec import PolicySpec
-
-
-def use_workqueue_beside_torch() -> None:
-    """Select numba's workqueue threading layer, unless a layer was chosen (NUMBA_THREADING_LAYER, numba's
-    config file or ``numba.config.THREADING_LAYER`` set in code).
-
-    SB3 trains with torch in the same process. torch bundles its own libgomp; numba's default layer
-    loads the system's, so the process runs two OpenMP runtimes whose threads spin-wait after each
-    parallel region and compete for the same cores (or, when numba's loads first, torch runs on the
-    system's, same soname). Measured here (2 cores, PPO, 8 tanks): workqueue 11,800-13,600 timesteps/s,
-    OpenMP 6,700. It has no effect once numba's threads have started (a batched env stepped earlier in
-    the process). The workqueue layer does not take parallel kernels launched from several Python
-    threads at once; step each env from one thread (as SB3 does), or choose another layer.
-    """
-    if numba.config.THREADING_LAYER == "default" and "NUMBA_THREADING_LAYER" not in os.environ:
-        numba.config.THREADING_LAYER = "workqueue"
 
 
 class DogWalkVecEnv(VecEnv):
@@ -79,7 +61,6 @@ class DogWalkVecEnv(VecEnv):
         if "auto_reset" in env_kwargs:
             raise TypeError("DogWalkVecEnv always auto-resets finished tanks (SB3's VecEnv convention); "
                             "do not pass auto_reset")
-        use_workqueue_beside_torch()
         self.batched = BatchedDogWalkEnv(n_envs, **env_kwargs)
         self.learner = learner
         self.partner_agent = AGENTS[1 - AGENTS.index(learner)]

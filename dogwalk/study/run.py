@@ -48,8 +48,13 @@ def unit_tanks(family: str, seed: int, episodes: int, variant: Variant) -> list[
 
 
 def run_unit(variant: Variant, family: str, episodes: int, seed: int,
-             on_done: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
-    """The records of ``variant`` on ``episodes`` episodes of ``family`` (base seed ``seed``)."""
+             on_done: Callable[[int], None] | None = None, threads: int | None = None) -> list[dict[str, Any]]:
+    """The records of ``variant`` on ``episodes`` episodes of ``family`` (base seed ``seed``); ``threads``
+    caps numba's threads (a Ray task holds one CPU: more threads than that only contend)."""
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     tanks = unit_tanks(family, seed, episodes, variant)
     results = run_episodes(variant.policy_spec(), tanks, [seed + i for i in range(episodes)],
                            sensor_noise=variant.sensor_noise, env_kwargs=variant.env_kwargs(), on_done=on_done)
@@ -115,7 +120,7 @@ def _run_on_ray(units: Sequence[tuple[Variant, str]], study: Study, address: str
         ray.init(address=address, log_to_driver=False, include_dashboard=False, configure_logging=False)
     try:
         task = ray.remote(num_cpus=1)(run_unit)
-        refs = [task.remote(v, f, study.episodes, study.seed) for v, f in units]
+        refs = [task.remote(v, f, study.episodes, study.seed, None, 1) for v, f in units]
         out: list[list[dict]] = [[] for _ in refs]
         index = {ref: k for k, ref in enumerate(refs)}
         pending = list(refs)
