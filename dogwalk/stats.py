@@ -14,7 +14,7 @@ import numpy as np
 #: Two-sided 95% normal quantile, Phi^-1(0.975), for the Wilson score interval.
 Z_95: Final[float] = 1.959963984540054
 #: Episode outcomes, in the order tables list them.
-OUTCOME_KEYS: Final[tuple[str, ...]] = ("success", "collision", "formation_broken", "timeout")
+OUTCOME_KEYS: Final[tuple[str, ...]] = ("success", "collision", "formation_broken", "timeout", "physics_error")
 
 
 def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
@@ -59,6 +59,7 @@ def summarize(records: Sequence[Mapping[str, Any]], by: tuple[str, str] = ("poli
             "collision_rate": round(count["collision"] / n, 4),
             "formation_break_rate": round(count["formation_broken"] / n, 4),
             "timeout_rate": round(count["timeout"] / n, 4),
+            "physics_error_rate": round(count["physics_error"] / n, 4),  # wrench mode only
             "mean_time_to_target_s": _mean([r["time_s"] for r in recs if r["success"]]),
             "mean_asv_path_m": _mean([r["asv_path_m"] for r in recs]),
             "mean_auv_path_m": _mean([r["auv_path_m"] for r in recs]),

@@ -10,7 +10,6 @@ with the corresponding seed (``tests/test_batched.py`` checks it).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any, Final
 
@@ -20,10 +19,9 @@ from gymnasium import spaces
 
 from dogwalk_env import noise
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
-from dogwalk_env.engine import tank
-from dogwalk_env.engine.batch import STATUS_BAD_ACTION, batch_reset, batch_step, info_flags
+from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
-from dogwalk_env.env import DogWalkParallelEnv, PhysicsError, make_physics, make_scene
+from dogwalk_env.env import DogWalkParallelEnv, make_physics, make_scene
 from dogwalk_env.layout import (
     ACTION_DOFS,
     AGENTS,
@@ -99,6 +97,12 @@ class BatchedDogWalkEnv:
     ``infos["final_obs"]`` / ``infos["final_info"]`` hold the finished episode's last observation and
     step infos (``outcome`` there says how it ended). Rows where ``_final_obs`` is False equal the
     top-level ones.
+
+    ## A tank whose physics diverges
+    In wrench mode random actions can drive an AUV into the Euler-angle singularity or a non-finite state
+    (the single env raises :class:`PhysicsError`). In a batch only that tank's episode ends: its outcome is
+    ``physics_error`` (a termination, reward 0), its final rows are its last valid step's, and it is
+    reset (or frozen) like any ended tank while the other tanks go on.
 
     ## Without auto-reset (``auto_reset=False``: one episode per tank per ``reset()``)
     A tank whose episode ended is frozen until the next ``reset()``: the batch kernel skips it (no
@@ -347,11 +351,8 @@ class BatchedDogWalkEnv:
         out = batch_step(tuple(self._params), tuple(self._physics), tuple(self._slots), tuple(before), actions_asv,
                          actions_auv, _CHUNKS_PER_THREAD * nb.get_num_threads())
         status = out.status
-        if status.any():  # nothing is kept: the batch's state, generators and noise stay as they were
-            bad = np.flatnonzero(status)
-            if (status == STATUS_BAD_ACTION).any():
-                self._raise_bad_action(actions_asv, actions_auv)
-            self._raise_physics_error(int(bad[0]), int(status[bad[0]]), int(out.status_robot[bad[0]]))
+        if status.any():  # a bad action: nothing is kept, the batch's state, generators and noise stay as they were
+            self._raise_bad_action(actions_asv, actions_auv)
         now, final = out.now(), out.final
         outcome = final.outcome
         done = outcome != OUTCOME_RUNNING
@@ -405,17 +406,6 @@ class BatchedDogWalkEnv:
                 i, j = map(int, np.argwhere(~finite)[0])
                 raise ValueError(f"actions for agent {agent!r}: tank {i} element {j} ({ACTION_DOFS[agent][j][0]}) "
                                  f"is {a[i, j]}; actions must be finite, in [-1, 1]")
-
-    def _raise_physics_error(self, i: int, status: int, robot: int) -> None:
-        agent = AGENTS[robot]
-        assert self._tanks is not None
-        t = float(self._tanks.time[i]) + self.config.dt
-        if status == tank.STATUS_NONFINITE:
-            raise PhysicsError(f"tank {i}: the {agent} state became non-finite at t={t:.2f} s; the previous "
-                               "state of every tank is kept")
-        raise PhysicsError(f"tank {i}: the {agent} pitched beyond +-{math.degrees(tank.PITCH_LIMIT):.0f} deg at "
-                           f"t={t:.2f} s (Euler-angle singularity, Fossen 2021, eq. 2.28); the previous state of "
-                           "every tank is kept")
 
     @staticmethod
     def _infos(rows: Rows) -> dict[str, Any]:

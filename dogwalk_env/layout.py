@@ -312,9 +312,12 @@ REWARD_TERMS: Final[tuple[str, ...]] = ("progress", "formation", "effort", "coll
 R_PROGRESS, R_FORMATION, R_EFFORT, R_COLLISION, R_BREAK, R_SUCCESS = range(len(REWARD_TERMS))
 N_TERMS: Final[int] = len(REWARD_TERMS)
 #: How an episode ends; outcome codes are indices into it, OUTCOME_RUNNING while it runs.
-OUTCOMES: Final[tuple[str, ...]] = ("success", "collision", "formation_broken", "timeout")
+#: ``physics_error`` ends one tank of a batched env whose state diverged (wrench mode; the single env
+#: raises PhysicsError instead), so the other tanks go on.
+OUTCOMES: Final[tuple[str, ...]] = ("success", "collision", "formation_broken", "timeout", "physics_error")
 OUTCOME_RUNNING: Final[int] = -1
-OUTCOME_SUCCESS, OUTCOME_COLLISION, OUTCOME_FORMATION_BROKEN, OUTCOME_TIMEOUT = range(len(OUTCOMES))
+OUTCOME_SUCCESS, OUTCOME_COLLISION, OUTCOME_FORMATION_BROKEN, OUTCOME_TIMEOUT, OUTCOME_PHYSICS_ERROR = range(
+    len(OUTCOMES))
 #: The infos' integer fields of one aux row, as the batch kernel hands them out (int64, [asv, auv] each).
 FLAGS: Final[Layout] = Layout("info flags", [Field("collision_with", 2), Field("tag_visible", 2),
                                              Field("tag_in_safe_area", 2)])

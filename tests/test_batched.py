@@ -422,3 +422,27 @@ def test_frozen_tank_draws_no_noise_before_its_next_reset():
     obs, infos = batch.reset()
     for i, env in enumerate(singles):
         _assert_rows_equal(obs, infos, i, *env.reset())
+
+
+def test_a_diverging_tank_ends_alone_in_wrench_mode():
+    """Random wrench actions send some AUVs into the Euler singularity (issue 14 item 9): only those tanks
+    end, with outcome physics_error at their last valid step, auto-reset, and the others go on."""
+    n = 256
+    env = BatchedDogWalkEnv(n, scenario="empty", control="wrench", seed=0)
+    obs, _ = env.reset()
+    rng = np.random.default_rng(0)
+    errors = 0
+    for _ in range(MAX_STEPS):
+        acts = {a: rng.uniform(-1, 1, (n, env.action_space(a).shape[0])).astype(np.float32)
+                for a in env.possible_agents}
+        obs, rew, term, trunc, infos = env.step(acts)  # never raises for a diverging tank
+        names = BatchedDogWalkEnv.outcome_names(infos["final_info"]["outcome"])
+        hit = np.array([x == "physics_error" for x in names]) & infos["_final_obs"]
+        if hit.any():
+            errors += int(hit.sum())
+            assert term["asv"][hit].all() and not trunc["asv"][hit].any()
+            assert np.all(rew["asv"][hit] == 0.0)
+            assert np.all(np.isfinite(infos["final_obs"]["auv"][hit]))  # the last valid step's rows
+            assert np.all(infos["time"][hit] == 0.0)  # auto-reset: a new episode started
+        assert np.all(np.isfinite(obs["auv"])) and np.all(np.isfinite(obs["asv"]))
+    assert errors > 0  # the case happened (8 % of batch steps at N = 256 in the probe)

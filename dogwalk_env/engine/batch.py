@@ -27,6 +27,7 @@ from dogwalk_env.layout import (
     FLAGS_DIM,
     N_TERMS,
     NOISE_DIM,
+    OUTCOME_PHYSICS_ERROR,
     OUTCOME_RUNNING,
     X_COLLISION,
     X_TAG_SAFE,
@@ -148,7 +149,10 @@ def batch_step(params: BatchParams | tuple, physics: Physics | tuple, slots: Slo
     The actions are the agents' [N, act_dim] arrays (float64), clipped to [-1, 1] and placed at their
     Fossen DoFs here; a tank with a non-finite action gets status STATUS_BAD_ACTION (status_robot: the
     agent) and is not stepped. On a non-OK status the tank's outputs are undefined and the caller must
-    discard the batch. ``n_chunks``: how many blocks of consecutive tanks the parallel loop hands out (a
+    discard the batch. A tank whose physics diverges (a non-finite state or the Euler singularity,
+    reachable in wrench mode) is not an error of the batch: its episode ends with outcome
+    ``physics_error`` at its last valid step (status_robot: the robot), and it is reset or frozen like
+    any ended tank. ``n_chunks``: how many blocks of consecutive tanks the parallel loop hands out (a
     few per thread); the results do not depend on it. The structures may come as plain tuples (structs).
     """
     n = actions_asv.shape[0]
@@ -237,9 +241,15 @@ def _step_chunk(lo: int, hi: int, actions_asv: np.ndarray, actions_auv: np.ndarr
             tanks.noise_row[i], noisy, noise_buf, work, after.state[i], final.obs_asv[i], final.obs_auv[i],
             final.aux[i], final.terms[i])
         if st != tank.STATUS_OK:
-            status[i] = st
+            # This tank's state diverged (wrench mode): its episode ends at its last valid step with its own
+            # outcome, and it is reset or frozen like any ended tank; the other tanks go on.
+            after.state[i] = tanks.state[i]
+            final.obs_asv[i] = tanks.obs_asv[i]
+            final.obs_auv[i] = tanks.obs_auv[i]
+            final.aux[i] = tanks.aux[i]
+            final.terms[i] = 0.0
             status_robot[i] = robot
-            continue
+            rw, oc, e = 0.0, OUTCOME_PHYSICS_ERROR, before
         reward[i] = rw
         final.outcome[i] = oc
         final.time[i] = e.time
