@@ -33,36 +33,76 @@ def render_frames(
     policy: Any, scenario: Scenario, seed: int = 0, sensor_noise: bool = False, frame_every_s: float = FRAME_EVERY_S,
     env_kwargs: dict[str, Any] | None = None,
 ) -> Iterator[np.ndarray]:
-    """Run one episode as :func:`dogwalk_policies.runner.run_episode` does and yield ``rgb_array`` frames.
+    """One episode, run by the one episode runner, as ``rgb_array`` frames: one at the reset, one every
+    ``frame_every_s`` of simulated time and one at the end (the single env's frames, bit for bit).
+
+    The episode runs in a worker thread that hands each frame over as it is drawn, so a long episode
+    is streamed to the writer instead of held in memory.
 
     Args:
         policy: The policy's spec (``dogwalk.registry.get(name)``).
         scenario: The scenario.
         seed: Env and policy seed.
         sensor_noise: Sensor noise on.
-        frame_every_s: Simulated time between frames (the first and the last frame are always given).
+        frame_every_s: Simulated time between frames.
+        env_kwargs: Further env settings (EnvConfig fields, ...), as the runner takes them.
     """
-    import dogwalk_env
-    from dogwalk_policies.runner import step_cap
+    import queue
+    import threading
 
-    env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=sensor_noise, render_mode="rgb_array",
-                                   **(env_kwargs or {}))
+    from dogwalk_policies.runner import run_episode
+
+    every = max(1, round(frame_every_s / EnvConfig(**_config_fields(env_kwargs)).dt))
+    frames: queue.Queue[Any] = queue.Queue(maxsize=4)
+    stop = threading.Event()
+    trails: dict[str, list[np.ndarray]] = {"asv": [], "auv": []}
+    failure: list[BaseException] = []
+
+    def observer(env: Any, _policy: Any, t: int, infos: Any) -> None:
+        for a in trails:
+            trails[a].append(np.array(infos["true_pose"][a][0, :3]))
+        ended = t > 0 and int(infos["outcome"][0]) != -1
+        if t == 0 or t % every == 0 or ended:
+            frame = env.render_tank(0, trails["asv"], trails["auv"])
+            while not stop.is_set():
+                try:
+                    frames.put(frame, timeout=0.1)
+                    return
+                except queue.Full:
+                    continue
+
+    def work() -> None:
+        try:
+            run_episode(policy, scenario, seed, sensor_noise=sensor_noise, keep_trace=False, observer=observer,
+                        cancel=stop.is_set, env_kwargs=dict(env_kwargs or {}))
+        except BaseException as exc:  # noqa: BLE001 -- handed to the consumer, which re-raises it
+            if not stop.is_set():
+                failure.append(exc)
+        finally:
+            frames.put(None)
+
+    worker = threading.Thread(target=work, name="dogwalk-frames", daemon=True)
+    worker.start()
     try:
-        pol = policy.make(env)
-        obs, _ = env.reset(seed=seed)
-        pol.reset(seed)
-        every = max(1, round(frame_every_s / env.config.dt))
-        cap = step_cap(env.scenario.time_limit, env.config.dt)
-        yield env.render()
-        for step in range(1, cap + 1):
-            obs, *_ = env.step(pol.act(obs))
-            done = not env.agents
-            if done or step % every == 0:
-                yield env.render()
-            if done:
-                break
+        while (frame := frames.get()) is not None:
+            yield frame
     finally:
-        env.close()
+        stop.set()  # the consumer stopped early (or finished): let the episode end
+        while worker.is_alive():
+            try:
+                frames.get(timeout=0.1)
+            except queue.Empty:
+                pass
+        worker.join()
+    if failure:
+        raise failure[0]
+
+
+def _config_fields(env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    import dataclasses
+
+    names = {f.name for f in dataclasses.fields(EnvConfig)}
+    return {k: v for k, v in (env_kwargs or {}).items() if k in names}
 
 
 def playback_speedup(frame_every_s: float = FRAME_EVERY_S, fps: float = ANIMATION_FPS) -> float:

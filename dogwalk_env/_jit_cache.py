@@ -37,7 +37,9 @@ _PACKAGE = Path(__file__).resolve().parent
 KERNEL_SOURCES = ("engine/*.py", "layout.py", "physics/*.py", "geometry.py", "sensors.py", "hulls.py", "noise.py")
 #: Caches of other source versions unused for this long are removed (s).
 STALE_AFTER_S = 7 * 24 * 3600.0
-#: Checksums of the cache files as written (to catch a flipped bit that still unpickles).
+#: Checksums of the data files as written (to catch a flipped bit that still unpickles). Only the
+#: ``.nbc`` data files: numba writes each once (the folder is keyed by the sources, so a stamp never
+#: goes stale), while it rewrites a function's ``.nbi`` index whenever it adds a signature.
 MANIFEST = "manifest.json"
 _CACHE_SUFFIXES = (".nbi", ".nbc")
 
@@ -178,7 +180,7 @@ def check_cache(target: Path) -> list[str]:
             shutil.rmtree(path, ignore_errors=True)
             removed.append(rel)
             bad_stems.add(path.parent / path.name.split(".py")[0])
-        elif not _file_ok(path, manifest.get(rel)):
+        elif not _file_ok(path, manifest.get(rel) if path.suffix == ".nbc" else None):
             bad_stems.add(path.parent / path.name.split(".py")[0])
     for stem in bad_stems:  # the index and every data file of that function go together
         for path in stem.parent.glob(f"{stem.name}.py*"):
@@ -209,7 +211,7 @@ def record_manifest(target: Path | None = None) -> None:
     changed = False
     for path in target.rglob("*"):
         rel = str(path.relative_to(target))
-        if path.is_file() and path.suffix in _CACHE_SUFFIXES and rel not in manifest and _file_ok(path, None):
+        if path.is_file() and path.suffix == ".nbc" and rel not in manifest and _file_ok(path, None):
             manifest[rel] = hashlib.sha256(path.read_bytes()).hexdigest()
             changed = True
     if changed:

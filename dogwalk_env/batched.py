@@ -407,6 +407,24 @@ class BatchedDogWalkEnv:
                 raise ValueError(f"actions for agent {agent!r}: tank {i} element {j} ({ACTION_DOFS[agent][j][0]}) "
                                  f"is {a[i, j]}; actions must be finite, in [-1, 1]")
 
+    def render_tank(self, k: int, asv_trail: Sequence[np.ndarray], auv_trail: Sequence[np.ndarray]) -> np.ndarray:
+        """Tank k as the single env's ``rgb_array`` frame (the same drawing; the trails are the robots' past
+        positions, which the batched env does not keep: ``[x, y, z]`` rows from ``infos["true_pose"]``)."""
+        from dogwalk_env.render import render_rgb
+        from dogwalk_env.render.snapshot import tank_frame
+
+        tanks = self._tanks
+        if tanks is None:
+            raise RuntimeError("render_tank() called before reset()")
+        if not 0 <= int(k) < self.n_envs:
+            raise ValueError(f"tank must be in 0..{self.n_envs - 1}, got {k}")
+        scenario = self.scenarios[int(k)]
+        assert scenario is not None
+        code = int(tanks.ended[k]) if not self.auto_reset else OUTCOME_RUNNING
+        status = OUTCOMES[code] if code != OUTCOME_RUNNING else "running"
+        return render_rgb(tank_frame(make_scene(scenario), self.config, pack_sensors(self.config), tanks.aux[k],
+                                     asv_trail, auv_trail, float(tanks.time[k]), status))
+
     @staticmethod
     def _infos(rows: Rows) -> dict[str, Any]:
         """The infos dict of one set of rows (arrays and views of them, no copies)."""

@@ -33,9 +33,6 @@ from dogwalk_env.layout import (
     OUTCOME_TIMEOUT,
     OUTCOMES,
     REWARD_TERMS,
-    S_CX,
-    S_CY,
-    S_FX,
     X_ASV_POSE,
     X_ASV_VEL,
     X_AUV_POSE,
@@ -409,55 +406,10 @@ class DogWalkParallelEnv(ParallelEnv):
         return None
 
     def _render_frame(self) -> Any:
-        from dogwalk_env.render import RenderFrame
-        from dogwalk_env.sensors import sonar_nearest
+        from dogwalk_env.render.snapshot import tank_frame
 
-        aux, cfg = self._last_aux, self.config
-        asv = aux[X_ASV_POSE : X_ASV_POSE + 6]
-        auv = aux[X_AUV_POSE : X_AUV_POSE + 6]
-        scene, mount = self._scene, tank.SONAR_OFFSET
-        hfov = math.radians(cfg.sonar_hfov_deg)
-        _, _, ranges = sonar_nearest(auv, mount, cfg.sonar_beams, hfov, math.radians(cfg.sonar_vfov_deg),
-                                     cfg.sonar_min_range, cfg.sonar_max_range, scene.obstacles, scene.tank[0],
-                                     scene.tank[1])
-        c, s = math.cos(auv[5]), math.sin(auv[5])
-        origin = auv[:3] + np.array([c * mount[0] - s * mount[1], s * mount[0] + c * mount[1], mount[2]])
-        return RenderFrame(
-            tank=tuple(scene.tank),
-            obstacles=scene.obstacles,
-            path=scene.path,
-            asv_pose=asv.copy(),
-            auv_pose=auv.copy(),
-            asv_trail=np.array(self._trail["asv"])[:, :2],
-            auv_trail=np.array(self._trail["auv"]),
-            asv_footprint=self._footprint(asv, tank.ASV_CAMERA_OFFSET, "asv", auv[2] + tank.AUV_TAG_OFFSET[2]),
-            auv_footprint=self._footprint(auv, tank.AUV_CAMERA_OFFSET, "auv", tank.ASV_TAG_OFFSET[2]),
-            sonar_origin=origin,
-            sonar_bearings=auv[5] + np.linspace(-hfov / 2, hfov / 2, cfg.sonar_beams),
-            sonar_ranges=np.asarray(ranges),
-            sonar_max_range=cfg.sonar_max_range,
-            asv_sees_tag=bool(aux[X_TAG_SEEN + ASV] > 0.5),
-            auv_sees_tag=bool(aux[X_TAG_SEEN + AUV] > 0.5),
-            time=self.time,
-            status=self._outcome or "running",
-        )
-
-    def _footprint(self, pose: np.ndarray, offset: np.ndarray, agent: str, plane_z: float) -> np.ndarray:
-        """Corners (xy) where the camera's image corners meet the horizontal plane z = plane_z."""
-        from dogwalk_env.geometry import rot_world_from_body
-        from dogwalk_env.sensors import ASV_CAMERA_AXES, AUV_CAMERA_AXES
-
-        axes = ASV_CAMERA_AXES if agent == "asv" else AUV_CAMERA_AXES
-        r = rot_world_from_body(pose[3], pose[4], pose[5]) @ axes
-        cam = pose[:3] + rot_world_from_body(pose[3], pose[4], pose[5]) @ offset
-        sp = self._sensor_params
-        fx, cx, cy = sp[S_FX], sp[S_CX], sp[S_CY]
-        corners = []
-        for u, v in ((0.0, 0.0), (2 * cx, 0.0), (2 * cx, 2 * cy), (0.0, 2 * cy)):
-            d = r @ np.array([(u - cx) / fx, (v - cy) / fx, 1.0])
-            t = (plane_z - cam[2]) / d[2] if abs(d[2]) > 1e-9 else 0.0
-            corners.append(cam[:2] + max(t, 0.0) * d[:2])
-        return np.array(corners)
+        return tank_frame(self._scene, self.config, self._sensor_params, self._last_aux, self._trail["asv"],
+                          self._trail["auv"], self.time, self._outcome or "running")
 
     def close(self) -> None:
         """Close the human-mode window, if any."""

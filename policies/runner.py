@@ -141,8 +141,9 @@ def step_cap(time_limit: float, dt: float) -> int:
     return int(math.ceil(time_limit / dt)) + 1
 
 
-#: Called after the reset and after every step with (env, policy, step index); e.g. to draw frames.
-Observer = Callable[[BatchedDogWalkEnv, Any, int], None]
+#: Called after the reset and after every step with (env, policy, step index, that step's infos: the
+#: reset's, then each step's ``final_info`` rows); e.g. to draw frames.
+Observer = Callable[[BatchedDogWalkEnv, Any, int, Mapping[str, Any]], None]
 
 
 def tanks_per_batch(scenarios: Sequence[Scenario], batch_size: int, dt: float) -> int:
@@ -239,7 +240,7 @@ def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], no
 
     store(0, infos)
     if observer is not None:
-        observer(env, policy, 0)
+        observer(env, policy, 0, infos)
     active = np.ones(n, dtype=bool)
     steps = np.zeros(n, dtype=np.int64)  # actions taken in each tank's episode
     outcome = np.full(n, -1, dtype=np.int64)  # -1: capped (reported as "timeout")
@@ -272,7 +273,7 @@ def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], no
         for a in agents:
             collided[a][ended] = final["collision_with"][a][ended]
         if observer is not None:
-            observer(env, policy, t + 1)
+            observer(env, policy, t + 1, final)
         done = ended | (active & (steps >= caps))
         active &= ~done
         if on_done is not None and done.any():

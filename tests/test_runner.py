@@ -124,3 +124,31 @@ def test_a_collision_record_says_what_was_hit() -> None:
         if what == "obstacle":
             assert rec["min_clearance_m"] <= 0.02
     assert all(r.summary()["collision_with"] == {} for r in results if r.outcome != "collision")
+
+
+def test_animation_frames_come_from_the_runner_and_equal_the_single_env() -> None:
+    """dogwalk show's GIF frames are drawn from the runner's batched episode (no episode loop of their
+    own) and equal, bit for bit, the single env's render() of the same episode."""
+    import dogwalk_env
+    from dogwalk.animation import render_frames
+
+    sc = load("case3").replace(time_limit=6.0)
+    spec = registry.get("dog_walking")
+    frames = list(render_frames(spec, sc, seed=3, sensor_noise=True, frame_every_s=0.5))
+    env = dogwalk_env.parallel_env(scenario=sc, sensor_noise=True, render_mode="rgb_array")
+    pol = spec.make(env)
+    obs, _ = env.reset(seed=3)
+    pol.reset(3)
+    expected = [env.render()]
+    for step in range(1, step_cap(sc.time_limit, 0.1) + 1):  # the oracle: the single env's own loop
+        obs, *_ = env.step(pol.act(obs))
+        if not env.agents or step % 5 == 0:
+            expected.append(env.render())
+        if not env.agents:
+            break
+    assert len(frames) == len(expected) == 1 + 60 // 5
+    for got, want in zip(frames, expected):
+        np.testing.assert_array_equal(got, want)
+    partial = render_frames(spec, sc, seed=3)
+    next(partial)
+    partial.close()  # a consumer that stops early ends the episode's thread
