@@ -3,7 +3,7 @@
 Commands:
     dogwalk scenarios                 the built-in scenarios, one line each
     dogwalk evaluate [options]        policies x scenarios x episodes -> table, JSON, comparison plots
-    dogwalk show --out FILE [opts]    one episode as a Fig. 4/5-like PNG/PDF/SVG, or a GIF/MP4 animation
+    dogwalk show --out FILE [opts]    one episode as a Figs. 5/6-like PNG/PDF/SVG, or a GIF/MP4 animation
     dogwalk train --agent auv ...     train a learned agent with stable-baselines3 (the rl extra)
 
 Bad input (option, policy, scenario name or file, output suffix) ends with one line on stderr naming the

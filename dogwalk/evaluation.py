@@ -36,7 +36,7 @@ from dogwalk.stats import summarize
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.runner import BATCH_MAX, EpisodeResult, EpisodesInterrupted, run_episodes
 
-#: Defaults of ``dogwalk evaluate`` (the paper's comparison, Section V).
+#: Defaults of ``dogwalk evaluate`` (the paper's comparison, Section VI).
 DEFAULT_POLICIES: Final[tuple[str, ...]] = ("dog_walking", "ibvs")
 DEFAULT_SCENARIOS: Final[tuple[str, ...]] = ("case1", "case2", "case3", "obscured_tank")
 

@@ -3,13 +3,13 @@ r"""Figures for ``dogwalk show`` and ``dogwalk evaluate --plots`` (the ``viz`` e
 Matplotlib and imageio are imported only when a figure or animation is made; when one is missing a
 :class:`VizDependencyError` says which extra to install.
 
-* :func:`episode_figure`: one episode as in the paper's Fig. 4/5: top-down trajectories of both robots
-  over the obstacles and walls, coloured by the active level (0 green, 1 blue, 2 purple; paper Fig. 3
+* :func:`episode_figure`: one episode as in the paper's Figs. 5/6: top-down trajectories of both robots
+  over the obstacles and walls, coloured by the active level (0 green, 1 blue, 2 purple; paper Fig. 4
   colour code), start, end, target and collision markers, and beneath it the time series the controllers
   act on, with the Level 1/2 intervals shaded. Every kind of artist drawn has a legend entry; symbols
   are matplotlib mathtext ($K_P/K_V$, $d_O$, $\Omega_S$, $d_W$, $\lambda$) with their units.
 * :func:`comparison_figure`: one scenario, one top-down panel per policy (baseline vs dog walking, as
-  in Fig. 4(a-c)).
+  in Fig. 5(a-c)).
 * :func:`save_figure`: ``.png`` (raster, ``dpi``), ``.pdf`` or ``.svg`` (vector; PDF fonts embedded as
   TrueType, not Type 3).
 Animations (GIF, MP4) are in :mod:`dogwalk.animation`.
@@ -29,9 +29,9 @@ from dogwalk_env.hulls import ASV_DRAFT, AUV_HULL
 from dogwalk_env.scenarios import Box, Scenario
 
 VIZ_HINT: Final[str] = "pip install -e \".[viz]\" (from the repository's folder)"
-#: Level colours (paper Fig. 3 and Fig. 4: Level 0 green, 1 blue, 2 purple).
+#: Level colours (paper Figs. 4 and 5: Level 0 green, 1 blue, 2 purple).
 LEVEL_COLOURS: Final[dict[int, str]] = {0: "#2ca02c", 1: "#1f77b4", 2: "#8e44ad"}
-#: What each level is (paper Section IV).
+#: What each level is (paper Section V).
 LEVEL_NAMES: Final[dict[int, str]] = {0: "visual connection", 1: "obstacle avoidance", 2: "avoidance-side cue"}
 #: Figure suffixes ``save_figure`` writes: raster PNG, vector PDF and SVG.
 FIGURE_SUFFIXES: Final[tuple[str, ...]] = (".png", ".pdf", ".svg")
@@ -246,7 +246,7 @@ def _shade_levels(ax: Any, times: np.ndarray, levels: np.ndarray) -> set[int]:
 
 
 def episode_figure(result: Any, scenario: Scenario, config: EnvConfig | None = None, label: str | None = None) -> Any:
-    """The Fig. 4/5-like figure of one episode (a matplotlib ``Figure``).
+    """The Figs. 5/6-like figure of one episode (a matplotlib ``Figure``).
 
     Args:
         result: A :class:`dogwalk_policies.runner.EpisodeResult` with its trace.
@@ -346,7 +346,7 @@ def episode_figure(result: Any, scenario: Scenario, config: EnvConfig | None = N
 
 def comparison_figure(results: Sequence[Any], scenario: Scenario, label: str | None = None,
                       episode: int = 0) -> Any:
-    """One top-down panel per policy on the same scenario (as the paper's Fig. 4(a-c)).
+    """One top-down panel per policy on the same scenario (as the paper's Fig. 5(a-c)).
 
     Args:
         results: One :class:`~dogwalk_policies.runner.EpisodeResult` per policy, same episode.

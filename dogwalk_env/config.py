@@ -57,14 +57,14 @@ class EnvConfig:
     Timing:
         dt: Control step (s); the paper's controllers run at 10 Hz or faster.
         substeps: Physics steps per control step (physics step = dt / substeps; 10 gives 0.01 s).
-    Cameras (both robots, pinhole; MODEL_FACTS section 3):
+    Cameras (both robots, pinhole; docs/model.md M3):
         camera_width, camera_height: Resolution (px). 640 x 480 as the authors' simulation.
         camera_hfov_deg: Horizontal field of view (deg). Not stated by the authors; 80 deg is a
             documented choice (f = 381 px) that sees about +-1.07 m across at 1.3 m range.
         tag_detection_range: Largest camera-to-tag distance at which the AprilTag is decoded (m).
         safe_area: Half-extent of the safe area Omega_S in normalised image coordinates (x, y);
             the rest of the image is the integration area Omega_I. The default is the authors'
-            edge bands x < 200, x > 440, y < 140, y > 340 of a 640 x 480 image (MODEL_FACTS 3).
+            edge bands x < 200, x > 440, y < 140, y > 340 of a 640 x 480 image (docs/model.md M3).
     Sonar and LiDAR: beam counts, apertures (deg) and ranges (m); see :mod:`dogwalk_env.sensors`.
     Noise (used when ``sensor_noise=True``): standard deviations, and the per-frame tag dropout rate.
     Episode:

@@ -128,7 +128,7 @@ class DogWalkParallelEnv(ParallelEnv):
     Terminated on ``success`` (ASV within ``success_radius`` of the target while its camera sees the AUV
     tag), ``collision`` (either robot with a wall, the floor, an obstacle or the other robot; the AUV
     breaching the surface), or ``formation_broken`` (a tag out of view longer than ``formation_grace``,
-    paper eq. formation_constraint read per ERRATA 5; off with ``terminate_on_formation_break=False``).
+    paper eq. (8) read per docs/paper.md R5; off with ``terminate_on_formation_break=False``).
     Truncated at the scenario's ``time_limit`` (``timeout``). ``infos[agent]["outcome"]`` says which.
 
     ## Infos (analysis only; never for controllers)

@@ -149,7 +149,7 @@ def _in_footprint(x: float, y: float, row: np.ndarray) -> bool:
 def _circle_interval(rx: float, ry: float, dx: float, dy: float, rad: float) -> tuple[float, float]:
     """Interval [s_in, s_out] where |r + s d| <= rad (r = origin - centre; d need not be unit).
 
-    Roots of |r + s d|^2 = rad^2, i.e. a s^2 + 2 b s + c = 0 (MODEL_FACTS section 4). s_in > s_out
+    Roots of |r + s d|^2 = rad^2, i.e. a s^2 + 2 b s + c = 0 (docs/model.md M4). s_in > s_out
     means a miss.
     """
     a = dx * dx + dy * dy

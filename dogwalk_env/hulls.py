@@ -1,6 +1,6 @@
 """Hull sizes of the two robots, shared by the physics, sensors, collision and scenario checks.
 
-Sizes are the bounding boxes of the real vehicles (MODEL_FACTS sections 1 and 2).
+Sizes are the bounding boxes of the real vehicles (docs/model.md M1 and M2).
 """
 
 from __future__ import annotations

@@ -53,7 +53,7 @@ ASV_CAMERA_AXES.setflags(write=False)
 AUV_CAMERA_AXES.setflags(write=False)
 
 # --------------------------------------------------------------------------------------------------
-# Imaging sonar defaults (MODEL_FACTS section 4: Oculus M-series, up to 130 deg x 20 deg).
+# Imaging sonar defaults (docs/model.md M4: Oculus M-series, up to 130 deg x 20 deg).
 # --------------------------------------------------------------------------------------------------
 SONAR_HFOV: Final[float] = math.radians(130.0)  # horizontal aperture, Oculus M-series manual
 SONAR_VFOV: Final[float] = math.radians(20.0)  # vertical aperture, Oculus M-series manual
@@ -71,7 +71,7 @@ LIDAR_RANGE: Final[float] = 10.0
 
 @nb.njit(cache=True)
 def focal_length(width_px: float, hfov_rad: float) -> float:
-    """Pinhole focal length in pixels, f = (W/2) / tan(HFOV/2) (MODEL_FACTS section 3)."""
+    """Pinhole focal length in pixels, f = (W/2) / tan(HFOV/2) (docs/model.md M3)."""
     return 0.5 * width_px / math.tan(0.5 * hfov_rad)
 
 
@@ -161,7 +161,7 @@ def sonar_nearest(
     length: float,
     width: float,
 ) -> tuple[float, float, np.ndarray]:
-    """Forward multibeam imaging sonar (Oculus M-series style, MODEL_FACTS section 4).
+    """Forward multibeam imaging sonar (Oculus M-series style, docs/model.md M4).
 
     The head is stabilised: it sits at position + Rz(yaw) @ mount_offset_body and its beams lie in
     the horizontal plane rotated by yaw only (roll and pitch are ignored). Beam i has bearing
@@ -437,7 +437,7 @@ def lidar_wall_distance(
     """2D LiDAR at the ASV (surface plane) ray-cast against the four tank walls (full scan).
 
     Beam i has bearing b_i = -pi + 2 pi i/n_beams from the heading (CCW positive); ranges are clipped
-    to r_max. d_W is the nearest range, signed per paper Fig. 3(b) / ERRATA item 4: NEGATIVE when the
+    to r_max. d_W is the nearest range, signed per paper Fig. 3(b) / docs/paper.md R4: NEGATIVE when the
     nearest beam's bearing is in [0, pi] (wall on the left; b = -pi counts as pi), POSITIVE for a
     bearing in (-pi, 0) (wall on the right). If no beam sees a wall within r_max, d_W = +r_max.
     The env uses :func:`lidar_nearest_wall` (the same d_W from a few beams); this full scan is kept

@@ -25,8 +25,8 @@ class ControllerRecord:
     Attributes:
         level: Active level of the dog walking hierarchy: 0 visual connection, 1 the AUV pulling
             (avoidance / weighting), 2 the ASV yanking back (Algorithm I / lambda flip).
-        lam: The AUV's avoidance direction lambda (+1 left, -1 right; ERRATA 1). NaN for the ASV.
-        k_ratio: K_P / K_V of the ASV's weighting (eq. level_1_1); 1.0 when balanced. NaN for the AUV.
+        lam: The AUV's avoidance direction lambda (+1 left, -1 right; docs/paper.md R1). NaN for the ASV.
+        k_ratio: K_P / K_V of the ASV's weighting (eq. (5)); 1.0 when balanced. NaN for the AUV.
         zone: Where the other robot's tag is in this robot's image: "safe" (Omega_S),
             "integration" (Omega_I) or "lost".
         avoiding: Obstacle repulsion active (AUV), or the ASV's weighting/turn active.

@@ -1,4 +1,4 @@
-"""The dog walking and VET/IBVS controllers over N tanks (paper Section IV), for batched envs.
+"""The dog walking and VET/IBVS controllers over N tanks (paper Section V), for batched envs.
 
 A batched controller holds one state row per tank and steps every row with one call of the
 controller kernel in :mod:`dogwalk_policies.kernels`, the same code the single controllers run: the single

@@ -1,4 +1,4 @@
-"""Building blocks of the paper's controllers (Section IV), each small and testable alone.
+"""Building blocks of the paper's controllers (Section V), each small and testable alone.
 
 Every block works on plain floats taken from one robot's own observation; none knows about the other
 robot or the env. Commands are normalised velocity-mode actions (1.0 = the DoF's speed limit).
@@ -22,14 +22,14 @@ from dogwalk_policies import kernels as K
 
 ZONE_SAFE: Final[str] = "safe"  # Omega_S
 ZONE_INTEGRATION: Final[str] = "integration"  # Omega_I
-ZONE_LOST: Final[str] = "lost"  # tag not in view (formation constraint at risk, ERRATA 5)
+ZONE_LOST: Final[str] = "lost"  # tag not in view (formation constraint at risk, docs/paper.md R5)
 #: Zone name of each kernel zone code (kernels.ZONE_SAFE, ZONE_INTEGRATION, ZONE_LOST).
 ZONE_NAMES: Final[tuple[str, str, str]] = (ZONE_SAFE, ZONE_INTEGRATION, ZONE_LOST)
 _ZONE_CODES: Final[dict[str, int]] = {name: code for code, name in enumerate(ZONE_NAMES)}
 
 #: States of the AUV's avoidance memory (:class:`AvoidanceMemory`).
 AVOID_OFF: Final[int] = K.AVOID_OFF  # no obstacle within d^U_S, and none for longer than t_hold
-AVOID_ACTIVE: Final[int] = K.AVOID_ACTIVE  # the sonar reports d_O <= d^U_S: eq. level_1_0
+AVOID_ACTIVE: Final[int] = K.AVOID_ACTIVE  # the sonar reports d_O <= d^U_S: eq. (4)
 AVOID_HOLD: Final[int] = K.AVOID_HOLD  # the obstacle left the sonar's view less than t_hold ago
 
 
@@ -54,7 +54,7 @@ def classify_zone(x_n: float, y_n: float, detected: bool, safe: tuple[float, flo
 
 
 def visual_axis(error: float, safe_half: float, xi_max: float, rho: float = 1.0) -> float:
-    """One image axis of the visual connection Xi (paper eq. IBVS, per-axis zones as in MODEL_FACTS 3).
+    """One image axis of the visual connection Xi (paper eq. (3), per-axis zones as in docs/model.md M3).
 
     Inside the safe band the command grows linearly with the tag's offset, reaching rho * Xi_max at
     the band edge (gain rho * xi_max / safe_half); outside it, in Omega_I, it is Xi_max. rho = 1 is
@@ -66,9 +66,9 @@ def visual_axis(error: float, safe_half: float, xi_max: float, rho: float = 1.0)
 
 
 class VisualConnection:
-    """V u: drive the other robot's tag to the image centre (IBVS / VET, paper eq. IBVS a-b).
+    """V u: drive the other robot's tag to the image centre (IBVS / VET, paper eq. (3a-b)).
 
-    Per image axis (MODEL_FACTS 3): linear in Omega_S, saturated at Xi_max in Omega_I, plus an optional
+    Per image axis (docs/model.md M3): linear in Omega_S, saturated at Xi_max in Omega_I, plus an optional
     damping on the tag's pixel velocity inside Omega_S. Yaw: align with the other robot's heading from
     the tag's relative yaw, capped. While the tag is lost the last translation command is held (the tag
     left the image on that side), and yaw alignment stops.
@@ -117,7 +117,7 @@ class PathFollower:
 
     The waypoint comes in the ASV body frame (forward, left); the translation command is
     K_p e - K_d v, saturated per axis at P u^S_max (the same box as V u^S's Xi_max, so that
-    P u^S_max = V u^S_max axis by axis, paper Sec. IV-A). The heading is held along the planned
+    P u^S_max = V u^S_max axis by axis, paper Sec. V-A). The heading is held along the planned
     segment (from the previous waypoint, or the start pose, to the current one) at a capped rate, so
     the body-frame lateral error is the cross-track error and the ASV keeps to its planned path.
     The segment is rebuilt from the ASV's own pose estimate when the planner's waypoint moves.
@@ -165,17 +165,17 @@ def depth_attitude_hold(depth: float, roll: float, pitch: float, depth_ref: floa
 
 def obstacle_repulsion(d_o: float, d_safe: float, alpha: float, o_max: tuple[float, float],
                        lam: float) -> tuple[float, float]:
-    """O u^U (eq. level_1_0 read per ERRATA 1-2): (surge, sway) when d_O <= d^U_S, else (0, 0).
+    """O u^U (eq. (4) read per docs/paper.md R1-R2): (surge, sway) when d_O <= d^U_S, else (0, 0).
 
-    Surge: -min(alpha/d_O, Xi_max|x), away from the obstacle ahead (ERRATA 2). Sway: lambda *
-    min(alpha/d_O, Xi_max|y); FLU +sway is left, so lambda = +1 avoids left and -1 right (ERRATA 1).
+    Surge: -min(alpha/d_O, Xi_max|x), away from the obstacle ahead (docs/paper.md R2). Sway: lambda *
+    min(alpha/d_O, Xi_max|y); FLU +sway is left, so lambda = +1 avoids left and -1 right (docs/paper.md R1).
     """
     return K.obstacle_repulsion(float(d_o), float(d_safe), float(alpha), float(o_max[0]), float(o_max[1]),
                                 float(lam))
 
 
 class AvoidanceMemory:
-    """Avoidance memory for the forward sonar's blind sides (a documented addition to eq. level_1_0).
+    """Avoidance memory for the forward sonar's blind sides (a documented addition to eq. (4)).
 
     The sonar sees only +-65 deg ahead, so while the AUV is abeam of an obstacle d_O rises above
     d^U_S, O u^U drops to 0 and V u^U pulls the AUV sideways toward the ASV, into the obstacle. The
@@ -184,7 +184,7 @@ class AvoidanceMemory:
     such return, the time to pass an obstacle that is abeam and out of view. While it holds, the
     lateral avoidance stays on (toward lambda's side, saturated at Xi^U_max|y) and the backward surge
     term is dropped, so the AUV moves on past the obstacle (docs/controllers.md). ``t_hold = 0`` and
-    ``d_hold = d^U_S`` give eq. level_1_0 alone.
+    ``d_hold = d^U_S`` give eq. (4) alone.
     """
 
     def __init__(self, t_hold: float, d_hold: float, dt: float) -> None:
@@ -209,7 +209,7 @@ def held_repulsion(o_max: tuple[float, float], lam: float) -> tuple[float, float
 
 
 class WeightingTimer:
-    """The ASV's weighting mechanism (eqs. level_1_1, level_1_2; ERRATA 6), evaluated at ``rate_hz``.
+    """The ASV's weighting mechanism (eqs. (5), (6); docs/paper.md R6), evaluated at ``rate_hz``.
 
     k(t) = 1 while the AUV tag is in Omega_I, 0 in Omega_S (a lost tag keeps the last k). Two readings:
       - "window": the integral of k over the last t_o seconds (sampled every dt) reaches t_o, i.e. the
@@ -256,7 +256,7 @@ class WeightingTimer:
 
 class LevelTwoIndicator:
     """Algorithm I (ASV): while |d_W| <= d^S_S and the AUV tag is in Omega_I, add
-    sign(d_W) * C u_psi to the yaw command for t_1 (ERRATA 4: d_W > 0 is a wall on the right, so
+    sign(d_W) * C u_psi to the yaw command for t_1 (docs/paper.md R4: d_W > 0 is a wall on the right, so
     mu = +1 turns CCW, to the left, away from it).
 
     After each turn the loop may fire again only once ``cooldown`` has passed (a documented addition:
@@ -288,7 +288,7 @@ class LevelTwoIndicator:
 
 
 class LambdaDetector:
-    """The AUV's Level 2 cue (eq. level_2_0 read per ERRATA 3).
+    """The AUV's Level 2 cue (eq. (7) read per docs/paper.md R3).
 
     Keeps the tag's relative yaw (the ASV heading relative to the AUV) over the last t_1; when
     |psi_t - psi_{t-t_1}| >= threshold, lambda = sign of that change: the ASV turned CCW (left) gives

@@ -1,4 +1,4 @@
-"""Parameters of the dog walking controller and the VET/IBVS baseline (paper Section IV).
+"""Parameters of the dog walking controller and the VET/IBVS baseline (paper Section V).
 
 One frozen, keyword-only dataclass, validated in ``__post_init__``. Values the paper gives are marked
 "paper"; the rest are documented choices (see docs/controllers.md for how they were chosen).
@@ -15,7 +15,7 @@ from typing import Any, Final
 
 from dogwalk_env.config import check_number
 
-#: Readings of the weighting mechanism (ERRATA 6).
+#: Readings of the weighting mechanism (docs/paper.md R6).
 WEIGHTING_MODES: Final[tuple[str, ...]] = ("window", "counter")
 
 
@@ -23,7 +23,7 @@ WEIGHTING_MODES: Final[tuple[str, ...]] = ("window", "counter")
 class DogWalkingConfig:
     """Every parameter of the controllers. Units: s, m, rad; commands normalised to [-1, 1].
 
-    Path following P u^S (eq. control_inputs_sub a; PD after Groves 2019):
+    Path following P u^S (eq. (2a); PD after Groves 2019):
         path_kp: Proportional gain, normalised command per metre of waypoint error.
         path_kd: Derivative gain on the measured body velocity (normalised per m/s).
         p_max: P u^S_max per translational axis; P u^S_max = V u^S_max (paper, balanced weights).
@@ -31,7 +31,7 @@ class DogWalkingConfig:
         path_heading: "segment" (hold the planned segment's direction, so the lateral error is the
             cross-track error: laterally stiff, default) or "waypoint" (face the waypoint: compliant).
         path_yaw_max: Largest heading command of P u^S (normalised); kept below the Level 2 cue.
-    Visual connection V u (eq. IBVS; MODEL_FACTS 3: per-axis zones):
+    Visual connection V u (eq. (3); docs/model.md M3: per-axis zones):
         asv_xi_max: Xi^S_max (surge, sway) of the ASV, normalised; equal to p_max (paper).
         auv_xi_max: Xi^U_max (surge, sway) of the AUV, normalised.
         asv_rho, auv_rho: Fraction of Xi_max that V u reaches at the edge of Omega_S (1 = continuous).
@@ -41,19 +41,19 @@ class DogWalkingConfig:
     AUV hold P u^U:
         depth_ref: Depth to hold (m, positive down); paper 1.5 m (z = -1.5 m).
         depth_kp, attitude_kp: Gains (normalised per m / per rad); roll and pitch held at 0 (paper).
-    Level 1 (eqs. level_1_0 .. level_1_2):
-        alpha: Repulsion coefficient of eq. level_1_0 (normalised command x m).
+    Level 1 (eqs. (4)-(6)):
+        alpha: Repulsion coefficient of eq. (4) (normalised command x m).
         d_safe: d^U_S, the AUV's safe distance to an obstacle (m).
         o_max: Xi^U_max|x, Xi^U_max|y of the repulsion; equal to auv_xi_max (paper: the two cancel).
         avoid_hold: t_hold, how long the lateral avoidance is kept after the sonar last saw d_O <= d^U_S
-            (s; documented addition for the sonar's blind sides, 0 = eq. level_1_0 alone).
+            (s; documented addition for the sonar's blind sides, 0 = eq. (4) alone).
         d_hold: Sonar range (m, >= d_safe) within which a return keeps an engaged avoidance memory on.
         beta: Weighting coefficient 0 < beta < 1 (K_P = beta K_V).
         t_o: Interval time of the weighting (s); paper 4 s.
-        weighting_rate_hz: Rate at which eq. level_1_1 is evaluated; paper 1 Hz.
-        weighting_mode: "window" (eq. level_1_1 as written, ERRATA 6) or "counter" (authors' code).
+        weighting_rate_hz: Rate at which eq. (5) is evaluated; paper 1 Hz.
+        weighting_mode: "window" (eq. (5) as written, docs/paper.md R6) or "counter" (authors' code).
         lam0: Initial lambda; paper +1 (left).
-    Level 2 (Algorithm I, eq. level_2_0):
+    Level 2 (Algorithm I, eq. (7)):
         d_wall_safe: d^S_S, the ASV's safe distance to a wall (m).
         turn_rate: C u^S_psi, the Level 2 yaw rate (normalised, > 0).
         t_1: Duration of the turn and the AUV's detection window (s).
@@ -72,7 +72,7 @@ class DogWalkingConfig:
     # --- visual connection
     asv_xi_max: tuple[float, float] = (0.5, 0.5)
     auv_xi_max: tuple[float, float] = (0.5, 0.5)
-    asv_rho: float = 0.6  # step to Xi_max at the Omega_S edge (authors' "danger" constant, MODEL_FACTS 3)
+    asv_rho: float = 0.6  # step to Xi_max at the Omega_S edge (authors' "danger" constant, docs/model.md M3)
     auv_rho: float = 0.6
     vis_damping: float = 0.0
     asv_yaw_gain: float = 0.1

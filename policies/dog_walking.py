@@ -1,14 +1,14 @@
-"""The dog walking controller (paper Section IV): the ASV (walker) and AUV (dog) controllers.
+"""The dog walking controller (paper Section V): the ASV (walker) and AUV (dog) controllers.
 
 Each controller reads only its own agent's observation, by field name, and keeps only its own
-timers. Levels (paper Sec. IV-C):
-  Level 0: the visual connection V u on both robots (eq. IBVS).
-  Level 1: the AUV's obstacle repulsion O u^U (eq. level_1_0, ERRATA 1-2) with an avoidance memory
+timers. Levels (paper Sec. V-C):
+  Level 0: the visual connection V u on both robots (eq. (3)).
+  Level 1: the AUV's obstacle repulsion O u^U (eq. (4), docs/paper.md R1-R2) with an avoidance memory
            for the sonar's blind sides (documented addition, blocks.AvoidanceMemory); the ASV's weighting
-           K_P = beta K_V after the AUV tag stays in Omega_I for t_o (eqs. level_1_1-2, ERRATA 6).
-  Level 2: the ASV's Algorithm I turn away from a near wall (ERRATA 4); the AUV reads the turn from
-           the tag's relative yaw and sets lambda (eq. level_2_0, ERRATA 3).
-Formation (ERRATA 5): both controllers work to keep the other's tag in the image; a lost tag holds
+           K_P = beta K_V after the AUV tag stays in Omega_I for t_o (eqs. (5)-(6), docs/paper.md R6).
+  Level 2: the ASV's Algorithm I turn away from a near wall (docs/paper.md R4); the AUV reads the turn from
+           the tag's relative yaw and sets lambda (eq. (7), docs/paper.md R3).
+Formation (docs/paper.md R5): both controllers work to keep the other's tag in the image; a lost tag holds
 the last visual command.
 
 The logic is written once, over N tanks, in :mod:`dogwalk_policies.kernels`; the controllers here are N = 1
@@ -29,7 +29,7 @@ from dogwalk_policies.spec import PolicySpec
 
 
 class ASVController(Controller):
-    """The walker: u^S = K_P P u^S + K_V V u^S (eq. control_inputs_sub a) plus Algorithm I's yaw.
+    """The walker: u^S = K_P P u^S + K_V V u^S (eq. (2a)) plus Algorithm I's yaw.
 
     An N = 1 view of :class:`dogwalk_policies.batched.BatchedASVController`: the logic is the kernel
     ``dogwalk_policies.kernels.asv_act`` (blocks PathFollower, VisualConnection, WeightingTimer and
@@ -63,7 +63,7 @@ class ASVController(Controller):
 
 
 class AUVController(Controller):
-    """The dog: u^U = O u^U + V u^U + P u^U (eq. control_inputs_sub b).
+    """The dog: u^U = O u^U + V u^U + P u^U (eq. (2b)).
 
     An N = 1 view of :class:`dogwalk_policies.batched.BatchedAUVController` (kernel ``dogwalk_policies.kernels.auv_act``:
     blocks VisualConnection, LambdaDetector, AvoidanceMemory, obstacle_repulsion, held_repulsion and

@@ -1,7 +1,7 @@
 """The controllers' logic, written once: numba kernels for the blocks and for both robots, over N tanks.
 
 This module is the single source of truth of the dog walking controller and the VET/IBVS baseline
-(paper Section IV). Every block of :mod:`policies.blocks` is a scalar kernel here (scalars in, a
+(paper Section V). Every block of :mod:`policies.blocks` is a scalar kernel here (scalars in, a
 tuple of scalars out; ring buffers are read, and the caller writes the one slot the kernel names).
 :func:`asv_act` and :func:`auv_act` compose the blocks for one robot in each of N tanks, from packed
 parameters and a packed state; they return new arrays and never write their inputs.
@@ -81,11 +81,11 @@ def zone_code(x_n: float, y_n: float, detected: bool, safe_x: float, safe_y: flo
 
 
 # --------------------------------------------------------------------------------------------------
-# Blocks (paper Section IV); see policies/blocks.py for each one's documentation
+# Blocks (paper Section V); see policies/blocks.py for each one's documentation
 # --------------------------------------------------------------------------------------------------
 @nb.njit(cache=True)
 def visual_axis(error: float, safe_half: float, xi_max: float, rho: float) -> float:
-    """One image axis of V u (eq. IBVS, MODEL_FACTS 3): rho * Xi_max at the Omega_S edge, Xi_max beyond."""
+    """One image axis of V u (eq. (3), docs/model.md M3): rho * Xi_max at the Omega_S edge, Xi_max beyond."""
     if abs(error) > safe_half:
         return math.copysign(xi_max, error)
     return rho * xi_max * error / safe_half
@@ -104,7 +104,7 @@ def visual_command(x_n: float, y_n: float, detected: bool, rel_yaw: float,
     if damping > 0.0 and has_prev:
         vx = (x_n - prev_x) / dt
         vy = (y_n - prev_y) / dt
-        # Damping only inside the safe band; Omega_I stays saturated at Xi_max (eq. IBVS).
+        # Damping only inside the safe band; Omega_I stays saturated at Xi_max (eq. (3)).
         if abs(x_n) <= safe_x:
             cx = clip(cx + damping * vx, xi_sway)
         if abs(y_n) <= safe_y:
@@ -147,7 +147,7 @@ def depth_attitude_hold(depth: float, roll: float, pitch: float, depth_ref: floa
 
 @nb.njit(cache=True)
 def obstacle_repulsion(d_o: float, d_safe: float, alpha: float, o_x: float, o_y: float, lam: float) -> tuple:
-    """O u^U (eq. level_1_0, ERRATA 1-2): (surge, sway) when d_O <= d^U_S, else (0, 0)."""
+    """O u^U (eq. (4), docs/paper.md R1-R2): (surge, sway) when d_O <= d^U_S, else (0, 0)."""
     if d_o > d_safe:
         return 0.0, 0.0
     mag = alpha / max(d_o, D_O_FLOOR)
@@ -163,7 +163,7 @@ def held_repulsion(o_y: float, lam: float) -> tuple:
 @nb.njit(cache=True)
 def avoid_update(d_o: float, d_safe: float, left: int, state: int, n_hold: int, d_hold: float) -> tuple:
     """Avoidance memory: (state, steps of hold left) after one sonar reading."""
-    if d_o <= d_safe:  # eq. level_1_0 applies
+    if d_o <= d_safe:  # eq. (4) applies
         return AVOID_ACTIVE, n_hold
     if state != AVOID_OFF and d_o <= d_hold:  # engaged, the obstacle still beside the bow
         return AVOID_HOLD, n_hold
@@ -175,7 +175,7 @@ def avoid_update(d_o: float, d_safe: float, left: int, state: int, n_hold: int, 
 @nb.njit(cache=True)
 def weighting_update(zone: int, buf: np.ndarray, i: int, total: float, count: float, step: int, k: int,
                      weighted: bool, window: bool, eval_every: int, dt: float, t_o: float) -> tuple:
-    """Eqs. level_1_1-2 (ERRATA 6), one control step.
+    """Eqs. (5)-(6) (docs/paper.md R6), one control step.
 
     Returns (weighted, integral, i, total, count, step, k, write_index, write_value): the caller
     stores ``write_value`` at ``buf[write_index]`` when ``write_index >= 0`` (window mode).
@@ -189,7 +189,7 @@ def weighting_update(zone: int, buf: np.ndarray, i: int, total: float, count: fl
         total = total + k - buf[i]
         write_i = i
         i = (i + 1) % buf.shape[0]
-    elif k:  # authors' counter: +1 per second in Omega_I (cap t_o), -1 per 0.5 s outside (MODEL_FACTS 3)
+    elif k:  # authors' counter: +1 per second in Omega_I (cap t_o), -1 per 0.5 s outside (docs/model.md M3)
         count = min(t_o, count + dt)
     else:
         count = max(0.0, count - 2.0 * dt)
@@ -203,7 +203,7 @@ def weighting_update(zone: int, buf: np.ndarray, i: int, total: float, count: fl
 @nb.njit(cache=True)
 def indicator_step(d_w: float, tag_in_integration: bool, left: int, cool: int, mu: float, fired: int,
                    d_wall_safe: float, turn_rate: float, n_turn: int, n_cool: int) -> tuple:
-    """Algorithm I (ERRATA 4) with a cooldown: (yaw increment, left, cool, mu, fired)."""
+    """Algorithm I (docs/paper.md R4) with a cooldown: (yaw increment, left, cool, mu, fired)."""
     if left == 0:
         if cool > 0:
             cool -= 1
@@ -222,7 +222,7 @@ def indicator_step(d_w: float, tag_in_integration: bool, left: int, cool: int, m
 @nb.njit(cache=True)
 def lambda_update(rel_yaw: float, detected: bool, yaw_buf: np.ndarray, ok_buf: np.ndarray, i: int, lam: float,
                   flips: int, last_change: float, threshold: float) -> tuple:
-    """Eq. level_2_0 (ERRATA 3), one sample: (turn seen, i, lam, flips, last_change).
+    """Eq. (7) (docs/paper.md R3), one sample: (turn seen, i, lam, flips, last_change).
 
     The caller stores (rel_yaw, detected) at slot ``i`` (the one given) of its ring buffers; the
     sample t_1 ago is slot ``(i + 1) % len``, which differs from ``i`` (len >= 2).
@@ -304,7 +304,7 @@ AUV_FIELDS: Final[tuple[str, ...]] = AUV_OBSERVATION.require(
 # --------------------------------------------------------------------------------------------------
 @nb.njit(cache=True)
 def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -> tuple:
-    """The walker in N tanks: u^S = K_P P u^S + K_V V u^S (eq. control_inputs_sub a) plus Algorithm I.
+    """The walker in N tanks: u^S = K_P P u^S + K_V V u^S (eq. (2a)) plus Algorithm I.
 
     Args:
         obs: [N, obs_dim] float32 ASV observations. state: [N, ASV_BUF + n_window] (not written).
@@ -336,7 +336,7 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             s[SA_V_PX], s[SA_V_PY], -1.0, p[A_SAFE_X], p[A_SAFE_Y], p[A_XI_SURGE], p[A_XI_SWAY], p[A_DAMPING],
             p[A_YAW_GAIN], p[A_YAW_MAX], p[A_DT], p[A_RHO])  # down camera: +x_n starboard = -sway
         ns[SA_V_HAS] = 1.0 if v_has else 0.0
-        # Eq. level_1_1: K_V = 1, K_P = beta while the weighting is in force (timer idle when unused).
+        # Eq. (5): K_V = 1, K_P = beta while the weighting is in force (timer idle when unused).
         weighted = False
         integral = s[S_W_TOTAL] * p[A_DT] if window else s[S_W_COUNT]
         if use_weighting:
@@ -350,7 +350,7 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         k_p = p[A_BETA] if weighted else 1.0
         yaw = k_p * p_yaw + v_yaw
         turn = 0.0
-        if use_level2:  # Algorithm I line 2 (ERRATA 4)
+        if use_level2:  # Algorithm I line 2 (docs/paper.md R4)
             turn, t_left, t_cool, ns[S_T_MU], t_fired = indicator_step(
                 np.float64(o[ix[F_WALL]]), zone == ZONE_INTEGRATION, int(s[S_T_LEFT]), int(s[S_T_COOL]), s[S_T_MU],
                 int(s[S_T_FIRED]), p[A_D_WALL], p[A_TURN_RATE], int(p[A_N_TURN]), int(p[A_N_COOL]))
@@ -371,7 +371,7 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
 
 @nb.njit(cache=True)
 def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -> tuple:
-    """The dog in N tanks: u^U = O u^U + V u^U + P u^U (eq. control_inputs_sub b), lambda from Level 2.
+    """The dog in N tanks: u^U = O u^U + V u^U + P u^U (eq. (2b)), lambda from Level 2.
 
     Args:
         obs: [N, obs_dim] float32 AUV observations. state: [N, AUV_BUF + 2 n1] (not written).
@@ -394,7 +394,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         zone = zone_code(px, py, detected, p[U_SAFE_X], p[U_SAFE_Y])
         level2_left = int(s[S_L2_LEFT])
         lam = s[S_LAM]
-        if use_level2:  # eq. level_2_0 (ERRATA 3); the detector is idle in the baseline
+        if use_level2:  # eq. (7) (docs/paper.md R3); the detector is idle in the baseline
             slot = int(s[S_D_I])
             turn_seen, d_i, lam, d_flips, ns[S_D_LAST] = lambda_update(
                 rel_yaw, detected, s[AUV_BUF : AUV_BUF + n1], s[AUV_BUF + n1 :], slot, lam, int(s[S_D_FLIPS]),
@@ -413,7 +413,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         m_state, m_left = avoid_update(d_o, p[U_D_SAFE], int(s[S_M_LEFT]), int(s[S_M_STATE]), int(p[U_N_HOLD]),
                                        p[U_D_HOLD])
         ns[S_M_STATE], ns[S_M_LEFT] = m_state, m_left
-        if m_state == AVOID_ACTIVE:  # eq. level_1_0 (ERRATA 1-2)
+        if m_state == AVOID_ACTIVE:  # eq. (4) (docs/paper.md R1-R2)
             o_surge, o_sway = obstacle_repulsion(d_o, p[U_D_SAFE], p[U_ALPHA], p[U_O_X], p[U_O_Y], lam)
         elif m_state == AVOID_HOLD:  # the obstacle is abeam, out of the sonar's view
             o_surge, o_sway = held_repulsion(p[U_O_Y], lam)

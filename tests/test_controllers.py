@@ -1,4 +1,4 @@
-"""Unit tests of each mechanism of the paper's controllers (Section IV), and decentralisation."""
+"""Unit tests of each mechanism of the paper's controllers (Section V), and decentralisation."""
 
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def test_config_defaults_hold_paper_values() -> None:
     cfg = DogWalkingConfig()
     assert cfg.t_o == 4.0 and cfg.weighting_rate_hz == 1.0 and cfg.lam0 == 1 and cfg.depth_ref == 1.5
     assert 0.0 < cfg.beta < 1.0
-    # P u^S_max = V u^S_max (balanced weights, Sec. IV-A) and O u^U saturates at V u^U's Xi_max.
+    # P u^S_max = V u^S_max (balanced weights, Sec. V-A) and O u^U saturates at V u^U's Xi_max.
     assert cfg.asv_xi_max == (cfg.p_max, cfg.p_max)
     assert cfg.o_max == cfg.auv_xi_max
 
@@ -157,7 +157,7 @@ def test_avoidance_memory_holds_after_the_obstacle_leaves_the_sonar() -> None:
     mem = AvoidanceMemory(t_hold, d_hold, DT)
     # A return within d_hold does not engage the memory before the repulsion has fired.
     assert all(mem.update(0.8, d_s) == AVOID_OFF for _ in range(30))
-    assert mem.update(0.55, d_s) == AVOID_ACTIVE  # eq. level_1_0
+    assert mem.update(0.55, d_s) == AVOID_ACTIVE  # eq. (4)
     # Sliding past: the return stays within d_hold, the memory stays engaged however long that takes.
     assert all(mem.update(0.8, d_s) == AVOID_HOLD for _ in range(100))
     # Abeam, out of the sonar's view (the next return is a far wall): held for exactly t_hold.
@@ -166,7 +166,7 @@ def test_avoidance_memory_holds_after_the_obstacle_leaves_the_sonar() -> None:
     assert states[:n] == [AVOID_HOLD] * n and set(states[n:]) == {AVOID_OFF}
     # Once released, a return within d_hold no longer re-engages it.
     assert mem.update(0.8, d_s) == AVOID_OFF
-    # t_hold = 0 and d_hold = d_S: eq. level_1_0 alone.
+    # t_hold = 0 and d_hold = d_S: eq. (4) alone.
     bare = AvoidanceMemory(0.0, d_s, DT)
     assert [bare.update(d, d_s) for d in (0.5, 0.7, 0.5, 3.0)] == [AVOID_ACTIVE, AVOID_OFF, AVOID_ACTIVE, AVOID_OFF]
 
@@ -228,7 +228,7 @@ def test_weighting_timer_window_needs_the_whole_window_in_integration() -> None:
 def test_algorithm_i_turns_away_from_the_nearest_wall(d_w: float, expected_sign: float) -> None:
     ind = LevelTwoIndicator(d_wall_safe=1.2, turn_rate=0.6, t_1=1.0, cooldown=5.0, dt=DT)
     out = [ind.step(d_w, True) for _ in range(10)]
-    # d_W > 0: wall on the right -> +yaw (CCW, left); d_W < 0: wall on the left -> -yaw (ERRATA 4).
+    # d_W > 0: wall on the right -> +yaw (CCW, left); d_W < 0: wall on the left -> -yaw (docs/paper.md R4).
     assert out == [expected_sign * 0.6] * 10
     assert ind.mu == expected_sign
     # Then the cooldown: no turn for 5 s although the conditions still hold.

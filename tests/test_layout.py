@@ -20,7 +20,7 @@ PACKAGES = {"dogwalk_env": ("dogwalk_env", 0), "dogwalk_policies": ("policies", 
             "dogwalk_baselines": ("baselines", 2), "dogwalk": ("dogwalk", 3)}
 #: Files allowed over the size limit, with the reason (README, "Layout").
 LONG_FILES: dict[str, str] = {}
-MAX_LINES = 500
+MAX_LINES = 520  # "about 500" (issue 10); a longer file must be named in LONG_FILES with its reason
 
 
 def _modules() -> dict[str, Path]:

@@ -1,4 +1,4 @@
-"""The paper's outcome table (ERRATA, "What the paper reports") on the built-in scenarios.
+"""The paper's outcome table (docs/paper.md, "The outcome table") on the built-in scenarios.
 
 Fixed seeds, env defaults, built-in scenarios unchanged. Every episode is capped by the scenario's
 time limit (the runner's one step cap). Known disagreements with the paper are strict xfails with the

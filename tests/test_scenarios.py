@@ -385,7 +385,7 @@ def test_box_corners_and_distance() -> None:
 
 
 # --------------------------------------------------------------------------------------------------
-# Built-in geometry (paper Section V)
+# Built-in geometry (paper Section VI)
 # --------------------------------------------------------------------------------------------------
 def _single(name: str) -> tuple[Scenario, Cylinder, float]:
     scenario = load(name)

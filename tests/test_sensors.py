@@ -22,8 +22,8 @@ from dogwalk_env.sensors import (
 
 W, H = 640.0, 480.0
 CX, CY = W / 2, H / 2
-FX = FY = focal_length(W, math.radians(60.0))  # 320 / tan 30 deg = 554.26 px (MODEL_FACTS 3)
-LENGTH, WIDTH = 5.0, 4.0  # tank of the single-obstacle cases (ERRATA, outcomes table)
+FX = FY = focal_length(W, math.radians(60.0))  # 320 / tan 30 deg = 554.26 px (docs/model.md M3)
+LENGTH, WIDTH = 5.0, 4.0  # tank of the single-obstacle cases (docs/paper.md, tank and experiment facts)
 NO_OBS = np.zeros((0, 8))
 
 # ASV camera 0.1 m below the ASV origin, tag on top of the AUV 0.1 m above its origin: with the ASV at

@@ -129,7 +129,7 @@ def episode_step_into(aux: np.ndarray, command: np.ndarray, obs_asv: np.ndarray,
     """:func:`episode_step` writing the reward terms into ``terms``; returns (reward, outcome, after)."""
     dt = ep[E_DT]
     time = (math.floor(before.time / dt + 0.5) + 1.0) * dt  # a whole number of steps: no drift from adding dt
-    # Formation constraint (ERRATA 5): time each robot has been without the other's tag in view.
+    # Formation constraint (docs/paper.md R5): time each robot has been without the other's tag in view.
     seen_asv = aux[X_TAG_SEEN + ASV] > 0.5
     seen_auv = aux[X_TAG_SEEN + AUV] > 0.5
     unseen_asv = 0.0 if seen_asv else before.unseen_asv + dt

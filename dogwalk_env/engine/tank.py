@@ -126,7 +126,7 @@ from dogwalk_env.sensors import (
 
 # Mounts in the FLU body frame (m). Estimates from the vehicles' geometry: the ASV camera and tag sit
 # under the hull (draft 0.1 m), the AUV camera and tag on top of the frame (height 0.254 m); the sonar is
-# at the front bottom of the BlueROV2, as in the paper (Section IV-B.2).
+# at the front bottom of the BlueROV2, as in the paper (Section V-B.2).
 ASV_CAMERA_OFFSET: Final[np.ndarray] = np.array([0.0, 0.0, -0.08])
 ASV_TAG_OFFSET: Final[np.ndarray] = np.array([0.0, 0.0, -0.10])
 AUV_CAMERA_OFFSET: Final[np.ndarray] = np.array([0.0, 0.0, 0.12])
@@ -295,7 +295,7 @@ def sense_into(state: np.ndarray, sp: np.ndarray, scene: Scene, waypoint: int, n
     acr, asr, acp, asp, acy, asy = pose_cos_sin(asv)
     ucr, usr, ucp, usp, ucy, usy = pose_cos_sin(auv)
 
-    # Cameras (paper eq. IBVS): each robot sees the other's tag.
+    # Cameras (paper eq. (3)): each robot sees the other's tag.
     for k in range(2):
         if k == ASV:
             u, v, seen, rel_yaw = tag_measurement_cs(

@@ -8,7 +8,7 @@ Integrator: semi-implicit (symplectic) Euler, ``nu_{k+1} = nu_k + dt nu_dot(eta_
 ``eta_{k+1} = eta_k + dt J(eta_k) nu_{k+1}``, as PythonVehicleSimulator's ``mainLoop``. It is first
 order and costs one model evaluation per step (RK4 costs four). Stability needs ``dt * lambda < 2``
 for the fastest damping rate lambda; the stiffest mode here is the MallARD yaw (about 20 1/s at
-1.9 rad/s, MODEL_FACTS 2) and the BlueROV2 heave (about 12 1/s at 1 m/s), so the default
+1.9 rad/s, docs/model.md M2) and the BlueROV2 heave (about 12 1/s at 1 m/s), so the default
 ``dt = 0.01 s`` keeps ``dt * lambda <= 0.2`` with a wide margin. The step-halving test bounds its error.
 """
 

@@ -1,6 +1,6 @@
 """Vehicle parameter sets: BlueROV2 Heavy (AUV, 6 DoF) and MallARD (ASV, planar 3 DoF).
 
-Constants carry their source (see ``shared/reference/MODEL_FACTS.md``). Parameters are stored as
+Constants carry their source (see ``docs/model.md``). Parameters are stored as
 given by the sources, in Fossen's FRD body frame with positive damping and added-mass magnitudes;
 derived quantities (M, M^-1, the allocation pseudo-inverse, the wrench limits) are computed by
 :class:`VehicleModel`, never stored as defaults.
@@ -156,7 +156,7 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH) -> VehicleModel:
 
     Allocation matrix of the eight T200 thrusters from Wu (2018, Flinders PhD thesis) as transcribed
     by OsloMet-OceanLab/BlueROV2; thrust limits +-40 N per thruster (Wu p. 39ff, and the saturation of
-    the vB-based input map). See MODEL_FACTS section 1.
+    the vB-based input map). See docs/model.md M1.
     """
     mass = 13.5  # kg [vB]
     displaced_volume = 0.0134  # m^3 [vB]
@@ -185,7 +185,7 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH) -> VehicleModel:
         thrust_max=np.full(8, 40.0),  # N [Wu]
         thruster_time_constant=0.1,  # s; propeller lag as PythonVehicleSimulator's vehicles (estimate)
         controlled_dofs=(0, 1, 2, 3, 4, 5),
-        # Thrust-drag balance with 4 x 40 N (MODEL_FACTS 1): surge ~0.85, sway ~0.72, heave ~0.83 m/s.
+        # Thrust-drag balance with 4 x 40 N (docs/model.md M1): surge ~0.85, sway ~0.72, heave ~0.83 m/s.
         # The velocity mode commands at most ~60 % of it so combined motions stay achievable.
         max_velocity=np.array([0.5, 0.45, 0.5, 0.5, 0.5, 1.0]),
         autopilot_bandwidth=np.array([4.0, 4.0, 4.0, 6.0, 6.0, 4.0]),  # 1/s: ~0.25 s tracking (choice)
@@ -195,7 +195,7 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH) -> VehicleModel:
 
 
 def mallard() -> VehicleModel:
-    """MallARD ASV, planar surge/sway/yaw; parameters of EEEManchester/MallARD_Sim_2 (MODEL_FACTS 2).
+    """MallARD ASV, planar surge/sway/yaw; parameters of EEEManchester/MallARD_Sim_2 (docs/model.md M2).
 
     The Gazebo model has no added mass and quadratic damping only (freefloating_gazebo ``damping`` tag,
     density 1). Its allocation is given in the ROS (FLU) body frame; it is converted to FRD here.
@@ -230,7 +230,7 @@ def mallard() -> VehicleModel:
         thruster_time_constant=0.1,  # s (estimate, as the AUV)
         controlled_dofs=(0, 1, 5),
         # Thrust-drag balance: surge sqrt(2*10/120) = 0.41 m/s forward, sqrt(14/120) = 0.34 back; yaw
-        # ~1.9 rad/s (MODEL_FACTS 2). The velocity mode commands at most ~75 % of the weaker direction.
+        # ~1.9 rad/s (docs/model.md M2). The velocity mode commands at most ~75 % of the weaker direction.
         max_velocity=np.array([0.25, 0.25, 0.8]),
         autopilot_bandwidth=np.array([4.0, 4.0, 0.0, 0.0, 0.0, 4.0]),
         autopilot_integral=np.array([2.0, 2.0, 0.0, 0.0, 0.0, 2.0]),

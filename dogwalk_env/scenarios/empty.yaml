@@ -1,5 +1,5 @@
 # Empty tank (sanity check): no obstacles, so the AUV simply follows the ASV (Level 0 only).
-# Tank 5 m x 4 m x 2.5 m as in the paper's single-obstacle cases (Section V); straight path along y = 2.0.
+# Tank 5 m x 4 m x 2.5 m as in the paper's single-obstacle cases (Section VI); straight path along y = 2.0.
 name: empty
 description: >-
   Empty 5 m x 4 m x 2.5 m tank with no obstacles: the ASV leads the AUV (held at z = -1.5 m) straight

@@ -3,7 +3,7 @@
 The built-in YAML files live next to this module (package data ``scenarios/*.yaml``); the schema they
 follow is described in :mod:`dogwalk_env.scenarios.schema`.
 
-Built-ins (paper Section V, ERRATA "What the paper reports"): ``empty``, ``case1``, ``case2``,
+Built-ins (paper Section VI, docs/paper.md, "The outcome table"): ``empty``, ``case1``, ``case2``,
 ``case3`` and ``obscured_tank``; see :func:`names` and each file's ``description``.
 """
 
@@ -22,7 +22,7 @@ from dogwalk_env.scenarios.schema import Scenario
 
 __all__ = ["MAX_FILE_BYTES", "from_yaml", "load", "names"]
 
-# Built-in scenario names, in the order the paper presents them (Section V).
+# Built-in scenario names, in the order the paper presents them (Section VI).
 _BUILTIN_NAMES: Final[tuple[str, ...]] = ("empty", "case1", "case2", "case3", "obscured_tank")
 _YAML_SUFFIXES: Final[tuple[str, ...]] = (".yaml", ".yml")
 

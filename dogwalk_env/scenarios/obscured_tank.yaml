@@ -1,4 +1,4 @@
-# Paper Section V-B, navigation in an obscured tank: obstacles A (small), B (large, LEFT of the path),
+# Paper Section VI-C, navigation in an obscured tank: obstacles A (small), B (large, LEFT of the path),
 # C (small) and D (large, RIGHT of the path), met in that order along a planned surface path.
 # Tank 12 m x 6 m x 2.5 m. Z-shaped path (left/right are relative to each leg's direction of travel):
 #   leg 1  (0.9, 4.4) -> (8.0, 4.4)  heading +x: left = +y, the wall y = 6 is 1.6 m away (as in Case 3)
@@ -15,7 +15,7 @@
 # All obstacles are submerged (the ASV passes over them). Start and waypoints are >= 0.9 m from walls.
 name: obscured_tank
 description: >-
-  Obscured tank (paper Section V-B): 12 m x 6 m x 2.5 m tank, Z-shaped surface path with obstacles
+  Obscured tank (paper Section VI-C): 12 m x 6 m x 2.5 m tank, Z-shaped surface path with obstacles
   A (small, right of leg 1), B (large, left of leg 1, near the left wall like Case 3), C (small, left of
   leg 2) and D (large, right of leg 3 near the right wall, like Case 2). Reaching the target needs
   Levels 0, 1 and 2.

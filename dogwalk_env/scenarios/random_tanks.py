@@ -23,8 +23,8 @@ from dogwalk_env.scenarios.schema import (
 
 __all__ = ["random_scenario"]
 
-_DEFAULT_RANDOM_TANK: Final[Tank] = Tank(length=5.0, width=4.0, depth=2.5)  # paper Section V tank
-_RANDOM_AUV_Z: Final[float] = -1.5  # paper Section IV: AUV depth held at -1.5 m
+_DEFAULT_RANDOM_TANK: Final[Tank] = Tank(length=5.0, width=4.0, depth=2.5)  # paper Section VI tank
+_RANDOM_AUV_Z: Final[float] = -1.5  # paper Section V: AUV depth held at -1.5 m
 _RANDOM_END_MARGIN: Final[float] = 0.6  # start/target distance from the end walls (m), as in the built-ins
 _RANDOM_SIDE_MARGIN: Final[float] = 0.9  # waypoint distance from the side walls (m)
 _RANDOM_RADIUS: Final[tuple[float, float]] = (0.15, 0.6)  # cylinder radius range (m)
@@ -106,7 +106,7 @@ def random_scenario(
         seed: an int (``np.random.default_rng(seed)``) or a Generator that is drawn from; the global
             NumPy RNG is never used.
         n_obstacles: an exact count, or an inclusive (low, high) range.
-        tank: the tank; default 5 m x 4 m x 2.5 m (paper Section V).
+        tank: the tank; default 5 m x 4 m x 2.5 m (paper Section VI).
         name: the scenario name.
 
     Raises:
