@@ -96,7 +96,7 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
         variants = [v for v in study.variants if v.swept is not None and v.swept[0] == param]
         policies = list(dict.fromkeys(v.policy for v in variants))
         fams = list(study.families)
-        fig = _figure((3.6 * len(fams), 3.2))
+        fig = _figure((max(5.5, 3.6 * len(fams)), 4.0))
         axes = [fig.add_subplot(1, len(fams), k + 1) for k in range(len(fams))]
         for ax, fam in zip(axes, fams):
             for pol in policies:
@@ -115,8 +115,9 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
             ax.set_ylim(-0.02, 1.02)
             ax.grid(alpha=0.3)
         axes[0].set_ylabel("success rate")
-        axes[-1].legend(fontsize=7, loc="best")
-        fig.suptitle(f"{study.name}: sensitivity to {AXIS_LABELS.get(param, param)} (seed {study.seed})", fontsize=10)
+        handles, names = axes[0].get_legend_handles_labels()
+        fig.legend(handles, names, loc="outside lower center", ncols=min(3, len(names)), fontsize=7)
+        fig.suptitle(f"{study.name}, seed {study.seed}", fontsize=10)
         paths += _save(fig, out_dir / f"sweep_{param.split('.')[-1]}")
     return paths
 
