@@ -231,3 +231,27 @@ def test_mappo_actor_reads_its_own_observation_only() -> None:
     # The env runner hands the actors {"obs": own} only (a module reading the state would fail).
     runner = _runner("mappo", "case1", 2)
     runner.sample(num_timesteps=2 * 4, explore=True)
+
+
+# ---------------------------------------------------------------------------------------- results
+def test_results_intervals_and_marl_eval_format(tmp_path) -> None:
+    from pathlib import Path
+
+    from dogwalk_baselines.rllib import results
+
+    assert results.iqm(np.array([0.0, 1, 2, 3, 4, 5, 6, 100])) == pytest.approx(3.5)  # the middle half
+    rng = np.random.default_rng(0)
+    runs = [results.Run(Path(f"r{s}"), "mappo", s, np.array([10, 20]), np.array([1.0, 2.0]),
+                        rng.integers(0, 2, (2, 40)).astype(float), rng.normal(s, 1, (2, 40))) for s in range(3)]
+    rows = results.aggregate(runs)
+    assert [r["timesteps"] for r in rows] == [10, 20]
+    for r in rows:
+        lo, hi = r["success_ci95"]
+        assert lo <= r["success_rate"] <= hi and 0 <= lo and hi <= 1
+        lo, hi = r["return_ci95"]
+        assert lo <= r["return_iqm"] <= hi
+    data = results.marl_eval({"mappo": runs}, {"mappo": [{"success": [1, 0], "return": [1.0, 2.0]}] * 3}, "t")
+    run = data["dogwalk_env"]["t"]["mappo"]["seed_1"]
+    assert run["step_1"]["step_count"] == 20 and len(run["step_1"]["episode_return"]) == 40
+    assert set(run["absolute_metrics"]) == {"success_rate", "episode_return"}
+    assert results.best_checkpoint(runs[0]) in (10, 20)

@@ -16,6 +16,8 @@ Output directory::
     DIR/learning_curve.csv        timesteps, wall_s (training time, evaluations excluded), eval_* (held-out),
                                   train_* (training episodes: success rate, team return, episodes so far)
     DIR/learning_curve.png        the curve (needs matplotlib)
+    DIR/evaluations.jsonl         per evaluation: timesteps, wall_s and each held-out episode's success,
+                                  return, length and outcome
 
 Reproducibility: RLlib seeds each env runner (``seed + runner index``: its tanks and torch) and the
 learner. With the default ``runners=0`` a run is repeatable in the same environment; with remote
@@ -43,6 +45,8 @@ from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
 from dogwalk_policies.learned_team import TEAM_FILE, load_team, team_spec
 from dogwalk_policies.runner import run_episodes
 
+#: Per-checkpoint held-out episodes, one JSON line per evaluation.
+EVAL_FILE = "evaluations.jsonl"
 #: The curve's columns.
 CURVE_FIELDS = ("timesteps", "wall_s", "eval_success_rate", "eval_return", "eval_length", "train_success_rate",
                 "train_return", "train_episodes")
@@ -147,15 +151,15 @@ def checkpoints(run_dir: str | Path) -> list[Path]:
 
 
 def evaluate_checkpoint(config: TeamTrainConfig, run_dir: Path, checkpoint: Path, episodes: int,
-                        seed_offset: int = EVAL_SEED_OFFSET) -> dict[str, float]:
-    """Held-out episodes of the team loaded from ``checkpoint`` (success rate, mean return and length)."""
+                        seed_offset: int = EVAL_SEED_OFFSET) -> dict[str, list]:
+    """Held-out episodes k = 0..episodes-1 (tank and seed ``seed_offset + k``) of the team loaded from
+    ``checkpoint``: per episode its success (0/1), return, length (steps) and outcome."""
     team = load_team(str(run_dir), str(checkpoint))
     tanks = held_out_tanks(config, episodes, seed_offset)  # type: ignore[arg-type]
     results = run_episodes(team_spec(team), tanks, [seed_offset + k for k in range(episodes)],
                            sensor_noise=config.sensor_noise)
-    return {"eval_success_rate": sum(r.success for r in results) / episodes,
-            "eval_return": float(np.mean([r.reward for r in results])),
-            "eval_length": float(np.mean([len(r.times) - 1 for r in results]))}
+    return {"success": [int(r.success) for r in results], "return": [float(r.reward) for r in results],
+            "length": [len(r.times) - 1 for r in results], "outcome": [r.outcome for r in results]}
 
 
 def _start_ray(address: str | None, runners: int) -> bool:
@@ -295,8 +299,14 @@ def _checkpoint(algo: Any, config: TeamTrainConfig, out: Path, steps: int, wall:
     meta = {"algo": config.algo, "checkpoint": str(path.relative_to(out)), "observation_bounds": bounds,
             "timesteps": steps}
     (out / TEAM_FILE).write_text(json.dumps(meta, indent=2))
+    episodes = evaluate_checkpoint(config, out, path, config.eval_episodes)
+    with (out / EVAL_FILE).open("a") as fh:  # per-episode results (the marl-eval export reads them)
+        fh.write(json.dumps({"timesteps": steps, "wall_s": round(wall, 2), "seed_offset": EVAL_SEED_OFFSET,
+                             **episodes}) + "\n")
     row: dict[str, Any] = {"timesteps": steps, "wall_s": round(wall, 2),
-                           **evaluate_checkpoint(config, out, path, config.eval_episodes), **train_stats}
+                           "eval_success_rate": float(np.mean(episodes["success"])),
+                           "eval_return": float(np.mean(episodes["return"])),
+                           "eval_length": float(np.mean(episodes["length"])), **train_stats}
     csv_path = out / "learning_curve.csv"
     new = not csv_path.exists()
     with csv_path.open("a", newline="") as fh:
