@@ -270,6 +270,6 @@ def warn_if_cold(stream: Any = None) -> bool:
     if not is_cold():
         return False
     print("dogwalk_env: compiling the simulator's kernels for this source version (first run only, about "
-          "1-2 minutes on 2 cores; cached for later runs and other clones of the same sources)",
+          "a minute on 2 cores; cached for later runs and other clones of the same sources)",
           file=stream or sys.stderr, flush=True)
     return True
