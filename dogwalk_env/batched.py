@@ -389,7 +389,7 @@ class BatchedDogWalkEnv:
             shape = (self.n_envs, len(dofs))
             try:
                 a = np.asarray(actions[agent], dtype=np.float64)
-            except (TypeError, ValueError) as exc:
+            except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: e.g. 10**400
                 raise ValueError(f"actions for agent {agent!r} must be a numeric array of shape {shape}: {exc}") from None
             if a.shape != shape:
                 raise ValueError(f"actions for agent {agent!r} must have shape {shape} (n_envs, "

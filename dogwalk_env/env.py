@@ -309,7 +309,7 @@ class DogWalkParallelEnv(ParallelEnv):
             raw = actions[agent]
             try:
                 a = np.asarray(raw, dtype=np.float64)
-            except (TypeError, ValueError) as exc:
+            except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: e.g. 10**400
                 raise ValueError(f"action for agent {agent!r} must be a numeric array of shape ({len(dofs)},): {exc}") from None
             if a.shape != (len(dofs),):
                 raise ValueError(
