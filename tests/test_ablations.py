@@ -100,3 +100,19 @@ def test_unknown_mechanism_is_refused() -> None:
     with pytest.raises(ValueError, match=r"unknown mechanism\(s\) \['levl2'\]"):
         mechanism_options(("levl2",))
     assert set(BASELINE_OFF) < set(MECHANISMS)
+
+
+def test_no_formation_constraint_lets_an_episode_run_on_after_a_broken_leash() -> None:
+    """The study's ``formation_constraint`` switch is the env's episode end of eq. (8): with it off, an
+    episode that breaks the leash goes on (and nothing else changes before the break)."""
+    from dogwalk.study import parse_study
+
+    study = parse_study({"families": ["case1"], "episodes": 1, "variants": [
+        {"name": "on", "policy": "random"}, {"name": "off", "policy": "random", "without": ["formation_constraint"]}]})
+    on, off = study.variants
+    assert on.env_kwargs() == {} and off.env_kwargs() == {"terminate_on_formation_break": False}
+    from dogwalk.study.run import run_unit
+
+    rec_on, rec_off = run_unit(on, "case1", 1, 0)[0], run_unit(off, "case1", 1, 0)[0]
+    assert rec_on["outcome"] == "formation_broken"  # random actions lose the tag within seconds
+    assert rec_off["outcome"] != "formation_broken" and rec_off["time_s"] > rec_on["time_s"]
