@@ -16,6 +16,7 @@ from dogwalk_env import sensors
 from dogwalk_env.layout import (
     EPISODE_PARAMS,
     NOISE_NAMES,
+    PRESETS,
     S_CX,
     S_CY,
     S_FX,
@@ -23,6 +24,7 @@ from dogwalk_env.layout import (
     S_HEIGHT,
     S_LIDAR_BEAMS,
     S_LIDAR_RMAX,
+    S_PRESET,
     S_SAFE_X,
     S_SAFE_Y,
     S_SONAR_BEAMS,
@@ -72,6 +74,10 @@ class EnvConfig:
         success_radius: ASV distance to the target that counts as arrival (m).
         waypoint_radius: The ASV planner moves to the next waypoint within this distance (m).
     Reward weights: see :meth:`dogwalk_env.env.DogWalkParallelEnv.step`.
+    Honesty:
+        preset: ``"ideal"`` (the default: today's sensors and autopilot, bit for bit) or ``"honest"``
+            (README, "Physics and sensors": d_W from the side walls only). The controllers are tuned
+            for "ideal" (docs/controllers.md).
     Other:
         trail_length: Past positions kept for rendering.
         random_obstacles: (min, max) obstacles per tank for ``scenario="random"``.
@@ -114,11 +120,14 @@ class EnvConfig:
     reward_formation_break: float = -10.0
     reward_success: float = 10.0
     reward_effort: float = -0.001
+    preset: str = "ideal"
     trail_length: int = 5000
     random_obstacles: tuple[int, int] = (1, 3)
 
     def __post_init__(self) -> None:
         check_number("dt", self.dt, lo=0.0, hi=1.0, lo_open=True)
+        if not isinstance(self.preset, str) or self.preset not in PRESETS:
+            raise ValueError(f"preset must be one of {', '.join(map(repr, PRESETS))}, got {self.preset!r}")
         for name, lo in (("substeps", 1), ("camera_width", 16), ("camera_height", 16), ("sonar_beams", 2),
                          ("lidar_beams", 4), ("trail_length", 1)):
             value = getattr(self, name)
@@ -188,6 +197,7 @@ def pack_sensors(config: EnvConfig) -> np.ndarray:
     out[S_LIDAR_BEAMS], out[S_LIDAR_RMAX] = config.lidar_beams, config.lidar_max_range
     for name in NOISE_NAMES:  # the noise levels are packed under their EnvConfig names
         out[SENSOR_PARAMS.start(name)] = getattr(config, name)
+    out[S_PRESET] = PRESETS.index(config.preset)
     # The sonar's beam bearings (cos, then sin), after the fixed part: [S_SONAR_FAN, S_SONAR_FAN + 2 beams).
     return np.concatenate([out, sensors.sonar_fan(config.sonar_beams, out[S_SONAR_HFOV])])
 

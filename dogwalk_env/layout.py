@@ -269,7 +269,11 @@ SENSOR_PARAMS: Final[Layout] = Layout("sensor parameters", [
     Field("sonar_min_range", unit="m"), Field("sonar_max_range", unit="m"),
     Field("lidar_beams"), Field("lidar_max_range", unit="m"),
     *_names(NOISE_NAMES),
+    Field("preset", meaning="index into PRESETS: 0 ideal (today's sensors), 1 honest (config.EnvConfig.preset)"),
 ])
+#: ``EnvConfig.preset`` values, packed as their index (sensor parameter ``preset``).
+PRESETS: Final[tuple[str, ...]] = ("ideal", "honest")
+PRESET_IDEAL, PRESET_HONEST = range(len(PRESETS))
 S_WIDTH, S_HEIGHT = _starts(SENSOR_PARAMS, "camera_width", "camera_height")
 S_FX, S_FY, S_CX, S_CY = _starts(SENSOR_PARAMS, "fx", "fy", "cx", "cy")
 S_TAG_RANGE, S_SAFE_X, S_SAFE_Y = _starts(SENSOR_PARAMS, "tag_detection_range", "safe_x", "safe_y")
@@ -281,6 +285,7 @@ S_SD_SONAR_R, S_SD_SONAR_B = _starts(SENSOR_PARAMS, "sonar_range_noise", "sonar_
 S_SD_LIDAR, S_SD_POSE_XY, S_SD_POSE_YAW = _starts(SENSOR_PARAMS, "lidar_range_noise", "pose_xy_noise", "pose_yaw_noise")
 S_SD_VEL, S_SD_DEPTH = _starts(SENSOR_PARAMS, "velocity_noise", "depth_noise")
 S_SD_ATT, S_SD_RATE, S_P_DROPOUT = _starts(SENSOR_PARAMS, "attitude_noise", "rate_noise", "tag_dropout")
+S_PRESET = SENSOR_PARAMS.start("preset")
 #: Start of the noise levels (NOISE_NAMES order).
 S_NOISE: Final[int] = SENSOR_PARAMS.start(NOISE_NAMES[0])
 SENSOR_SIZE: Final[int] = SENSOR_PARAMS.size

@@ -66,6 +66,7 @@ from dogwalk_env.layout import (
     OU_TAG_DETECTED,
     OU_TAG_PIXEL,
     OU_TAG_YAW,
+    PRESET_HONEST,
     RATE_LIMIT,
     S_CX,
     S_CY,
@@ -75,6 +76,7 @@ from dogwalk_env.layout import (
     S_LIDAR_BEAMS,
     S_LIDAR_RMAX,
     S_P_DROPOUT,
+    S_PRESET,
     S_SAFE_X,
     S_SAFE_Y,
     S_SD_ATT,
@@ -113,6 +115,7 @@ from dogwalk_env.layout import (
     X_WALL_CLEARANCE,
     X_WALL_DISTANCE,
 )
+from dogwalk_env.honest import lidar_side_wall
 from dogwalk_env.physics.integrator import substeps_row
 from dogwalk_env.physics.frames import fossen_from_tank_into, fossen_from_tank_xyz, tank_from_fossen_into
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
@@ -345,7 +348,10 @@ def sense_into(state: np.ndarray, sp: np.ndarray, scene: Scene, waypoint: int, n
 
     # ASV 2D LiDAR: signed nearest-wall distance d_W and the localisation pose estimate.
     lidar_rmax = sp[S_LIDAR_RMAX]
-    d_w = lidar_nearest_wall(asv[0], asv[1], asv[5], int(sp[S_LIDAR_BEAMS]), lidar_rmax, length, width)
+    if sp[S_PRESET] == PRESET_HONEST:  # the nearest side wall (walls ahead and behind left out)
+        d_w = lidar_side_wall(asv[0], asv[1], asv[5], int(sp[S_LIDAR_BEAMS]), lidar_rmax, length, width)
+    else:
+        d_w = lidar_nearest_wall(asv[0], asv[1], asv[5], int(sp[S_LIDAR_BEAMS]), lidar_rmax, length, width)
     aux[X_WALL_DISTANCE] = d_w
     d_w_meas = abs(d_w) + n * noise[N_LIDAR] * sp[S_SD_LIDAR]
     obs_asv[OA_WALL_DISTANCE] = math.copysign(min(max(d_w_meas, 0.0), lidar_rmax), d_w)

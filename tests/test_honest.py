@@ -1,0 +1,128 @@
+"""Issue 11, "honest robots": the ``EnvConfig.preset`` switch ("ideal", the default, is today's simulator bit
+for bit; "honest" makes the sensors behave as the robots' real ones would)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import dogwalk_env
+from dogwalk_env.config import EnvConfig, pack_sensors
+from dogwalk_env.layout import ASV_OBSERVATION, PRESET_HONEST, PRESET_IDEAL, PRESETS, S_PRESET
+from dogwalk_env.honest import lidar_side_wall
+from dogwalk_env.sensors import LIDAR_BEAMS, lidar_nearest_wall, lidar_wall_distance
+
+
+# --------------------------------------------------------------------------------------------------
+# Step 1: the preset and its plumbing
+# --------------------------------------------------------------------------------------------------
+def test_preset_default_is_ideal_and_validated() -> None:
+    assert PRESETS == ("ideal", "honest")
+    assert EnvConfig().preset == "ideal"
+    with pytest.raises(ValueError, match=r"^preset must be one of 'ideal', 'honest', got 'perfect'$"):
+        EnvConfig(preset="perfect")
+    with pytest.raises(ValueError, match="preset must be one of"):
+        EnvConfig(preset=1)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="preset must be one of"):
+        dogwalk_env.parallel_env(preset="Honest")
+
+
+def test_preset_is_packed_in_the_sensor_row() -> None:
+    ideal, honest = pack_sensors(EnvConfig()), pack_sensors(EnvConfig(preset="honest"))
+    assert ideal[S_PRESET] == PRESET_IDEAL and honest[S_PRESET] == PRESET_HONEST
+    assert np.array_equal(pack_sensors(EnvConfig(preset="ideal")), ideal)
+    differ = np.flatnonzero(ideal != honest)
+    assert differ.tolist() == [S_PRESET]
+
+
+def _rollout(steps: int = 60, **overrides) -> list[tuple[np.ndarray, np.ndarray]]:
+    env = dogwalk_env.parallel_env(scenario="case1", sensor_noise=True, **overrides)
+    obs, _ = env.reset(seed=3)
+    out = [(obs["asv"].copy(), obs["auv"].copy())]
+    action = {"asv": np.array([0.4, 0.1, 0.05], np.float32), "auv": np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.1], np.float32)}
+    for _ in range(steps):
+        obs, _, term, trunc, _ = env.step(action)
+        out.append((obs["asv"].copy(), obs["auv"].copy()))
+        if any(term.values()) or any(trunc.values()):
+            break
+    return out
+
+
+def test_ideal_preset_is_the_default_bit_for_bit() -> None:
+    for (a0, u0), (a1, u1) in zip(_rollout(), _rollout(preset="ideal"), strict=True):
+        assert np.array_equal(a0, a1) and np.array_equal(u0, u1)
+
+
+# --------------------------------------------------------------------------------------------------
+# Step 2: d_W from the side walls only ("honest")
+# --------------------------------------------------------------------------------------------------
+# A corridor 10 m long (x) and 2 m wide (y); the ASV faces +x (left = +y).
+CL, CW = 10.0, 2.0
+TOL = 1.0 / math.cos(math.pi / LIDAR_BEAMS) - 1.0 + 1e-12  # nearest beam within half a step of the normal
+
+
+def side(x: float, y: float, yaw: float, r_max: float = 10.0, length: float = CL, width: float = CW) -> float:
+    return lidar_side_wall(x, y, yaw, LIDAR_BEAMS, r_max, length, width)
+
+
+def test_end_wall_ahead_is_not_reported() -> None:
+    # 0.3 m from the end wall x = 10, 0.7 m from the right wall y = 0, 1.3 m from the left one.
+    assert lidar_nearest_wall(9.7, 0.7, 0.0, LIDAR_BEAMS, 10.0, CL, CW) == pytest.approx(-0.3)  # ideal: end wall
+    assert side(9.7, 0.7, 0.0) == pytest.approx(0.7, rel=TOL)
+    # The same spot facing -x: the end wall is behind, the right wall y = 0 is now on the left.
+    assert side(9.7, 0.7, math.pi) == pytest.approx(-0.7, rel=TOL)
+
+
+def test_wall_behind_is_not_reported() -> None:
+    assert side(0.2, 1.4, 0.0) == pytest.approx(-0.6, rel=TOL)  # wall x = 0 at 0.2 behind; left y = 2 at 0.6
+
+
+def test_left_wall_negative_right_wall_positive() -> None:
+    assert side(5.0, 1.6, 0.0) == pytest.approx(-0.4, rel=TOL)  # left wall y = 2
+    assert side(5.0, 0.4, 0.0) == pytest.approx(0.4, rel=TOL)  # right wall y = 0
+    # Facing +y (yaw 90 deg) the corridor's end walls are the sides: x = 10 on the right, x = 0 on the left.
+    assert side(9.5, 1.0, 0.5 * math.pi) == pytest.approx(0.5, rel=TOL)
+    assert side(0.5, 1.0, 0.5 * math.pi) == pytest.approx(-0.5, rel=TOL)
+
+
+def test_no_side_wall_in_range_reads_plus_r_max() -> None:
+    # Wide tank, r_max 0.5: the end wall 0.2 m ahead is in range but not a side wall.
+    assert side(9.8, 1.0, 0.0, r_max=0.5) == 0.5
+    assert lidar_nearest_wall(9.8, 1.0, 0.0, LIDAR_BEAMS, 0.5, CL, CW) == pytest.approx(-0.2)
+
+
+def test_window_is_45_degrees_around_the_lateral_axis() -> None:
+    # Heading 40 deg: the wall y = 2's normal is at bearing 50 deg (a side, left); x = 10's at -40 deg (ahead).
+    yaw = math.radians(40.0)
+    assert side(9.9, 1.5, yaw) == pytest.approx(-0.5, rel=TOL)
+    # Heading 50 deg: y = 2's normal at 40 deg is ahead; x = 10's at -50 deg is a side (right).
+    yaw = math.radians(50.0)
+    assert side(9.6, 1.9, yaw) == pytest.approx(0.4, rel=TOL)
+
+
+def test_side_wall_matches_the_full_scan_when_it_is_the_nearest() -> None:
+    rng = np.random.default_rng(0)
+    checked = 0
+    for _ in range(400):
+        x, y, yaw = rng.uniform(0.5, 4.5), rng.uniform(0.5, 3.5), rng.uniform(-math.pi, math.pi)
+        d_full, _ = lidar_wall_distance(x, y, yaw, LIDAR_BEAMS, 10.0, 5.0, 4.0)
+        d_side = side(x, y, yaw, length=5.0, width=4.0)
+        assert abs(d_side) >= abs(d_full) - 1e-12  # never nearer than the nearest wall
+        walls = np.array([5.0 - x, 4.0 - y, x, y])
+        w = int(np.argmin(walls))
+        b = math.remainder(0.5 * math.pi * w - yaw, 2 * math.pi)
+        if abs(abs(b) - 0.5 * math.pi) < math.radians(40.0) and np.sort(walls)[1] > walls[w] + 0.1:
+            assert d_side == pytest.approx(d_full, rel=1e-12)  # same wall, same beam, same sign
+            checked += 1
+    assert checked > 50
+
+
+def test_honest_env_reads_the_side_wall() -> None:
+    env = dogwalk_env.parallel_env(scenario="case1", preset="honest")
+    obs, infos = env.reset(seed=0)
+    x, y, _, _, _, yaw = infos["asv"]["true_pose"]
+    tank = env.scenario.tank
+    expect = lidar_side_wall(x, y, yaw, LIDAR_BEAMS, env.config.lidar_max_range, tank.length, tank.width)
+    assert obs["asv"][ASV_OBSERVATION["wall_distance"]][0] == pytest.approx(expect, abs=1e-6)
