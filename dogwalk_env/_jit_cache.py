@@ -230,6 +230,11 @@ def _prune(current: Path) -> None:
             shutil.rmtree(other, ignore_errors=True)
 
 
+def active_cache_dir() -> Path | None:
+    """The cache folder this process compiles into (None when ``NUMBA_CACHE_DIR`` decides)."""
+    return Path(_state["target"]) if _state["target"] else None
+
+
 def is_cold() -> bool:
     """Whether this source version has no compiled kernels cached yet (the next run compiles them)."""
     target = _state["target"]

@@ -34,7 +34,7 @@ from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
 from dogwalk_policies.spec import PolicySpec  # noqa: E402
 from tests.helpers import episode, write_short_scenario  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 SYMBOLS = ("K_P", "K_V", "d_O", "d_W", "Omega", "lambda")  # must appear only inside $...$
 
 

@@ -23,7 +23,8 @@ PROBE = ("from dogwalk_env.sensors import lidar_wall_distance as f;"
 def _warm_copy(tmp_path: Path) -> tuple[Path, Path]:
     """A copy of this source version's warm cache under tmp_path (as XDG_CACHE_HOME); (home, its target)."""
     lidar_wall_distance(1.0, 2.0, 0.3, 36, 10.0, 5.0, 4.0)  # compiled and cached here
-    src = _jit_cache.cache_dir()
+    src = _jit_cache.active_cache_dir()  # this process's folder (the sources on disk may have changed since)
+    assert src is not None
     home = tmp_path / "xdg"
     dst = home / "dogwalk_env" / src.name
     shutil.copytree(src, dst)
@@ -108,7 +109,7 @@ def test_the_cache_does_not_depend_on_the_checkout_path() -> None:
     locator = _jit_cache.PackageCacheLocator.from_function(disp.py_func, disp.py_func.__code__.co_filename)
     assert locator is not None
     path = Path(locator.get_cache_path())
-    assert path == _jit_cache.cache_dir() / "dogwalk_env"
+    assert path == _jit_cache.active_cache_dir() / "dogwalk_env"
     assert str(Path(dogwalk_env.__file__).resolve().parent) not in str(path.relative_to(_jit_cache.cache_base()))
 
 
@@ -116,7 +117,9 @@ def test_cold_cache_is_announced(tmp_path: Path, capsys: pytest.CaptureFixture, 
     monkeypatch.setitem(_jit_cache._state, "target", str(tmp_path / "empty"))
     assert _jit_cache.is_cold() and _jit_cache.warn_if_cold()
     assert "compiling the simulator's kernels" in capsys.readouterr().err
-    monkeypatch.setitem(_jit_cache._state, "target", str(_jit_cache.cache_dir()))
+    monkeypatch.setitem(_jit_cache._state, "target", str(tmp_path / "warm"))
+    (tmp_path / "warm" / "dogwalk_env").mkdir(parents=True)
+    (tmp_path / "warm" / "dogwalk_env" / "f-1.py311.nbi").write_bytes(b"x")
     assert not _jit_cache.warn_if_cold()
 
 
