@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from dogwalk_env import sensors
+from dogwalk_env import honest, sensors
 from dogwalk_env.layout import (
     EPISODE_PARAMS,
     NOISE_NAMES,
@@ -25,6 +25,7 @@ from dogwalk_env.layout import (
     S_LIDAR_BEAMS,
     S_LIDAR_RMAX,
     S_PRESET,
+    S_TAG_SIZE,
     S_SAFE_X,
     S_SAFE_Y,
     S_SONAR_BEAMS,
@@ -76,7 +77,11 @@ class EnvConfig:
     Reward weights: see :meth:`dogwalk_env.env.DogWalkParallelEnv.step`.
     Honesty:
         preset: ``"ideal"`` (the default: today's sensors and autopilot, bit for bit) or ``"honest"``
-            (README, "Physics and sensors": d_W from the side walls only). The controllers are tuned
+            (README, "Physics and sensors": d_W from the side walls only; the tag a square that
+            decodes only with its four corners in the image, its yaw noise growing with range and
+            viewing angle).
+        tag_size: Side of the square AprilTag (m), read by the "honest" camera only. Not stated by
+            the authors: 0.16 m is a documented choice (``honest.TAG_SIZE``). The controllers are tuned
             for "ideal" (docs/controllers.md).
     Other:
         trail_length: Past positions kept for rendering.
@@ -121,6 +126,7 @@ class EnvConfig:
     reward_success: float = 10.0
     reward_effort: float = -0.001
     preset: str = "ideal"
+    tag_size: float = honest.TAG_SIZE
     trail_length: int = 5000
     random_obstacles: tuple[int, int] = (1, 3)
 
@@ -136,6 +142,7 @@ class EnvConfig:
         if self.dt / self.substeps > 0.05:
             raise ValueError(f"physics step dt/substeps must be <= 0.05 s for stability, got {self.dt / self.substeps}")
         check_number("camera_hfov_deg", self.camera_hfov_deg, lo=1.0, hi=170.0)
+        check_number("tag_size", self.tag_size, lo=0.0, lo_open=True)
         check_number("tag_detection_range", self.tag_detection_range, lo=0.0, lo_open=True)
         if len(self.safe_area) != 2:
             raise ValueError(f"safe_area must be a pair (x, y), got {self.safe_area!r}")
@@ -198,6 +205,7 @@ def pack_sensors(config: EnvConfig) -> np.ndarray:
     for name in NOISE_NAMES:  # the noise levels are packed under their EnvConfig names
         out[SENSOR_PARAMS.start(name)] = getattr(config, name)
     out[S_PRESET] = PRESETS.index(config.preset)
+    out[S_TAG_SIZE] = config.tag_size
     # The sonar's beam bearings (cos, then sin), after the fixed part: [S_SONAR_FAN, S_SONAR_FAN + 2 beams).
     return np.concatenate([out, sensors.sonar_fan(config.sonar_beams, out[S_SONAR_HFOV])])
 

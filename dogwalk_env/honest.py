@@ -11,7 +11,13 @@ from typing import Final
 import numba as nb
 import numpy as np
 
-from dogwalk_env.geometry import wrap_angle
+from dogwalk_env.geometry import _rotate_cs, _rotate_transpose_cs, wrap_angle
+
+#: Side of the square AprilTag (m), the EnvConfig ``tag_size`` default. Not stated by the authors
+#: (docs/model.md): a documented choice, a 16 cm tag that fits the BlueROV2's and the MallARD's tops.
+TAG_SIZE: Final[float] = 0.16
+#: Smallest cosine of the viewing angle in the tag yaw noise (a tag seen edge-on is not decoded anyway).
+_MIN_COS_VIEW = 0.1
 
 #: Beams per wall: the two bracketing the wall normal (as ``sensors.lidar_nearest_wall``).
 _LIDAR_WINDOW = 2
@@ -61,3 +67,58 @@ def lidar_side_wall(
     if best_r >= r_max:
         return r_max
     return best_sign * best_r
+
+
+@nb.njit(cache=True)
+def tag_corners_view(
+    obs_pose: np.ndarray, cr: float, sr: float, cp: float, sp: float, cyo: float, syo: float,
+    cam_offset_body: np.ndarray, cam_axes: np.ndarray,
+    tgt_pose: np.ndarray, ctr: float, str_: float, ctp: float, stp: float, cty: float, sty: float,
+    tag_offset_body: np.ndarray, half_size: float, fx: float, fy: float, cx: float, cy: float, width: float,
+    height: float,
+) -> tuple[bool, float, float]:
+    """(all four corners in the image, cos of the viewing angle, camera-to-tag distance) of the tag as a
+    square of side 2 half_size in the target's body x-y plane, centred at its tag mount (the "honest"
+    camera: an AprilTag decodes only with its whole border in the image).
+
+    Frames and projection as ``sensors.tag_measurement_cs``; a corner counts when Z_c > 0 and
+    (u, v) in [0, width) x [0, height). The viewing angle is between the line of sight and the tag's
+    normal (the target's body z axis): 0 when the camera looks straight at it.
+    """
+    ox, oy, oz = _rotate_cs(cr, sr, cp, sp, cyo, syo, cam_offset_body[0], cam_offset_body[1], cam_offset_body[2])
+    cam_x, cam_y, cam_z = obs_pose[0] + ox, obs_pose[1] + oy, obs_pose[2] + oz
+    tx, ty, tz = _rotate_cs(ctr, str_, ctp, stp, cty, sty, tag_offset_body[0], tag_offset_body[1], tag_offset_body[2])
+    tag_x, tag_y, tag_z = tgt_pose[0] + tx, tgt_pose[1] + ty, tgt_pose[2] + tz
+    wx, wy, wz = tag_x - cam_x, tag_y - cam_y, tag_z - cam_z
+    dist = math.sqrt(wx * wx + wy * wy + wz * wz)
+    nx, ny, nz = _rotate_cs(ctr, str_, ctp, stp, cty, sty, 0.0, 0.0, 1.0)
+    cos_view = abs(nx * wx + ny * wy + nz * wz) / dist if dist > 0.0 else 1.0
+    inside = True
+    for j in range(4):
+        ax = half_size if j == 0 or j == 3 else -half_size
+        ay = half_size if j < 2 else -half_size
+        px, py, pz = _rotate_cs(ctr, str_, ctp, stp, cty, sty, ax, ay, 0.0)
+        bx, by, bz = _rotate_transpose_cs(cr, sr, cp, sp, cyo, syo, wx + px, wy + py, wz + pz)
+        xc = cam_axes[0, 0] * bx + cam_axes[1, 0] * by + cam_axes[2, 0] * bz
+        yc = cam_axes[0, 1] * bx + cam_axes[1, 1] * by + cam_axes[2, 1] * bz
+        zc = cam_axes[0, 2] * bx + cam_axes[1, 2] * by + cam_axes[2, 2] * bz
+        if zc <= 0.0:
+            inside = False
+            break
+        u = cx + fx * xc / zc
+        v = cy + fy * yc / zc
+        if u < 0.0 or u >= width or v < 0.0 or v >= height:
+            inside = False
+            break
+    return inside, cos_view, dist
+
+
+@nb.njit(cache=True)
+def tag_yaw_sigma(pixel_sd: float, dist: float, focal: float, tag_size: float, cos_view: float) -> float:
+    """Standard deviation (rad) of the "honest" camera's tag yaw: the in-plane angle of a side of l px
+    whose two ends each carry pixel_sd of corner noise is off by about sqrt(2) pixel_sd / l, and the
+    tag's side spans l = focal tag_size cos(view) / dist px (foreshortened by the viewing angle). So it
+    grows linearly with range and as 1 / cos of the viewing angle (floored at 0.1). At 1.3 m, straight
+    on, 2 px, f = 381 px, 16 cm: 0.060 rad (the ideal preset's fixed tag_yaw_noise is 0.02).
+    """
+    return math.sqrt(2.0) * pixel_sd * dist / (focal * tag_size * max(cos_view, _MIN_COS_VIEW))

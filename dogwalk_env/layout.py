@@ -270,6 +270,7 @@ SENSOR_PARAMS: Final[Layout] = Layout("sensor parameters", [
     Field("lidar_beams"), Field("lidar_max_range", unit="m"),
     *_names(NOISE_NAMES),
     Field("preset", meaning="index into PRESETS: 0 ideal (today's sensors), 1 honest (config.EnvConfig.preset)"),
+    Field("tag_size", unit="m", meaning="AprilTag side (the honest camera)"),
 ])
 #: ``EnvConfig.preset`` values, packed as their index (sensor parameter ``preset``).
 PRESETS: Final[tuple[str, ...]] = ("ideal", "honest")
@@ -285,7 +286,7 @@ S_SD_SONAR_R, S_SD_SONAR_B = _starts(SENSOR_PARAMS, "sonar_range_noise", "sonar_
 S_SD_LIDAR, S_SD_POSE_XY, S_SD_POSE_YAW = _starts(SENSOR_PARAMS, "lidar_range_noise", "pose_xy_noise", "pose_yaw_noise")
 S_SD_VEL, S_SD_DEPTH = _starts(SENSOR_PARAMS, "velocity_noise", "depth_noise")
 S_SD_ATT, S_SD_RATE, S_P_DROPOUT = _starts(SENSOR_PARAMS, "attitude_noise", "rate_noise", "tag_dropout")
-S_PRESET = SENSOR_PARAMS.start("preset")
+S_PRESET, S_TAG_SIZE = _starts(SENSOR_PARAMS, "preset", "tag_size")
 #: Start of the noise levels (NOISE_NAMES order).
 S_NOISE: Final[int] = SENSOR_PARAMS.start(NOISE_NAMES[0])
 SENSOR_SIZE: Final[int] = SENSOR_PARAMS.size

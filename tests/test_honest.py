@@ -10,8 +10,8 @@ import pytest
 
 import dogwalk_env
 from dogwalk_env.config import EnvConfig, pack_sensors
-from dogwalk_env.layout import ASV_OBSERVATION, PRESET_HONEST, PRESET_IDEAL, PRESETS, S_PRESET
-from dogwalk_env.honest import lidar_side_wall
+from dogwalk_env.layout import ASV_OBSERVATION, PRESET_HONEST, PRESET_IDEAL, PRESETS, S_PRESET, X_TAG_SEEN
+from dogwalk_env.honest import TAG_SIZE, lidar_side_wall, tag_yaw_sigma
 from dogwalk_env.sensors import LIDAR_BEAMS, lidar_nearest_wall, lidar_wall_distance
 
 
@@ -126,3 +126,62 @@ def test_honest_env_reads_the_side_wall() -> None:
     tank = env.scenario.tank
     expect = lidar_side_wall(x, y, yaw, LIDAR_BEAMS, env.config.lidar_max_range, tank.length, tank.width)
     assert obs["asv"][ASV_OBSERVATION["wall_distance"]][0] == pytest.approx(expect, abs=1e-6)
+
+
+# --------------------------------------------------------------------------------------------------
+# Step 3 (first part): the tag a square that decodes with its four corners in the image, and yaw
+# noise growing with range and viewing angle ("honest")
+# --------------------------------------------------------------------------------------------------
+def _sense(preset: str, dy: float, z_auv: float = -1.5, noise_yaw: float = 0.0):
+    """Both robots' readings in case1's tank, the AUV below the ASV and ``dy`` to its left (tank y)."""
+    from dogwalk_env.engine.tank import sense, start_state_into
+    from dogwalk_env.env import make_scene
+    from dogwalk_env.layout import N_DROPOUT, N_TAG_YAW, NOISE_DIM, STATE_DIM
+    from dogwalk_env.scenarios import load
+
+    scene = make_scene(load("case1"))
+    start = np.array([[2.5, 2.0, 0.0, 0.0, 0.0, 0.0], [2.5, 2.0 + dy, z_auv, 0.0, 0.0, 0.0]])
+    state = np.zeros((2, STATE_DIM))
+    start_state_into(start, state)
+    row = np.zeros(NOISE_DIM)
+    row[N_DROPOUT:] = 0.5  # no dropout
+    row[N_TAG_YAW] = noise_yaw  # the ASV camera's tag yaw noise, in standard deviations
+    obs_asv, _, aux = sense(state, pack_sensors(EnvConfig(preset=preset)), tuple(scene), 0, row, noise_yaw != 0.0)
+    return obs_asv, aux
+
+
+def _asv_detected(obs: np.ndarray) -> bool:
+    return bool(obs[ASV_OBSERVATION["tag_detected"]][0] > 0.5)
+
+
+def test_tag_decodes_only_with_its_four_corners_in_the_image() -> None:
+    # ASV camera 0.08 m under the hull, AUV tag 0.127 m over its origin: Z_c = 1.293 m. The image's half
+    # width there is Z_c cx / f = 1.085 m. An AUV 1.05 m to starboard puts the tag centre at u = 630 px
+    # (in the image) and its outer corners 8 cm further (out).
+    for dy, ideal, honest in ((-1.05, True, False), (-0.9, True, True), (0.0, True, True), (-1.2, False, False)):
+        obs_i, aux_i = _sense("ideal", dy)
+        obs_h, aux_h = _sense("honest", dy)
+        assert (_asv_detected(obs_i), _asv_detected(obs_h)) == (ideal, honest), dy
+        assert aux_i[X_TAG_SEEN] == aux_h[X_TAG_SEEN] == float(ideal)  # ground truth (scoring) unchanged
+
+
+def test_tag_yaw_noise_grows_with_range_and_viewing_angle() -> None:
+    f = EnvConfig().focal_px
+    base = tag_yaw_sigma(2.0, 1.0, f, TAG_SIZE, 1.0)
+    assert base == pytest.approx(math.sqrt(2.0) * 2.0 / (f * TAG_SIZE))
+    assert tag_yaw_sigma(2.0, 2.0, f, TAG_SIZE, 1.0) == pytest.approx(2 * base)
+    assert tag_yaw_sigma(2.0, 1.0, f, TAG_SIZE, 0.5) == pytest.approx(2 * base)
+    assert tag_yaw_sigma(2.0, 1.0, f, TAG_SIZE, 0.0) == pytest.approx(10 * base)  # floored
+
+
+@pytest.mark.parametrize("dy", [0.0, -0.8])
+def test_honest_tag_yaw_noise_in_the_kernel(dy: float) -> None:
+    i_yaw = ASV_OBSERVATION["tag_yaw"]
+    clean = _sense("ideal", dy)[0][i_yaw][0]
+    ideal = _sense("ideal", dy, noise_yaw=1.0)[0][i_yaw][0]
+    honest = _sense("honest", dy, noise_yaw=1.0)[0][i_yaw][0]
+    assert ideal - clean == pytest.approx(EnvConfig().tag_yaw_noise, abs=1e-6)
+    z = 1.5 - 0.08 - 0.127
+    dist = math.hypot(z, dy)
+    expect = tag_yaw_sigma(EnvConfig().pixel_noise_px, dist, EnvConfig().focal_px, TAG_SIZE, z / dist)
+    assert honest - clean == pytest.approx(expect, abs=1e-6)

@@ -77,6 +77,7 @@ from dogwalk_env.layout import (
     S_LIDAR_RMAX,
     S_P_DROPOUT,
     S_PRESET,
+    S_TAG_SIZE,
     S_SAFE_X,
     S_SAFE_Y,
     S_SD_ATT,
@@ -115,7 +116,7 @@ from dogwalk_env.layout import (
     X_WALL_CLEARANCE,
     X_WALL_DISTANCE,
 )
-from dogwalk_env.honest import lidar_side_wall
+from dogwalk_env.honest import lidar_side_wall, tag_corners_view, tag_yaw_sigma
 from dogwalk_env.physics.integrator import substeps_row
 from dogwalk_env.physics.frames import fossen_from_tank_into, fossen_from_tank_xyz, tank_from_fossen_into
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
@@ -294,6 +295,7 @@ def sense_into(state: np.ndarray, sp: np.ndarray, scene: Scene, waypoint: int, n
     fx, fy, cx, cy = sp[S_FX], sp[S_FY], sp[S_CX], sp[S_CY]
     w_px, h_px, tag_range = sp[S_WIDTH], sp[S_HEIGHT], sp[S_TAG_RANGE]
     n = 1.0 if noisy else 0.0
+    honest = sp[S_PRESET] == PRESET_HONEST
     # cos/sin of both robots' roll, pitch and yaw, shared by the cameras and the collision tests.
     acr, asr, acp, asp, acy, asy = pose_cos_sin(asv)
     ucr, usr, ucp, usp, ucy, usy = pose_cos_sin(auv)
@@ -316,6 +318,18 @@ def sense_into(state: np.ndarray, sp: np.ndarray, scene: Scene, waypoint: int, n
         aux[X_TAG_PIXEL + 2 * k + 1] = yn
         aux[X_TAG_SAFE + k] = 1.0 if in_safe else 0.0
         detected = seen and not (noisy and noise[N_DROPOUT + k] < sp[S_P_DROPOUT])
+        sd_yaw = sp[S_SD_TAG_YAW]
+        if honest and detected:  # the whole tag must be in the image; its yaw noise grows with range
+            if k == ASV:
+                whole, cos_view, dist = tag_corners_view(
+                    asv, acr, asr, acp, asp, acy, asy, ASV_CAMERA_OFFSET, ASV_CAMERA_AXES, auv, ucr, usr, ucp, usp,
+                    ucy, usy, AUV_TAG_OFFSET, 0.5 * sp[S_TAG_SIZE], fx, fy, cx, cy, w_px, h_px)
+            else:
+                whole, cos_view, dist = tag_corners_view(
+                    auv, ucr, usr, ucp, usp, ucy, usy, AUV_CAMERA_OFFSET, AUV_CAMERA_AXES, asv, acr, asr, acp, asp,
+                    acy, asy, ASV_TAG_OFFSET, 0.5 * sp[S_TAG_SIZE], fx, fy, cx, cy, w_px, h_px)
+            detected = whole
+            sd_yaw = tag_yaw_sigma(sp[S_SD_PIXEL], dist, fx, sp[S_TAG_SIZE], cos_view)
         if k == ASV:
             obs, i_pix, i_det, i_yaw = obs_asv, OA_TAG_PIXEL, OA_TAG_DETECTED, OA_TAG_YAW
         else:
@@ -325,7 +339,7 @@ def sense_into(state: np.ndarray, sp: np.ndarray, scene: Scene, waypoint: int, n
             obs[i_pix] = min(max(xn + n * noise[n_px] * sp[S_SD_PIXEL] / cx, -1.0), 1.0)
             obs[i_pix + 1] = min(max(yn + n * noise[n_px + 1] * sp[S_SD_PIXEL] / cy, -1.0), 1.0)
             obs[i_det] = 1.0
-            obs[i_yaw] = wrap_angle(rel_yaw + n * noise[N_TAG_YAW + k] * sp[S_SD_TAG_YAW])
+            obs[i_yaw] = wrap_angle(rel_yaw + n * noise[N_TAG_YAW + k] * sd_yaw)
 
     # AUV forward imaging sonar -> nearest return (d_O, bearing).
     n_beams = int(sp[S_SONAR_BEAMS])
@@ -348,7 +362,7 @@ def sense_into(state: np.ndarray, sp: np.ndarray, scene: Scene, waypoint: int, n
 
     # ASV 2D LiDAR: signed nearest-wall distance d_W and the localisation pose estimate.
     lidar_rmax = sp[S_LIDAR_RMAX]
-    if sp[S_PRESET] == PRESET_HONEST:  # the nearest side wall (walls ahead and behind left out)
+    if honest:  # the nearest side wall (walls ahead and behind left out)
         d_w = lidar_side_wall(asv[0], asv[1], asv[5], int(sp[S_LIDAR_BEAMS]), lidar_rmax, length, width)
     else:
         d_w = lidar_nearest_wall(asv[0], asv[1], asv[5], int(sp[S_LIDAR_BEAMS]), lidar_rmax, length, width)
