@@ -46,6 +46,7 @@ from dogwalk_env.layout import (
     observation_table,
 )
 from dogwalk_env.physics import MODE_VELOCITY, MODE_WRENCH, VehicleModel, bluerov2_heavy, mallard, pack
+from dogwalk_env.physics.actuation import MODE_VELOCITY_HONEST
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 
 __all__ = ["ACTION_DOFS", "AGENTS", "CONTROL_MODES", "OUTCOMES", "PITCH_LIMIT", "DogWalkParallelEnv", "PhysicsError",
@@ -62,7 +63,10 @@ class PhysicsError(RuntimeError):
 
 def make_physics(vehicles: Mapping[str, VehicleModel], control: str, config: EnvConfig) -> Physics:
     """The kernels' :class:`~dogwalk_env.engine.structs.Physics` of an env's vehicles, control mode and timing."""
-    return Physics(pack(vehicles["asv"]), pack(vehicles["auv"]), int(CONTROL_MODES[control]), int(config.substeps),
+    mode = int(CONTROL_MODES[control])
+    if config.preset == "honest" and mode == MODE_VELOCITY:
+        mode = MODE_VELOCITY_HONEST  # the AUV without a DVL (physics.actuation)
+    return Physics(pack(vehicles["asv"]), pack(vehicles["auv"]), mode, int(config.substeps),
                    config.dt / config.substeps, PITCH_LIMIT)
 
 

@@ -185,3 +185,74 @@ def test_honest_tag_yaw_noise_in_the_kernel(dy: float) -> None:
     dist = math.hypot(z, dy)
     expect = tag_yaw_sigma(EnvConfig().pixel_noise_px, dist, EnvConfig().focal_px, TAG_SIZE, z / dist)
     assert honest - clean == pytest.approx(expect, abs=1e-6)
+
+
+# --------------------------------------------------------------------------------------------------
+# Step 4: the AUV's velocity mode without a DVL ("honest")
+# --------------------------------------------------------------------------------------------------
+def _auv_run(mode: int, command: np.ndarray, current_ned: np.ndarray, seconds: float = 60.0):
+    from dogwalk_env.physics import bluerov2_heavy, pack
+    from dogwalk_env.physics.integrator import vehicle_step
+    from dogwalk_env.physics.vehicles import MAX_THRUSTERS
+
+    p = pack(bluerov2_heavy())
+    eta, nu = np.array([0.0, 0.0, 1.5, 0.0, 0.0, 0.0]), np.zeros(6)
+    thrust, integral = np.zeros(MAX_THRUSTERS), np.zeros(6)
+    for _ in range(int(round(seconds / 0.1))):
+        eta, nu, thrust, integral = (a.copy() for a in vehicle_step(p, eta, nu, thrust, integral, command, mode, 10,
+                                                                     0.01, current_ned))
+    return eta, nu, p
+
+
+def test_no_dvl_auv_drifts_with_the_current() -> None:
+    from dogwalk_env.physics import MODE_VELOCITY
+    from dogwalk_env.physics.actuation import MODE_VELOCITY_NO_DVL
+
+    current = np.array([0.1, -0.05, 0.0])  # NED, m/s
+    stop = np.zeros(6)
+    _, nu_ideal, _ = _auv_run(MODE_VELOCITY, stop, current)
+    _, nu_honest, _ = _auv_run(MODE_VELOCITY_NO_DVL, stop, current)
+    assert np.abs(nu_ideal[:2]).max() < 1e-3  # the ideal loop holds the AUV against the current
+    np.testing.assert_allclose(nu_honest[:2], current[:2], atol=2e-3)  # without a DVL it drifts with it
+    assert abs(nu_honest[2]) < 1e-3  # heave keeps its (pressure) loop
+
+
+def test_no_dvl_feed_forward_reaches_the_commanded_speed_in_still_water() -> None:
+    from dogwalk_env.physics.actuation import MODE_VELOCITY_NO_DVL
+    from dogwalk_env.physics.integrator import _VMAX
+
+    for cmd in (0.5, -0.3):
+        command = np.array([cmd, 0.5 * cmd, 0.0, 0.0, 0.0, 0.0])
+        _, nu, p = _auv_run(MODE_VELOCITY_NO_DVL, command, np.zeros(3))
+        # The steady state of D(u) u = tau_ff(u_d) is u = u_d: the model's steady speed.
+        np.testing.assert_allclose(nu[:2], command[:2] * p[_VMAX : _VMAX + 2], rtol=2e-3, atol=1e-4)
+
+
+def test_honest_env_uses_the_no_dvl_auv_and_the_asv_keeps_its_loop() -> None:
+    from dogwalk_env.env import make_physics
+    from dogwalk_env.physics import MODE_VELOCITY, MODE_WRENCH
+    from dogwalk_env.physics.actuation import MODE_VELOCITY_HONEST
+
+    env = dogwalk_env.parallel_env(scenario="case1")
+    vehicles = env.vehicles
+    assert make_physics(vehicles, "velocity", EnvConfig()).mode == MODE_VELOCITY
+    assert make_physics(vehicles, "velocity", EnvConfig(preset="honest")).mode == MODE_VELOCITY_HONEST
+    assert make_physics(vehicles, "wrench", EnvConfig(preset="honest")).mode == MODE_WRENCH
+
+
+def test_batched_env_matches_the_single_env_under_honest() -> None:
+    from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
+
+    batch = BatchedDogWalkEnv(2, scenario="case2", sensor_noise=True, preset="honest")
+    obs, _ = batch.reset(seed=5)
+    singles = [dogwalk_env.parallel_env(scenario="case2", sensor_noise=True, preset="honest") for _ in range(2)]
+    for i, env in enumerate(singles):
+        o, _ = env.reset(seed=tank_seed(5, i))
+        assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        acts = {a: 0.6 * rng.uniform(-1, 1, (2, batch.action_space(a).shape[0])) for a in ("asv", "auv")}
+        obs, *_ = batch.step(acts)
+        for i, env in enumerate(singles):
+            o, *_ = env.step({a: acts[a][i] for a in ("asv", "auv")})
+            assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))

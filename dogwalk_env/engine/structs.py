@@ -26,7 +26,7 @@ class Physics(NamedTuple):
 
     asv: np.ndarray  # physics.pack(mallard())
     auv: np.ndarray  # physics.pack(bluerov2_heavy())
-    mode: int  # physics.MODE_VELOCITY or MODE_WRENCH
+    mode: int  # physics.MODE_VELOCITY, MODE_WRENCH or actuation.MODE_VELOCITY_HONEST (preset "honest")
     n_substeps: int  # physics steps per control step
     dt: float  # one physics step (s)
     pitch_limit: float  # largest |pitch| of a valid state (rad)

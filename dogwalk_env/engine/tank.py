@@ -117,6 +117,7 @@ from dogwalk_env.layout import (
     X_WALL_DISTANCE,
 )
 from dogwalk_env.honest import lidar_side_wall, tag_corners_view, tag_yaw_sigma
+from dogwalk_env.physics.actuation import MODE_VELOCITY, MODE_VELOCITY_HONEST, MODE_VELOCITY_NO_DVL
 from dogwalk_env.physics.integrator import substeps_row
 from dogwalk_env.physics.frames import fossen_from_tank_into, fossen_from_tank_xyz, tank_from_fossen_into
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
@@ -213,7 +214,10 @@ def physics_step_into(state: np.ndarray, command: np.ndarray, physics: Physics, 
         for j in range(STATE_DIM):
             out[k, j] = state[k, j]
         fossen_from_tank_into(command[k], frd)
-        substeps_row(physics.asv if k == ASV else physics.auv, out[k], frd, physics.mode, physics.n_substeps,
+        mode = physics.mode
+        if mode == MODE_VELOCITY_HONEST:  # the ASV keeps its velocity loop, the AUV has no DVL
+            mode = MODE_VELOCITY if k == ASV else MODE_VELOCITY_NO_DVL
+        substeps_row(physics.asv if k == ASV else physics.auv, out[k], frd, mode, physics.n_substeps,
                      physics.dt, cx, cy, cz, f_cmd)
 
 

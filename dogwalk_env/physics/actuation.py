@@ -17,6 +17,13 @@ from dogwalk_env.physics.vehicles import MAX_THRUSTERS, OFFSETS
 #: Control modes of :func:`dogwalk_env.physics.integrator.vehicle_step`.
 MODE_VELOCITY: Final[int] = 0
 MODE_WRENCH: Final[int] = 1
+#: Velocity mode without a DVL (the "honest" preset's AUV): surge and sway thrust is the feed-forward
+#: of the vehicle's own steady drag model at the commanded speed, D(nu_d) nu_d + g, with no velocity
+#: feedback; heave (pressure depth rate), roll, pitch and yaw (IMU) keep MODE_VELOCITY's loops.
+MODE_VELOCITY_NO_DVL: Final[int] = 2
+#: Physics.mode of the "honest" preset in velocity control: the ASV in MODE_VELOCITY (its velocity comes
+#: from the LiDAR localisation), the AUV in MODE_VELOCITY_NO_DVL (engine.tank.physics_step_into).
+MODE_VELOCITY_HONEST: Final[int] = 3
 
 _T_PINV = OFFSETS["T_PINV"]
 _F_MIN = OFFSETS["F_MIN"]

@@ -22,6 +22,7 @@ import numpy as np
 from dogwalk_env.physics.actuation import (
     INTEGRAL_LIMIT,
     MODE_VELOCITY,
+    MODE_VELOCITY_NO_DVL,
     allocate_into,
     allocation_scale,
     attitude_envelope,
@@ -211,7 +212,8 @@ def _substeps_diagonal(
     kv0, kv1, kv2, kv3, kv4, kv5 = p[_KV], p[_KV + 1], p[_KV + 2], p[_KV + 3], p[_KV + 4], p[_KV + 5]
     ki0, ki1, ki2, ki3, ki4, ki5 = p[_KI], p[_KI + 1], p[_KI + 2], p[_KI + 3], p[_KI + 4], p[_KI + 5]
     u0, u1, u2, u3, u4, u5 = command[0], command[1], command[2], command[3], command[4], command[5]
-    velocity = mode == MODE_VELOCITY
+    velocity = mode == MODE_VELOCITY or mode == MODE_VELOCITY_NO_DVL
+    no_dvl = mode == MODE_VELOCITY_NO_DVL
     # Commanded wrench: fixed in wrench mode, the autopilot's in velocity mode (set per substep).
     t0, t1, t2 = command[0] * p[_WMAX], command[1] * p[_WMAX + 1], command[2] * p[_WMAX + 2]
     t3, t4, t5 = command[3] * p[_WMAX + 3], command[4] * p[_WMAX + 4], command[5] * p[_WMAX + 5]
@@ -254,6 +256,10 @@ def _substeps_diagonal(
             t3 = (c3 + h3 + g3 + m3 * a3) * k3
             t4 = (c4 + h4 + g4 + m4 * a4) * k4
             t5 = (c5 + h5 + g5 + m5 * a5) * k5
+            if no_dvl:  # surge and sway: the steady drag at the commanded speed, no velocity feedback
+                ud0, ud1 = u0 * x0, u1 * x1
+                t0 = ((dl0 + dq0 * abs(ud0)) * ud0 + g0) * k0
+                t1 = ((dl1 + dq1 * abs(ud1)) * ud1 + g1) * k1
         # Allocation f = T^+ tau, scaled as a whole into the limits, then clipped (allocate_into). Each
         # loop runs over independent thrusters (T^+ and T stored along them), so LLVM vectorises it;
         # every thruster's sum keeps its order.
@@ -448,7 +454,7 @@ def _substeps_dense(
         else:
             cth, sth = np.cos(theta), np.sin(theta)
         cpsi, spsi = np.cos(eta[5]), np.sin(eta[5])
-        if mode == MODE_VELOCITY:
+        if mode == MODE_VELOCITY or mode == MODE_VELOCITY_NO_DVL:
             # Model-based velocity autopilot (onboard; it knows its own model but not the current):
             # tau = M (Kv e + Ki int e) + C(nu) nu + D(nu) nu + g(eta), e = nu_d - nu.
             p_d, q_d = attitude_envelope(command[3] * p[_VMAX + 3], command[4] * p[_VMAX + 4], eta[3], eta[4], sphi,
@@ -467,6 +473,10 @@ def _substeps_dense(
                 for j in range(6):
                     acc += m[i, j] * acc_d[j]
                 tau_cmd[i] = acc * mask[i]
+            if mode == MODE_VELOCITY_NO_DVL:  # surge and sway feed-forward (the diagonal loop)
+                for i in range(2):
+                    nu_d = command[i] * p[_VMAX + i]
+                    tau_cmd[i] = ((d_lin[i] + d_quad[i] * abs(nu_d)) * nu_d + g[i]) * mask[i]
         else:
             for i in range(6):
                 tau_cmd[i] = command[i] * p[_WMAX + i]
