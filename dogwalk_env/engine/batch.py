@@ -38,7 +38,9 @@ from dogwalk_env.layout import (
 STATUS_BAD_ACTION: Final[int] = 3
 
 
-@nb.njit(cache=True)
+# The small per-tank helpers are inlined (inline="always"): a compiled call costs a reference count in
+# and out per array it passes, which at N tanks per step would show.
+@nb.njit(cache=True, inline="always")
 def _scene(slots: Slots, i: int, s: int) -> Scene:
     """Tank i's scenario in slot s, as views of the padded slot arrays."""
     n_path = slots.n_path[i, s]
@@ -46,7 +48,7 @@ def _scene(slots: Slots, i: int, s: int) -> Scene:
                  slots.rests[i, s, :n_path], slots.currents[i, s], slots.starts[i, s], slots.time_limits[i, s])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def info_flags_into(aux: np.ndarray, out: np.ndarray) -> None:
     """The integer infos of one aux row into ``out`` [FLAGS_DIM] (layout.FLAGS), so that building the
     infos reads no aux column."""
@@ -65,7 +67,7 @@ def info_flags(aux: np.ndarray) -> np.ndarray:
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _decode_tank(actions_asv: np.ndarray, actions_auv: np.ndarray, i: int, params: BatchParams,
                  command: np.ndarray) -> int:
     """Tank i's [2, 6] command in Fossen DoF order (clipped to [-1, 1], 0 elsewhere) into ``command``;
@@ -96,7 +98,7 @@ def _reset_tank(i: int, slot: int, key: np.uint64, params: BatchParams, slots: S
                               work[tank.PHYSICS_WORK :], state[i], obs_asv[i], obs_auv[i], aux[i])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _write_episode(i: int, e: Episode, time: np.ndarray, unseen: np.ndarray, waypoint: np.ndarray,
                    dist: np.ndarray) -> None:
     time[i] = e.time

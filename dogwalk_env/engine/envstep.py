@@ -36,8 +36,9 @@ def reset_into(scene: Scene, sp: np.ndarray, ep: np.ndarray, key: np.uint64, noi
     if noisy:
         noise.noise_row_into(key, 0, N_NORMALS, noise_buf)
     tank.start_state_into(scene.start, state)
-    tank.sense_into(state, sp, scene, 0, noise_buf, noisy, obs_asv, obs_auv, aux, work)
-    return scoring.episode_start(aux, obs_asv, scene, ep)
+    tank.sense_into(state, sp, scene.obstacles, scene.tank, scene.path, 0, noise_buf, noisy, obs_asv, obs_auv, aux,
+                    work)
+    return scoring.episode_start(aux, obs_asv, scene.path, scene.rest, ep)
 
 
 @nb.njit(cache=True)
@@ -54,7 +55,7 @@ def reset(sp: np.ndarray, scene: Scene | tuple, ep: np.ndarray, key: np.uint64,
     return state, obs_asv, obs_auv, aux, episode
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # inlined into the batch's tank loop and step: its arrays pass no call
 def step_into(state: np.ndarray, command: np.ndarray, physics: Physics, sp: np.ndarray, scene: Scene,
               ep: np.ndarray, before: Episode, key: np.uint64, row: int, noisy: bool, noise_buf: np.ndarray,
               work: np.ndarray, new_state: np.ndarray, obs_asv: np.ndarray, obs_auv: np.ndarray, aux: np.ndarray,
@@ -71,7 +72,8 @@ def step_into(state: np.ndarray, command: np.ndarray, physics: Physics, sp: np.n
                                    obs_asv, obs_auv, aux, work)
     if status != tank.STATUS_OK:
         return status, robot, 0.0, OUTCOME_RUNNING, before
-    reward, outcome, after = scoring.episode_step_into(aux, command, obs_asv, scene, ep, before, terms)
+    reward, outcome, after = scoring.episode_step_into(aux, command, obs_asv, scene.path, scene.rest, scene.time_limit,
+                                                       ep, before, terms)
     return status, robot, reward, outcome, after
 
 

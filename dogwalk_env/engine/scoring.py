@@ -73,7 +73,7 @@ def advance_waypoint(wp_forward: float, wp_left: float, waypoint: int, n_path: i
     return waypoint
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _planner_step(obs_asv: np.ndarray, waypoint: int, n_path: int, radius: float) -> int:
     """:func:`advance_waypoint` on the ASV observation just given: that observation keeps the old
     waypoint; the next one shows the new one."""
@@ -95,12 +95,11 @@ def _sum_squares(command: np.ndarray) -> float:
 
 
 @nb.njit(cache=True)
-def episode_start(aux: np.ndarray, obs_asv: np.ndarray, scene: Scene | tuple, ep: np.ndarray) -> Episode:
-    """The episode state after a reset's first reading (``aux``, ``obs_asv``); ``ep``: config.pack_episode.
-    ``scene`` may come as a plain tuple from Python (structs)."""
-    sc = Scene(*scene)
-    dist = distance_to_go(aux[X_ASV_POSE], aux[X_ASV_POSE + 1], sc.path, sc.rest, 0)
-    waypoint = _planner_step(obs_asv, 0, sc.path.shape[0], ep[E_WAYPOINT_RADIUS])
+def episode_start(aux: np.ndarray, obs_asv: np.ndarray, path: np.ndarray, rest: np.ndarray, ep: np.ndarray) -> Episode:
+    """The episode state after a reset's first reading (``aux``, ``obs_asv``) in a tank with a Scene's
+    ``path`` and ``rest``; ``ep``: config.pack_episode."""
+    dist = distance_to_go(aux[X_ASV_POSE], aux[X_ASV_POSE + 1], path, rest, 0)
+    waypoint = _planner_step(obs_asv, 0, path.shape[0], ep[E_WAYPOINT_RADIUS])
     return Episode(0.0, 0.0, 0.0, waypoint, dist)
 
 
@@ -119,14 +118,18 @@ def episode_step(aux: np.ndarray, command: np.ndarray, obs_asv: np.ndarray, scen
         (reward terms [N_TERMS] in REWARD_TERMS order, reward, outcome code, episode state after).
     """
     terms = np.empty(N_TERMS)
-    reward, outcome, after = episode_step_into(aux, command, obs_asv, Scene(*scene), ep, Episode(*before), terms)
+    sc = Scene(*scene)
+    reward, outcome, after = episode_step_into(aux, command, obs_asv, sc.path, sc.rest, sc.time_limit, ep,
+                                               Episode(*before), terms)
     return terms, reward, outcome, after
 
 
 @nb.njit(cache=True)
-def episode_step_into(aux: np.ndarray, command: np.ndarray, obs_asv: np.ndarray, scene: Scene, ep: np.ndarray,
-                      before: Episode, terms: np.ndarray) -> tuple[float, int, Episode]:
-    """:func:`episode_step` writing the reward terms into ``terms``; returns (reward, outcome, after)."""
+def episode_step_into(aux: np.ndarray, command: np.ndarray, obs_asv: np.ndarray, path: np.ndarray, rest: np.ndarray,
+                      time_limit: float, ep: np.ndarray, before: Episode, terms: np.ndarray) -> tuple[float, int, Episode]:
+    """:func:`episode_step` writing the reward terms into ``terms``; ``path``, ``rest`` and ``time_limit``
+    are the Scene's, passed alone (every array a compiled call passes costs a reference count in and
+    out). Returns (reward, outcome, after)."""
     dt = ep[E_DT]
     time = (math.floor(before.time / dt + 0.5) + 1.0) * dt  # a whole number of steps: no drift from adding dt
     # Formation constraint (docs/paper.md R5): time each robot has been without the other's tag in view.
@@ -137,11 +140,10 @@ def episode_step_into(aux: np.ndarray, command: np.ndarray, obs_asv: np.ndarray,
     collided = int(aux[X_COLLISION + ASV]) != 0 or int(aux[X_COLLISION + AUV]) != 0
     broken = ep[E_TERMINATE_BREAK] > 0.5 and max(unseen_asv, unseen_auv) > ep[E_GRACE]
     x, y = aux[X_ASV_POSE], aux[X_ASV_POSE + 1]
-    path, rest = scene.path, scene.rest
     n_path = path.shape[0]
     target_x, target_y = path[n_path - 1, 0], path[n_path - 1, 1]
     arrived = seen_asv and math.hypot(x - target_x, y - target_y) <= ep[E_SUCCESS_RADIUS]
-    timeout = time >= scene.time_limit - TIME_LIMIT_SLACK
+    timeout = time >= time_limit - TIME_LIMIT_SLACK
 
     waypoint = before.waypoint
     dist = distance_to_go(x, y, path, rest, waypoint)

@@ -270,17 +270,21 @@ def sense(state: np.ndarray, sp: np.ndarray, scene: Scene | tuple, waypoint: int
     obs_asv = np.empty(ASV_OBS_DIM, dtype=np.float32)
     obs_auv = np.empty(AUV_OBS_DIM, dtype=np.float32)
     aux = np.empty(AUX_DIM)
-    sense_into(state, sp, Scene(*scene), waypoint, noise, noisy, obs_asv, obs_auv, aux, np.empty(sense_work_size(sp)))
+    sc = Scene(*scene)
+    sense_into(state, sp, sc.obstacles, sc.tank, sc.path, waypoint, noise, noisy, obs_asv, obs_auv, aux,
+               np.empty(sense_work_size(sp)))
     return obs_asv, obs_auv, aux
 
 
 @nb.njit(cache=True)
-def sense_into(state: np.ndarray, sp: np.ndarray, scene: Scene, waypoint: int, noise: np.ndarray, noisy: bool,
-               obs_asv: np.ndarray, obs_auv: np.ndarray, aux: np.ndarray, work: np.ndarray) -> None:
-    """:func:`sense` into ``obs_asv``, ``obs_auv`` and ``aux`` (every entry written); ``work`` is scratch
-    of :func:`sense_work_size` floats. Allocates nothing."""
-    obstacles = scene.obstacles
-    length, width, depth = scene.tank[0], scene.tank[1], scene.tank[2]
+def sense_into(state: np.ndarray, sp: np.ndarray, obstacles: np.ndarray, dims: np.ndarray, path: np.ndarray,
+               waypoint: int, noise: np.ndarray, noisy: bool, obs_asv: np.ndarray, obs_auv: np.ndarray,
+               aux: np.ndarray, work: np.ndarray) -> None:
+    """:func:`sense` into ``obs_asv``, ``obs_auv`` and ``aux`` (every entry written): ``obstacles``,
+    ``dims`` ([length, width, depth]) and ``path`` are a Scene's; ``work`` is scratch of
+    :func:`sense_work_size` floats. Allocates nothing. It takes those three arrays, not the Scene:
+    every array a compiled call passes costs a reference count in and out."""
+    length, width, depth = dims[0], dims[1], dims[2]
     for j in range(AUX_DIM):
         aux[j] = 0.0
     for j in range(ASV_OBS_DIM):
@@ -385,11 +389,10 @@ def sense_into(state: np.ndarray, sp: np.ndarray, scene: Scene, waypoint: int, n
     obs_asv[OA_VELOCITY + 1] = _clip(asv_vel[1] + n * noise[N_VELOCITY + 1] * sp[S_SD_VEL], -v_lim, v_lim)
     obs_asv[OA_VELOCITY + 2] = _clip(asv_vel[5] + n * noise[N_VELOCITY + 2] * sp[S_SD_VEL], -RATE_LIMIT, RATE_LIMIT)
     # Planner waypoint and target in the ASV body frame, from the pose estimate.
-    path = scene.path
     c, s = math.cos(pyaw), math.sin(pyaw)
-    for i, goal in ((OA_WAYPOINT, path[waypoint]), (OA_TARGET, path[path.shape[0] - 1])):
-        dx = goal[0] - px
-        dy = goal[1] - py
+    for i, g in ((OA_WAYPOINT, waypoint), (OA_TARGET, path.shape[0] - 1)):  # indices, not row views
+        dx = path[g, 0] - px
+        dy = path[g, 1] - py
         obs_asv[i] = c * dx + s * dy
         obs_asv[i + 1] = -s * dx + c * dy
 
@@ -442,7 +445,7 @@ def step(state: np.ndarray, command: np.ndarray, physics: Physics | tuple, sp: n
     return new_state, status, robot, obs_asv, obs_auv, aux
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # a thin composition: inlined, its arrays pass no call
 def step_into(state: np.ndarray, command: np.ndarray, physics: Physics, sp: np.ndarray, scene: Scene,
               waypoint: int, noise: np.ndarray, noisy: bool, new_state: np.ndarray, obs_asv: np.ndarray,
               obs_auv: np.ndarray, aux: np.ndarray, work: np.ndarray) -> tuple[int, int]:
@@ -452,5 +455,6 @@ def step_into(state: np.ndarray, command: np.ndarray, physics: Physics, sp: np.n
     physics_step_into(state, command, physics, scene.current, new_state, work[0:PHYSICS_WORK])
     status, robot = check_state(new_state, physics.pitch_limit)
     if status == STATUS_OK:
-        sense_into(new_state, sp, scene, waypoint, noise, noisy, obs_asv, obs_auv, aux, work[PHYSICS_WORK:])
+        sense_into(new_state, sp, scene.obstacles, scene.tank, scene.path, waypoint, noise, noisy, obs_asv, obs_auv,
+                   aux, work[PHYSICS_WORK:])
     return status, robot

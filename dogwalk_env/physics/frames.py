@@ -5,7 +5,8 @@ z up). Fossen's model (:mod:`dogwalk_env.physics.fossen`) uses NED (z down) and 
 down). The two are related by a rotation of pi about x: the elementwise sign map :data:`FLU_FROM_FRD`
 on poses ``[x, y, z, roll, pitch, yaw]``, velocities ``[u, v, w, p, q, r]`` and wrenches alike. The
 map is its own inverse, and a multiplication by +-1 is exact, so converting back and forth never
-changes a bit.
+changes a bit. The kernels inline them (``inline="always"``): a compiled call costs a reference count
+in and out per array it passes, more than these six products.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numpy as np
 FLU_FROM_FRD: Final[np.ndarray] = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def tank_from_fossen_into(src: np.ndarray, out: np.ndarray) -> None:
     """A 6-vector from NED/FRD (``eta``, ``nu``) to the tank frame/FLU, into ``out`` [6].
 
@@ -29,14 +30,14 @@ def tank_from_fossen_into(src: np.ndarray, out: np.ndarray) -> None:
         out[j] = src[j] * FLU_FROM_FRD[j]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def fossen_from_tank_into(src: np.ndarray, out: np.ndarray) -> None:
     """A 6-vector from the tank frame/FLU (a pose, a body command) to NED/FRD, into ``out`` [6]."""
     for j in range(6):
         out[j] = src[j] * FLU_FROM_FRD[j]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def fossen_from_tank_xyz(x: float, y: float, z: float) -> tuple[float, float, float]:
     """A translation (a position, the ocean current) from the tank frame to NED."""
     return x * FLU_FROM_FRD[0], y * FLU_FROM_FRD[1], z * FLU_FROM_FRD[2]
