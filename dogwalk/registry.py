@@ -18,8 +18,9 @@ from dogwalk_policies.spec import RANDOM, PolicySpec
 
 #: Suffixes taken as learned-model files when given to ``--policy``.
 MODEL_SUFFIXES: Final[tuple[str, ...]] = (".zip",)
-#: Shipped trained models, by name (dogwalk_policies/learned_auv, docs/learned_auv.md).
-LEARNED: Final[tuple[str, ...]] = ("learned_auv",)
+#: Shipped trained models, by name (dogwalk_policies/learned_auv, docs/learned_auv.md; learned_team:
+#: dogwalk_policies/learned_team_mappo, docs/learned_team.md).
+LEARNED: Final[tuple[str, ...]] = ("learned_auv", "learned_team")
 
 _SCRIPTED: dict[str, PolicySpec] = {spec.name: spec for spec in (DOG_WALKING, IBVS, RANDOM)}
 

@@ -14,7 +14,8 @@ form runs each module once per step on all N tanks. Loading needs torch and ``ra
 
 ``--policy`` spells these ``RUN_DIR`` (both learned), ``RUN_DIR:auv`` (learned AUV, scripted ASV),
 ``RUN_DIR:asv`` (learned ASV, scripted AUV), optionally ``RUN_DIR:auv:PARTNER`` to name the scripted
-policy (default dog_walking) (:func:`parse_team`).
+policy (default dog_walking) (:func:`parse_team`); the shipped team ``learned_team`` (:data:`SHIPPED`)
+stands for its folder.
 """
 
 from __future__ import annotations
@@ -38,22 +39,29 @@ TEAM_FILE = "team.json"
 AGENTS = ("asv", "auv")
 #: Install hint for loading a team.
 RLLIB_HINT = "pip install torch==2.13.0 && pip install \"ray[rllib]==2.60.0\""
+#: Teams shipped with the package, by name (docs/learned_team.md): a run folder with its chosen checkpoint.
+SHIPPED: dict[str, Path] = {"learned_team": Path(__file__).parent / "learned_team_mappo"}
+
+
+def _folder(name: str) -> str:
+    return str(SHIPPED[name]) if name in SHIPPED else name
 
 
 def is_team_run(value: str) -> bool:
-    """Whether ``value`` names a team run (``RUN_DIR`` or ``RUN_DIR:agent[:partner]``)."""
-    return Path(value, TEAM_FILE).is_file() or Path(parse_team(value)[0], TEAM_FILE).is_file()
+    """Whether ``value`` names a team run (``RUN_DIR`` or ``RUN_DIR:agent[:partner]``, or a shipped name)."""
+    return Path(_folder(value), TEAM_FILE).is_file() or Path(parse_team(value)[0], TEAM_FILE).is_file()
 
 
 def parse_team(value: str) -> tuple[str, tuple[str, ...], str]:
-    """``RUN_DIR[:asv|:auv[:PARTNER]]`` -> (run dir, the learned robots, the scripted partner's name)."""
-    if Path(value, TEAM_FILE).is_file():
-        return value, AGENTS, "dog_walking"
+    """``RUN_DIR[:asv|:auv[:PARTNER]]`` -> (run dir, the learned robots, the scripted partner's name); a
+    shipped name (``learned_team``) stands for its folder."""
+    if Path(_folder(value), TEAM_FILE).is_file():
+        return _folder(value), AGENTS, "dog_walking"
     head, _, tail = value.partition(":")
     parts = tail.split(":") if tail else []
     if not parts or parts[0] not in AGENTS or len(parts) > 2:
         return value, AGENTS, "dog_walking"
-    return head, (parts[0],), parts[1] if len(parts) == 2 else "dog_walking"
+    return _folder(head), (parts[0],), parts[1] if len(parts) == 2 else "dog_walking"
 
 
 @dataclass(frozen=True)
@@ -106,7 +114,9 @@ def load_team(run_dir: str, checkpoint: str | None = None) -> LearnedTeam:
         modules[a] = module
     bounds = {a: (np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64))
               for a, (lo, hi) in meta["observation_bounds"].items()}
-    return LearnedTeam(label=f"{meta['algo']}:{run_dir}", algo=meta["algo"], modules=modules, bounds=bounds)
+    shipped = [name for name, folder in SHIPPED.items() if Path(run_dir) == folder]
+    label = shipped[0] if shipped else f"{meta['algo']}:{run_dir}"
+    return LearnedTeam(label=label, algo=meta["algo"], modules=modules, bounds=bounds)
 
 
 def deterministic_actions(module: Any, obs: np.ndarray) -> np.ndarray:

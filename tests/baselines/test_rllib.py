@@ -255,3 +255,17 @@ def test_results_intervals_and_marl_eval_format(tmp_path) -> None:
     assert run["step_1"]["step_count"] == 20 and len(run["step_1"]["episode_return"]) == 40
     assert set(run["absolute_metrics"]) == {"success_rate", "episode_return"}
     assert results.best_checkpoint(runs[0]) in (10, 20)
+
+
+# ------------------------------------------------------------------------------------ shipped team
+def test_shipped_team_loads_and_crosses_case1() -> None:
+    from dogwalk import registry
+    from dogwalk_env.scenarios import load
+    from dogwalk_policies.runner import run_episode
+
+    spec = registry.get("learned_team")
+    assert spec.name == "learned_team" and spec.compiled_batch
+    result = run_episode(spec, load("case1"), seed=0)
+    assert result.success  # docs/learned_team.md: case1 in 15.4 s
+    mixed = registry.get("learned_team:auv")
+    assert mixed.name == "learned_team:auv+dog_walking"
