@@ -71,6 +71,8 @@ def parallel_env(
         **overrides: Fields of :class:`EnvConfig` as keywords (``help(dogwalk_env.EnvConfig)`` gives
             their meaning, units and defaults; an unknown name is a TypeError that lists them):
 
+            * realism: ``preset`` (``"ideal"``, the default, or ``"honest"``: side-wall d_W, the tag as a
+              square of ``tag_size`` m, range-dependent tag noise, no DVL; README "Presets");
             * timing: ``dt``, ``substeps``;
             * cameras: ``camera_width``, ``camera_height``, ``camera_hfov_deg``, ``tag_detection_range``,
               ``safe_area``;

@@ -7,6 +7,7 @@ the module under test, so a wrong clearance or side in the module makes these te
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import math
 import time
@@ -843,8 +844,10 @@ def test_replace_checks_the_bounds_too() -> None:
 # --------------------------------------------------------------------------------------------------
 # The stricter checks change nothing that was valid: built-ins and random tanks, bit for bit
 # --------------------------------------------------------------------------------------------------
-#: sha256 of the reprs, recorded before the bounds and meaning checks of issue 14 item 6 were added.
-BUILTIN_FINGERPRINT = "3b76e553b3fc4780487e0b0decff3a16140f7b57897e7532192dff80b16d3979"
+#: sha256 of the reprs, recorded before the bounds and meaning checks of issue 14 item 6 were added
+#: (built-ins: without their descriptions, which are prose whose paper citations were corrected since;
+#: the same digest as the code before issue 10).
+BUILTIN_FINGERPRINT = "2938d70f8ef4620f77b240ebcf9342f5eb20ddf5f2b4123da9a5cffc0f310378"
 RANDOM_FINGERPRINT = "d965e871d08e6480b55284908cb7e71f6fb9356f17f7f42acf9c80fd38afbd0f"
 
 
@@ -852,7 +855,7 @@ def test_builtins_unchanged_and_revalidate() -> None:
     digest = hashlib.sha256()
     for name in BUILTINS:
         scenario = load(name)
-        digest.update(repr(scenario).encode())
+        digest.update(repr(dataclasses.replace(scenario, description="")).encode())
         assert Scenario.from_dict(scenario.to_dict()) == scenario
         assert scenario.replace() == scenario
     assert digest.hexdigest() == BUILTIN_FINGERPRINT
