@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from dogwalk_baselines.rl.sb3 import EVAL_SEED_OFFSET, held_out_tanks, plot_learning_curve
+from dogwalk_baselines.rl.sb3 import EVAL_SEED_OFFSET, JsonConfig, held_out_tanks, plot_learning_curve
 from dogwalk_baselines.rllib import config as rl_config
 from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
 from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
@@ -53,7 +53,7 @@ CURVE_FIELDS = ("timesteps", "wall_s", "eval_success_rate", "eval_return", "eval
 
 
 @dataclass(frozen=True, kw_only=True)
-class TeamTrainConfig:
+class TeamTrainConfig(JsonConfig):
     """Everything a team run depends on (saved as ``config.json``).
 
     Attributes:
@@ -112,17 +112,6 @@ class TeamTrainConfig:
         object.__setattr__(self, "scenarios", tuple(self.scenarios))
         object.__setattr__(self, "n_obstacles", (int(lo), int(hi)))
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
-
-    def to_json(self) -> dict[str, Any]:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
-
-    @classmethod
-    def from_json(cls, data: dict[str, Any]) -> TeamTrainConfig:
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"unknown TeamTrainConfig field(s) {unknown}; known: {sorted(known)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
     def env_config(self) -> dict[str, Any]:
         """RLlib's ``env_config`` of the run."""
