@@ -19,6 +19,10 @@ from dogwalk_env.layout import (
     PRESETS,
     S_CX,
     S_CY,
+    S_DVL,
+    S_DVL_DROPOUT,
+    S_DVL_NOISE,
+    S_DVL_PING,
     S_FX,
     S_FY,
     S_HEIGHT,
@@ -34,6 +38,7 @@ from dogwalk_env.layout import (
     S_SONAR_RMIN,
     S_SONAR_VFOV,
     S_TAG_RANGE,
+    S_VELOCITY_FILTER,
     S_WIDTH,
     SENSOR_PARAMS,
     SENSOR_SIZE,
@@ -83,6 +88,13 @@ class EnvConfig:
         tag_size: Side of the square AprilTag (m), read by the "honest" camera only. Not stated by
             the authors: 0.16 m is a documented choice (``honest.TAG_SIZE``). The controllers are tuned
             for "ideal" (docs/controllers.md).
+        velocity_filter_tau: Time constant (s) of the low-pass on the "honest" ASV's LiDAR-localisation
+            velocity (its observation and its velocity loop read the filtered value; 0: no filter).
+        dvl: The "honest" AUV carries a DVL: its surge and sway loops close on the DVL reading (else
+            feed-forward only, as ArduSub without one). docs/model.md M9.
+        dvl_noise: DVL velocity noise per ping (m/s, standard deviation, with ``sensor_noise``).
+        dvl_dropout: Probability that a ping gives no reading (the last one is held).
+        dvl_rate_hz: Ping rate (Hz); the reading updates at most once per control step.
     Other:
         trail_length: Past positions kept for rendering.
         random_obstacles: (min, max) obstacles per tank for ``scenario="random"``.
@@ -127,6 +139,11 @@ class EnvConfig:
     reward_effort: float = -0.001
     preset: str = "ideal"
     tag_size: float = honest.TAG_SIZE
+    velocity_filter_tau: float = 0.2
+    dvl: bool = False
+    dvl_noise: float = 0.01
+    dvl_dropout: float = 0.02
+    dvl_rate_hz: float = 10.0
     trail_length: int = 5000
     random_obstacles: tuple[int, int] = (1, 3)
 
@@ -143,6 +160,12 @@ class EnvConfig:
             raise ValueError(f"physics step dt/substeps must be <= 0.05 s for stability, got {self.dt / self.substeps}")
         check_number("camera_hfov_deg", self.camera_hfov_deg, lo=1.0, hi=170.0)
         check_number("tag_size", self.tag_size, lo=0.0, lo_open=True)
+        check_number("velocity_filter_tau", self.velocity_filter_tau, lo=0.0, hi=10.0)
+        if not isinstance(self.dvl, (bool, np.bool_)):
+            raise ValueError(f"dvl must be True or False, got {self.dvl!r}")
+        check_number("dvl_noise", self.dvl_noise, lo=0.0)
+        check_number("dvl_dropout", self.dvl_dropout, lo=0.0, hi=1.0)
+        check_number("dvl_rate_hz", self.dvl_rate_hz, lo=0.0, hi=1000.0, lo_open=True)
         check_number("tag_detection_range", self.tag_detection_range, lo=0.0, lo_open=True)
         if len(self.safe_area) != 2:
             raise ValueError(f"safe_area must be a pair (x, y), got {self.safe_area!r}")
@@ -206,6 +229,10 @@ def pack_sensors(config: EnvConfig) -> np.ndarray:
         out[SENSOR_PARAMS.start(name)] = getattr(config, name)
     out[S_PRESET] = PRESETS.index(config.preset)
     out[S_TAG_SIZE] = config.tag_size
+    tau = config.velocity_filter_tau
+    out[S_VELOCITY_FILTER] = 1.0 if tau == 0.0 else -math.expm1(-config.dt / tau)
+    out[S_DVL], out[S_DVL_NOISE], out[S_DVL_DROPOUT] = float(config.dvl), config.dvl_noise, config.dvl_dropout
+    out[S_DVL_PING] = config.dvl_rate_hz * config.dt
     # The sonar's beam bearings (cos, then sin), after the fixed part: [S_SONAR_FAN, S_SONAR_FAN + 2 beams).
     return np.concatenate([out, sensors.sonar_fan(config.sonar_beams, out[S_SONAR_HFOV])])
 

@@ -46,7 +46,7 @@ from dogwalk_env.layout import (
     observation_table,
 )
 from dogwalk_env.physics import MODE_VELOCITY, MODE_WRENCH, VehicleModel, bluerov2_heavy, mallard, pack
-from dogwalk_env.physics.actuation import MODE_VELOCITY_HONEST
+from dogwalk_env.physics.actuation import MODE_VELOCITY_HONEST, MODE_VELOCITY_HONEST_DVL
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 
 __all__ = ["ACTION_DOFS", "AGENTS", "CONTROL_MODES", "OUTCOMES", "PITCH_LIMIT", "DogWalkParallelEnv", "PhysicsError",
@@ -65,7 +65,9 @@ def make_physics(vehicles: Mapping[str, VehicleModel], control: str, config: Env
     """The kernels' :class:`~dogwalk_env.engine.structs.Physics` of an env's vehicles, control mode and timing."""
     mode = int(CONTROL_MODES[control])
     if config.preset == "honest" and mode == MODE_VELOCITY:
-        mode = MODE_VELOCITY_HONEST  # the AUV without a DVL (physics.actuation)
+        # Loops on onboard sensors only: the ASV on its localisation estimate, the AUV on its DVL or
+        # without one (physics.actuation).
+        mode = MODE_VELOCITY_HONEST_DVL if config.dvl else MODE_VELOCITY_HONEST
     return Physics(pack(vehicles["asv"]), pack(vehicles["auv"]), mode, int(config.substeps),
                    config.dt / config.substeps, PITCH_LIMIT)
 
@@ -186,7 +188,8 @@ class DogWalkParallelEnv(ParallelEnv):
         self.scenario: Scenario = (
             random_scenario(0, n_obstacles=self.config.random_obstacles) if self._random_scenarios else load(scenario)
         )
-        self.vehicles = {"asv": mallard(), "auv": bluerov2_heavy()}
+        # "honest": the BlueROV2's T200s with their asymmetric forward/reverse thrust (docs/model.md M1.6).
+        self.vehicles = {"asv": mallard(), "auv": bluerov2_heavy(t200=self.config.preset == "honest")}
         self._physics = make_physics(self.vehicles, control, self.config)
         self._sensor_params = pack_sensors(self.config)
         self._episode_params = pack_episode(self.config, self.terminate_on_formation_break)

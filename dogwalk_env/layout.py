@@ -32,7 +32,7 @@ from typing import Any, Final
 
 import numpy as np
 
-from dogwalk_env.physics.integrator import ROW_ETA, ROW_INTEGRAL, ROW_NU, ROW_SIZE, ROW_THRUST
+from dogwalk_env.physics.integrator import ROW_EST, ROW_ETA, ROW_INTEGRAL, ROW_NU, ROW_SIZE, ROW_THRUST
 
 #: Bounds of a field for one env: (config, scenario tank) -> (low, high), scalars or one per entry.
 Bounds = Callable[[Any, Any], tuple[Any, Any]]
@@ -196,8 +196,10 @@ ACTION_DOFS: Final[Mapping[str, tuple[tuple[str, int], ...]]] = MappingProxyType
 AGENTS: Final[tuple[str, str]] = ("asv", "auv")
 ASV, AUV = 0, 1
 #: A state row is the physics' vehicle row (physics.integrator ROW_*): eta (NED), nu (FRD), each
-#: thruster's actual thrust (padded to MAX_THRUSTERS), the autopilot integrators.
-ETA, NU, THRUST, INTEGRAL = ROW_ETA, ROW_NU, ROW_THRUST, ROW_INTEGRAL
+#: thruster's actual thrust (padded to MAX_THRUSTERS), the autopilot integrators, then the onboard
+#: estimate the "honest" sense step leaves for the next step's autopilot (EST: surge, sway, yaw rate in
+#: FRD, and the DVL's ping phase; zeros under "ideal").
+ETA, NU, THRUST, INTEGRAL, EST = ROW_ETA, ROW_NU, ROW_THRUST, ROW_INTEGRAL, ROW_EST
 STATE_DIM: Final[int] = ROW_SIZE
 
 # --------------------------------------------------------------------------------------------------
@@ -243,13 +245,18 @@ NOISE: Final[Layout] = Layout("noise row", [
     Field("attitude", 2, meaning="AUV roll, pitch"),
     Field("rates", 3, meaning="AUV p, q, r"),
     Field("tag_dropout", 2, meaning="[asv, auv] uniforms in (0, 1): the tag is missed below the dropout rate"),
+    # Appended after the uniforms, so every earlier draw keeps its bits (dogwalk_env.noise.layout_row_into).
+    Field("dvl", 2, meaning="AUV DVL surge, sway noise (standard normals)"),
+    Field("dvl_dropout", 1, meaning="uniform in (0, 1): a DVL ping is lost below dvl_dropout"),
 ])
 N_TAG_PIXEL, N_TAG_YAW = _starts(NOISE, "tag_pixel", "tag_yaw")
 N_SONAR_RANGE, N_SONAR_BEARING, N_LIDAR = _starts(NOISE, "sonar_range", "sonar_bearing", "lidar")
 N_POSE, N_VELOCITY = _starts(NOISE, "pose", "velocity")
 N_DEPTH, N_ATTITUDE, N_RATES = _starts(NOISE, "depth", "attitude", "rates")
 N_DROPOUT = NOISE.start("tag_dropout")
-#: Standard normals per row (every field before the dropout uniforms).
+N_DVL, N_DVL_DROPOUT = _starts(NOISE, "dvl", "dvl_dropout")
+#: Standard normals at the row's start (every field before the tag dropout uniforms); the DVL's normals
+#: follow the uniforms (noise.layout_row_into).
 N_NORMALS: Final[int] = N_DROPOUT
 NOISE_DIM: Final[int] = NOISE.size
 
@@ -271,6 +278,10 @@ SENSOR_PARAMS: Final[Layout] = Layout("sensor parameters", [
     *_names(NOISE_NAMES),
     Field("preset", meaning="index into PRESETS: 0 ideal (today's sensors), 1 honest (config.EnvConfig.preset)"),
     Field("tag_size", unit="m", meaning="AprilTag side (the honest camera)"),
+    Field("velocity_filter", meaning="1 - exp(-dt / velocity_filter_tau): the honest ASV velocity low-pass gain"),
+    Field("dvl", meaning="1.0 when the honest AUV carries a DVL (EnvConfig.dvl)"),
+    Field("dvl_noise", unit="m/s"), Field("dvl_dropout", meaning="probability per ping"),
+    Field("dvl_ping", meaning="dvl_rate_hz * dt: the DVL ping phase gained per control step"),
 ])
 #: ``EnvConfig.preset`` values, packed as their index (sensor parameter ``preset``).
 PRESETS: Final[tuple[str, ...]] = ("ideal", "honest")
@@ -287,6 +298,8 @@ S_SD_LIDAR, S_SD_POSE_XY, S_SD_POSE_YAW = _starts(SENSOR_PARAMS, "lidar_range_no
 S_SD_VEL, S_SD_DEPTH = _starts(SENSOR_PARAMS, "velocity_noise", "depth_noise")
 S_SD_ATT, S_SD_RATE, S_P_DROPOUT = _starts(SENSOR_PARAMS, "attitude_noise", "rate_noise", "tag_dropout")
 S_PRESET, S_TAG_SIZE = _starts(SENSOR_PARAMS, "preset", "tag_size")
+S_VELOCITY_FILTER, S_DVL, S_DVL_NOISE = _starts(SENSOR_PARAMS, "velocity_filter", "dvl", "dvl_noise")
+S_DVL_DROPOUT, S_DVL_PING = _starts(SENSOR_PARAMS, "dvl_dropout", "dvl_ping")
 #: Start of the noise levels (NOISE_NAMES order).
 S_NOISE: Final[int] = SENSOR_PARAMS.start(NOISE_NAMES[0])
 SENSOR_SIZE: Final[int] = SENSOR_PARAMS.size

@@ -24,6 +24,8 @@ from typing import Final
 import numba as nb
 import numpy as np
 
+from dogwalk_env.layout import N_DVL, N_DVL_DROPOUT, N_NORMALS
+
 #: SplitMix64's increment (the golden ratio in 64-bit fixed point) and its output mix (Stafford's Mix13).
 _GAMMA: Final = np.uint64(0x9E3779B97F4A7C15)
 _M1: Final = np.uint64(0xBF58476D1CE4E5B9)
@@ -118,12 +120,27 @@ def _normal(key: np.uint64, counter: np.uint64) -> tuple[float, np.uint64]:
 
 
 @nb.njit(cache=True)
-def noise_row_into(key: np.uint64, row: int, n_normals: int, out: np.ndarray) -> None:
-    """Row ``row`` of the episode ``key``: ``n_normals`` standard normals, then uniforms in [0, 1)."""
+def noise_row_into(key: np.uint64, row: int, n_normals: int, out: np.ndarray) -> np.uint64:
+    """Row ``row`` of the episode ``key``: ``n_normals`` standard normals, then uniforms in [0, 1).
+    Returns the stream's counter after the last draw (:func:`layout_row_into` goes on from it)."""
     counter = np.uint64(row) << _ROW_SHIFT
     for j in range(n_normals):
         out[j], counter = _normal(key, counter)
     for j in range(n_normals, out.shape[0]):
+        bits, counter = _draw(key, counter)
+        out[j] = float(bits >> _S11) * _TO_UNIT
+    return counter
+
+
+@nb.njit(cache=True)
+def layout_row_into(key: np.uint64, row: int, out: np.ndarray) -> None:
+    """Row ``row`` of the episode ``key`` in ``layout.NOISE`` order into ``out`` [NOISE_DIM]: the first
+    N_DVL entries as :func:`noise_row_into` draws them (so those draws keep their bits whatever is
+    appended), then the DVL's two normals and its dropout uniform from the same stream."""
+    counter = noise_row_into(key, row, N_NORMALS, out[:N_DVL])
+    for j in range(N_DVL, N_DVL_DROPOUT):
+        out[j], counter = _normal(key, counter)
+    for j in range(N_DVL_DROPOUT, out.shape[0]):
         bits, counter = _draw(key, counter)
         out[j] = float(bits >> _S11) * _TO_UNIT
 

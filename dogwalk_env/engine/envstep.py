@@ -17,7 +17,6 @@ from dogwalk_env.layout import (
     ASV_OBS_DIM,
     AUV_OBS_DIM,
     AUX_DIM,
-    N_NORMALS,
     N_TERMS,
     NOISE_DIM,
     OUTCOME_RUNNING,
@@ -34,7 +33,7 @@ def reset_into(scene: Scene, sp: np.ndarray, ep: np.ndarray, key: np.uint64, noi
 
     ``noise_buf`` [NOISE_DIM] must hold zeros when not ``noisy``; ``work``: tank.sense_work_size floats."""
     if noisy:
-        noise.noise_row_into(key, 0, N_NORMALS, noise_buf)
+        noise.layout_row_into(key, 0, noise_buf)
     tank.start_state_into(scene.start, state)
     tank.sense_into(state, sp, scene.obstacles, scene.tank, scene.path, 0, noise_buf, noisy, obs_asv, obs_auv, aux,
                     work)
@@ -67,7 +66,7 @@ def step_into(state: np.ndarray, command: np.ndarray, physics: Physics, sp: np.n
     tank.STATUS_OK nothing but ``new_state`` is written and the episode state is ``before``.
     ``noise_buf`` [NOISE_DIM] must hold zeros when not ``noisy``; ``work``: tank.step_work_size floats."""
     if noisy:
-        noise.noise_row_into(key, row, N_NORMALS, noise_buf)
+        noise.layout_row_into(key, row, noise_buf)
     status, robot = tank.step_into(state, command, physics, sp, scene, before.waypoint, noise_buf, noisy, new_state,
                                    obs_asv, obs_auv, aux, work)
     if status != tank.STATUS_OK:

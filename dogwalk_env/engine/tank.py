@@ -117,7 +117,14 @@ from dogwalk_env.layout import (
     X_WALL_DISTANCE,
 )
 from dogwalk_env.honest import lidar_side_wall, tag_corners_view, tag_yaw_sigma
-from dogwalk_env.physics.actuation import MODE_VELOCITY, MODE_VELOCITY_HONEST, MODE_VELOCITY_NO_DVL
+from dogwalk_env.onboard import asv_velocity_estimate, dvl_ping
+from dogwalk_env.physics.actuation import (
+    MODE_VELOCITY_DVL,
+    MODE_VELOCITY_ESTIMATE,
+    MODE_VELOCITY_HONEST,
+    MODE_VELOCITY_HONEST_DVL,
+    MODE_VELOCITY_NO_DVL,
+)
 from dogwalk_env.physics.integrator import substeps_row
 from dogwalk_env.physics.frames import fossen_from_tank_into, fossen_from_tank_xyz, tank_from_fossen_into
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS
@@ -215,8 +222,12 @@ def physics_step_into(state: np.ndarray, command: np.ndarray, physics: Physics, 
             out[k, j] = state[k, j]
         fossen_from_tank_into(command[k], frd)
         mode = physics.mode
-        if mode == MODE_VELOCITY_HONEST:  # the ASV keeps its velocity loop, the AUV has no DVL
-            mode = MODE_VELOCITY if k == ASV else MODE_VELOCITY_NO_DVL
+        if mode == MODE_VELOCITY_HONEST or mode == MODE_VELOCITY_HONEST_DVL:
+            # The ASV's loop on its localisation estimate; the AUV without a DVL, or on its DVL.
+            if k == ASV:
+                mode = MODE_VELOCITY_ESTIMATE
+            else:
+                mode = MODE_VELOCITY_DVL if mode == MODE_VELOCITY_HONEST_DVL else MODE_VELOCITY_NO_DVL
         substeps_row(physics.asv if k == ASV else physics.auv, out[k], frd, mode, physics.n_substeps,
                      physics.dt, cx, cy, cz, f_cmd)
 
@@ -257,7 +268,8 @@ def sense(state: np.ndarray, sp: np.ndarray, scene: Scene | tuple, waypoint: int
     """Read every onboard sensor of both robots.
 
     Args:
-        state: [2, STATE_DIM] tank state.
+        state: [2, STATE_DIM] tank state. Under the "honest" preset its EST entries take the new onboard
+            estimates (dogwalk_env.onboard), so a state is read once per control step.
         sp: Packed sensor parameters (config.pack_sensors).
         scene: The tank's Scene, or ``tuple(scene)`` from Python (structs); ``waypoint`` the ASV planner's
             current waypoint in ``scene.path``.
@@ -384,10 +396,15 @@ def sense_into(state: np.ndarray, sp: np.ndarray, obstacles: np.ndarray, dims: n
     obs_asv[OA_POSE] = px
     obs_asv[OA_POSE + 1] = py
     obs_asv[OA_POSE + 2] = pyaw
-    v_lim = VELOCITY_LIMIT
-    obs_asv[OA_VELOCITY] = _clip(asv_vel[0] + n * noise[N_VELOCITY] * sp[S_SD_VEL], -v_lim, v_lim)
-    obs_asv[OA_VELOCITY + 1] = _clip(asv_vel[1] + n * noise[N_VELOCITY + 1] * sp[S_SD_VEL], -v_lim, v_lim)
-    obs_asv[OA_VELOCITY + 2] = _clip(asv_vel[5] + n * noise[N_VELOCITY + 2] * sp[S_SD_VEL], -RATE_LIMIT, RATE_LIMIT)
+    if honest:  # the localisation filter's estimate, also left in the state row for the autopilots
+        asv_velocity_estimate(state, sp, noise, n, asv_vel, obs_asv[OA_VELOCITY : OA_VELOCITY + 3])
+        dvl_ping(state, sp, noise, noisy)
+    else:
+        v_lim = VELOCITY_LIMIT
+        obs_asv[OA_VELOCITY] = _clip(asv_vel[0] + n * noise[N_VELOCITY] * sp[S_SD_VEL], -v_lim, v_lim)
+        obs_asv[OA_VELOCITY + 1] = _clip(asv_vel[1] + n * noise[N_VELOCITY + 1] * sp[S_SD_VEL], -v_lim, v_lim)
+        obs_asv[OA_VELOCITY + 2] = _clip(asv_vel[5] + n * noise[N_VELOCITY + 2] * sp[S_SD_VEL], -RATE_LIMIT,
+                                         RATE_LIMIT)
     # Planner waypoint and target in the ASV body frame, from the pose estimate.
     c, s = math.cos(pyaw), math.sin(pyaw)
     for i, g in ((OA_WAYPOINT, waypoint), (OA_TARGET, path.shape[0] - 1)):  # indices, not row views

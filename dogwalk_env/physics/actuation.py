@@ -21,9 +21,28 @@ MODE_WRENCH: Final[int] = 1
 #: of the vehicle's own steady drag model at the commanded speed, D(nu_d) nu_d + g, with no velocity
 #: feedback; heave (pressure depth rate), roll, pitch and yaw (IMU) keep MODE_VELOCITY's loops.
 MODE_VELOCITY_NO_DVL: Final[int] = 2
-#: Physics.mode of the "honest" preset in velocity control: the ASV in MODE_VELOCITY (its velocity comes
-#: from the LiDAR localisation), the AUV in MODE_VELOCITY_NO_DVL (engine.tank.physics_step_into).
+#: Physics.mode of the "honest" preset in velocity control: the ASV in MODE_VELOCITY_ESTIMATE, the AUV
+#: in MODE_VELOCITY_NO_DVL (engine.tank.physics_step_into); MODE_VELOCITY_HONEST_DVL the same with the
+#: AUV in MODE_VELOCITY_DVL (``EnvConfig.dvl``).
 MODE_VELOCITY_HONEST: Final[int] = 3
+#: Velocity mode on the onboard estimate (the "honest" ASV): surge, sway and yaw rate close on the
+#: estimate the sense step leaves in the state row (ROW_EST: the LiDAR localisation's filtered velocity),
+#: held over the control step's substeps, with the drag model's feed-forward at the commanded velocity.
+MODE_VELOCITY_ESTIMATE: Final[int] = 4
+#: MODE_VELOCITY_ESTIMATE for surge and sway only (the "honest" AUV with a DVL: ROW_EST holds the last
+#: DVL reading); heave, roll, pitch and yaw keep the pressure and IMU loops of MODE_VELOCITY.
+MODE_VELOCITY_DVL: Final[int] = 5
+MODE_VELOCITY_HONEST_DVL: Final[int] = 6
+
+#: Layout of a vehicle's state row (the input and output of integrator.vehicle_step_into; the tank's
+#: state rows, dogwalk_env.layout, are these rows): eta, nu, thrust per thruster (padded to
+#: MAX_THRUSTERS), autopilot integral, then the onboard estimate (ROW_EST: surge, sway, yaw rate in FRD,
+#: and the DVL's ping phase in [0, 1)). Only the "honest" preset writes ROW_EST (engine.tank.sense_into)
+#: and only the estimate modes read it; the ideal preset leaves it at 0.
+ROW_ETA, ROW_NU, ROW_THRUST = 0, 6, 12
+ROW_INTEGRAL: Final[int] = 12 + MAX_THRUSTERS
+ROW_EST: Final[int] = ROW_INTEGRAL + 6
+ROW_SIZE: Final[int] = ROW_EST + 4
 
 _T_PINV = OFFSETS["T_PINV"]
 _F_MIN = OFFSETS["F_MIN"]

@@ -14,33 +14,28 @@ for the fastest damping rate lambda; the stiffest mode here is the MallARD yaw (
 
 from __future__ import annotations
 
-from typing import Final
-
 import numba as nb
 import numpy as np
 
 from dogwalk_env.physics.actuation import (
-    INTEGRAL_LIMIT,
     MODE_VELOCITY,
+    MODE_VELOCITY_ESTIMATE,
     MODE_VELOCITY_NO_DVL,
-    allocate_into,
+    MODE_WRENCH,
+    ROW_ETA,
+    ROW_EST,
+    ROW_INTEGRAL,
+    ROW_NU,
+    ROW_SIZE,
+    ROW_THRUST,
     allocation_scale,
     attitude_envelope,
     autopilot_dof,
     autopilot_rate,
     scaled_thrust,
 )
-from dogwalk_env.physics.fossen import (
-    acceleration_cs_into,
-    coriolis_sym_into,
-    coriolis_terms,
-    current_in_body,
-    gvect_cs,
-    gvect_cs_into,
-    kinematics_cs,
-    kinematics_cs_into,
-    relative_velocity_cs_into,
-)
+from dogwalk_env.physics.dense import substeps_dense
+from dogwalk_env.physics.fossen import coriolis_terms, current_in_body, gvect_cs, kinematics_cs
 from dogwalk_env.physics.vehicles import MAX_THRUSTERS, OFFSETS
 
 _M = OFFSETS["M"]
@@ -68,11 +63,9 @@ _T_PINV_COLS = OFFSETS["T_PINV_COLS"]
 _T_COLS = OFFSETS["T_COLS"]
 _NT = MAX_THRUSTERS
 
-#: Layout of a vehicle's state row (the input and output of :func:`vehicle_step_into`; the tank's state
-#: rows, dogwalk_env.layout, are these rows): eta, nu, thrust per thruster (padded to MAX_THRUSTERS),
-#: autopilot integral.
-ROW_ETA, ROW_NU, ROW_THRUST, ROW_INTEGRAL = 0, 6, 12, 12 + _NT
-ROW_SIZE: Final[int] = ROW_INTEGRAL + 6
+#: The state row's layout (ROW_*, defined in actuation with the modes that read it) is re-exported here.
+__all__ = ["ROW_ETA", "ROW_EST", "ROW_INTEGRAL", "ROW_NU", "ROW_SIZE", "ROW_THRUST", "substeps_row", "vehicle_step",
+           "vehicle_step_into"]
 
 
 @nb.njit(cache=True)
@@ -108,7 +101,7 @@ def vehicle_step(
     vehicle_step_into(p, eta, nu, thrust, integral, command, mode, n_substeps, dt, current_ned, out,
                       np.empty(_NT))
     return (out[ROW_ETA:ROW_NU], out[ROW_NU:ROW_THRUST], out[ROW_THRUST:ROW_INTEGRAL],
-            out[ROW_INTEGRAL:ROW_SIZE])
+            out[ROW_INTEGRAL:ROW_EST])
 
 
 @nb.njit(cache=True)
@@ -141,6 +134,8 @@ def vehicle_step_into(
         out[ROW_INTEGRAL + i] = integral[i]
     for i in range(_NT):
         out[ROW_THRUST + i] = thrust[i]
+    for i in range(ROW_EST, ROW_SIZE):  # no onboard estimate: the estimate modes read zeros
+        out[i] = 0.0
     substeps_row(p, out, command, mode, n_substeps, dt, current_ned[0], current_ned[1], current_ned[2], work)
 
 
@@ -158,7 +153,7 @@ def substeps_row(
     elif p[_DIAG] > 0.5:
         _substeps_diagonal(p, st, command, mode, n_substeps, dt, cx, cy, cz, work)
     else:
-        _substeps_dense(p, st, command, mode, n_substeps, dt, np.array([cx, cy, cz]))
+        substeps_dense(p, st, command, mode, n_substeps, dt, np.array([cx, cy, cz]))
 
 
 @nb.njit(cache=True)
@@ -212,8 +207,15 @@ def _substeps_diagonal(
     kv0, kv1, kv2, kv3, kv4, kv5 = p[_KV], p[_KV + 1], p[_KV + 2], p[_KV + 3], p[_KV + 4], p[_KV + 5]
     ki0, ki1, ki2, ki3, ki4, ki5 = p[_KI], p[_KI + 1], p[_KI + 2], p[_KI + 3], p[_KI + 4], p[_KI + 5]
     u0, u1, u2, u3, u4, u5 = command[0], command[1], command[2], command[3], command[4], command[5]
-    velocity = mode == MODE_VELOCITY or mode == MODE_VELOCITY_NO_DVL
+    velocity = mode == MODE_VELOCITY
+    onboard = mode != MODE_VELOCITY and mode != MODE_WRENCH  # actuation's MODE_VELOCITY_* on onboard sensors
     no_dvl = mode == MODE_VELOCITY_NO_DVL
+    est_r = mode == MODE_VELOCITY_ESTIMATE
+    ud0, ud1, ud5 = u0 * x0, u1 * x1, u5 * x5
+    # What the onboard loop knows of surge and sway (and the yaw rate of the estimate mode): the held
+    # estimate, or without a DVL its belief, the commanded speed (read once: held over the substeps).
+    uo, vo = (ud0, ud1) if no_dvl else (st[ROW_EST], st[ROW_EST + 1])
+    ro_est = st[ROW_EST + 2]
     # Commanded wrench: fixed in wrench mode, the autopilot's in velocity mode (set per substep).
     t0, t1, t2 = command[0] * p[_WMAX], command[1] * p[_WMAX + 1], command[2] * p[_WMAX + 2]
     t3, t4, t5 = command[3] * p[_WMAX + 3], command[4] * p[_WMAX + 4], command[5] * p[_WMAX + 5]
@@ -256,10 +258,31 @@ def _substeps_diagonal(
             t3 = (c3 + h3 + g3 + m3 * a3) * k3
             t4 = (c4 + h4 + g4 + m4 * a4) * k4
             t5 = (c5 + h5 + g5 + m5 * a5) * k5
-            if no_dvl:  # surge and sway: the steady drag at the commanded speed, no velocity feedback
-                ud0, ud1 = u0 * x0, u1 * x1
-                t0 = ((dl0 + dq0 * abs(ud0)) * ud0 + g0) * k0
-                t1 = ((dl1 + dq1 * abs(ud1)) * ud1 + g1) * k1
+        elif onboard:
+            # The same law on onboard readings only (_substeps_dense): surge and sway (and the estimate
+            # mode's yaw rate) close on the held estimate, or get no feedback without a DVL; their drag
+            # model is taken at the commanded velocity (feed-forward). Heave, roll, pitch and yaw read the
+            # pressure depth rate and the IMU (w, p, q, r; attitude). The dynamics recompute c, h, g.
+            ro = ro_est if est_r else n5
+            rf = ud5 if est_r else n5
+            a0 = a1 = 0.0
+            if not no_dvl:
+                a0, i0 = autopilot_rate(x0, kv0, ki0, ud0, uo, i0, dt)
+                a1, i1 = autopilot_rate(x1, kv1, ki1, ud1, vo, i1, dt)
+            a2, i2 = autopilot_dof(x2, kv2, ki2, u2, n2, i2, dt)
+            p_d, q_d = attitude_envelope(u3 * x3, u4 * x4, e3, e4, sphi, cphi, sth, cth, n4, ro)
+            a3, i3 = autopilot_rate(x3, kv3, ki3, p_d, n3, i3, dt)
+            a4, i4 = autopilot_rate(x4, kv4, ki4, q_d, n4, i4, dt)
+            a5, i5 = autopilot_rate(x5, kv5, ki5, ud5, ro, i5, dt)
+            c0, c1, c2, c3, c4, c5 = coriolis_terms(0.0 + s0 * uo, 0.0 + s1 * vo, 0.0 + s2 * n2, 0.0 + s3 * n3,
+                                                    0.0 + s4 * n4, 0.0 + s5 * ro, uo, vo, n2, n3, n4, ro)
+            g0, g1, g2, g3, g4, g5 = gvect_cs(w, b, sth, cth, sphi, cphi, xg, yg, zg, xb, yb, zb)
+            t0 = (c0 + (dl0 + dq0 * abs(ud0)) * ud0 + g0 + m0 * a0) * k0
+            t1 = (c1 + (dl1 + dq1 * abs(ud1)) * ud1 + g1 + m1 * a1) * k1
+            t2 = (c2 + (dl2 + dq2 * abs(n2)) * n2 + g2 + m2 * a2) * k2
+            t3 = (c3 + (dl3 + dq3 * abs(n3)) * n3 + g3 + m3 * a3) * k3
+            t4 = (c4 + (dl4 + dq4 * abs(n4)) * n4 + g4 + m4 * a4) * k4
+            t5 = (c5 + (dl5 + dq5 * abs(rf)) * rf + g5 + m5 * a5) * k5
         # Allocation f = T^+ tau, scaled as a whole into the limits, then clipped (allocate_into). Each
         # loop runs over independent thrusters (T^+ and T stored along them), so LLVM vectorises it;
         # every thruster's sum keeps its order.
@@ -351,6 +374,12 @@ def _substeps_planar(
     ki0, ki1, ki5 = p[_KI], p[_KI + 1], p[_KI + 5]
     u0, u1, u5 = command[0], command[1], command[5]
     velocity = mode == MODE_VELOCITY
+    onboard = mode != MODE_VELOCITY and mode != MODE_WRENCH
+    no_dvl = mode == MODE_VELOCITY_NO_DVL
+    est_r = mode == MODE_VELOCITY_ESTIMATE
+    ud0, ud1, ud5 = u0 * x0, u1 * x1, u5 * x5
+    uo, vo = (ud0, ud1) if no_dvl else (st[ROW_EST], st[ROW_EST + 1])  # _substeps_diagonal
+    ro_est = st[ROW_EST + 2]
     t0, t1, t5 = command[0] * p[_WMAX], command[1] * p[_WMAX + 1], command[5] * p[_WMAX + 5]
     cphi, sphi, cth, sth = 1.0, 0.0, 1.0, 0.0  # roll = pitch = 0 throughout (they only gain +-0)
     zero_rate = dt * 0.0  # dt * nu_dot of heave, roll and pitch (nu_dot = +0)
@@ -370,6 +399,20 @@ def _substeps_planar(
             t0 = (c0 + h0 + g0 + m0 * a0) * k0
             t1 = (c1 + h1 + g1 + m1 * a1) * k1
             t5 = (c5 + h5 + g5 + m5 * a5) * k5
+        elif onboard:  # _substeps_diagonal's onboard law; heave, roll and pitch rates are exactly 0 here
+            ro = ro_est if est_r else n5
+            rf = ud5 if est_r else n5
+            a0 = a1 = 0.0
+            if not no_dvl:
+                a0, i0 = autopilot_rate(x0, kv0, ki0, ud0, uo, i0, dt)
+                a1, i1 = autopilot_rate(x1, kv1, ki1, ud1, vo, i1, dt)
+            a5, i5 = autopilot_rate(x5, kv5, ki5, ud5, ro, i5, dt)
+            c0, c1, _, _, _, c5 = coriolis_terms(0.0 + s0 * uo, 0.0 + s1 * vo, 0.0 + s2 * n2, 0.0 + s3 * n3,
+                                                 0.0 + s4 * n4, 0.0 + s5 * ro, uo, vo, n2, n3, n4, ro)
+            g0, g1, _, _, _, g5 = gvect_cs(w, b, sth, cth, sphi, cphi, xg, yg, zg, xb, yb, zb)
+            t0 = (c0 + (dl0 + dq0 * abs(ud0)) * ud0 + g0 + m0 * a0) * k0
+            t1 = (c1 + (dl1 + dq1 * abs(ud1)) * ud1 + g1 + m1 * a1) * k1
+            t5 = (c5 + (dl5 + dq5 * abs(rf)) * rf + g5 + m5 * a5) * k5
         scale = 1.0
         for i in range(n_thr):
             r = _T_PINV + 6 * i
@@ -411,87 +454,3 @@ def _substeps_planar(
     st[0], st[1], st[2], st[3], st[4], st[5] = e0, e1, e2, e3, e4, e5
     st[6], st[7], st[8], st[9], st[10], st[11] = n0, n1, n2, n3, n4, n5
     st[j], st[j + 1], st[j + 5] = i0, i1, i5
-
-
-@nb.njit(cache=True)
-def _substeps_dense(
-    p: np.ndarray, st: np.ndarray, command: np.ndarray, mode: int, n_substeps: int, dt: float,
-    current_ned: np.ndarray,
-) -> None:
-    """The substeps for any M, in place on the state row ``st`` (array form of the equations)."""
-    eta = st[ROW_ETA:ROW_NU]
-    nu = st[ROW_NU:ROW_THRUST]
-    thrust = st[ROW_THRUST:ROW_INTEGRAL]
-    integral = st[ROW_INTEGRAL:ROW_SIZE]
-    m = p[_M : _M + 36].reshape((6, 6))
-    # C(nu) needs only 0.5 (M + M^T) (fossen.symmetric_part), packed once per vehicle.
-    m_sym = p[_M_SYM : _M_SYM + 36].reshape((6, 6))
-    m_inv = p[_M_INV : _M_INV + 36].reshape((6, 6))
-    d_lin = p[_D_LIN : _D_LIN + 6]
-    d_quad = p[_D_QUAD : _D_QUAD + 6]
-    weight = p[_WB]
-    buoyancy = p[_WB + 1]
-    r_g = p[_R_G : _R_G + 3]
-    r_b = p[_R_B : _R_B + 3]
-    mask = p[_MASK : _MASK + 6]
-    lag = dt / p[_T_THR]
-    mem = np.empty(60 + _NT)
-    buf = mem[0:60].reshape((10, 6))
-    tau_cmd, acc_d, ff, tau, nu_r, nu_dot, eta_dot, g = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5], buf[6], buf[7]
-    work = buf[8:10]
-    f_cmd = mem[60 : 60 + _NT]
-    for _ in range(n_substeps):
-        # sin/cos of the Euler angles, shared by g(eta), R^T v_c and J(eta) within the substep (eta is
-        # updated only at its end). A planar craft keeps roll = pitch = 0 exactly (mask), where
-        # cos = 1 and sin = 0 exactly, so those calls are skipped without changing a bit.
-        phi, theta = eta[3], eta[4]
-        if phi == 0.0:
-            cphi, sphi = 1.0, 0.0
-        else:
-            cphi, sphi = np.cos(phi), np.sin(phi)
-        if theta == 0.0:
-            cth, sth = 1.0, 0.0
-        else:
-            cth, sth = np.cos(theta), np.sin(theta)
-        cpsi, spsi = np.cos(eta[5]), np.sin(eta[5])
-        if mode == MODE_VELOCITY or mode == MODE_VELOCITY_NO_DVL:
-            # Model-based velocity autopilot (onboard; it knows its own model but not the current):
-            # tau = M (Kv e + Ki int e) + C(nu) nu + D(nu) nu + g(eta), e = nu_d - nu.
-            p_d, q_d = attitude_envelope(command[3] * p[_VMAX + 3], command[4] * p[_VMAX + 4], eta[3], eta[4], sphi,
-                                         cphi, sth, cth, nu[4], nu[5])
-            for i in range(6):
-                acc_d[i] = 0.0
-                if p[_VMAX + i] > 0.0:
-                    nu_d = p_d if i == 3 else (q_d if i == 4 else command[i] * p[_VMAX + i])
-                    err = nu_d - nu[i]
-                    integral[i] = min(max(integral[i] + err * dt, -INTEGRAL_LIMIT), INTEGRAL_LIMIT)
-                    acc_d[i] = p[_KV + i] * err + p[_KI + i] * integral[i]
-            coriolis_sym_into(m_sym, nu, ff)
-            gvect_cs_into(weight, buoyancy, sth, cth, sphi, cphi, r_g, r_b, g)
-            for i in range(6):
-                acc = ff[i] + (d_lin[i] + d_quad[i] * abs(nu[i])) * nu[i] + g[i]
-                for j in range(6):
-                    acc += m[i, j] * acc_d[j]
-                tau_cmd[i] = acc * mask[i]
-            if mode == MODE_VELOCITY_NO_DVL:  # surge and sway feed-forward (the diagonal loop)
-                for i in range(2):
-                    nu_d = command[i] * p[_VMAX + i]
-                    tau_cmd[i] = ((d_lin[i] + d_quad[i] * abs(nu_d)) * nu_d + g[i]) * mask[i]
-        else:
-            for i in range(6):
-                tau_cmd[i] = command[i] * p[_WMAX + i]
-        allocate_into(p, tau_cmd, f_cmd)
-        for j in range(6):
-            tau[j] = 0.0
-        for i in range(_NT):
-            thrust[i] += lag * (f_cmd[i] - thrust[i])  # first-order thruster lag
-            for j in range(6):
-                tau[j] += p[_T + _NT * j + i] * thrust[i]
-        relative_velocity_cs_into(cphi, sphi, cth, sth, cpsi, spsi, nu, current_ned, nu_r)
-        acceleration_cs_into(m_sym, m_inv, d_lin, d_quad, weight, buoyancy, r_g, r_b, sth, cth, sphi, cphi, nu_r,
-                             tau, work, nu_dot)
-        for i in range(6):
-            nu[i] = (nu[i] + dt * nu_dot[i]) * mask[i]
-        kinematics_cs_into(cphi, sphi, cth, sth, cpsi, spsi, nu, eta_dot)
-        for i in range(6):
-            eta[i] += dt * eta_dot[i] * mask[i]

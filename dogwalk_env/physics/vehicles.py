@@ -151,13 +151,31 @@ class VehicleModel:
         return dataclasses.replace(self, **changes)
 
 
-def bluerov2_heavy(*, water_density: float = RHO_FRESH) -> VehicleModel:
+#: T200 thrust at 14 V, full throttle (N): Blue Robotics' published T200 performance data, 4.52 kgf
+#: forward and 3.52 kgf reverse (docs/model.md M1.6); the BlueROV2's battery is 14.8 V nominal.
+T200_FORWARD: Final[float] = 44.3
+T200_REVERSE: Final[float] = 34.5
+#: Which sign of each BlueROV2 Heavy thruster's f (Wu's columns) is the T200's forward (stronger)
+#: direction: +1 or -1. Horizontal 1-4: Blue Robotics mounts the front pair facing back and the rear
+#: pair facing forward, so every one thrusts forward when its f < 0 in Wu's columns (docs/model.md
+#: M1.6); vertical 5-8: not given by the sources, assumed +1 (forward = positive f).
+T200_FORWARD_SIGN: Final[tuple[int, ...]] = (-1, -1, -1, -1, 1, 1, 1, 1)
+
+
+def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False) -> VehicleModel:
     """BlueROV2 Heavy, parameters of von Benzon et al., JMSE 10(12):1898 (2022) [vB].
 
     Allocation matrix of the eight T200 thrusters from Wu (2018, Flinders PhD thesis) as transcribed
     by OsloMet-OceanLab/BlueROV2; thrust limits +-40 N per thruster (Wu p. 39ff, and the saturation of
-    the vB-based input map). See docs/model.md M1.
+    the vB-based input map), or with ``t200`` (the "honest" preset) the T200's asymmetric limits
+    (T200_FORWARD / T200_REVERSE by T200_FORWARD_SIGN). See docs/model.md M1.
     """
+    if t200:
+        sign = np.array(T200_FORWARD_SIGN, dtype=np.float64)
+        f_min = np.where(sign < 0, -T200_FORWARD, -T200_REVERSE)
+        f_max = np.where(sign > 0, T200_FORWARD, T200_REVERSE)
+    else:
+        f_min, f_max = np.full(8, -40.0), np.full(8, 40.0)  # N [Wu]
     mass = 13.5  # kg [vB]
     displaced_volume = 0.0134  # m^3 [vB]
     return VehicleModel(
@@ -181,8 +199,8 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH) -> VehicleModel:
                 [-0.1888, 0.1888, 0.1888, -0.1888, 0.0, 0.0, 0.0, 0.0],
             ]
         ),
-        thrust_min=np.full(8, -40.0),  # N [Wu]
-        thrust_max=np.full(8, 40.0),  # N [Wu]
+        thrust_min=f_min,
+        thrust_max=f_max,
         thruster_time_constant=0.1,  # s; propeller lag as PythonVehicleSimulator's vehicles (estimate)
         controlled_dofs=(0, 1, 2, 3, 4, 5),
         # Thrust-drag balance with 4 x 40 N (docs/model.md M1): surge ~0.85, sway ~0.72, heave ~0.83 m/s.

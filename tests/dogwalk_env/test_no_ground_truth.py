@@ -1,0 +1,127 @@
+"""Issue 11: no ground truth in any onboard control loop under the "honest" preset.
+
+The test perturbs the true linear velocity the physics integrates (two states equal but for nu's u, v)
+and checks that neither robot's autopilot can tell: the thrusts it commands in the next substep, and
+its integrators, come out bit for bit the same. Under "ideal" (the perfect velocity loop) they differ,
+so the test can fail.
+
+What the onboard loops still read from the state, and why that is allowed (docs/model.md M9):
+- the AUV's roll and pitch (eta) and its body rates p, q, r: its IMU (attitude envelope, g(eta), the
+  roll, pitch and yaw loops, and their Coriolis terms);
+- the AUV's heave rate w: the pressure sensor's depth rate (the heave loop);
+- the thrusters' own actual thrust (the lag state): the physics of the thruster, not a reading;
+- the held estimate in the state row's EST entries: the ASV's LiDAR-localisation velocity and the
+  AUV's DVL reading, written by the sense step from noisy measurements (dogwalk_env.onboard).
+Nothing else: without a DVL the AUV's surge and sway use its commanded speed as its belief.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dogwalk_env
+from dogwalk_env.engine.tank import PHYSICS_WORK, physics_step_into
+from dogwalk_env.layout import ASV, AUV, EST, INTEGRAL, NU, STATE_DIM, THRUST
+from dogwalk_env.physics import bluerov2_heavy, mallard, pack
+from dogwalk_env.physics.actuation import (
+    MODE_VELOCITY,
+    MODE_VELOCITY_DVL,
+    MODE_VELOCITY_ESTIMATE,
+    MODE_VELOCITY_NO_DVL,
+)
+from dogwalk_env.physics.dense import substeps_dense
+from dogwalk_env.physics.integrator import ROW_SIZE, substeps_row
+from dogwalk_env.physics.vehicles import MAX_THRUSTERS
+
+COMMAND = np.array([0.6, -0.4, 0.3, 0.2, -0.3, 0.5])  # FRD, normalised
+
+
+def _row(planar: bool) -> np.ndarray:
+    """A moving vehicle's state row: some pose, velocity, thrust, integrators and onboard estimate."""
+    rng = np.random.default_rng(4)
+    st = np.zeros(ROW_SIZE)
+    st[0:6] = [1.0, 2.0, 1.5, 0.05, -0.04, 0.3]
+    st[6:12] = [0.2, -0.1, 0.05, 0.02, -0.03, 0.1]
+    if planar:  # the ASV: heave, roll and pitch at rest
+        st[[2, 3, 4, 8, 9, 10]] = 0.0
+    st[12:12 + MAX_THRUSTERS] = rng.uniform(-5, 5, MAX_THRUSTERS)
+    st[12 + MAX_THRUSTERS:12 + MAX_THRUSTERS + 6] = rng.uniform(-0.1, 0.1, 6)
+    st[EST:EST + 3] = [0.15, -0.05, 0.08]
+    return st
+
+
+def _one_substep(p: np.ndarray, st: np.ndarray, mode: int, dense: bool) -> np.ndarray:
+    out = st.copy()
+    if dense:
+        substeps_dense(p, out, COMMAND, mode, 1, 0.01, np.array([0.05, -0.02, 0.0]))
+    else:
+        substeps_row(p, out, COMMAND, mode, 1, 0.01, 0.05, -0.02, 0.0, np.empty(MAX_THRUSTERS))
+    return out
+
+
+def _commanded(p: np.ndarray, mode: int, du: float, dv: float, dr: float = 0.0, dense: bool = False,
+               planar: bool = False) -> np.ndarray:
+    """Thrusts and integrators after one substep of a state whose true u, v (and r) are offset."""
+    st = _row(planar)
+    st[NU] += du
+    st[NU + 1] += dv
+    st[NU + 5] += dr
+    out = _one_substep(p, st, mode, dense)
+    return np.concatenate([out[THRUST:THRUST + MAX_THRUSTERS], out[INTEGRAL:INTEGRAL + 6]])
+
+
+@pytest.mark.parametrize(("vehicle", "mode", "perturb_r"), [
+    ("asv", MODE_VELOCITY_ESTIMATE, True),  # the ASV reads u, v and r from its localisation
+    ("auv", MODE_VELOCITY_NO_DVL, False),  # r is the AUV's gyro: a sensor it carries
+    ("auv", MODE_VELOCITY_DVL, False),
+])
+@pytest.mark.parametrize("dense", [False, True])
+def test_onboard_loops_cannot_tell_the_true_velocity(vehicle: str, mode: int, perturb_r: bool, dense: bool) -> None:
+    p = pack(mallard() if vehicle == "asv" else bluerov2_heavy(t200=True))
+    planar = vehicle == "asv"
+    dr = 0.2 if perturb_r else 0.0
+    base = _commanded(p, mode, 0.0, 0.0, dense=dense, planar=planar)
+    moved = _commanded(p, mode, 0.3, -0.25, dr, dense=dense, planar=planar)
+    assert base.tobytes() == moved.tobytes()
+    # The ideal loop reads the true nu: the same perturbation changes its thrusts.
+    ideal = _commanded(p, MODE_VELOCITY, 0.0, 0.0, dense=dense, planar=planar)
+    ideal_moved = _commanded(p, MODE_VELOCITY, 0.3, -0.25, dr, dense=dense, planar=planar)
+    assert not np.array_equal(ideal[:MAX_THRUSTERS], ideal_moved[:MAX_THRUSTERS])
+
+
+@pytest.mark.parametrize("mode", [MODE_VELOCITY_ESTIMATE, MODE_VELOCITY_NO_DVL, MODE_VELOCITY_DVL, MODE_VELOCITY])
+def test_dense_loop_matches_the_diagonal_loop_in_every_velocity_mode(mode: int) -> None:
+    p = pack(bluerov2_heavy(t200=True))
+    st = _row(False)
+    out_diag = st.copy()
+    substeps_row(p, out_diag, COMMAND, mode, 10, 0.01, 0.05, -0.02, 0.0, np.empty(MAX_THRUSTERS))
+    out_dense = st.copy()
+    substeps_dense(p, out_dense, COMMAND, mode, 10, 0.01, np.array([0.05, -0.02, 0.0]))
+    assert out_diag.tobytes() == out_dense.tobytes()
+
+
+@pytest.mark.parametrize("dvl", [False, True])
+def test_the_env_physics_step_cannot_tell_either_robot_s_true_velocity(dvl: bool) -> None:
+    """Through the env's own Physics (its vehicles and mode), one substep: every commanded thrust of both
+    robots is the same for two tanks that differ only in the robots' true u and v."""
+    def thrusts(preset: str, du: float) -> np.ndarray:
+        env = dogwalk_env.parallel_env(scenario="case2", preset=preset, dvl=dvl, sensor_noise=True)
+        env.reset(seed=1)
+        for _ in range(15):  # a moving state, with estimates the sense step has filled
+            env.step({"asv": np.array([0.8, 0.2, 0.3], np.float32),
+                      "auv": np.array([0.5, -0.3, 0.1, 0.0, 0.0, 0.4], np.float32)})
+        state = env._state.copy()
+        state[:, NU] += du
+        state[:, NU + 1] -= du
+        physics = env._physics._replace(n_substeps=1)
+        out = np.empty((2, STATE_DIM))
+        command = np.array([[0.6, 0.1, 0.0, 0.0, 0.0, 0.2], [0.4, -0.2, 0.1, 0.0, 0.0, -0.3]])
+        physics_step_into(state, command, physics, np.array([0.04, 0.02, 0.0]), out, np.empty(PHYSICS_WORK))
+        return out[:, THRUST:THRUST + MAX_THRUSTERS].copy()
+
+    honest0, honest1 = thrusts("honest", 0.0), thrusts("honest", 0.2)
+    assert honest0.tobytes() == honest1.tobytes()
+    ideal0, ideal1 = thrusts("ideal", 0.0), thrusts("ideal", 0.2)
+    for k in (ASV, AUV):
+        assert not np.array_equal(ideal0[k], ideal1[k])

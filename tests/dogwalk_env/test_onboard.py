@@ -1,0 +1,212 @@
+"""Issue 11, the robots' onboard loops under the "honest" preset: the ASV's velocity loop on its LiDAR
+localisation estimate, the AUV's optional DVL, the T200's asymmetric thrust (docs/model.md M1.6, M9)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import dogwalk_env
+from dogwalk_env import noise
+from dogwalk_env.config import EnvConfig, pack_sensors
+from dogwalk_env.engine import tank
+from dogwalk_env.layout import (
+    ASV,
+    ASV_OBSERVATION,
+    AUV,
+    EST,
+    N_DVL,
+    N_NORMALS,
+    NOISE_DIM,
+    NU,
+    S_DVL_PING,
+    S_VELOCITY_FILTER,
+)
+from dogwalk_env.physics import bluerov2_heavy
+from dogwalk_env.physics.vehicles import T200_FORWARD, T200_FORWARD_SIGN, T200_REVERSE
+from dogwalk_env.scenarios import load
+
+VEL = ASV_OBSERVATION["velocity"]
+
+
+def _drive(seconds: float, asv: tuple = (0.0, 0.0, 0.0), auv: tuple = (0.0,) * 6, noisy: bool = False,
+           current: tuple = (0.0, 0.0, 0.0), **config) -> tuple[np.ndarray, np.ndarray]:
+    """Both robots under constant commands in case1's tank with a current (tank frame), through the
+    tank step itself (no episode end, so the robots may pass each other): per step the state [2,
+    STATE_DIM] and the ASV's observed velocity."""
+    env = dogwalk_env.parallel_env(scenario=dataclasses.replace(load("case1"), current=current), **config)
+    env.reset(seed=0)
+    state = env._state.copy()
+    command = np.zeros((2, 6))
+    command[ASV, [0, 1, 5]] = asv
+    command[AUV] = auv
+    row = np.zeros(NOISE_DIM)
+    states, seen = [], []
+    for t in range(int(round(seconds / env.config.dt))):
+        if noisy:
+            noise.layout_row_into(np.uint64(99), t + 1, row)
+        state, status, _, obs_asv, _, _ = tank.step(state, command, tuple(env._physics), env._sensor_params,
+                                                    tuple(env._scene), 0, row, noisy)
+        assert status == tank.STATUS_OK
+        states.append(state.copy())
+        seen.append(obs_asv[VEL].copy())
+    return np.array(states), np.array(seen)
+
+
+# --------------------------------------------------------------------------------------------------
+# Configuration and noise plumbing
+# --------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize(("field", "value", "message"), [
+    ("dvl", "yes", r"^dvl must be True or False, got 'yes'$"),
+    ("dvl", 1, r"^dvl must be True or False, got 1$"),
+    ("dvl_noise", -0.1, r"^dvl_noise must be >= 0.0, got -0.1$"),
+    ("dvl_dropout", 1.5, r"^dvl_dropout must be <= 1.0, got 1.5$"),
+    ("dvl_rate_hz", 0.0, r"^dvl_rate_hz must be > 0.0, got 0.0$"),
+    ("dvl_rate_hz", math.nan, r"^dvl_rate_hz must be a finite number, got nan$"),
+    ("velocity_filter_tau", -1.0, r"^velocity_filter_tau must be >= 0.0, got -1.0$"),
+])
+def test_bad_onboard_config_is_refused_in_one_line(field: str, value: object, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        EnvConfig(**{field: value})
+
+
+def test_onboard_parameters_are_packed() -> None:
+    sp = pack_sensors(EnvConfig(velocity_filter_tau=0.2, dvl_rate_hz=5.0))
+    assert sp[S_VELOCITY_FILTER] == pytest.approx(1.0 - math.exp(-0.1 / 0.2), rel=1e-15)
+    assert sp[S_DVL_PING] == pytest.approx(0.5)
+    assert pack_sensors(EnvConfig(velocity_filter_tau=0.0))[S_VELOCITY_FILTER] == 1.0
+
+
+def test_appended_noise_draws_leave_every_earlier_draw_unchanged() -> None:
+    full, old = np.empty(NOISE_DIM), np.empty(N_DVL)
+    for row in (0, 1, 57):
+        noise.layout_row_into(np.uint64(2024), row, full)
+        noise.noise_row_into(np.uint64(2024), row, N_NORMALS, old)
+        assert full[:N_DVL].tobytes() == old.tobytes()
+        assert np.all((full[N_DVL + 2:] >= 0.0) & (full[N_DVL + 2:] < 1.0))
+
+
+def test_the_onboard_options_change_nothing_under_ideal() -> None:
+    def run(**config):
+        env = dogwalk_env.parallel_env(scenario="case2", sensor_noise=True, **config)
+        obs, _ = env.reset(seed=2)
+        out = [obs["asv"].tobytes() + obs["auv"].tobytes()]
+        for _ in range(30):
+            obs, *_ = env.step({"asv": np.array([0.5, 0.2, 0.1], np.float32),
+                                "auv": np.array([0.4, 0.1, 0.0, 0.0, 0.0, 0.2], np.float32)})
+            out.append(obs["asv"].tobytes() + obs["auv"].tobytes())
+        return out, env._state[:, EST:].copy()
+
+    base, est = run()
+    assert run(dvl=True, dvl_noise=0.5, velocity_filter_tau=1.0)[0] == base
+    assert not est.any()  # "ideal" never writes the onboard estimate
+
+
+# --------------------------------------------------------------------------------------------------
+# The ASV's velocity loop on its localisation estimate
+# --------------------------------------------------------------------------------------------------
+def test_asv_observed_velocity_is_the_filtered_estimate_its_loop_reads() -> None:
+    states, seen = _drive(3.0, asv=(0.8, 0.4, 0.5), preset="honest")
+    alpha = 1.0 - math.exp(-0.1 / EnvConfig().velocity_filter_tau)
+    prev = np.zeros(3)
+    for st, obs in zip(states, seen, strict=True):
+        true_flu = np.array([st[ASV, NU], -st[ASV, NU + 1], -st[ASV, NU + 5]])
+        expect = prev + alpha * (true_flu - prev)
+        np.testing.assert_allclose(obs, expect, rtol=1e-6, atol=1e-7)  # float32 observation
+        np.testing.assert_array_equal(st[ASV, EST:EST + 3], [obs[0], -obs[1], -obs[2]])
+        prev = obs.astype(np.float64)
+
+
+@pytest.mark.parametrize("noisy", [False, True])
+def test_asv_loop_on_the_estimate_tracks_its_command_and_stays_stable(noisy: bool) -> None:
+    cmd = (0.8, 0.3, 0.5)  # surge 0.2 m/s, sway 0.075 m/s left, yaw 0.4 rad/s CCW
+    states, _ = _drive(30.0, asv=cmd, noisy=noisy, preset="honest")
+    tail = states[-100:, ASV]
+    want = np.array([0.2, -0.075, -0.4])  # FRD
+    got = tail[:, [NU, NU + 1, NU + 5]]
+    assert np.abs(got.mean(axis=0) - want).max() < (0.003 if noisy else 1e-4)
+    assert got.std(axis=0).max() < (0.006 if noisy else 1e-4)
+    # The transient stays bounded (the filter's lag costs overshoot, not stability).
+    assert np.abs(states[:, ASV, NU]).max() < 1.5 * 0.2
+
+
+# --------------------------------------------------------------------------------------------------
+# The AUV without and with a DVL
+# --------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("dvl", [False, True])
+def test_uncommanded_auv_drifts_with_the_current_unless_it_has_a_dvl(dvl: bool) -> None:
+    states, _ = _drive(40.0, current=(0.08, 0.0, 0.0), preset="honest", dvl=dvl)
+    u = states[-50:, AUV, NU].mean()  # AUV heading +x: body surge = ground speed along the current
+    if dvl:
+        assert abs(u) < 2e-3
+    else:
+        assert u == pytest.approx(0.08, abs=2e-3)
+
+
+@pytest.mark.parametrize("dvl", [False, True])
+def test_feed_forward_surge_reaches_the_model_speed_in_still_water_and_another_in_a_current(dvl: bool) -> None:
+    auv = (0.6, 0.0, 0.0, 0.0, 0.0, 0.0)  # 0.3 m/s
+    still, _ = _drive(30.0, auv=auv, preset="honest", dvl=dvl)
+    assert still[-50:, AUV, NU].mean() == pytest.approx(0.3, abs=1e-3)
+    flow, _ = _drive(30.0, auv=auv, current=(0.1, 0.0, 0.0), preset="honest", dvl=dvl, sensor_noise=False)
+    error = abs(flow[-50:, AUV, NU].mean() - 0.3)
+    if dvl:  # the DVL closes the loop: the ground speed is the commanded one
+        assert error < 3e-3
+    else:  # feed-forward only: the water speed is the model's, the ground speed adds the current
+        assert error == pytest.approx(0.1, abs=3e-3)
+
+
+def test_dvl_reading_is_noisy_held_between_pings_and_on_dropouts() -> None:
+    auv = (0.6, 0.4, 0.0, 0.0, 0.0, 0.0)
+    states, _ = _drive(6.0, auv=auv, noisy=True, preset="honest", dvl=True, dvl_rate_hz=5.0, dvl_noise=0.02)
+    est, truth = states[:, AUV, EST:EST + 2], states[:, AUV, NU:NU + 2]
+    # 5 Hz at a 10 Hz step: half a ping per step, so the first step's reading (the reset's phase 0.5 + 0.5)
+    # and then every other one; the steps between hold it.
+    assert np.array_equal(est[0::2], est[1::2])
+    err = (est[::2] - truth[::2]).ravel()
+    assert 0.01 < err.std() < 0.03
+    dead, _ = _drive(3.0, auv=auv, noisy=True, preset="honest", dvl=True, dvl_dropout=1.0)
+    assert not dead[:, AUV, EST:EST + 2].any()  # every ping lost: the reading never leaves 0
+
+
+# --------------------------------------------------------------------------------------------------
+# Thrusters
+# --------------------------------------------------------------------------------------------------
+def test_t200_reverse_thrust_is_below_forward_for_the_honest_bluerov2() -> None:
+    assert T200_REVERSE < T200_FORWARD
+    model = bluerov2_heavy(t200=True)
+    for i, sign in enumerate(T200_FORWARD_SIGN):
+        forward, reverse = (model.thrust_max[i], -model.thrust_min[i]) if sign > 0 else (-model.thrust_min[i],
+                                                                                         model.thrust_max[i])
+        assert (forward, reverse) == (T200_FORWARD, T200_REVERSE)
+    honest = dogwalk_env.parallel_env(preset="honest").vehicles["auv"]
+    ideal = dogwalk_env.parallel_env().vehicles["auv"]
+    np.testing.assert_array_equal(honest.thrust_max, model.thrust_max)
+    np.testing.assert_array_equal(ideal.thrust_max, np.full(8, 40.0))
+    np.testing.assert_array_equal(ideal.thrust_min, np.full(8, -40.0))
+
+
+# --------------------------------------------------------------------------------------------------
+# Single env == batched env
+# --------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("config", [{"dvl": True}, {"dvl": True, "dvl_rate_hz": 4.0, "velocity_filter_tau": 0.0}])
+def test_batched_env_matches_the_single_env_with_the_onboard_options(config: dict) -> None:
+    from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
+
+    batch = BatchedDogWalkEnv(2, scenario="case3", sensor_noise=True, preset="honest", **config)
+    obs, _ = batch.reset(seed=8)
+    singles = [dogwalk_env.parallel_env(scenario="case3", sensor_noise=True, preset="honest", **config)
+               for _ in range(2)]
+    for i, env in enumerate(singles):
+        o, _ = env.reset(seed=tank_seed(8, i))
+        assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        acts = {a: 0.6 * rng.uniform(-1, 1, (2, batch.action_space(a).shape[0])) for a in ("asv", "auv")}
+        obs, *_ = batch.step(acts)
+        for i, env in enumerate(singles):
+            o, *_ = env.step({a: acts[a][i] for a in ("asv", "auv")})
+            assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))
