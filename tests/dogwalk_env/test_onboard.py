@@ -73,6 +73,18 @@ def test_bad_onboard_config_is_refused_in_one_line(field: str, value: object, me
         EnvConfig(**{field: value})
 
 
+def test_the_dvl_picks_the_auv_s_velocity_mode() -> None:
+    from dogwalk_env.env import make_physics
+    from dogwalk_env.physics import MODE_VELOCITY, MODE_WRENCH
+    from dogwalk_env.physics.actuation import MODE_VELOCITY_HONEST, MODE_VELOCITY_HONEST_DVL
+
+    vehicles = dogwalk_env.parallel_env().vehicles
+    assert make_physics(vehicles, "velocity", EnvConfig(preset="honest", dvl=True)).mode == MODE_VELOCITY_HONEST_DVL
+    assert make_physics(vehicles, "velocity", EnvConfig(preset="honest")).mode == MODE_VELOCITY_HONEST
+    assert make_physics(vehicles, "velocity", EnvConfig(dvl=True)).mode == MODE_VELOCITY  # ideal: no effect
+    assert make_physics(vehicles, "wrench", EnvConfig(preset="honest", dvl=True)).mode == MODE_WRENCH
+
+
 def test_onboard_parameters_are_packed() -> None:
     sp = pack_sensors(EnvConfig(velocity_filter_tau=0.2, dvl_rate_hz=5.0))
     assert sp[S_VELOCITY_FILTER] == pytest.approx(1.0 - math.exp(-0.1 / 0.2), rel=1e-15)
