@@ -12,7 +12,9 @@ What the onboard loops still read from the state, and why that is allowed (docs/
 - the thrusters' own actual thrust (the lag state): the physics of the thruster, not a reading;
 - the held estimate in the state row's EST entries: the ASV's LiDAR-localisation velocity and the
   AUV's DVL reading, written by the sense step from noisy measurements (dogwalk_env.onboard).
-Nothing else: without a DVL the AUV's surge and sway use its commanded speed as its belief.
+Nothing else: without a DVL the AUV's surge and sway use its commanded speed as its belief. (The
+integrator's choice between its planar, diagonal and dense loops looks at the state, but every loop
+gives the same bits: test_dense_loop_matches_the_diagonal_loop_in_every_velocity_mode.)
 """
 
 from __future__ import annotations
