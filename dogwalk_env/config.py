@@ -84,7 +84,9 @@ class EnvConfig:
         preset: ``"ideal"`` (the default: today's sensors and autopilot, bit for bit) or ``"honest"``
             (README, "Physics and sensors": d_W from the side walls only; the tag a square that
             decodes only with its four corners in the image, its yaw noise growing with range and
-            viewing angle; in velocity control the AUV without a DVL: surge and sway open loop).
+            viewing angle; in velocity control no ground truth in the onboard loops: the ASV's on its
+            filtered localisation estimate, the AUV without a DVL (surge and sway feed-forward) unless
+            ``dvl``; the BlueROV2's T200s with their reverse thrust below forward; docs/model.md M9).
         tag_size: Side of the square AprilTag (m), read by the "honest" camera only. Not stated by
             the authors: 0.16 m is a documented choice (``honest.TAG_SIZE``). The controllers are tuned
             for "ideal" (docs/controllers.md).
