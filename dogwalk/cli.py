@@ -61,9 +61,14 @@ def plotting_choices() -> tuple[str, ...]:
     return PLOT_EPISODES
 
 
-def _add_common(p: argparse.ArgumentParser, seed_help: str) -> None:
+def _add_common(p: argparse.ArgumentParser, seed_help: str, learned: bool = True) -> None:
+    from dogwalk_env.config import PRESETS, EnvConfig
+
     p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S", help=seed_help)
     p.add_argument("--noise", action="store_true", help="turn on sensor noise and tag dropout")
+    p.add_argument("--preset", choices=PRESETS, default=None, help=f"the EnvConfig preset (default "
+                   f"{EnvConfig().preset}" + ("; a learned policy runs in the preset it was trained in unless "
+                   "this is given, then with a warning)" if learned else ")"))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -92,7 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
                         f"{' '.join(evaluation.DEFAULT_POLICIES)})")
     p.add_argument("--scenario", action="append", metavar="NAME_OR_FILE",
                    help=f"built-in name, a YAML file, or seeded random tanks: 'random' (1-3 obstacles), "
-                        f"'random:K' (K obstacles) or 'random:MIN-MAX'; repeatable (default: "
+                        f"'random:K' (K obstacles) or 'random:MIN-MAX', each optionally with '+current' (a random "
+                        f"current of up to {families.DEFAULT_MAX_CURRENT:g} m/s) or '+current=SPEED'; repeatable (default: "
                         f"{' '.join(evaluation.DEFAULT_SCENARIOS)})")
     p.add_argument("--episodes", type=_int_at_least(1), default=1, metavar="N",
                    help="episodes per policy and scenario (default 1)")
@@ -167,8 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="tanks stepped together by the batched engine (default 8; ippo/mappo: 64 per runner)")
     p.add_argument("--vec-env", choices=("batched", "subproc", "dummy"), default="batched",
                    help="batched engine (default), or SB3's SubprocVecEnv / DummyVecEnv of single envs")
-    p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S", help="seed (default 0)")
-    p.add_argument("--noise", action="store_true", help="train with sensor noise")
+    _add_common(p, "seed (default 0)", learned=False)
     p.add_argument("--eval-every", type=_int_at_least(1), default=20_000, metavar="N",
                    help="held-out evaluation and checkpoint period in steps (default 20000)")
     p.add_argument("--eval-episodes", type=_int_at_least(1), default=10, metavar="N",
@@ -201,7 +206,7 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
                      f"{sc.time_limit:g} s", " ".join(sc.description.split())))
     rows.append((families.RANDOM, "1-3 obstacle(s)", "5x4x2.5 m", "120 s",
                  "seeded random cluttered tank, feasible by construction; tank i of seed S is the same for every "
-                 "policy; random:K or random:MIN-MAX sets the obstacle count"))
+                 "policy; random:K or random:MIN-MAX sets the obstacle count; +current[=SPEED] adds a random current"))
     widths = [max(len(r[c]) for r in rows) for c in range(4)]
     for r in rows:
         print("  ".join(v.ljust(w) for v, w in zip(r[:4], widths)) + "  " + _shorten(r[4], 90))
@@ -220,7 +225,7 @@ def _export_scenario(args: argparse.Namespace) -> int:
     src = families.resolve_scenario(args.export)
     tank = families.scenario_for(src.source, args.seed, args.index)
     if families.parse_random(args.export) is not None:
-        tank = tank.replace(name=f"{args.export.replace(':', '_')}_s{args.seed}_k{args.index}")
+        tank = tank.replace(name=f"{_safe_name(args.export)}_s{args.seed}_k{args.index}")
     text = yaml.safe_dump(tank.to_dict(), sort_keys=False)
     from dogwalk_env.scenarios import Scenario
 
@@ -240,6 +245,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
     from dogwalk.study.run import run_study
 
     study = study_pkg.load_study(args.spec).with_episodes(args.episodes, args.seed)
+    for warning in filter(None, (v.preset_warning() for v in study.variants)):
+        print(f"{PROG} study: warning: {warning}", file=sys.stderr)
     out = check_output_dir(args.out or str(Path("runs") / "study" / _safe_name(study.name)), "--out")
     assert out is not None
     if not args.no_figures:
@@ -285,6 +292,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
                 keep_first_traces=plots_dir is not None and args.plots_episodes == "first",
                 batch=not args.no_batch,
                 cancel=interrupt,
+                preset=args.preset,
+                warn=lambda msg: print(f"{PROG} evaluate: warning: {msg}", file=sys.stderr),
             )
         except evaluation.EvaluationInterrupted as stop:
             partial = stop.partial
@@ -294,7 +303,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
                 kept = f"; the {len(partial.episodes)} finished episode(s) are in {json_path} (meta.partial = true)"
             print(f"{PROG} evaluate: interrupted{kept}", file=sys.stderr)
             return 130
-    print(stats.format_table(ev.summary))
+    learned = [p for p in ev.meta["policies"] if registry.trained_preset(p) is not None]
+    rows = [{**r, "policy": f"{r['policy']} ({r['preset']})"} if r["policy"] in learned else r for r in ev.summary]
+    print(stats.format_table(rows, preset=ev.meta["preset"]))
     note = stats.collision_note(ev.episodes)
     if note is not None:
         print(note)
@@ -346,15 +357,19 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if suffix in FIGURE_SUFFIXES:
         plotting._figure((1.0, 1.0))  # fail early if matplotlib is missing
     if args.from_file is not None:
-        if args.episode is None:
-            raise EvaluationError("--from FILE needs --episode K (the episode's position in the file)")
+        if args.episode is None or args.preset is not None:
+            raise EvaluationError("--from FILE needs --episode K (the episode's position in the file) and takes no "
+                                  "--preset (the record's preset is used)")
         ep = replay.from_record(replay.load_record(args.from_file, args.episode))
     else:
         if args.episode is not None:
             raise EvaluationError("--episode goes with --from FILE; for a tank of a family use --tank K")
         policy = evaluation.resolve_policy(args.policy)
-        ep = replay.from_family(policy, args.scenario, args.tank, args.seed, args.noise)
-        evaluation.check_policy_builds(policy, ep.scenario)
+        preset, warning = registry.run_preset(policy, evaluation.check_preset(args.preset))
+        if warning is not None:
+            print(f"{PROG} show: warning: {warning}", file=sys.stderr)
+        ep = replay.from_family(policy, args.scenario, args.tank, args.seed, args.noise, preset)
+        evaluation.check_policy_builds(policy, ep.scenario, preset)
     spec, scenario, seed, noise = ep.policy, ep.scenario, ep.seed, ep.sensor_noise
     if suffix in FIGURE_SUFFIXES:
         result = ep.run()
@@ -391,7 +406,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             algo=args.algo if args.algo in ("ippo", "mappo") else "mappo", scenarios=scenarios,
             n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs or 64, runners=args.runners,
             seed=args.seed, sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
-            gamma=args.gamma, lr=args.learning_rate, out=args.out)
+            gamma=args.gamma, lr=args.learning_rate, out=args.out, **_preset_kw(args))
         out = train_team(config, resume=args.resume, ray_address=args.ray)
         print(f"wrote {out} (evaluate it with: {PROG} evaluate --policy {out})")
         return 0
@@ -409,11 +424,15 @@ def _cmd_train(args: argparse.Namespace) -> int:
             agent=args.agent, algo=args.algo, partner=args.partner, scenarios=scenarios,
             n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs or 8, vec_env=args.vec_env,
             seed=args.seed, sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
-            out=args.out, gamma=args.gamma, learning_rate=args.learning_rate,
+            out=args.out, gamma=args.gamma, learning_rate=args.learning_rate, **_preset_kw(args),
         )
         out = sb3.train(config, partner=_partner(args.partner))
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0
+
+
+def _preset_kw(args: argparse.Namespace) -> dict[str, str]:
+    return {} if args.preset is None else {"preset": args.preset}  # None: the config's default, EnvConfig's
 
 
 def _partner(name: str) -> PolicySpec:

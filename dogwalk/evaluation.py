@@ -6,6 +6,10 @@ Seeding (stable; results depend only on these numbers, never on ``workers`` or b
 * for a random family, tank ``i`` is :func:`dogwalk.families.random_tank` ``(S, i)``, the same tank for
   every policy, so policies are compared on one set of tanks.
 
+Every episode runs in one :class:`~dogwalk_env.EnvConfig` preset: the requested one (``--preset``; default
+``EnvConfig().preset``), except that a learned policy runs in the preset it was trained in unless one is
+asked for explicitly (:func:`dogwalk.registry.run_preset`). Records, summary rows and ``meta`` say which.
+
 Every episode runs through the one runner, :func:`dogwalk_policies.runner.run_episodes`: the episodes of
 one (policy, noise) pair share batched envs of up to ``BATCH_MAX`` tanks, one episode per tank, and a
 record does not depend on which episodes share its batch. ``workers > 1`` splits each pair's episodes
@@ -33,6 +37,7 @@ from dogwalk import registry
 from dogwalk.errors import EvaluationError
 from dogwalk.families import ScenarioSource, resolve_scenarios, scenario_for
 from dogwalk.stats import summarize
+from dogwalk_env.config import PRESETS, EnvConfig
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.runner import BATCH_MAX, EpisodeResult, EpisodesInterrupted, run_episodes
 
@@ -71,15 +76,23 @@ def resolve_policy(value: str) -> str:
                                       f"{', '.join(registry.policy_names())}, or a path to a model file")
 
 
-def check_policy_builds(value: str, scenario: Scenario) -> None:
-    """Build the policy once for ``scenario`` so a broken model fails before any episode runs.
+def check_preset(preset: str | None) -> str | None:
+    """Check a ``--preset`` value (None: each policy's default, see :func:`dogwalk.registry.run_preset`)."""
+    if preset is not None and preset not in PRESETS:
+        raise EvaluationError(f"preset must be one of {', '.join(PRESETS)}, got {preset!r}")
+    return preset
+
+
+def check_policy_builds(value: str, scenario: Scenario, preset: str | None = None) -> None:
+    """Build the policy once for ``scenario`` (in ``preset``; None: the default) so a broken model fails
+    before any episode runs.
 
     Raises:
         EvaluationError: a learned model cannot be loaded (missing extra, bad file or config).
     """
     import dogwalk_env
 
-    env = dogwalk_env.parallel_env(scenario=scenario)
+    env = dogwalk_env.parallel_env(scenario=scenario, preset=preset or EnvConfig().preset)
     try:
         registry.get(value).make(env)
     except ImportError as exc:
@@ -103,6 +116,7 @@ class EpisodeSpec:
         episode: Episode number ``i`` within (policy, scenario).
         base_seed: The run's ``--seed`` S; the env and policy use ``S + i``.
         noise: Sensor noise on.
+        preset: The :class:`~dogwalk_env.EnvConfig` preset the episode runs in.
     """
 
     index: int
@@ -112,6 +126,7 @@ class EpisodeSpec:
     episode: int = field(compare=False)
     base_seed: int = field(compare=False)
     noise: bool = field(compare=False)
+    preset: str = field(compare=False, default_factory=lambda: EnvConfig().preset)
 
     @property
     def seed(self) -> int:
@@ -126,9 +141,11 @@ def _check_int(name: str, value: Any, least: int) -> int:
 
 
 def make_specs(
-    policies: Sequence[str], scenarios: Sequence[ScenarioSource], episodes: int, seed: int, noise: bool
+    policies: Sequence[str], scenarios: Sequence[ScenarioSource], episodes: int, seed: int, noise: bool,
+    presets: dict[str, str] | None = None,
 ) -> list[EpisodeSpec]:
-    """Every (policy, scenario, episode) in a fixed order.
+    """Every (policy, scenario, episode) in a fixed order; ``presets[policy]`` is the policy's preset
+    (default: :func:`dogwalk.registry.run_preset` of None).
 
     Raises:
         EvaluationError: ``episodes`` < 1 or ``seed`` < 0, or nothing to run.
@@ -140,10 +157,11 @@ def make_specs(
         raise EvaluationError("need at least one policy and one scenario")
     specs = []
     for pol in policies:
+        preset = (presets or {}).get(pol) or registry.run_preset(pol)[0]
         for sc in scenarios:
             for i in range(episodes):
                 specs.append(EpisodeSpec(index=len(specs), policy=pol, scenario=sc.label, source=sc.source,
-                                         episode=i, base_seed=seed, noise=bool(noise)))
+                                         episode=i, base_seed=seed, noise=bool(noise), preset=preset))
     return specs
 
 
@@ -153,10 +171,10 @@ def episode_record(spec: EpisodeSpec, result: EpisodeResult) -> dict[str, Any]:
     from dogwalk.replay import replay_info
 
     rec = result.summary()
-    rec.update(policy=spec.policy, scenario=spec.scenario, episode=spec.episode)
+    rec.update(policy=spec.policy, scenario=spec.scenario, episode=spec.episode, preset=spec.preset)
+    env: dict[str, Any] = {"sensor_noise": True} if spec.noise else {}
     rec["replay"] = replay_info(spec.scenario, spec.source, spec.episode, spec.base_seed,
-                                {"policy": spec.policy, "without": [], "config": {},
-                                 "env": {"sensor_noise": True} if spec.noise else {}})
+                                {"policy": spec.policy, "without": [], "config": {}, "env": {**env, "preset": spec.preset}})
     order = ("policy", "scenario", "episode", "seed")
     return {**{k: rec[k] for k in order}, **{k: v for k, v in rec.items() if k not in order}}
 
@@ -171,13 +189,13 @@ def run_group(specs: Sequence[EpisodeSpec], keep: Sequence[bool], batch_size: in
     """
     if not specs:
         return []
-    if len({(s.policy, s.noise) for s in specs}) != 1:
-        raise EvaluationError("a group needs one policy and one noise setting")
+    if len({(s.policy, s.noise, s.preset) for s in specs}) != 1:
+        raise EvaluationError("a group needs one policy, one noise setting and one preset")
     tanks = list(scenarios) if scenarios is not None else [scenario_for(s.source, s.base_seed, s.episode) for s in specs]
     try:
         results = run_episodes(registry.get(specs[0].policy), tanks, [s.seed for s in specs],
                                sensor_noise=specs[0].noise, keep_trace=keep, on_done=on_done, batch_size=batch_size,
-                               cancel=cancel)
+                               cancel=cancel, env_kwargs={"preset": specs[0].preset})
     except EpisodesInterrupted as stop:
         raise EvaluationInterrupted(None, [episode_record(specs[k], r) for k, r in sorted(stop.done.items())]) from None
     return [(episode_record(s, r), r if k else None) for s, r, k in zip(specs, results, keep)]
@@ -222,9 +240,9 @@ def run_specs(
     workers = _check_int("workers", workers, 1)
     keep = keep_trace or (lambda _spec: False)
     batch_size = BATCH_MAX if batch else 1
-    groups: dict[tuple[str, bool], list[EpisodeSpec]] = {}
+    groups: dict[tuple[str, bool, str], list[EpisodeSpec]] = {}
     for spec in specs:
-        groups.setdefault((spec.policy, spec.noise), []).append(spec)
+        groups.setdefault((spec.policy, spec.noise, spec.preset), []).append(spec)
     records: dict[int, dict[str, Any]] = {}
     traces: dict[int, EpisodeResult] = {}
 
@@ -270,10 +288,10 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what an interrupt does
 
 
-def _run_in_processes(groups: dict[tuple[str, bool], list[EpisodeSpec]], keep: Callable[[EpisodeSpec], bool],
+def _run_in_processes(groups: dict[tuple[str, bool, str], list[EpisodeSpec]], keep: Callable[[EpisodeSpec], bool],
                       batch_size: int, workers: int, collect: Callable[..., None], bar: Any,
                       cancel: Callable[[], bool] | None) -> None:
-    """Each (policy, noise) group split into ``workers`` chunks, one chunk per task."""
+    """Each (policy, noise, preset) group split into ``workers`` chunks, one chunk per task."""
     chunks = [c for g in groups.values() for c in _chunks(g, workers)]
     # Spawned, not forked: a fork after numba's OpenMP threads started aborts the child. Workers look
     # policies up by name, so a policy registered at run time in this process is not seen there.
@@ -339,6 +357,8 @@ def evaluate(
     keep_first_traces: bool = False,
     batch: bool = True,
     cancel: Callable[[], bool] | None = None,
+    preset: str | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> Evaluation:
     """Validate the request, run every episode and summarise.
 
@@ -353,6 +373,10 @@ def evaluate(
         keep_first_traces: Keep episode 0's full result of every (policy, scenario), for plots.
         batch: See :func:`run_specs` (same records either way).
         cancel: See :func:`run_specs`.
+        preset: The :class:`~dogwalk_env.EnvConfig` preset for every policy; None: ``EnvConfig().preset``,
+            and each learned policy in the preset it was trained in.
+        warn: Called with a one-line warning for each learned policy run outside its training preset
+            (default: printed to stderr).
 
     Raises:
         EvaluationInterrupted: ``cancel()`` returned True; ``partial`` holds the episodes that ended, with
@@ -360,11 +384,17 @@ def evaluate(
     """
     pols = list(dict.fromkeys(resolve_policy(p) for p in policies))
     scs = resolve_scenarios(scenarios)
-    specs = make_specs(pols, scs, episodes, seed, noise)
+    check_preset(preset)
+    presets: dict[str, str] = {}
+    for pol in pols:
+        presets[pol], warning = registry.run_preset(pol, preset)
+        if warning is not None:
+            (warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr)))(warning)
+    specs = make_specs(pols, scs, episodes, seed, noise, presets)
     workers = _check_int("workers", workers, 1)
     first = scenario_for(scs[0].source, seed, 0)
     for pol in pols:
-        check_policy_builds(pol, first)
+        check_policy_builds(pol, first, presets[pol])
     from dogwalk_env import __version__
 
     meta: dict[str, Any] = {
@@ -374,6 +404,8 @@ def evaluate(
         "episodes_per_pair": int(episodes),
         "seed": int(seed),
         "noise": bool(noise),
+        "preset": preset or EnvConfig().preset,
+        "presets": presets,
     }
     try:
         records, traces = run_specs(specs, workers, progress,
@@ -381,6 +413,12 @@ def evaluate(
                                     cancel=cancel)
     except EvaluationInterrupted as stop:
         meta.update(partial=True, episodes_completed=len(stop.records), episodes_requested=len(specs))
-        partial = Evaluation(meta=meta, episodes=stop.records, summary=summarize(stop.records), specs=specs, traces={})
+        partial = Evaluation(meta=meta, episodes=stop.records, summary=_summary(stop.records, presets), specs=specs,
+                             traces={})
         raise EvaluationInterrupted(partial, stop.records) from None
-    return Evaluation(meta=meta, episodes=records, summary=summarize(records), specs=specs, traces=traces)
+    return Evaluation(meta=meta, episodes=records, summary=_summary(records, presets), specs=specs, traces=traces)
+
+
+def _summary(records: Sequence[dict[str, Any]], presets: dict[str, str]) -> list[dict[str, Any]]:
+    """The summary rows, each with the preset its policy ran in."""
+    return [{**row, "preset": presets[row["policy"]]} for row in summarize(records)]

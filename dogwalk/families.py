@@ -1,8 +1,12 @@
 """Scenario values as the command line takes them: built-in names, YAML files and random families.
 
-A random family is ``random`` (1-3 obstacles), ``random:K`` or ``random:MIN-MAX``. Tank ``i`` of a run
+A random family is ``random`` (1-3 obstacles), ``random:K`` or ``random:MIN-MAX``, optionally followed by
+``+current`` (a random horizontal current of at most :data:`DEFAULT_MAX_CURRENT` m/s in every tank) or
+``+current=MAX`` (at most MAX m/s): ``random:1+current``, ``random+current=0.05``. Tank ``i`` of a run
 with seed ``S`` is ``random_scenario(default_rng(SeedSequence([S, i])))``: the same tank for every policy,
-so policies are compared on one set of tanks.
+so policies are compared on one set of tanks. Its current is ``random_current(default_rng(SeedSequence([S,
+i, CURRENT_STREAM])), MAX)``, a stream of its own, so a family with currents has the same obstacles,
+starts and paths as the one without.
 """
 
 from __future__ import annotations
@@ -15,11 +19,27 @@ from typing import Final
 import numpy as np
 
 from dogwalk.errors import EvaluationError
-from dogwalk_env.scenarios import Scenario, load, names, random_scenario
+from dogwalk_env.scenarios import Scenario, load, names, random_current, random_scenario
+from dogwalk_env.scenarios.limits import MAX_CURRENT
+from dogwalk_env.scenarios.random_tanks import DEFAULT_MAX_CURRENT
 
 RANDOM: Final[str] = "random"
 #: Most obstacles a random family may ask for.
 MAX_RANDOM_OBSTACLES: Final[int] = 10
+#: The suffix of a random family with currents (``random:1+current``, ``random:1+current=0.05``).
+CURRENT_SUFFIX: Final[str] = "+current"
+#: Third entropy word of a tank's current stream (ASCII "curr"): SeedSequence([S, i, CURRENT_STREAM]).
+CURRENT_STREAM: Final[int] = 0x63757272
+_FORMS: Final[str] = (f"random, random:K or random:MIN-MAX with 0 <= MIN <= MAX <= {MAX_RANDOM_OBSTACLES}, "
+                      f"optionally followed by +current or +current=SPEED (m/s, 0 < SPEED <= {MAX_CURRENT})")
+
+
+@dataclass(frozen=True)
+class RandomFamily:
+    """A parsed random-family value: obstacle counts and the top current speed (None: still water)."""
+
+    counts: tuple[int, int]
+    current_max: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -30,23 +50,46 @@ class ScenarioSource:
     source: str  # a built-in name, a random family, or an absolute path to a YAML file
 
 
-def parse_random(value: str) -> tuple[int, int] | None:
-    """Obstacle counts of a random-family value: ``random`` (1-3), ``random:K`` or ``random:MIN-MAX``;
-    None for any other value. Raises EvaluationError for a malformed count."""
-    if value == RANDOM:
-        return (1, 3)
-    if not value.startswith(RANDOM + ":"):
+def parse_family(value: str) -> RandomFamily | None:
+    """A random-family value (see the module docstring) parsed; None for any other value.
+
+    Raises:
+        EvaluationError: a malformed count or current (the message lists the allowed forms).
+    """
+    if value != RANDOM and not value.startswith((RANDOM + ":", RANDOM + "+")):
         return None
-    spec = value[len(RANDOM) + 1 :]
+    bad = EvaluationError(f"bad random scenario {value!r}: use {_FORMS}")
+    head, plus, tail = value.partition("+")
+    current: float | None = None
+    if plus:
+        name, eq, speed = tail.partition("=")
+        if "+" + name != CURRENT_SUFFIX:
+            raise bad
+        try:
+            current = float(speed) if eq else DEFAULT_MAX_CURRENT
+        except ValueError:
+            raise bad from None
+        if not 0.0 < current <= MAX_CURRENT:  # also refuses nan
+            raise bad
+    if head == RANDOM:
+        return RandomFamily((1, 3), current)
+    if not head.startswith(RANDOM + ":"):
+        raise bad
     try:
-        lo, _, hi = spec.partition("-")
+        lo, _, hi = head[len(RANDOM) + 1 :].partition("-")
         counts = (int(lo), int(hi) if hi else int(lo))
     except ValueError:
-        counts = (-1, -1)
+        raise bad from None
     if not 0 <= counts[0] <= counts[1] <= MAX_RANDOM_OBSTACLES:
-        raise EvaluationError(f"bad random scenario {value!r}: use random, random:K or random:MIN-MAX with "
-                              f"0 <= MIN <= MAX <= {MAX_RANDOM_OBSTACLES}")
-    return counts
+        raise bad
+    return RandomFamily(counts, current)
+
+
+def parse_random(value: str) -> tuple[int, int] | None:
+    """Obstacle counts of a random-family value (``random`` is 1-3); None for any other value. Raises
+    EvaluationError for a malformed family."""
+    family = parse_family(value)
+    return None if family is None else family.counts
 
 
 def resolve_scenario(value: str) -> ScenarioSource:
@@ -77,13 +120,21 @@ def resolve_scenarios(values: Iterable[str]) -> list[ScenarioSource]:
     return out
 
 
-def random_tank(seed: int, episode: int, n_obstacles: tuple[int, int] = (1, 3)) -> Scenario:
-    """Tank ``episode`` of a random-family run with seed ``seed`` (the same for every policy)."""
+def random_tank(seed: int, episode: int, n_obstacles: tuple[int, int] = (1, 3),
+                current_max: float | None = None) -> Scenario:
+    """Tank ``episode`` of a random-family run with seed ``seed`` (the same for every policy), with a random
+    current of at most ``current_max`` m/s drawn from the tank's own current stream (None: still water)."""
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(episode)]))
-    return random_scenario(rng, n_obstacles=n_obstacles, name=RANDOM)
+    tank = random_scenario(rng, n_obstacles=n_obstacles, name=RANDOM)
+    if current_max is None:
+        return tank
+    stream = np.random.default_rng(np.random.SeedSequence([int(seed), int(episode), CURRENT_STREAM]))
+    return tank.replace(current=random_current(stream, current_max))
 
 
 def scenario_for(source: str, seed: int, episode: int) -> Scenario:
     """The scenario episode ``episode`` of a run with seed ``seed`` runs on."""
-    counts = parse_random(source)
-    return random_tank(seed, episode, counts) if counts is not None else load(source)
+    family = parse_family(source)
+    if family is None:
+        return load(source)
+    return random_tank(seed, episode, family.counts, family.current_max)

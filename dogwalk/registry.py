@@ -4,15 +4,21 @@ The registry lives on the application floor because it is the only floor that se
 scripted ones (:mod:`dogwalk_policies`), the baseline (:mod:`dogwalk_baselines`) and the learned ones. Each
 spec carries both forms of its policy (one episode, N tanks). Beside the names, ``--policy`` takes the
 path of a trained ``model.zip`` (paired with the scripted partner its ``config.json`` names).
+
+A learned policy runs in the :class:`~dogwalk_env.EnvConfig` preset it was trained in (its
+``config.json``'s ``preset``; :data:`LEGACY_PRESET` for models saved before the field existed), unless the
+user asks for another one (:func:`run_preset`); scripted policies run in the requested preset.
 """
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 from typing import Final
 
 from dogwalk_baselines.ibvs import IBVS
+from dogwalk_env.config import EnvConfig
 from dogwalk_policies.dog_walking import DOG_WALKING
 from dogwalk_policies.spec import RANDOM, PolicySpec
 
@@ -21,6 +27,9 @@ MODEL_SUFFIXES: Final[tuple[str, ...]] = (".zip",)
 #: Shipped trained models, by name (dogwalk_policies/learned_auv, docs/learned_auv.md; learned_team:
 #: dogwalk_policies/learned_team_mappo, docs/learned_team.md).
 LEARNED: Final[tuple[str, ...]] = ("learned_auv", "learned_team")
+
+#: The preset of every model (and record) saved before presets were recorded: the only one there was.
+LEGACY_PRESET: Final[str] = "ideal"
 
 _SCRIPTED: dict[str, PolicySpec] = {spec.name: spec for spec in (DOG_WALKING, IBVS, RANDOM)}
 
@@ -76,3 +85,42 @@ def get(name: str) -> PolicySpec:
         return learned_spec(model, get(model.partner))
     raise UnknownPolicyError(f"unknown policy {name!r}; known policies: {', '.join(policy_names())} "
                              "(or the path of a trained model.zip)")
+
+
+def trained_preset(name: str) -> str | None:
+    """The preset a learned policy (shipped name, ``model.zip`` path or team run) was trained in, read from
+    its ``config.json`` (:data:`LEGACY_PRESET` where it records none); None for any other policy."""
+    if name in _SCRIPTED:
+        return None
+    from dogwalk_policies.learned_team import is_team_run, parse_team
+
+    if is_team_run(name):
+        path = Path(parse_team(name)[0]) / "config.json"
+    elif name in LEARNED or is_model_path(name):
+        from dogwalk_policies.learned import resolve
+
+        model = resolve(name)
+        path = next((p for p in (model.parent / "config.json", model.parent.parent / "config.json") if p.is_file()),
+                    model.parent / "config.json")
+    else:
+        return None
+    try:
+        config = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return LEGACY_PRESET  # get() names a missing or broken config when the policy is built
+    return str(config.get("preset", LEGACY_PRESET)) if isinstance(config, dict) else LEGACY_PRESET
+
+
+def run_preset(name: str, requested: str | None = None) -> tuple[str, str | None]:
+    """The preset policy ``name`` runs in, and a one-line warning or None.
+
+    ``requested`` None: a learned policy's training preset, otherwise ``EnvConfig().preset``. An explicit
+    ``requested`` always wins; the warning says so when it differs from a learned policy's training preset.
+    """
+    trained = trained_preset(name)
+    if requested is None:
+        return (trained or EnvConfig().preset), None
+    if trained is not None and trained != requested:
+        return requested, (f"{name} was trained in preset {trained!r} and runs in {requested!r} as asked; "
+                           f"its results there measure a policy outside its training conditions")
+    return requested, None

@@ -2,7 +2,9 @@
 
 Every record carries ``replay``: the family (``--scenario`` value) and what it loads (``source``), the tank
 index for random families, the base seed S and the episode's env and policy seed, and the variant (policy,
-mechanisms switched off, config and env overrides). :func:`from_record` rebuilds exactly that episode;
+mechanisms switched off, config and env overrides, the EnvConfig ``preset`` among them; a record written
+before records carried it ran in :data:`dogwalk.registry.LEGACY_PRESET`). A random family with currents
+(``random:1+current``) redraws the tank's current from its own stream, so it replays too. :func:`from_record` rebuilds exactly that episode;
 :func:`run` runs it through the one episode runner, so its record equals the original bit for bit
 (tested). ``dogwalk show --from FILE --episode K`` and ``dogwalk show --scenario random:1 --tank K --seed S``
 draw it.
@@ -46,14 +48,16 @@ def replay_info(family: str, source: str, episode: int, base_seed: int, variant:
             "episode": episode, "base_seed": base_seed, "seed": base_seed + episode, "variant": dict(variant)}
 
 
-def from_family(policy: str, family: str, tank: int, base_seed: int, noise: bool) -> Episode:
-    """Episode ``tank`` of ``dogwalk evaluate --scenario family --seed base_seed``: tank (S, K), seed S + K."""
+def from_family(policy: str, family: str, tank: int, base_seed: int, noise: bool,
+                preset: str | None = None) -> Episode:
+    """Episode ``tank`` of ``dogwalk evaluate --scenario family --seed base_seed [--preset preset]``: tank
+    (S, K), seed S + K, in :func:`dogwalk.registry.run_preset` ``(policy, preset)``."""
     from dogwalk import registry
 
     src = resolve_scenario(family)
     return Episode(policy=registry.get(policy), scenario=scenario_for(src.source, base_seed, tank),
-                   seed=base_seed + tank, sensor_noise=noise, label=f"{src.label} tank {tank}" if
-                   parse_random(family) is not None else src.label)
+                   seed=base_seed + tank, sensor_noise=noise, env_kwargs={"preset": registry.run_preset(policy, preset)[0]},
+                   label=f"{src.label} tank {tank}" if parse_random(family) is not None else src.label)
 
 
 def from_record(record: Mapping[str, Any]) -> Episode:
@@ -68,8 +72,12 @@ def from_record(record: Mapping[str, Any]) -> Episode:
     if not isinstance(info, Mapping):
         raise EvaluationError("the record has no 'replay' entry (records written by dogwalk evaluate --json or "
                               "dogwalk study carry one)")
+    from dogwalk.registry import LEGACY_PRESET
+
     try:
-        variant = variant_from_overrides(info["variant"], str(record.get("variant") or info["variant"]["policy"]))
+        overrides = dict(info["variant"])
+        overrides["env"] = {"preset": LEGACY_PRESET, **dict(overrides.get("env") or {})}
+        variant = variant_from_overrides(overrides, str(record.get("variant") or info["variant"]["policy"]))
         scenario = scenario_for(str(info["source"]), int(info["base_seed"]), int(info["episode"]))
         seed = int(info["seed"])
     except (KeyError, TypeError, ValueError, StudyError) as exc:

@@ -99,9 +99,13 @@ def _cell(row: Mapping[str, Any], key: str) -> str:
     return str(value)
 
 
-def format_table(rows: Sequence[Mapping[str, Any]]) -> str:
-    """The summary as a plain-text table (rates as fractions; '-' where undefined)."""
-    cells = [[head for _, head in _COLUMNS]] + [[_cell(r, k) for k, _ in _COLUMNS] for r in rows]
+def format_table(rows: Sequence[Mapping[str, Any]], preset: str | None = None) -> str:
+    """The summary as a plain-text table (rates as fractions; '-' where undefined); ``preset`` named in
+    the policy column's header (``policy (preset honest)``)."""
+    heads = [head for _, head in _COLUMNS]
+    if preset is not None:
+        heads[0] = f"{heads[0]} (preset {preset})"
+    cells = [heads] + [[_cell(r, k) for k, _ in _COLUMNS] for r in rows]
     widths = [max(len(line[c]) for line in cells) for c in range(len(_COLUMNS))]
     left = {0, 1}  # text columns
 

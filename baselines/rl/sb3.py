@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from dogwalk_env.config import PRESETS, EnvConfig
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 from dogwalk_policies.dog_walking import DOG_WALKING
 from dogwalk_policies.learned import ALGORITHMS, LearnedModel, algo_class, learned_spec, require_rl
@@ -43,6 +44,8 @@ from dogwalk_policies.spec import PolicySpec
 EVAL_SEED_OFFSET = 1_000_000
 #: How the training envs are vectorised: the batched engine (default), or single envs on request.
 VEC_ENVS = ("batched", "subproc", "dummy")
+#: The preset of a run whose config.json predates the field (the only preset there was).
+LEGACY_PRESET = "ideal"
 
 
 class JsonConfig:
@@ -77,6 +80,8 @@ class TrainConfig(JsonConfig):
             SubprocVecEnv / DummyVecEnv of single envs, e.g. for scenarios that mix random and named tanks).
         seed: Seeds the learner, the envs (env i gets seed + i) and nothing else.
         sensor_noise: Train with sensor noise.
+        preset: The EnvConfig preset of the training and evaluation envs (default ``EnvConfig().preset``);
+            recorded so that ``dogwalk evaluate`` runs the model in it.
         eval_every: Evaluate (and checkpoint) every this many steps.
         eval_episodes: Held-out episodes per evaluation (seeds EVAL_SEED_OFFSET + k).
         net_arch: Hidden layer sizes of the policy and value networks.
@@ -103,8 +108,11 @@ class TrainConfig(JsonConfig):
     gamma: float = 0.99
     out: str = "runs/auv_ppo"
     extra: dict[str, Any] = field(default_factory=dict)
+    preset: str = field(default_factory=lambda: EnvConfig().preset)
 
     def __post_init__(self) -> None:
+        if self.preset not in PRESETS:
+            raise ValueError(f"preset must be one of {PRESETS}, got {self.preset!r}")
         if self.agent not in ("auv", "asv"):
             raise ValueError(f"agent must be 'auv' or 'asv', got {self.agent!r}")
         if self.algo not in ALGORITHMS:
@@ -149,7 +157,7 @@ def make_env(config: TrainConfig, index: int, partner: PolicySpec) -> Any:
     if scenario == "random":
         kwargs["random_obstacles"] = config.n_obstacles
     env = SingleAgentEnv(agent=config.agent, partner=partner, scenario=scenario,
-                         sensor_noise=config.sensor_noise, **kwargs)
+                         sensor_noise=config.sensor_noise, preset=config.preset, **kwargs)
     return Monitor(env)
 
 
@@ -160,7 +168,7 @@ def make_vec_env(config: TrainConfig, partner: PolicySpec) -> Any:
 
         from dogwalk_baselines.rl.vec_env import DogWalkVecEnv
 
-        kwargs: dict[str, Any] = {"sensor_noise": config.sensor_noise}
+        kwargs: dict[str, Any] = {"sensor_noise": config.sensor_noise, "preset": config.preset}
         if _is_random(config):
             kwargs.update(scenario="random", random_obstacles=config.n_obstacles)
         else:
@@ -189,7 +197,8 @@ def evaluate_model(model: Any, config: TrainConfig, episodes: int, partner: Poli
     """Deterministic held-out episodes through the episode runner: success rate, mean return and length."""
     spec = learned_spec(LearnedModel(label="learning", agent=config.agent, partner=partner.name, model=model), partner)
     tanks = held_out_tanks(config, episodes, seed_offset)
-    results = run_episodes(spec, tanks, [seed_offset + k for k in range(episodes)], sensor_noise=config.sensor_noise)
+    results = run_episodes(spec, tanks, [seed_offset + k for k in range(episodes)], sensor_noise=config.sensor_noise,
+                           env_kwargs={"preset": config.preset})
     return {
         "eval_success_rate": sum(r.success for r in results) / episodes,
         "eval_return": float(np.mean([r.reward for r in results])),
@@ -256,7 +265,7 @@ def saved_config(run_dir: str | Path) -> TrainConfig:
     cfg_path = Path(run_dir) / "config.json"
     if not cfg_path.exists():
         raise FileNotFoundError(f"cannot resume: {cfg_path} does not exist")
-    return TrainConfig.from_json(json.loads(cfg_path.read_text()))
+    return TrainConfig.from_json({"preset": LEGACY_PRESET, **json.loads(cfg_path.read_text())})
 
 
 def train(config: TrainConfig | None = None, resume: str | Path | None = None,

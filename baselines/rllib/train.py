@@ -32,16 +32,17 @@ import json
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from dogwalk_baselines.rl.sb3 import EVAL_SEED_OFFSET, JsonConfig, held_out_tanks, plot_learning_curve
+from dogwalk_baselines.rl.sb3 import EVAL_SEED_OFFSET, LEGACY_PRESET, JsonConfig, held_out_tanks, plot_learning_curve
 from dogwalk_baselines.rllib import config as rl_config
 from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
 from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
+from dogwalk_env.config import PRESETS, EnvConfig
 from dogwalk_policies.learned_team import TEAM_FILE, load_team, team_spec
 from dogwalk_policies.runner import run_episodes
 
@@ -68,6 +69,8 @@ class TeamTrainConfig(JsonConfig):
         fragment: Steps per tank per sample; a train batch is ``max(runners, 1) * n_envs * fragment``.
         seed: RLlib's seed (runner k: ``seed + k``).
         sensor_noise: Train with sensor noise.
+        preset: The EnvConfig preset of the training and evaluation envs (default ``EnvConfig().preset``);
+            recorded so that ``dogwalk evaluate`` runs the team in it.
         eval_every: Checkpoint and held-out evaluation period in env steps.
         eval_episodes: Held-out episodes per evaluation (seeds ``EVAL_SEED_OFFSET + k``).
         hidden, lr, gamma, lambda_, minibatch, epochs: Networks and PPO's hyperparameters (RLlib's meanings).
@@ -92,8 +95,11 @@ class TeamTrainConfig(JsonConfig):
     minibatch: int = 1024
     epochs: int = 5
     out: str = "runs/team"
+    preset: str = field(default_factory=lambda: EnvConfig().preset)
 
     def __post_init__(self) -> None:
+        if self.preset not in PRESETS:
+            raise ValueError(f"preset must be one of {PRESETS}, got {self.preset!r}")
         if self.algo not in rl_config.ALGOS:
             raise ValueError(f"algo must be one of {sorted(rl_config.ALGOS)}, got {self.algo!r}")
         for name in ("timesteps", "n_envs", "fragment", "eval_every", "eval_episodes", "minibatch", "epochs"):
@@ -116,7 +122,7 @@ class TeamTrainConfig(JsonConfig):
     def env_config(self) -> dict[str, Any]:
         """RLlib's ``env_config`` of the run."""
         scenario: Any = "random" if self.scenarios == ("random",) else list(self.scenarios)
-        return rl_config.env_config(self.algo, scenario, self.n_obstacles, self.sensor_noise)
+        return {**rl_config.env_config(self.algo, scenario, self.n_obstacles, self.sensor_noise), "preset": self.preset}
 
     def algorithm_config(self) -> Any:
         """The run's RLlib ``PPOConfig``."""
@@ -130,7 +136,7 @@ def saved_config(run_dir: str | Path) -> TeamTrainConfig:
     path = Path(run_dir) / "config.json"
     if not path.exists():
         raise FileNotFoundError(f"cannot resume: {path} does not exist")
-    return TeamTrainConfig.from_json(json.loads(path.read_text()))
+    return TeamTrainConfig.from_json({"preset": LEGACY_PRESET, **json.loads(path.read_text())})
 
 
 def checkpoints(run_dir: str | Path) -> list[Path]:
@@ -146,7 +152,7 @@ def evaluate_checkpoint(config: TeamTrainConfig, run_dir: Path, checkpoint: Path
     team = load_team(str(run_dir), str(checkpoint))
     tanks = held_out_tanks(config, episodes, seed_offset)  # type: ignore[arg-type]
     results = run_episodes(team_spec(team), tanks, [seed_offset + k for k in range(episodes)],
-                           sensor_noise=config.sensor_noise)
+                           sensor_noise=config.sensor_noise, env_kwargs={"preset": config.preset})
     return {"success": [int(r.success) for r in results], "return": [float(r.reward) for r in results],
             "length": [len(r.times) - 1 for r in results], "outcome": [r.outcome for r in results]}
 

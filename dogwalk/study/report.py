@@ -33,6 +33,7 @@ AXIS_LABELS: Final[dict[str, str]] = {
     "config.d_wall_safe": r"wall safe distance $d^S_S$ (m)", "config.d_safe": r"obstacle safe distance $d^U_S$ (m)",
     "env.safe_area": r"$\Omega_S$ half-size (normalised image x)", "env.noise_scale": "sensor noise (x default levels)",
     "env.current": r"current along the tank $x$ (m/s)",
+    "config.path_kp": r"ASV path stiffness $k_p$ (normalised command per m)",
 }
 
 
@@ -94,19 +95,23 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
     paths: list[Path] = []
     for param in params:
         variants = [v for v in study.variants if v.swept is not None and v.swept[0] == param]
-        policies = list(dict.fromkeys(v.policy for v in variants))
+        # One line per (policy, preset); the preset is named only when the sweep runs in several.
+        policies = list(dict.fromkeys((v.policy, v.preset) for v in variants))
+        several = len({p for _, p in policies}) > 1
         fams = list(study.families)
         fig = _figure((max(5.5, 3.6 * len(fams)), 4.0))
         axes = [fig.add_subplot(1, len(fams), k + 1) for k in range(len(fams))]
         for ax, fam in zip(axes, fams):
-            for pol in policies:
-                pts = sorted((_numeric(v.swept[1]), rows[(v.label, fam)]) for v in variants if v.policy == pol)
+            for pol, preset in policies:
+                pts = sorted((_numeric(v.swept[1]), rows[(v.label, fam)]) for v in variants
+                             if (v.policy, v.preset) == (pol, preset))
+                name = f"{pol}, {preset}" if several else pol
                 xs = [x for x, _ in pts]
                 ys = [r["success_rate"] for _, r in pts]
                 lo = [r["success_ci95"][0] for _, r in pts]
                 hi = [r["success_ci95"][1] for _, r in pts]
-                (line,) = ax.plot(xs, ys, marker="o", label=f"{pol} (success rate)")
-                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2, label=f"{pol} (Wilson 95% interval)")
+                (line,) = ax.plot(xs, ys, marker="o", label=f"{name} (success rate)")
+                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2, label=f"{name} (Wilson 95% interval)")
             default = _default_value(param)
             if default is not None:
                 ax.axvline(default, color="black", ls=":", lw=1, label="default value")

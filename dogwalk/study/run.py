@@ -65,6 +65,7 @@ def run_unit(variant: Variant, family: str, episodes: int, seed: int,
         rec.update(policy=variant.policy, scenario=family, episode=i)
         records.append({
             "variant": variant.label, "family": family, "episode": i, "seed": seed + i, "base_seed": seed,
+            "preset": variant.preset,
             # What replays the episode exactly (dogwalk show --from FILE --episode K).
             "replay": replay_info(family, source, i, seed, variant.overrides()),
             **{k: v for k, v in rec.items() if k not in ("episode", "seed")},
@@ -105,7 +106,9 @@ def run_study(study: Study, *, progress: bool | None = None, ray_address: str | 
             "episodes_per_unit": study.episodes, "seed": study.seed,
             "variants": {v.label: v.overrides() for v in study.variants},
             "wall_s": round(time.perf_counter() - start, 2), "ray": ray_address or ("local" if local_ray else None)}
-    return StudyResult(study=study, episodes=records, summary=summarize(records, by=("variant", "family")), meta=meta)
+    presets = {v.label: v.preset for v in study.variants}
+    summary = [{**row, "preset": presets[row["variant"]]} for row in summarize(records, by=("variant", "family"))]
+    return StudyResult(study=study, episodes=records, summary=summary, meta=meta)
 
 
 def _run_on_ray(units: Sequence[tuple[Variant, str]], study: Study, address: str | None, bar: Any) -> list[list[dict]]:

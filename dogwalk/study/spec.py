@@ -4,12 +4,15 @@ A **variant** is a policy with overrides: mechanisms switched off (``without``: 
 :data:`dogwalk_policies.dog_walking.MECHANISMS`, plus ``formation_constraint``, which lets an episode run
 on after a broken leash), :class:`~dogwalk_policies.config.DogWalkingConfig` fields (``config``) and env
 settings (``env``: :class:`~dogwalk_env.EnvConfig` fields, ``sensor_noise``, ``noise_scale`` which scales
-every noise level, ``current`` [m/s, world x y z] applied to every tank). A study file::
+every noise level, ``current`` [m/s, world x y z] applied to every tank). ``env.preset`` picks the
+EnvConfig preset; without it a variant runs in :func:`dogwalk.registry.run_preset` ``(policy)`` (a learned
+policy in its training preset, any other in ``EnvConfig().preset``), and its records say which. A study
+file::
 
     name: my_study
     episodes: 100                     # per variant and family
     seed: 10000                       # held-out random tanks (S, i); tuning uses seeds 0-499
-    families: [random:1, case2]       # --scenario values
+    families: [random:1, case2, random:1+current]   # --scenario values
     variants:                         # explicit variants
       - {name: dog_walking, policy: dog_walking}
       - {name: no weighting, policy: dog_walking, without: [weighting]}
@@ -82,8 +85,18 @@ class Variant:
     swept: tuple[str, Any] | None = None
 
     def overrides(self) -> dict[str, Any]:
-        """The variant as JSON (what each episode record carries)."""
-        return {"policy": self.policy, "without": list(self.off), "config": dict(self.config), "env": dict(self.env)}
+        """The variant as JSON (what each episode record carries), with the preset it runs in."""
+        return {"policy": self.policy, "without": list(self.off), "config": dict(self.config),
+                "env": {**dict(self.env), "preset": self.preset}}
+
+    @property
+    def preset(self) -> str:
+        """The EnvConfig preset the variant runs in (``env.preset``, else the policy's default)."""
+        return str(dict(self.env).get("preset") or registry.run_preset(self.policy)[0])
+
+    def preset_warning(self) -> str | None:
+        """A one-line warning when a learned policy is asked to run outside its training preset."""
+        return registry.run_preset(self.policy, dict(self.env).get("preset"))[1]
 
     def policy_spec(self) -> PolicySpec:
         """The policy, built fresh (configurable policies get the config and mechanism overrides)."""
@@ -107,6 +120,7 @@ class Variant:
                 kwargs[name] = min(value, 1.0) if name == "tag_dropout" else value  # a probability
         if "formation_constraint" in self.off:
             kwargs["terminate_on_formation_break"] = False
+        kwargs["preset"] = self.preset
         return kwargs
 
     @property
@@ -341,6 +355,9 @@ def _sweep(entry: Any, where: str) -> list[Variant]:
     if not isinstance(values, list) or not values:
         raise StudyError(f"{where}: values must be a non-empty list")
     policies = entry.get("policies") or ["dog_walking"]
+    # A sweep with its own preset says so in its labels, so one study can sweep a parameter in both presets.
+    preset = (entry.get("env") or {}).get("preset") if isinstance(entry.get("env"), Mapping) else None
+    tail = f" ({preset})" if preset is not None else ""
     out = []
     for policy in policies:
         for value in values:
@@ -348,7 +365,7 @@ def _sweep(entry: Any, where: str) -> list[Variant]:
                                  "env": dict(entry.get("env") or {})}
             _assign(v, parameter, value, where)
             out.append(_variant(v, f"{where} ({parameter}={_fmt(value)})",
-                                label=f"{policy} {parameter.split('.')[-1]}={_fmt(value)}", swept=(parameter, value)))
+                                label=f"{policy} {parameter.split('.')[-1]}={_fmt(value)}{tail}", swept=(parameter, value)))
     return out
 
 

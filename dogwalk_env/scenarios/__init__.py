@@ -17,7 +17,8 @@ The public API is re-exported here; each concern lives in its own module (import
   (:func:`names`, whose YAML files sit next to these modules) and :func:`load`. Whatever a file holds,
   loading it raises nothing but :class:`ScenarioError` (or ``FileNotFoundError`` for a missing file).
 * :mod:`~dogwalk_env.scenarios.corridor`: :func:`corridor_exists`, the AUV corridor (feasibility) search.
-* :mod:`~dogwalk_env.scenarios.random_tanks`: :func:`random_scenario`, seeded random cluttered tanks.
+* :mod:`~dogwalk_env.scenarios.random_tanks`: :func:`random_scenario`, seeded random cluttered tanks, and
+  :func:`random_current`, a random horizontal current for one.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from __future__ import annotations
 from dogwalk_env.scenarios.corridor import corridor_exists
 from dogwalk_env.scenarios.fields import ScenarioError
 from dogwalk_env.scenarios.files import from_yaml, load, names
-from dogwalk_env.scenarios.random_tanks import random_scenario
+from dogwalk_env.scenarios.random_tanks import random_current, random_scenario
 from dogwalk_env.scenarios.schema import (
     ASV_RADIUS,
     AUV_HALF_HEIGHT,
@@ -52,5 +53,6 @@ __all__ = [
     "from_yaml",
     "load",
     "names",
+    "random_current",
     "random_scenario",
 ]

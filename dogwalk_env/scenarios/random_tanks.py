@@ -1,4 +1,5 @@
-"""Random scenarios: seeded random cluttered tanks that always leave the AUV a corridor to the target."""
+"""Random scenarios: seeded random cluttered tanks that always leave the AUV a corridor to the target, and
+random horizontal water currents for them."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import numpy as np
 from dogwalk_env.hulls import AUV_HULL
 from dogwalk_env.scenarios.corridor import corridor_exists
 from dogwalk_env.scenarios.fields import ScenarioError, _describe, _is_sequence
+from dogwalk_env.scenarios.limits import MAX_CURRENT
 from dogwalk_env.scenarios.schema import (
     AUV_HALF_HEIGHT,
     ASVStart,
@@ -21,7 +23,7 @@ from dogwalk_env.scenarios.schema import (
     Tank,
 )
 
-__all__ = ["random_scenario"]
+__all__ = ["DEFAULT_MAX_CURRENT", "random_current", "random_scenario"]
 
 _DEFAULT_RANDOM_TANK: Final[Tank] = Tank(length=5.0, width=4.0, depth=2.5)  # paper Section VI tank
 _RANDOM_AUV_Z: Final[float] = -1.5  # paper Section V: AUV depth held at -1.5 m
@@ -37,6 +39,33 @@ _RANDOM_P_TWO_WAYPOINTS: Final[float] = 0.5
 _RANDOM_MAX_ATTEMPTS: Final[int] = 200  # whole-scenario resamples before giving up
 _RANDOM_MAX_PLACEMENTS: Final[int] = 50  # tries to fit one obstacle inside the tank
 _CORRIDOR_MARGIN: Final[float] = 0.1  # m, on top of the AUV footprint radius
+#: Default top speed (m/s) of a random current. A test tank's flow generator (or the residual circulation
+#: of a towing tank) gives a few cm/s to about 0.1 m/s; 0.1 m/s is 40 % of the ASV's 0.25 m/s and 20 % of
+#: the AUV's 0.5 m/s top speed (limits.MAX_CURRENT), so both robots can still make headway against it,
+#: while an AUV without a DVL (preset "honest") drifts with it unless its controller corrects.
+DEFAULT_MAX_CURRENT: Final[float] = 0.1
+
+
+def random_current(seed: int | np.random.Generator, max_speed: float = DEFAULT_MAX_CURRENT) -> tuple[float, float, float]:
+    """A random horizontal current (m/s, world frame): speed uniform in [0, ``max_speed``], direction
+    uniform in [-pi, pi), no vertical component (a flow generator drives the water along the tank floor
+    plan). Two draws from ``seed`` (an int or a Generator), speed first.
+
+    Raises:
+        TypeError: ``seed`` is neither an int nor a Generator.
+        ValueError: ``max_speed`` outside [0, limits.MAX_CURRENT].
+    """
+    if isinstance(seed, np.random.Generator):
+        rng = seed
+    elif isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        rng = np.random.default_rng(int(seed))
+    else:
+        raise TypeError(f"seed must be an int or a numpy Generator, got {_describe(seed)}")
+    if isinstance(max_speed, bool) or not isinstance(max_speed, (int, float)) or not 0.0 <= max_speed <= MAX_CURRENT:
+        raise ValueError(f"max_speed must be a number in [0, {MAX_CURRENT}] m/s, got {max_speed!r}")
+    speed = float(rng.uniform(0.0, float(max_speed)))
+    heading = float(rng.uniform(-math.pi, math.pi))
+    return (speed * math.cos(heading), speed * math.sin(heading), 0.0)
 
 
 def _point_along(points: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:

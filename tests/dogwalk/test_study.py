@@ -56,7 +56,7 @@ def test_bad_specs_name_the_field(doc: dict, needle: str) -> None:
 
 
 def test_builtin_studies_load_and_expand() -> None:
-    assert builtin_names() == ["noise", "paper_ablation", "sensitivity"]
+    assert builtin_names() == ["honest", "noise", "paper_ablation", "paper_presets", "sensitivity", "stiffness"]
     ablation = load_study("paper_ablation")
     assert {"dog walking", "IBVS baseline", "no weighting", "no Algorithm I", "no lambda inference",
             "no avoidance memory", "no formation constraint"} == {v.label for v in ablation.variants}

@@ -34,6 +34,7 @@ from dogwalk_env.scenarios import (
     from_yaml,
     load,
     names,
+    random_current,
     random_scenario,
 )
 
@@ -617,6 +618,21 @@ def test_random_options() -> None:
         random_scenario(1, tank=Tank(length=5.0, width=4.0, depth=1.0))
     with pytest.raises(TypeError):
         random_scenario(1.5)  # type: ignore[arg-type]
+
+
+def test_random_current_is_horizontal_bounded_and_seeded() -> None:
+    draws = [random_current(seed, 0.1) for seed in range(50)]
+    assert all(vz == 0.0 and math.hypot(vx, vy) <= 0.1 for vx, vy, vz in draws)
+    assert len(set(draws)) == 50 and max(math.hypot(vx, vy) for vx, vy, _ in draws) > 0.08
+    assert random_current(np.random.default_rng(3), 0.1) == random_current(3, 0.1)
+    assert math.hypot(*random_current(3, 0.0)) == 0.0  # a top speed of 0 is still water
+    assert random_current(3) == random_current(3, random_tanks.DEFAULT_MAX_CURRENT)
+    Scenario.from_dict({**random_scenario(3).to_dict(), "current": list(random_current(3, 0.5))})  # a valid current
+    for bad in (-0.1, 0.6, float("nan"), True):
+        with pytest.raises(ValueError, match="max_speed"):
+            random_current(3, bad)  # type: ignore[arg-type]
+    with pytest.raises(TypeError):
+        random_current(1.5)  # type: ignore[arg-type]
 
 
 def test_random_gives_up_with_runtime_error(monkeypatch: pytest.MonkeyPatch) -> None:
