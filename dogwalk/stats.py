@@ -100,12 +100,9 @@ def _cell(row: Mapping[str, Any], key: str) -> str:
 
 
 def format_table(rows: Sequence[Mapping[str, Any]], preset: str | None = None) -> str:
-    """The summary as a plain-text table (rates as fractions; '-' where undefined); ``preset`` named in
-    the policy column's header (``policy (preset honest)``)."""
-    heads = [head for _, head in _COLUMNS]
-    if preset is not None:
-        heads[0] = f"{heads[0]} (preset {preset})"
-    cells = [heads] + [[_cell(r, k) for k, _ in _COLUMNS] for r in rows]
+    """The summary as a plain-text table (rates as fractions; '-' where undefined), under a line naming
+    the EnvConfig ``preset`` when one is given (the rows stay as they were before presets existed)."""
+    cells = [[head for _, head in _COLUMNS]] + [[_cell(r, k) for k, _ in _COLUMNS] for r in rows]
     widths = [max(len(line[c]) for line in cells) for c in range(len(_COLUMNS))]
     left = {0, 1}  # text columns
 
@@ -113,7 +110,8 @@ def format_table(rows: Sequence[Mapping[str, Any]], preset: str | None = None) -
         return "  ".join(v.ljust(w) if c in left else v.rjust(w) for c, (v, w) in enumerate(zip(line, widths))).rstrip()
 
     rule = "  ".join("-" * w for w in widths)
-    return "\n".join([fmt(cells[0]), rule, *(fmt(line) for line in cells[1:])])
+    title = [] if preset is None else [f"preset: {preset}"]
+    return "\n".join([*title, fmt(cells[0]), rule, *(fmt(line) for line in cells[1:])])
 
 
 def collision_note(records: Sequence[Mapping[str, Any]]) -> str | None:

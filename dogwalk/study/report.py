@@ -33,7 +33,7 @@ AXIS_LABELS: Final[dict[str, str]] = {
     "config.d_wall_safe": r"wall safe distance $d^S_S$ (m)", "config.d_safe": r"obstacle safe distance $d^U_S$ (m)",
     "env.safe_area": r"$\Omega_S$ half-size (normalised image x)", "env.noise_scale": "sensor noise (x default levels)",
     "env.current": r"current along the tank $x$ (m/s)",
-    "config.path_kp": r"ASV path stiffness $k_p$ (normalised command per m)",
+    "config.path_kp": r"ASV path gain path_kp (1/m)",
 }
 
 

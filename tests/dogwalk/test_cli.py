@@ -18,6 +18,7 @@ import pytest
 import yaml
 
 from dogwalk import animation, cli, plotting, registry
+from dogwalk_env.config import EnvConfig
 from dogwalk_env.scenarios import load, names
 from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
 from dogwalk_policies.spec import PolicySpec
@@ -82,10 +83,10 @@ def test_evaluate_end_to_end(short_yaml: str, tmp_path: Path) -> None:
                 "--episodes", "2", "--json", str(out))
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
-    assert "success [95% CI]" in lines[0]
-    rows = [ln.split()[:3] for ln in lines[2:4]]
+    assert lines[0] == f"preset: {EnvConfig().preset}" and "success [95% CI]" in lines[1]
+    rows = [ln.split()[:3] for ln in lines[3:5]]
     assert rows == [["random", "empty", "2"], ["random", "short", "2"]]
-    assert all(ln.startswith("collisions (") for ln in lines[4:])  # at most the line saying what was hit
+    assert all(ln.startswith("collisions (") for ln in lines[5:])  # at most the line saying what was hit
     assert "\r" not in proc.stderr and "ep/s" not in proc.stderr  # no progress bar: stderr is not a terminal
     doc = json.loads(out.read_text())
     assert set(doc) == {"meta", "episodes", "summary"}
@@ -130,7 +131,7 @@ def test_workers_2_equals_workers_1(short_yaml: str, tmp_path: Path) -> None:
 def test_default_policies_end_to_end() -> None:
     proc = _run("evaluate", "--scenario", "case1", "--episodes", "1")
     assert proc.returncode == 0, proc.stderr
-    rows = [ln.split()[:3] for ln in proc.stdout.splitlines()[2:]]
+    rows = [ln.split()[:3] for ln in proc.stdout.splitlines()[3:]]
     assert rows == [["dog_walking", "case1", "1"], ["ibvs", "case1", "1"]]
 
 

@@ -104,8 +104,8 @@ def test_preset_is_recorded_and_replayed(tmp_path: Path, capsys: pytest.CaptureF
     out = tmp_path / "run.json"
     assert cli.main(["evaluate", "--policy", "dog_walking", "--scenario", "random:1", "--episodes", "2",
                      "--preset", "honest", "--json", str(out)]) == 0
-    header = capsys.readouterr().out.splitlines()[0]
-    assert header.startswith("policy (preset honest)") and "success [95% CI]" in header
+    title, header = capsys.readouterr().out.splitlines()[:2]
+    assert title == "preset: honest" and header.startswith("policy ") and "success [95% CI]" in header
     doc = json.loads(out.read_text())
     assert doc["meta"]["preset"] == "honest" and doc["meta"]["presets"] == {"dog_walking": "honest"}
     assert doc["summary"][0]["preset"] == "honest" and {r["preset"] for r in doc["episodes"]} == {"honest"}
