@@ -323,12 +323,13 @@ def test_evaluate_help_names_random_families(capsys: pytest.CaptureFixture) -> N
     assert cli.main(["evaluate", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert "random:K" in text and "random:MIN-MAX" in text and "--plots-episodes" in text
+    assert "+current" in text and "--preset {ideal,honest}" in text
 
 
 def test_cli_doc_summary_is_complete() -> None:
     doc = (REPO / "docs" / "cli.md").read_text(encoding="utf-8")
     summary = doc.split("```")[1]
     for needle in ("dogwalk train", "--no-batch", "random:K", "random:MIN-MAX", "--plots-episodes", "--dpi",
-                   "pdf", "svg"):
+                   "pdf", "svg", "--preset", "+current"):
         assert needle in summary, needle
     assert "dogwalk-env[viz]" not in doc and 'pip install -e ".[viz]"' in doc
