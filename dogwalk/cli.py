@@ -98,7 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", action="append", metavar="NAME_OR_FILE",
                    help=f"built-in name, a YAML file, or seeded random tanks: 'random' (1-3 obstacles), "
                         f"'random:K' (K obstacles) or 'random:MIN-MAX', each optionally with '+current' (a random "
-                        f"current of up to {families.DEFAULT_MAX_CURRENT:g} m/s) or '+current=SPEED'; repeatable (default: "
+                        f"current of up to {families.DEFAULT_MAX_CURRENT:g} m/s) or '+current=SPEED'; repeatable "
+                        f"(default: "
                         f"{' '.join(evaluation.DEFAULT_SCENARIOS)})")
     p.add_argument("--episodes", type=_int_at_least(1), default=1, metavar="N",
                    help="episodes per policy and scenario (default 1)")

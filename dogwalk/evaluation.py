@@ -174,7 +174,8 @@ def episode_record(spec: EpisodeSpec, result: EpisodeResult) -> dict[str, Any]:
     rec.update(policy=spec.policy, scenario=spec.scenario, episode=spec.episode, preset=spec.preset)
     env: dict[str, Any] = {"sensor_noise": True} if spec.noise else {}
     rec["replay"] = replay_info(spec.scenario, spec.source, spec.episode, spec.base_seed,
-                                {"policy": spec.policy, "without": [], "config": {}, "env": {**env, "preset": spec.preset}})
+                                {"policy": spec.policy, "without": [], "config": {},
+                                 "env": {**env, "preset": spec.preset}})
     order = ("policy", "scenario", "episode", "seed")
     return {**{k: rec[k] for k in order}, **{k: v for k, v in rec.items() if k not in order}}
 

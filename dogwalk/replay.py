@@ -4,9 +4,9 @@ Every record carries ``replay``: the family (``--scenario`` value) and what it l
 index for random families, the base seed S and the episode's env and policy seed, and the variant (policy,
 mechanisms switched off, config and env overrides, the EnvConfig ``preset`` among them; a record written
 before records carried it ran in :data:`dogwalk.registry.LEGACY_PRESET`). A random family with currents
-(``random:1+current``) redraws the tank's current from its own stream, so it replays too. :func:`from_record` rebuilds exactly that episode;
-:func:`run` runs it through the one episode runner, so its record equals the original bit for bit
-(tested). ``dogwalk show --from FILE --episode K`` and ``dogwalk show --scenario random:1 --tank K --seed S``
+(``random:1+current``) redraws the tank's current from its own stream, so it replays too.
+:func:`from_record` rebuilds exactly that episode; :func:`run` runs it through the one episode runner, so
+its record equals the original bit for bit (tested). ``dogwalk show --from FILE --episode K`` and ``dogwalk show --scenario random:1 --tank K --seed S``
 draw it.
 """
 
@@ -56,8 +56,8 @@ def from_family(policy: str, family: str, tank: int, base_seed: int, noise: bool
 
     src = resolve_scenario(family)
     return Episode(policy=registry.get(policy), scenario=scenario_for(src.source, base_seed, tank),
-                   seed=base_seed + tank, sensor_noise=noise, env_kwargs={"preset": registry.run_preset(policy, preset)[0]},
-                   label=f"{src.label} tank {tank}" if parse_random(family) is not None else src.label)
+                   seed=base_seed + tank, sensor_noise=noise,
+                   env_kwargs={"preset": registry.run_preset(policy, preset)[0]}, label=f"{src.label} tank {tank}" if parse_random(family) is not None else src.label)
 
 
 def from_record(record: Mapping[str, Any]) -> Episode:

@@ -365,7 +365,8 @@ def _sweep(entry: Any, where: str) -> list[Variant]:
                                  "env": dict(entry.get("env") or {})}
             _assign(v, parameter, value, where)
             out.append(_variant(v, f"{where} ({parameter}={_fmt(value)})",
-                                label=f"{policy} {parameter.split('.')[-1]}={_fmt(value)}{tail}", swept=(parameter, value)))
+                                label=f"{policy} {parameter.split('.')[-1]}={_fmt(value)}{tail}",
+                                swept=(parameter, value)))
     return out
 
 

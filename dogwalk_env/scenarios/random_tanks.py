@@ -46,7 +46,8 @@ _CORRIDOR_MARGIN: Final[float] = 0.1  # m, on top of the AUV footprint radius
 DEFAULT_MAX_CURRENT: Final[float] = 0.1
 
 
-def random_current(seed: int | np.random.Generator, max_speed: float = DEFAULT_MAX_CURRENT) -> tuple[float, float, float]:
+def random_current(seed: int | np.random.Generator,
+                   max_speed: float = DEFAULT_MAX_CURRENT) -> tuple[float, float, float]:
     """A random horizontal current (m/s, world frame): speed uniform in [0, ``max_speed``], direction
     uniform in [-pi, pi), no vertical component (a flow generator drives the water along the tank floor
     plan). Two draws from ``seed`` (an int or a Generator), speed first.

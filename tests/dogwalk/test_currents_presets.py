@@ -170,7 +170,8 @@ def test_the_table_marks_a_learned_policy_with_its_preset(capsys: pytest.Capture
     assert cli.main(["evaluate", "--policy", "learned_auv", "--scenario", "random:1", "--episodes", "1",
                      "--preset", "honest"]) == 0
     captured = capsys.readouterr()
-    assert "learned_auv (honest)" in captured.out and "warning: learned_auv was trained in preset 'ideal'" in captured.err
+    assert "learned_auv (honest)" in captured.out
+    assert "warning: learned_auv was trained in preset 'ideal'" in captured.err
     assert cli.main(["evaluate", "--policy", "learned_auv", "--scenario", "random:1", "--episodes", "1"]) == 0
     captured = capsys.readouterr()
     assert "learned_auv (ideal)" in captured.out and "warning" not in captured.err
