@@ -30,6 +30,7 @@ from dogwalk_env.layout import (
     AUV,
     AUV_OBS_DIM,
     AUX_DIM,
+    CAMERA_DIM,
     F_COLLISION,
     F_TAG_SAFE,
     F_TAG_VISIBLE,
@@ -318,7 +319,7 @@ class BatchedDogWalkEnv:
             obs_auv=np.zeros((n, AUV_OBS_DIM), np.float32), aux=np.zeros((n, AUX_DIM)), time=np.zeros(n),
             unseen=np.zeros((n, 2)), waypoint=np.zeros(n, dtype=np.int64), dist=np.zeros(n), slot=slot,
             noise_key=noise.next_keys(keys), noise_row=np.zeros(n, dtype=np.int64),
-            ended=np.full(n, OUTCOME_RUNNING, dtype=np.int64))
+            ended=np.full(n, OUTCOME_RUNNING, dtype=np.int64), camera=np.zeros((n, 2, CAMERA_DIM)))
         # Plain tuples cross into the kernels fastest (engine.structs).
         tanks = batch_reset(np.ones(n, dtype=np.bool_), tuple(empty), tuple(self._params), tuple(self._slots))
         self._keep(tanks)

@@ -14,6 +14,7 @@ import numpy as np
 
 from dogwalk_env import honest, sensors
 from dogwalk_env.layout import (
+    CAMERA_FRAMES,
     EPISODE_PARAMS,
     NOISE_NAMES,
     PRESETS,
@@ -24,6 +25,10 @@ from dogwalk_env.layout import (
     S_HEIGHT,
     S_LIDAR_BEAMS,
     S_LIDAR_RMAX,
+    S_FRAME_STEPS,
+    S_LATENCY_STEPS,
+    S_LOSS_ENTER,
+    S_LOSS_LEAVE,
     S_PRESET,
     S_TAG_SIZE,
     S_SAFE_X,
@@ -83,6 +88,19 @@ class EnvConfig:
         tag_size: Side of the square AprilTag (m), read by the "honest" camera only. Not stated by
             the authors: 0.16 m is a documented choice (``honest.TAG_SIZE``). The controllers are tuned
             for "ideal" (docs/controllers.md).
+        camera_rate_hz: Frames per second the "honest" tag detector decodes (engine.camera); frames
+            are captured at control steps, so it must be 1 / (n dt) for a whole n >= 1 (dt = 0.1 s:
+            10, 5, 3.33.., 2.5, 2 ... Hz). The authors state no rate: 5 Hz is a documented choice for
+            AprilTag detection at 640 x 480 on the robots' companion computers (docs/model.md).
+        camera_latency: Capture-to-controller delay of a frame's detection (s), read by "honest";
+            a frame reaches the controllers at the first control step at or after capture + latency.
+            At most (CAMERA_FRAMES frame periods - one step) (the frames kept in flight). Not stated:
+            0.2 s is a documented choice (exposure, transfer and decoding on that computer).
+        tag_dropout_burst: Mean length of a run of lost frames (frames, >= 1), read by "honest": the
+            losses follow a two-state Gilbert-Elliott chain per camera whose stationary loss
+            probability is ``tag_dropout``. Documented choice: 3 frames (0.6 s at 5 Hz: glare,
+            turbidity or motion blur last several frames); 1 with a small ``tag_dropout`` is close to
+            independent losses. It must be >= tag_dropout / (1 - tag_dropout) (the chain exists).
     Other:
         trail_length: Past positions kept for rendering.
         random_obstacles: (min, max) obstacles per tank for ``scenario="random"``.
@@ -127,6 +145,9 @@ class EnvConfig:
     reward_effort: float = -0.001
     preset: str = "ideal"
     tag_size: float = honest.TAG_SIZE
+    camera_rate_hz: float = 5.0
+    camera_latency: float = 0.2
+    tag_dropout_burst: float = 3.0
     trail_length: int = 5000
     random_obstacles: tuple[int, int] = (1, 3)
 
@@ -157,6 +178,7 @@ class EnvConfig:
                   "pose_xy_noise", "pose_yaw_noise", "velocity_noise", "depth_noise", "attitude_noise", "rate_noise"):
             check_number(f, getattr(self, f), lo=0.0)
         check_number("tag_dropout", self.tag_dropout, lo=0.0, hi=1.0)
+        self._check_camera()
         check_number("formation_grace", self.formation_grace, lo=0.0)
         check_number("success_radius", self.success_radius, lo=0.0, lo_open=True)
         check_number("waypoint_radius", self.waypoint_radius, lo=0.0, lo_open=True)
@@ -168,6 +190,26 @@ class EnvConfig:
         for f in fields(self):
             if f.name.startswith("reward_"):
                 check_number(f.name, getattr(self, f.name))
+
+    def _check_camera(self) -> None:
+        """One-line errors for the honest camera's frame rate, latency and dropout bursts."""
+        check_number("camera_rate_hz", self.camera_rate_hz, lo=0.0, lo_open=True)
+        ratio = 1.0 / (self.camera_rate_hz * self.dt)
+        steps = int(round(ratio)) if ratio < 1e6 else 0  # a frame per 1e5 s and slower is refused too
+        if steps < 1 or abs(steps * self.dt * self.camera_rate_hz - 1.0) > 1e-6:
+            rates = ", ".join(f"{1.0 / (n * self.dt):.4g}" for n in range(1, 6))
+            raise ValueError(f"camera_rate_hz must be 1 / (n dt) for a whole number n >= 1 (frames at control steps; "
+                             f"dt = {self.dt}: {rates} ... Hz), got {self.camera_rate_hz!r}")
+        longest = (CAMERA_FRAMES * steps - 1) * self.dt
+        check_number("camera_latency", self.camera_latency, lo=0.0)
+        if latency_steps(self) > CAMERA_FRAMES * steps - 1:
+            raise ValueError(f"camera_latency must be <= {longest:.6g} s ({CAMERA_FRAMES} frames in flight at "
+                             f"camera_rate_hz {self.camera_rate_hz}), got {self.camera_latency!r}")
+        check_number("tag_dropout_burst", self.tag_dropout_burst, lo=1.0)
+        p = self.tag_dropout
+        if p < 1.0 and self.tag_dropout_burst * (1.0 - p) < p:
+            raise ValueError(f"tag_dropout_burst must be >= tag_dropout / (1 - tag_dropout) = {p / (1.0 - p):.6g} "
+                             f"frames (mean burst, lost frames per good frame), got {self.tag_dropout_burst!r}")
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -182,6 +224,27 @@ class EnvConfig:
     def focal_px(self) -> float:
         """Camera focal length (px): f = (W/2) / tan(HFOV/2)."""
         return sensors.focal_length(float(self.camera_width), math.radians(self.camera_hfov_deg))
+
+
+def frame_steps(config: EnvConfig) -> int:
+    """Control steps per camera frame, round(1 / (camera_rate_hz dt))."""
+    return int(round(1.0 / (config.camera_rate_hz * config.dt)))
+
+
+def latency_steps(config: EnvConfig) -> int:
+    """Control steps from a frame's capture to its delivery: the first step at or after the latency
+    (with a margin over round-off, so 0.2 s at dt 0.1 s is 2 steps)."""
+    return int(math.ceil(config.camera_latency / config.dt - 1e-9))
+
+
+def loss_rates(config: EnvConfig) -> tuple[float, float]:
+    """(P(good -> lost), P(lost -> good)) per frame of the Gilbert-Elliott chain whose stationary loss
+    probability is tag_dropout = enter / (enter + leave), with mean burst 1 / leave (tag_dropout_burst)."""
+    p = config.tag_dropout
+    if p >= 1.0:
+        return 1.0, 0.0
+    leave = 1.0 / config.tag_dropout_burst
+    return min(p * leave / (1.0 - p), 1.0), leave
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -206,6 +269,10 @@ def pack_sensors(config: EnvConfig) -> np.ndarray:
         out[SENSOR_PARAMS.start(name)] = getattr(config, name)
     out[S_PRESET] = PRESETS.index(config.preset)
     out[S_TAG_SIZE] = config.tag_size
+    for name in ("camera_rate_hz", "camera_latency", "tag_dropout_burst"):
+        out[SENSOR_PARAMS.start(name)] = getattr(config, name)
+    out[S_FRAME_STEPS], out[S_LATENCY_STEPS] = frame_steps(config), latency_steps(config)
+    out[S_LOSS_ENTER], out[S_LOSS_LEAVE] = loss_rates(config)
     # The sonar's beam bearings (cos, then sin), after the fixed part: [S_SONAR_FAN, S_SONAR_FAN + 2 beams).
     return np.concatenate([out, sensors.sonar_fan(config.sonar_beams, out[S_SONAR_HFOV])])
 

@@ -247,7 +247,7 @@ class DogWalkParallelEnv(ParallelEnv):
         self._outcome: str | None = None
         self._trail = {a: deque(maxlen=self.config.trail_length) for a in AGENTS}
         # Plain tuples cross into the kernels fastest (engine.structs).
-        self._state, obs_asv, obs_auv, aux, self._episode = envstep.reset(
+        self._state, obs_asv, obs_auv, aux, self._episode, self._camera = envstep.reset(
             self._sensor_params, tuple(self._scene), self._episode_params, self._noise_key, self.sensor_noise)
         self._noise_row = 1  # the first reading used row 0
         obs = {"asv": obs_asv, "auv": obs_auv}
@@ -270,14 +270,15 @@ class DogWalkParallelEnv(ParallelEnv):
         command = self._decode_actions(actions)
         # Physics, sensing, rewards, episode ends and the ASV planner: one compiled call, the per-tank
         # step of the batched env too. Plain tuples cross into the kernels fastest (engine.structs).
-        (new_state, status, robot, obs_asv, obs_auv, aux, terms_arr, reward, code, episode) = envstep.step(
+        (new_state, status, robot, obs_asv, obs_auv, aux, terms_arr, reward, code, episode, camera) = envstep.step(
             self._state, command, tuple(self._physics), self._sensor_params, tuple(self._scene), self._episode_params,
-            tuple(self._episode), self._noise_key, self._noise_row, self.sensor_noise)
+            tuple(self._episode), self._noise_key, self._noise_row, self.sensor_noise, self._camera)
         if status != tank.STATUS_OK:
             self._raise_physics_error(new_state, status, robot)
         self._state = new_state
         self._noise_row += 1  # only a step that happened uses up its noise row (as the batched env)
         self._episode = episode
+        self._camera = camera  # the cameras' memory (engine.camera): held detections, frames in flight
         obs = {"asv": obs_asv, "auv": obs_auv}
         self._last_aux = aux
         terms = dict(zip(REWARD_TERMS, terms_arr.tolist()))

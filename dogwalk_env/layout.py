@@ -18,6 +18,8 @@ Layouts:
 - sensor noise (:data:`NOISE`): one noise row (standard normals, then uniforms).
 - parameters (:data:`SENSOR_PARAMS`, :data:`EPISODE_PARAMS`): what ``config.pack_sensors`` and
   ``config.pack_episode`` pack from an ``EnvConfig``, field names equal to its attributes.
+- camera memory (:data:`CAMERA`): what each camera carries from step to step (held detection, frames
+  in flight, its dropout channel), ``engine.camera``.
 - episode results: :data:`REWARD_TERMS`, outcome codes, collision codes, the infos' integer flags.
 - obstacles (:data:`OBSTACLE`): one packed row per obstacle.
 """
@@ -119,6 +121,16 @@ def _half_sonar(cfg: Any) -> float:
     return math.radians(cfg.sonar_hfov_deg) / 2
 
 
+#: Cap of the ``tag_age`` readings (s): an older (or no) detection reads as this old.
+TAG_AGE_LIMIT: Final[float] = 10.0
+_TAG_AGE_MEANING = ("age of tag_pixel / tag_yaw: now - capture time of the last decoded frame, capped "
+                    "(preset ideal: 0 while detected, else time since the last detection); cap = none yet")
+
+
+def _tag_age() -> Field:
+    return Field("tag_age", 1, "s", _TAG_AGE_MEANING, lambda c, t: (0.0, TAG_AGE_LIMIT))
+
+
 #: The ASV's observation: its camera, LiDAR, localisation and planner.
 ASV_OBSERVATION: Final[Layout] = Layout("asv observation", [
     Field("tag_pixel", 2, "-", "AUV tag in the down camera, (u-cx)/cx, (v-cy)/cy; +x right (starboard), +y down "
@@ -134,6 +146,7 @@ ASV_OBSERVATION: Final[Layout] = Layout("asv observation", [
     Field("waypoint", 2, "m", "planner's current waypoint in the ASV body frame (fwd, left)",
           lambda c, t: (-_reach(t), _reach(t))),
     Field("target", 2, "m", "final target in the ASV body frame (fwd, left)", lambda c, t: (-_reach(t), _reach(t))),
+    _tag_age(),  # last, so that no older index moves (the shipped learned models read the fields before it)
 ])
 #: The AUV's observation: its camera, sonar, pressure sensor and IMU.
 AUV_OBSERVATION: Final[Layout] = Layout("auv observation", [
@@ -149,16 +162,18 @@ AUV_OBSERVATION: Final[Layout] = Layout("auv observation", [
     Field("roll", 1, "rad", "IMU roll", lambda c, t: (-np.pi, np.pi)),
     Field("pitch", 1, "rad", "IMU pitch (FLU: positive nose down)", lambda c, t: (-np.pi, np.pi)),
     Field("angular_rates", 3, "rad/s", "IMU body rates p, q, r (FLU)", lambda c, t: (-RATE_LIMIT, RATE_LIMIT)),
+    _tag_age(),
 ])
 OBSERVATIONS: Final[Mapping[str, Layout]] = MappingProxyType({"asv": ASV_OBSERVATION, "auv": AUV_OBSERVATION})
 ASV_OBS_DIM: Final[int] = ASV_OBSERVATION.size
 AUV_OBS_DIM: Final[int] = AUV_OBSERVATION.size
 OA_TAG_PIXEL, OA_TAG_DETECTED, OA_TAG_YAW = _starts(ASV_OBSERVATION, "tag_pixel", "tag_detected", "tag_yaw")
 OA_WALL_DISTANCE, OA_POSE, OA_VELOCITY = _starts(ASV_OBSERVATION, "wall_distance", "pose", "velocity")
-OA_WAYPOINT, OA_TARGET = _starts(ASV_OBSERVATION, "waypoint", "target")
+OA_WAYPOINT, OA_TARGET, OA_TAG_AGE = _starts(ASV_OBSERVATION, "waypoint", "target", "tag_age")
 OU_TAG_PIXEL, OU_TAG_DETECTED, OU_TAG_YAW = _starts(AUV_OBSERVATION, "tag_pixel", "tag_detected", "tag_yaw")
 OU_SONAR_RANGE, OU_SONAR_BEARING, OU_DEPTH = _starts(AUV_OBSERVATION, "sonar_range", "sonar_bearing", "depth")
 OU_ROLL, OU_PITCH, OU_ANGULAR_RATES = _starts(AUV_OBSERVATION, "roll", "pitch", "angular_rates")
+OU_TAG_AGE = AUV_OBSERVATION.start("tag_age")
 
 
 def observation_bounds(agent: str, config: Any, tank: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -271,6 +286,12 @@ SENSOR_PARAMS: Final[Layout] = Layout("sensor parameters", [
     *_names(NOISE_NAMES),
     Field("preset", meaning="index into PRESETS: 0 ideal (today's sensors), 1 honest (config.EnvConfig.preset)"),
     Field("tag_size", unit="m", meaning="AprilTag side (the honest camera)"),
+    # The honest camera's frames (engine.camera); the last four are derived by config.pack_sensors.
+    Field("camera_rate_hz", unit="1/s"), Field("camera_latency", unit="s"), Field("tag_dropout_burst", unit="frames"),
+    Field("camera_frame_steps", meaning="control steps per frame, 1 / (camera_rate_hz dt)"),
+    Field("camera_latency_steps", meaning="control steps from capture to delivery, ceil(camera_latency / dt)"),
+    Field("loss_enter", meaning="Gilbert-Elliott P(good -> lost) per frame"),
+    Field("loss_leave", meaning="Gilbert-Elliott P(lost -> good) per frame, 1 / tag_dropout_burst"),
 ])
 #: ``EnvConfig.preset`` values, packed as their index (sensor parameter ``preset``).
 PRESETS: Final[tuple[str, ...]] = ("ideal", "honest")
@@ -287,6 +308,8 @@ S_SD_LIDAR, S_SD_POSE_XY, S_SD_POSE_YAW = _starts(SENSOR_PARAMS, "lidar_range_no
 S_SD_VEL, S_SD_DEPTH = _starts(SENSOR_PARAMS, "velocity_noise", "depth_noise")
 S_SD_ATT, S_SD_RATE, S_P_DROPOUT = _starts(SENSOR_PARAMS, "attitude_noise", "rate_noise", "tag_dropout")
 S_PRESET, S_TAG_SIZE = _starts(SENSOR_PARAMS, "preset", "tag_size")
+S_FRAME_STEPS, S_LATENCY_STEPS = _starts(SENSOR_PARAMS, "camera_frame_steps", "camera_latency_steps")
+S_LOSS_ENTER, S_LOSS_LEAVE = _starts(SENSOR_PARAMS, "loss_enter", "loss_leave")
 #: Start of the noise levels (NOISE_NAMES order).
 S_NOISE: Final[int] = SENSOR_PARAMS.start(NOISE_NAMES[0])
 SENSOR_SIZE: Final[int] = SENSOR_PARAMS.size
@@ -309,6 +332,27 @@ E_W_PROGRESS, E_W_FORMATION, E_W_TAG_LOST = _starts(EPISODE_PARAMS, "reward_prog
 E_W_EFFORT, E_W_COLLISION = _starts(EPISODE_PARAMS, "reward_effort", "reward_collision")
 E_W_BREAK, E_W_SUCCESS = _starts(EPISODE_PARAMS, "reward_formation_break", "reward_success")
 EPISODE_SIZE: Final[int] = EPISODE_PARAMS.size
+
+# --------------------------------------------------------------------------------------------------
+# Camera memory (float64, one row per camera, [asv, auv]; engine.camera carries it from step to step)
+# --------------------------------------------------------------------------------------------------
+#: Frames a camera keeps in flight between capture and delivery (bounds camera_latency).
+CAMERA_FRAMES: Final[int] = 8
+#: One pending frame: decoded (1/0), then the detection it carries.
+FRAME: Final[Layout] = Layout("camera frame", [Field("decoded"), Field("tag_pixel", 2), Field("tag_yaw")])
+CAMERA: Final[Layout] = Layout("camera memory", [
+    Field("tag_pixel", 2, meaning="the last decoded (delivered) detection's pixel"),
+    Field("tag_yaw", 1, "rad", "and its tag yaw"),
+    Field("capture_step", 1, meaning="its capture step (-1: none yet); preset ideal: the last detected step"),
+    Field("fresh", 1, meaning="1 if the latest delivered frame decoded the tag"),
+    Field("lost", 1, meaning="Gilbert-Elliott channel state of the latest captured frame (1 = lost)"),
+    Field("frames", CAMERA_FRAMES * FRAME.size, meaning="ring of frames in flight, frame f in slot f % CAMERA_FRAMES"),
+])
+K_TAG_PIXEL, K_TAG_YAW, K_CAPTURE_STEP = _starts(CAMERA, "tag_pixel", "tag_yaw", "capture_step")
+K_FRESH, K_LOST, K_FRAMES = _starts(CAMERA, "fresh", "lost", "frames")
+FR_DECODED, FR_TAG_PIXEL, FR_TAG_YAW = _starts(FRAME, "decoded", "tag_pixel", "tag_yaw")
+FRAME_SIZE: Final[int] = FRAME.size
+CAMERA_DIM: Final[int] = CAMERA.size
 
 # --------------------------------------------------------------------------------------------------
 # Episode results

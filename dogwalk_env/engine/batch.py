@@ -91,11 +91,11 @@ def _decode_tank(actions_asv: np.ndarray, actions_auv: np.ndarray, i: int, param
 @nb.njit(cache=True)
 def _reset_tank(i: int, slot: int, key: np.uint64, params: BatchParams, slots: Slots, noise_buf: np.ndarray,
                 work: np.ndarray, state: np.ndarray, obs_asv: np.ndarray, obs_auv: np.ndarray,
-                aux: np.ndarray) -> Episode:
+                aux: np.ndarray, camera: np.ndarray) -> Episode:
     """Reset tank i to the scenario in ``slot`` with episode ``key`` into row i of the outputs
     (envstep.reset_into; ``work``: tank.step_work_size scratch); returns the new episode state."""
     return envstep.reset_into(_scene(slots, i, slot), params.sensors, params.episode, key, params.noisy, noise_buf,
-                              work[tank.PHYSICS_WORK :], state[i], obs_asv[i], obs_auv[i], aux[i])
+                              work[tank.PHYSICS_WORK :], state[i], obs_asv[i], obs_auv[i], aux[i], camera[i])
 
 
 @nb.njit(cache=True, inline="always")
@@ -118,8 +118,8 @@ def batch_reset(reset_mask: np.ndarray, tanks: Tanks | tuple, params: BatchParam
     # members and are rebuilt inside (no copies).
     sp, ep, asv_dofs, auv_dofs, noisy, auto_reset, flip_slot = params
     starts, obstacles, n_obs, dims, paths, rests, n_path, currents, time_limits = slots
-    state, obs_asv, obs_auv, aux, time, unseen, waypoint, dist, slot, noise_key, noise_row, ended = tanks
-    state, obs_asv, obs_auv, aux = state.copy(), obs_asv.copy(), obs_auv.copy(), aux.copy()
+    state, obs_asv, obs_auv, aux, time, unseen, waypoint, dist, slot, noise_key, noise_row, ended, camera = tanks
+    state, obs_asv, obs_auv, aux, camera = state.copy(), obs_asv.copy(), obs_auv.copy(), aux.copy(), camera.copy()
     time, unseen, waypoint, dist = time.copy(), unseen.copy(), waypoint.copy(), dist.copy()
     slot, noise_key, noise_row, ended = slot.copy(), noise_key.copy(), noise_row.copy(), ended.copy()
     n = state.shape[0]
@@ -129,11 +129,11 @@ def batch_reset(reset_mask: np.ndarray, tanks: Tanks | tuple, params: BatchParam
             sl = Slots(starts, obstacles, n_obs, dims, paths, rests, n_path, currents, time_limits)
             noise_buf = np.zeros(NOISE_DIM)
             work = np.empty(tank.step_work_size(sp))
-            e = _reset_tank(i, slot[i], noise_key[i], par, sl, noise_buf, work, state, obs_asv, obs_auv, aux)
+            e = _reset_tank(i, slot[i], noise_key[i], par, sl, noise_buf, work, state, obs_asv, obs_auv, aux, camera)
             _write_episode(i, e, time, unseen, waypoint, dist)
             noise_row[i] = 1
             ended[i] = OUTCOME_RUNNING
-    return Tanks(state, obs_asv, obs_auv, aux, time, unseen, waypoint, dist, slot, noise_key, noise_row, ended)
+    return Tanks(state, obs_asv, obs_auv, aux, time, unseen, waypoint, dist, slot, noise_key, noise_row, ended, camera)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -166,13 +166,14 @@ def batch_step(params: BatchParams | tuple, physics: Physics | tuple, slots: Slo
     p_asv, p_auv, mode, n_substeps, dt, pitch_limit = physics
     sp, ep, asv_dofs, auv_dofs, noisy, auto_reset, flip_slot = params
     starts, obstacles, n_obs, dims, paths, rests, n_path, currents, time_limits = slots
-    state, obs_asv, obs_auv, aux, time, unseen, waypoint, dist, slot, noise_key, noise_row, ended = tanks
+    state, obs_asv, obs_auv, aux, time, unseen, waypoint, dist, slot, noise_key, noise_row, ended, camera = tanks
     # The tanks after the step ("new_"); the rows returned are theirs ("now_"), and the step's own rows
     # ("fin_", the final rows of an episode that ended) are separate.
     new_state, new_unseen, new_dist = np.empty_like(state), np.empty((n, 2)), np.empty(n)
     new_obs_asv, new_obs_auv = np.empty((n, ASV_OBS_DIM), dtype=np.float32), np.empty((n, AUV_OBS_DIM), np.float32)
     new_aux, new_time, new_waypoint = np.empty((n, AUX_DIM)), np.empty(n), np.empty(n, dtype=np.int64)
     new_slot, new_key, new_row, new_ended = slot.copy(), noise_key.copy(), noise_row.copy(), np.empty(n, np.int64)
+    new_camera = camera.copy()  # each tank's step moves its own row on in place
     now_terms, now_outcome = np.empty((n, N_TERMS)), np.empty(n, dtype=np.int64)
     now_flags = np.empty((n, FLAGS_DIM), dtype=np.int64)
     fin_obs_asv, fin_obs_auv = np.empty((n, ASV_OBS_DIM), dtype=np.float32), np.empty((n, AUV_OBS_DIM), np.float32)
@@ -188,16 +189,17 @@ def batch_step(params: BatchParams | tuple, physics: Physics | tuple, slots: Slo
             BatchParams(sp, ep, asv_dofs, auv_dofs, noisy, auto_reset, flip_slot),
             Physics(p_asv, p_auv, mode, n_substeps, dt, pitch_limit),
             Slots(starts, obstacles, n_obs, dims, paths, rests, n_path, currents, time_limits),
-            Tanks(state, obs_asv, obs_auv, aux, time, unseen, waypoint, dist, slot, noise_key, noise_row, ended),
+            Tanks(state, obs_asv, obs_auv, aux, time, unseen, waypoint, dist, slot, noise_key, noise_row, ended,
+                  camera),
             Tanks(new_state, new_obs_asv, new_obs_auv, new_aux, new_time, new_unseen, new_waypoint, new_dist, new_slot,
-                  new_key, new_row, new_ended),
+                  new_key, new_row, new_ended, new_camera),
             Rows(new_obs_asv, new_obs_auv, new_aux, now_terms, new_time, new_waypoint, now_outcome, now_flags),
             Rows(fin_obs_asv, fin_obs_auv, fin_aux, fin_terms, fin_time, fin_waypoint, fin_outcome, fin_flags),
             status, status_robot, reward)
     return StepResult(
         status, status_robot, reward,
         Tanks(new_state, new_obs_asv, new_obs_auv, new_aux, new_time, new_unseen, new_waypoint, new_dist, new_slot,
-              new_key, new_row, new_ended),
+              new_key, new_row, new_ended, new_camera),
         now_terms, now_outcome, now_flags,
         Rows(fin_obs_asv, fin_obs_auv, fin_aux, fin_terms, fin_time, fin_waypoint, fin_outcome, fin_flags))
 
@@ -241,7 +243,7 @@ def _step_chunk(lo: int, hi: int, actions_asv: np.ndarray, actions_auv: np.ndarr
         st, robot, rw, oc, e = envstep.step_into(
             tanks.state[i], command, physics, sp, _scene(slots, i, s), ep, before, tanks.noise_key[i],
             tanks.noise_row[i], noisy, noise_buf, work, after.state[i], final.obs_asv[i], final.obs_auv[i],
-            final.aux[i], final.terms[i])
+            final.aux[i], final.terms[i], after.camera[i])
         if st != tank.STATUS_OK:
             # This tank's state diverged (wrench mode): its episode ends at its last valid step with its own
             # outcome, and it is reset or frozen like any ended tank; the other tanks go on.
@@ -272,7 +274,7 @@ def _step_chunk(lo: int, hi: int, actions_asv: np.ndarray, actions_auv: np.ndarr
             after.slot[i] = s_new
             after.noise_key[i] = key
             e0 = _reset_tank(i, s_new, key, params, slots, noise_buf, work, after.state, after.obs_asv,
-                             after.obs_auv, after.aux)
+                             after.obs_auv, after.aux, after.camera)
             _write_episode(i, e0, after.time, after.unseen, after.waypoint, after.dist)
             after.noise_row[i] = 1
             now.terms[i] = 0.0

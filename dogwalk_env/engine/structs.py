@@ -98,6 +98,7 @@ class Tanks(NamedTuple):
     noise_key: np.ndarray  # uint64 [N] the episode's noise key (dogwalk_env.noise)
     noise_row: np.ndarray  # int64 [N] the next noise row
     ended: np.ndarray  # int64 [N] a frozen tank's outcome code, OUTCOME_RUNNING for a live one
+    camera: np.ndarray  # [N, 2, CAMERA_DIM] each tank's camera memory (engine.camera)
 
 
 class Rows(NamedTuple):

@@ -325,7 +325,8 @@ def sense_into(state: np.ndarray, sp: np.ndarray, obstacles: np.ndarray, dims: n
         aux[X_TAG_PIXEL + 2 * k] = xn
         aux[X_TAG_PIXEL + 2 * k + 1] = yn
         aux[X_TAG_SAFE + k] = 1.0 if in_safe else 0.0
-        detected = seen and not (noisy and noise[N_DROPOUT + k] < sp[S_P_DROPOUT])
+        # The honest camera draws its dropouts per frame, in bursts, from this uniform (engine.camera).
+        detected = seen and not (noisy and not honest and noise[N_DROPOUT + k] < sp[S_P_DROPOUT])
         sd_yaw = sp[S_SD_TAG_YAW]
         if honest and detected:  # the whole tag must be in the image; its yaw noise grows with range
             if k == ASV:
