@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 import importlib.util
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,6 +51,33 @@ def algo_class(algo: str) -> Any:
     return {"ppo": PPO, "sac": SAC}[algo]
 
 
+#: Written beside a new model's config.json: {agent: [observation field names it was trained on]}.
+FIELDS_FILE = "observation_fields.json"
+#: The first observation field added after the shipped models were trained (issue 11); a model without
+#: FIELDS_FILE was trained on the fields before it.
+FIRST_NEW_FIELD = "tag_age"
+
+
+def trained_columns(fields: Mapping[str, slice], names: Sequence[str] | None) -> np.ndarray:
+    """Indices into an env observation (``fields``: its ``observation_fields``) of the fields a model was
+    trained on, in training order; ``names`` None: every field before :data:`FIRST_NEW_FIELD`."""
+    order = list(fields)
+    if names is None:
+        names = order[: order.index(FIRST_NEW_FIELD)] if FIRST_NEW_FIELD in order else order
+    missing = [n for n in names if n not in fields]
+    if missing:
+        raise ValueError(f"the model reads observation fields {missing} this env lacks; it has {order}")
+    return np.concatenate([np.arange(fields[n].start, fields[n].stop) for n in names]).astype(np.intp)
+
+
+def read_fields(model_path: Path) -> dict[str, list[str]] | None:
+    """The :data:`FIELDS_FILE` beside (or one level above) a model file, None for older models."""
+    for candidate in (model_path.parent / FIELDS_FILE, model_path.parent.parent / FIELDS_FILE):
+        if candidate.exists():
+            return json.loads(candidate.read_text())
+    return None
+
+
 #: The trained AUV shipped with the package (see docs/learned_auv.md).
 SHIPPED: dict[str, Path] = {"learned_auv": Path(__file__).parent / "learned_auv" / "model.zip"}
 
@@ -62,24 +89,31 @@ class LearnedController(Controller):
         agent, fields, dt: As :class:`Controller`.
         model: A loaded SB3 model (``predict(obs, deterministic=True)``).
         low, high: The agent's observation-space bounds, for the training-time normalisation.
+        columns: The observation entries the model reads (:func:`trained_columns`); None: all.
     """
 
     def __init__(self, agent: str, fields: Mapping[str, slice], dt: float, model: Any,
-                 low: np.ndarray, high: np.ndarray) -> None:
+                 low: np.ndarray, high: np.ndarray, columns: np.ndarray | None = None) -> None:
         super().__init__(agent, fields, dt)
         self.model = model
-        self._lo = np.asarray(low, dtype=np.float64)
-        self._span = np.asarray(high, dtype=np.float64) - self._lo
+        self._columns = np.arange(len(low)) if columns is None else np.asarray(columns, dtype=np.intp)
+        self._lo = np.asarray(low, dtype=np.float64)[self._columns]
+        self._span = np.asarray(high, dtype=np.float64)[self._columns] - self._lo
+        want = getattr(getattr(model, "observation_space", None), "shape", None)
+        if want is not None and tuple(want) != (len(self._columns),):
+            raise ValueError(f"the {agent} model reads {want[0]} observation entries, the fields given have "
+                             f"{len(self._columns)}")
+        self._low, self._high = np.asarray(low), np.asarray(high)
 
     def __deepcopy__(self, memo: dict) -> LearnedController:
         # The model is read-only at inference; share it instead of copying the torch module.
-        return LearnedController(self.agent, self.fields, self.dt, self.model, self._lo, self._lo + self._span)
+        return LearnedController(self.agent, self.fields, self.dt, self.model, self._low, self._high, self._columns)
 
     def reset(self, seed: int | None = None) -> None:
         self.record = ControllerRecord()
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        obs = normalize_observation(observation, self._lo, self._span)
+        obs = normalize_observation(np.asarray(observation)[self._columns], self._lo, self._span)
         action, _ = self.model.predict(obs, deterministic=True)
         detected = self.read(observation, "tag_detected")[0] > 0.5
         self.record = ControllerRecord(zone="safe" if detected else "lost")
@@ -109,6 +143,7 @@ class LearnedModel:
     agent: str
     partner: str
     model: Any
+    fields: Sequence[str] | None = None  # the observation fields it was trained on (None: before tag_age)
 
 
 @functools.lru_cache(maxsize=8)
@@ -120,7 +155,9 @@ def load_model(name_or_path: str) -> LearnedModel:
     config = load_config(path)
     model = algo_class(config["algo"]).load(path, device="cpu")
     label = name_or_path if name_or_path in SHIPPED else f"learned:{path}"
-    return LearnedModel(label=label, agent=config["agent"], partner=config["partner"], model=model)
+    fields = read_fields(path)
+    return LearnedModel(label=label, agent=config["agent"], partner=config["partner"], model=model,
+                        fields=None if fields is None else tuple(fields[config["agent"]]))
 
 
 def learned_spec(model: LearnedModel, partner: PolicySpec) -> PolicySpec:
@@ -130,8 +167,9 @@ def learned_spec(model: LearnedModel, partner: PolicySpec) -> PolicySpec:
     def single(env: Any) -> MultiAgentPolicy:
         agent = model.agent
         space = env.observation_space(agent)
-        learner = LearnedController(agent, env.observation_fields(agent), env.config.dt, model.model,
-                                    space.low, space.high)
+        fields = env.observation_fields(agent)
+        learner = LearnedController(agent, fields, env.config.dt, model.model, space.low, space.high,
+                                    trained_columns(fields, model.fields))
         other = [a for a in env.possible_agents if a != agent][0]
         return MultiAgentPolicy({agent: learner, other: partner.make(env).controllers[other]}, name=model.label)
 

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
-from dogwalk_policies.learned import normalize_observation
+from dogwalk_policies.learned import normalize_observation, trained_columns
 from dogwalk_policies.spec import PolicySpec
 
 #: The run's description, written by training beside its checkpoints.
@@ -72,6 +72,17 @@ class LearnedTeam:
     algo: str
     modules: Mapping[str, Any]
     bounds: Mapping[str, tuple[np.ndarray, np.ndarray]]
+    #: Each robot's observation fields in training (team.json ``observation_fields``; None: a run saved
+    #: before it named them, trained on the fields before ``tag_age``).
+    fields: Mapping[str, Sequence[str] | None] | None = None
+
+    def columns(self, agent: str, env_fields: Mapping[str, slice]) -> np.ndarray:
+        """The entries of the env's observation that ``agent``'s module reads (learned.trained_columns)."""
+        cols = trained_columns(env_fields, (self.fields or {}).get(agent))
+        if len(cols) != len(self.bounds[agent][0]):
+            raise ValueError(f"the {agent} module was trained on {len(self.bounds[agent][0])} observation entries, "
+                             f"its fields have {len(cols)} in this env")
+        return cols
 
 
 def require_rllib() -> None:
@@ -116,7 +127,9 @@ def load_team(run_dir: str, checkpoint: str | None = None) -> LearnedTeam:
               for a, (lo, hi) in meta["observation_bounds"].items()}
     shipped = [name for name, folder in SHIPPED.items() if Path(run_dir) == folder]
     label = shipped[0] if shipped else f"{meta['algo']}:{run_dir}"
-    return LearnedTeam(label=label, algo=meta["algo"], modules=modules, bounds=bounds)
+    fields = meta.get("observation_fields")
+    return LearnedTeam(label=label, algo=meta["algo"], modules=modules, bounds=bounds,
+                       fields=None if fields is None else {a: tuple(fields[a]) for a in AGENTS})
 
 
 def deterministic_actions(module: Any, obs: np.ndarray) -> np.ndarray:
@@ -141,21 +154,23 @@ class TeamController(Controller):
     """One robot of a learned team (the single-episode form)."""
 
     def __init__(self, agent: str, fields: Mapping[str, slice], dt: float, module: Any,
-                 bounds: tuple[np.ndarray, np.ndarray]) -> None:
+                 bounds: tuple[np.ndarray, np.ndarray], columns: np.ndarray | None = None) -> None:
         super().__init__(agent, fields, dt)
         self.module = module
         self._lo = np.asarray(bounds[0], dtype=np.float64)
         self._span = np.asarray(bounds[1], dtype=np.float64) - self._lo
+        self._columns = np.arange(len(self._lo)) if columns is None else np.asarray(columns, dtype=np.intp)
 
     def __deepcopy__(self, memo: dict) -> TeamController:
         # Read-only at inference: share the module instead of copying it.
-        return TeamController(self.agent, self.fields, self.dt, self.module, (self._lo, self._lo + self._span))
+        return TeamController(self.agent, self.fields, self.dt, self.module, (self._lo, self._lo + self._span),
+                              self._columns)
 
     def reset(self, seed: int | None = None) -> None:
         self.record = ControllerRecord()
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        obs = normalize_observation(observation, self._lo, self._span)
+        obs = normalize_observation(np.asarray(observation)[self._columns], self._lo, self._span)
         self.record = _record(observation, self.fields)
         return deterministic_actions(self.module, obs[None])[0]
 
@@ -172,6 +187,7 @@ class TeamBatchedPolicy:
         self.learned = tuple(learned)
         self.partner = partner.make_batched(env, n_envs) if partner is not None and len(self.learned) < 2 else None
         self.fields = {a: dict(env.observation_fields(a)) for a in AGENTS}
+        self._columns = {a: team.columns(a, self.fields[a]) for a in self.learned}
         self._last: dict[str, np.ndarray] = {}
 
     def reset(self, mask: np.ndarray | None = None, seeds: Sequence[int] | None = None) -> None:
@@ -182,7 +198,8 @@ class TeamBatchedPolicy:
         out = dict(self.partner.act(observations)) if self.partner is not None else {}
         for a in self.learned:
             lo, hi = self.team.bounds[a]
-            out[a] = deterministic_actions(self.team.modules[a], normalize_observation(observations[a], lo, hi - lo))
+            own = np.asarray(observations[a])[:, self._columns[a]]
+            out[a] = deterministic_actions(self.team.modules[a], normalize_observation(own, lo, hi - lo))
             self._last[a] = np.asarray(observations[a])
         return {a: out[a] for a in observations}
 
@@ -212,8 +229,9 @@ def team_spec(team: LearnedTeam, learned: Sequence[str] = AGENTS, partner: Polic
         scripted = partner.make(env).controllers if len(learned) < 2 else {}  # type: ignore[union-attr]
         for a in AGENTS:
             if a in learned:
-                controllers[a] = TeamController(a, env.observation_fields(a), env.config.dt, team.modules[a],
-                                                team.bounds[a])
+                fields = env.observation_fields(a)
+                controllers[a] = TeamController(a, fields, env.config.dt, team.modules[a], team.bounds[a],
+                                                team.columns(a, fields))
             else:
                 controllers[a] = scripted[a]
         return MultiAgentPolicy(controllers, name=name)

@@ -13,6 +13,7 @@ extra.
 Output directory::
 
     DIR/config.json            the TrainConfig (and what was resumed)
+    DIR/observation_fields.json each robot's observation field names (what the model reads, by name)
     DIR/model.zip              the latest model (also what `dogwalk evaluate --policy DIR/model.zip` loads)
     DIR/checkpoints/step_N.zip periodic checkpoints
     DIR/learning_curve.csv     timesteps, wall_s, eval_success_rate, eval_return, eval_length
@@ -33,9 +34,10 @@ from typing import Any
 
 import numpy as np
 
+from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 from dogwalk_policies.dog_walking import DOG_WALKING
-from dogwalk_policies.learned import ALGORITHMS, LearnedModel, algo_class, learned_spec, require_rl
+from dogwalk_policies.learned import ALGORITHMS, FIELDS_FILE, LearnedModel, algo_class, learned_spec, require_rl
 from dogwalk_policies.runner import run_episodes
 from dogwalk_policies.spec import PolicySpec
 
@@ -292,6 +294,8 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
         raise ValueError(f"partner spec {partner.name!r} does not match the config's partner {config.partner!r}")
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(config.to_json(), indent=2))
+    # The fields the model reads, by name, so a later observation layout still feeds it these (issue 11).
+    (out / FIELDS_FILE).write_text(json.dumps({a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS}, indent=2))
     torch.set_num_threads(1)  # small MLPs: threads only add overhead on 2 cores
     venv = make_vec_env(config, partner)
     algo = algo_class(config.algo)

@@ -11,7 +11,7 @@ does (:mod:`dogwalk_policies.learned_team`). ``train(..., resume=DIR)`` restores
 Output directory::
 
     DIR/config.json               the TeamTrainConfig
-    DIR/team.json                 algorithm, checkpoint to act with (the latest), observation bounds
+    DIR/team.json                 algorithm, checkpoint to act with (the latest), observation bounds and fields
     DIR/checkpoints/step_N/       RLlib Algorithm checkpoints (modules under learner_group/learner/rl_module/)
     DIR/learning_curve.csv        timesteps, wall_s (training time, evaluations excluded), eval_* (held-out),
                                   train_* (training episodes: success rate, team return, episodes so far)
@@ -42,6 +42,7 @@ from dogwalk_baselines.rl.sb3 import EVAL_SEED_OFFSET, JsonConfig, held_out_tank
 from dogwalk_baselines.rllib import config as rl_config
 from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
 from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
+from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_policies.learned_team import TEAM_FILE, load_team, team_spec
 from dogwalk_policies.runner import run_episodes
 
@@ -286,7 +287,7 @@ def _checkpoint(algo: Any, config: TeamTrainConfig, out: Path, steps: int, wall:
     path = out / "checkpoints" / f"step_{steps}"
     algo.save_to_path(str(path.resolve()))
     meta = {"algo": config.algo, "checkpoint": str(path.relative_to(out)), "observation_bounds": bounds,
-            "timesteps": steps}
+            "observation_fields": {a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS}, "timesteps": steps}
     (out / TEAM_FILE).write_text(json.dumps(meta, indent=2))
     episodes = evaluate_checkpoint(config, out, path, config.eval_episodes)
     with (out / EVAL_FILE).open("a") as fh:  # per-episode results (the marl-eval export reads them)
