@@ -72,7 +72,9 @@ def parallel_env(
             their meaning, units and defaults; an unknown name is a TypeError that lists them):
 
             * realism: ``preset`` (``"ideal"``, the default, or ``"honest"``: side-wall d_W, the tag as a
-              square of ``tag_size`` m, range-dependent tag noise, no DVL; README "Presets");
+              square of ``tag_size`` m, range-dependent tag noise, no DVL, a camera of ``camera_rate_hz``
+              frames per second with ``camera_latency`` and dropout bursts of ``tag_dropout_burst``
+              frames; README "Presets");
             * timing: ``dt``, ``substeps``;
             * cameras: ``camera_width``, ``camera_height``, ``camera_hfov_deg``, ``tag_detection_range``,
               ``safe_area``;

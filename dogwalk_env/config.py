@@ -89,7 +89,7 @@ class EnvConfig:
             the authors: 0.16 m is a documented choice (``honest.TAG_SIZE``). The controllers are tuned
             for "ideal" (docs/controllers.md).
         camera_rate_hz: Frames per second the "honest" tag detector decodes (engine.camera); frames
-            are captured at control steps, so it must be 1 / (n dt) for a whole n >= 1 (dt = 0.1 s:
+            are captured at control steps, so under "honest" it must be 1 / (n dt), n >= 1 (dt = 0.1 s:
             10, 5, 3.33.., 2.5, 2 ... Hz). The authors state no rate: 5 Hz is a documented choice for
             AprilTag detection at 640 x 480 on the robots' companion computers (docs/model.md).
         camera_latency: Capture-to-controller delay of a frame's detection (s), read by "honest";
@@ -192,24 +192,26 @@ class EnvConfig:
                 check_number(f.name, getattr(self, f.name))
 
     def _check_camera(self) -> None:
-        """One-line errors for the honest camera's frame rate, latency and dropout bursts."""
+        """One-line errors for the camera's frame rate, latency and dropout bursts; the frame timing must
+        fit the control steps only where it is read (preset "honest")."""
         check_number("camera_rate_hz", self.camera_rate_hz, lo=0.0, lo_open=True)
-        ratio = 1.0 / (self.camera_rate_hz * self.dt)
-        steps = int(round(ratio)) if ratio < 1e6 else 0  # a frame per 1e5 s and slower is refused too
-        if steps < 1 or abs(steps * self.dt * self.camera_rate_hz - 1.0) > 1e-6:
-            rates = ", ".join(f"{1.0 / (n * self.dt):.4g}" for n in range(1, 6))
-            raise ValueError(f"camera_rate_hz must be 1 / (n dt) for a whole number n >= 1 (frames at control steps; "
-                             f"dt = {self.dt}: {rates} ... Hz), got {self.camera_rate_hz!r}")
-        longest = (CAMERA_FRAMES * steps - 1) * self.dt
         check_number("camera_latency", self.camera_latency, lo=0.0)
-        if latency_steps(self) > CAMERA_FRAMES * steps - 1:
-            raise ValueError(f"camera_latency must be <= {longest:.6g} s ({CAMERA_FRAMES} frames in flight at "
-                             f"camera_rate_hz {self.camera_rate_hz}), got {self.camera_latency!r}")
         check_number("tag_dropout_burst", self.tag_dropout_burst, lo=1.0)
         p = self.tag_dropout
         if p < 1.0 and self.tag_dropout_burst * (1.0 - p) < p:
             raise ValueError(f"tag_dropout_burst must be >= tag_dropout / (1 - tag_dropout) = {p / (1.0 - p):.6g} "
                              f"frames (mean burst, lost frames per good frame), got {self.tag_dropout_burst!r}")
+        if self.preset != "honest":
+            return
+        steps = frame_steps(self)
+        if steps < 1 or abs(steps * self.dt * self.camera_rate_hz - 1.0) > 1e-6:
+            rates = ", ".join(f"{1.0 / (n * self.dt):.4g}" for n in range(1, 6))
+            raise ValueError(f"camera_rate_hz must be 1 / (n dt) for a whole number n >= 1 (frames at control steps; "
+                             f"dt = {self.dt}: {rates} ... Hz), got {self.camera_rate_hz!r}")
+        if latency_steps(self) > CAMERA_FRAMES * steps - 1:
+            longest = (CAMERA_FRAMES * steps - 1) * self.dt
+            raise ValueError(f"camera_latency must be <= {longest:.6g} s ({CAMERA_FRAMES} frames in flight at "
+                             f"camera_rate_hz {self.camera_rate_hz}), got {self.camera_latency!r}")
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -227,8 +229,10 @@ class EnvConfig:
 
 
 def frame_steps(config: EnvConfig) -> int:
-    """Control steps per camera frame, round(1 / (camera_rate_hz dt))."""
-    return int(round(1.0 / (config.camera_rate_hz * config.dt)))
+    """Control steps per camera frame, round(1 / (camera_rate_hz dt)) (0 for a frame per 1e5 s or slower:
+    refused under "honest")."""
+    ratio = 1.0 / (config.camera_rate_hz * config.dt)
+    return int(round(ratio)) if ratio < 1e6 else 0
 
 
 def latency_steps(config: EnvConfig) -> int:
@@ -271,7 +275,8 @@ def pack_sensors(config: EnvConfig) -> np.ndarray:
     out[S_TAG_SIZE] = config.tag_size
     for name in ("camera_rate_hz", "camera_latency", "tag_dropout_burst"):
         out[SENSOR_PARAMS.start(name)] = getattr(config, name)
-    out[S_FRAME_STEPS], out[S_LATENCY_STEPS] = frame_steps(config), latency_steps(config)
+    # At least one step per frame, so that the ideal camera's packed row is well defined too (unread).
+    out[S_FRAME_STEPS], out[S_LATENCY_STEPS] = max(frame_steps(config), 1), latency_steps(config)
     out[S_LOSS_ENTER], out[S_LOSS_LEAVE] = loss_rates(config)
     # The sonar's beam bearings (cos, then sin), after the fixed part: [S_SONAR_FAN, S_SONAR_FAN + 2 beams).
     return np.concatenate([out, sensors.sonar_fan(config.sonar_beams, out[S_SONAR_HFOV])])

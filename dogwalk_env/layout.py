@@ -135,7 +135,8 @@ def _tag_age() -> Field:
 ASV_OBSERVATION: Final[Layout] = Layout("asv observation", [
     Field("tag_pixel", 2, "-", "AUV tag in the down camera, (u-cx)/cx, (v-cy)/cy; +x right (starboard), +y down "
           "(aft)", lambda c, t: (-1.0, 1.0)),
-    Field("tag_detected", 1, "-", "1 if the AUV tag is decoded", lambda c, t: (0.0, 1.0)),
+    Field("tag_detected", 1, "-", "1 if the AUV tag is decoded (honest: in the latest frame delivered)",
+          lambda c, t: (0.0, 1.0)),
     Field("tag_yaw", 1, "rad", "AUV heading relative to the ASV heading (AprilTag pose)", lambda c, t: (-np.pi, np.pi)),
     Field("wall_distance", 1, "m", "signed nearest-wall distance d_W (LiDAR): < 0 wall on the left, > 0 right",
           lambda c, t: (-c.lidar_max_range, c.lidar_max_range)),
@@ -152,7 +153,8 @@ ASV_OBSERVATION: Final[Layout] = Layout("asv observation", [
 AUV_OBSERVATION: Final[Layout] = Layout("auv observation", [
     Field("tag_pixel", 2, "-", "ASV tag in the up camera, normalised; +x right = AUV's left, +y down = aft",
           lambda c, t: (-1.0, 1.0)),
-    Field("tag_detected", 1, "-", "1 if the ASV tag is decoded", lambda c, t: (0.0, 1.0)),
+    Field("tag_detected", 1, "-", "1 if the ASV tag is decoded (honest: in the latest frame delivered)",
+          lambda c, t: (0.0, 1.0)),
     Field("tag_yaw", 1, "rad", "ASV heading relative to the AUV heading", lambda c, t: (-np.pi, np.pi)),
     Field("sonar_range", 1, "m", "nearest sonar return d_O (obstacles and walls), max range if none",
           lambda c, t: (c.sonar_min_range, c.sonar_max_range)),

@@ -94,7 +94,7 @@ def _lost(camera: np.ndarray, k: int, step: int, sp: np.ndarray, noise: np.ndarr
     return lost
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # inlined into the tank step: its arrays pass no call
 def camera_into(camera: np.ndarray, step: int, sp: np.ndarray, dt: float, noise: np.ndarray, noisy: bool,
                 obs_asv: np.ndarray, obs_auv: np.ndarray) -> None:
     """Apply the camera memory ``camera`` [2, CAMERA_DIM] (updated in place) to the instantaneous tag

@@ -22,6 +22,7 @@ from dogwalk_baselines.rl.sb3 import TrainConfig, evaluate_model, train  # noqa:
 from dogwalk_baselines.rl.single_agent import SingleAgentEnv  # noqa: E402
 from dogwalk_baselines.rl.vec_env import DogWalkVecEnv  # noqa: E402
 from dogwalk_env.batched import tank_seed  # noqa: E402
+from dogwalk_env.layout import AUV_OBSERVATION  # noqa: E402
 from dogwalk_env.scenarios import load  # noqa: E402
 from dogwalk_policies.dog_walking import DOG_WALKING  # noqa: E402
 from dogwalk_policies.learned import algo_class, normalize_observation  # noqa: E402
@@ -77,7 +78,7 @@ def test_vec_env_conventions_and_ppo_smoke():
     venv = DogWalkVecEnv(4, learner="auv", scenario=sc, sensor_noise=True)
     venv.seed(3)
     obs = venv.reset()
-    assert obs.shape == (4, 12) and obs.dtype == np.float32
+    assert obs.shape == (4, AUV_OBSERVATION.size) and obs.dtype == np.float32
     assert venv.observation_space.contains(obs[0])
     for step in range(1, 100):  # step cap
         venv.step_async(np.zeros((4, 6), np.float32))
@@ -87,7 +88,7 @@ def test_vec_env_conventions_and_ppo_smoke():
             break
     assert step == 10 and dones.all()
     assert all(info["TimeLimit.truncated"] and info["outcome"] == "timeout" for info in infos)
-    assert infos[0]["terminal_observation"].shape == (12,)
+    assert infos[0]["terminal_observation"].shape == (AUV_OBSERVATION.size,)
     venv = DogWalkVecEnv(4, learner="auv", partner=RANDOM, scenario="case1", seed=0)
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
     model.learn(256)
@@ -114,7 +115,7 @@ def test_vec_env_passes_sb3s_vec_env_checks():
 
     venv = VecCheckNan(DogWalkVecEnv(3, learner="auv", scenario="random", sensor_noise=True, seed=1), raise_exception=True)
     obs = venv.reset()
-    assert obs.shape == (3, 12) and np.all(np.abs(obs) <= 1.0)
+    assert obs.shape == (3, AUV_OBSERVATION.size) and np.all(np.abs(obs) <= 1.0)
     for _ in range(20):
         obs, rewards, dones, infos = venv.step(np.zeros((3, 6), np.float32))
     assert rewards.dtype == np.float32 and dones.dtype == bool and len(infos) == 3
@@ -161,6 +162,8 @@ def test_training_run_saves_reloads_resumes_and_evaluates(tmp_path):
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
     assert [int(r["timesteps"]) for r in rows] == [1024, 2048]
     assert json.loads((out / "config.json").read_text())["partner"] == "dog_walking"
+    fields = json.loads((out / "observation_fields.json").read_text())  # what the model reads, by name
+    assert fields["auv"] == list(AUV_OBSERVATION.names) and fields["auv"][-1] == "tag_age"
 
     train(TrainConfig(timesteps=3072), resume=out)
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
@@ -176,7 +179,7 @@ def test_training_run_saves_reloads_resumes_and_evaluates(tmp_path):
     assert again["eval_success_rate"] == float(rows[-1]["eval_success_rate"])
     # Training moved the policy: the first checkpoint and the last act differently on one observation.
     first = algo_class("ppo").load(out / "checkpoints" / "step_1024.zip", device="cpu")
-    probe = np.linspace(-1, 1, 12, dtype=np.float32)
+    probe = np.linspace(-1, 1, AUV_OBSERVATION.size, dtype=np.float32)
     assert not np.array_equal(first.predict(probe, deterministic=True)[0], model.predict(probe, deterministic=True)[0])
     result = episode(str(out / "model.zip"), str(short), seed=0)
     assert result.policy.startswith("learned:") and len(result.times) > 1

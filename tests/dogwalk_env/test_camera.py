@@ -46,13 +46,13 @@ def test_camera_defaults_are_packed() -> None:
 
 
 @pytest.mark.parametrize(("overrides", "message"), [
-    ({"camera_rate_hz": 3.0}, r"^camera_rate_hz must be 1 / \(n dt\) for a whole number n >= 1 .* got 3.0$"),
-    ({"camera_rate_hz": 20.0}, r"^camera_rate_hz must be 1 / \(n dt\)"),
+    ({"camera_rate_hz": 3.0, "preset": "honest"}, r"^camera_rate_hz must be 1 / \(n dt\) for a whole number n >= 1 .* got 3.0$"),
+    ({"camera_rate_hz": 20.0, "preset": "honest"}, r"^camera_rate_hz must be 1 / \(n dt\)"),
     ({"camera_rate_hz": 0.0}, r"^camera_rate_hz must be > 0.0, got 0.0$"),
     ({"camera_rate_hz": float("nan")}, r"^camera_rate_hz must be a finite number"),
-    ({"camera_rate_hz": 1e-300}, r"^camera_rate_hz must be 1 / \(n dt\)"),
+    ({"camera_rate_hz": 1e-300, "preset": "honest"}, r"^camera_rate_hz must be 1 / \(n dt\)"),
     ({"camera_latency": -0.1}, r"^camera_latency must be >= 0.0, got -0.1$"),
-    ({"camera_latency": 1.6}, r"^camera_latency must be <= 1.5 s \(8 frames in flight at camera_rate_hz 5.0\), got 1.6$"),
+    ({"camera_latency": 1.6, "preset": "honest"}, r"^camera_latency must be <= 1.5 s \(8 frames in flight at camera_rate_hz 5.0\), got 1.6$"),
     ({"camera_latency": "0.2"}, r"^camera_latency must be a finite number"),
     ({"tag_dropout_burst": 0.5}, r"^tag_dropout_burst must be >= 1.0, got 0.5$"),
     ({"tag_dropout": 0.8, "tag_dropout_burst": 2.0}, r"^tag_dropout_burst must be >= tag_dropout / \(1 - tag_dropout\) = 4 "),
@@ -65,9 +65,13 @@ def test_bad_camera_values_are_refused_in_one_line(overrides: dict, message: str
 
 def test_rates_that_are_whole_steps_are_accepted() -> None:
     for rate in (10.0, 5.0, 10.0 / 3.0, 2.5, 2.0, 1.0, 0.5):
-        EnvConfig(camera_rate_hz=rate)
-    EnvConfig(camera_rate_hz=5.0, camera_latency=1.5)
-    EnvConfig(dt=0.05, camera_rate_hz=20.0)
+        EnvConfig(preset="honest", camera_rate_hz=rate)
+    EnvConfig(preset="honest", camera_rate_hz=5.0, camera_latency=1.5)
+    EnvConfig(preset="honest", dt=0.05, camera_rate_hz=20.0)
+    # The ideal camera does not read the frame timing: a dt it does not divide is no error there.
+    EnvConfig(dt=0.25)
+    with pytest.raises(ValueError, match="^camera_rate_hz must be 1 / "):
+        EnvConfig(dt=0.25, preset="honest")
 
 
 # --------------------------------------------------------------------------------------------------

@@ -8,7 +8,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from dogwalk_policies.learned import SHIPPED, load_config  # noqa: E402
+import dogwalk_env  # noqa: E402
+from dogwalk_policies.learned import SHIPPED, load_config, load_model, trained_columns  # noqa: E402
 from tests.helpers import episode  # noqa: E402
 
 
@@ -28,3 +29,15 @@ def test_learned_auv_beats_random_on_case1():
     assert learned.success and not random.success
     assert learned.reward > random.reward
     assert learned.min_clearance_m > 0.0
+
+
+def test_shipped_model_reads_the_fields_it_was_trained_on():
+    model = load_model("learned_auv")
+    assert model.fields is None  # saved before observation_fields.json: the fields before tag_age
+    fields = dogwalk_env.parallel_env().observation_fields("auv")
+    cols = trained_columns(fields, model.fields)
+    assert cols.tolist() == list(range(fields["tag_age"].start))
+    assert model.model.observation_space.shape == (len(cols),)
+    assert trained_columns(fields, ["tag_yaw", "tag_pixel", "tag_age"]).tolist() == [3, 0, 1, fields["tag_age"].start]
+    with pytest.raises(ValueError, match=r"^the model reads observation fields \['dvl'\] this env lacks"):
+        trained_columns(fields, ["dvl"])
