@@ -23,6 +23,7 @@ pytest.importorskip("torch", reason="needs torch (the rl extra)")
 
 from dogwalk import registry  # noqa: E402
 from dogwalk.cli import main  # noqa: E402
+from dogwalk_env.layout import OBSERVATIONS  # noqa: E402
 from dogwalk_policies.learned_team import TEAM_FILE, parse_team  # noqa: E402
 
 #: One train iteration is 16 tanks x 128 steps = 2,048 env steps.
@@ -39,6 +40,9 @@ def _check_run(out: Path, algo: str, steps: list[int]) -> None:
     meta = json.loads((out / TEAM_FILE).read_text())
     assert meta["algo"] == algo and meta["checkpoint"] == f"checkpoints/step_{steps[-1]}"
     assert set(meta["observation_bounds"]) == {"asv", "auv"}
+    for a in ("asv", "auv"):  # the fields each module reads, by name, and their bounds' sizes
+        assert meta["observation_fields"][a] == list(OBSERVATIONS[a].names)
+        assert len(meta["observation_bounds"][a][0]) == OBSERVATIONS[a].size
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
     assert [int(r["timesteps"]) for r in rows] == steps
     for r in rows:

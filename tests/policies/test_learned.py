@@ -41,3 +41,20 @@ def test_shipped_model_reads_the_fields_it_was_trained_on():
     assert trained_columns(fields, ["tag_yaw", "tag_pixel", "tag_age"]).tolist() == [3, 0, 1, fields["tag_age"].start]
     with pytest.raises(ValueError, match=r"^the model reads observation fields \['dvl'\] this env lacks"):
         trained_columns(fields, ["dvl"])
+
+
+def test_team_modules_read_the_fields_they_were_trained_on():
+    import numpy as np
+
+    from dogwalk_policies.learned_team import LearnedTeam
+
+    env = dogwalk_env.parallel_env()
+    old = {"asv": 15, "auv": 12}  # the shipped team's sizes, before tag_age
+    team = LearnedTeam("t", "mappo", {}, {a: (np.zeros(n), np.ones(n)) for a, n in old.items()})
+    for a, n in old.items():
+        assert team.columns(a, env.observation_fields(a)).tolist() == list(range(n))
+    named = LearnedTeam("t", "mappo", {}, {"asv": (np.zeros(3), np.ones(3))}, fields={"asv": ("tag_pixel", "tag_age")})
+    assert named.columns("asv", env.observation_fields("asv")).tolist() == [0, 1, 15]
+    with pytest.raises(ValueError, match="^the asv module was trained on 15 observation entries, its fields have 16"):
+        LearnedTeam("t", "mappo", {}, {"asv": (np.zeros(15), np.ones(15))},
+                    fields={"asv": tuple(env.observation_fields("asv"))}).columns("asv", env.observation_fields("asv"))
