@@ -189,7 +189,9 @@ def held_out_tanks(config: TrainConfig, episodes: int, seed_offset: int = EVAL_S
 def evaluate_model(model: Any, config: TrainConfig, episodes: int, partner: PolicySpec,
                    seed_offset: int = EVAL_SEED_OFFSET) -> dict[str, float]:
     """Deterministic held-out episodes through the episode runner: success rate, mean return and length."""
-    spec = learned_spec(LearnedModel(label="learning", agent=config.agent, partner=partner.name, model=model), partner)
+    learning = LearnedModel(label="learning", agent=config.agent, partner=partner.name, model=model,
+                            fields=OBSERVATIONS[config.agent].names)  # trained on today's fields
+    spec = learned_spec(learning, partner)
     tanks = held_out_tanks(config, episodes, seed_offset)
     results = run_episodes(spec, tanks, [seed_offset + k for k in range(episodes)], sensor_noise=config.sensor_noise)
     return {
