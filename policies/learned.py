@@ -4,7 +4,10 @@
 the algorithm and the partner it trained with); :func:`learned_spec` makes it a :class:`PolicySpec` with
 the partner's controller for the other robot, so a trained model appears in ``dogwalk evaluate`` beside
 the scripted controllers. :func:`normalize_observation` is the one observation scaling used in training
-(:mod:`dogwalk_baselines.rl`) and at inference here. torch and stable-baselines3 come with the ``rl`` extra.
+(:mod:`dogwalk_baselines.rl`) and at inference here. A model reads the observation fields it was trained
+on, by name (:data:`FIELDS_FILE` beside its ``config.json``; a model saved before that file existed: the
+fields before ``tag_age``), so fields added later do not reach it. torch and stable-baselines3 come with
+the ``rl`` extra.
 """
 
 from __future__ import annotations

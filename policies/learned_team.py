@@ -1,7 +1,8 @@
 """Learned teams: both robots acting with the RLlib modules of a ``dogwalk train --algo ippo|mappo`` run.
 
 A run directory holds ``team.json`` (the algorithm, the checkpoint to act with and each robot's
-observation bounds from training) and RLlib checkpoints under ``checkpoints/``. :func:`load_team`
+observation bounds and field names from training; a run without the names was trained on the fields
+before ``tag_age``) and RLlib checkpoints under ``checkpoints/``. :func:`load_team`
 rebuilds each robot's RLModule from the checkpoint (``RLModule.from_checkpoint``, RLlib's documented
 way) and :func:`team_spec` makes a :class:`~dogwalk_policies.spec.PolicySpec` of it: both robots
 learned, or one learned beside a scripted partner's controller for the other (the mixed pairs).
