@@ -34,7 +34,7 @@ def _with(**changes: object) -> dict:
     (_with(episods=3), "unknown field(s) ['episods']"),
     (_with(variants=[{"policy": "dog_walking", "without": ["levl2"]}]), "unknown switch(es) ['levl2']"),
     (_with(variants=[{"policy": "dog_walking", "config": {"t0": 4}}]), "unknown DogWalkingConfig field(s) ['t0']"),
-    (_with(variants=[{"policy": "dog_walking", "env": {"camera_latency": 0.1}}]), "unknown env setting(s)"),
+    (_with(variants=[{"policy": "dog_walking", "env": {"camera_exposure": 0.1}}]), "unknown env setting(s)"),
     (_with(variants=[{"policy": "dog_walking", "config": {"beta": 2.0}}]), "beta"),
     (_with(variants=[{"policy": "nobody"}]), "policy 'nobody' unknown"),
     (_with(variants=[{"policy": "random", "config": {"t_o": 2.0}}]), "takes no config"),
