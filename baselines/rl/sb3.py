@@ -13,6 +13,7 @@ extra.
 Output directory::
 
     DIR/config.json            the TrainConfig (and what was resumed)
+    DIR/observation_fields.json each robot's observation field names (what the model reads, by name)
     DIR/model.zip              the latest model (also what `dogwalk evaluate --policy DIR/model.zip` loads)
     DIR/checkpoints/step_N.zip periodic checkpoints
     DIR/learning_curve.csv     timesteps, wall_s, eval_success_rate, eval_return, eval_length
@@ -34,9 +35,10 @@ from typing import Any
 import numpy as np
 
 from dogwalk_env.config import PRESETS, EnvConfig
+from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 from dogwalk_policies.dog_walking import DOG_WALKING
-from dogwalk_policies.learned import ALGORITHMS, LearnedModel, algo_class, learned_spec, require_rl
+from dogwalk_policies.learned import ALGORITHMS, FIELDS_FILE, LearnedModel, algo_class, learned_spec, require_rl
 from dogwalk_policies.runner import run_episodes
 from dogwalk_policies.spec import PolicySpec
 
@@ -195,7 +197,9 @@ def held_out_tanks(config: TrainConfig, episodes: int, seed_offset: int = EVAL_S
 def evaluate_model(model: Any, config: TrainConfig, episodes: int, partner: PolicySpec,
                    seed_offset: int = EVAL_SEED_OFFSET) -> dict[str, float]:
     """Deterministic held-out episodes through the episode runner: success rate, mean return and length."""
-    spec = learned_spec(LearnedModel(label="learning", agent=config.agent, partner=partner.name, model=model), partner)
+    learning = LearnedModel(label="learning", agent=config.agent, partner=partner.name, model=model,
+                            fields=OBSERVATIONS[config.agent].names)  # trained on today's fields
+    spec = learned_spec(learning, partner)
     tanks = held_out_tanks(config, episodes, seed_offset)
     results = run_episodes(spec, tanks, [seed_offset + k for k in range(episodes)], sensor_noise=config.sensor_noise,
                            env_kwargs={"preset": config.preset})
@@ -301,6 +305,8 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
         raise ValueError(f"partner spec {partner.name!r} does not match the config's partner {config.partner!r}")
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(config.to_json(), indent=2))
+    # The fields the model reads, by name, so a later observation layout still feeds it these (issue 11).
+    (out / FIELDS_FILE).write_text(json.dumps({a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS}, indent=2))
     torch.set_num_threads(1)  # small MLPs: threads only add overhead on 2 cores
     venv = make_vec_env(config, partner)
     algo = algo_class(config.algo)

@@ -8,7 +8,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from dogwalk_policies.learned import SHIPPED, load_config  # noqa: E402
+import dogwalk_env  # noqa: E402
+from dogwalk_policies.learned import SHIPPED, load_config, load_model, trained_columns  # noqa: E402
 from tests.helpers import episode  # noqa: E402
 
 
@@ -28,3 +29,32 @@ def test_learned_auv_beats_random_on_case1():
     assert learned.success and not random.success
     assert learned.reward > random.reward
     assert learned.min_clearance_m > 0.0
+
+
+def test_shipped_model_reads_the_fields_it_was_trained_on():
+    model = load_model("learned_auv")
+    assert model.fields is None  # saved before observation_fields.json: the fields before tag_age
+    fields = dogwalk_env.parallel_env().observation_fields("auv")
+    cols = trained_columns(fields, model.fields)
+    assert cols.tolist() == list(range(fields["tag_age"].start))
+    assert model.model.observation_space.shape == (len(cols),)
+    assert trained_columns(fields, ["tag_yaw", "tag_pixel", "tag_age"]).tolist() == [3, 0, 1, fields["tag_age"].start]
+    with pytest.raises(ValueError, match=r"^the model reads observation fields \['dvl'\] this env lacks"):
+        trained_columns(fields, ["dvl"])
+
+
+def test_team_modules_read_the_fields_they_were_trained_on():
+    import numpy as np
+
+    from dogwalk_policies.learned_team import LearnedTeam
+
+    env = dogwalk_env.parallel_env()
+    old = {"asv": 15, "auv": 12}  # the shipped team's sizes, before tag_age
+    team = LearnedTeam("t", "mappo", {}, {a: (np.zeros(n), np.ones(n)) for a, n in old.items()})
+    for a, n in old.items():
+        assert team.columns(a, env.observation_fields(a)).tolist() == list(range(n))
+    named = LearnedTeam("t", "mappo", {}, {"asv": (np.zeros(3), np.ones(3))}, fields={"asv": ("tag_pixel", "tag_age")})
+    assert named.columns("asv", env.observation_fields("asv")).tolist() == [0, 1, 15]
+    with pytest.raises(ValueError, match="^the asv module was trained on 15 observation entries, its fields have 16"):
+        LearnedTeam("t", "mappo", {}, {"asv": (np.zeros(15), np.ones(15))},
+                    fields={"asv": tuple(env.observation_fields("asv"))}).columns("asv", env.observation_fields("asv"))
