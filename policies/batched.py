@@ -33,12 +33,14 @@ from dogwalk_policies.blocks import ZONE_NAMES, PathFollower
 from dogwalk_policies.config import DogWalkingConfig
 
 
-def _index(fields: Mapping[str, slice], names: tuple[str, ...]) -> np.ndarray:
-    """Start index of each needed field (checked to exist), as the kernels' ``ix``."""
+def _index(fields: Mapping[str, slice], names: tuple[str, ...], optional: tuple[str, ...] = ()) -> np.ndarray:
+    """Start index of each needed field (checked to exist), then of each optional one (-1 where the
+    env has none), as the kernels' ``ix``."""
     missing = [n for n in names if n not in fields]
     if missing:
         raise KeyError(f"observation lacks field(s) {missing}; has {list(fields)}")
-    return np.array([int(fields[n].start) for n in names], dtype=np.int64)
+    return np.array([int(fields[n].start) for n in names] + [int(fields[n].start) if n in fields else -1
+                                                              for n in optional], dtype=np.int64)
 
 
 def _steps(seconds: float, dt: float, least: int) -> int:
@@ -59,21 +61,24 @@ def asv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], weig
         "eval_every": max(1, round(1.0 / (cfg.weighting_rate_hz * dt))), "t_o": cfg.t_o, "beta": cfg.beta,
         "d_wall_safe": cfg.d_wall_safe, "turn_rate": cfg.turn_rate, "n_turn": _steps(cfg.t_1, dt, 1),
         "n_cool": _steps(cfg.turn_cooldown, dt, 0), "use_weighting": float(weighting), "use_level2": float(level2),
+        "n_release": _steps(cfg.weighting_release, dt, 0),
     }
     return np.array([float(values[k]) for k in K.ASV_PARAMS]), _steps(cfg.t_o, dt, 1)
 
 
 def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], level2: bool) -> tuple[np.ndarray, int]:
-    """(AUV parameter vector in kernels.AUV_PARAMS order, lambda detector ring length n1 = t_1/dt + 1)."""
+    """(AUV parameter vector in kernels.AUV_PARAMS order, lambda detector ring length n1 = window/dt + 1)."""
     values = {
         "safe_x": safe[0], "safe_y": safe[1], "xi_surge": cfg.auv_xi_max[0], "xi_sway": cfg.auv_xi_max[1],
         "damping": cfg.vis_damping, "yaw_gain": cfg.auv_yaw_gain, "yaw_max": cfg.auv_yaw_max, "dt": dt,
         "rho": cfg.auv_rho, "threshold": cfg.yaw_change_threshold, "n_hold": _steps(cfg.avoid_hold, dt, 0),
         "d_hold": cfg.d_hold, "d_safe": cfg.d_safe, "alpha": cfg.alpha, "o_x": cfg.o_max[0], "o_y": cfg.o_max[1],
         "hold_steps": _steps(cfg.level2_hold, dt, 1), "depth_ref": cfg.depth_ref, "depth_kp": cfg.depth_kp,
-        "attitude_kp": cfg.attitude_kp, "use_level2": float(level2),
+        "attitude_kp": cfg.attitude_kp, "use_level2": float(level2), "rate_window": cfg.yaw_rate_window,
+        "t_1": cfg.t_1, "min_samples": cfg.yaw_rate_samples, "defer_bearing": cfg.flip_defer_bearing,
+        "side_guard": cfg.side_guard_bearing,
     }
-    return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.t_1, dt, 1) + 1
+    return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 
 
 class BatchedController:
@@ -200,15 +205,16 @@ class BatchedAUVController(BatchedController):
         safe = (float(safe_area[0]), float(safe_area[1]))
         self.use_level2 = bool(level2)
         params, n1 = auv_params(cfg, float(dt), safe, self.use_level2)
-        initial = np.zeros(K.AUV_BUF + 2 * n1)
-        initial[K.S_LAM] = float(cfg.lam0)
-        super().__init__(fields, dt, safe, cfg, n_envs, params, _index(fields, K.AUV_FIELDS), initial)
+        initial = np.zeros(K.AUV_BUF + 3 * n1)
+        initial[K.S_LAM] = initial[K.S_LAM_O] = float(cfg.lam0)
+        super().__init__(fields, dt, safe, cfg, n_envs, params, _index(fields, K.AUV_FIELDS, K.AUV_OPTIONAL),
+                         initial)
 
     def _rec_dim(self) -> int:
         return len(K.AUV_RECORD)
 
     def _initial_record(self) -> np.ndarray:
-        return np.array([0.0, float(self.cfg.lam0), K.ZONE_SAFE, 0.0, 0.0, 0.0, 0.0])
+        return np.array([0.0, float(self.cfg.lam0), K.ZONE_SAFE, 0.0, 0.0, 0.0, 0.0, float(self.cfg.lam0)])
 
     @staticmethod
     def _kernel(obs: np.ndarray, state: np.ndarray, params: np.ndarray, ix: np.ndarray) -> tuple:
@@ -221,9 +227,9 @@ class BatchedAUVController(BatchedController):
 
     def record(self, i: int = 0) -> ControllerRecord:
         """Tank i's record of the last ``act`` (the single controller's ``record``)."""
-        level, lam, zone, avoiding, d_o, change, hold = self.rec[i].tolist()
+        level, lam, zone, avoiding, d_o, change, hold, lam_o = self.rec[i].tolist()
         return ControllerRecord(level=int(level), lam=lam, zone=ZONE_NAMES[int(zone)], avoiding=avoiding > 0.5,
-                                extra={"d_o": d_o, "yaw_change": change, "hold": hold})
+                                extra={"d_o": d_o, "yaw_change": change, "hold": hold, "lam_o": lam_o})
 
 
 class BatchedPolicy:

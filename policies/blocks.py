@@ -217,14 +217,16 @@ class WeightingTimer:
       - "counter" (authors' ROS code): a counter rises 1 per second in Omega_I, capped at t_o, and falls
         1 per 0.5 s outside; weighted while the counter is at t_o.
     ``update`` returns True when K_P = beta K_V is in force. The decision changes only at the
-    evaluation instants (every 1/rate_hz s), so the ASV returns to K_P = K_V at the first evaluation
-    after the tag is back in Omega_S.
+    evaluation instants (every 1/rate_hz s). With ``release = 0`` the ASV returns to K_P = K_V at the
+    first evaluation after the tag is back in Omega_S (1 s pulses); with ``release > 0`` (the hysteresis
+    reading of R6) only once the tag has been in Omega_S for ``release`` seconds in a row.
     """
 
-    def __init__(self, t_o: float, dt: float, rate_hz: float, mode: str) -> None:
+    def __init__(self, t_o: float, dt: float, rate_hz: float, mode: str, release: float = 0.0) -> None:
         if mode not in ("window", "counter"):
             raise ValueError(f"mode must be 'window' or 'counter', got {mode!r}")
         self.t_o, self.dt, self.mode = float(t_o), float(dt), mode
+        self.n_release = max(0, round(release / dt))
         self.n_window = max(1, round(t_o / dt))
         self.eval_every = max(1, round(1.0 / (rate_hz * dt)))
         self._buf = np.zeros(self.n_window)
@@ -237,6 +239,7 @@ class WeightingTimer:
         self._count = 0.0
         self._step = 0
         self._k = 0
+        self._safe_run = 0
         self.weighted = False
 
     @property
@@ -246,9 +249,10 @@ class WeightingTimer:
 
     def update(self, zone: str) -> bool:
         """Feed one control step's zone; returns whether K_P = beta K_V."""
-        (self.weighted, _, self._i, self._sum, self._count, self._step, self._k, write_i, write_v) = \
-            K.weighting_update(_ZONE_CODES[zone], self._buf, self._i, self._sum, self._count, self._step, self._k,
-                               self.weighted, self.mode == "window", self.eval_every, self.dt, self.t_o)
+        (self.weighted, _, self._i, self._sum, self._count, self._step, self._k, write_i, write_v,
+         self._safe_run) = K.weighting_update(
+            _ZONE_CODES[zone], self._buf, self._i, self._sum, self._count, self._step, self._k, self.weighted,
+            self.mode == "window", self.eval_every, self.dt, self.t_o, self._safe_run, self.n_release)
         if write_i >= 0:
             self._buf[write_i] = write_v
         return self.weighted
@@ -288,35 +292,50 @@ class LevelTwoIndicator:
 
 
 class LambdaDetector:
-    """The AUV's Level 2 cue (eq. (7) read per docs/paper.md R3).
+    """The AUV's Level 2 cue (eq. (7) read per docs/paper.md R3), as a filtered yaw rate (issue 11).
 
-    Keeps the tag's relative yaw (the ASV heading relative to the AUV) over the last t_1; when
-    |psi_t - psi_{t-t_1}| >= threshold, lambda = sign of that change: the ASV turned CCW (left) gives
-    lambda = +1 (avoid left), CW gives -1. Samples without a detected tag are skipped.
+    Keeps the fresh camera samples (new frames, not the held last detection) of the tag's relative yaw
+    (the ASV heading relative to the AUV) over the last ``window``; the change over t_1 is t_1 times
+    their least-squares slope. When it reaches the threshold, lambda = its sign: the ASV turned CCW
+    (left) gives lambda = +1 (avoid left), CW gives -1. Gaps leave too few samples: no decision.
+
+    Args:
+        t_1, threshold, dt, lam0: As in :class:`DogWalkingConfig`.
+        window, min_samples: The fit's window (s) and fewest samples.
     """
 
-    def __init__(self, t_1: float, threshold: float, dt: float, lam0: int) -> None:
-        self.n = max(1, round(t_1 / dt))
-        self.threshold = float(threshold)
+    def __init__(self, t_1: float, threshold: float, dt: float, lam0: int, window: float = 1.5,
+                 min_samples: int = 4) -> None:
+        self.t_1, self.window, self.min_samples = float(t_1), float(window), int(min_samples)
+        self.threshold, self.dt = float(threshold), float(dt)
         self.lam0 = float(lam0)
-        self._yaw = np.zeros(self.n + 1)
-        self._ok = np.zeros(self.n + 1)  # 1.0 where the sample was a detection
+        n = max(1, round(self.window / dt)) + 1
+        self._t, self._yaw, self._ok = np.zeros(n), np.zeros(n), np.zeros(n)
         self.reset()
 
     def reset(self) -> None:
-        self._yaw[:] = 0.0
-        self._ok[:] = 0.0
+        self._t[:] = self._yaw[:] = self._ok[:] = 0.0
         self._i = 0
+        self._step = 0
+        self._last: tuple[bool, float, float, float, float] = (False, 0.0, 0.0, 0.0, 0.0)
         self.lam = self.lam0
         self.flips = 0
         self.last_change = 0.0
 
-    def update(self, rel_yaw: float, detected: bool) -> bool:
-        """Feed one sample; returns True when this sample detected a turn (lambda set)."""
+    def update(self, rel_yaw: float, detected: bool, x_n: float = 0.0, y_n: float = 0.0,
+               age: float | None = None) -> bool:
+        """Feed one control step's reading (``age``: the camera's tag_age, if it has one); returns True
+        when this sample detected a turn (lambda set)."""
+        has, t_last, yaw_last, x_last, y_last = self._last
+        fresh, t_s = K.fresh_sample(self._step * self.dt, bool(detected), float(age or 0.0), age is not None,
+                                    float(rel_yaw), float(x_n), float(y_n), has, t_last, yaw_last, x_last, y_last,
+                                    self.dt)
+        self._step += 1
         slot = self._i
         turn, self._i, self.lam, self.flips, self.last_change = K.lambda_update(
-            float(rel_yaw), bool(detected), self._yaw, self._ok, slot, self.lam, self.flips, self.last_change,
-            self.threshold)
-        self._yaw[slot] = float(rel_yaw)
-        self._ok[slot] = 1.0 if detected else 0.0
+            t_s, float(rel_yaw), fresh, self._t, self._yaw, self._ok, slot, self.lam, self.flips,
+            self.last_change, self.threshold, self.window, self.t_1, self.min_samples)
+        if fresh:
+            self._t[slot], self._yaw[slot], self._ok[slot] = t_s, float(rel_yaw), 1.0
+            self._last = (True, t_s, float(rel_yaw), float(x_n), float(y_n))
         return turn

@@ -52,13 +52,23 @@ class DogWalkingConfig:
         t_o: Interval time of the weighting (s); paper 4 s.
         weighting_rate_hz: Rate at which eq. (5) is evaluated; paper 1 Hz.
         weighting_mode: "window" (eq. (5) as written, docs/paper.md R6) or "counter" (authors' code).
+        weighting_release: Hysteresis of eqs. (5)-(6) (docs/paper.md R6): once engaged, K_P = beta K_V
+            is released only after the tag has been back in Omega_S this long (s); 0 = released at the
+            first evaluation with less than t_o in Omega_I (1 s pulses, docs/controllers.md).
         lam0: Initial lambda; paper +1 (left).
     Level 2 (Algorithm I, eq. (7)):
         d_wall_safe: d^S_S, the ASV's safe distance to a wall (m).
         turn_rate: C u^S_psi, the Level 2 yaw rate (normalised, > 0).
         t_1: Duration of the turn and the AUV's detection window (s).
         turn_cooldown: Time after a turn before Algorithm I may fire again (s); documented choice.
-        yaw_change_threshold: V psi^S_1, the relative-yaw change that flips lambda (rad).
+        yaw_change_threshold: V psi^S_1, the relative-yaw change over t_1 that flips lambda (rad).
+        yaw_rate_window: The detector's window (s): the change over t_1 is t_1 times the least-squares
+            slope of the relative yaw over the fresh camera samples of this window (issue 11).
+        yaw_rate_samples: Fewest fresh samples in the window for a decision (>= 2).
+        flip_defer_bearing: A lambda flip waits while the avoidance memory holds, and while eq. (4) is
+            active unless the sonar return is ahead, |bearing| < this (rad).
+        side_guard_bearing: No avoidance sway toward a sonar return within d_hold that lies on the sway's
+            side at |bearing| >= this (rad; alongside: a wall or the obstacle being passed); pi = off.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -87,24 +97,30 @@ class DogWalkingConfig:
     alpha: float = 0.4  # alpha / d_safe > Xi_max: the repulsion is saturated whenever active
     d_safe: float = 0.6  # sonar-to-surface; 0.7 needs detours beyond the image, 0.5 works too
     o_max: tuple[float, float] = (0.5, 0.5)
-    avoid_hold: float = 8.0  # time to pass an obstacle abeam (~0.7 m at ~0.09 m/s, docs/controllers.md)
-    d_hold: float = 1.0  # above the 0.6-0.85 m the sonar reads while the AUV slides past, below the walls' >= 1.2 m
+    avoid_hold: float = 12.0  # tuned on the training tanks (issue 11); 8 s under ideal (docs/controllers.md)
+    d_hold: float = 0.8  # tuned on the training tanks (issue 11); the sonar reads 0.6-0.85 m sliding past
     beta: float = 0.2
     t_o: float = 4.0
     weighting_rate_hz: float = 1.0
     weighting_mode: str = "window"
+    weighting_release: float = 0.0  # hysteresis measured on the training tanks: 0.5-2 s only add collisions
     lam0: int = 1
     # --- Level 2
-    d_wall_safe: float = 1.3  # paths keep 1.6 m from side walls; a small-obstacle pull (<= 0.2 m) stays outside
+    d_wall_safe: float = 1.5  # tuned on the training tanks with side-wall d_W (1.3 before, fitted to the built-ins)
     turn_rate: float = 0.6  # 0.48 rad/s
     t_1: float = 1.0
     turn_cooldown: float = 15.0  # 3 s: repeated yanks spin both robots (case 3 timeout)
     yaw_change_threshold: float = 0.3
+    yaw_rate_window: float = 1.5  # 1.0 doubles the noisy flips on the training tanks
+    yaw_rate_samples: int = 4
+    flip_defer_bearing: float = 1.0  # ~57 deg: the sonar's +-65 deg edge is "alongside"
+    side_guard_bearing: float = 1.0
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
         for name in ("path_kp", "path_kd", "path_yaw_kp", "vis_damping", "asv_yaw_gain", "auv_yaw_gain",
-                     "depth_kp", "attitude_kp", "alpha", "avoid_hold", "turn_cooldown", "level2_hold"):
+                     "depth_kp", "attitude_kp", "alpha", "avoid_hold", "turn_cooldown", "level2_hold",
+                     "weighting_release"):
             check_number(name, getattr(self, name), lo=0.0)
         for name in ("asv_rho", "auv_rho", "p_max", "path_yaw_max", "asv_yaw_max", "auv_yaw_max", "turn_rate"):
             check_number(name, getattr(self, name), lo=0.0, hi=1.0, lo_open=True)
@@ -129,6 +145,12 @@ class DogWalkingConfig:
         check_number("d_wall_safe", self.d_wall_safe, lo=0.0, lo_open=True)
         check_number("t_1", self.t_1, lo=0.0, lo_open=True)
         check_number("yaw_change_threshold", self.yaw_change_threshold, lo=0.0, hi=math.pi, lo_open=True)
+        check_number("yaw_rate_window", self.yaw_rate_window, lo=0.0, lo_open=True)
+        check_number("flip_defer_bearing", self.flip_defer_bearing, lo=0.0, hi=math.pi)
+        check_number("side_guard_bearing", self.side_guard_bearing, lo=0.0, hi=math.pi)
+        if isinstance(self.yaw_rate_samples, bool) or not isinstance(self.yaw_rate_samples, int) \
+                or self.yaw_rate_samples < 2:
+            raise ValueError(f"yaw_rate_samples must be an integer >= 2, got {self.yaw_rate_samples!r}")
 
     def replace(self, **changes: Any) -> DogWalkingConfig:
         """A validated copy with some fields changed."""

@@ -8,9 +8,10 @@ parameters and a packed state; they return new arrays and never write their inpu
 
 Users: :mod:`policies.blocks` (the blocks as small classes, unit-tested alone),
 :mod:`policies.batched` (the controllers over N tanks) and :mod:`policies.dog_walking` (the single
-controllers, N = 1 views of the batched ones). All kernels live in this one file on purpose: numba's
-``cache=True`` keys a compiled function by its own file, so a kernel inlining code from another file
-could run stale machine code after that file changed.
+controllers, N = 1 views of the batched ones). The scalar helpers and the Level 2 detector kernels are
+in :mod:`.kernels_core` (the 500-line limit); the two files are registered as one kernel source set, so
+the cache of both is rebuilt when either changes (numba's own ``cache=True`` keys a function by its
+file only, and a kernel inlining another file's code could run stale machine code).
 
 Observation values are float32; each is converted with ``np.float64`` as it is read (numba's
 ``float()`` keeps float32), so every sum and product is done in float64 exactly as the Python
@@ -28,57 +29,13 @@ import numpy as np
 
 from dogwalk_env._jit_cache import register_root
 from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION
+from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
+    AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, KERNEL_FILES, T_O_TOL, ZONE_INTEGRATION,
+    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, repulsion_lambda, sign, wrap, zone_code)
 
 # The controllers' kernels share the simulator's kernel cache (one per source version, the same for
 # every clone), instead of numba's in-tree __pycache__ keyed by this checkout's absolute path.
-register_root(Path(__file__).resolve().parent, ("kernels.py",))
-
-# Zone codes (strings in :mod:`policies.blocks`).
-ZONE_SAFE: Final[int] = 0  # Omega_S
-ZONE_INTEGRATION: Final[int] = 1  # Omega_I
-ZONE_LOST: Final[int] = 2  # tag not in view
-# Avoidance memory states.
-AVOID_OFF: Final[int] = 0
-AVOID_ACTIVE: Final[int] = 1
-AVOID_HOLD: Final[int] = 2
-#: Smallest sonar range used in alpha / d_O (m): guards a zero reading.
-D_O_FLOOR: Final[float] = 1e-6
-#: Tolerance of the weighting decision integral >= t_o (s): the window sum is k * dt, rounded.
-T_O_TOL: Final[float] = 1e-9
-#: Distance to the waypoint below which the path heading is not changed (m).
-HEADING_DEADBAND: Final[float] = 0.5
-
-
-# --------------------------------------------------------------------------------------------------
-# Scalar helpers
-# --------------------------------------------------------------------------------------------------
-@nb.njit(cache=True)
-def clip(x: float, limit: float) -> float:
-    """x clipped to [-limit, limit]."""
-    return limit if x > limit else (-limit if x < -limit else x)
-
-
-@nb.njit(cache=True)
-def sign(x: float) -> float:
-    """Sign of x with sign(0) = 0 (so Algorithm I never turns on d_W = 0)."""
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
-
-
-@nb.njit(cache=True)
-def wrap(a: float) -> float:
-    """Angle wrapped to [-pi, pi) (float modulo with the divisor's sign, as Python's)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-@nb.njit(cache=True)
-def zone_code(x_n: float, y_n: float, detected: bool, safe_x: float, safe_y: float) -> int:
-    """Omega_S (|x_n| <= safe_x and |y_n| <= safe_y), Omega_I (the rest of the image) or lost."""
-    if not detected:
-        return ZONE_LOST
-    if abs(x_n) <= safe_x and abs(y_n) <= safe_y:
-        return ZONE_SAFE
-    return ZONE_INTEGRATION
-
+register_root(Path(__file__).resolve().parent, KERNEL_FILES)
 
 # --------------------------------------------------------------------------------------------------
 # Blocks (paper Section V); see policies/blocks.py for each one's documentation
@@ -174,16 +131,22 @@ def avoid_update(d_o: float, d_safe: float, left: int, state: int, n_hold: int, 
 
 @nb.njit(cache=True)
 def weighting_update(zone: int, buf: np.ndarray, i: int, total: float, count: float, step: int, k: int,
-                     weighted: bool, window: bool, eval_every: int, dt: float, t_o: float) -> tuple:
-    """Eqs. (5)-(6) (docs/paper.md R6), one control step.
+                     weighted: bool, window: bool, eval_every: int, dt: float, t_o: float, safe_run: int,
+                     n_release: int) -> tuple:
+    """Eqs. (5)-(6) (docs/paper.md R6), one control step, with the hysteresis reading of the release.
 
-    Returns (weighted, integral, i, total, count, step, k, write_index, write_value): the caller
-    stores ``write_value`` at ``buf[write_index]`` when ``write_index >= 0`` (window mode).
+    Engaged at an evaluation instant once the tag has been in Omega_I for t_o; with ``n_release > 0``
+    released only at an evaluation after ``n_release`` steps in a row in Omega_S (``n_release = 0``:
+    released as soon as the window integral drops below t_o, the 1 s pulses of docs/controllers.md).
+    Returns (weighted, integral, i, total, count, step, k, write_index, write_value, safe_run): the
+    caller stores ``write_value`` at ``buf[write_index]`` when ``write_index >= 0`` (window mode).
     """
     if zone == ZONE_INTEGRATION:
         k = 1
+        safe_run = 0
     elif zone == ZONE_SAFE:
         k = 0
+        safe_run += 1
     write_i = -1
     if window:
         total = total + k - buf[i]
@@ -196,8 +159,9 @@ def weighting_update(zone: int, buf: np.ndarray, i: int, total: float, count: fl
     step += 1
     integral = total * dt if window else count
     if step % eval_every == 0:
-        weighted = integral >= t_o - T_O_TOL
-    return weighted, integral, i, total, count, step, k, write_i, float(k)
+        engage = integral >= t_o - T_O_TOL
+        weighted = engage or (weighted and n_release > 0 and safe_run < n_release)
+    return weighted, integral, i, total, count, step, k, write_i, float(k), safe_run
 
 
 @nb.njit(cache=True)
@@ -219,26 +183,6 @@ def indicator_step(d_w: float, tag_in_integration: bool, left: int, cool: int, m
     return 0.0, left, cool, mu, fired
 
 
-@nb.njit(cache=True)
-def lambda_update(rel_yaw: float, detected: bool, yaw_buf: np.ndarray, ok_buf: np.ndarray, i: int, lam: float,
-                  flips: int, last_change: float, threshold: float) -> tuple:
-    """Eq. (7) (docs/paper.md R3), one sample: (turn seen, i, lam, flips, last_change).
-
-    The caller stores (rel_yaw, detected) at slot ``i`` (the one given) of its ring buffers; the
-    sample t_1 ago is slot ``(i + 1) % len``, which differs from ``i`` (len >= 2).
-    """
-    old = (i + 1) % yaw_buf.shape[0]
-    if not (detected and ok_buf[old] > 0.5):
-        return False, old, lam, flips, last_change
-    change = wrap(rel_yaw - yaw_buf[old])
-    if abs(change) >= threshold:
-        new_lam = 1.0 if change > 0.0 else -1.0
-        if new_lam != lam:
-            flips += 1
-        return True, old, new_lam, flips, change
-    return False, old, lam, flips, change
-
-
 # --------------------------------------------------------------------------------------------------
 # Packed parameters and states of the two controllers
 # --------------------------------------------------------------------------------------------------
@@ -247,24 +191,24 @@ ASV_PARAMS: Final[tuple[str, ...]] = (
     "safe_x", "safe_y", "kp", "kd", "p_max", "path_yaw_kp", "path_yaw_max", "segment", "wp_jump",
     "xi_surge", "xi_sway", "damping", "yaw_gain", "yaw_max", "dt", "rho",
     "window", "eval_every", "t_o", "beta", "d_wall_safe", "turn_rate", "n_turn", "n_cool",
-    "use_weighting", "use_level2",
+    "use_weighting", "use_level2", "n_release",
 )
 (A_SAFE_X, A_SAFE_Y, A_KP, A_KD, A_PMAX, A_PYAW_KP, A_PYAW_MAX, A_SEGMENT, A_WP_JUMP,
  A_XI_SURGE, A_XI_SWAY, A_DAMPING, A_YAW_GAIN, A_YAW_MAX, A_DT, A_RHO,
  A_WINDOW, A_EVAL_EVERY, A_T_O, A_BETA, A_D_WALL, A_TURN_RATE, A_N_TURN, A_N_COOL,
- A_USE_WEIGHTING, A_USE_LEVEL2) = range(len(ASV_PARAMS))
+ A_USE_WEIGHTING, A_USE_LEVEL2, A_N_RELEASE) = range(len(ASV_PARAMS))
 #: ASV state row: path follower, visual connection, weighting timer, Algorithm I, then the
 #: weighting window (n_window slots).
 ASV_STATE: Final[tuple[str, ...]] = (
     "has_seg", "seg_x", "seg_y", "wp_x", "wp_y", "heading_ref",
     "v_last_surge", "v_last_sway", "v_has_prev", "v_prev_x", "v_prev_y",
     "w_i", "w_total", "w_count", "w_step", "w_k", "w_weighted",
-    "t_left", "t_cool", "t_mu", "t_fired",
+    "t_left", "t_cool", "t_mu", "t_fired", "w_safe_run",
 )
 (S_HAS_SEG, S_SEG_X, S_SEG_Y, S_WP_X, S_WP_Y, S_HEADING,
  SA_V_SURGE, SA_V_SWAY, SA_V_HAS, SA_V_PX, SA_V_PY,
  S_W_I, S_W_TOTAL, S_W_COUNT, S_W_STEP, S_W_K, S_W_WEIGHTED,
- S_T_LEFT, S_T_COOL, S_T_MU, S_T_FIRED) = range(len(ASV_STATE))
+ S_T_LEFT, S_T_COOL, S_T_MU, S_T_FIRED, S_W_SAFE_RUN) = range(len(ASV_STATE))
 ASV_BUF: Final[int] = len(ASV_STATE)
 #: ASV record row: level, K_P / K_V, zone code, avoiding, window integral, mu, turns fired.
 ASV_RECORD: Final[tuple[str, ...]] = ("level", "k_ratio", "zone", "avoiding", "k_integral", "mu", "turns")
@@ -278,25 +222,34 @@ ASV_FIELDS: Final[tuple[str, ...]] = ASV_OBSERVATION.require(
 AUV_PARAMS: Final[tuple[str, ...]] = (
     "safe_x", "safe_y", "xi_surge", "xi_sway", "damping", "yaw_gain", "yaw_max", "dt", "rho",
     "threshold", "n_hold", "d_hold", "d_safe", "alpha", "o_x", "o_y", "hold_steps",
-    "depth_ref", "depth_kp", "attitude_kp", "use_level2",
+    "depth_ref", "depth_kp", "attitude_kp", "use_level2", "rate_window", "t_1", "min_samples", "defer_bearing",
+    "side_guard",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
- U_DEPTH_REF, U_DEPTH_KP, U_ATT_KP, U_USE_LEVEL2) = range(len(AUV_PARAMS))
-#: AUV state row: visual connection, lambda detector, avoidance memory, Level 2 record timer, then the
-#: detector's ring buffers of relative yaw and detection (n1 slots each).
+ U_DEPTH_REF, U_DEPTH_KP, U_ATT_KP, U_USE_LEVEL2, U_RATE_WINDOW, U_T_1, U_MIN_SAMPLES,
+ U_DEFER_BEARING, U_SIDE_GUARD) = range(len(AUV_PARAMS))
+#: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
+#: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
+#: sample time, relative yaw and validity (n1 slots each).
 AUV_STATE: Final[tuple[str, ...]] = (
     "v_last_surge", "v_last_sway", "v_has_prev", "v_prev_x", "v_prev_y",
     "d_i", "lam", "d_flips", "d_last_change", "m_left", "m_state", "level2_left",
+    "d_step", "d_has_last", "d_last_t", "d_last_yaw", "d_last_x", "d_last_y", "lam_o",
 )
 (SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
- S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT) = range(len(AUV_STATE))
+ S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT,
+ S_D_STEP, S_D_HAS_LAST, S_D_LAST_T, S_D_LAST_YAW, S_D_LAST_X, S_D_LAST_Y, S_LAM_O) = range(len(AUV_STATE))
 AUV_BUF: Final[int] = len(AUV_STATE)
-AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold")
+AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold", "lam_o")
 #: AUV observation fields read, in ``ix`` order (checked against dogwalk_env.layout.AUV_OBSERVATION).
 AUV_FIELDS: Final[tuple[str, ...]] = AUV_OBSERVATION.require(
-    tag_pixel=2, tag_detected=1, tag_yaw=1, sonar_range=1, depth=1, roll=1, pitch=1)
-(G_TAG, G_DET, G_TAG_YAW, G_SONAR, G_DEPTH, G_ROLL, G_PITCH) = range(len(AUV_FIELDS))
+    tag_pixel=2, tag_detected=1, tag_yaw=1, sonar_range=1, sonar_bearing=1, depth=1, roll=1, pitch=1)
+(G_TAG, G_DET, G_TAG_YAW, G_SONAR, G_BEARING, G_DEPTH, G_ROLL, G_PITCH) = range(len(AUV_FIELDS))
+#: Optional AUV fields, read by name when the env has them (``ix`` entry -1 otherwise): the camera's
+#: ``tag_age`` (s since the held detection's frame).
+AUV_OPTIONAL: Final[tuple[str, ...]] = ("tag_age",)
+G_AGE: Final[int] = len(AUV_FIELDS)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -340,10 +293,12 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         weighted = False
         integral = s[S_W_TOTAL] * p[A_DT] if window else s[S_W_COUNT]
         if use_weighting:
-            (weighted, integral, w_i, ns[S_W_TOTAL], ns[S_W_COUNT], w_step, w_k, write_i, write_v) = weighting_update(
+            (weighted, integral, w_i, ns[S_W_TOTAL], ns[S_W_COUNT], w_step, w_k, write_i, write_v,
+             safe_run) = weighting_update(
                 zone, s[ASV_BUF:], int(s[S_W_I]), s[S_W_TOTAL], s[S_W_COUNT], int(s[S_W_STEP]), int(s[S_W_K]),
-                s[S_W_WEIGHTED] > 0.5, window, int(p[A_EVAL_EVERY]), p[A_DT], p[A_T_O])
-            ns[S_W_I], ns[S_W_STEP], ns[S_W_K] = w_i, w_step, w_k
+                s[S_W_WEIGHTED] > 0.5, window, int(p[A_EVAL_EVERY]), p[A_DT], p[A_T_O], int(s[S_W_SAFE_RUN]),
+                int(p[A_N_RELEASE]))
+            ns[S_W_I], ns[S_W_STEP], ns[S_W_K], ns[S_W_SAFE_RUN] = w_i, w_step, w_k, safe_run
             ns[S_W_WEIGHTED] = 1.0 if weighted else 0.0
             if write_i >= 0:
                 ns[ASV_BUF + write_i] = write_v
@@ -374,8 +329,8 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
     """The dog in N tanks: u^U = O u^U + V u^U + P u^U (eq. (2b)), lambda from Level 2.
 
     Args:
-        obs: [N, obs_dim] float32 AUV observations. state: [N, AUV_BUF + 2 n1] (not written).
-        p: AUV_PARAMS values. ix: start index of each of AUV_FIELDS in an observation row.
+        obs: [N, obs_dim] float32 AUV observations. state: [N, AUV_BUF + 3 n1] (not written).
+        p: AUV_PARAMS values. ix: start index of each of AUV_FIELDS then AUV_OPTIONAL (-1: absent).
 
     Returns:
         (actions [N, 6] float32, new state [N, ...], records [N, len(AUV_RECORD)]).
@@ -384,8 +339,9 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
     actions = np.empty((n, 6), dtype=np.float32)
     new = state.copy()
     rec = np.empty((n, len(AUV_RECORD)))
-    n1 = (state.shape[1] - AUV_BUF) // 2
+    n1 = (state.shape[1] - AUV_BUF) // 3
     use_level2 = p[U_USE_LEVEL2] > 0.5
+    has_age = ix[G_AGE] >= 0
     for r in range(n):
         o, s, ns = obs[r], state[r], new[r]
         px, py = np.float64(o[ix[G_TAG]]), np.float64(o[ix[G_TAG] + 1])
@@ -395,12 +351,20 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         level2_left = int(s[S_L2_LEFT])
         lam = s[S_LAM]
         if use_level2:  # eq. (7) (docs/paper.md R3); the detector is idle in the baseline
+            t_now = s[S_D_STEP] * p[U_DT]
+            ns[S_D_STEP] = s[S_D_STEP] + 1.0
+            age = np.float64(o[ix[G_AGE]]) if has_age else 0.0
+            fresh, t_s = fresh_sample(t_now, detected, age, has_age, rel_yaw, px, py, s[S_D_HAS_LAST] > 0.5,
+                                      s[S_D_LAST_T], s[S_D_LAST_YAW], s[S_D_LAST_X], s[S_D_LAST_Y], p[U_DT])
             slot = int(s[S_D_I])
             turn_seen, d_i, lam, d_flips, ns[S_D_LAST] = lambda_update(
-                rel_yaw, detected, s[AUV_BUF : AUV_BUF + n1], s[AUV_BUF + n1 :], slot, lam, int(s[S_D_FLIPS]),
-                s[S_D_LAST], p[U_THRESHOLD])
-            ns[AUV_BUF + slot] = rel_yaw
-            ns[AUV_BUF + n1 + slot] = 1.0 if detected else 0.0
+                t_s, rel_yaw, fresh, s[AUV_BUF : AUV_BUF + n1], s[AUV_BUF + n1 : AUV_BUF + 2 * n1],
+                s[AUV_BUF + 2 * n1 :], slot, lam, int(s[S_D_FLIPS]), s[S_D_LAST], p[U_THRESHOLD],
+                p[U_RATE_WINDOW], p[U_T_1], int(p[U_MIN_SAMPLES]))
+            if fresh:
+                ns[AUV_BUF + slot], ns[AUV_BUF + n1 + slot], ns[AUV_BUF + 2 * n1 + slot] = t_s, rel_yaw, 1.0
+                ns[S_D_HAS_LAST], ns[S_D_LAST_T], ns[S_D_LAST_YAW] = 1.0, t_s, rel_yaw
+                ns[S_D_LAST_X], ns[S_D_LAST_Y] = px, py
             ns[S_D_I], ns[S_LAM], ns[S_D_FLIPS] = d_i, lam, d_flips
             if turn_seen:
                 level2_left = int(p[U_HOLD_STEPS])
@@ -413,12 +377,18 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         m_state, m_left = avoid_update(d_o, p[U_D_SAFE], int(s[S_M_LEFT]), int(s[S_M_STATE]), int(p[U_N_HOLD]),
                                        p[U_D_HOLD])
         ns[S_M_STATE], ns[S_M_LEFT] = m_state, m_left
+        # A flip reaches the repulsion only once it cannot reverse a held sway into the obstacle.
+        lam_o = repulsion_lambda(lam, s[S_LAM_O], m_state, np.float64(o[ix[G_BEARING]]), p[U_DEFER_BEARING])
+        ns[S_LAM_O] = lam_o
         if m_state == AVOID_ACTIVE:  # eq. (4) (docs/paper.md R1-R2)
-            o_surge, o_sway = obstacle_repulsion(d_o, p[U_D_SAFE], p[U_ALPHA], p[U_O_X], p[U_O_Y], lam)
+            o_surge, o_sway = obstacle_repulsion(d_o, p[U_D_SAFE], p[U_ALPHA], p[U_O_X], p[U_O_Y], lam_o)
         elif m_state == AVOID_HOLD:  # the obstacle is abeam, out of the sonar's view
-            o_surge, o_sway = held_repulsion(p[U_O_Y], lam)
+            o_surge, o_sway = held_repulsion(p[U_O_Y], lam_o)
         else:
             o_surge, o_sway = 0.0, 0.0
+        bearing = np.float64(o[ix[G_BEARING]])
+        if o_sway * bearing > 0.0 and abs(bearing) >= p[U_SIDE_GUARD] and d_o <= p[U_D_HOLD]:
+            o_sway = 0.0  # the return is alongside on the side it would sway to: not into it
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
         heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
                                                  p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])
@@ -442,4 +412,5 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         rec[r, 4] = d_o
         rec[r, 5] = ns[S_D_LAST]
         rec[r, 6] = 1.0 if m_state == AVOID_HOLD else 0.0
+        rec[r, 7] = lam_o
     return actions, new, rec

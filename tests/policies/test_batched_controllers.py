@@ -56,7 +56,7 @@ def test_batched_equals_single_over_full_episodes(name: str, noise: bool) -> Non
     single = registry.get(name).make(env)
     batch = registry.get(name).make_batched(env, len(results))
     length = max(len(r["times"]) - 1 for r in results)
-    assert length > 2000  # the obscured tank's full episode is in the batch
+    assert length > 1500  # the obscured tank's full episode (~1785 steps) is in the batch
     expected = [_replay_single(single, r["observations"]) for r in results]
     batch.reset()
     compared = 0

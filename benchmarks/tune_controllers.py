@@ -1,0 +1,112 @@
+"""Tune the dog walking controllers on the TRAINING family of random tanks (issue 11).
+
+Training family: random tanks of seed 0, episodes 0-499 (``random:1`` and ``random``), never the four
+built-ins nor the held-out family (seed 10000). One line per (policy, family, noise):
+success / collision / timeout / formation_broken rates with Wilson 95 % intervals, and the mean lambda
+flips and Algorithm I turns per episode. Example::
+
+    python benchmarks/tune_controllers.py --episodes 500 --set yaw_rate_window=1.5 --policy dog_walking
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import numpy as np
+
+from dogwalk.families import parse_random, random_tank
+from dogwalk.stats import wilson_interval
+from dogwalk_baselines.ibvs import ibvs_spec
+from dogwalk_policies import kernels as K
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.dog_walking import dog_walking_spec
+from dogwalk_policies.runner import run_episodes
+
+
+def _value(text: str) -> Any:
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return {"true": True, "false": False}.get(text.lower(), text)
+
+
+def run(policy: str, family: str, episodes: int, seed: int, noise: bool, preset: str,
+        cfg: DogWalkingConfig, off: tuple[str, ...] = ()) -> dict[str, Any]:
+    """One (policy, family, noise) cell: outcome counts and controller event means."""
+    counts = parse_random(family)
+    if counts is None:
+        raise ValueError(f"family must be random or random:K (training tanks), got {family!r}")
+    tanks = [random_tank(seed, i, counts) for i in range(episodes)]
+    spec = dog_walking_spec(cfg, off) if policy == "dog_walking" else ibvs_spec(cfg)
+    flips, turns = np.zeros(episodes), np.zeros(episodes)
+    offset = [0]
+
+    def observer(env: Any, pol: Any, t: int, infos: Any) -> None:
+        n = env.n_envs
+        sl = slice(offset[0], offset[0] + n)
+        flips[sl] = pol.controllers["auv"].state[:, K.S_D_FLIPS]
+        turns[sl] = pol.controllers["asv"].state[:, K.S_T_FIRED]
+
+    results = []
+    size = 512
+    for start in range(0, episodes, size):
+        offset[0] = start
+        results += run_episodes(spec, tanks[start:start + size], [seed + i for i in range(start, min(episodes, start + size))],
+                                sensor_noise=noise, observer=observer, env_kwargs={"preset": preset})
+    outcomes = [r.outcome for r in results]
+    out: dict[str, Any] = {"n": episodes}
+    for name in ("success", "collision", "timeout", "formation_broken"):
+        out[name] = sum(o == name for o in outcomes)
+    out["flips"], out["turns"] = float(flips.mean()), float(turns.mean())
+    hits: dict[str, int] = {}
+    for r in results:
+        if r.outcome == "collision":
+            key = "+".join(f"{a}:{w}" for a, w in sorted(r.collision_with.items()) if w not in ("", "none"))
+            hits[key] = hits.get(key, 0) + 1
+    out["hits"] = hits
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--policy", nargs="+", default=["dog_walking", "ibvs"])
+    ap.add_argument("--families", nargs="+", default=["random:1", "random"])
+    ap.add_argument("--episodes", type=int, default=500)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--preset", default="honest")
+    ap.add_argument("--noise", choices=["off", "on", "both"], default="both")
+    ap.add_argument("--without", nargs="*", default=[], help="dog walking mechanisms switched off")
+    ap.add_argument("--hits", action="store_true", help="also print what each collision hit")
+    ap.add_argument("--set", nargs="*", default=[], help="DogWalkingConfig overrides, field=value")
+    args = ap.parse_args()
+    changes = {}
+    for item in args.set:
+        key, _, val = item.partition("=")
+        changes[key] = tuple(_value(v) for v in val.split(",")) if "," in val else _value(val)
+    cfg = DogWalkingConfig().replace(**changes)
+    noises = {"off": [False], "on": [True], "both": [False, True]}[args.noise]
+    for policy in args.policy:
+        for family in args.families:
+            for noise in noises:
+                t0 = time.perf_counter()
+                r = run(policy, family, args.episodes, args.seed, noise, args.preset, cfg, tuple(args.without))
+                n = r["n"]
+                lo, hi = wilson_interval(r["success"], n)
+                print(f"{policy:11s} {family:8s} noise={int(noise)} {args.preset} n={n} "
+                      f"success {r['success'] / n:.3f} [{lo:.3f},{hi:.3f}] coll {r['collision'] / n:.3f} "
+                      f"timeout {r['timeout'] / n:.3f} fb {r['formation_broken'] / n:.3f} "
+                      f"flips {r['flips']:.2f} turns {r['turns']:.2f} ({time.perf_counter() - t0:.0f} s) {item_str(changes)} {' '.join('-' + w for w in args.without)}"
+                      + (f" hits {r['hits']}" if args.hits else ""),
+                      flush=True)
+
+
+def item_str(changes: dict[str, Any]) -> str:
+    return " ".join(f"{k}={v}" for k, v in changes.items())
+
+
+if __name__ == "__main__":
+    main()

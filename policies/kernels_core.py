@@ -1,0 +1,152 @@
+"""Scalar helpers and the Level 2 detector kernels of the controllers (numba), used by :mod:`.kernels`.
+
+Split from :mod:`dogwalk_policies.kernels` for the 500-line limit. Both files are one kernel source
+set for the cache (``register_root`` below hashes both), so a kernel of either that inlines code of
+the other never runs stale machine code.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Final
+
+import numba as nb
+import numpy as np
+
+from dogwalk_env._jit_cache import register_root
+
+#: The controllers' kernel sources: a change to either starts a fresh cache for both.
+KERNEL_FILES: Final[tuple[str, ...]] = ("kernels.py", "kernels_core.py")
+register_root(Path(__file__).resolve().parent, KERNEL_FILES)
+
+# Zone codes (strings in :mod:`policies.blocks`).
+ZONE_SAFE: Final[int] = 0  # Omega_S
+ZONE_INTEGRATION: Final[int] = 1  # Omega_I
+ZONE_LOST: Final[int] = 2  # tag not in view
+# Avoidance memory states.
+AVOID_OFF: Final[int] = 0
+AVOID_ACTIVE: Final[int] = 1
+AVOID_HOLD: Final[int] = 2
+#: Smallest sonar range used in alpha / d_O (m): guards a zero reading.
+D_O_FLOOR: Final[float] = 1e-6
+#: Tolerance of the weighting decision integral >= t_o (s): the window sum is k * dt, rounded.
+T_O_TOL: Final[float] = 1e-9
+#: Distance to the waypoint below which the path heading is not changed (m).
+HEADING_DEADBAND: Final[float] = 0.5
+
+
+# --------------------------------------------------------------------------------------------------
+# Scalar helpers
+# --------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def clip(x: float, limit: float) -> float:
+    """x clipped to [-limit, limit]."""
+    return limit if x > limit else (-limit if x < -limit else x)
+
+
+@nb.njit(cache=True)
+def sign(x: float) -> float:
+    """Sign of x with sign(0) = 0 (so Algorithm I never turns on d_W = 0)."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@nb.njit(cache=True)
+def wrap(a: float) -> float:
+    """Angle wrapped to [-pi, pi) (float modulo with the divisor's sign, as Python's)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@nb.njit(cache=True)
+def zone_code(x_n: float, y_n: float, detected: bool, safe_x: float, safe_y: float) -> int:
+    """Omega_S (|x_n| <= safe_x and |y_n| <= safe_y), Omega_I (the rest of the image) or lost."""
+    if not detected:
+        return ZONE_LOST
+    if abs(x_n) <= safe_x and abs(y_n) <= safe_y:
+        return ZONE_SAFE
+    return ZONE_INTEGRATION
+
+
+# --------------------------------------------------------------------------------------------------
+# Level 2 detector (eq. (7)) and the lambda the repulsion uses
+# --------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def lambda_update(sample_t: float, rel_yaw: float, fresh: bool, buf_t: np.ndarray, buf_y: np.ndarray,
+                  buf_ok: np.ndarray, i: int, lam: float, flips: int, last_change: float, threshold: float,
+                  window: float, t_1: float, min_samples: int) -> tuple:
+    """Eq. (7) (docs/paper.md R3) as a filtered yaw rate: (turn seen, next slot, lam, flips, last_change).
+
+    Only a fresh decoded sample (``fresh``: a new camera frame, not the held last detection) counts; the
+    caller stores (sample_t, rel_yaw, 1) at slot ``i`` of the ring buffers when it is fresh. The relative
+    yaw's rate is the least-squares slope over the fresh samples of the last ``window`` seconds (at least
+    ``min_samples``, spanning at least half the window), and the change over t_1 is that slope times t_1:
+    ``|change| >= threshold`` sets lambda = sign(change). A slope, not two raw samples, so tag-yaw noise
+    averages down by about sqrt(n) (issue 11).
+    """
+    if not fresh:
+        return False, i, lam, flips, last_change
+    n = 0
+    s_t = 0.0
+    s_y = 0.0
+    s_tt = 0.0
+    s_ty = 0.0
+    t_lo = 0.0
+    for j in range(buf_t.shape[0]):
+        if j == i:
+            tj, yj = sample_t, rel_yaw
+        elif buf_ok[j] > 0.5 and buf_t[j] >= sample_t - window - T_O_TOL:
+            tj, yj = buf_t[j], buf_y[j]
+        else:
+            continue
+        x = tj - sample_t  # <= 0; the yaw unwrapped about the newest sample
+        y = wrap(yj - rel_yaw)
+        n += 1
+        s_t += x
+        s_y += y
+        s_tt += x * x
+        s_ty += x * y
+        t_lo = min(t_lo, x)
+    nxt = (i + 1) % buf_t.shape[0]
+    den = n * s_tt - s_t * s_t
+    if n < min_samples or -t_lo < 0.5 * window - T_O_TOL or den <= 0.0:
+        return False, nxt, lam, flips, last_change
+    change = (n * s_ty - s_t * s_y) / den * t_1
+    if abs(change) >= threshold:
+        new_lam = 1.0 if change > 0.0 else -1.0
+        if new_lam != lam:
+            flips += 1
+        return True, nxt, new_lam, flips, change
+    return False, nxt, lam, flips, change
+
+
+@nb.njit(cache=True)
+def fresh_sample(t_now: float, detected: bool, age: float, has_age: bool, rel_yaw: float, x_n: float, y_n: float,
+                 has_last: bool, last_t: float, last_yaw: float, last_x: float, last_y: float, dt: float) -> tuple:
+    """(fresh, sample time): is this a new decoded frame, and when was it taken?
+
+    With the camera's ``tag_age`` the sample is t_now - age, new when later than the last one; without it,
+    a held detection repeats its pixel and yaw exactly, so an exact repeat is not new.
+    """
+    if not detected:
+        return False, last_t
+    if has_age:
+        t_s = t_now - age
+        return (not has_last) or t_s > last_t + 0.5 * dt, t_s
+    same = has_last and rel_yaw == last_yaw and x_n == last_x and y_n == last_y
+    return not same, t_now
+
+
+@nb.njit(cache=True)
+def repulsion_lambda(lam: float, lam_o: float, m_state: int, bearing: float, defer_bearing: float) -> float:
+    """The lambda that eq. (4) and the held sway use: a flip reaches them only when it cannot turn the AUV
+    into the obstacle it is passing (issue 11: most collisions came 1-3 s after a flip).
+
+    While the memory holds (the obstacle abeam or beside the bow) the flip waits; while eq. (4) is active
+    it waits unless the return is ahead (``|bearing| < defer_bearing``): an obstacle alongside is being
+    passed, and a new side would sweep the AUV across it.
+    """
+    if m_state == AVOID_OFF or lam == lam_o:
+        return lam
+    if m_state == AVOID_HOLD or abs(bearing) >= defer_bearing:
+        return lam_o
+    return lam
