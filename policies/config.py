@@ -110,8 +110,8 @@ class DogWalkingConfig:
     turn_rate: float = 0.6  # 0.48 rad/s
     t_1: float = 1.0
     turn_cooldown: float = 15.0  # 3 s: repeated yanks spin both robots (case 3 timeout)
-    yaw_change_threshold: float = 0.3
-    yaw_rate_window: float = 1.5  # 1.0 doubles the noisy flips on the training tanks
+    yaw_change_threshold: float = 0.25  # with the 2 s window: a 1 s turn at 0.48 rad/s fits to ~0.33 rad
+    yaw_rate_window: float = 2.0  # 1.0 doubles the noisy flips on the training tanks (docs/controllers.md)
     yaw_rate_samples: int = 4
     flip_defer_bearing: float = 1.0  # ~57 deg: the sonar's +-65 deg edge is "alongside"
     side_guard_bearing: float = 1.0

@@ -1,8 +1,10 @@
 """The paper's outcome table (docs/paper.md, "The outcome table") on the built-in scenarios.
 
-Fixed seeds, env defaults, built-in scenarios unchanged. Every episode is capped by the scenario's
-time limit (the runner's one step cap). Known disagreements with the paper are strict xfails with the
-reason, so they show up in every run and flip to failures the day they are fixed (none at present).
+Fixed seeds, built-in scenarios unchanged, under both env presets: ``ideal`` (the paper's Gazebo-style
+robots) and ``honest`` (no DVL, side-wall d_W, the tag as a square; issue 11). The controllers were
+tuned on random training tanks, never on these four (docs/controllers.md). Every episode is capped by
+the scenario's time limit (the runner's one step cap). Known disagreements with the paper are strict
+xfails with the reason, so they show up in every run and flip to failures the day they are fixed.
 """
 
 from __future__ import annotations
@@ -10,19 +12,33 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dogwalk_policies.runner import EpisodeResult
-from tests.helpers import episode
+from dogwalk import registry
+from dogwalk_env.scenarios import load
+from dogwalk_policies.runner import EpisodeResult, run_episode
 
 SEED = 0
 NOISE_SEEDS = (0, 1, 2, 3, 4)
-_CACHE: dict[tuple[str, str, int, bool], EpisodeResult] = {}
+PRESETS = ("ideal", "honest")
+_CACHE: dict[tuple[str, str, int, bool, str], EpisodeResult] = {}
+#: Measured under the honest preset (docs/controllers.md): the baseline AUV, driven open loop, drifts far
+#: enough left of the stiff ASV to clear case 2's obstacle (success at 47 s, seed 0 and 5/5 noisy seeds).
+#: Reported, not fitted: the built-ins are not tuned on.
+_HONEST_CASE2 = pytest.mark.xfail(strict=True, reason="measured: under preset honest the baseline gets round case 2 "
+                                  "(success 47.2 s); the paper reports it stuck")
 
 
-def _run(policy: str, scenario: str, seed: int = SEED, noise: bool = False) -> EpisodeResult:
-    key = (policy, scenario, seed, noise)
+def _run(policy: str, scenario: str, seed: int = SEED, noise: bool = False, preset: str = "ideal") -> EpisodeResult:
+    key = (policy, scenario, seed, noise, preset)
     if key not in _CACHE:
-        _CACHE[key] = episode(policy, scenario, seed=seed, noise=noise)
+        _CACHE[key] = run_episode(registry.get(policy), load(scenario), seed, sensor_noise=noise,
+                                  env_kwargs={"preset": preset})
     return _CACHE[key]
+
+
+def _cases(scenarios: tuple[str, ...]) -> list:
+    """(scenario, preset) pairs, the honest baseline's case 2 an xfail."""
+    return [pytest.param(sc, pr, marks=_HONEST_CASE2) if (sc, pr) == ("case2", "honest") else (sc, pr)
+            for pr in PRESETS for sc in scenarios]
 
 
 def _levels(r: EpisodeResult, agent: str) -> set[int]:
@@ -31,18 +47,19 @@ def _levels(r: EpisodeResult, agent: str) -> set[int]:
 
 # ------------------------------------------------------------------------------------ baseline
 @pytest.mark.slow
-def test_baseline_reaches_the_target_in_case1() -> None:
-    r = _run("ibvs", "case1")
+@pytest.mark.parametrize("preset", PRESETS)
+def test_baseline_reaches_the_target_in_case1(preset: str) -> None:
+    r = _run("ibvs", "case1", preset=preset)
     assert r.outcome == "success"
     assert 1 in _levels(r, "auv")  # the AUV's own repulsion avoids the small obstacle
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", ["case2", "case3"])
-def test_baseline_is_stuck_in_case2_and_case3(scenario: str) -> None:
+@pytest.mark.parametrize("scenario,preset", _cases(("case2", "case3")))
+def test_baseline_is_stuck_in_case2_and_case3(scenario: str, preset: str) -> None:
     """Paper: 'stuck, neither robot reaches the target' -- a timeout or a broken formation, never a
     success or a collision. The AUV stays in front of the obstacle at the Omega_S/Omega_I boundary."""
-    r = _run("ibvs", scenario)
+    r = _run("ibvs", scenario, preset=preset)
     assert r.outcome in ("timeout", "formation_broken"), f"{scenario}: {r.outcome} at t = {r.time_s:.1f} s"
     assert r.min_clearance_m > 0.0
     obstacle_x, radius = 2.5, 0.55  # case2.yaml / case3.yaml cylinder
@@ -55,18 +72,20 @@ def test_baseline_is_stuck_in_case2_and_case3(scenario: str) -> None:
 
 # ---------------------------------------------------------------------------------- dog walking
 @pytest.mark.slow
+@pytest.mark.parametrize("preset", PRESETS)
 @pytest.mark.parametrize("scenario", ["case1", "case2", "case3", "obscured_tank"])
-def test_dog_walking_reaches_the_target(scenario: str) -> None:
-    r = _run("dog_walking", scenario)
+def test_dog_walking_reaches_the_target(scenario: str, preset: str) -> None:
+    r = _run("dog_walking", scenario, preset=preset)
     assert r.outcome == "success", f"{scenario}: {r.outcome} at t = {r.time_s:.1f} s"
     assert r.min_clearance_m > 0.0
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("preset", PRESETS)
 @pytest.mark.parametrize("policy", ["dog_walking", "ibvs"])
-def test_case1_auv_avoids_when_it_meets_the_obstacle(policy: str) -> None:
+def test_case1_auv_avoids_when_it_meets_the_obstacle(policy: str, preset: str) -> None:
     """The AUV's own repulsion (shared by both policies) starts when it meets the obstacle (t ~ 11 s)."""
-    r = _run(policy, "case1")
+    r = _run(policy, "case1", preset=preset)
     first = next(i for i, rec in enumerate(r.records["auv"]) if rec.level == 1)
     assert 5.0 < r.times[first] < 20.0
 
@@ -83,8 +102,9 @@ def test_dog_walking_case1_asv_lets_the_auv_lead() -> None:
 
 
 @pytest.mark.slow
-def test_dog_walking_case3_level2_flips_lambda_before_the_auv_passes() -> None:
-    r = _run("dog_walking", "case3")
+@pytest.mark.parametrize("preset", PRESETS)
+def test_dog_walking_case3_level2_flips_lambda_before_the_auv_passes(preset: str) -> None:
+    r = _run("dog_walking", "case3", preset=preset)
     assert 2 in _levels(r, "asv") and 2 in _levels(r, "auv")
     lams = np.array([rec.lam for rec in r.records["auv"]])
     assert lams[0] == 1.0
@@ -99,27 +119,29 @@ def test_dog_walking_case3_level2_flips_lambda_before_the_auv_passes() -> None:
 
 
 @pytest.mark.slow
-def test_dog_walking_obscured_tank_uses_levels_0_1_2() -> None:
-    r = _run("dog_walking", "obscured_tank")
+@pytest.mark.parametrize("preset", PRESETS)
+def test_dog_walking_obscured_tank_uses_levels_0_1_2(preset: str) -> None:
+    r = _run("dog_walking", "obscured_tank", preset=preset)
     assert {0, 1, 2} <= set(r.levels_used)
     lams = [rec.lam for rec in r.records["auv"]]
     assert -1.0 in lams  # B flips lambda to the right
 
 
 @pytest.mark.slow
-def test_dog_walking_beats_baseline_where_the_paper_says() -> None:
-    for scenario in ("case2", "case3"):
-        assert _run("dog_walking", scenario).success and not _run("ibvs", scenario).success
+@pytest.mark.parametrize("scenario,preset", _cases(("case2", "case3")))
+def test_dog_walking_beats_baseline_where_the_paper_says(scenario: str, preset: str) -> None:
+    assert _run("dog_walking", scenario, preset=preset).success and not _run("ibvs", scenario, preset=preset).success
 
 
 # --------------------------------------------------------------------------------------- noise
 @pytest.mark.slow
+@pytest.mark.parametrize("preset", PRESETS)
 @pytest.mark.parametrize("scenario", ["case1", "case2", "case3", "obscured_tank"])
-def test_dog_walking_with_sensor_noise(scenario: str) -> None:
-    results = [_run("dog_walking", scenario, seed, noise=True) for seed in NOISE_SEEDS]
+def test_dog_walking_with_sensor_noise(scenario: str, preset: str) -> None:
+    results = [_run("dog_walking", scenario, seed, noise=True, preset=preset) for seed in NOISE_SEEDS]
     outcomes = [r.outcome for r in results]
     rate = sum(o == "success" for o in outcomes) / len(outcomes)
-    print(f"{scenario}: noisy success rate {rate:.2f} over seeds {NOISE_SEEDS}: {outcomes}")
+    print(f"{scenario} ({preset}): noisy success rate {rate:.2f} over seeds {NOISE_SEEDS}: {outcomes}")
     assert "collision" not in outcomes and "formation_broken" not in outcomes
     assert rate >= 0.8  # measured 5/5 in every scenario (docs/controllers.md)
     assert all(r.min_clearance_m > 0.0 for r in results)

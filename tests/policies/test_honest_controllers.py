@@ -1,0 +1,189 @@
+"""The controllers' robustness mechanisms for the honest robots (issue 11), each alone.
+
+The lambda detector under realistic tag-yaw noise and a 5 Hz camera that holds its last detection
+(no ASV turn: no flip; an Algorithm I turn: a flip), a flip that waits until the obstacle being passed
+is clear, no avoidance sway toward a return alongside, and the weighting's hysteresis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dogwalk_env
+from dogwalk_policies.blocks import ZONE_INTEGRATION, ZONE_SAFE, LambdaDetector, WeightingTimer
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.dog_walking import AUVController
+
+DT = 0.1
+SAFE = (0.375, 100.0 / 240.0)
+#: The honest camera as the camera helper adds it (issue 11): frames at 5 Hz, held between frames.
+FRAME_EVERY = 2
+
+
+def _camera(true_yaw: np.ndarray, sigma: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(held relative yaw, tag_age) per control step: a noisy frame every FRAME_EVERY steps, held between."""
+    rng = np.random.default_rng(seed)
+    seen, age = np.empty_like(true_yaw), np.empty_like(true_yaw)
+    for k in range(len(true_yaw)):
+        if k % FRAME_EVERY == 0:
+            frame = true_yaw[k] + rng.normal(0.0, sigma)
+        seen[k], age[k] = frame, (k % FRAME_EVERY) * DT
+    return seen, age
+
+
+def _detector(cfg: DogWalkingConfig) -> LambdaDetector:
+    return LambdaDetector(cfg.t_1, cfg.yaw_change_threshold, DT, cfg.lam0, cfg.yaw_rate_window, cfg.yaw_rate_samples)
+
+
+def _feed(det: LambdaDetector, yaw: np.ndarray, age: np.ndarray | None) -> list[float]:
+    lams = []
+    for k, y in enumerate(yaw):
+        det.update(float(y), True, age=None if age is None else float(age[k]))
+        lams.append(det.lam)
+    return lams
+
+
+def _alignment(n: int) -> np.ndarray:
+    """No ASV turn: the relative yaw wanders as the AUV aligns (up to 0.05 rad/s, its yaw-alignment cap
+    ``auv_yaw_max``; an Algorithm I turn is 0.48 rad/s)."""
+    t = np.arange(n) * DT
+    return 0.1 * np.sin(0.5 * t)
+
+
+@pytest.mark.parametrize("use_age", [False, True])
+def test_lambda_detector_ignores_yaw_noise_without_a_turn(use_age: bool) -> None:
+    """sigma = 0.06 rad (the honest camera at ~1.3 m): no flip in 10 x 300 s. sigma = 0.1 rad (the noise
+    under which the two-sample reading flipped 19-26 times in case 2, issue 11): rare, far fewer flips
+    than the two-sample reading's threshold crossings."""
+    cfg = DogWalkingConfig()
+    for sigma, seeds in ((0.06, range(10)), (0.1, range(10, 20))):
+        flips, raw_crossings = 0, 0
+        for seed in seeds:
+            yaw, age = _camera(_alignment(3000), sigma, seed)  # 300 s, the longest built-in episode
+            det = _detector(cfg)
+            _feed(det, yaw, age if use_age else None)
+            flips += det.flips
+            raw_crossings += int((np.abs(yaw[10:] - yaw[:-10]) >= cfg.yaw_change_threshold).sum())
+        if sigma == 0.06:
+            assert flips == 0
+        else:
+            assert flips <= 5 and raw_crossings > 100 * max(flips, 1), (flips, raw_crossings)
+
+
+@pytest.mark.parametrize("use_age", [False, True])
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_lambda_detector_reads_an_algorithm_i_turn_through_noise(use_age: bool, direction: float) -> None:
+    """An Algorithm I turn (C u_psi = 0.48 rad/s for t_1 = 1 s) through sigma = 0.06 rad at 5 Hz, with the
+    AUV's alignment wander against or with it: read with the right sign in >= 85 % of 40 runs, within
+    2 s, never before the turn (measured 90-100 %)."""
+    cfg = DogWalkingConfig(lam0=1 if direction < 0 else -1)
+    rate = cfg.turn_rate * 0.8  # C u_psi in rad/s (the ASV's 0.8 rad/s yaw limit)
+    read = 0
+    for seed in range(40):
+        base = _alignment(400)
+        turn = np.clip(np.arange(400) - 200, 0, round(cfg.t_1 / DT)) * DT * rate * direction  # t = 20-21 s
+        yaw, age = _camera(base + turn, 0.06, seed)
+        det = _detector(cfg)
+        lams = _feed(det, yaw, age if use_age else None)
+        assert all(lam == cfg.lam0 for lam in lams[:200]), f"seed {seed}: flipped before the turn"
+        read += det.lam == direction and det.flips == 1 and lams.index(direction) < 200 + 20
+    assert read >= 34, f"{read} of 40 turns read"
+
+
+def test_lambda_detector_skips_held_frames_and_gaps() -> None:
+    cfg = DogWalkingConfig()
+    det = _detector(cfg)
+    for k in range(30):  # the same held frame over and over: one sample, no decision
+        det.update(0.7, True)
+    assert det.lam == cfg.lam0 and det.last_change == 0.0
+    det.reset()
+    for k in range(60):  # a change seen only across a detection gap longer than the window is not a turn
+        det.update(0.01 * (k % 3) + (0.0 if k < 10 else -1.0), k < 10 or k > 30)
+    assert det.lam == cfg.lam0
+
+
+def _auv(cfg: DogWalkingConfig) -> tuple[AUVController, dict[str, slice], np.ndarray]:
+    env = dogwalk_env.parallel_env(scenario="case1")
+    f = env.observation_fields("auv")
+    obs = np.zeros(env.observation_space("auv").shape, dtype=np.float32)
+    obs[f["tag_detected"]] = 1.0  # ASV tag centred: V u^U = 0
+    obs[f["depth"]] = cfg.depth_ref
+    return AUVController(f, DT, SAFE, cfg), f, obs
+
+
+def test_a_flip_waits_until_the_obstacle_being_passed_is_clear() -> None:
+    cfg = DogWalkingConfig(avoid_hold=1.0)
+    auv, f, obs = _auv(cfg)
+
+    def act(d_o: float, bearing: float, yaw: float) -> np.ndarray:
+        obs[f["sonar_range"]], obs[f["sonar_bearing"]], obs[f["tag_yaw"]] = d_o, bearing, yaw
+        obs[f["tag_pixel"]] = (0.001 * (len(seen) % 2), 0.0)  # a new frame each step
+        seen.append(1)
+        return auv.act(obs)
+
+    seen: list[int] = []
+    assert act(0.4, 0.0, 0.0)[1] == pytest.approx(cfg.o_max[1])  # eq. (4): sway left (lambda = +1)
+    yaw = 0.0
+    for _ in range(20):  # sliding past on the left (return on the right, held); the ASV turns CW meanwhile
+        yaw -= 0.05
+        a = act(0.7, -1.1, yaw)
+    assert auv.lam == -1.0  # the detector read the turn ...
+    assert a[1] == pytest.approx(cfg.o_max[1]) and auv.record.extra["lam_o"] == 1.0  # ... the hold keeps left
+    for _ in range(round(cfg.avoid_hold / DT)):  # out of view: still held left for t_hold
+        a = act(4.0, 0.0, yaw)
+        assert a[1] >= 0.0
+    a = act(4.0, 0.0, yaw)  # clear: the memory is off, the next avoidance uses the new lambda
+    assert not auv.record.avoiding
+    assert act(0.4, 0.0, yaw)[1] == pytest.approx(-cfg.o_max[1])
+
+
+def test_a_flip_applies_at_once_to_an_obstacle_ahead() -> None:
+    """Case 3: the AUV is stuck in front of the obstacle when the flip comes; it goes round the other side."""
+    cfg = DogWalkingConfig()
+    auv, f, obs = _auv(cfg)
+    yaw = 0.0
+    for k in range(30):
+        yaw -= 0.05 if k >= 10 else 0.0
+        obs[f["sonar_range"]], obs[f["sonar_bearing"]], obs[f["tag_yaw"]] = 0.5, 0.1, yaw
+        obs[f["tag_pixel"]] = (0.001 * (k % 2), 0.0)
+        a = auv.act(obs)
+    assert auv.lam == -1.0 and a[1] == pytest.approx(-cfg.o_max[1], abs=0.01)
+
+
+@pytest.mark.parametrize("bearing,expected", [(1.1, 0.0), (-1.1, 0.5), (0.3, 0.5)])
+def test_no_avoidance_sway_toward_a_return_alongside(bearing: float, expected: float) -> None:
+    """lambda = +1 sways left: a return on the left at the sonar's edge (a wall, the obstacle being passed)
+    stops the sway; one on the right, or ahead, does not."""
+    cfg = DogWalkingConfig()
+    auv, f, obs = _auv(cfg)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.5, bearing
+    assert auv.act(obs)[1] == pytest.approx(expected)
+
+
+def test_weighting_hysteresis_holds_through_omega_s() -> None:
+    release = 3.0
+    timer = WeightingTimer(4.0, DT, 1.0, "window", release=release)
+    assert [timer.update(ZONE_INTEGRATION) for _ in range(40)][-1]  # engaged after t_o
+    safe = [timer.update(ZONE_SAFE) for _ in range(60)]
+    first_off = safe.index(False)
+    # Held while the tag is back in Omega_S for less than the release time, released at the next evaluation.
+    assert all(safe[: round(release / DT) - 1]) and first_off <= round(release / DT) + 10
+    assert not any(safe[first_off:])
+    # A brief return to Omega_S (shorter than the release) does not release it.
+    timer.reset()
+    pattern = [ZONE_INTEGRATION] * 40 + ([ZONE_SAFE] * 15 + [ZONE_INTEGRATION] * 5) * 5
+    states = [timer.update(z) for z in pattern]
+    assert all(states[39:])
+    # release = 0 (the default, chosen on the training tanks): released within 1 s, the pulses of eq. (5).
+    bare = WeightingTimer(4.0, DT, 1.0, "window")
+    states = [bare.update(z) for z in [ZONE_INTEGRATION] * 40 + [ZONE_SAFE] * 15]
+    assert states[39] and not any(states[50:])
+
+
+@pytest.mark.parametrize("field,value", [("yaw_rate_window", 0.0), ("yaw_rate_samples", 1), ("yaw_rate_samples", 2.5),
+                                         ("flip_defer_bearing", -0.1), ("side_guard_bearing", 4.0),
+                                         ("weighting_release", -1.0)])
+def test_config_rejects_bad_robustness_values_naming_the_field(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=field):
+        DogWalkingConfig(**{field: value})
