@@ -6,6 +6,9 @@ success / collision / timeout / formation_broken rates with Wilson 95 % interval
 flips and Algorithm I turns per episode. Example::
 
     python benchmarks/tune_controllers.py --episodes 500 --set yaw_rate_window=1.5 --policy dog_walking
+    python benchmarks/tune_controllers.py --policy dog_walking --without algorithm_i --hits --noise off
+
+About 3-6 s per 500 episodes once the kernels are compiled.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from dogwalk_policies.runner import run_episodes
 
 
 def _value(text: str) -> Any:
+    """A --set value: int, float, true/false, else the string."""
     for cast in (int, float):
         try:
             return cast(text)
@@ -46,6 +50,7 @@ def run(policy: str, family: str, episodes: int, seed: int, noise: bool, preset:
     offset = [0]
 
     def observer(env: Any, pol: Any, t: int, infos: Any) -> None:
+        # The controllers' own counters after every step (a frozen tank repeats its last frame: no new event).
         n = env.n_envs
         sl = slice(offset[0], offset[0] + n)
         flips[sl] = pol.controllers["auv"].state[:, K.S_D_FLIPS]
@@ -55,8 +60,9 @@ def run(policy: str, family: str, episodes: int, seed: int, noise: bool, preset:
     size = 512
     for start in range(0, episodes, size):
         offset[0] = start
-        results += run_episodes(spec, tanks[start:start + size], [seed + i for i in range(start, min(episodes, start + size))],
-                                sensor_noise=noise, observer=observer, env_kwargs={"preset": preset})
+        seeds = [seed + i for i in range(start, min(episodes, start + size))]  # env seed S + i, as `evaluate`
+        results += run_episodes(spec, tanks[start:start + size], seeds, sensor_noise=noise, observer=observer,
+                                env_kwargs={"preset": preset})
     outcomes = [r.outcome for r in results]
     out: dict[str, Any] = {"n": episodes}
     for name in ("success", "collision", "timeout", "formation_broken"):
@@ -96,15 +102,17 @@ def main() -> None:
                 r = run(policy, family, args.episodes, args.seed, noise, args.preset, cfg, tuple(args.without))
                 n = r["n"]
                 lo, hi = wilson_interval(r["success"], n)
+                off = " ".join("-" + w for w in args.without)
                 print(f"{policy:11s} {family:8s} noise={int(noise)} {args.preset} n={n} "
                       f"success {r['success'] / n:.3f} [{lo:.3f},{hi:.3f}] coll {r['collision'] / n:.3f} "
                       f"timeout {r['timeout'] / n:.3f} fb {r['formation_broken'] / n:.3f} "
-                      f"flips {r['flips']:.2f} turns {r['turns']:.2f} ({time.perf_counter() - t0:.0f} s) {item_str(changes)} {' '.join('-' + w for w in args.without)}"
-                      + (f" hits {r['hits']}" if args.hits else ""),
+                      f"flips {r['flips']:.2f} turns {r['turns']:.2f} ({time.perf_counter() - t0:.0f} s) "
+                      f"{item_str(changes)} {off}" + (f" hits {r['hits']}" if args.hits else ""),
                       flush=True)
 
 
 def item_str(changes: dict[str, Any]) -> str:
+    """The overrides as FIELD=VALUE words."""
     return " ".join(f"{k}={v}" for k, v in changes.items())
 
 
