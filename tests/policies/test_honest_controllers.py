@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import dogwalk_env
+from dogwalk_policies.batched import BatchedAUVController
 from dogwalk_policies.blocks import ZONE_INTEGRATION, ZONE_SAFE, LambdaDetector, WeightingTimer
 from dogwalk_policies.config import DogWalkingConfig
 from dogwalk_policies.dog_walking import AUVController
@@ -187,3 +188,27 @@ def test_weighting_hysteresis_holds_through_omega_s() -> None:
 def test_config_rejects_bad_robustness_values_naming_the_field(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field):
         DogWalkingConfig(**{field: value})
+
+
+def test_the_auv_reads_tag_age_by_name_when_the_camera_has_it() -> None:
+    """Without the field the kernel is told so (-1); with it, frames are timed by their age (a 5 Hz camera
+    with 0.2 s latency) and the ASV's turn is read through the held detections."""
+    env = dogwalk_env.parallel_env(scenario="case1")
+    fields = dict(env.observation_fields("auv"))
+    n = env.observation_space("auv").shape[0]
+    cfg = DogWalkingConfig(lam0=1)
+    assert BatchedAUVController(fields, DT, SAFE, cfg)._ix[-1] == -1
+    fields["tag_age"] = slice(n, n + 1)
+    auv = BatchedAUVController(fields, DT, SAFE, cfg)
+    assert auv._ix[-1] == n
+    obs = np.zeros((1, n + 1), dtype=np.float32)
+    obs[0, fields["tag_detected"]] = 1.0
+    obs[0, fields["depth"]] = cfg.depth_ref
+    obs[0, fields["sonar_range"]] = 5.0
+    true_yaw = -np.clip(np.arange(120) - 60, 0, 10) * DT * 0.48  # a CW turn at t = 6-7 s
+    for k in range(120):
+        frame = max(0, (k - 2) // FRAME_EVERY * FRAME_EVERY)  # the newest frame, taken 0.2 s ago or more
+        obs[0, fields["tag_yaw"]] = true_yaw[frame]
+        obs[0, fields["tag_age"]] = (k - frame) * DT
+        auv.act(obs)
+    assert auv.lam[0] == -1.0
