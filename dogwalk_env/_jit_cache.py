@@ -8,7 +8,7 @@
   so a second clone of the same sources compiled everything again (1-2 min). :class:`PackageCacheLocator`
   files it under the folder's path inside the package instead.
 * **Checked.** A damaged cache file (truncated, zero-length, garbage, a flipped bit, a folder in its
-  place) made every later run fail inside numba. :func:`check_cache` finds them (each file unpickles,
+  place) made every later run fail inside numba. :func:`check_cache` finds them (each file parses as a pickle,
   and matches the checksum recorded when it was written), removes them with a one-line warning, and
   numba rebuilds those kernels.
 * **Never fatal.** With no writable cache folder (a read-only install and an unwritable home) the
@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import io
 import json
 import os
 import pickle
+import pickletools
 import sys
 import tempfile
 from collections.abc import Iterator
@@ -133,8 +135,16 @@ def _install_locator() -> None:
         CacheImpl._locator_classes.insert(0, PackageCacheLocator)
 
 
+def _unpickles(stream: Any) -> None:
+    """Walk one pickle's opcodes to its STOP (pickletools.genops): a truncated or garbled pickle raises.
+    Nothing it names is imported or called, so checking the cache loads none of the floors above the
+    simulator (a controller kernel's data names dogwalk_policies) and runs no numba code."""
+    for _ in pickletools.genops(stream):
+        pass
+
+
 def _file_ok(path: Path, expected: str | None) -> bool:
-    """The file unpickles as numba wrote it, and matches its recorded checksum."""
+    """The file parses as the pickles numba wrote, or matches its recorded checksum."""
     try:
         data = path.read_bytes()
     except OSError:
@@ -145,13 +155,11 @@ def _file_ok(path: Path, expected: str | None) -> bool:
         return hashlib.sha256(data).hexdigest() == expected
     try:
         if path.suffix == ".nbi":
-            import io
-
             stream = io.BytesIO(data)
-            pickle.load(stream)  # the numba version
-            pickle.loads(stream.read())  # (source stamp, overloads)
+            _unpickles(stream)  # the numba version
+            _unpickles(io.BytesIO(stream.read()))  # (source stamp, overloads)
         else:
-            pickle.loads(data)
+            _unpickles(io.BytesIO(data))
     except Exception:  # noqa: BLE001 -- any failure to unpickle means a damaged file
         return False
     return True

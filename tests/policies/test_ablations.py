@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import dogwalk_env
+from dogwalk_env.config import EnvConfig
 from dogwalk_baselines.ibvs import BASELINE_OFF, make_ibvs
 from dogwalk_policies.dog_walking import MECHANISMS, make_dog_walking, mechanism_options
 from tests.helpers import reference_episode
@@ -110,7 +111,8 @@ def test_no_formation_constraint_lets_an_episode_run_on_after_a_broken_leash() -
     study = parse_study({"families": ["case1"], "episodes": 1, "variants": [
         {"name": "on", "policy": "random"}, {"name": "off", "policy": "random", "without": ["formation_constraint"]}]})
     on, off = study.variants
-    assert on.env_kwargs() == {} and off.env_kwargs() == {"terminate_on_formation_break": False}
+    preset = {"preset": EnvConfig().preset}
+    assert on.env_kwargs() == preset and off.env_kwargs() == {"terminate_on_formation_break": False, **preset}
     from dogwalk.study.run import run_unit
 
     rec_on, rec_off = run_unit(on, "case1", 1, 0)[0], run_unit(off, "case1", 1, 0)[0]

@@ -191,17 +191,19 @@ def test_config_rejects_bad_robustness_values_naming_the_field(field: str, value
 
 
 def test_the_auv_reads_tag_age_by_name_when_the_camera_has_it() -> None:
-    """Without the field the kernel is told so (-1); with it, frames are timed by their age (a 5 Hz camera
-    with 0.2 s latency) and the ASV's turn is read through the held detections."""
+    """The env's observation has the field and the kernel reads it by name; without it (an observation
+    from elsewhere) the kernel is told so (-1). Frames are timed by their age (a 5 Hz camera with 0.2 s
+    latency) and the ASV's turn is read through the held detections."""
     env = dogwalk_env.parallel_env(scenario="case1")
     fields = dict(env.observation_fields("auv"))
     n = env.observation_space("auv").shape[0]
     cfg = DogWalkingConfig(lam0=1)
-    assert BatchedAUVController(fields, DT, SAFE, cfg)._ix[-1] == -1
-    fields["tag_age"] = slice(n, n + 1)
+    assert fields["tag_age"] == slice(n - 1, n)
+    without = {k: v for k, v in fields.items() if k != "tag_age"}
+    assert BatchedAUVController(without, DT, SAFE, cfg)._ix[-1] == -1
     auv = BatchedAUVController(fields, DT, SAFE, cfg)
-    assert auv._ix[-1] == n
-    obs = np.zeros((1, n + 1), dtype=np.float32)
+    assert auv._ix[-1] == n - 1
+    obs = np.zeros((1, n), dtype=np.float32)
     obs[0, fields["tag_detected"]] = 1.0
     obs[0, fields["depth"]] = cfg.depth_ref
     obs[0, fields["sonar_range"]] = 5.0
