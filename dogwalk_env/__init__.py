@@ -71,7 +71,7 @@ def parallel_env(
         **overrides: Fields of :class:`EnvConfig` as keywords (``help(dogwalk_env.EnvConfig)`` gives
             their meaning, units and defaults; an unknown name is a TypeError that lists them):
 
-            * realism: ``preset`` (``"ideal"``, the default, or ``"honest"``: side-wall d_W, the tag as a
+            * realism: ``preset`` (``"honest"``, the default, or ``"ideal"``; honest: side-wall d_W, the tag as a
               square of ``tag_size`` m, range-dependent tag noise, a camera of ``camera_rate_hz``
               frames per second with ``camera_latency`` and dropout bursts of ``tag_dropout_burst``
               frames, the ASV's velocity loop on its localisation estimate filtered with

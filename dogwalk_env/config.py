@@ -86,15 +86,17 @@ class EnvConfig:
         waypoint_radius: The ASV planner moves to the next waypoint within this distance (m).
     Reward weights: see :meth:`dogwalk_env.env.DogWalkParallelEnv.step`.
     Honesty:
-        preset: ``"ideal"`` (the default: today's sensors and autopilot, bit for bit) or ``"honest"``
-            (README, "Physics and sensors": d_W from the side walls only; the tag a square that
-            decodes only with its four corners in the image, its yaw noise growing with range and
-            viewing angle; in velocity control no ground truth in the onboard loops: the ASV's on its
-            filtered localisation estimate, the AUV without a DVL (surge and sway feed-forward) unless
-            ``dvl``; the BlueROV2's T200s with their reverse thrust below forward; docs/model.md M9).
+        preset: ``"honest"`` (the default; README, "Presets": d_W from the side walls only; the tag a
+            square that decodes only with its four corners in the image, its yaw noise growing with
+            range and viewing angle; a camera with a frame rate, a latency and dropout bursts; in
+            velocity control no ground truth in the onboard loops: the ASV's on its filtered
+            localisation estimate, the AUV without a DVL (surge and sway feed-forward) unless ``dvl``;
+            the BlueROV2's T200s with their reverse thrust below forward; docs/model.md M3.7, M9) or
+            ``"ideal"`` (the paper's Gazebo-like conditions: d_W from the nearest wall in any
+            direction, a point tag seen at every step, velocity loops on the true velocity, +-40 N
+            thrusters; the simulator as it was before issue 11, bit for bit).
         tag_size: Side of the square AprilTag (m), read by the "honest" camera only. Not stated by
-            the authors: 0.16 m is a documented choice (``honest.TAG_SIZE``). The controllers are tuned
-            for "ideal" (docs/controllers.md).
+            the authors: 0.16 m is a documented choice (``honest.TAG_SIZE``).
         velocity_filter_tau: Time constant (s) of the low-pass on the "honest" ASV's LiDAR-localisation
             velocity (its observation and its velocity loop read the filtered value; 0: no filter).
         dvl: The "honest" AUV carries a DVL: its surge and sway loops close on the DVL reading (else
@@ -157,7 +159,7 @@ class EnvConfig:
     reward_formation_break: float = -10.0
     reward_success: float = 10.0
     reward_effort: float = -0.001
-    preset: str = "ideal"
+    preset: str = "honest"
     tag_size: float = honest.TAG_SIZE
     velocity_filter_tau: float = 0.2
     dvl: bool = False

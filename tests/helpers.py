@@ -33,9 +33,12 @@ def write_short_scenario(directory: Path, time_limit: float, base: str = "empty"
 
 def episode(policy: str, scenario: str | Scenario, seed: int = 0, noise: bool = False,
             keep_trace: bool = True) -> EpisodeResult:
-    """One episode of a registered policy through the runner."""
+    """One episode of a registered policy through the runner, in the preset it runs in (a learned policy's
+    training preset, as ``dogwalk evaluate`` runs it)."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
-    return run_episode(registry.get(policy), sc, seed, sensor_noise=noise, keep_trace=keep_trace)
+    preset, _ = registry.run_preset(policy)
+    return run_episode(registry.get(policy), sc, seed, sensor_noise=noise, keep_trace=keep_trace,
+                       env_kwargs={"preset": preset})
 
 
 def reference_episode(policy: str, scenario: str | Scenario, seed: int = 0, noise: bool = False) -> dict[str, Any]:

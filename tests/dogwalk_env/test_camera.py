@@ -69,9 +69,9 @@ def test_rates_that_are_whole_steps_are_accepted() -> None:
     EnvConfig(preset="honest", camera_rate_hz=5.0, camera_latency=1.5)
     EnvConfig(preset="honest", dt=0.05, camera_rate_hz=20.0)
     # The ideal camera does not read the frame timing: a dt it does not divide is no error there.
-    EnvConfig(dt=0.25)
+    EnvConfig(dt=0.25, preset="ideal")
     with pytest.raises(ValueError, match="^camera_rate_hz must be 1 / "):
-        EnvConfig(dt=0.25, preset="honest")
+        EnvConfig(dt=0.25)  # the default preset is honest
 
 
 # --------------------------------------------------------------------------------------------------
@@ -167,13 +167,13 @@ def test_ideal_tag_age_is_time_since_the_last_detection() -> None:
     r = _ramp(12)
     r[0, 2] = 0.0
     r[3:7, 2] = 0.0
-    out = _drive(EnvConfig(), r)
+    out = _drive(EnvConfig(preset="ideal"), r)
     assert out[0, 4] == TAG_AGE_LIMIT  # none yet
     assert out[1, 4] == out[2, 4] == 0.0
     assert out[3:8, 4].tolist() == np.float32([0.1, 0.2, 0.1 * 3, 0.4, 0.0]).tolist()
     assert np.array_equal(out[:, :4], r.astype(np.float32))  # the other fields pass unchanged
     r[1:, 2] = 0.0
-    assert _drive(EnvConfig(), r)[-1, 4] == TAG_AGE_LIMIT  # an old one reads as capped (10 s)
+    assert _drive(EnvConfig(preset="ideal"), r)[-1, 4] == TAG_AGE_LIMIT  # an old one reads as capped (10 s)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -218,7 +218,8 @@ def test_ideal_observations_are_main_bit_for_bit_but_tag_age() -> None:
     expected = {("case1", False, 1): "74e0b711f77769cb", ("case1", True, 2): "6c94cf6f02be82ff",
                 ("case2", True, 3): "c9a2bd807b59ebc5", ("random", True, 4): "317fc868ca72cf11"}
     for (scenario, noise, seed), digest in expected.items():
-        env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=noise, tag_dropout=0.2 if noise else 0.02)
+        env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=noise, tag_dropout=0.2 if noise else 0.02,
+                                       preset="ideal")
         rng = np.random.default_rng(seed)
         obs, _ = env.reset(seed=seed)
         h = hashlib.sha256()

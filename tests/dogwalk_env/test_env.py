@@ -144,7 +144,7 @@ def test_formation_break_and_the_flag_that_disables_it():
 
 
 def test_observation_fields_cover_the_observation_in_order():
-    env = dogwalk_env.parallel_env()
+    env = dogwalk_env.parallel_env(preset="ideal")  # its camera sees at reset (honest: after its latency)
     obs, _ = env.reset(seed=0)
     for agent in env.possible_agents:
         fields = env.observation_fields(agent)

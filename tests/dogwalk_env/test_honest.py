@@ -18,9 +18,9 @@ from dogwalk_env.sensors import LIDAR_BEAMS, lidar_nearest_wall, lidar_wall_dist
 # --------------------------------------------------------------------------------------------------
 # Step 1: the preset and its plumbing
 # --------------------------------------------------------------------------------------------------
-def test_preset_default_is_ideal_and_validated() -> None:
+def test_preset_default_is_honest_and_validated() -> None:
     assert PRESETS == ("ideal", "honest")
-    assert EnvConfig().preset == "ideal"
+    assert EnvConfig().preset == "honest"
     with pytest.raises(ValueError, match=r"^preset must be one of 'ideal', 'honest', got 'perfect'$"):
         EnvConfig(preset="perfect")
     with pytest.raises(ValueError, match="preset must be one of"):
@@ -30,9 +30,9 @@ def test_preset_default_is_ideal_and_validated() -> None:
 
 
 def test_preset_is_packed_in_the_sensor_row() -> None:
-    ideal, honest = pack_sensors(EnvConfig()), pack_sensors(EnvConfig(preset="honest"))
+    ideal, honest = pack_sensors(EnvConfig(preset="ideal")), pack_sensors(EnvConfig(preset="honest"))
     assert ideal[S_PRESET] == PRESET_IDEAL and honest[S_PRESET] == PRESET_HONEST
-    assert np.array_equal(pack_sensors(EnvConfig(preset="ideal")), ideal)
+    assert np.array_equal(pack_sensors(EnvConfig()), honest)
     differ = np.flatnonzero(ideal != honest)
     assert differ.tolist() == [S_PRESET]
 
@@ -50,8 +50,8 @@ def _rollout(steps: int = 60, **overrides) -> list[tuple[np.ndarray, np.ndarray]
     return out
 
 
-def test_ideal_preset_is_the_default_bit_for_bit() -> None:
-    for (a0, u0), (a1, u1) in zip(_rollout(), _rollout(preset="ideal"), strict=True):
+def test_honest_preset_is_the_default_bit_for_bit() -> None:
+    for (a0, u0), (a1, u1) in zip(_rollout(), _rollout(preset="honest"), strict=True):
         assert np.array_equal(a0, a1) and np.array_equal(u0, u1)
 
 
@@ -235,7 +235,7 @@ def test_honest_env_uses_the_no_dvl_auv_and_the_asv_keeps_its_loop() -> None:
 
     env = dogwalk_env.parallel_env(scenario="case1")
     vehicles = env.vehicles
-    assert make_physics(vehicles, "velocity", EnvConfig()).mode == MODE_VELOCITY
+    assert make_physics(vehicles, "velocity", EnvConfig(preset="ideal")).mode == MODE_VELOCITY
     assert make_physics(vehicles, "velocity", EnvConfig(preset="honest")).mode == MODE_VELOCITY_HONEST
     assert make_physics(vehicles, "wrench", EnvConfig(preset="honest")).mode == MODE_WRENCH
 

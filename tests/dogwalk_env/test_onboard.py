@@ -81,7 +81,7 @@ def test_the_dvl_picks_the_auv_s_velocity_mode() -> None:
     vehicles = dogwalk_env.parallel_env().vehicles
     assert make_physics(vehicles, "velocity", EnvConfig(preset="honest", dvl=True)).mode == MODE_VELOCITY_HONEST_DVL
     assert make_physics(vehicles, "velocity", EnvConfig(preset="honest")).mode == MODE_VELOCITY_HONEST
-    assert make_physics(vehicles, "velocity", EnvConfig(dvl=True)).mode == MODE_VELOCITY  # ideal: no effect
+    assert make_physics(vehicles, "velocity", EnvConfig(preset="ideal", dvl=True)).mode == MODE_VELOCITY  # no effect
     assert make_physics(vehicles, "wrench", EnvConfig(preset="honest", dvl=True)).mode == MODE_WRENCH
 
 
@@ -103,7 +103,7 @@ def test_appended_noise_draws_leave_every_earlier_draw_unchanged() -> None:
 
 def test_the_onboard_options_change_nothing_under_ideal() -> None:
     def run(**config):
-        env = dogwalk_env.parallel_env(scenario="case2", sensor_noise=True, **config)
+        env = dogwalk_env.parallel_env(scenario="case2", sensor_noise=True, preset="ideal", **config)
         obs, _ = env.reset(seed=2)
         out = [obs["asv"].tobytes() + obs["auv"].tobytes()]
         for _ in range(30):
@@ -195,7 +195,7 @@ def test_t200_reverse_thrust_is_below_forward_for_the_honest_bluerov2() -> None:
                                                                                          model.thrust_max[i])
         assert (forward, reverse) == (T200_FORWARD, T200_REVERSE)
     honest = dogwalk_env.parallel_env(preset="honest").vehicles["auv"]
-    ideal = dogwalk_env.parallel_env().vehicles["auv"]
+    ideal = dogwalk_env.parallel_env(preset="ideal").vehicles["auv"]
     np.testing.assert_array_equal(honest.thrust_max, model.thrust_max)
     np.testing.assert_array_equal(ideal.thrust_max, np.full(8, 40.0))
     np.testing.assert_array_equal(ideal.thrust_min, np.full(8, -40.0))

@@ -342,7 +342,7 @@ def test_factories_read_only_static_metadata() -> None:
 
 
 def test_records_after_act() -> None:
-    env = dogwalk_env.parallel_env(scenario="case1")
+    env = dogwalk_env.parallel_env(scenario="case1", preset="ideal")  # honest: no frame delivered at t = 0
     policy = make_dog_walking(env)
     obs, _ = env.reset(seed=0)
     policy.reset(0)
