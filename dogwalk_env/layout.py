@@ -138,7 +138,7 @@ ASV_OBSERVATION: Final[Layout] = Layout("asv observation", [
     Field("tag_detected", 1, "-", "1 if the AUV tag is decoded (honest: in the latest frame delivered)",
           lambda c, t: (0.0, 1.0)),
     Field("tag_yaw", 1, "rad", "AUV heading relative to the ASV heading (AprilTag pose)", lambda c, t: (-np.pi, np.pi)),
-    Field("wall_distance", 1, "m", "signed nearest-wall distance d_W (LiDAR): < 0 wall on the left, > 0 right",
+    Field("wall_distance", 1, "m", "signed d_W (LiDAR): the nearest side wall (honest; ideal: any wall), < 0 left",
           lambda c, t: (-c.lidar_max_range, c.lidar_max_range)),
     Field("pose", 3, "m, rad", "x, y, yaw estimate (LiDAR localisation), tank frame",
           lambda c, t: ([0.0, 0.0, -np.pi], [t.length, t.width, np.pi])),
