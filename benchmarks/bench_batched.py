@@ -36,7 +36,7 @@ from common import record, write_json
 _STEPS = {1: 3000, 64: 400, 1024: 100, 4096: 30}
 _WARMUP = 150
 _BANK = 8  # distinct pre-drawn action sets, cycled
-_OURS = "BatchedDogWalkEnv({scenario}, all sensors, noise on; numba {layer} layer)"
+_OURS = "BatchedDogWalkEnv({scenario}, all sensors, noise on, preset {preset}; numba {layer} layer)"
 _VMAS = "vmas navigation (2 agents, cpu, continuous)"
 
 
@@ -45,12 +45,12 @@ def _steps(n: int) -> int:
 
 
 # ------------------------------------------------------------------------------------------ workers
-def _time_ours(n: int, scenario: str) -> dict[str, float]:
+def _time_ours(n: int, scenario: str, preset: str) -> dict[str, float]:
     import numpy as np
 
     from dogwalk_env.batched import BatchedDogWalkEnv
 
-    env = BatchedDogWalkEnv(n, scenario=scenario, sensor_noise=True)
+    env = BatchedDogWalkEnv(n, scenario=scenario, sensor_noise=True, preset=preset)
     rng = np.random.default_rng(0)
     bank = [{a: rng.uniform(-1, 1, (n, env.action_space(a).shape[0])) for a in ("asv", "auv")}
             for _ in range(_BANK)]
@@ -140,7 +140,7 @@ def _worker(args: argparse.Namespace) -> None:
         torch.set_num_threads(threads)
     sizes = [int(s) for s in args.sizes.split(",") if s]
     if args.worker == "ours":
-        out: Any = {str(n): _time_ours(n, args.scenario) for n in sizes}
+        out: Any = {str(n): _time_ours(n, args.scenario, args.preset) for n in sizes}
     elif args.worker == "vmas":
         out = {str(n): _time_vmas(n) for n in sizes}
     else:
@@ -155,7 +155,8 @@ def _worker(args: argparse.Namespace) -> None:
 # ------------------------------------------------------------------------------------------ driver
 def _run_worker(worker: str, args: argparse.Namespace, sizes: list[int]) -> dict[str, Any]:
     cmd = [sys.executable, os.path.abspath(__file__), "--worker", worker, "--sizes", ",".join(map(str, sizes)),
-           "--scenario", args.scenario, "--threads", str(args.threads), "--ppo-envs", str(args.ppo_envs),
+           "--scenario", args.scenario, "--preset", args.preset, "--threads", str(args.threads),
+           "--ppo-envs", str(args.ppo_envs),
            "--ppo-timesteps", str(args.ppo_timesteps)]
     env = dict(os.environ, NUMBA_NUM_THREADS=os.environ.get("NUMBA_NUM_THREADS", str(args.threads)))
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
@@ -165,9 +166,14 @@ def _run_worker(worker: str, args: argparse.Namespace, sizes: list[int]) -> dict
 
 
 def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_timesteps: int,
-            repeats: int = 3) -> list[dict]:
-    """The batched rows (one per N) and the PPO row, printed as they are measured."""
-    args = argparse.Namespace(scenario=scenario, threads=threads, ppo_envs=ppo_envs, ppo_timesteps=ppo_timesteps)
+            repeats: int = 3, preset: str | None = None) -> list[dict]:
+    """The batched rows (one per N) and the PPO row, printed as they are measured (``preset``: the env
+    default when None)."""
+    from dogwalk_env.config import EnvConfig
+
+    preset = preset or EnvConfig().preset
+    args = argparse.Namespace(scenario=scenario, threads=threads, ppo_envs=ppo_envs, ppo_timesteps=ppo_timesteps,
+                              preset=preset)
     load_start = os.getloadavg()
     best: dict[str, dict[int, float]] = {"ours": {}, "vmas": {}}
     resets: dict[int, float] = {}
@@ -187,7 +193,7 @@ def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_ti
     records = []
     for n in sizes:
         ours, peer = best["ours"][n], best["vmas"][n]
-        records.append(record(_OURS.format(scenario=scenario, layer=layer), n, ours, _VMAS, peer))
+        records.append(record(_OURS.format(scenario=scenario, preset=preset, layer=layer), n, ours, _VMAS, peer))
         print(f"N={n:<5} ours {ours:>12,.0f}  vmas {peer:>12,.0f}  ratio {ours / peer:6.2f}  "
               f"(resets per 1000 tank steps: {resets[n]:.1f})", flush=True)
     if ppo_envs > 0:
@@ -217,6 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="1,64,1024,4096", help="comma-separated N")
     parser.add_argument("--scenario", default="obscured_tank")
+    parser.add_argument("--preset", default=None, choices=["ideal", "honest"], help="the env's (default: its default)")
     parser.add_argument("--threads", type=int, default=int(os.environ.get("NUMBA_NUM_THREADS", "2")))
     parser.add_argument("--repeats", type=int, default=3, help="alternating runs per side; the best counts")
     parser.add_argument("--ppo-envs", type=int, default=8, help="N for the PPO rows (0 = skip)")
@@ -230,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     sizes = [int(s) for s in args.sizes.split(",")]
     write_json(args.json, measure(sizes, args.scenario, args.threads, args.ppo_envs, args.ppo_timesteps,
-                                  args.repeats))
+                                  args.repeats, args.preset))
     return 0
 
 

@@ -75,22 +75,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=20000, help="timed steps per env (default 20000)")
     parser.add_argument("--repeats", type=int, default=3, help="alternating repeats; the best of each is kept")
     parser.add_argument("--scenario", default="obscured_tank")
+    parser.add_argument("--preset", default=None, choices=["ideal", "honest"],
+                        help="the env's preset (default: EnvConfig's, honest)")
     parser.add_argument("--batched", action="store_true", help="also run bench_batched.py's rows (needs vmas, torch)")
     parser.add_argument("--rllib", action="store_true", help="also run bench_rllib.py's rows (needs ray[rllib])")
     parser.add_argument("--json", default=None, help="write the records to this file")
     args = parser.parse_args(argv)
 
     import dogwalk_env
+    from dogwalk_env.config import EnvConfig
 
+    preset = args.preset or EnvConfig().preset
     spread, spread_name = _simple_spread()
-    ours_make = lambda: dogwalk_env.parallel_env(scenario=args.scenario, sensor_noise=True)  # noqa: E731
+    ours_make = lambda: dogwalk_env.parallel_env(scenario=args.scenario, sensor_noise=True, preset=preset)  # noqa: E731
     peer_make = lambda: spread.parallel_env(continuous_actions=True)  # noqa: E731
     ours, peer = [], []
     for r in range(args.repeats):  # alternate so both see the same machine load
         ours.append(_time_steps(ours_make, args.steps, seed=r))
         peer.append(_time_steps(peer_make, args.steps, seed=r))
     best_ours, best_peer = max(ours), max(peer)
-    row = record(f"dogwalk_env parallel_env({args.scenario}, all sensors, noise on)", 1, best_ours,
+    row = record(f"dogwalk_env parallel_env({args.scenario}, all sensors, noise on, preset {preset})", 1, best_ours,
                  f"mpe2 {spread_name} (continuous actions)", best_peer)
     print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
     print(f"{'env':<60} {'steps/s':>10}")
@@ -103,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
 
         # Its rows run in worker processes of their own (numba and torch threads each get the cores).
         records.extend(bench_batched.measure([1, 64, 1024, 4096], args.scenario, threads=2, ppo_envs=8,
-                                             ppo_timesteps=8192, repeats=args.repeats))
+                                             ppo_timesteps=8192, repeats=args.repeats, preset=preset))
     if args.rllib:
         import bench_rllib
 
