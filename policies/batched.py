@@ -76,7 +76,12 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "hold_steps": _steps(cfg.level2_hold, dt, 1), "depth_ref": cfg.depth_ref, "depth_kp": cfg.depth_kp,
         "attitude_kp": cfg.attitude_kp, "use_level2": float(level2), "rate_window": cfg.yaw_rate_window,
         "t_1": cfg.t_1, "min_samples": cfg.yaw_rate_samples, "defer_bearing": cfg.flip_defer_bearing,
-        "side_guard": cfg.side_guard_bearing,
+        "side_guard": cfg.side_guard_bearing, "reverse_bearing": cfg.reverse_bearing,
+        "reverse_range": cfg.reverse_range, "mem_range": cfg.memory_range, "mem_bearing": cfg.memory_bearing,
+        "mem_steps": _steps(cfg.memory_hold, dt, 1),
+        "mem_front": cfg.memory_box[0], "mem_back": cfg.memory_box[1], "mem_side": cfg.memory_box[2],
+        "mem_vu": cfg.memory_visual_gain, "u_scale": cfg.auv_speed[0], "v_scale": cfg.auv_speed[1],
+        "fan_half": cfg.memory_fan, "mem_surge": cfg.memory_surge,
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

@@ -69,6 +69,10 @@ class DogWalkingConfig:
             active unless the sonar return is ahead, |bearing| < this (rad).
         side_guard_bearing: No avoidance sway toward a sonar return within d_hold that lies on the sway's
             side at |bearing| >= this (rad; alongside: a wall or the obstacle being passed); pi = off.
+        reverse_bearing, reverse_range: While eq. (4) is active, its sway is reversed (away from the
+            return) when the sonar's return lies on the sway's side at |bearing| >= reverse_bearing (rad)
+            and within reverse_range (m): eq. (4)'s lateral term would push the AUV into it (D6);
+            reverse_range = 0 = off.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -115,6 +119,16 @@ class DogWalkingConfig:
     yaw_rate_samples: int = 4
     flip_defer_bearing: float = 1.0  # ~57 deg: the sonar's +-65 deg edge is "alongside"
     side_guard_bearing: float = 1.0
+    reverse_bearing: float = 0.2  # D6, training tanks: 0.0-0.4 rad the same; a return dead ahead keeps lambda
+    memory_range: float = 1.0
+    memory_bearing: float = 0.8
+    memory_hold: float = 30.0
+    memory_box: tuple[float, float, float] = (0.4, 0.8, 0.6)
+    memory_visual_gain: float = 0.0
+    memory_fan: float = 1.0
+    memory_surge: float = 0.2
+    auv_speed: tuple[float, float] = (0.5, 0.45)
+    reverse_range: float = 0.4  # D6, training tanks: 0.3-0.5 m; 0.5 trades collisions for timeouts
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -148,6 +162,8 @@ class DogWalkingConfig:
         check_number("yaw_rate_window", self.yaw_rate_window, lo=0.0, lo_open=True)
         check_number("flip_defer_bearing", self.flip_defer_bearing, lo=0.0, hi=math.pi)
         check_number("side_guard_bearing", self.side_guard_bearing, lo=0.0, hi=math.pi)
+        check_number("reverse_bearing", self.reverse_bearing, lo=0.0, hi=math.pi)
+        check_number("reverse_range", self.reverse_range, lo=0.0)
         if isinstance(self.yaw_rate_samples, bool) or not isinstance(self.yaw_rate_samples, int) \
                 or self.yaw_rate_samples < 2:
             raise ValueError(f"yaw_rate_samples must be an integer >= 2, got {self.yaw_rate_samples!r}")

@@ -31,7 +31,8 @@ from dogwalk_env._jit_cache import register_root
 from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, KERNEL_FILES, T_O_TOL, ZONE_INTEGRATION,
-    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, repulsion_lambda, sign, wrap, zone_code)
+    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, repulsion_lambda, return_memory, sign,
+    wrap, zone_code)
 
 # The controllers' kernels share the simulator's kernel cache (one per source version, the same for
 # every clone), instead of numba's in-tree __pycache__ keyed by this checkout's absolute path.
@@ -223,12 +224,16 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "safe_x", "safe_y", "xi_surge", "xi_sway", "damping", "yaw_gain", "yaw_max", "dt", "rho",
     "threshold", "n_hold", "d_hold", "d_safe", "alpha", "o_x", "o_y", "hold_steps",
     "depth_ref", "depth_kp", "attitude_kp", "use_level2", "rate_window", "t_1", "min_samples", "defer_bearing",
-    "side_guard",
+    "side_guard", "reverse_bearing", "reverse_range",
+    "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
+    "mem_surge",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
  U_DEPTH_REF, U_DEPTH_KP, U_ATT_KP, U_USE_LEVEL2, U_RATE_WINDOW, U_T_1, U_MIN_SAMPLES,
- U_DEFER_BEARING, U_SIDE_GUARD) = range(len(AUV_PARAMS))
+ U_DEFER_BEARING, U_SIDE_GUARD, U_REVERSE_BEARING, U_REVERSE_RANGE,
+ U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
+ U_FAN_HALF, U_MEM_SURGE) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -236,10 +241,12 @@ AUV_STATE: Final[tuple[str, ...]] = (
     "v_last_surge", "v_last_sway", "v_has_prev", "v_prev_x", "v_prev_y",
     "d_i", "lam", "d_flips", "d_last_change", "m_left", "m_state", "level2_left",
     "d_step", "d_has_last", "d_last_t", "d_last_yaw", "d_last_x", "d_last_y", "lam_o",
+    "r_x", "r_y", "r_left", "last_surge", "last_sway", "l_x", "l_y", "l_left",
 )
 (SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
  S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT,
- S_D_STEP, S_D_HAS_LAST, S_D_LAST_T, S_D_LAST_YAW, S_D_LAST_X, S_D_LAST_Y, S_LAM_O) = range(len(AUV_STATE))
+ S_D_STEP, S_D_HAS_LAST, S_D_LAST_T, S_D_LAST_YAW, S_D_LAST_X, S_D_LAST_Y, S_LAM_O,
+ S_R_X, S_R_Y, S_R_LEFT, S_LAST_SURGE, S_LAST_SWAY, S_L_X, S_L_Y, S_L_LEFT) = range(len(AUV_STATE))
 AUV_BUF: Final[int] = len(AUV_STATE)
 AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold", "lam_o")
 #: AUV observation fields read, in ``ix`` order (checked against dogwalk_env.layout.AUV_OBSERVATION).
@@ -248,8 +255,8 @@ AUV_FIELDS: Final[tuple[str, ...]] = AUV_OBSERVATION.require(
 (G_TAG, G_DET, G_TAG_YAW, G_SONAR, G_BEARING, G_DEPTH, G_ROLL, G_PITCH) = range(len(AUV_FIELDS))
 #: Optional AUV fields, read by name when the env has them (``ix`` entry -1 otherwise): the camera's
 #: ``tag_age`` (s since the held detection's frame).
-AUV_OPTIONAL: Final[tuple[str, ...]] = ("tag_age",)
-G_AGE: Final[int] = len(AUV_FIELDS)
+AUV_OPTIONAL: Final[tuple[str, ...]] = ("tag_age", "angular_rates")
+G_AGE, G_RATES = len(AUV_FIELDS), len(AUV_FIELDS) + 1
 
 
 # --------------------------------------------------------------------------------------------------
@@ -342,6 +349,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
     n1 = (state.shape[1] - AUV_BUF) // 3
     use_level2 = p[U_USE_LEVEL2] > 0.5
     has_age = ix[G_AGE] >= 0
+    has_rates = ix[G_RATES] >= 0
     for r in range(n):
         o, s, ns = obs[r], state[r], new[r]
         px, py = np.float64(o[ix[G_TAG]]), np.float64(o[ix[G_TAG] + 1])
@@ -387,13 +395,32 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         else:
             o_surge, o_sway = 0.0, 0.0
         bearing = np.float64(o[ix[G_BEARING]])
-        if o_sway * bearing > 0.0 and abs(bearing) >= p[U_SIDE_GUARD] and d_o <= p[U_D_HOLD]:
+        if m_state == AVOID_ACTIVE and o_sway * bearing > 0.0 and abs(bearing) >= p[U_REVERSE_BEARING] \
+                and d_o <= p[U_REVERSE_RANGE]:
+            o_sway = -o_sway  # eq. (4) would sway toward the side its return lies on: away from it (D6)
+        elif o_sway * bearing > 0.0 and abs(bearing) >= p[U_SIDE_GUARD] and d_o <= p[U_D_HOLD]:
             o_sway = 0.0  # the return is alongside on the side it would sway to: not into it
+        # Return memory (D7): a return that left the fan is still beside the hull; no sway into it.
+        rate = np.float64(o[ix[G_RATES] + 2]) if has_rates else 0.0
+        u_dr, v_dr = s[S_LAST_SURGE] * p[U_U_SCALE], s[S_LAST_SWAY] * p[U_V_SCALE]
+        for slot, side in ((S_L_X, 1.0), (S_R_X, -1.0)):  # one memory per side: x, y, steps left
+            m_x, m_y, m_n = return_memory(d_o, bearing, side, s[slot], s[slot + 1], int(s[slot + 2]), u_dr, v_dr,
+                                          rate, p[U_DT], p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]),
+                                          p[U_MEM_BACK])
+            ns[slot], ns[slot + 1], ns[slot + 2] = m_x, m_y, m_n
+            beside = memory_side(m_x, m_y, m_n, p[U_MEM_FRONT], p[U_MEM_BACK], p[U_MEM_SIDE], p[U_FAN_HALF])
+            if beside != 0.0:
+                if o_sway * beside > 0.0:
+                    o_sway = 0.0
+                if v_sway * beside > 0.0:
+                    v_sway *= p[U_MEM_VU]
+                    o_surge += p[U_MEM_SURGE] if m_x < 0.0 else -p[U_MEM_SURGE]  # get clear of it lengthwise
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
         heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
                                                  p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])
         actions[r, 0] = clip(o_surge + v_surge, 1.0)
         actions[r, 1] = clip(o_sway + v_sway, 1.0)
+        ns[S_LAST_SURGE], ns[S_LAST_SWAY] = np.float64(actions[r, 0]), np.float64(actions[r, 1])
         actions[r, 2] = heave
         actions[r, 3] = roll
         actions[r, 4] = pitch

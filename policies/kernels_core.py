@@ -150,3 +150,42 @@ def repulsion_lambda(lam: float, lam_o: float, m_state: int, bearing: float, def
     if m_state == AVOID_HOLD or abs(bearing) >= defer_bearing:
         return lam_o
     return lam
+
+
+# --------------------------------------------------------------------------------------------------
+# Return memory (issue 11, D7): where the sonar last saw a close return, carried by the AUV's own motion
+# --------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def return_memory(d_o: float, bearing: float, side: float, mx: float, my: float, left: int, u: float, v: float,
+                  r: float, dt: float, d_mem: float, b_mem: float, n_mem: int, x_back: float) -> tuple:
+    """(mx, my, left): the last close sonar return on ``side`` (+1 left, -1 right) in the body frame (FLU, m,
+    sonar origin); one memory per side, so a wall seen on one side does not erase an obstacle on the other.
+
+    A return within ``d_mem`` at ``|bearing| >= b_mem`` (toward the fan's edge: about to pass out of view
+    beside the hull; a return ahead does not overwrite it) is stored as seen (the sonar's nearest point); out of the sonar's
+    view the stored point is carried by the AUV's own motion, dead-reckoned from the velocity it commanded
+    last step (``u``, ``v`` m/s: the env's velocity loop without a DVL tracks its command open loop) and the
+    gyro's yaw rate ``r``, for ``n_mem`` steps or until it lies more than ``x_back`` behind. No pose, no map.
+    """
+    if d_mem > 0.0 and d_o <= d_mem and abs(bearing) >= b_mem and bearing * side > 0.0:
+        return d_o * math.cos(bearing), d_o * math.sin(bearing), n_mem
+    if left <= 0:
+        return mx, my, 0
+    x, y = mx - u * dt, my - v * dt
+    c, s = math.cos(r * dt), math.sin(r * dt)
+    x, y = c * x + s * y, -s * x + c * y  # the body turned by r dt: the point turns by -r dt
+    if x < -x_back:
+        return x, y, 0
+    return x, y, left - 1
+
+
+@nb.njit(cache=True)
+def memory_side(mx: float, my: float, left: int, x_front: float, x_back: float, y_side: float,
+                fan_half: float) -> float:
+    """The side (+1 left, -1 right, 0 none) of a remembered return that lies beside the hull, out of the
+    sonar's fan (|bearing| > fan_half), within ``x_front`` ahead, ``x_back`` behind and ``y_side`` abeam."""
+    if left <= 0 or mx > x_front or mx < -x_back or abs(my) > y_side:
+        return 0.0
+    if abs(math.atan2(my, mx)) <= fan_half:
+        return 0.0
+    return 1.0 if my > 0.0 else -1.0
