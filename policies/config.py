@@ -73,6 +73,18 @@ class DogWalkingConfig:
             return) when the sonar's return lies on the sway's side at |bearing| >= reverse_bearing (rad)
             and within reverse_range (m): eq. (4)'s lateral term would push the AUV into it (D6);
             reverse_range = 0 = off.
+        memory_range, memory_bearing: Return memory (D7): a sonar return within memory_range (m) at
+            |bearing| >= memory_bearing (rad; toward the fan's edge) is remembered, one per side, in the
+            body frame, and carried by the AUV's own last command (times auv_speed) and gyro yaw rate once
+            out of view; memory_range = 0 = off.
+        memory_hold: Longest time a remembered return is kept (s).
+        memory_box: (ahead, behind, abeam) extent (m, from the sonar) within which a remembered return
+            the sonar cannot see now (out of the fan, |bearing| > memory_fan, or behind a nearer return)
+            stops any sway toward its side: eq. (4)'s, the held one, and V u's times memory_visual_gain.
+        memory_surge: Surge (normalised) added meanwhile to get clear of it lengthwise (forward when it
+            is behind the sonar, back when ahead).
+        auv_speed: The env's AUV velocity-mode scale (m/s per unit command: surge, sway), for the
+            dead reckoning of the return memory.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -120,15 +132,15 @@ class DogWalkingConfig:
     flip_defer_bearing: float = 1.0  # ~57 deg: the sonar's +-65 deg edge is "alongside"
     side_guard_bearing: float = 1.0
     reverse_bearing: float = 0.2  # D6, training tanks: 0.0-0.4 rad the same; a return dead ahead keeps lambda
-    memory_range: float = 1.0
-    memory_bearing: float = 0.8
-    memory_hold: float = 30.0
-    memory_box: tuple[float, float, float] = (0.4, 0.8, 0.6)
+    reverse_range: float = 0.4  # D6, training tanks: 0.3-0.5 m; 0.5 trades collisions for timeouts
+    memory_range: float = 1.0  # D7 (docs/controllers.md): 1.2 the same
+    memory_bearing: float = 0.8  # 0.6-1.0 the same
+    memory_hold: float = 30.0  # the point is dropped sooner once x_back behind
+    memory_box: tuple[float, float, float] = (0.4, 0.8, 0.6)  # lateral 0.5-0.6 m best; 0.8 adds timeouts
     memory_visual_gain: float = 0.0
     memory_fan: float = 1.0
     memory_surge: float = 0.2
-    auv_speed: tuple[float, float] = (0.5, 0.45)
-    reverse_range: float = 0.4  # D6, training tanks: 0.3-0.5 m; 0.5 trades collisions for timeouts
+    auv_speed: tuple[float, float] = (0.5, 0.45)  # the env's velocity-mode scale (m/s per unit command)
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -164,6 +176,18 @@ class DogWalkingConfig:
         check_number("side_guard_bearing", self.side_guard_bearing, lo=0.0, hi=math.pi)
         check_number("reverse_bearing", self.reverse_bearing, lo=0.0, hi=math.pi)
         check_number("reverse_range", self.reverse_range, lo=0.0)
+        check_number("memory_range", self.memory_range, lo=0.0)
+        check_number("memory_bearing", self.memory_bearing, lo=0.0, hi=math.pi)
+        check_number("memory_hold", self.memory_hold, lo=0.0, lo_open=True)
+        check_number("memory_visual_gain", self.memory_visual_gain, lo=0.0, hi=1.0)
+        check_number("memory_fan", self.memory_fan, lo=0.0, hi=math.pi)
+        check_number("memory_surge", self.memory_surge, lo=0.0, hi=1.0)
+        for name, size in (("memory_box", 3), ("auv_speed", 2)):
+            values = getattr(self, name)
+            if not isinstance(values, tuple) or len(values) != size:
+                raise ValueError(f"{name} must be a tuple of {size} positive numbers, got {values!r}")
+            for i, v in enumerate(values):
+                check_number(f"{name}[{i}]", v, lo=0.0, lo_open=True)
         if isinstance(self.yaw_rate_samples, bool) or not isinstance(self.yaw_rate_samples, int) \
                 or self.yaw_rate_samples < 2:
             raise ValueError(f"yaw_rate_samples must be an integer >= 2, got {self.yaw_rate_samples!r}")

@@ -253,10 +253,11 @@ AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o",
 AUV_FIELDS: Final[tuple[str, ...]] = AUV_OBSERVATION.require(
     tag_pixel=2, tag_detected=1, tag_yaw=1, sonar_range=1, sonar_bearing=1, depth=1, roll=1, pitch=1)
 (G_TAG, G_DET, G_TAG_YAW, G_SONAR, G_BEARING, G_DEPTH, G_ROLL, G_PITCH) = range(len(AUV_FIELDS))
-#: Optional AUV fields, read by name when the env has them (``ix`` entry -1 otherwise): the camera's
-#: ``tag_age`` (s since the held detection's frame).
-AUV_OPTIONAL: Final[tuple[str, ...]] = ("tag_age", "angular_rates")
-G_AGE, G_RATES = len(AUV_FIELDS), len(AUV_FIELDS) + 1
+#: Optional AUV fields, read by name when the env has them (``ix`` entry -1 otherwise): the IMU's
+#: ``angular_rates`` (the return memory's yaw rate, D7) and the camera's ``tag_age`` (s since the held
+#: detection's frame).
+AUV_OPTIONAL: Final[tuple[str, ...]] = ("angular_rates", "tag_age")
+G_RATES, G_AGE = len(AUV_FIELDS), len(AUV_FIELDS) + 1
 
 
 # --------------------------------------------------------------------------------------------------
@@ -408,7 +409,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                           rate, p[U_DT], p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]),
                                           p[U_MEM_BACK])
             ns[slot], ns[slot + 1], ns[slot + 2] = m_x, m_y, m_n
-            beside = memory_side(m_x, m_y, m_n, p[U_MEM_FRONT], p[U_MEM_BACK], p[U_MEM_SIDE], p[U_FAN_HALF])
+            beside = memory_side(m_x, m_y, m_n, d_o, p[U_MEM_FRONT], p[U_MEM_BACK], p[U_MEM_SIDE], p[U_FAN_HALF])
             if beside != 0.0:
                 if o_sway * beside > 0.0:
                     o_sway = 0.0

@@ -180,12 +180,13 @@ def return_memory(d_o: float, bearing: float, side: float, mx: float, my: float,
 
 
 @nb.njit(cache=True)
-def memory_side(mx: float, my: float, left: int, x_front: float, x_back: float, y_side: float,
+def memory_side(mx: float, my: float, left: int, d_o: float, x_front: float, x_back: float, y_side: float,
                 fan_half: float) -> float:
-    """The side (+1 left, -1 right, 0 none) of a remembered return that lies beside the hull, out of the
-    sonar's fan (|bearing| > fan_half), within ``x_front`` ahead, ``x_back`` behind and ``y_side`` abeam."""
+    """The side (+1 left, -1 right, 0 none) of a remembered return that lies beside the hull, within
+    ``x_front`` ahead, ``x_back`` behind and ``y_side`` abeam, and that the sonar cannot see now: out of
+    its fan (|bearing| > fan_half), or inside it but behind a nearer return (only the nearest is reported)."""
     if left <= 0 or mx > x_front or mx < -x_back or abs(my) > y_side:
         return 0.0
-    if abs(math.atan2(my, mx)) <= fan_half:
+    if abs(math.atan2(my, mx)) <= fan_half and d_o >= math.hypot(mx, my):
         return 0.0
     return 1.0 if my > 0.0 else -1.0

@@ -1,0 +1,113 @@
+"""The AUV's bearing-aware avoidance on its own sonar (issue 11, docs/controllers.md D6-D7), each alone.
+
+D6: eq. (4)'s sway is reversed when the close return lies on the sway's side. D7: a return seen near
+the fan's edge is remembered per side, carried by the AUV's own commands and gyro once out of view,
+and no sway goes toward it while it lies beside the hull.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import dogwalk_env
+from dogwalk_policies import kernels as K
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.dog_walking import AUVController
+
+DT = 0.1
+SAFE = (0.375, 100.0 / 240.0)
+
+
+def _auv(cfg: DogWalkingConfig) -> tuple[AUVController, dict[str, slice], np.ndarray]:
+    env = dogwalk_env.parallel_env(scenario="case1")
+    f = env.observation_fields("auv")
+    obs = np.zeros(env.observation_space("auv").shape, dtype=np.float32)
+    obs[f["tag_detected"]] = 1.0  # ASV tag centred: V u^U = 0
+    obs[f["depth"]] = cfg.depth_ref
+    obs[f["sonar_range"]] = 4.0  # nothing in view
+    return AUVController(f, DT, SAFE, cfg), f, obs
+
+
+@pytest.mark.parametrize("d_o,bearing,expected", [
+    (0.3, 0.5, -0.5),  # close, on lambda's (left) side: reversed, away from it
+    (0.3, -0.5, 0.5),  # on the other side: eq. (4) as written
+    (0.5, 0.5, 0.5),  # beyond reverse_range: as written
+    (0.3, 0.1, 0.5),  # dead ahead (|bearing| < reverse_bearing): lambda decides
+])
+def test_eq4_sway_reversed_away_from_a_close_return_on_its_side(d_o: float, bearing: float, expected: float) -> None:
+    cfg = DogWalkingConfig(memory_range=0.0)
+    auv, f, obs = _auv(cfg)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = d_o, bearing
+    a = auv.act(obs)
+    assert auv.lam == 1.0 and a[1] == pytest.approx(expected) and a[0] < 0.0  # surge away from it (eq. (4))
+
+
+def test_return_memory_stores_per_side_and_dead_reckons_out_of_view() -> None:
+    cfg = DogWalkingConfig()
+    n, d, b = round(cfg.memory_hold / DT), cfg.memory_range, cfg.memory_bearing
+    # A return at the right edge is stored in the right memory only; one ahead is not stored.
+    x, y, left = K.return_memory(0.7, -1.1, -1.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, DT, d, b, n, 0.8)
+    assert (x, y, left) == pytest.approx((0.7 * math.cos(-1.1), 0.7 * math.sin(-1.1), n))
+    assert K.return_memory(0.7, -1.1, 1.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, DT, d, b, n, 0.8)[2] == 0
+    assert K.return_memory(0.5, -0.3, -1.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, DT, d, b, n, 0.8)[2] == 0
+    # Out of view: surging at 0.1 m/s for 5 s carries it 0.5 m aft; turning CCW turns it CW.
+    px, py, pl = x, y, left
+    for _ in range(50):
+        px, py, pl = K.return_memory(4.0, 0.0, -1.0, px, py, pl, 0.1, 0.0, 0.0, DT, d, b, n, 0.8)
+    assert (px, py, pl) == pytest.approx((x - 0.5, y, n - 50))
+    rx, ry, _ = K.return_memory(4.0, 0.0, -1.0, 0.0, -0.5, n, 0.0, 0.0, 0.1, DT, d, b, n, 0.8)
+    assert math.atan2(ry, rx) == pytest.approx(-math.pi / 2 - 0.01)
+    # Dropped once further behind than the box, and when the hold runs out.
+    assert K.return_memory(4.0, 0.0, -1.0, -0.795, -0.5, n, 0.1, 0.0, 0.0, DT, d, b, n, 0.8)[2] == 0
+    assert K.return_memory(4.0, 0.0, -1.0, 0.0, -0.5, 1, 0.0, 0.0, 0.0, DT, d, b, n, 0.8)[2] == 0
+
+
+@pytest.mark.parametrize("mx,my,d_o,expected", [
+    (0.0, -0.5, 4.0, -1.0),  # abeam right, out of the fan
+    (-0.6, 0.5, 4.0, 1.0),  # behind left
+    (0.0, -0.7, 4.0, 0.0),  # beyond the box's lateral 0.6 m
+    (-0.9, -0.5, 4.0, 0.0),  # beyond the box's 0.8 m behind
+    (0.35, -0.5, 4.0, 0.0),  # in the fan and the sonar sees nothing nearer: it is not there
+    (0.35, -0.5, 0.3, -1.0),  # in the fan but behind a nearer return: still remembered
+])
+def test_memory_side_is_a_return_beside_the_hull_the_sonar_cannot_see(mx: float, my: float, d_o: float,
+                                                                     expected: float) -> None:
+    cfg = DogWalkingConfig()
+    box = cfg.memory_box
+    assert K.memory_side(mx, my, 10, d_o, box[0], box[1], box[2], cfg.memory_fan) == expected
+    assert K.memory_side(mx, my, 0, d_o, box[0], box[1], box[2], cfg.memory_fan) == 0.0
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_no_sway_toward_a_remembered_return_beside_the_hull(side: float) -> None:
+    """A return passes out of the fan on one side; V u then pulls the AUV that way (the ASV's tag off to
+    that side): no sway toward it while it is beside the hull, and the AUV backs off (it lies ahead of
+    the sonar); V u toward the other side is not touched, and without the memory the pull goes through."""
+    cfg = DogWalkingConfig()
+    auv, f, obs = _auv(cfg)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.62, side * 1.13  # at the fan's edge (no eq. (4))
+    auv.act(obs)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 4.0, 0.0  # out of view now
+    obs[f["tag_pixel"]] = (side * 0.2, 0.0)  # +x_n = the AUV's left: V u sways toward side
+    a = auv.act(obs)
+    assert a[1] == 0.0 and a[0] == pytest.approx(-cfg.memory_surge)
+    obs[f["tag_pixel"]] = (-side * 0.2, 0.0)
+    assert auv.act(obs)[1] == pytest.approx(-side * cfg.auv_rho * cfg.auv_xi_max[1] * 0.2 / SAFE[0])
+    free, f2, obs2 = _auv(cfg.replace(memory_range=0.0))
+    obs2[f2["sonar_range"]], obs2[f2["sonar_bearing"]] = 0.62, side * 1.13
+    free.act(obs2)
+    obs2[f2["sonar_range"]], obs2[f2["sonar_bearing"]] = 4.0, 0.0
+    obs2[f2["tag_pixel"]] = (side * 0.2, 0.0)
+    assert free.act(obs2)[1] == pytest.approx(side * cfg.auv_rho * cfg.auv_xi_max[1] * 0.2 / SAFE[0])
+
+
+@pytest.mark.parametrize("field,value", [("reverse_range", -0.1), ("reverse_bearing", 4.0), ("memory_range", -1.0),
+                                         ("memory_hold", 0.0), ("memory_box", (0.4, 0.8)),
+                                         ("memory_box", (0.4, 0.0, 0.6)), ("memory_visual_gain", 1.5),
+                                         ("memory_surge", -0.1), ("auv_speed", (0.5,)), ("memory_fan", 4.0)])
+def test_config_rejects_bad_bearing_avoidance_values_naming_the_field(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=field):
+        DogWalkingConfig(**{field: value})
