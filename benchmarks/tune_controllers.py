@@ -7,6 +7,7 @@ flips and Algorithm I turns per episode. Example::
 
     python benchmarks/tune_controllers.py --episodes 500 --set yaw_rate_window=1.5 --policy dog_walking
     python benchmarks/tune_controllers.py --policy dog_walking --without algorithm_i --hits --noise off
+    python benchmarks/tune_controllers.py --policy dog_walking --noise off --set memory_box=0.4,0.8,0.6 reverse_range=0
 
 About 3-6 s per 500 episodes once the kernels are compiled.
 """
