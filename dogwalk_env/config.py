@@ -234,7 +234,8 @@ class EnvConfig:
         if steps < 1 or abs(steps * self.dt * self.camera_rate_hz - 1.0) > 1e-6:
             rates = ", ".join(f"{1.0 / (n * self.dt):.4g}" for n in range(1, 6))
             raise ValueError(f"camera_rate_hz must be 1 / (n dt) for a whole number n >= 1 (frames at control steps; "
-                             f"dt = {self.dt}: {rates} ... Hz), got {self.camera_rate_hz!r}")
+                             f"dt = {self.dt}: {rates} ... Hz), got {self.camera_rate_hz!r} (preset 'honest'; "
+                             f"'ideal' has no frame rate)")
         if latency_steps(self) > CAMERA_FRAMES * steps - 1:
             longest = (CAMERA_FRAMES * steps - 1) * self.dt
             raise ValueError(f"camera_latency must be <= {longest:.6g} s ({CAMERA_FRAMES} frames in flight at "

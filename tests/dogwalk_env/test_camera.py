@@ -46,7 +46,9 @@ def test_camera_defaults_are_packed() -> None:
 
 
 @pytest.mark.parametrize(("overrides", "message"), [
-    ({"camera_rate_hz": 3.0, "preset": "honest"}, r"^camera_rate_hz must be 1 / \(n dt\) for a whole number n >= 1 .* got 3.0$"),
+    ({"camera_rate_hz": 3.0, "preset": "honest"},
+     r"^camera_rate_hz must be 1 / \(n dt\) for a whole number n >= 1 .* got 3.0 \(preset 'honest'; 'ideal' has no "
+     r"frame rate\)$"),
     ({"camera_rate_hz": 20.0, "preset": "honest"}, r"^camera_rate_hz must be 1 / \(n dt\)"),
     ({"camera_rate_hz": 0.0}, r"^camera_rate_hz must be > 0.0, got 0.0$"),
     ({"camera_rate_hz": float("nan")}, r"^camera_rate_hz must be a finite number"),
