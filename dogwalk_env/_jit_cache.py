@@ -27,6 +27,7 @@ import pickle
 import pickletools
 import sys
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -70,7 +71,7 @@ def cache_dir() -> Path:
 
 #: Package folders whose kernels this module caches -> the kernel source patterns under them.
 _ROOTS: dict[Path, tuple[str, ...]] = {_PACKAGE: KERNEL_SOURCES}
-_state: dict[str, Any] = {"target": None, "fallback": None, "warned": set()}
+_state: dict[str, Any] = {"target": None, "fallback": None, "warned": set(), "started": time.time()}
 
 
 def register_root(root: Path, patterns: tuple[str, ...]) -> None:
@@ -211,17 +212,29 @@ def _write_manifest(target: Path, manifest: dict[str, str]) -> None:
         pass  # a read-only cache still works; its files are then only checked by unpickling
 
 
-def record_manifest(target: Path | None = None) -> None:
-    """Record the checksum of every cache file not yet in the manifest (at exit of each process)."""
+def record_manifest(target: Path | None = None, since: float | None = None) -> None:
+    """Record the checksum of every cache file not yet in the manifest, and of every one written since
+    ``since`` (a time.time(); this process's start by default), at exit of each process.
+
+    A rewritten file: the controllers' kernels share the simulator's folder, keyed by the simulator's
+    sources, so after an edit of a controller kernel numba rewrites that kernel's data file in place
+    (its own source stamp is stale); its new checksum replaces the old one, or the next run would take
+    the rewritten file for a damaged one."""
     target = target or (Path(_state["target"]) if _state["target"] else None)
     if target is None or not target.is_dir():
         return
+    since = _state["started"] if since is None else since
     manifest = _read_manifest(target)
     changed = False
     for path in target.rglob("*"):
         rel = str(path.relative_to(target))
-        if path.is_file() and path.suffix == ".nbc" and rel not in manifest and _file_ok(path, None):
-            manifest[rel] = hashlib.sha256(path.read_bytes()).hexdigest()
+        if not (path.is_file() and path.suffix == ".nbc"):
+            continue
+        if rel in manifest and path.stat().st_mtime < since:
+            continue  # recorded, and not rewritten by this process
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        if manifest.get(rel) != digest and _file_ok(path, None):
+            manifest[rel] = digest
             changed = True
     if changed:
         _write_manifest(target, manifest)
@@ -230,7 +243,6 @@ def record_manifest(target: Path | None = None) -> None:
 def _prune(current: Path) -> None:
     """Remove sibling caches of other source versions not touched for STALE_AFTER_S."""
     import shutil
-    import time
 
     now = time.time()
     for other in current.parent.glob("numba-*"):

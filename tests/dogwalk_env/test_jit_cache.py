@@ -7,6 +7,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -129,3 +130,25 @@ def test_manifest_records_checksums_of_written_files(tmp_path: Path) -> None:
     _jit_cache.record_manifest(target)
     manifest = _jit_cache._read_manifest(target)
     assert manifest and all((target / rel).is_file() for rel in manifest)
+
+
+def test_a_data_file_rewritten_in_place_gets_its_new_checksum(tmp_path: Path) -> None:
+    """numba rewrites a controller kernel's data file in place after its source changed (the folder is
+    keyed by the simulator's sources): the writing process records the new checksum, so the next run
+    does not take the rewritten file for a damaged one; a file it did not rewrite keeps its record."""
+    _, target = _warm_copy(tmp_path)
+    _jit_cache.record_manifest(target)
+    files = sorted(p for p in target.rglob("*.nbc"))
+    rewritten, untouched = files[0], files[1]
+    old = _jit_cache._read_manifest(target)
+    start = time.time()
+    rewritten.write_bytes(rewritten.read_bytes())  # the same pickle, written again ...
+    manifest = dict(old)
+    manifest[str(rewritten.relative_to(target))] = "0" * 64  # ... after a version whose checksum differed
+    _jit_cache._write_manifest(target, manifest)
+    os.utime(untouched, (start - 10.0, start - 10.0))
+    _jit_cache.record_manifest(target, since=start - 1.0)
+    new = _jit_cache._read_manifest(target)
+    assert new[str(rewritten.relative_to(target))] == old[str(rewritten.relative_to(target))]
+    assert new[str(untouched.relative_to(target))] == old[str(untouched.relative_to(target))]
+    assert _jit_cache.check_cache(target) == []
