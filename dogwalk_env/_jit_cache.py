@@ -37,7 +37,7 @@ _PACKAGE = Path(__file__).resolve().parent
 #: The modules whose code or constants end up in compiled kernels (glob patterns under the package):
 #: the engine's kernels, the layouts and NamedTuples they compile against, and what they inline.
 KERNEL_SOURCES = ("engine/*.py", "layout.py", "physics/*.py", "geometry.py", "sensors.py", "honest.py", "hulls.py",
-                  "noise.py", "onboard.py")
+                  "noise.py", "onboard.py", "sonar_sectors.py")
 #: Caches of other source versions unused for this long are removed (s).
 STALE_AFTER_S = 7 * 24 * 3600.0
 #: Checksums of the data files as written (to catch a flipped bit that still unpickles). Only the

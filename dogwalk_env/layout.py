@@ -121,6 +121,10 @@ def _half_sonar(cfg: Any) -> float:
     return math.radians(cfg.sonar_hfov_deg) / 2
 
 
+#: Sectors of the ``sonar_sectors`` reading: equal bearing slices of the sonar's fan, sector 0 the rightmost
+#: (bearings -hfov/2 .. -hfov/2 + hfov/K), the middle one (K odd) straight ahead (dogwalk_env.sonar_sectors).
+SONAR_SECTORS: Final[int] = 9
+
 #: Cap of the ``tag_age`` readings (s): an older (or no) detection reads as this old.
 TAG_AGE_LIMIT: Final[float] = 10.0
 _TAG_AGE_MEANING = ("age of tag_pixel / tag_yaw: now - capture time of the last decoded frame, capped "
@@ -165,6 +169,9 @@ AUV_OBSERVATION: Final[Layout] = Layout("auv observation", [
     Field("pitch", 1, "rad", "IMU pitch (FLU: positive nose down)", lambda c, t: (-np.pi, np.pi)),
     Field("angular_rates", 3, "rad/s", "IMU body rates p, q, r (FLU)", lambda c, t: (-RATE_LIMIT, RATE_LIMIT)),
     _tag_age(),
+    # Appended last, so that no older index moves (readers take the fields by name).
+    Field("sonar_sectors", SONAR_SECTORS, "m", f"nearest return in each of {SONAR_SECTORS} equal bearing sectors of "
+          "the fan, right to left; max range if none", lambda c, t: (c.sonar_min_range, c.sonar_max_range)),
 ])
 OBSERVATIONS: Final[Mapping[str, Layout]] = MappingProxyType({"asv": ASV_OBSERVATION, "auv": AUV_OBSERVATION})
 ASV_OBS_DIM: Final[int] = ASV_OBSERVATION.size
@@ -175,7 +182,7 @@ OA_WAYPOINT, OA_TARGET, OA_TAG_AGE = _starts(ASV_OBSERVATION, "waypoint", "targe
 OU_TAG_PIXEL, OU_TAG_DETECTED, OU_TAG_YAW = _starts(AUV_OBSERVATION, "tag_pixel", "tag_detected", "tag_yaw")
 OU_SONAR_RANGE, OU_SONAR_BEARING, OU_DEPTH = _starts(AUV_OBSERVATION, "sonar_range", "sonar_bearing", "depth")
 OU_ROLL, OU_PITCH, OU_ANGULAR_RATES = _starts(AUV_OBSERVATION, "roll", "pitch", "angular_rates")
-OU_TAG_AGE = AUV_OBSERVATION.start("tag_age")
+OU_TAG_AGE, OU_SONAR_SECTORS = _starts(AUV_OBSERVATION, "tag_age", "sonar_sectors")
 
 
 def observation_bounds(agent: str, config: Any, tank: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -265,13 +272,14 @@ NOISE: Final[Layout] = Layout("noise row", [
     # Appended after the uniforms, so every earlier draw keeps its bits (dogwalk_env.noise.layout_row_into).
     Field("dvl", 2, meaning="AUV DVL surge, sway noise (standard normals)"),
     Field("dvl_dropout", 1, meaning="uniform in (0, 1): a DVL ping is lost below dvl_dropout"),
+    Field("sonar_sectors", SONAR_SECTORS, meaning="AUV sonar range noise per sector (standard normals)"),
 ])
 N_TAG_PIXEL, N_TAG_YAW = _starts(NOISE, "tag_pixel", "tag_yaw")
 N_SONAR_RANGE, N_SONAR_BEARING, N_LIDAR = _starts(NOISE, "sonar_range", "sonar_bearing", "lidar")
 N_POSE, N_VELOCITY = _starts(NOISE, "pose", "velocity")
 N_DEPTH, N_ATTITUDE, N_RATES = _starts(NOISE, "depth", "attitude", "rates")
 N_DROPOUT = NOISE.start("tag_dropout")
-N_DVL, N_DVL_DROPOUT = _starts(NOISE, "dvl", "dvl_dropout")
+N_DVL, N_DVL_DROPOUT, N_SONAR_SECTORS = _starts(NOISE, "dvl", "dvl_dropout", "sonar_sectors")
 #: Standard normals at the row's start (every field before the tag dropout uniforms); the DVL's normals
 #: follow the uniforms (noise.layout_row_into).
 N_NORMALS: Final[int] = N_DROPOUT

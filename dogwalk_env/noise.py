@@ -24,7 +24,7 @@ from typing import Final
 import numba as nb
 import numpy as np
 
-from dogwalk_env.layout import N_DVL, N_DVL_DROPOUT, N_NORMALS
+from dogwalk_env.layout import N_DVL, N_DVL_DROPOUT, N_NORMALS, N_SONAR_SECTORS
 
 #: SplitMix64's increment (the golden ratio in 64-bit fixed point) and its output mix (Stafford's Mix13).
 _GAMMA: Final = np.uint64(0x9E3779B97F4A7C15)
@@ -136,13 +136,16 @@ def noise_row_into(key: np.uint64, row: int, n_normals: int, out: np.ndarray) ->
 def layout_row_into(key: np.uint64, row: int, out: np.ndarray) -> None:
     """Row ``row`` of the episode ``key`` in ``layout.NOISE`` order into ``out`` [NOISE_DIM]: the first
     N_DVL entries as :func:`noise_row_into` draws them (so those draws keep their bits whatever is
-    appended), then the DVL's two normals and its dropout uniform from the same stream."""
+    appended), then the DVL's two normals and its dropout uniform, then the sonar sectors' normals, from
+    the same stream (each block goes on from the counter the last one left, so appending keeps bits)."""
     counter = noise_row_into(key, row, N_NORMALS, out[:N_DVL])
     for j in range(N_DVL, N_DVL_DROPOUT):
         out[j], counter = _normal(key, counter)
-    for j in range(N_DVL_DROPOUT, out.shape[0]):
+    for j in range(N_DVL_DROPOUT, N_SONAR_SECTORS):
         bits, counter = _draw(key, counter)
         out[j] = float(bits >> _S11) * _TO_UNIT
+    for j in range(N_SONAR_SECTORS, out.shape[0]):
+        out[j], counter = _normal(key, counter)
 
 
 def first_key(rng: np.random.Generator) -> np.uint64:

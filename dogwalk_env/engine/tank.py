@@ -45,6 +45,7 @@ from dogwalk_env.layout import (
     N_RATES,
     N_SONAR_BEARING,
     N_SONAR_RANGE,
+    N_SONAR_SECTORS,
     N_TAG_PIXEL,
     N_TAG_YAW,
     N_VELOCITY,
@@ -63,6 +64,7 @@ from dogwalk_env.layout import (
     OU_ROLL,
     OU_SONAR_BEARING,
     OU_SONAR_RANGE,
+    OU_SONAR_SECTORS,
     OU_TAG_DETECTED,
     OU_TAG_PIXEL,
     OU_TAG_YAW,
@@ -78,6 +80,7 @@ from dogwalk_env.layout import (
     S_P_DROPOUT,
     S_PRESET,
     S_TAG_SIZE,
+    SONAR_SECTORS,
     S_SAFE_X,
     S_SAFE_Y,
     S_SD_ATT,
@@ -132,9 +135,9 @@ from dogwalk_env.sensors import (
     ASV_CAMERA_AXES,
     AUV_CAMERA_AXES,
     lidar_nearest_wall,
-    sonar_nearest_fast,
     tag_measurement_cs,
 )
+from dogwalk_env.sonar_sectors import SCAN_WORK_PER_BEAM, sonar_scan_into
 
 # Mounts in the FLU body frame (m). Estimates from the vehicles' geometry: the ASV camera and tag sit
 # under the hull (draft 0.1 m), the AUV camera and tag on top of the frame (height 0.254 m); the sonar is
@@ -151,8 +154,8 @@ PITCH_LIMIT: Final[float] = math.radians(89.0)
 STATUS_OK, STATUS_NONFINITE, STATUS_PITCH = 0, 1, 2
 #: Scratch floats of :func:`physics_step_into`: thruster commands and one vehicle's command in FRD.
 PHYSICS_WORK: Final[int] = MAX_THRUSTERS + 6
-#: Scratch floats that :func:`sense_into` needs per sonar beam (beam directions).
-SENSE_WORK_PER_BEAM: Final[int] = 2
+#: Scratch floats that :func:`sense_into` needs per sonar beam (beam directions and ranges).
+SENSE_WORK_PER_BEAM: Final[int] = SCAN_WORK_PER_BEAM
 
 
 @nb.njit(cache=True)
@@ -258,8 +261,8 @@ def _robot_collision(
 
 @nb.njit(cache=True)
 def sense_work_size(sp: np.ndarray) -> int:
-    """Scratch floats :func:`sense_into` needs (the sonar beam directions)."""
-    return SENSE_WORK_PER_BEAM * int(sp[S_SONAR_BEAMS])
+    """Scratch floats :func:`sense_into` needs (the sonar beams' directions and ranges, its sectors)."""
+    return SENSE_WORK_PER_BEAM * int(sp[S_SONAR_BEAMS]) + SONAR_SECTORS
 
 
 @nb.njit(cache=True)
@@ -362,17 +365,21 @@ def sense_into(state: np.ndarray, sp: np.ndarray, obstacles: np.ndarray, dims: n
             obs[i_det] = 1.0
             obs[i_yaw] = wrap_angle(rel_yaw + n * noise[N_TAG_YAW + k] * sd_yaw)
 
-    # AUV forward imaging sonar -> nearest return (d_O, bearing).
+    # AUV forward imaging sonar -> nearest return (d_O, bearing) and the nearest return per fan sector.
     n_beams = int(sp[S_SONAR_BEAMS])
-    s_range, s_bearing = sonar_nearest_fast(
+    sectors = work[SCAN_WORK_PER_BEAM * n_beams : SCAN_WORK_PER_BEAM * n_beams + SONAR_SECTORS]
+    s_range, s_bearing = sonar_scan_into(
         auv, SONAR_OFFSET, n_beams, sp[S_SONAR_HFOV], sp[S_SONAR_VFOV], sp[S_SONAR_RMIN], sp[S_SONAR_RMAX], obstacles,
-        length, width, work, sp[S_SONAR_FAN : S_SONAR_FAN + 2 * n_beams])
+        length, width, work, sp[S_SONAR_FAN : S_SONAR_FAN + 2 * n_beams], sectors)
     aux[X_SONAR_RANGE] = s_range
     aux[X_SONAR_BEARING] = s_bearing
     half_fov = 0.5 * sp[S_SONAR_HFOV]
     obs_auv[OU_SONAR_RANGE] = min(max(s_range + n * noise[N_SONAR_RANGE] * sp[S_SD_SONAR_R], sp[S_SONAR_RMIN]),
                                   sp[S_SONAR_RMAX])
     obs_auv[OU_SONAR_BEARING] = min(max(s_bearing + n * noise[N_SONAR_BEARING] * sp[S_SD_SONAR_B], -half_fov), half_fov)
+    for k in range(SONAR_SECTORS):
+        obs_auv[OU_SONAR_SECTORS + k] = min(max(sectors[k] + n * noise[N_SONAR_SECTORS + k] * sp[S_SD_SONAR_R],
+                                                sp[S_SONAR_RMIN]), sp[S_SONAR_RMAX])
     # AUV proprioception: pressure depth (m, positive down), IMU roll, pitch and body rates (FLU).
     obs_auv[OU_DEPTH] = _clip(-auv[2] + n * noise[N_DEPTH] * sp[S_SD_DEPTH], 0.0, depth)
     obs_auv[OU_ROLL] = wrap_angle(auv[3] + n * noise[N_ATTITUDE] * sp[S_SD_ATT])

@@ -14,6 +14,7 @@ from dogwalk_env.engine.camera import camera_into, camera_start_into
 from dogwalk_env.layout import (
     ASV_OBSERVATION,
     AUV_OBSERVATION,
+    OBSERVATIONS,
     CAMERA_DIM,
     N_DROPOUT,
     NOISE_DIM,
@@ -24,14 +25,16 @@ PIX, DET, YAW, AGE = (ASV_OBSERVATION.start(n) for n in ("tag_pixel", "tag_detec
 ACTION = {"asv": np.array([0.4, 0.1, 0.05], np.float32), "auv": np.array([0.3, 0.05, 0.0, 0.0, 0.0, 0.1], np.float32)}
 
 
-def test_tag_age_is_the_last_field_of_both_observations() -> None:
-    for layout in (ASV_OBSERVATION, AUV_OBSERVATION):
-        assert layout.names[-1] == "tag_age" and layout["tag_age"].stop == layout.size
+def test_tag_age_follows_every_older_field_of_both_observations() -> None:
+    # Appended after the older fields (only the AUV's sonar_sectors comes after it), so no older index moved.
+    assert ASV_OBSERVATION.names[-1] == "tag_age" and ASV_OBSERVATION["tag_age"].stop == ASV_OBSERVATION.size
+    assert AUV_OBSERVATION.names[-2:] == ("tag_age", "sonar_sectors")
     env = dogwalk_env.parallel_env()
     for a in ("asv", "auv"):
         space = env.observation_space(a)
-        assert space.shape == (env.observation_fields(a)["tag_age"].stop,)
-        assert space.low[-1] == 0.0 and space.high[-1] == TAG_AGE_LIMIT
+        i = env.observation_fields(a)["tag_age"].start
+        assert space.shape == (OBSERVATIONS[a].size,)
+        assert space.low[i] == 0.0 and space.high[i] == TAG_AGE_LIMIT
 
 
 # --------------------------------------------------------------------------------------------------
@@ -195,7 +198,7 @@ def test_honest_env_delivers_the_instantaneous_reading_late_and_at_frames() -> N
     common = dict(preset="honest", tag_dropout=0.0)
     now = _rollout(80, camera_rate_hz=10.0, camera_latency=0.0, **common)
     late = _rollout(80, camera_rate_hz=5.0, camera_latency=0.2, **common)
-    for a, (pix, det, yaw, age) in (("asv", (PIX, DET, YAW, AGE)), ("auv", (0, 2, 3, AUV_OBSERVATION.size - 1))):
+    for a, (pix, det, yaw, age) in (("asv", (PIX, DET, YAW, AGE)), ("auv", (0, 2, 3, AUV_OBSERVATION.start("tag_age")))):
         seen = [bool(o[a][det]) for o in now]
         assert sum(seen) > 40  # the tag is in view for most of the run
         for t in range(2, len(late)):
@@ -229,8 +232,9 @@ def test_ideal_observations_are_main_bit_for_bit_but_tag_age() -> None:
                 acts = {a: rng.uniform(-1, 1, env.action_space(a).shape).astype(np.float32) for a in env.agents}
                 obs = env.reset()[0] if not acts else env.step(acts)[0]
             for a in ("asv", "auv"):
-                h.update(np.asarray(obs[a], np.float32)[:-1].tobytes())
-                ages.append((obs[a][-1], obs[a][env.observation_fields(a)["tag_detected"]][0]))
+                age = env.observation_fields(a)["tag_age"].start  # the fields before it are main's
+                h.update(np.asarray(obs[a], np.float32)[:age].tobytes())
+                ages.append((obs[a][age], obs[a][env.observation_fields(a)["tag_detected"]][0]))
         assert h.hexdigest()[:16] == digest, (scenario, noise, seed)
         assert all(age == 0.0 for age, det in ages if det == 1.0)
         assert all(age > 0.0 for age, det in ages if det == 0.0)

@@ -19,6 +19,7 @@ from dogwalk_env.layout import (
     AUV,
     EST,
     N_DVL,
+    N_SONAR_SECTORS,
     N_NORMALS,
     NOISE_DIM,
     NU,
@@ -98,7 +99,8 @@ def test_appended_noise_draws_leave_every_earlier_draw_unchanged() -> None:
         noise.layout_row_into(np.uint64(2024), row, full)
         noise.noise_row_into(np.uint64(2024), row, N_NORMALS, old)
         assert full[:N_DVL].tobytes() == old.tobytes()
-        assert np.all((full[N_DVL + 2:] >= 0.0) & (full[N_DVL + 2:] < 1.0))
+        assert np.all((full[N_DVL + 2:N_SONAR_SECTORS] >= 0.0) & (full[N_DVL + 2:N_SONAR_SECTORS] < 1.0))
+        assert np.any(full[N_SONAR_SECTORS:] < 0.0)  # the sonar sectors' normals, appended after the DVL's
 
 
 def test_the_onboard_options_change_nothing_under_ideal() -> None:
