@@ -81,7 +81,9 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "mem_steps": _steps(cfg.memory_hold, dt, 1),
         "mem_front": cfg.memory_box[0], "mem_back": cfg.memory_box[1], "mem_side": cfg.memory_box[2],
         "mem_vu": cfg.memory_visual_gain, "u_scale": cfg.auv_speed[0], "v_scale": cfg.auv_speed[1],
-        "fan_half": cfg.memory_fan, "mem_surge": cfg.memory_surge,
+        "fan_half": cfg.memory_fan, "mem_surge": cfg.memory_surge, "sec_range": cfg.sector_range,
+        "sec_bearing": cfg.sector_bearing, "sec_back": cfg.sector_back, "sec_memory": float(cfg.sector_memory),
+        "sonar_hfov": cfg.sonar_hfov,
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

@@ -83,6 +83,15 @@ class DogWalkingConfig:
             stops any sway toward its side: eq. (4)'s, the held one, and V u's times memory_visual_gain.
         memory_surge: Surge (normalised) added meanwhile to get clear of it lengthwise (forward when it
             is behind the sonar, back when ahead).
+        sector_range, sector_bearing: Sector guard (Round 3; the env's ``sonar_sectors``, read by name,
+            ignored when absent): no avoidance sway (eq. (4)'s, the held one, D6's reversed one) toward
+            a side whose sectors centred at |bearing| >= sector_bearing (rad) show a return within
+            sector_range (m), even behind a nearer return; 0 = off.
+        sector_back: Surge (normalised) backward while both sides are so blocked and eq. (4) is active.
+        sector_memory: Feed D7's per-side return memory from the sectors where the nearest return does
+            not feed it: a side's nearest return among its sectors at |bearing| >= memory_bearing (at the
+            sector's centre), so an obstacle behind a nearer return is stored too.
+        sonar_hfov: The env's sonar aperture (rad, EnvConfig.sonar_hfov_deg): the sectors' bearings.
         auv_speed: The env's AUV velocity-mode scale (m/s per unit command: surge, sway), for the
             dead reckoning of the return memory.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
@@ -140,6 +149,11 @@ class DogWalkingConfig:
     memory_visual_gain: float = 0.0
     memory_fan: float = 1.0
     memory_surge: float = 0.2
+    sector_range: float = 0.0
+    sector_bearing: float = 0.8
+    sector_back: float = 0.0
+    sector_memory: bool = False
+    sonar_hfov: float = math.radians(130.0)
     auv_speed: tuple[float, float] = (0.5, 0.45)  # the env's velocity-mode scale (m/s per unit command)
     level2_hold: float = 2.0
 
@@ -182,6 +196,12 @@ class DogWalkingConfig:
         check_number("memory_visual_gain", self.memory_visual_gain, lo=0.0, hi=1.0)
         check_number("memory_fan", self.memory_fan, lo=0.0, hi=math.pi)
         check_number("memory_surge", self.memory_surge, lo=0.0, hi=1.0)
+        check_number("sector_range", self.sector_range, lo=0.0)
+        check_number("sector_bearing", self.sector_bearing, lo=0.0, hi=math.pi)
+        check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)
+        check_number("sonar_hfov", self.sonar_hfov, lo=0.0, hi=2.0 * math.pi, lo_open=True)
+        if not isinstance(self.sector_memory, bool):
+            raise ValueError(f"sector_memory must be True or False, got {self.sector_memory!r}")
         for name, size in (("memory_box", 3), ("auv_speed", 2)):
             values = getattr(self, name)
             if not isinstance(values, tuple) or len(values) != size:

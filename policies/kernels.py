@@ -28,10 +28,11 @@ import numba as nb
 import numpy as np
 
 from dogwalk_env._jit_cache import register_root
-from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION
+from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, KERNEL_FILES, T_O_TOL, ZONE_INTEGRATION,
-    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, repulsion_lambda, return_memory, sign,
+    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, repulsion_lambda, return_memory,
+    sector_sides, sign,
     wrap, zone_code)
 
 # The controllers' kernels share the simulator's kernel cache (one per source version, the same for
@@ -226,14 +227,14 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "depth_ref", "depth_kp", "attitude_kp", "use_level2", "rate_window", "t_1", "min_samples", "defer_bearing",
     "side_guard", "reverse_bearing", "reverse_range",
     "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
-    "mem_surge",
+    "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
  U_DEPTH_REF, U_DEPTH_KP, U_ATT_KP, U_USE_LEVEL2, U_RATE_WINDOW, U_T_1, U_MIN_SAMPLES,
  U_DEFER_BEARING, U_SIDE_GUARD, U_REVERSE_BEARING, U_REVERSE_RANGE,
  U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
- U_FAN_HALF, U_MEM_SURGE) = range(len(AUV_PARAMS))
+ U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -254,10 +255,11 @@ AUV_FIELDS: Final[tuple[str, ...]] = AUV_OBSERVATION.require(
     tag_pixel=2, tag_detected=1, tag_yaw=1, sonar_range=1, sonar_bearing=1, depth=1, roll=1, pitch=1)
 (G_TAG, G_DET, G_TAG_YAW, G_SONAR, G_BEARING, G_DEPTH, G_ROLL, G_PITCH) = range(len(AUV_FIELDS))
 #: Optional AUV fields, read by name when the env has them (``ix`` entry -1 otherwise): the IMU's
-#: ``angular_rates`` (the return memory's yaw rate, D7) and the camera's ``tag_age`` (s since the held
-#: detection's frame).
-AUV_OPTIONAL: Final[tuple[str, ...]] = ("angular_rates", "tag_age")
-G_RATES, G_AGE = len(AUV_FIELDS), len(AUV_FIELDS) + 1
+#: ``angular_rates`` (the return memory's yaw rate, D7), the camera's ``tag_age`` (s since the held
+#: detection's frame) and the sonar's ``sonar_sectors`` (Round 3; SONAR_SECTORS entries).
+AUV_OPTIONAL: Final[tuple[str, ...]] = ("angular_rates", "tag_age", "sonar_sectors")
+G_RATES, G_AGE, G_SECTORS = len(AUV_FIELDS), len(AUV_FIELDS) + 1, len(AUV_FIELDS) + 2
+AUV_OBSERVATION.require(sonar_sectors=SONAR_SECTORS)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -351,6 +353,9 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
     use_level2 = p[U_USE_LEVEL2] > 0.5
     has_age = ix[G_AGE] >= 0
     has_rates = ix[G_RATES] >= 0
+    i_sec = ix[G_SECTORS]
+    use_sectors = i_sec >= 0
+    sec = np.empty(SONAR_SECTORS)
     for r in range(n):
         o, s, ns = obs[r], state[r], new[r]
         px, py = np.float64(o[ix[G_TAG]]), np.float64(o[ix[G_TAG] + 1])
@@ -401,11 +406,33 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             o_sway = -o_sway  # eq. (4) would sway toward the side its return lies on: away from it (D6)
         elif o_sway * bearing > 0.0 and abs(bearing) >= p[U_SIDE_GUARD] and d_o <= p[U_D_HOLD]:
             o_sway = 0.0  # the return is alongside on the side it would sway to: not into it
+        feed_l_r, feed_l_b, feed_r_r, feed_r_b = d_o, bearing, d_o, bearing
+        sec_memory = use_sectors and p[U_SEC_MEMORY] > 0.5
+        if use_sectors:  # Round 3: the fan's sectors see a return behind the nearest one
+            for k in range(SONAR_SECTORS):
+                sec[k] = np.float64(o[i_sec + k])
+            block_l, block_r, f_l_r, f_l_b, f_r_r, f_r_b = sector_sides(sec, p[U_HFOV], p[U_SEC_BEARING],
+                                                                        p[U_MEM_BEARING])
+            if p[U_SEC_RANGE] > 0.0:
+                left_blocked, right_blocked = block_l <= p[U_SEC_RANGE], block_r <= p[U_SEC_RANGE]
+                if (o_sway > 0.0 and left_blocked) or (o_sway < 0.0 and right_blocked):
+                    o_sway = 0.0
+                if left_blocked and right_blocked and m_state == AVOID_ACTIVE:
+                    o_surge -= p[U_SEC_BACK]  # squeezed from both sides: back off rather than sway
+            # D7 stores the nearest return when it lies at a side's fan edge; a side it does not feed is
+            # fed by its own edge sectors, so an obstacle there behind a nearer return is stored too.
+            if sec_memory:
+                edge = d_o <= p[U_MEM_RANGE] and abs(bearing) >= p[U_MEM_BEARING]
+                if not (edge and bearing > 0.0):
+                    feed_l_r, feed_l_b = f_l_r, f_l_b
+                if not (edge and bearing < 0.0):
+                    feed_r_r, feed_r_b = f_r_r, f_r_b
         # Return memory (D7): a return that left the fan is still beside the hull; no sway into it.
         rate = np.float64(o[ix[G_RATES] + 2]) if has_rates else 0.0
         u_dr, v_dr = s[S_LAST_SURGE] * p[U_U_SCALE], s[S_LAST_SWAY] * p[U_V_SCALE]
         for slot, side in ((S_L_X, 1.0), (S_R_X, -1.0)):  # one memory per side: x, y, steps left
-            m_x, m_y, m_n = return_memory(d_o, bearing, side, s[slot], s[slot + 1], int(s[slot + 2]), u_dr, v_dr,
+            f_r, f_b = (feed_l_r, feed_l_b) if side > 0.0 else (feed_r_r, feed_r_b)
+            m_x, m_y, m_n = return_memory(f_r, f_b, side, s[slot], s[slot + 1], int(s[slot + 2]), u_dr, v_dr,
                                           rate, p[U_DT], p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]),
                                           p[U_MEM_BACK])
             ns[slot], ns[slot + 1], ns[slot + 2] = m_x, m_y, m_n

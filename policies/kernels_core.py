@@ -190,3 +190,32 @@ def memory_side(mx: float, my: float, left: int, d_o: float, x_front: float, x_b
     if abs(math.atan2(my, mx)) <= fan_half and d_o >= math.hypot(mx, my):
         return 0.0
     return 1.0 if my > 0.0 else -1.0
+
+
+# --------------------------------------------------------------------------------------------------
+# Sonar sectors (Round 3): the nearest return per bearing sector of the fan (dogwalk_env sonar_sectors)
+# --------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def sector_sides(sec: np.ndarray, hfov: float, b_guard: float, b_mem: float) -> tuple:
+    """(nearest return left, right among the sectors centred at |bearing| >= b_guard; then per side, left
+    first, the nearest return and its sector's centre bearing among those at |bearing| >= b_mem).
+    Sector k of K spans bearings -hfov/2 + [k, k + 1] hfov / K (0 the rightmost, CCW + = left)."""
+    n = sec.shape[0]
+    width = hfov / n
+    g_l, g_r, m_l, m_r = np.inf, np.inf, np.inf, np.inf
+    b_l, b_r = 0.0, 0.0
+    for k in range(n):
+        b = -0.5 * hfov + (k + 0.5) * width
+        d = sec[k]
+        if abs(b) >= b_guard:
+            if b > 0.0:
+                g_l = min(g_l, d)
+            elif b < 0.0:
+                g_r = min(g_r, d)
+        if abs(b) >= b_mem:
+            if b > 0.0 and d < m_l:
+                m_l, b_l = d, b
+            elif b < 0.0 and d < m_r:
+                m_r, b_r = d, b
+    return g_l, g_r, m_l, b_l, m_r, b_r
+

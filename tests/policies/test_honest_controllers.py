@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import dogwalk_env
+from dogwalk_policies import kernels as K
 from dogwalk_policies.batched import BatchedAUVController
 from dogwalk_policies.blocks import ZONE_INTEGRATION, ZONE_SAFE, LambdaDetector, WeightingTimer
 from dogwalk_policies.config import DogWalkingConfig
@@ -198,11 +199,12 @@ def test_the_auv_reads_tag_age_by_name_when_the_camera_has_it() -> None:
     fields = dict(env.observation_fields("auv"))
     n = env.observation_space("auv").shape[0]
     cfg = DogWalkingConfig(lam0=1)
-    assert fields["tag_age"] == slice(n - 1, n)
+    age = fields["tag_age"].start
+    assert fields["tag_age"] == slice(age, age + 1) and age < n
     without = {k: v for k, v in fields.items() if k != "tag_age"}
-    assert BatchedAUVController(without, DT, SAFE, cfg)._ix[-1] == -1
+    assert BatchedAUVController(without, DT, SAFE, cfg)._ix[K.G_AGE] == -1
     auv = BatchedAUVController(fields, DT, SAFE, cfg)
-    assert auv._ix[-1] == n - 1
+    assert auv._ix[K.G_AGE] == age
     obs = np.zeros((1, n), dtype=np.float32)
     obs[0, fields["tag_detected"]] = 1.0
     obs[0, fields["depth"]] = cfg.depth_ref
@@ -214,3 +216,36 @@ def test_the_auv_reads_tag_age_by_name_when_the_camera_has_it() -> None:
         obs[0, fields["tag_age"]] = (k - frame) * DT
         auv.act(obs)
     assert auv.lam[0] == -1.0
+
+
+def test_the_auv_reads_sonar_sectors_by_name_and_round_2_is_unchanged_without_them() -> None:
+    """Round 3 (docs/controllers.md): the kernel reads the fan's sectors by name (-1 without them); the
+    sectors split right to left; a sector guard stops eq. (4)'s sway toward a side blocked behind a
+    nearer return, and by default (guard and sector memory off) the sectors change no command."""
+    env = dogwalk_env.parallel_env(scenario="case1")
+    fields = dict(env.observation_fields("auv"))
+    n = env.observation_space("auv").shape[0]
+    without = {k: v for k, v in fields.items() if k != "sonar_sectors"}
+    assert BatchedAUVController(without, DT, SAFE, DogWalkingConfig())._ix[K.G_SECTORS] == -1
+    sec = np.full(9, 4.0)
+    sec[8], sec[0] = 0.5, 0.9  # the leftmost sector at 0.5 m, the rightmost at 0.9 m
+    g_l, g_r, m_l, b_l, m_r, b_r = K.sector_sides(sec, np.radians(130.0), 0.8, 0.8)
+    assert (g_l, g_r, m_l, m_r) == (0.5, 0.9, 0.5, 0.9) and b_l > 0.8 and b_r < -0.8
+
+    def sway(cfg: DogWalkingConfig, sectors: np.ndarray) -> float:
+        auv = BatchedAUVController(fields, DT, SAFE, cfg)
+        obs = np.zeros((1, n), dtype=np.float32)
+        obs[0, fields["tag_detected"]] = 1.0
+        obs[0, fields["depth"]] = cfg.depth_ref
+        obs[0, fields["sonar_range"]] = 0.3  # a return dead ahead: eq. (4) sways toward lambda = +1 (left)
+        obs[0, fields["sonar_sectors"]] = sectors
+        return float(auv.act(obs)[0, 1])
+
+    blocked, clear = sec.copy(), np.full(9, 4.0)
+    blocked[4] = clear[4] = 0.3
+    base = DogWalkingConfig(lam0=1)
+    assert sway(base, blocked) == sway(base, clear) > 0.0  # off by default: round 2's command
+    guard = base.replace(sector_range=0.6)
+    assert sway(guard, clear) > 0.0 and sway(guard, blocked) == 0.0  # the left is blocked behind d_O
+    with pytest.raises(ValueError, match="sector_range"):
+        DogWalkingConfig(sector_range=-1.0)
