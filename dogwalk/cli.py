@@ -14,6 +14,7 @@ re-raises instead, with the traceback. See ``docs/cli.md``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import re
 import sys
@@ -474,21 +475,32 @@ def main(argv: Sequence[str] | None = None) -> int:
             from dogwalk_env._jit_cache import warn_if_cold
 
             warn_if_cold()  # the first run compiles for a minute or two: say so instead of sitting silent
-        return int(args.func(args))
+        return _settled(int(args.func(args)))
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
+        return _settled(130)
     except SystemError as exc:  # a KeyboardInterrupt raised while a compiled kernel returned
         if not isinstance(exc.__context__, KeyboardInterrupt) and "KeyboardInterrupt" not in repr(exc.__cause__):
             raise
         print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
+        return _settled(130)
     except (ScenarioError, EvaluationError, VizDependencyError, PhysicsError, KeyError, OSError,
             ValueError, RuntimeError, ImportError) as exc:
         if os.environ.get("DOGWALK_DEBUG"):
             raise
         print(f"{PROG} {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 1
+
+
+def _settled(code: int) -> int:
+    """``code``; after an interrupted run (130) a further Ctrl-C is ignored, so that the process exits
+    with 130 once its outputs are written instead of dying of SIGINT during interpreter shutdown."""
+    if code == 130:
+        import signal
+
+        with contextlib.suppress(ValueError):  # not the main thread: nothing to do
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return code
 
 
 if __name__ == "__main__":  # pragma: no cover
