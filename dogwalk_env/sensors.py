@@ -182,14 +182,14 @@ def sonar_nearest(
 
 
 @nb.njit(cache=True)
-def _sonar_scan(
-    pose: np.ndarray, mount_offset_body: np.ndarray, n_beams: int, hfov: float, vfov: float, r_min: float,
-    r_max: float, obstacles: np.ndarray, length: float, width: float, fan: np.ndarray,
-) -> tuple[float, float, np.ndarray]:
-    """:func:`sonar_nearest` with the beam bearings ``fan`` (:func:`sonar_fan`) given."""
-    dxs = np.empty(n_beams)
-    dys = np.empty(n_beams)
-    ranges = np.empty(n_beams)
+def cast_sonar_beams(
+    pose: np.ndarray, mount_offset_body: np.ndarray, n_beams: int, hfov: float, vfov: float, r_max: float,
+    obstacles: np.ndarray, length: float, width: float, fan: np.ndarray, dxs: np.ndarray, dys: np.ndarray,
+    ranges: np.ndarray,
+) -> tuple[float, float]:
+    """Every beam's nearest hit, unclipped, into ``ranges`` (its direction into ``dxs``, ``dys``; each
+    [n_beams]); returns the fan's (bearing step, first bearing). The one beam cast of :func:`_sonar_scan`
+    and ``sonar_sectors.sonar_scan_into``."""
     sx, sy, sz, tan_half_v, step, b0 = _sonar_setup(pose, mount_offset_body, n_beams, hfov, vfov, fan, dxs, dys)
     for i in range(n_beams):
         ranges[i] = ray_walls_2d(sx, sy, dxs[i], dys[i], length, width)
@@ -205,7 +205,18 @@ def _sonar_scan(
                 t = _sonar_hit(row, rx, ry, ck, sk, dxs[i], dys[i], sz, tan_half_v)
                 if t < ranges[i]:
                     ranges[i] = t
+    return step, b0
 
+
+@nb.njit(cache=True)
+def _sonar_scan(
+    pose: np.ndarray, mount_offset_body: np.ndarray, n_beams: int, hfov: float, vfov: float, r_min: float,
+    r_max: float, obstacles: np.ndarray, length: float, width: float, fan: np.ndarray,
+) -> tuple[float, float, np.ndarray]:
+    """:func:`sonar_nearest` with the beam bearings ``fan`` (:func:`sonar_fan`) given."""
+    ranges = np.empty(n_beams)
+    step, b0 = cast_sonar_beams(pose, mount_offset_body, n_beams, hfov, vfov, r_max, obstacles, length, width, fan,
+                                np.empty(n_beams), np.empty(n_beams), ranges)
     best_r = np.inf
     best_b = 0.0
     for i in range(n_beams):
@@ -323,88 +334,8 @@ def _sonar_hit(row: np.ndarray, rx: float, ry: float, ck: float, sk: float, dx: 
     return np.inf
 
 
-#: Relative margin of the fast sonar's obstacle pruning over round-off in the hit distances.
+#: Relative margin of the sonar's obstacle pruning (_sonar_obstacle_span's r_prune) over round-off.
 _PRUNE_SLACK = 1e-9
-#: Beams cast per wall by sonar_nearest_fast: the two bracketing the wall normal plus one either side.
-_SONAR_WINDOW = 4
-
-
-@nb.njit(cache=True)
-def sonar_nearest_fast(
-    pose: np.ndarray,
-    mount_offset_body: np.ndarray,
-    n_beams: int,
-    hfov: float,
-    vfov: float,
-    r_min: float,
-    r_max: float,
-    obstacles: np.ndarray,
-    length: float,
-    width: float,
-    work: np.ndarray,
-    fan: np.ndarray,
-) -> tuple[float, float]:
-    """(range, bearing) of :func:`sonar_nearest`, bit for bit, casting the walls for a few beams only.
-
-    ``work`` is scratch of at least 2 n_beams floats; ``fan`` the beam bearings (:func:`sonar_fan`). The obstacles are cast for the same beams as in
-    the full scan. Along a beam at angle theta from a wall's normal that wall is d / cos(theta) away,
-    so for each wall the nearest beam of the fan brackets its normal, or is the fan's edge nearest to
-    it when the normal lies outside the fan: any other beam is at least a step further and longer by a
-    relative ~step^2/2 (3e-4 at 64 beams over 130 deg), far above round-off. So the fan's nearest wall
-    return is among those beams and both edges, and every other beam's wall range is strictly longer
-    than it; ties keep the lowest index as the full scan. Clipping can create ties at r_min (robot at
-    or outside a wall): then the full scan runs. At r_max the bearing is 0 either way.
-    """
-    if n_beams < 4 * _SONAR_WINDOW:
-        r, b, _ = _sonar_scan(pose, mount_offset_body, n_beams, hfov, vfov, r_min, r_max, obstacles, length, width,
-                              fan)
-        return r, b
-    dxs = work[0:n_beams]
-    dys = work[n_beams : 2 * n_beams]
-    sx, sy, sz, tan_half_v, step, b0 = _sonar_setup(pose, mount_offset_body, n_beams, hfov, vfov, fan, dxs, dys)
-    yaw = pose[5]
-    best_r = np.inf
-    best_i = n_beams
-    # Walls: both edges, and the window around each wall normal (world angles 0, pi/2, pi, 3 pi/2).
-    for e in range(2):
-        i = 0 if e == 0 else n_beams - 1
-        r = min(max(ray_walls_2d(sx, sy, dxs[i], dys[i], length, width), r_min), r_max)
-        if r < best_r or (r == best_r and i < best_i):
-            best_r, best_i = r, i
-    # A wall whose perpendicular distance from the head exceeds the nearest return so far (the edges'
-    # at least, <= r_max) is further along every beam: skip it (with a margin over round-off).
-    for w in range(4):
-        d = length - sx if w == 0 else (width - sy if w == 1 else (sx if w == 2 else sy))
-        if d > best_r * (1.0 + _PRUNE_SLACK):
-            continue
-        f = (wrap_angle(0.5 * math.pi * w - yaw) - b0) / step
-        i0 = int(math.floor(f)) - 1
-        for i in range(max(i0, 1), min(i0 + _SONAR_WINDOW, n_beams - 1)):
-            r = min(max(ray_walls_2d(sx, sy, dxs[i], dys[i], length, width), r_min), r_max)
-            if r < best_r or (r == best_r and i < best_i):
-                best_r, best_i = r, i
-    # Obstacles: the beams and hits of the full scan, except for obstacles whose every hit (t >= the
-    # distance to their bounding circle) lies strictly beyond the nearest return so far: their ranges
-    # max(t, r_min) > best_r can neither replace it nor tie with it.
-    for k in range(obstacles.shape[0]):
-        row = obstacles[k]
-        n_win, beta, alpha, rx, ry, ck, sk = _sonar_obstacle_span(row, sx, sy, sz, yaw, r_max, tan_half_v, n_beams,
-                                                                best_r)
-        for j in range(n_win):
-            i_lo, i_hi = _sonar_window(j, n_win, beta, alpha, b0, step, n_beams)
-            for i in range(i_lo, i_hi + 1):
-                t = _sonar_hit(row, rx, ry, ck, sk, dxs[i], dys[i], sz, tan_half_v)
-                if t < np.inf:
-                    r = min(max(t, r_min), r_max)
-                    if r < best_r or (r == best_r and i < best_i):
-                        best_r, best_i = r, i
-    if best_r <= r_min:
-        r, b, _ = _sonar_scan(pose, mount_offset_body, n_beams, hfov, vfov, r_min, r_max, obstacles, length, width,
-                              fan)
-        return r, b
-    if best_r >= r_max:
-        return best_r, 0.0
-    return best_r, b0 + step * best_i
 
 
 @nb.njit(cache=True)

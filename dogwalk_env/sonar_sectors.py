@@ -3,8 +3,8 @@ equal bearing sectors, beside the fan's nearest return d_O (docs/model.md M4).
 
 An imaging sonar (Oculus M-series) delivers a whole range-bearing image, not one number; the sectors are
 its coarsest summary that still shows an obstacle behind a nearer one (docs/controllers.md, Round 3).
-One full scan of the fan gives both: the nearest return, bit for bit that of ``sensors.sonar_nearest``
-(and so of ``sonar_nearest_fast``), and the sectors.
+One full scan of the fan (``sensors.cast_sonar_beams``) gives both: the nearest return, bit for bit that
+of ``sensors.sonar_nearest``, and the sectors.
 """
 
 from __future__ import annotations
@@ -14,9 +14,8 @@ from typing import Final
 import numba as nb
 import numpy as np
 
-from dogwalk_env.geometry import ray_walls_2d
 from dogwalk_env.layout import SONAR_SECTORS
-from dogwalk_env.sensors import _sonar_hit, _sonar_obstacle_span, _sonar_setup, _sonar_window, sonar_fan
+from dogwalk_env.sensors import cast_sonar_beams, sonar_fan
 
 #: Scratch floats per beam of :func:`sonar_scan_into`: the beam's direction (dx, dy) and its range.
 SCAN_WORK_PER_BEAM: Final[int] = 3
@@ -41,22 +40,9 @@ def sonar_scan_into(
     [K] (clipped to [r_min, r_max]; r_max = nothing seen). ``work``: :data:`SCAN_WORK_PER_BEAM` n_beams
     floats; ``fan``: the beam bearings (``sensors.sonar_fan``). Every beam is cast against the walls
     (a few ns each), the obstacles only for the beams inside their bounding circle's span."""
-    dxs = work[0:n_beams]
-    dys = work[n_beams : 2 * n_beams]
     ranges = work[2 * n_beams : 3 * n_beams]
-    sx, sy, sz, tan_half_v, step, b0 = _sonar_setup(pose, mount_offset_body, n_beams, hfov, vfov, fan, dxs, dys)
-    for i in range(n_beams):
-        ranges[i] = ray_walls_2d(sx, sy, dxs[i], dys[i], length, width)
-    for k in range(obstacles.shape[0]):
-        row = obstacles[k]
-        n_win, beta, alpha, rx, ry, ck, sk = _sonar_obstacle_span(row, sx, sy, sz, pose[5], r_max, tan_half_v,
-                                                                n_beams, np.inf)
-        for j in range(n_win):
-            i_lo, i_hi = _sonar_window(j, n_win, beta, alpha, b0, step, n_beams)
-            for i in range(i_lo, i_hi + 1):
-                t = _sonar_hit(row, rx, ry, ck, sk, dxs[i], dys[i], sz, tan_half_v)
-                if t < ranges[i]:
-                    ranges[i] = t
+    step, b0 = cast_sonar_beams(pose, mount_offset_body, n_beams, hfov, vfov, r_max, obstacles, length, width, fan,
+                                work[0:n_beams], work[n_beams : 2 * n_beams], ranges)
     n_sectors = sectors.shape[0]
     for k in range(n_sectors):
         sectors[k] = r_max

@@ -246,56 +246,6 @@ def test_fast_physics_paths_equal_the_dense_loop_in_an_episode():
             break
 
 
-def test_fast_sonar_pruning_keeps_near_ties_with_a_lower_beam():
-    """Two cylinders whose nearest hits differ by ~1e-15 m, the higher beam's listed first: the computed hit
-    on a beam through a centre can fall just short of dist - radius, so the pruning needs its margin."""
-    from dogwalk_env.geometry import OBS_HX, OBS_HY, OBS_SHAPE, OBS_X, OBS_Y, OBS_ZMAX, OBS_ZMIN, SHAPE_CYLINDER
-    from dogwalk_env.sensors import _sonar_setup, sonar_fan, sonar_nearest, sonar_nearest_fast
-
-    n, hfov, vfov = 64, np.radians(130), np.radians(20)
-    pose, mount = np.array([50.0, 50.0, -1.0, 0.0, 0.0, 0.3]), np.zeros(3)
-    fan = sonar_fan(n, hfov)
-    dxs, dys = np.empty(n), np.empty(n)
-    sx, sy, *_ = _sonar_setup(pose, mount, n, hfov, vfov, fan, dxs, dys)
-
-    def cylinder(beam, distance, radius):
-        row = np.zeros(8)
-        row[OBS_SHAPE], row[OBS_HX], row[OBS_HY], row[OBS_ZMIN], row[OBS_ZMAX] = SHAPE_CYLINDER, radius, radius, -5, 5
-        row[OBS_X], row[OBS_Y] = sx + distance * dxs[beam], sy + distance * dys[beam]
-        return row
-
-    for r, d_low, d_high in ((0.7466295248026058, 8.509678590883606, 8.509678590883592),
-                             (0.35329300721610823, 8.61654912794171, 8.616549127941713)):
-        obstacles = np.stack([cylinder(40, d_high, r), cylinder(20, d_low, r)])
-        full = sonar_nearest(pose, mount, n, hfov, vfov, 0.1, 20.0, obstacles, 100.0, 100.0)
-        fast = sonar_nearest_fast(pose, mount, n, hfov, vfov, 0.1, 20.0, obstacles, 100.0, 100.0, np.empty(2 * n), fan)
-        assert (fast[0], fast[1]) == (full[0], full[1])
-
-
-def test_fast_sonar_equals_full_scan():
-    from dogwalk_env.sensors import SONAR_HFOV, SONAR_VFOV, sonar_fan, sonar_nearest, sonar_nearest_fast
-
-    rng = np.random.default_rng(0)
-    mount = np.array([0.2, 0.0, -0.1])
-    work = np.empty(2 * 361)
-    for k in range(1500):
-        sc = random_scenario(k, n_obstacles=int(rng.integers(0, 8)))
-        obstacles = sc.obstacle_array()
-        length, width, depth = sc.tank.length, sc.tank.width, sc.tank.depth
-        margin = 0.3 if k % 3 == 0 else 0.0  # on and outside the walls too
-        pose = np.array([rng.uniform(-margin, length + margin), rng.uniform(-margin, width + margin),
-                         rng.uniform(-depth, 0.0), 0.0, 0.0, rng.uniform(-4.0, 4.0)])
-        if k % 7 == 0:
-            pose[5] = rng.integers(-8, 8) * np.pi / 4  # beams exactly along the wall normals
-        n_beams = int(rng.choice([64, 65, 16, 361]))
-        r_max = float(rng.choice([4.0, 1.0, 20.0]))
-        full = sonar_nearest(pose, mount, n_beams, SONAR_HFOV, SONAR_VFOV, 0.1, r_max, obstacles, length, width)
-        fast = sonar_nearest_fast(pose, mount, n_beams, SONAR_HFOV, SONAR_VFOV, 0.1, r_max, obstacles, length, width,
-                                  work, sonar_fan(n_beams, SONAR_HFOV))
-        assert (fast[0], fast[1]) == (full[0], full[1]), k
-
-
-# ------------------------------------------------------------------ per-tank seeds and auto_reset=False
 def _assert_rows_equal(obs: dict, infos: dict, i: int, o: dict, info: dict) -> None:
     for a in AGENTS:
         assert o[a].tobytes() == obs[a][i].tobytes()
