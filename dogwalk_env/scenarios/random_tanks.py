@@ -46,6 +46,15 @@ _CORRIDOR_MARGIN: Final[float] = 0.1  # m, on top of the AUV footprint radius
 DEFAULT_MAX_CURRENT: Final[float] = 0.1
 
 
+
+def _generator(seed: int | np.random.Generator) -> np.random.Generator:
+    """``seed`` itself, or a fresh Generator seeded with it (TypeError for anything else)."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        return np.random.default_rng(int(seed))
+    raise TypeError(f"seed must be an int or a numpy Generator, got {_describe(seed)}")
+
 def random_current(seed: int | np.random.Generator,
                    max_speed: float = DEFAULT_MAX_CURRENT) -> tuple[float, float, float]:
     """A random horizontal current (m/s, world frame): speed uniform in [0, ``max_speed``], direction
@@ -56,12 +65,7 @@ def random_current(seed: int | np.random.Generator,
         TypeError: ``seed`` is neither an int nor a Generator.
         ValueError: ``max_speed`` outside [0, limits.MAX_CURRENT].
     """
-    if isinstance(seed, np.random.Generator):
-        rng = seed
-    elif isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
-        rng = np.random.default_rng(int(seed))
-    else:
-        raise TypeError(f"seed must be an int or a numpy Generator, got {_describe(seed)}")
+    rng = _generator(seed)
     if isinstance(max_speed, bool) or not isinstance(max_speed, (int, float)) or not 0.0 <= max_speed <= MAX_CURRENT:
         raise ValueError(f"max_speed must be a number in [0, {MAX_CURRENT}] m/s, got {max_speed!r}")
     speed = float(rng.uniform(0.0, float(max_speed)))
@@ -143,12 +147,7 @@ def random_scenario(
         ValueError: bad arguments or a tank too small for the layout.
         RuntimeError: no feasible draw within a bounded number of attempts.
     """
-    if isinstance(seed, np.random.Generator):
-        rng = seed
-    elif isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
-        rng = np.random.default_rng(int(seed))
-    else:
-        raise TypeError(f"seed must be an int or a numpy Generator, got {_describe(seed)}")
+    rng = _generator(seed)
     if isinstance(n_obstacles, (int, np.integer)) and not isinstance(n_obstacles, bool):
         low = high = int(n_obstacles)
     elif _is_sequence(n_obstacles) and len(n_obstacles) == 2:
