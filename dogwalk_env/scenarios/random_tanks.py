@@ -46,7 +46,6 @@ _CORRIDOR_MARGIN: Final[float] = 0.1  # m, on top of the AUV footprint radius
 DEFAULT_MAX_CURRENT: Final[float] = 0.1
 
 
-
 def _generator(seed: int | np.random.Generator) -> np.random.Generator:
     """``seed`` itself, or a fresh Generator seeded with it (TypeError for anything else)."""
     if isinstance(seed, np.random.Generator):
@@ -54,6 +53,7 @@ def _generator(seed: int | np.random.Generator) -> np.random.Generator:
     if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
         return np.random.default_rng(int(seed))
     raise TypeError(f"seed must be an int or a numpy Generator, got {_describe(seed)}")
+
 
 def random_current(seed: int | np.random.Generator,
                    max_speed: float = DEFAULT_MAX_CURRENT) -> tuple[float, float, float]:
