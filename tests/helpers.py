@@ -1,4 +1,5 @@
-"""Helpers shared by the tests: one episode through the runner, and a single-env reference loop.
+"""Helpers shared by the tests: one episode through the runner, a single-env reference loop, and the
+batched env stepped beside single envs.
 
 ``reference_episode`` steps a plain :class:`~dogwalk_env.DogWalkParallelEnv` with a single-form policy; it
 exists only as the oracle that the batched runner (:func:`dogwalk_policies.runner.run_episodes`) is
@@ -20,6 +21,7 @@ from dogwalk_policies.runner import EpisodeResult, run_episode
 
 #: Step cap of every loop written in the tests: the longest built-in episode (300 s at 0.1 s) + 1.
 MAX_STEPS = 3001
+AGENTS = ("asv", "auv")
 
 
 def write_short_scenario(directory: Path, time_limit: float, base: str = "empty", name: str = "short") -> str:
@@ -68,3 +70,51 @@ def reference_episode(policy: str, scenario: str | Scenario, seed: int = 0, nois
     return {"outcome": outcome, "reward": total, "times": np.array(times), "levels": sorted(levels),
             "xyz": {a: np.array(v) for a, v in xyz.items()}, "seen": np.array(seen),
             "observations": {a: np.array(v) for a, v in observations.items()}}
+
+
+def compare_batched_with_single(scenario: Any, n: int, steps: int, scale: float, *, seed: int = 11,
+                                action_seed: int = 3, **env_kwargs: Any) -> int:
+    """Step a batch of n tanks and n single envs (tank i seeded ``tank_seed(seed, i)``) side by side with
+    the same random actions, checking observations, rewards, ends and infos bit for bit, the auto-resets
+    included; ``scenario`` is one for all tanks or a list; returns the number of auto-resets seen."""
+    from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
+    from dogwalk_env.layout import REWARD_TERMS
+
+    batch = BatchedDogWalkEnv(n, scenario=scenario, **env_kwargs)
+    obs, infos = batch.reset(seed=seed)
+    singles = [dogwalk_env.parallel_env(scenario=scenario if not isinstance(scenario, list) else scenario[i],
+                                        **env_kwargs) for i in range(n)]
+    for i, env in enumerate(singles):
+        o, info = env.reset(seed=tank_seed(seed, i))
+        for a in AGENTS:
+            assert o[a].tobytes() == obs[a][i].tobytes()
+            assert info[a]["true_pose"].tobytes() == infos["true_pose"][a][i].tobytes()
+    rng = np.random.default_rng(action_seed)
+    resets = 0
+    for _ in range(steps):
+        acts = {a: scale * rng.uniform(-1, 1, (n, batch.action_space(a).shape[0])) for a in AGENTS}
+        obs, rew, term, trunc, infos = batch.step(acts)
+        for i, env in enumerate(singles):
+            o, r, te, tr, info = env.step({a: acts[a][i] for a in AGENTS})
+            ended = bool(infos["_final_obs"][i])
+            assert ended == (not env.agents)
+            src_obs = infos["final_obs"] if ended else obs
+            final = infos["final_info"]
+            for a in AGENTS:
+                assert o[a].tobytes() == src_obs[a][i].tobytes()
+                assert info[a]["true_pose"].tobytes() == final["true_pose"][a][i].tobytes()
+                assert abs(r[a] - rew[a][i]) <= 1e-12
+                assert te[a] == term[a][i] and tr[a] == trunc[a][i]
+                assert info[a]["clearance"] == final["clearance"][a][i]
+                assert info[a]["tag_visible"] == final["tag_visible"][a][i]
+            for name in REWARD_TERMS:
+                assert abs(info["asv"]["reward_terms"][name] - final["reward_terms"][name][i]) <= 1e-12
+            assert info["asv"]["outcome"] == BatchedDogWalkEnv.outcome_names(final["outcome"])[i]
+            assert info["asv"]["waypoint_index"] == final["waypoint_index"][i]
+            if ended:
+                resets += 1
+                o, info = env.reset()  # the single env continues its own generators, as tank i does
+                for a in AGENTS:
+                    assert o[a].tobytes() == obs[a][i].tobytes()
+                assert infos["time"][i] == 0.0 and infos["outcome"][i] == -1
+    return resets

@@ -10,6 +10,7 @@ from dogwalk_env.layout import REWARD_TERMS
 from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
 from dogwalk_env.scenarios import load, random_scenario
 from dogwalk_env.sensors import lidar_nearest_wall, lidar_wall_distance
+from tests.helpers import compare_batched_with_single
 
 MAX_STEPS = 400  # step cap for every loop in this file
 AGENTS = ("asv", "auv")
@@ -19,63 +20,20 @@ def _random_actions(env: BatchedDogWalkEnv, rng: np.random.Generator, scale: flo
     return {a: scale * rng.uniform(-1, 1, (env.n_envs, env.action_space(a).shape[0])) for a in AGENTS}
 
 
-def _compare_with_single(scenario, noise: bool, n: int, steps: int, scale: float) -> int:
-    """Step a batch and n single envs side by side; returns the number of auto-resets seen."""
-    seed = 11
-    batch = BatchedDogWalkEnv(n, scenario=scenario, sensor_noise=noise)
-    obs, infos = batch.reset(seed=seed)
-    singles = [dogwalk_env.parallel_env(scenario=scenario if not isinstance(scenario, list) else scenario[i],
-                                        sensor_noise=noise) for i in range(n)]
-    for i, env in enumerate(singles):
-        o, info = env.reset(seed=tank_seed(seed, i))
-        for a in AGENTS:
-            assert o[a].tobytes() == obs[a][i].tobytes()
-            assert info[a]["true_pose"].tobytes() == infos["true_pose"][a][i].tobytes()
-    rng = np.random.default_rng(3)
-    resets = 0
-    for _ in range(steps):
-        acts = _random_actions(batch, rng, scale)
-        obs, rew, term, trunc, infos = batch.step(acts)
-        for i, env in enumerate(singles):
-            o, r, te, tr, info = env.step({a: acts[a][i] for a in AGENTS})
-            ended = bool(infos["_final_obs"][i])
-            assert ended == (not env.agents)
-            src_obs = infos["final_obs"] if ended else obs
-            final = infos["final_info"]
-            for a in AGENTS:
-                assert o[a].tobytes() == src_obs[a][i].tobytes()
-                assert info[a]["true_pose"].tobytes() == final["true_pose"][a][i].tobytes()
-                assert abs(r[a] - rew[a][i]) <= 1e-12
-                assert te[a] == term[a][i] and tr[a] == trunc[a][i]
-                assert info[a]["clearance"] == final["clearance"][a][i]
-                assert info[a]["tag_visible"] == final["tag_visible"][a][i]
-            for name in REWARD_TERMS:
-                assert abs(info["asv"]["reward_terms"][name] - final["reward_terms"][name][i]) <= 1e-12
-            assert info["asv"]["outcome"] == BatchedDogWalkEnv.outcome_names(final["outcome"])[i]
-            assert info["asv"]["waypoint_index"] == final["waypoint_index"][i]
-            if ended:
-                resets += 1
-                o, info = env.reset()  # the single env continues its own generators, as tank i does
-                for a in AGENTS:
-                    assert o[a].tobytes() == obs[a][i].tobytes()
-                assert infos["time"][i] == 0.0 and infos["outcome"][i] == -1
-    return resets
-
-
 @pytest.mark.parametrize("noise", [False, True])
 def test_batched_equals_single_env_fixed_scenario(noise):
-    resets = _compare_with_single("obscured_tank", noise, n=3, steps=300, scale=1.0)
+    resets = compare_batched_with_single("obscured_tank", n=3, steps=300, scale=1.0, sensor_noise=noise)
     assert resets >= 1  # full-scale random actions end episodes early: auto-reset is exercised
 
 
 def test_batched_equals_single_env_random_family_with_noise():
-    resets = _compare_with_single("random", True, n=3, steps=300, scale=1.0)
+    resets = compare_batched_with_single("random", n=3, steps=300, scale=1.0, sensor_noise=True)
     assert resets >= 1
 
 
 def test_batched_equals_single_env_list_of_scenarios():
     scenarios = [load("case1"), load("case2"), random_scenario(4, n_obstacles=5)]
-    _compare_with_single(scenarios, True, n=3, steps=60, scale=0.3)
+    compare_batched_with_single(scenarios, n=3, steps=60, scale=0.3, sensor_noise=True)
 
 
 def test_auto_reset_on_time_limit_restarts_the_episode():

@@ -20,6 +20,7 @@ from dogwalk_env.layout import (
     NOISE_DIM,
     TAG_AGE_LIMIT,
 )
+from tests.helpers import compare_batched_with_single
 
 PIX, DET, YAW, AGE = (ASV_OBSERVATION.start(n) for n in ("tag_pixel", "tag_detected", "tag_yaw", "tag_age"))
 ACTION = {"asv": np.array([0.4, 0.1, 0.05], np.float32), "auv": np.array([0.3, 0.05, 0.0, 0.0, 0.0, 0.1], np.float32)}
@@ -243,27 +244,13 @@ def test_ideal_observations_are_main_bit_for_bit_but_tag_age() -> None:
 
 
 def test_batched_equals_single_with_the_honest_camera_across_resets() -> None:
-    from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
     from dogwalk_env.scenarios import load
 
-    cfg = dict(sensor_noise=True, preset="honest", tag_dropout=0.3, tag_dropout_burst=2.0, camera_rate_hz=2.5,
-               camera_latency=0.3)
     scenario = load("case2").replace(time_limit=3.0)  # auto-resets inside the run
-    batch = BatchedDogWalkEnv(3, scenario=scenario, **cfg)
-    obs, _ = batch.reset(seed=11)
-    singles = [dogwalk_env.parallel_env(scenario=scenario, **cfg) for _ in range(3)]
-    for i, env in enumerate(singles):
-        o, _ = env.reset(seed=tank_seed(11, i))
-        assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))
-    rng = np.random.default_rng(2)
-    for _ in range(75):
-        acts = {a: 0.5 * rng.uniform(-1, 1, (3, batch.action_space(a).shape[0])) for a in ("asv", "auv")}
-        obs, *_ = batch.step(acts)
-        for i, env in enumerate(singles):
-            o, _, term, trunc, _ = env.step({a: acts[a][i] for a in ("asv", "auv")})
-            if any(term.values()) or any(trunc.values()):
-                o, _ = env.reset()
-            assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))
+    resets = compare_batched_with_single(scenario, n=3, steps=75, scale=0.5, seed=11, action_seed=2,
+                                         sensor_noise=True, preset="honest", tag_dropout=0.3, tag_dropout_burst=2.0,
+                                         camera_rate_hz=2.5, camera_latency=0.3)
+    assert resets > 0
 
 
 def test_scoring_reads_the_geometric_visibility_not_the_delayed_detection() -> None:

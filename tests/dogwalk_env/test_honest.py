@@ -13,6 +13,7 @@ from dogwalk_env.config import EnvConfig, pack_sensors
 from dogwalk_env.layout import ASV_OBSERVATION, PRESET_HONEST, PRESET_IDEAL, PRESETS, S_PRESET, X_TAG_SEEN
 from dogwalk_env.honest import TAG_SIZE, lidar_side_wall, tag_yaw_sigma
 from dogwalk_env.sensors import LIDAR_BEAMS, lidar_nearest_wall, lidar_wall_distance
+from tests.helpers import compare_batched_with_single
 
 
 # --------------------------------------------------------------------------------------------------
@@ -241,18 +242,5 @@ def test_honest_env_uses_the_no_dvl_auv_and_the_asv_keeps_its_loop() -> None:
 
 
 def test_batched_env_matches_the_single_env_under_honest() -> None:
-    from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
-
-    batch = BatchedDogWalkEnv(2, scenario="case2", sensor_noise=True, preset="honest")
-    obs, _ = batch.reset(seed=5)
-    singles = [dogwalk_env.parallel_env(scenario="case2", sensor_noise=True, preset="honest") for _ in range(2)]
-    for i, env in enumerate(singles):
-        o, _ = env.reset(seed=tank_seed(5, i))
-        assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))
-    rng = np.random.default_rng(1)
-    for _ in range(40):
-        acts = {a: 0.6 * rng.uniform(-1, 1, (2, batch.action_space(a).shape[0])) for a in ("asv", "auv")}
-        obs, *_ = batch.step(acts)
-        for i, env in enumerate(singles):
-            o, *_ = env.step({a: acts[a][i] for a in ("asv", "auv")})
-            assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))
+    compare_batched_with_single("case2", n=2, steps=40, scale=0.6, seed=5, action_seed=1, sensor_noise=True,
+                                preset="honest")

@@ -29,6 +29,7 @@ from dogwalk_env.layout import (
 from dogwalk_env.physics import bluerov2_heavy
 from dogwalk_env.physics.vehicles import T200_FORWARD, T200_FORWARD_SIGN, T200_REVERSE
 from dogwalk_env.scenarios import load
+from tests.helpers import compare_batched_with_single
 
 VEL = ASV_OBSERVATION["velocity"]
 
@@ -208,19 +209,5 @@ def test_t200_reverse_thrust_is_below_forward_for_the_honest_bluerov2() -> None:
 # --------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("config", [{"dvl": True}, {"dvl": True, "dvl_rate_hz": 4.0, "velocity_filter_tau": 0.0}])
 def test_batched_env_matches_the_single_env_with_the_onboard_options(config: dict) -> None:
-    from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
-
-    batch = BatchedDogWalkEnv(2, scenario="case3", sensor_noise=True, preset="honest", **config)
-    obs, _ = batch.reset(seed=8)
-    singles = [dogwalk_env.parallel_env(scenario="case3", sensor_noise=True, preset="honest", **config)
-               for _ in range(2)]
-    for i, env in enumerate(singles):
-        o, _ = env.reset(seed=tank_seed(8, i))
-        assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))
-    rng = np.random.default_rng(3)
-    for _ in range(40):
-        acts = {a: 0.6 * rng.uniform(-1, 1, (2, batch.action_space(a).shape[0])) for a in ("asv", "auv")}
-        obs, *_ = batch.step(acts)
-        for i, env in enumerate(singles):
-            o, *_ = env.step({a: acts[a][i] for a in ("asv", "auv")})
-            assert all(o[a].tobytes() == obs[a][i].tobytes() for a in ("asv", "auv"))
+    compare_batched_with_single("case3", n=2, steps=40, scale=0.6, seed=8, action_seed=3, sensor_noise=True,
+                                preset="honest", **config)
