@@ -86,37 +86,22 @@ def substeps_dense(
         else:
             cth, sth = np.cos(theta), np.sin(theta)
         cpsi, spsi = np.cos(eta[5]), np.sin(eta[5])
-        if mode == MODE_VELOCITY:
+        if mode != MODE_WRENCH:
             # Model-based velocity autopilot (onboard; it knows its own model but not the current):
-            # tau = M (Kv e + Ki int e) + C(nu) nu + D(nu) nu + g(eta), e = nu_d - nu.
-            p_d, q_d = attitude_envelope(command[3] * p[_VMAX + 3], command[4] * p[_VMAX + 4], eta[3], eta[4], sphi,
-                                         cphi, sth, cth, nu[4], nu[5])
-            for i in range(6):
-                acc_d[i] = 0.0
-                if p[_VMAX + i] > 0.0:
-                    nu_d = p_d if i == 3 else (q_d if i == 4 else command[i] * p[_VMAX + i])
-                    err = nu_d - nu[i]
-                    integral[i] = min(max(integral[i] + err * dt, -INTEGRAL_LIMIT), INTEGRAL_LIMIT)
-                    acc_d[i] = p[_KV + i] * err + p[_KI + i] * integral[i]
-            coriolis_sym_into(m_sym, nu, ff)
-            gvect_cs_into(weight, buoyancy, sth, cth, sphi, cphi, r_g, r_b, g)
-            for i in range(6):
-                acc = ff[i] + (d_lin[i] + d_quad[i] * abs(nu[i])) * nu[i] + g[i]
-                for j in range(6):
-                    acc += m[i, j] * acc_d[j]
-                tau_cmd[i] = acc * mask[i]
-        elif onboard:
-            # The same law on what the robot measures (actuation, MODE_VELOCITY_*): surge and sway (and
-            # the yaw rate in MODE_VELOCITY_ESTIMATE) from the held estimate, or without a DVL the
-            # commanded speed as the robot's belief and no feedback; their drag at the commanded speed.
+            # tau = M (Kv e + Ki int e) + C(nu) nu + D(nu) nu + g(eta), e = nu_d - nu. MODE_VELOCITY reads
+            # the true nu; the onboard modes (actuation, MODE_VELOCITY_*) read what the robot measures:
+            # surge and sway (and the yaw rate in MODE_VELOCITY_ESTIMATE) from the held estimate, or
+            # without a DVL the commanded speed as the robot's belief and no feedback; their drag at the
+            # commanded speed.
             for i in range(6):
                 nu_ap[i] = nu[i]
                 nu_ff[i] = nu[i]
-            for i in (0, 1, 5):
-                if i == 5 and mode != MODE_VELOCITY_ESTIMATE:
-                    continue
-                nu_ff[i] = command[i] * p[_VMAX + i]
-                nu_ap[i] = nu_ff[i] if no_dvl else st[ROW_EST + (2 if i == 5 else i)]
+            if onboard:
+                for i in (0, 1, 5):
+                    if i == 5 and mode != MODE_VELOCITY_ESTIMATE:
+                        continue
+                    nu_ff[i] = command[i] * p[_VMAX + i]
+                    nu_ap[i] = nu_ff[i] if no_dvl else st[ROW_EST + (2 if i == 5 else i)]
             p_d, q_d = attitude_envelope(command[3] * p[_VMAX + 3], command[4] * p[_VMAX + 4], eta[3], eta[4], sphi,
                                          cphi, sth, cth, nu_ap[4], nu_ap[5])
             for i in range(6):
