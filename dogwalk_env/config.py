@@ -50,6 +50,12 @@ from dogwalk_env.layout import (
 )
 
 
+def check_preset(value: object) -> None:
+    """ValueError naming the allowed presets unless ``value`` is one (EnvConfig and the training configs)."""
+    if not isinstance(value, str) or value not in PRESETS:
+        raise ValueError(f"preset must be one of {', '.join(map(repr, PRESETS))}, got {value!r}")
+
+
 def check_number(
     name: str, value: Any, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
     hi_open: bool = False,
@@ -174,8 +180,7 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         check_number("dt", self.dt, lo=0.0, hi=1.0, lo_open=True)
-        if not isinstance(self.preset, str) or self.preset not in PRESETS:
-            raise ValueError(f"preset must be one of {', '.join(map(repr, PRESETS))}, got {self.preset!r}")
+        check_preset(self.preset)
         for name, lo in (("substeps", 1), ("camera_width", 16), ("camera_height", 16), ("sonar_beams", 2),
                          ("lidar_beams", 4), ("trail_length", 1)):
             value = getattr(self, name)

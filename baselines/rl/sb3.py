@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from dogwalk_env.config import PRESETS, EnvConfig
+from dogwalk_env.config import EnvConfig, check_preset
 from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 from dogwalk_policies.dog_walking import DOG_WALKING
@@ -113,8 +113,7 @@ class TrainConfig(JsonConfig):
     preset: str = field(default_factory=lambda: EnvConfig().preset)
 
     def __post_init__(self) -> None:
-        if self.preset not in PRESETS:
-            raise ValueError(f"preset must be one of {PRESETS}, got {self.preset!r}")
+        check_preset(self.preset)
         if self.agent not in ("auv", "asv"):
             raise ValueError(f"agent must be 'auv' or 'asv', got {self.agent!r}")
         if self.algo not in ALGORITHMS:

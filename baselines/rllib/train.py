@@ -42,7 +42,7 @@ from dogwalk_baselines.rl.sb3 import EVAL_SEED_OFFSET, LEGACY_PRESET, JsonConfig
 from dogwalk_baselines.rllib import config as rl_config
 from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
 from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
-from dogwalk_env.config import PRESETS, EnvConfig
+from dogwalk_env.config import EnvConfig, check_preset
 from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_policies.learned_team import TEAM_FILE, load_team, team_spec
 from dogwalk_policies.runner import run_episodes
@@ -99,8 +99,7 @@ class TeamTrainConfig(JsonConfig):
     preset: str = field(default_factory=lambda: EnvConfig().preset)
 
     def __post_init__(self) -> None:
-        if self.preset not in PRESETS:
-            raise ValueError(f"preset must be one of {PRESETS}, got {self.preset!r}")
+        check_preset(self.preset)
         if self.algo not in rl_config.ALGOS:
             raise ValueError(f"algo must be one of {sorted(rl_config.ALGOS)}, got {self.algo!r}")
         for name in ("timesteps", "n_envs", "fragment", "eval_every", "eval_episodes", "minibatch", "epochs"):
