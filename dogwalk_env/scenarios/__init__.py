@@ -16,14 +16,15 @@ The public API is re-exported here; each concern lives in its own module (import
 * :mod:`~dogwalk_env.scenarios.files`: YAML reading (:func:`from_yaml`), the built-in scenarios
   (:func:`names`, whose YAML files sit next to these modules) and :func:`load`. Whatever a file holds,
   loading it raises nothing but :class:`ScenarioError` (or ``FileNotFoundError`` for a missing file).
-* :mod:`~dogwalk_env.scenarios.corridor`: :func:`corridor_exists`, the AUV corridor (feasibility) search.
+* :mod:`~dogwalk_env.scenarios.corridor`: :func:`corridor_exists`, the AUV corridor (feasibility) search, and
+  :func:`corridor_clearance`, its narrowest point.
 * :mod:`~dogwalk_env.scenarios.random_tanks`: :func:`random_scenario`, seeded random cluttered tanks, and
   :func:`random_current`, a random horizontal current for one.
 """
 
 from __future__ import annotations
 
-from dogwalk_env.scenarios.corridor import corridor_exists
+from dogwalk_env.scenarios.corridor import corridor_clearance, corridor_exists
 from dogwalk_env.scenarios.fields import ScenarioError
 from dogwalk_env.scenarios.files import from_yaml, load, names
 from dogwalk_env.scenarios.random_tanks import random_current, random_scenario
@@ -49,6 +50,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "Tank",
+    "corridor_clearance",
     "corridor_exists",
     "from_yaml",
     "load",

@@ -1,4 +1,5 @@
-"""Feasibility: is there a collision-free corridor for the AUV from its start to the target?"""
+"""Feasibility: is there a collision-free corridor for the AUV from its start to the target, and how
+wide is its narrowest point?"""
 
 from __future__ import annotations
 
@@ -6,11 +7,12 @@ import math
 from typing import Final
 
 import numpy as np
+from scipy import ndimage
 
 from dogwalk_env.scenarios.fields import _real
 from dogwalk_env.scenarios.schema import AUV_RADIUS, Scenario, _blocks_auv_band
 
-__all__ = ["corridor_exists"]
+__all__ = ["corridor_clearance", "corridor_exists"]
 
 _GRID_CELL: Final[float] = 0.05  # occupancy grid cell (m): a quarter of the smallest random obstacle radius
 
@@ -70,3 +72,40 @@ def corridor_exists(scenario: Scenario, margin: float = 0.1) -> bool:
         if reached[goal]:
             return True
     return bool(reached[goal])
+
+
+def corridor_clearance(scenario: Scenario) -> float:
+    """The widest margin (m) that :func:`corridor_exists` would still accept: the bottleneck of the
+    AUV's best corridor, measured beyond the hull's circumscribed disk (``AUV_RADIUS``).
+
+    A diagnostic of how hard a tank is to pass (docs/controllers.md, "How narrow"): every random tank
+    has at least 0.1 m (its feasibility rule), and a value near it means the AUV must thread a gap a
+    few centimetres wider than its own disk. Computed on the same 0.05 m grid: the distance of each
+    cell centre to the nearest side wall or blocking obstacle, then the largest threshold at which the
+    start and target cells lie in one 4-connected free region (bisection to 1 mm). The end walls are
+    left out: the start and target sit next to them by construction (0.6 m in the random tanks), so
+    they would cap every tank's value there. Returns -inf if no corridor exists even at margin 0.
+    """
+    length, width = scenario.tank.length, scenario.tank.width
+    nx, ny = max(1, math.ceil(length / _GRID_CELL)), max(1, math.ceil(width / _GRID_CELL))
+    dx, dy = length / nx, width / ny
+    gx, gy = np.meshgrid((np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dy, indexing="ij")
+    room = np.minimum(gy, width - gy)
+    for obstacle in scenario.obstacles:
+        if _blocks_auv_band(obstacle, scenario.auv.z):
+            room = np.minimum(room, obstacle.footprint_distance(gx, gy))
+    room = room - AUV_RADIUS
+    start = min(int(scenario.auv.x / dx), nx - 1), min(int(scenario.auv.y / dy), ny - 1)
+    goal = min(int(scenario.target[0] / dx), nx - 1), min(int(scenario.target[1] / dy), ny - 1)
+
+    def connected(margin: float) -> bool:
+        labels, _ = ndimage.label(room > margin)  # the default structure is 4-connected
+        return bool(labels[start] and labels[start] == labels[goal])
+
+    lo, hi = 0.0, float(min(room[start], room[goal]))
+    if hi <= 0.0 or not connected(lo):
+        return -math.inf
+    while hi - lo > 1e-3:  # invariant: connected(lo), not connected(hi)
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if connected(mid) else (lo, mid)
+    return lo

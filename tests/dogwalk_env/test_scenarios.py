@@ -30,6 +30,7 @@ from dogwalk_env.scenarios import (
     Scenario,
     ScenarioError,
     Tank,
+    corridor_clearance,
     corridor_exists,
     from_yaml,
     load,
@@ -559,6 +560,33 @@ def test_corridor_gap_between_obstacles(gap: float, margin: float, expected: boo
         Box(x=2.5, y=4.0 - 0.5 * h, size_x=0.4, size_y=h, z_min=-2.5, z_max=-0.3),
     )
     assert corridor_exists(_blocked(obstacles), margin=margin) is expected
+
+
+@pytest.mark.parametrize("gap", [2 * R_AUV + 0.25, 2 * R_AUV + 0.6, 2 * R_AUV + 1.0])
+def test_corridor_clearance_is_the_gap_beyond_the_hull_disk(gap: float) -> None:
+    # The same two boxes: the widest disk through a gap of width g has radius g / 2, so the margin
+    # beyond the AUV's disk is g / 2 - R_AUV, to within the 0.05 m grid (cell centres).
+    h = 0.5 * (4.0 - gap)
+    obstacles = (
+        Box(x=2.5, y=0.5 * h, size_x=0.4, size_y=h, z_min=-2.5, z_max=-0.3),
+        Box(x=2.5, y=4.0 - 0.5 * h, size_x=0.4, size_y=h, z_min=-2.5, z_max=-0.3),
+    )
+    clearance = corridor_clearance(_blocked(obstacles))
+    assert clearance == pytest.approx(0.5 * gap - R_AUV, abs=0.03)
+    # It is corridor_exists's own threshold where the gap, not the end wall 0.6 m behind the start
+    # (which corridor_clearance leaves out), is the narrowest point.
+    if clearance + 0.03 < 0.6 - R_AUV:
+        assert corridor_exists(_blocked(obstacles), margin=clearance - 0.03)
+        assert not corridor_exists(_blocked(obstacles), margin=clearance + 0.03)
+
+
+def test_corridor_clearance_blocked_and_open() -> None:
+    wall = Box(x=2.5, y=2.0, size_x=0.4, size_y=4.0, z_min=-2.5, z_max=-0.3)
+    assert corridor_clearance(_blocked((wall,))) == -math.inf
+    # An empty 4 m tank: the side walls bound it at 2 m from the centreline.
+    assert corridor_clearance(load("empty")) == pytest.approx(2.0 - R_AUV, abs=0.03)
+    # Every random tank keeps the generator's 0.1 m margin (its feasibility rule).
+    assert all(corridor_clearance(random_scenario(seed)) >= 0.1 - 0.03 for seed in range(10))
 
 
 def test_random_same_seed_same_scenario() -> None:
