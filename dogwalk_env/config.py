@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from dogwalk_env import honest, sensors
+from dogwalk_env.physics.vehicles import THRUST_CURVES
 from dogwalk_env.layout import (
     CAMERA_FRAMES,
     EPISODE_PARAMS,
@@ -110,6 +111,11 @@ class EnvConfig:
         dvl_noise: DVL velocity noise per ping (m/s, standard deviation, with ``sensor_noise``).
         dvl_dropout: Probability that a ping gives no reading (the last one is held).
         dvl_rate_hz: Ping rate (Hz); the reading updates at most once per control step.
+        thrust_curve: How the "honest" AUV's autopilot commands its T200s (docs/model.md M1.6):
+            ``"inverted"`` (the default: it inverts the T200's published thrust-command curve, so each
+            thruster makes the thrust allocated, to within the 1 us command step) or ``"linear"``
+            (stock ArduSub, AP_Motors6DOF::calc_thrust_to_pwm: the command is linear in the demand, so
+            the thrust follows the curve: none within +-30 us of neutral, then about |u|^1.3).
         camera_rate_hz: Frames per second the "honest" tag detector decodes (engine.camera); frames
             are captured at control steps, so under "honest" it must be 1 / (n dt), n >= 1 (dt = 0.1 s:
             10, 5, 3.33.., 2.5, 2 ... Hz). The authors state no rate: 5 Hz is a documented choice for
@@ -172,6 +178,7 @@ class EnvConfig:
     dvl_noise: float = 0.01
     dvl_dropout: float = 0.02
     dvl_rate_hz: float = 10.0
+    thrust_curve: str = "inverted"
     camera_rate_hz: float = 5.0
     camera_latency: float = 0.2
     tag_dropout_burst: float = 3.0
@@ -196,6 +203,9 @@ class EnvConfig:
         check_number("dvl_noise", self.dvl_noise, lo=0.0)
         check_number("dvl_dropout", self.dvl_dropout, lo=0.0, hi=1.0)
         check_number("dvl_rate_hz", self.dvl_rate_hz, lo=0.0, hi=1000.0, lo_open=True)
+        if self.thrust_curve not in THRUST_CURVES:
+            raise ValueError(f"thrust_curve must be one of {', '.join(map(repr, THRUST_CURVES))}, "
+                             f"got {self.thrust_curve!r}")
         check_number("tag_detection_range", self.tag_detection_range, lo=0.0, lo_open=True)
         if len(self.safe_area) != 2:
             raise ValueError(f"safe_area must be a pair (x, y), got {self.safe_area!r}")

@@ -188,8 +188,10 @@ class DogWalkParallelEnv(ParallelEnv):
         self.scenario: Scenario = (
             random_scenario(0, n_obstacles=self.config.random_obstacles) if self._random_scenarios else load(scenario)
         )
-        # "honest": the BlueROV2's T200s with their asymmetric forward/reverse thrust (docs/model.md M1.6).
-        self.vehicles = {"asv": mallard(), "auv": bluerov2_heavy(t200=self.config.preset == "honest")}
+        # "honest": the BlueROV2's T200s with their asymmetric forward/reverse thrust and, with
+        # thrust_curve "linear", their thrust-command curve (docs/model.md M1.6).
+        self.vehicles = {"asv": mallard(), "auv": bluerov2_heavy(t200=self.config.preset == "honest",
+                                                                 thrust_curve=self.config.thrust_curve)}
         self._physics = make_physics(self.vehicles, control, self.config)
         self._sensor_params = pack_sensors(self.config)
         self._episode_params = pack_episode(self.config, self.terminate_on_formation_break)

@@ -47,6 +47,8 @@ ROW_SIZE: Final[int] = ROW_EST + 4
 _T_PINV = OFFSETS["T_PINV"]
 _F_MIN = OFFSETS["F_MIN"]
 _F_MAX = OFFSETS["F_MAX"]
+_CURVE, _F_DEAD = OFFSETS["CURVE"], OFFSETS["F_DEAD"]
+_F_EXP_POS, _F_EXP_NEG = OFFSETS["F_EXP_POS"], OFFSETS["F_EXP_NEG"]
 _NT = MAX_THRUSTERS
 
 #: Bound on the autopilot's integrated velocity error (m or rad), an anti-windup clamp.
@@ -147,3 +149,22 @@ def allocation_scale(scale: float, a: float, f_min: float, f_max: float) -> floa
         if a < f_min:
             scale = max(scale, a / f_min)
     return scale
+
+
+@nb.njit(cache=True)
+def thruster_output(p: np.ndarray, i: int, f: float) -> float:
+    """The thrust thruster ``i`` settles at for the allocated demand ``f`` (N, within its limits): ``f``
+    itself (the autopilot inverts the thruster's curve), or, with a curve (vehicles.pack "CURVE"), the
+    T200-like response to a command linear in the demand: limit * ((|u| - dead) / (1 - dead))^k,
+    u = f / limit, 0 inside the deadband (docs/model.md M1.6)."""
+    if p[_CURVE] == 0.0 or f == 0.0:
+        return f
+    if f > 0.0:
+        limit, k = p[_F_MAX + i], p[_F_EXP_POS + i]
+    else:
+        limit, k = -p[_F_MIN + i], p[_F_EXP_NEG + i]
+    dead = p[_F_DEAD]
+    x = (abs(f) / limit - dead) / (1.0 - dead)
+    if x <= 0.0:
+        return 0.0
+    return math.copysign(limit * x**k, f)

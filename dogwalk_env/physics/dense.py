@@ -22,6 +22,7 @@ from dogwalk_env.physics.actuation import (
     ROW_THRUST,
     allocate_into,
     attitude_envelope,
+    thruster_output,
 )
 from dogwalk_env.physics.fossen import (
     acceleration_cs_into,
@@ -125,7 +126,7 @@ def substeps_dense(
         for j in range(6):
             tau[j] = 0.0
         for i in range(_NT):
-            thrust[i] += lag * (f_cmd[i] - thrust[i])  # first-order thruster lag
+            thrust[i] += lag * (thruster_output(p, i, f_cmd[i]) - thrust[i])  # first-order thruster lag
             for j in range(6):
                 tau[j] += p[_T + _NT * j + i] * thrust[i]
         relative_velocity_cs_into(cphi, sphi, cth, sth, cpsi, spsi, nu, current_ned, nu_r)

@@ -33,6 +33,7 @@ from dogwalk_env.physics.actuation import (
     autopilot_dof,
     autopilot_rate,
     scaled_thrust,
+    thruster_output,
 )
 from dogwalk_env.physics.dense import substeps_dense
 from dogwalk_env.physics.fossen import coriolis_terms, current_in_body, gvect_cs, kinematics_cs
@@ -296,7 +297,8 @@ def _substeps_diagonal(
         # First-order thruster lag and the wrench tau = T f of the actual thrust.
         for i in range(n_thr):
             k = ROW_THRUST + i
-            st[k] += lag * (scaled_thrust(f_cmd[i], scale, p[_F_MIN + i], p[_F_MAX + i]) - st[k])
+            st[k] += lag * (thruster_output(p, i, scaled_thrust(f_cmd[i], scale, p[_F_MIN + i], p[_F_MAX + i]))
+                            - st[k])
         w0 = w1 = w2 = w3 = w4 = w5 = 0.0
         for i in range(n_thr):
             th = st[ROW_THRUST + i]
@@ -421,7 +423,7 @@ def _substeps_planar(
             scale = allocation_scale(scale, a, p[_F_MIN + i], p[_F_MAX + i])
         w0 = w1 = w5 = 0.0
         for i in range(n_thr):
-            f = scaled_thrust(f_cmd[i], scale, p[_F_MIN + i], p[_F_MAX + i])
+            f = thruster_output(p, i, scaled_thrust(f_cmd[i], scale, p[_F_MIN + i], p[_F_MAX + i]))
             k = ROW_THRUST + i
             st[k] += lag * (f - st[k])
             th = st[k]

@@ -59,6 +59,11 @@ class VehicleModel:
         autopilot_bandwidth: Velocity-loop gain per DoF (1/s): the tracking time constant is its inverse.
         autopilot_integral: Integral gain per DoF (1/s^2), rejects current and model mismatch.
         hull: Bounding box (length, beam, height) (m) for collisions.
+        thrust_curve: None (the default): each thruster makes the thrust its allocation asks for, as
+            when the onboard software inverts the thruster's thrust-command curve (docs/model.md M1.6).
+            Else (deadband, exponents for f > 0, exponents for f < 0): the command is linear in the
+            demand, u = f / limit, and the thrust is limit * ((|u| - deadband) / (1 - deadband))^k
+            (0 inside the deadband), k per thruster and direction (:func:`t200_curve`).
     """
 
     name: str
@@ -80,6 +85,7 @@ class VehicleModel:
     autopilot_bandwidth: np.ndarray
     autopilot_integral: np.ndarray
     hull: tuple[float, float, float]
+    thrust_curve: tuple[float, np.ndarray, np.ndarray] | None = None
     # Derived in __post_init__.
     mass_matrix: np.ndarray = field(init=False, repr=False)
     mass_matrix_inv: np.ndarray = field(init=False, repr=False)
@@ -109,6 +115,14 @@ class VehicleModel:
             raise ValueError("thrust_min must be <= 0 and thrust_max >= 0 for every thruster")
         object.__setattr__(self, "thrust_min", f_min)
         object.__setattr__(self, "thrust_max", f_max)
+        if self.thrust_curve is not None:
+            dead, k_pos, k_neg = self.thrust_curve
+            if not 0.0 <= float(dead) < 1.0:
+                raise ValueError(f"thrust_curve deadband must be in [0, 1), got {dead}")
+            k_pos, k_neg = _vec(k_pos, n, "thrust_curve exponents (f > 0)"), _vec(k_neg, n, "thrust_curve exponents (f < 0)")
+            if np.any(k_pos <= 0) or np.any(k_neg <= 0):
+                raise ValueError("thrust_curve exponents must be > 0")
+            object.__setattr__(self, "thrust_curve", (float(dead), k_pos, k_neg))
         if self.thruster_time_constant <= 0:
             raise ValueError(f"thruster_time_constant must be > 0 s, got {self.thruster_time_constant}")
         dofs = tuple(int(i) for i in self.controlled_dofs)
@@ -162,14 +176,63 @@ T200_REVERSE: Final[float] = 34.5
 T200_FORWARD_SIGN: Final[tuple[int, ...]] = (-1, -1, -1, -1, 1, 1, 1, 1)
 
 
-def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False) -> VehicleModel:
+#: The T200's thrust against its ESC command at 14 V [T200] (docs/model.md M1.6): no thrust within
+#: +-T200_DEADBAND_US of the 1500 us neutral, then thrust = limit * ((|pwm - 1500| - 30) / 370)^k up to
+#: the full command at +-400 us, k fitted to the published curve (forward 0.5 / 1 / 2 / 3 / 4.52 kgf at
+#: 1600 / 1650 / 1735 / 1801 / 1896 us; reverse 0.5 / 1 / 2 / 3 / 3.52 kgf at 1387 / 1326 / 1229 /
+#: 1148 / 1102 us): largest error 1.0 N forward, 0.8 N reverse.
+T200_DEADBAND_US: Final[float] = 30.0
+T200_SPAN_US: Final[float] = 400.0
+T200_EXPONENT_FORWARD: Final[float] = 1.34
+T200_EXPONENT_REVERSE: Final[float] = 1.31
+#: ``thrust_curve`` values of :func:`bluerov2_heavy` (EnvConfig.thrust_curve).
+THRUST_CURVES: Final[tuple[str, ...]] = ("inverted", "linear")
+
+
+def t200_thrust(pwm: float | np.ndarray, *, forward_sign: int = 1) -> np.ndarray:
+    """T200 thrust (N, sign of f in the thruster's own frame) for an ESC command ``pwm`` (us), by the
+    curve above; ``forward_sign`` is which sign of f the thruster's forward (stronger) direction is."""
+    u = (np.asarray(pwm, dtype=np.float64) - 1500.0) / T200_SPAN_US
+    fwd = np.sign(u) == forward_sign
+    limit = np.where(fwd, T200_FORWARD, T200_REVERSE)
+    k = np.where(fwd, T200_EXPONENT_FORWARD, T200_EXPONENT_REVERSE)
+    dead = T200_DEADBAND_US / T200_SPAN_US
+    x = np.clip((np.minimum(np.abs(u), 1.0) - dead) / (1.0 - dead), 0.0, None)
+    return np.sign(u) * limit * x**k
+
+
+def t200_pwm(thrust: float | np.ndarray, *, forward_sign: int = 1) -> np.ndarray:
+    """The whole-microsecond ESC command whose :func:`t200_thrust` is nearest ``thrust`` (N): what an
+    autopilot that inverts the curve sends (ArduSub writes integer microseconds)."""
+    f = np.asarray(thrust, dtype=np.float64)
+    fwd = np.sign(f) == forward_sign
+    limit = np.where(fwd, T200_FORWARD, T200_REVERSE)
+    k = np.where(fwd, T200_EXPONENT_FORWARD, T200_EXPONENT_REVERSE)
+    dead = T200_DEADBAND_US / T200_SPAN_US
+    x = np.minimum(np.abs(f) / limit, 1.0) ** (1.0 / k)
+    u = np.where(f == 0.0, 0.0, np.sign(f) * (dead + (1.0 - dead) * x))
+    return np.rint(1500.0 + T200_SPAN_US * u)
+
+
+def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False,
+                   thrust_curve: str = "inverted") -> VehicleModel:
     """BlueROV2 Heavy, parameters of von Benzon et al., JMSE 10(12):1898 (2022) [vB].
 
     Allocation matrix of the eight T200 thrusters from Wu (2018, Flinders PhD thesis) as transcribed
     by OsloMet-OceanLab/BlueROV2; thrust limits +-40 N per thruster (Wu p. 39ff, and the saturation of
     the vB-based input map), or with ``t200`` (the "honest" preset) the T200's asymmetric limits
-    (T200_FORWARD / T200_REVERSE by T200_FORWARD_SIGN). See docs/model.md M1.
+    (T200_FORWARD / T200_REVERSE by T200_FORWARD_SIGN). With ``t200``, ``thrust_curve`` says how the
+    autopilot commands them: ``"inverted"`` (it inverts the T200's curve, so each makes the thrust asked
+    for, to within the 1 us command step) or ``"linear"`` (stock ArduSub: the command is linear in the
+    demand and the thrust follows the curve). See docs/model.md M1.
     """
+    if thrust_curve not in THRUST_CURVES:
+        raise ValueError(f"thrust_curve must be one of {', '.join(map(repr, THRUST_CURVES))}, got {thrust_curve!r}")
+    curve = None
+    if t200 and thrust_curve == "linear":
+        fwd = np.array(T200_FORWARD_SIGN) > 0
+        curve = (T200_DEADBAND_US / T200_SPAN_US, np.where(fwd, T200_EXPONENT_FORWARD, T200_EXPONENT_REVERSE),
+                 np.where(fwd, T200_EXPONENT_REVERSE, T200_EXPONENT_FORWARD))
     if t200:
         sign = np.array(T200_FORWARD_SIGN, dtype=np.float64)
         f_min = np.where(sign < 0, -T200_FORWARD, -T200_REVERSE)
@@ -209,6 +272,7 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False) -> V
         autopilot_bandwidth=np.array([4.0, 4.0, 4.0, 6.0, 6.0, 4.0]),  # 1/s: ~0.25 s tracking (choice)
         autopilot_integral=np.array([2.0, 2.0, 2.0, 2.0, 2.0, 2.0]),  # 1/s^2 (choice)
         hull=AUV_HULL,
+        thrust_curve=curve,
     )
 
 
@@ -285,6 +349,10 @@ _LAYOUT: Final[tuple[tuple[str, int], ...]] = (
     ("PLANAR", 1),  # 1.0 when the planar path applies as well (see pack)
     ("T_PINV_COLS", 6 * MAX_THRUSTERS),  # T_PINV transposed: DoF j's column at j * MAX_THRUSTERS
     ("T_COLS", MAX_THRUSTERS * 6),  # T transposed: thruster i's column at 6 * i
+    ("CURVE", 1),  # 1.0 when the thrust follows a command linear in the demand (VehicleModel.thrust_curve)
+    ("F_DEAD", 1),  # that curve's deadband (fraction of the full command)
+    ("F_EXP_POS", MAX_THRUSTERS),  # its exponent for f > 0, per thruster
+    ("F_EXP_NEG", MAX_THRUSTERS),  # and for f < 0
 )
 
 
@@ -310,6 +378,9 @@ def pack(model: VehicleModel) -> np.ndarray:
     f_min = np.zeros(MAX_THRUSTERS)
     f_max = np.zeros(MAX_THRUSTERS)
     f_min[:n], f_max[:n] = model.thrust_min, model.thrust_max
+    exp_pos, exp_neg = np.ones(MAX_THRUSTERS), np.ones(MAX_THRUSTERS)
+    if model.thrust_curve is not None:
+        exp_pos[:n], exp_neg[:n] = model.thrust_curve[1], model.thrust_curve[2]
     mask = np.zeros(6)
     vmax = np.zeros(6)
     for j, i in enumerate(model.controlled_dofs):
@@ -361,6 +432,10 @@ def pack(model: VehicleModel) -> np.ndarray:
         # Contiguous along the thrusters (or DoFs), so the compiled loops over them vectorise.
         "T_PINV_COLS": t_pinv.T.ravel(),
         "T_COLS": t.T.ravel(),
+        "CURVE": np.array([0.0 if model.thrust_curve is None else 1.0]),
+        "F_DEAD": np.array([0.0 if model.thrust_curve is None else model.thrust_curve[0]]),
+        "F_EXP_POS": exp_pos,
+        "F_EXP_NEG": exp_neg,
     }
     out = np.concatenate([np.asarray(parts[name], dtype=np.float64) for name, _ in _LAYOUT])
     assert out.shape == (OFFSETS["SIZE"],)

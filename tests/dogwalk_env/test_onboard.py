@@ -1,5 +1,6 @@
 """Issue 11, the robots' onboard loops under the "honest" preset: the ASV's velocity loop on its LiDAR
-localisation estimate, the AUV's optional DVL, the T200's asymmetric thrust (docs/model.md M1.6, M9)."""
+localisation estimate, the AUV's optional DVL, the T200's asymmetric thrust and its thrust-command curve
+(docs/model.md M1.6, M9)."""
 
 from __future__ import annotations
 
@@ -27,7 +28,15 @@ from dogwalk_env.layout import (
     S_VELOCITY_FILTER,
 )
 from dogwalk_env.physics import bluerov2_heavy
-from dogwalk_env.physics.vehicles import T200_FORWARD, T200_FORWARD_SIGN, T200_REVERSE
+from dogwalk_env.physics.actuation import thruster_output
+from dogwalk_env.physics.vehicles import (
+    T200_FORWARD,
+    T200_FORWARD_SIGN,
+    T200_REVERSE,
+    pack,
+    t200_pwm,
+    t200_thrust,
+)
 from dogwalk_env.scenarios import load
 from tests.helpers import compare_batched_with_single
 
@@ -204,10 +213,58 @@ def test_t200_reverse_thrust_is_below_forward_for_the_honest_bluerov2() -> None:
     np.testing.assert_array_equal(ideal.thrust_min, np.full(8, -40.0))
 
 
+#: Blue Robotics' published T200 curve at 14 V (docs/model.md M1.6): (ESC command us, thrust kgf).
+T200_POINTS = ((1600, 0.5), (1650, 1.0), (1735, 2.0), (1801, 3.0), (1896, 4.52),
+               (1387, -0.5), (1326, -1.0), (1229, -2.0), (1148, -3.0), (1102, -3.52))
+
+
+def test_t200_curve_follows_the_published_points_with_its_deadband() -> None:
+    for pwm, kgf in T200_POINTS:
+        assert t200_thrust(pwm) == pytest.approx(9.81 * kgf, abs=1.1)
+    assert not t200_thrust(np.arange(1470, 1531)).any()  # +-30 us around neutral: no thrust
+    assert t200_thrust(1900) == T200_FORWARD and t200_thrust(1100) == -T200_REVERSE
+    assert np.all(np.diff(t200_thrust(np.arange(1100, 1901))) >= 0)  # monotone
+    # A thruster mounted the other way round: its forward (stronger) thrust is f < 0.
+    assert t200_thrust(1100, forward_sign=-1) == -T200_FORWARD
+
+
+def test_inverting_the_curve_gives_the_demand_to_within_the_command_step() -> None:
+    # The default thrust_curve "inverted": thrust = demand is the autopilot that sends t200_pwm.
+    f = np.linspace(-T200_REVERSE, T200_FORWARD, 4001)
+    assert np.abs(t200_thrust(t200_pwm(f)) - f).max() < 0.08  # N, half a 1 us step at the steepest
+    assert t200_pwm(0.0) == 1500.0
+
+
+def test_linear_commands_follow_the_curve_in_the_physics() -> None:
+    inverted = pack(bluerov2_heavy(t200=True))
+    linear = pack(bluerov2_heavy(t200=True, thrust_curve="linear"))
+    model = bluerov2_heavy(t200=True)
+    for i, sign in enumerate(T200_FORWARD_SIGN):
+        for f in np.linspace(model.thrust_min[i], model.thrust_max[i], 41):
+            assert thruster_output(inverted, i, f) == f
+            limit = model.thrust_max[i] if f > 0 else -model.thrust_min[i]
+            pwm = 1500.0 + 400.0 * f / limit  # stock ArduSub's linear command
+            assert thruster_output(linear, i, f) == pytest.approx(float(t200_thrust(pwm, forward_sign=sign)), abs=1e-9)
+    with pytest.raises(ValueError, match=r"^thrust_curve must be one of 'inverted', 'linear', got 'cubic'$"):
+        EnvConfig(thrust_curve="cubic")
+
+
+def test_without_inverting_the_curve_the_feed_forward_auv_falls_short_and_a_dvl_recovers() -> None:
+    auv = (0.6, 0.0, 0.0, 0.0, 0.0, 0.0)  # 0.3 m/s: about 15 % of each thruster's limit
+    for dvl, low, high in ((False, 0.1, 0.2), (True, 0.297, 0.303)):
+        states, _ = _drive(30.0, auv=auv, preset="honest", thrust_curve="linear", dvl=dvl)
+        assert low < states[-50:, AUV, NU].mean() < high
+    # Under "ideal" the field is not read: the +-40 N thrusters make the demand.
+    ideal, _ = _drive(5.0, auv=auv, preset="ideal", thrust_curve="linear")
+    same, _ = _drive(5.0, auv=auv, preset="ideal")
+    np.testing.assert_array_equal(ideal, same)
+
+
 # --------------------------------------------------------------------------------------------------
 # Single env == batched env
 # --------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("config", [{"dvl": True}, {"dvl": True, "dvl_rate_hz": 4.0, "velocity_filter_tau": 0.0}])
+@pytest.mark.parametrize("config", [{"dvl": True}, {"dvl": True, "dvl_rate_hz": 4.0, "velocity_filter_tau": 0.0},
+                                    {"thrust_curve": "linear"}])
 def test_batched_env_matches_the_single_env_with_the_onboard_options(config: dict) -> None:
     compare_batched_with_single("case3", n=2, steps=40, scale=0.6, seed=8, action_seed=3, sensor_noise=True,
                                 preset="honest", **config)
