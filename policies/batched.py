@@ -27,6 +27,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from dogwalk_env.physics import bluerov2_heavy
 from dogwalk_policies import kernels as K
 from dogwalk_policies.base import ControllerRecord
 from dogwalk_policies.blocks import ZONE_NAMES, PathFollower
@@ -70,6 +71,10 @@ def asv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], weig
     return np.array([float(values[k]) for k in K.ASV_PARAMS]), n_window
 
 
+#: The AUV's own model of itself (D8's dead reckoning): the BlueROV2 Heavy's published parameters.
+_AUV = bluerov2_heavy(t200=True)
+
+
 def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], level2: bool) -> tuple[np.ndarray, int]:
     """(AUV parameter vector in kernels.AUV_PARAMS order, lambda detector ring length n1 = window/dt + 1)."""
     values = {
@@ -87,7 +92,12 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "mem_vu": cfg.memory_visual_gain, "u_scale": cfg.auv_speed[0], "v_scale": cfg.auv_speed[1],
         "fan_half": cfg.memory_fan, "mem_surge": cfg.memory_surge, "sec_range": cfg.sector_range,
         "sec_bearing": cfg.sector_bearing, "sec_back": cfg.sector_back, "sec_memory": float(cfg.sector_memory),
-        "sonar_hfov": cfg.sonar_hfov,
+        "sonar_hfov": cfg.sonar_hfov, "dr_model": float(cfg.dead_reckoning == "model"),
+        # D8: the AUV's own surge and sway model (the BlueROV2 the env simulates; docs/model.md M1).
+        "dr_m_u": _AUV.mass + _AUV.added_mass[0], "dr_m_v": _AUV.mass + _AUV.added_mass[1],
+        "dr_dl_u": _AUV.damping_linear[0], "dr_dl_v": _AUV.damping_linear[1],
+        "dr_dq_u": _AUV.damping_quadratic[0], "dr_dq_v": _AUV.damping_quadratic[1],
+        "dr_lag": _AUV.thruster_time_constant,
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

@@ -94,6 +94,10 @@ class DogWalkingConfig:
         sonar_hfov: The env's sonar aperture (rad, EnvConfig.sonar_hfov_deg): the sectors' bearings.
         auv_speed: The env's AUV velocity-mode scale (m/s per unit command: surge, sway), for the
             dead reckoning of the return memory.
+        dead_reckoning: How the return memory (D7) moves a remembered point: ``"command"`` (the
+            AUV's last velocity command, as if reached at once) or ``"model"`` (D8: the velocity its own
+            surge and sway model, the BlueROV2's mass, added mass and drag, predicts under the
+            feed-forward thrust of its commands, thruster lag included; no sensor, no ground truth).
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -155,6 +159,7 @@ class DogWalkingConfig:
     sector_memory: bool = False
     sonar_hfov: float = math.radians(130.0)
     auv_speed: tuple[float, float] = (0.5, 0.45)  # the env's velocity-mode scale (m/s per unit command)
+    dead_reckoning: str = "command"
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -200,6 +205,8 @@ class DogWalkingConfig:
         check_number("sector_bearing", self.sector_bearing, lo=0.0, hi=math.pi)
         check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)
         check_number("sonar_hfov", self.sonar_hfov, lo=0.0, hi=2.0 * math.pi, lo_open=True)
+        if self.dead_reckoning not in ("command", "model"):
+            raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
         if not isinstance(self.sector_memory, bool):
             raise ValueError(f"sector_memory must be True or False, got {self.sector_memory!r}")
         for name, size in (("memory_box", 3), ("auv_speed", 2)):

@@ -31,7 +31,8 @@ from dogwalk_env._jit_cache import register_root
 from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, KERNEL_FILES, T_O_TOL, ZONE_INTEGRATION,
-    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, repulsion_lambda, return_memory,
+    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, model_velocity, repulsion_lambda,
+    return_memory,
     sector_sides, sign,
     wrap, zone_code)
 
@@ -228,13 +229,15 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "side_guard", "reverse_bearing", "reverse_range",
     "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
+    "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
  U_DEPTH_REF, U_DEPTH_KP, U_ATT_KP, U_USE_LEVEL2, U_RATE_WINDOW, U_T_1, U_MIN_SAMPLES,
  U_DEFER_BEARING, U_SIDE_GUARD, U_REVERSE_BEARING, U_REVERSE_RANGE,
  U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
- U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV) = range(len(AUV_PARAMS))
+ U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
+ U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -243,11 +246,13 @@ AUV_STATE: Final[tuple[str, ...]] = (
     "d_i", "lam", "d_flips", "d_last_change", "m_left", "m_state", "level2_left",
     "d_step", "d_has_last", "d_last_t", "d_last_yaw", "d_last_x", "d_last_y", "lam_o",
     "r_x", "r_y", "r_left", "last_surge", "last_sway", "l_x", "l_y", "l_left",
+    "dr_u", "dr_v", "dr_fu", "dr_fv",
 )
 (SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
  S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT,
  S_D_STEP, S_D_HAS_LAST, S_D_LAST_T, S_D_LAST_YAW, S_D_LAST_X, S_D_LAST_Y, S_LAM_O,
- S_R_X, S_R_Y, S_R_LEFT, S_LAST_SURGE, S_LAST_SWAY, S_L_X, S_L_Y, S_L_LEFT) = range(len(AUV_STATE))
+ S_R_X, S_R_Y, S_R_LEFT, S_LAST_SURGE, S_LAST_SWAY, S_L_X, S_L_Y, S_L_LEFT,
+ S_DR_U, S_DR_V, S_DR_FU, S_DR_FV) = range(len(AUV_STATE))
 AUV_BUF: Final[int] = len(AUV_STATE)
 AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold", "lam_o")
 #: AUV observation fields read, in ``ix`` order (checked against dogwalk_env.layout.AUV_OBSERVATION).
@@ -430,6 +435,11 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         # Return memory (D7): a return that left the fan is still beside the hull; no sway into it.
         rate = np.float64(o[ix[G_RATES] + 2]) if has_rates else 0.0
         u_dr, v_dr = s[S_LAST_SURGE] * p[U_U_SCALE], s[S_LAST_SWAY] * p[U_V_SCALE]
+        if p[U_DR_MODEL] > 0.5:  # D8: the velocity its own model predicts under those commands
+            (ns[S_DR_U], ns[S_DR_FU], u_dr) = model_velocity(s[S_DR_U], s[S_DR_FU], u_dr, p[U_DR_M_U], p[U_DR_DL_U],
+                                                             p[U_DR_DQ_U], p[U_DR_LAG], p[U_DT])
+            (ns[S_DR_V], ns[S_DR_FV], v_dr) = model_velocity(s[S_DR_V], s[S_DR_FV], v_dr, p[U_DR_M_V], p[U_DR_DL_V],
+                                                             p[U_DR_DQ_V], p[U_DR_LAG], p[U_DT])
         for slot, side in ((S_L_X, 1.0), (S_R_X, -1.0)):  # one memory per side: x, y, steps left
             f_r, f_b = (feed_l_r, feed_l_b) if side > 0.0 else (feed_r_r, feed_r_b)
             m_x, m_y, m_n = return_memory(f_r, f_b, side, s[slot], s[slot + 1], int(s[slot + 2]), u_dr, v_dr,

@@ -180,6 +180,24 @@ def return_memory(d_o: float, bearing: float, side: float, mx: float, my: float,
 
 
 @nb.njit(cache=True)
+def model_velocity(vel: float, thrust: float, command: float, mass: float, d_lin: float, d_quad: float,
+                   lag: float, dt: float) -> tuple:
+    """(velocity, thrust, mean velocity over the step) of one horizontal DoF as the AUV's own model
+    predicts it (D8): the feed-forward thrust of the commanded velocity, (d_lin + d_quad |c|) c, reached
+    through the thrusters' first-order lag, drives mass dv/dt = thrust - (d_lin + d_quad |v|) v (mass
+    with added mass; Fossen 2021, eq. 6.63 for one DoF), 10 semi-implicit Euler substeps per control
+    step. Its own commands and its own model only: no sensor reading, no current."""
+    target = (d_lin + d_quad * abs(command)) * command
+    h = dt / 10.0
+    total = 0.0
+    for _ in range(10):
+        thrust += (h / lag) * (target - thrust)
+        vel += h * (thrust - (d_lin + d_quad * abs(vel)) * vel) / mass
+        total += vel
+    return vel, thrust, total / 10.0
+
+
+@nb.njit(cache=True)
 def memory_side(mx: float, my: float, left: int, d_o: float, x_front: float, x_back: float, y_side: float,
                 fan_half: float) -> float:
     """The side (+1 left, -1 right, 0 none) of a remembered return that lies beside the hull, within

@@ -99,3 +99,33 @@ def test_no_sway_toward_a_remembered_return_beside_the_hull(side: float) -> None
 def test_config_rejects_bad_bearing_avoidance_values_naming_the_field(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field):
         DogWalkingConfig(**{field: value})
+
+
+def test_model_dead_reckoning_tracks_the_honest_auv_where_its_commands_do_not() -> None:
+    """D8: the AUV's own surge/sway model under its commands predicts the velocity the honest physics
+    gives it (still water, no DVL): sway steps, a stop and a reversal. Taking the command as reached
+    at once (D7's "command" reading) is off by a large part of the speed after each change."""
+    import dogwalk_env
+    from dogwalk_policies.batched import auv_params
+
+    p, _ = auv_params(DogWalkingConfig(dead_reckoning="model"), DT, SAFE, True)
+    assert p[K.U_DR_MODEL] == 1.0
+    env = dogwalk_env.parallel_env(scenario="empty", preset="honest", terminate_on_formation_break=False)
+    env.reset(seed=0)
+    sway = [0.5] * 40 + [0.0] * 40 + [-0.4] * 40  # normalised; 0.45 m/s per unit
+    u = v = fu = fv = 0.0
+    err_model, err_command = [], []
+    for c in sway:
+        action = {"asv": np.zeros(3, np.float32), "auv": np.array([0.2, c, 0, 0, 0, 0], np.float32)}
+        _, _, _, _, infos = env.step(action)
+        u, fu, _ = K.model_velocity(u, fu, 0.2 * p[K.U_U_SCALE], p[K.U_DR_M_U], p[K.U_DR_DL_U], p[K.U_DR_DQ_U],
+                                    p[K.U_DR_LAG], DT)
+        v, fv, _ = K.model_velocity(v, fv, c * p[K.U_V_SCALE], p[K.U_DR_M_V], p[K.U_DR_DL_V], p[K.U_DR_DQ_V],
+                                    p[K.U_DR_LAG], DT)
+        true = infos["auv"]["true_velocity"]  # FLU body, ground truth (for the test only)
+        err_model.append(abs(v - true[1]))
+        err_command.append(abs(c * p[K.U_V_SCALE] - true[1]))
+    assert max(err_model) < 1e-3  # in still water its model is the plant (m/s; measured 5e-5)
+    assert max(err_command) > 0.15 and float(np.mean(err_command)) > 4 * float(np.mean(err_model))
+    with pytest.raises(ValueError, match=r"^dead_reckoning must be 'command' or 'model', got 'dvl'$"):
+        DogWalkingConfig(dead_reckoning="dvl")

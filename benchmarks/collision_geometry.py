@@ -1,0 +1,113 @@
+"""Where dog walking's remaining obstacle collisions happen, and how well the AUV knows its own motion
+(docs/controllers.md, Round 5). Training family only (seed 0, ``random``, tanks 0-499, honest, no noise).
+
+For each obstacle hit: the obstacle's bearing from the AUV's bow at the hit (abeam-to-aft means behind
+the beam), whether eq. (4) or its hold was engaged in the last second, whether lambda_O pointed at the
+obstacle's side, whether the AUV commanded sway toward it in most of the last second, whether the
+obstacle was ever in the sonar's +-65 deg fan within 1.2 m and how long before, and whether D7's memory
+held a point beside the hull on that side. Ground truth (poses, obstacles) is read for this diagnosis
+only. Then the dead reckoning's velocity error (command vs D8's model) against the true body velocity.
+``python benchmarks/collision_geometry.py [--dead-reckoning model]`` (about 60 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from dogwalk.families import random_tank
+from dogwalk_policies import kernels as K
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.dog_walking import dog_walking_spec
+from dogwalk_policies.runner import run_episodes
+
+FAN, SEEN_RANGE, DT = math.radians(65.0), 1.2, 0.1
+
+
+def _towards(obstacle, x: float, y: float) -> tuple[float, float]:
+    """(tank-frame direction angle to the obstacle's nearest point, distance to its footprint)."""
+    e, d = 1e-4, float(obstacle.footprint_distance(x, y))
+    gx = (obstacle.footprint_distance(x + e, y) - obstacle.footprint_distance(x - e, y)) / (2 * e)
+    gy = (obstacle.footprint_distance(x, y + e) - obstacle.footprint_distance(x, y - e)) / (2 * e)
+    return math.atan2(-gy, -gx), d
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dead-reckoning", choices=["command", "model"], default="command")
+    ap.add_argument("--episodes", type=int, default=500)
+    args = ap.parse_args()
+    n, steps = args.episodes, 1300
+    tanks = [random_tank(0, i, (1, 3)) for i in range(n)]
+    pose, vel = np.full((steps, n, 6), np.nan), np.full((steps, n, 6), np.nan)
+    sway, out = np.full((steps, n), np.nan), np.full((steps, n), -1)
+    rec, mem, pred = np.full((steps, n, 8), np.nan), np.full((steps, n, 6), np.nan), np.full((steps, n, 2), np.nan)
+    last: dict = {}
+
+    def observer(env, pol, t, infos) -> None:
+        auv = pol.controllers["auv"]
+        rec[t], s = auv.rec, auv.state
+        mem[t] = np.concatenate([s[:, K.S_L_X:K.S_L_X + 3], s[:, K.S_R_X:K.S_R_X + 3]], axis=1)
+        if args.dead_reckoning == "model":
+            pred[t] = s[:, [K.S_DR_U, K.S_DR_V]]
+        else:
+            pred[t] = s[:, [K.S_LAST_SURGE, K.S_LAST_SWAY]] * np.array(DogWalkingConfig().auv_speed)
+        if t == 0:
+            act = pol.act
+
+            def recording(obs):
+                last["a"] = act(obs)
+                return last["a"]
+            pol.act = recording
+            return
+        pose[t], vel[t] = infos["true_pose"]["auv"], infos["true_velocity"]["auv"]
+        sway[t - 1] = np.asarray(last["a"]["auv"])[:, 1]
+        out[t] = infos["outcome"]
+
+    cfg = DogWalkingConfig(dead_reckoning=args.dead_reckoning)
+    run_episodes(dog_walking_spec(cfg), tanks, list(range(n)), observer=observer, env_kwargs={"preset": "honest"})
+    rows = []
+    for i in range(n):
+        ends = np.flatnonzero(out[:, i] >= 0)
+        if not len(ends) or out[ends[0], i] != 1:  # 1: collision
+            continue
+        te = ends[0]
+        x, y, psi = pose[te, i, 0], pose[te, i, 1], pose[te, i, 5]
+        hit = min(tanks[i].obstacles, key=lambda o: o.footprint_distance(x, y))
+        ang, d = _towards(hit, x, y)
+        if d > 0.45:  # the hull touched a wall, not this obstacle
+            continue
+        b = _wrap(ang - psi)  # CCW + (left), FLU
+        side = 1.0 if b > 0 else -1.0
+        seen = [t for t in range(1, te) if (lambda a, dd: abs(_wrap(a - pose[t, i, 5])) <= FAN and dd <= SEEN_RANGE)(
+            *_towards(hit, pose[t, i, 0], pose[t, i, 1]))]
+        m = mem[te - 1, i, 0:3] if side > 0 else mem[te - 1, i, 3:6]
+        beside = m[2] > 0 and -cfg.memory_box[1] <= m[0] <= cfg.memory_box[0] and abs(m[1]) <= cfg.memory_box[2]
+        rows.append((abs(b) > math.pi / 2, rec[te - 10:te, i, 3].mean() > 0.5, rec[te - 1, i, 7] * side > 0,
+                     (sway[te - 10:te, i] * side > 0.02).mean() >= 0.5, bool(seen),
+                     (te - seen[-1]) * DT if seen else np.nan, beside))
+    r = np.array(rows, dtype=float)
+    aft = r[:, 0] > 0
+    print(f"obstacle collisions {len(r)} ({args.dead_reckoning} dead reckoning); behind the beam {int(aft.sum())}")
+    for name, sel in (("behind the beam", aft), ("ahead of the beam", ~aft)):
+        q = r[sel]
+        print(f"  {name}: {len(q)}; eq. (4)/hold engaged {int(q[:, 1].sum())}; lambda_O toward it {int(q[:, 2].sum())}; "
+              f"sway commanded toward it {int(q[:, 3].sum())}; ever in the fan within {SEEN_RANGE} m {int(q[:, 4].sum())}, "
+              f"last seen {np.nanpercentile(q[:, 5], [25, 50, 75]).round(1)} s before; D7 point beside the hull "
+              f"{int(q[:, 6].sum())}")
+    live = (out < 0) & ~np.isnan(vel[..., 0])
+    truth = vel[..., :2][live]
+    guess = np.roll(pred, 1, axis=0)[live]  # the estimate formed at step t - 1 for the step to t
+    rms = np.sqrt(np.mean((guess - truth) ** 2, axis=0))
+    print(f"dead reckoning velocity error (rms over {int(live.sum())} steps, m/s): surge {rms[0]:.3f}, sway {rms[1]:.3f} "
+          f"(true rms {np.sqrt(np.mean(truth[:, 0] ** 2)):.3f}, {np.sqrt(np.mean(truth[:, 1] ** 2)):.3f})")
+
+
+if __name__ == "__main__":
+    main()
