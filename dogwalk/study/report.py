@@ -34,6 +34,9 @@ AXIS_LABELS: Final[dict[str, str]] = {
     "env.safe_area": r"$\Omega_S$ half-size (normalised image x)", "env.noise_scale": "sensor noise (x default levels)",
     "env.current": r"current along the tank $x$ (m/s)",
     "config.path_kp": r"ASV path gain path_kp (1/m)",
+    "config.p_max": r"walker path command $P u^S_{max}$ (normalised)",
+    "env.camera_latency": "camera latency, capture to controller (s)",
+    "env.camera_rate_hz": "camera frame rate (Hz)",
 }
 
 

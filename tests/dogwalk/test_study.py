@@ -64,7 +64,7 @@ def test_builtin_studies_load_and_expand() -> None:
     sens = load_study("sensitivity")
     swept = {v.swept[0] for v in sens.variants}
     assert {"config.t_o", "config.beta", "config.d_wall_safe", "env.safe_area", "env.noise_scale",
-            "env.current"} == swept
+            "env.current", "env.camera_latency", "env.camera_rate_hz"} == swept
     noise = load_study("noise")
     assert {v.swept[1] for v in noise.variants} == {0.0, 0.5, 1.0, 2.0, 4.0, 8.0}
     with pytest.raises(StudyError, match="unknown study 'nope'"):

@@ -1,8 +1,8 @@
 name: sensitivity
 description: >
   How sensitive the method is: one parameter at a time around the defaults (t_o, beta, d_wall_safe,
-  the Omega_S size, sensor noise, a current along the tank), dog walking and the baseline, on held-out
-  random single-obstacle tanks. Camera latency is not modelled yet, so it is not swept.
+  the Omega_S size, sensor noise, a current along the tank, the camera's latency and frame rate), dog
+  walking and the baseline, on held-out random single-obstacle tanks, in the env's default preset.
 episodes: 100
 seed: 10000
 families: ["random:1"]
@@ -16,3 +16,5 @@ sweeps:
      env: {sensor_noise: true}}
   - {parameter: env.current, values: [[-0.05, 0.0, 0.0], [0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.1, 0.0, 0.0]],
      policies: [dog_walking, ibvs]}
+  - {parameter: env.camera_latency, values: [0.0, 0.1, 0.2, 0.4, 0.8], policies: [dog_walking, ibvs]}
+  - {parameter: env.camera_rate_hz, values: [2.0, 2.5, 5.0, 10.0], policies: [dog_walking, ibvs]}
