@@ -11,7 +11,7 @@ from dogwalk_env.physics.frames import (
     tank_from_fossen_into,
 )
 from dogwalk_env.physics.integrator import vehicle_step
-from dogwalk_env.physics.vehicles import DOF_NAMES, VehicleModel, bluerov2_heavy, mallard, pack
+from dogwalk_env.physics.vehicles import DOF_NAMES, VehicleModel, bluerov2_heavy, mallard, pack, t200_pwm, t200_thrust
 
 __all__ = [
     "DOF_NAMES",
@@ -26,6 +26,8 @@ __all__ = [
     "fossen_from_tank_xyz",
     "mallard",
     "pack",
+    "t200_pwm",
+    "t200_thrust",
     "tank_from_fossen",
     "tank_from_fossen_into",
     "vehicle_step",
