@@ -101,11 +101,16 @@ def main() -> None:
               f"sway commanded toward it {int(q[:, 3].sum())}; ever in the fan within {SEEN_RANGE} m {int(q[:, 4].sum())}, "
               f"last seen {np.nanpercentile(q[:, 5], [25, 50, 75]).round(1)} s before; D7 point beside the hull "
               f"{int(q[:, 6].sum())}")
+    # The observer at step t sees the controller state after its call at t - 1: there S_LAST_* is the
+    # command for the step to t (compared with the true velocity at t), while D8's state is its
+    # estimate at t - 1 (so its pred[t + 1] is the estimate for t).
+    shift = -1 if args.dead_reckoning == "model" else 0
     live = (out < 0) & ~np.isnan(vel[..., 0])
+    live[-1] = False
     truth = vel[..., :2][live]
-    guess = np.roll(pred, 1, axis=0)[live]  # the estimate formed at step t - 1 for the step to t
+    guess = np.roll(pred, shift, axis=0)[live]
     rms = np.sqrt(np.mean((guess - truth) ** 2, axis=0))
-    print(f"dead reckoning velocity error (rms over {int(live.sum())} steps, m/s): surge {rms[0]:.3f}, sway {rms[1]:.3f} "
+    print(f"dead reckoning velocity error (rms over {int(live.sum())} steps, m/s): surge {rms[0]:.4f}, sway {rms[1]:.4f} "
           f"(true rms {np.sqrt(np.mean(truth[:, 0] ** 2)):.3f}, {np.sqrt(np.mean(truth[:, 1] ** 2)):.3f})")
 
 

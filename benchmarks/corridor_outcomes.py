@@ -5,7 +5,7 @@ hull's circumscribed disk (0.1 m at least, by the random family's feasibility ru
 and the baseline on one family split (default: the held-out family, seed 10000, 500 tanks, honest, no
 sensor noise, the episodes of ``dogwalk study honest``) and prints success / collision / timeout per
 clearance bin, with Wilson 95 % intervals. Ground truth (the obstacles) is used for the bins only.
-``python benchmarks/corridor_outcomes.py [--seed 0] [--families random:1 random]`` (about 20 s).
+``python benchmarks/corridor_outcomes.py [--seed 0] [--families random:1 random]`` (about 10 s).
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from dogwalk_env.scenarios import corridor_clearance
 from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
 
-#: Clearance bin edges (m beyond the AUV's disk): 0.1-0.2 m is a gap within 20 cm of the hull's
-#: circumscribed diameter; from 0.45 m the AUV's disk passes with its own radius to spare.
+#: Clearance bin edges (m beyond the AUV's circumscribed radius, on each side): 0.1-0.2 m is a gap 20-40 cm
+#: wider than the hull's disk; from 0.45 m the disk passes with more than its own radius to spare.
 EDGES = (0.1, 0.2, 0.3, 0.45, np.inf)
 
 

@@ -190,8 +190,9 @@ class DogWalkParallelEnv(ParallelEnv):
         )
         # "honest": the BlueROV2's T200s with their asymmetric forward/reverse thrust and, with
         # thrust_curve "linear", their thrust-command curve (docs/model.md M1.6).
-        self.vehicles = {"asv": mallard(), "auv": bluerov2_heavy(t200=self.config.preset == "honest",
-                                                                 thrust_curve=self.config.thrust_curve)}
+        honest = self.config.preset == "honest"
+        self.vehicles = {"asv": mallard(), "auv": bluerov2_heavy(
+            t200=honest, thrust_curve=self.config.thrust_curve if honest else "inverted")}
         self._physics = make_physics(self.vehicles, control, self.config)
         self._sensor_params = pack_sensors(self.config)
         self._episode_params = pack_episode(self.config, self.terminate_on_formation_break)

@@ -181,12 +181,13 @@ def return_memory(d_o: float, bearing: float, side: float, mx: float, my: float,
 
 @nb.njit(cache=True)
 def model_velocity(vel: float, thrust: float, command: float, mass: float, d_lin: float, d_quad: float,
-                   lag: float, dt: float) -> tuple:
+                   lag: float, dt: float) -> tuple[float, float, float]:
     """(velocity, thrust, mean velocity over the step) of one horizontal DoF as the AUV's own model
     predicts it (D8): the feed-forward thrust of the commanded velocity, (d_lin + d_quad |c|) c, reached
     through the thrusters' first-order lag, drives mass dv/dt = thrust - (d_lin + d_quad |v|) v (mass
     with added mass; Fossen 2021, eq. 6.63 for one DoF), 10 semi-implicit Euler substeps per control
-    step. Its own commands and its own model only: no sensor reading, no current."""
+    step (the env's default ``substeps``). Its own commands and its own model only: no sensor reading,
+    no current, no Coriolis coupling or thrust saturation."""
     target = (d_lin + d_quad * abs(command)) * command
     h = dt / 10.0
     total = 0.0

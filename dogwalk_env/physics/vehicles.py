@@ -63,7 +63,7 @@ class VehicleModel:
             when the onboard software inverts the thruster's thrust-command curve (docs/model.md M1.6).
             Else (deadband, exponents for f > 0, exponents for f < 0): the command is linear in the
             demand, u = f / limit, and the thrust is limit * ((|u| - deadband) / (1 - deadband))^k
-            (0 inside the deadband), k per thruster and direction (:func:`t200_curve`).
+            (0 inside the deadband), k per thruster and direction (:func:`t200_thrust`).
     """
 
     name: str
@@ -116,6 +116,9 @@ class VehicleModel:
         object.__setattr__(self, "thrust_min", f_min)
         object.__setattr__(self, "thrust_max", f_max)
         if self.thrust_curve is not None:
+            if not isinstance(self.thrust_curve, tuple) or len(self.thrust_curve) != 3:
+                raise ValueError(f"thrust_curve must be None or (deadband, exponents f > 0, exponents f < 0), "
+                                 f"got {self.thrust_curve!r}")
             dead, k_pos, k_neg = self.thrust_curve
             if not 0.0 <= float(dead) < 1.0:
                 raise ValueError(f"thrust_curve deadband must be in [0, 1), got {dead}")
@@ -180,7 +183,7 @@ T200_FORWARD_SIGN: Final[tuple[int, ...]] = (-1, -1, -1, -1, 1, 1, 1, 1)
 #: +-T200_DEADBAND_US of the 1500 us neutral, then thrust = limit * ((|pwm - 1500| - 30) / 370)^k up to
 #: the full command at +-400 us, k fitted to the published curve (forward 0.5 / 1 / 2 / 3 / 4.52 kgf at
 #: 1600 / 1650 / 1735 / 1801 / 1896 us; reverse 0.5 / 1 / 2 / 3 / 3.52 kgf at 1387 / 1326 / 1229 /
-#: 1148 / 1102 us): largest error 1.0 N forward, 0.8 N reverse.
+#: 1148 / 1102 us): largest error 0.68 N forward (1.5 % of full thrust), 0.67 N reverse (1.9 %).
 T200_DEADBAND_US: Final[float] = 30.0
 T200_SPAN_US: Final[float] = 400.0
 T200_EXPONENT_FORWARD: Final[float] = 1.34
@@ -189,9 +192,16 @@ T200_EXPONENT_REVERSE: Final[float] = 1.31
 THRUST_CURVES: Final[tuple[str, ...]] = ("inverted", "linear")
 
 
+def _check_forward_sign(forward_sign: int) -> None:
+    if forward_sign not in (1, -1) or isinstance(forward_sign, bool):
+        raise ValueError(f"forward_sign must be 1 or -1, got {forward_sign!r}")
+
+
 def t200_thrust(pwm: float | np.ndarray, *, forward_sign: int = 1) -> np.ndarray:
     """T200 thrust (N, sign of f in the thruster's own frame) for an ESC command ``pwm`` (us), by the
-    curve above; ``forward_sign`` is which sign of f the thruster's forward (stronger) direction is."""
+    curve above; ``forward_sign`` (1 or -1) is which sign of f the thruster's forward (stronger)
+    direction is."""
+    _check_forward_sign(forward_sign)
     u = (np.asarray(pwm, dtype=np.float64) - 1500.0) / T200_SPAN_US
     fwd = np.sign(u) == forward_sign
     limit = np.where(fwd, T200_FORWARD, T200_REVERSE)
@@ -202,8 +212,10 @@ def t200_thrust(pwm: float | np.ndarray, *, forward_sign: int = 1) -> np.ndarray
 
 
 def t200_pwm(thrust: float | np.ndarray, *, forward_sign: int = 1) -> np.ndarray:
-    """The whole-microsecond ESC command whose :func:`t200_thrust` is nearest ``thrust`` (N): what an
-    autopilot that inverts the curve sends (ArduSub writes integer microseconds)."""
+    """The exact inverse of :func:`t200_thrust` for ``thrust`` (N, clipped to the limits), rounded to a
+    whole microsecond: what an autopilot that inverts the curve sends (ArduSub writes integer
+    microseconds). Its thrust is within half a 1 us step of ``thrust`` (0.081 N where steepest)."""
+    _check_forward_sign(forward_sign)
     f = np.asarray(thrust, dtype=np.float64)
     fwd = np.sign(f) == forward_sign
     limit = np.where(fwd, T200_FORWARD, T200_REVERSE)
@@ -228,8 +240,10 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False,
     """
     if thrust_curve not in THRUST_CURVES:
         raise ValueError(f"thrust_curve must be one of {', '.join(map(repr, THRUST_CURVES))}, got {thrust_curve!r}")
+    if thrust_curve == "linear" and not t200:
+        raise ValueError("thrust_curve='linear' needs t200=True (the curve is the T200's)")
     curve = None
-    if t200 and thrust_curve == "linear":
+    if thrust_curve == "linear":
         fwd = np.array(T200_FORWARD_SIGN) > 0
         curve = (T200_DEADBAND_US / T200_SPAN_US, np.where(fwd, T200_EXPONENT_FORWARD, T200_EXPONENT_REVERSE),
                  np.where(fwd, T200_EXPONENT_REVERSE, T200_EXPONENT_FORWARD))

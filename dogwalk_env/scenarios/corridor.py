@@ -75,12 +75,14 @@ def corridor_exists(scenario: Scenario, margin: float = 0.1) -> bool:
 
 
 def corridor_clearance(scenario: Scenario) -> float:
-    """The widest margin (m) that :func:`corridor_exists` would still accept: the bottleneck of the
-    AUV's best corridor, measured beyond the hull's circumscribed disk (``AUV_RADIUS``).
+    """The bottleneck of the AUV's widest corridor, side walls and obstacles only: the largest margin
+    (m) beyond the hull's circumscribed radius (``AUV_RADIUS``) that a disk keeps all the way from the
+    start to the target, to within 1 mm below. It is :func:`corridor_exists`'s threshold with the end
+    walls left out (see below).
 
     A diagnostic of how hard a tank is to pass (docs/controllers.md, "How narrow"): every random tank
-    has at least 0.1 m (its feasibility rule), and a value near it means the AUV must thread a gap a
-    few centimetres wider than its own disk. Computed on the same 0.05 m grid: the distance of each
+    has at least 0.1 m (its feasibility rule), and a value m means the narrowest gap is the disk's
+    diameter plus 2 m (at 0.1 m: 20 cm wider than the disk). Computed on the same 0.05 m grid: the distance of each
     cell centre to the nearest side wall or blocking obstacle, then the largest threshold at which the
     start and target cells lie in one 4-connected free region (bisection to 1 mm). The end walls are
     left out: the start and target sit next to them by construction (0.6 m in the random tanks), so

@@ -220,7 +220,7 @@ T200_POINTS = ((1600, 0.5), (1650, 1.0), (1735, 2.0), (1801, 3.0), (1896, 4.52),
 
 def test_t200_curve_follows_the_published_points_with_its_deadband() -> None:
     for pwm, kgf in T200_POINTS:
-        assert t200_thrust(pwm) == pytest.approx(9.81 * kgf, abs=1.1)
+        assert t200_thrust(pwm) == pytest.approx(9.81 * kgf, abs=0.7)  # largest: 0.68 N
     assert not t200_thrust(np.arange(1470, 1531)).any()  # +-30 us around neutral: no thrust
     assert t200_thrust(1900) == T200_FORWARD and t200_thrust(1100) == -T200_REVERSE
     assert np.all(np.diff(t200_thrust(np.arange(1100, 1901))) >= 0)  # monotone
@@ -230,9 +230,15 @@ def test_t200_curve_follows_the_published_points_with_its_deadband() -> None:
 
 def test_inverting_the_curve_gives_the_demand_to_within_the_command_step() -> None:
     # The default thrust_curve "inverted": thrust = demand is the autopilot that sends t200_pwm.
-    f = np.linspace(-T200_REVERSE, T200_FORWARD, 4001)
-    assert np.abs(t200_thrust(t200_pwm(f)) - f).max() < 0.08  # N, half a 1 us step at the steepest
+    f = np.linspace(-T200_REVERSE, T200_FORWARD, 400_001)
+    half_step = 0.5 * np.diff(t200_thrust(np.arange(1100, 1901))).max()  # N, where the curve is steepest
+    assert 0.08 < half_step < 0.081
+    assert np.abs(t200_thrust(t200_pwm(f)) - f).max() <= half_step + 1e-9
     assert t200_pwm(0.0) == 1500.0
+    with pytest.raises(ValueError, match=r"^forward_sign must be 1 or -1, got 0$"):
+        t200_thrust(1700, forward_sign=0)
+    with pytest.raises(ValueError, match=r"^thrust_curve='linear' needs t200=True \(the curve is the T200's\)$"):
+        bluerov2_heavy(thrust_curve="linear")
 
 
 def test_linear_commands_follow_the_curve_in_the_physics() -> None:

@@ -129,3 +129,36 @@ def test_model_dead_reckoning_tracks_the_honest_auv_where_its_commands_do_not() 
     assert max(err_command) > 0.15 and float(np.mean(err_command)) > 4 * float(np.mean(err_model))
     with pytest.raises(ValueError, match=r"^dead_reckoning must be 'command' or 'model', got 'dvl'$"):
         DogWalkingConfig(dead_reckoning="dvl")
+
+
+@pytest.mark.parametrize("mode", ["command", "model"])
+def test_the_return_memory_moves_by_the_chosen_dead_reckoning(mode: str) -> None:
+    """Through the controller: a point stored at the right fan edge, then V u sways the AUV left (away
+    from it) for 6 steps. "command" carries the point by the last command as if reached at once and
+    leaves D8's state at 0; "model" by D8's predicted mean velocity, which lags the command."""
+    cfg = DogWalkingConfig(dead_reckoning=mode)
+    auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.62, -1.13
+    auv.act(obs)
+    state = auv._core.state
+    y0 = state[0, K.S_R_Y]
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 4.0, 0.0
+    obs[f["tag_pixel"]] = (0.2, 0.0)  # V u: sway left
+    last, shift, v, fv = 0.0, 0.0, 0.0, 0.0
+    from dogwalk_policies.batched import auv_params
+    p, _ = auv_params(cfg, DT, SAFE, True)
+    for _ in range(6):
+        cmd = last * cfg.auv_speed[1]  # the kernel carries the point by the previous step's command
+        if mode == "model":
+            v, fv, mean = K.model_velocity(v, fv, cmd, p[K.U_DR_M_V], p[K.U_DR_DL_V], p[K.U_DR_DQ_V], p[K.U_DR_LAG], DT)
+            shift += mean * DT
+        else:
+            shift += cmd * DT
+        last = float(auv.act(obs)[1])
+        state = auv._core.state
+    assert last > 0.0
+    assert state[0, K.S_R_Y] == pytest.approx(y0 - shift, abs=1e-12)
+    if mode == "model":
+        assert 0.0 < state[0, K.S_DR_V] < last * cfg.auv_speed[1]  # still accelerating toward the command
+    else:
+        assert state[0, K.S_DR_V] == 0.0 and state[0, K.S_DR_U] == 0.0
