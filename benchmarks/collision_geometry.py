@@ -7,7 +7,8 @@ obstacle's side, whether the AUV commanded sway toward it in most of the last se
 obstacle was ever in the sonar's +-65 deg fan within 1.2 m and how long before, and whether D7's memory
 held a point beside the hull on that side. Ground truth (poses, obstacles) is read for this diagnosis
 only. Then the dead reckoning's velocity error (command vs D8's model) against the true body velocity.
-``python benchmarks/collision_geometry.py [--dead-reckoning model]`` (about 60 s).
+``python benchmarks/collision_geometry.py [--set FIELD=VALUE ...]`` (about 60 s; the defaults, or e.g.
+Round 4's memory: ``--set dead_reckoning=command memory_points=0 memory_hold=30 memory_box=0.4,0.8,0.6``).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from dogwalk_policies import kernels as K
 from dogwalk_policies.config import DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
+from tune_controllers import _pairs  # FIELD=VALUE words, as tune_controllers.py reads them (benchmarks/ is on the path)
 
 FAN, SEEN_RANGE, DT = math.radians(65.0), 1.2, 0.1
 
@@ -40,9 +42,11 @@ def _wrap(a: float) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dead-reckoning", choices=["command", "model"], default="command")
+    ap.add_argument("--set", nargs="*", default=[], help="DogWalkingConfig overrides, field=value")
     ap.add_argument("--episodes", type=int, default=500)
     args = ap.parse_args()
+    cfg = DogWalkingConfig().replace(**_pairs(args.set))
+    args.dead_reckoning = cfg.dead_reckoning
     n, steps = args.episodes, 1300
     tanks = [random_tank(0, i, (1, 3)) for i in range(n)]
     pose, vel = np.full((steps, n, 6), np.nan), np.full((steps, n, 6), np.nan)
@@ -70,7 +74,6 @@ def main() -> None:
         sway[t - 1] = np.asarray(last["a"]["auv"])[:, 1]
         out[t] = infos["outcome"]
 
-    cfg = DogWalkingConfig(dead_reckoning=args.dead_reckoning)
     run_episodes(dog_walking_spec(cfg), tanks, list(range(n)), observer=observer, env_kwargs={"preset": "honest"})
     rows = []
     for i in range(n):

@@ -98,6 +98,11 @@ class DogWalkingConfig:
             AUV's last velocity command, as if reached at once) or ``"model"`` (D8: the velocity its own
             surge and sway model, the BlueROV2's mass, added mass and drag, predicts under the
             feed-forward thrust of its commands, thruster lag included; no sensor, no ground truth).
+            The model is the honest AUV without a DVL; under "ideal" or with a DVL it is a mismatch.
+        memory_points: D9: how many remembered returns D7 keeps per side (up to 8; 0 = D7's one
+            point per side only). Each new return at the side's fan edge refreshes a kept point
+            within 0.3 m of it or replaces the one closest to expiring; any kept point beside the
+            hull and unseen stops sway toward its side, as D7's does.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -148,8 +153,8 @@ class DogWalkingConfig:
     reverse_range: float = 0.4  # D6, training tanks: 0.3-0.5 m; 0.5 trades collisions for timeouts
     memory_range: float = 1.0  # D7 (docs/controllers.md): 1.2 the same
     memory_bearing: float = 0.8  # 0.6-1.0 the same
-    memory_hold: float = 30.0  # the point is dropped sooner once x_back behind
-    memory_box: tuple[float, float, float] = (0.4, 0.8, 0.6)  # lateral 0.5-0.6 m best; 0.8 adds timeouts
+    memory_hold: float = 60.0  # Round 5 with D9 (30 s before); the point is dropped sooner once x_back behind
+    memory_box: tuple[float, float, float] = (0.4, 1.2, 0.6)  # Round 5: behind 1.2 m with D9 (0.8 before)
     memory_visual_gain: float = 0.0
     memory_fan: float = 1.0
     memory_surge: float = 0.2
@@ -159,7 +164,8 @@ class DogWalkingConfig:
     sector_memory: bool = False
     sonar_hfov: float = math.radians(130.0)
     auv_speed: tuple[float, float] = (0.5, 0.45)  # the env's velocity-mode scale (m/s per unit command)
-    dead_reckoning: str = "command"
+    dead_reckoning: str = "model"  # D8, Round 5
+    memory_points: int = 8  # D9, Round 5
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -205,6 +211,9 @@ class DogWalkingConfig:
         check_number("sector_bearing", self.sector_bearing, lo=0.0, hi=math.pi)
         check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)
         check_number("sonar_hfov", self.sonar_hfov, lo=0.0, hi=2.0 * math.pi, lo_open=True)
+        if isinstance(self.memory_points, bool) or not isinstance(self.memory_points, int) \
+                or not 0 <= self.memory_points <= 8:
+            raise ValueError(f"memory_points must be an integer in 0..8, got {self.memory_points!r}")
         if self.dead_reckoning not in ("command", "model"):
             raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
         if not isinstance(self.sector_memory, bool):

@@ -199,6 +199,44 @@ def model_velocity(vel: float, thrust: float, command: float, mass: float, d_lin
 
 
 @nb.njit(cache=True)
+def point_memory(old: np.ndarray, new: np.ndarray, r1: float, b1: float, r2: float, b2: float, side: float,
+                 u: float, v: float, rate: float, dt: float, d_mem: float, b_mem: float, n_mem: int,
+                 x_back: float, d_o: float, x_front: float, y_side: float, fan_half: float, k_pts: int) -> tuple:
+    """D9 (Round 5): D7 with ``k_pts`` points per side instead of one. Every live point (x, y, steps left
+    in ``old``, written to ``new``) is carried as :func:`return_memory` carries D7's; each candidate
+    return (r, bearing) at this side's fan edge refreshes the live point within 0.3 m of it or takes the
+    slot with the fewest steps left. Returns (side if some point lies beside the hull unseen else 0, its x)."""
+    c, sn = math.cos(rate * dt), math.sin(rate * dt)
+    for k in range(k_pts):
+        x, y, n = old[3 * k], old[3 * k + 1], int(old[3 * k + 2])
+        if n > 0:
+            x, y = x - u * dt, y - v * dt
+            x, y = c * x + sn * y, -sn * x + c * y
+            n = 0 if x < -x_back else n - 1
+        new[3 * k], new[3 * k + 1], new[3 * k + 2] = x, y, n
+    for j in range(2):
+        rr, bb = (r1, b1) if j == 0 else (r2, b2)
+        if d_mem > 0.0 and rr <= d_mem and abs(bb) >= b_mem and bb * side > 0.0:
+            cx, cy = rr * math.cos(bb), rr * math.sin(bb)
+            best, best_d, oldest, oldest_n = -1, 0.3, 0, n_mem + 1
+            for k in range(k_pts):
+                n = int(new[3 * k + 2])
+                if n > 0:
+                    d = math.hypot(new[3 * k] - cx, new[3 * k + 1] - cy)
+                    if d < best_d:
+                        best, best_d = k, d
+                if n < oldest_n:
+                    oldest, oldest_n = k, n
+            k = best if best >= 0 else oldest
+            new[3 * k], new[3 * k + 1], new[3 * k + 2] = cx, cy, n_mem
+    for k in range(k_pts):
+        b = memory_side(new[3 * k], new[3 * k + 1], int(new[3 * k + 2]), d_o, x_front, x_back, y_side, fan_half)
+        if b != 0.0:
+            return b, new[3 * k]
+    return 0.0, 0.0
+
+
+@nb.njit(cache=True)
 def memory_side(mx: float, my: float, left: int, d_o: float, x_front: float, x_back: float, y_side: float,
                 fan_half: float) -> float:
     """The side (+1 left, -1 right, 0 none) of a remembered return that lies beside the hull, within

@@ -57,7 +57,7 @@ def test_return_memory_stores_per_side_and_dead_reckons_out_of_view() -> None:
     (0.0, -0.5, 4.0, -1.0),  # abeam right, out of the fan
     (-0.6, 0.5, 4.0, 1.0),  # behind left
     (0.0, -0.7, 4.0, 0.0),  # beyond the box's lateral 0.6 m
-    (-0.9, -0.5, 4.0, 0.0),  # beyond the box's 0.8 m behind
+    (-1.3, -0.5, 4.0, 0.0),  # beyond the box's 1.2 m behind
     (0.35, -0.5, 4.0, 0.0),  # in the fan and the sonar sees nothing nearer: it is not there
     (0.35, -0.5, 0.3, -1.0),  # in the fan but behind a nearer return: still remembered
 ])
@@ -162,3 +162,41 @@ def test_the_return_memory_moves_by_the_chosen_dead_reckoning(mode: str) -> None
         assert 0.0 < state[0, K.S_DR_V] < last * cfg.auv_speed[1]  # still accelerating toward the command
     else:
         assert state[0, K.S_DR_V] == 0.0 and state[0, K.S_DR_U] == 0.0
+
+
+def test_point_memory_keeps_several_returns_per_side_and_blocks_on_any() -> None:
+    """D9: returns at the right fan edge fill separate slots (one 0.3 m or more from every kept point
+    takes a new slot, one within 0.3 m refreshes that point); all are carried by the motion; a kept
+    point beside the hull and unseen blocks that side; with every slot live the one closest to
+    expiring is replaced."""
+    cfg = DogWalkingConfig()
+    n, d, b, box = round(cfg.memory_hold / DT), cfg.memory_range, cfg.memory_bearing, cfg.memory_box
+    old, new = np.zeros(3 * 3), np.zeros(3 * 3)
+
+    def step(r1: float, b1: float, u: float = 0.0) -> tuple[float, float]:
+        out = K.point_memory(old, new, r1, b1, 4.0, 0.0, -1.0, u, 0.0, 0.0, DT, d, b, n, box[1], 4.0, box[0],
+                             box[2], cfg.memory_fan, 3)
+        old[:] = new
+        return out
+
+    step(0.6, -1.2)
+    step(1.0, -1.1)  # 0.41 m from the first: a second slot
+    assert sorted(old[2::3]) == [0.0, n - 1, n]
+    step(0.62, -1.2)  # within 0.3 m of the first: refreshed, no third slot
+    assert sorted(old[2::3]) == [0.0, n - 1, n]
+    step(0.8, 1.0)
+    assert np.count_nonzero(old[2::3] > 0) == 2  # a left return does not enter the right memory
+    for _ in range(10):  # out of view, surging 0.2 m/s: both move 0.2 m aft
+        side, x = step(4.0, 0.0, u=0.2)
+    live = old[2::3] > 0
+    assert np.allclose(np.sort(old[0::3][live]), np.sort([0.62 * math.cos(-1.2), 1.0 * math.cos(-1.1)]) - 0.2)
+    assert side == -1.0 and x == pytest.approx(0.62 * math.cos(-1.2) - 0.2)  # beside, out of the fan
+    step(0.85, -0.85)  # a third point fills the empty slot
+    step(0.5, -0.8)  # a fourth replaces the one closest to expiring (the second)
+    assert sorted(old[2::3]) == [n - 13, n - 1, n]
+
+
+def test_memory_points_must_be_a_small_integer() -> None:
+    for bad in (-1, 9, 2.0, True):
+        with pytest.raises(ValueError, match=r"^memory_points must be an integer in 0\.\.8, got "):
+            DogWalkingConfig(memory_points=bad)
