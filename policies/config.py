@@ -99,10 +99,11 @@ class DogWalkingConfig:
             surge and sway model, the BlueROV2's mass, added mass and drag, predicts under the
             feed-forward thrust of its commands, thruster lag included; no sensor, no ground truth).
             The model is the honest AUV without a DVL; under "ideal" or with a DVL it is a mismatch.
-        memory_points: D9: how many remembered returns D7 keeps per side (up to 8; 0 = D7's one
-            point per side only). Each new return at the side's fan edge refreshes a kept point
-            within 0.3 m of it or replaces the one closest to expiring; any kept point beside the
-            hull and unseen stops sway toward its side, as D7's does.
+        memory_points: D9: extra remembered returns per side, kept alongside D7's one point (up to
+            8; 0 = D7's only). Each new return at the side's fan edge refreshes a kept point within
+            0.3 m of it or replaces the one closest to expiring; any kept point beside the hull and
+            unseen stops sway toward its side (eq. (4)'s, the held one, V u's times
+            memory_visual_gain) but, unlike D7's, adds no surge.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 

@@ -201,9 +201,10 @@ def model_velocity(vel: float, thrust: float, command: float, mass: float, d_lin
 @nb.njit(cache=True)
 def point_memory(old: np.ndarray, new: np.ndarray, r1: float, b1: float, r2: float, b2: float, side: float,
                  u: float, v: float, rate: float, dt: float, d_mem: float, b_mem: float, n_mem: int,
-                 x_back: float, d_o: float, x_front: float, y_side: float, fan_half: float, k_pts: int) -> tuple:
-    """D9 (Round 5): D7 with ``k_pts`` points per side instead of one. Every live point (x, y, steps left
-    in ``old``, written to ``new``) is carried as :func:`return_memory` carries D7's; each candidate
+                 x_back: float, d_o: float, x_front: float, y_side: float, fan_half: float,
+                 k_pts: int) -> tuple[float, float]:
+    """D9 (Round 5): ``k_pts`` more remembered points per side, kept besides D7's one. Every live point
+    (x, y, steps left in ``old``, written to ``new``) is carried as :func:`return_memory` carries D7's; each candidate
     return (r, bearing) at this side's fan edge refreshes the live point within 0.3 m of it or takes the
     slot with the fewest steps left. Returns (side if some point lies beside the hull unseen else 0, its x)."""
     c, sn = math.cos(rate * dt), math.sin(rate * dt)
