@@ -17,6 +17,8 @@ from dogwalk_env.config import check_number
 
 #: Readings of the weighting mechanism (docs/paper.md R6).
 WEIGHTING_MODES: Final[tuple[str, ...]] = ("window", "counter")
+#: Most remembered points per side D9 keeps (``memory_points``); the AUV kernel's state has room for them.
+MAX_MEMORY_POINTS: Final[int] = 8
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -100,10 +102,10 @@ class DogWalkingConfig:
             feed-forward thrust of its commands, thruster lag included; no sensor, no ground truth).
             The model is the honest AUV without a DVL; under "ideal" or with a DVL it is a mismatch.
         memory_points: D9: extra remembered returns per side, kept alongside D7's one point (up to
-            8; 0 = D7's only). Each new return at the side's fan edge refreshes a kept point within
-            0.3 m of it or replaces the one closest to expiring; any kept point beside the hull and
-            unseen stops sway toward its side (eq. (4)'s, the held one, V u's times
-            memory_visual_gain) but, unlike D7's, adds no surge.
+            MAX_MEMORY_POINTS; 0 = D7's only). Each new return at the side's fan edge refreshes a
+            kept point within 0.3 m of it or replaces the one closest to expiring; any kept point
+            beside the hull and unseen stops sway toward its side (eq. (4)'s, the held one, V u's
+            times memory_visual_gain) but, unlike D7's, adds no surge.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -213,8 +215,8 @@ class DogWalkingConfig:
         check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)
         check_number("sonar_hfov", self.sonar_hfov, lo=0.0, hi=2.0 * math.pi, lo_open=True)
         if isinstance(self.memory_points, bool) or not isinstance(self.memory_points, int) \
-                or not 0 <= self.memory_points <= 8:
-            raise ValueError(f"memory_points must be an integer in 0..8, got {self.memory_points!r}")
+                or not 0 <= self.memory_points <= MAX_MEMORY_POINTS:
+            raise ValueError(f"memory_points must be an integer in 0..{MAX_MEMORY_POINTS}, got {self.memory_points!r}")
         if self.dead_reckoning not in ("command", "model"):
             raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
         if not isinstance(self.sector_memory, bool):

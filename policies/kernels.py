@@ -29,11 +29,11 @@ import numpy as np
 
 from dogwalk_env._jit_cache import register_root
 from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
+from dogwalk_policies.config import MAX_MEMORY_POINTS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, KERNEL_FILES, T_O_TOL, ZONE_INTEGRATION,
-    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, model_velocity, point_memory, repulsion_lambda,
-    return_memory,
-    sector_sides, sign,
+    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, model_velocity, no_sway_toward, point_memory,
+    repulsion_lambda, return_memory, sector_sides, sign,
     wrap, zone_code)
 
 # The controllers' kernels share the simulator's kernel cache (one per source version, the same for
@@ -248,14 +248,14 @@ AUV_STATE: Final[tuple[str, ...]] = (
     "d_step", "d_has_last", "d_last_t", "d_last_yaw", "d_last_x", "d_last_y", "lam_o",
     "r_x", "r_y", "r_left", "last_surge", "last_sway", "l_x", "l_y", "l_left",
     "dr_u", "dr_v", "dr_fu", "dr_fv",
-    *(f"pm_{side}{k}_{c}" for side in "lr" for k in range(8) for c in "xyn"),
+    *(f"pm_{side}{k}_{c}" for side in "lr" for k in range(MAX_MEMORY_POINTS) for c in "xyn"),
 )
 (SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
  S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT,
  S_D_STEP, S_D_HAS_LAST, S_D_LAST_T, S_D_LAST_YAW, S_D_LAST_X, S_D_LAST_Y, S_LAM_O,
  S_R_X, S_R_Y, S_R_LEFT, S_LAST_SURGE, S_LAST_SWAY, S_L_X, S_L_Y, S_L_LEFT,
- S_DR_U, S_DR_V, S_DR_FU, S_DR_FV) = range(len(AUV_STATE) - 48)
-S_PM: Final[int] = S_DR_FV + 1  # D9: 8 points x (x, y, steps left) per side, left first
+ S_DR_U, S_DR_V, S_DR_FU, S_DR_FV) = range(len(AUV_STATE) - 6 * MAX_MEMORY_POINTS)
+S_PM: Final[int] = S_DR_FV + 1  # D9: MAX_MEMORY_POINTS x (x, y, steps left) per side, left first
 AUV_BUF: Final[int] = len(AUV_STATE)
 AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold", "lam_o")
 #: AUV observation fields read, in ``ix`` order (checked against dogwalk_env.layout.AUV_OBSERVATION).
@@ -450,27 +450,20 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                           p[U_MEM_BACK])
             ns[slot], ns[slot + 1], ns[slot + 2] = m_x, m_y, m_n
             beside = memory_side(m_x, m_y, m_n, d_o, p[U_MEM_FRONT], p[U_MEM_BACK], p[U_MEM_SIDE], p[U_FAN_HALF])
-            if beside != 0.0:
-                if o_sway * beside > 0.0:
-                    o_sway = 0.0
-                if v_sway * beside > 0.0:
-                    v_sway *= p[U_MEM_VU]
-                    o_surge += p[U_MEM_SURGE] if m_x < 0.0 else -p[U_MEM_SURGE]  # get clear of it lengthwise
+            if v_sway * beside > 0.0:
+                o_surge += p[U_MEM_SURGE] if m_x < 0.0 else -p[U_MEM_SURGE]  # get clear of it lengthwise
+            o_sway, v_sway = no_sway_toward(o_sway, v_sway, beside, p[U_MEM_VU])
         k_pts = int(p[U_PM_POINTS])
-        if k_pts > 0:  # D9 (Round 5): several remembered points per side
+        if k_pts > 0:  # D9 (Round 5): several remembered points per side, fed what D7 is fed
             for side_i in range(2):
                 side = 1.0 if side_i == 0 else -1.0
-                base = S_PM + 24 * side_i
+                base = S_PM + 3 * MAX_MEMORY_POINTS * side_i
                 f_r, f_b = (feed_l_r, feed_l_b) if side > 0.0 else (feed_r_r, feed_r_b)
-                beside, m_x = point_memory(s[base:base + 24], ns[base:base + 24], d_o, bearing, f_r, f_b, side,
-                                           u_dr, v_dr, rate, p[U_DT], p[U_MEM_RANGE], p[U_MEM_BEARING],
-                                           int(p[U_MEM_STEPS]), p[U_MEM_BACK], d_o, p[U_MEM_FRONT], p[U_MEM_SIDE],
-                                           p[U_FAN_HALF], k_pts)
-                if beside != 0.0:
-                    if o_sway * beside > 0.0:
-                        o_sway = 0.0
-                    if v_sway * beside > 0.0:
-                        v_sway *= p[U_MEM_VU]
+                end = base + 3 * MAX_MEMORY_POINTS
+                beside, _ = point_memory(s[base:end], ns[base:end], f_r, f_b, side, u_dr, v_dr, rate, p[U_DT],
+                                         p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]), p[U_MEM_BACK], d_o,
+                                         p[U_MEM_FRONT], p[U_MEM_SIDE], p[U_FAN_HALF], k_pts)
+                o_sway, v_sway = no_sway_toward(o_sway, v_sway, beside, p[U_MEM_VU])
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
         heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
                                                  p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])

@@ -167,16 +167,41 @@ def return_memory(d_o: float, bearing: float, side: float, mx: float, my: float,
     last step (``u``, ``v`` m/s: the env's velocity loop without a DVL tracks its command open loop) and the
     gyro's yaw rate ``r``, for ``n_mem`` steps or until it lies more than ``x_back`` behind. No pose, no map.
     """
-    if d_mem > 0.0 and d_o <= d_mem and abs(bearing) >= b_mem and bearing * side > 0.0:
+    if at_fan_edge(d_o, bearing, side, d_mem, b_mem):
         return d_o * math.cos(bearing), d_o * math.sin(bearing), n_mem
     if left <= 0:
         return mx, my, 0
-    x, y = mx - u * dt, my - v * dt
-    c, s = math.cos(r * dt), math.sin(r * dt)
+    return carry_point(mx, my, left, u, v, math.cos(r * dt), math.sin(r * dt), dt, x_back)
+
+
+@nb.njit(cache=True)
+def at_fan_edge(r: float, bearing: float, side: float, d_mem: float, b_mem: float) -> bool:
+    """Whether a return (range ``r``, bearing) is one the memory stores on ``side``: within ``d_mem``
+    (0 = off) at ``|bearing| >= b_mem``, on that side."""
+    return d_mem > 0.0 and r <= d_mem and abs(bearing) >= b_mem and bearing * side > 0.0
+
+
+@nb.njit(cache=True)
+def carry_point(x: float, y: float, left: int, u: float, v: float, c: float, s: float, dt: float,
+                x_back: float) -> tuple[float, float, int]:
+    """A live remembered point (``left`` > 0 steps to go) one step on: moved by the AUV's velocity (u, v)
+    and turned by its yaw over the step (c, s = cos, sin of r dt), dropped once ``x_back`` behind."""
+    x, y = x - u * dt, y - v * dt
     x, y = c * x + s * y, -s * x + c * y  # the body turned by r dt: the point turns by -r dt
     if x < -x_back:
         return x, y, 0
     return x, y, left - 1
+
+
+@nb.njit(cache=True)
+def no_sway_toward(o_sway: float, v_sway: float, beside: float, visual_gain: float) -> tuple[float, float]:
+    """(o_sway, v_sway) with no avoidance sway toward a remembered point's side ``beside`` (+1 left, -1
+    right, 0 none) and the visual sway toward it scaled by ``visual_gain`` (D7, D9)."""
+    if o_sway * beside > 0.0:
+        o_sway = 0.0
+    if v_sway * beside > 0.0:
+        v_sway *= visual_gain
+    return o_sway, v_sway
 
 
 @nb.njit(cache=True)
@@ -199,37 +224,34 @@ def model_velocity(vel: float, thrust: float, command: float, mass: float, d_lin
 
 
 @nb.njit(cache=True)
-def point_memory(old: np.ndarray, new: np.ndarray, r1: float, b1: float, r2: float, b2: float, side: float,
+def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, side: float,
                  u: float, v: float, rate: float, dt: float, d_mem: float, b_mem: float, n_mem: int,
                  x_back: float, d_o: float, x_front: float, y_side: float, fan_half: float,
                  k_pts: int) -> tuple[float, float]:
     """D9 (Round 5): ``k_pts`` more remembered points per side, kept besides D7's one. Every live point
-    (x, y, steps left in ``old``, written to ``new``) is carried as :func:`return_memory` carries D7's; each candidate
-    return (r, bearing) at this side's fan edge refreshes the live point within 0.3 m of it or takes the
-    slot with the fewest steps left. Returns (side if some point lies beside the hull unseen else 0, its x)."""
+    (x, y, steps left in ``old``, written to ``new``) is carried as D7's is (:func:`carry_point`); the
+    return D7 is fed (r, bearing), if it is at this side's fan edge, refreshes the live point within
+    0.3 m of it or takes the slot with the fewest steps left. Returns (side if some point lies beside
+    the hull unseen (nearest return ``d_o``) else 0, its x)."""
     c, sn = math.cos(rate * dt), math.sin(rate * dt)
     for k in range(k_pts):
         x, y, n = old[3 * k], old[3 * k + 1], int(old[3 * k + 2])
         if n > 0:
-            x, y = x - u * dt, y - v * dt
-            x, y = c * x + sn * y, -sn * x + c * y
-            n = 0 if x < -x_back else n - 1
+            x, y, n = carry_point(x, y, n, u, v, c, sn, dt, x_back)
         new[3 * k], new[3 * k + 1], new[3 * k + 2] = x, y, n
-    for j in range(2):
-        rr, bb = (r1, b1) if j == 0 else (r2, b2)
-        if d_mem > 0.0 and rr <= d_mem and abs(bb) >= b_mem and bb * side > 0.0:
-            cx, cy = rr * math.cos(bb), rr * math.sin(bb)
-            best, best_d, oldest, oldest_n = -1, 0.3, 0, n_mem + 1
-            for k in range(k_pts):
-                n = int(new[3 * k + 2])
-                if n > 0:
-                    d = math.hypot(new[3 * k] - cx, new[3 * k + 1] - cy)
-                    if d < best_d:
-                        best, best_d = k, d
-                if n < oldest_n:
-                    oldest, oldest_n = k, n
-            k = best if best >= 0 else oldest
-            new[3 * k], new[3 * k + 1], new[3 * k + 2] = cx, cy, n_mem
+    if at_fan_edge(r, bearing, side, d_mem, b_mem):
+        cx, cy = r * math.cos(bearing), r * math.sin(bearing)
+        best, best_d, oldest, oldest_n = -1, 0.3, 0, n_mem + 1
+        for k in range(k_pts):
+            n = int(new[3 * k + 2])
+            if n > 0:
+                d = math.hypot(new[3 * k] - cx, new[3 * k + 1] - cy)
+                if d < best_d:
+                    best, best_d = k, d
+            if n < oldest_n:
+                oldest, oldest_n = k, n
+        k = best if best >= 0 else oldest
+        new[3 * k], new[3 * k + 1], new[3 * k + 2] = cx, cy, n_mem
     for k in range(k_pts):
         b = memory_side(new[3 * k], new[3 * k + 1], int(new[3 * k + 2]), d_o, x_front, x_back, y_side, fan_half)
         if b != 0.0:

@@ -192,21 +192,22 @@ T200_EXPONENT_REVERSE: Final[float] = 1.31
 THRUST_CURVES: Final[tuple[str, ...]] = ("inverted", "linear")
 
 
-def _check_forward_sign(forward_sign: int) -> None:
+def _t200_branch(signed: np.ndarray, forward_sign: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """(full thrust, exponent) for each value's direction (``signed``'s sign against ``forward_sign``),
+    and the deadband as a fraction of the full command; a one-line error for a bad ``forward_sign``."""
     if forward_sign not in (1, -1) or isinstance(forward_sign, bool):
         raise ValueError(f"forward_sign must be 1 or -1, got {forward_sign!r}")
+    fwd = np.sign(signed) == forward_sign
+    limit = np.where(fwd, T200_FORWARD, T200_REVERSE)
+    return limit, np.where(fwd, T200_EXPONENT_FORWARD, T200_EXPONENT_REVERSE), T200_DEADBAND_US / T200_SPAN_US
 
 
 def t200_thrust(pwm: float | np.ndarray, *, forward_sign: int = 1) -> np.ndarray:
     """T200 thrust (N, sign of f in the thruster's own frame) for an ESC command ``pwm`` (us), by the
     curve above; ``forward_sign`` (1 or -1) is which sign of f the thruster's forward (stronger)
     direction is."""
-    _check_forward_sign(forward_sign)
     u = (np.asarray(pwm, dtype=np.float64) - 1500.0) / T200_SPAN_US
-    fwd = np.sign(u) == forward_sign
-    limit = np.where(fwd, T200_FORWARD, T200_REVERSE)
-    k = np.where(fwd, T200_EXPONENT_FORWARD, T200_EXPONENT_REVERSE)
-    dead = T200_DEADBAND_US / T200_SPAN_US
+    limit, k, dead = _t200_branch(u, forward_sign)
     x = np.clip((np.minimum(np.abs(u), 1.0) - dead) / (1.0 - dead), 0.0, None)
     return np.sign(u) * limit * x**k
 
@@ -215,12 +216,8 @@ def t200_pwm(thrust: float | np.ndarray, *, forward_sign: int = 1) -> np.ndarray
     """The exact inverse of :func:`t200_thrust` for ``thrust`` (N, clipped to the limits), rounded to a
     whole microsecond: what an autopilot that inverts the curve sends (ArduSub writes integer
     microseconds). Its thrust is within half a 1 us step of ``thrust`` (0.081 N where steepest)."""
-    _check_forward_sign(forward_sign)
     f = np.asarray(thrust, dtype=np.float64)
-    fwd = np.sign(f) == forward_sign
-    limit = np.where(fwd, T200_FORWARD, T200_REVERSE)
-    k = np.where(fwd, T200_EXPONENT_FORWARD, T200_EXPONENT_REVERSE)
-    dead = T200_DEADBAND_US / T200_SPAN_US
+    limit, k, dead = _t200_branch(f, forward_sign)
     x = np.minimum(np.abs(f) / limit, 1.0) ** (1.0 / k)
     u = np.where(f == 0.0, 0.0, np.sign(f) * (dead + (1.0 - dead) * x))
     return np.rint(1500.0 + T200_SPAN_US * u)

@@ -174,7 +174,7 @@ def test_point_memory_keeps_several_returns_per_side_and_blocks_on_any() -> None
     old, new = np.zeros(3 * 3), np.zeros(3 * 3)
 
     def step(r1: float, b1: float, u: float = 0.0) -> tuple[float, float]:
-        out = K.point_memory(old, new, r1, b1, 4.0, 0.0, -1.0, u, 0.0, 0.0, DT, d, b, n, box[1], 4.0, box[0],
+        out = K.point_memory(old, new, r1, b1, -1.0, u, 0.0, 0.0, DT, d, b, n, box[1], 4.0, box[0],
                              box[2], cfg.memory_fan, 3)
         old[:] = new
         return out
