@@ -106,6 +106,13 @@ class DogWalkingConfig:
             kept point within 0.3 m of it or replaces the one closest to expiring; any kept point
             beside the hull and unseen stops sway toward its side (eq. (4)'s, the held one, V u's
             times memory_visual_gain) but, unlike D7's, adds no surge.
+        memory_map: D12: every sonar sector's return within memory_range on a side (not only the
+            nearest return at the fan's edge) refreshes or takes one of that side's D9 points, so the
+            memory holds the faces of an obstacle the fan swept past (needs ``sonar_sectors``).
+        memory_push, memory_push_gain: D11: a remembered point out of the sonar's view closer than
+            memory_push (m, 0 = off) to the hull's footprint pushes the AUV away from it, memory_push_gain
+            (normalised command) x (1 - clearance / memory_push), summed over the points and clipped to
+            o_max: without a DVL a stopped sway command does not stop the drift.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -154,11 +161,11 @@ class DogWalkingConfig:
     side_guard_bearing: float = 1.0
     reverse_bearing: float = 0.2  # D6, training tanks: 0.0-0.4 rad the same; a return dead ahead keeps lambda
     reverse_range: float = 0.4  # D6, training tanks: 0.3-0.5 m; 0.5 trades collisions for timeouts
-    memory_range: float = 1.0  # D7 (docs/controllers.md): 1.2 the same
+    memory_range: float = 1.5  # Round 6 with D12 (1.0 before; 1.2 the same)
     memory_bearing: float = 0.8  # 0.6-1.0 the same
-    memory_hold: float = 60.0  # Round 5 with D9 (30 s before); the point is dropped sooner once x_back behind
-    memory_box: tuple[float, float, float] = (0.4, 1.2, 0.6)  # Round 5: behind 1.2 m with D9 (0.8 before)
-    memory_visual_gain: float = 0.0
+    memory_hold: float = 120.0  # Round 6 (60 s before; 180 s the same); dropped sooner once x_back behind
+    memory_box: tuple[float, float, float] = (0.4, 1.2, 0.5)  # Round 6: abeam 0.5 m (Round 5: 0.6, behind 1.2)
+    memory_visual_gain: float = 0.5  # Round 6 (0 before)
     memory_fan: float = 1.0
     memory_surge: float = 0.2
     sector_range: float = 0.0
@@ -169,6 +176,9 @@ class DogWalkingConfig:
     auv_speed: tuple[float, float] = (0.5, 0.45)  # the env's velocity-mode scale (m/s per unit command)
     dead_reckoning: str = "model"  # D8, Round 5
     memory_points: int = 8  # D9, Round 5
+    memory_map: bool = True  # D12, Round 6
+    memory_push: float = 0.2  # D11, Round 6
+    memory_push_gain: float = 0.5
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -210,6 +220,8 @@ class DogWalkingConfig:
         check_number("memory_visual_gain", self.memory_visual_gain, lo=0.0, hi=1.0)
         check_number("memory_fan", self.memory_fan, lo=0.0, hi=math.pi)
         check_number("memory_surge", self.memory_surge, lo=0.0, hi=1.0)
+        check_number("memory_push", self.memory_push, lo=0.0)
+        check_number("memory_push_gain", self.memory_push_gain, lo=0.0, hi=1.0)
         check_number("sector_range", self.sector_range, lo=0.0)
         check_number("sector_bearing", self.sector_bearing, lo=0.0, hi=math.pi)
         check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)
@@ -219,8 +231,9 @@ class DogWalkingConfig:
             raise ValueError(f"memory_points must be an integer in 0..{MAX_MEMORY_POINTS}, got {self.memory_points!r}")
         if self.dead_reckoning not in ("command", "model"):
             raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
-        if not isinstance(self.sector_memory, bool):
-            raise ValueError(f"sector_memory must be True or False, got {self.sector_memory!r}")
+        for name in ("sector_memory", "memory_map"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name, size in (("memory_box", 3), ("auv_speed", 2)):
             values = getattr(self, name)
             if not isinstance(values, tuple) or len(values) != size:

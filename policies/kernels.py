@@ -32,7 +32,7 @@ from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
 from dogwalk_policies.config import MAX_MEMORY_POINTS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, KERNEL_FILES, T_O_TOL, ZONE_INTEGRATION,
-    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, model_velocity, no_sway_toward, point_memory,
+    ZONE_LOST, ZONE_SAFE, clip, point_feed, point_push, fresh_sample, lambda_update, memory_side, model_velocity, no_sway_toward, point_memory,
     repulsion_lambda, return_memory, sector_sides, sign,
     wrap, zone_code)
 
@@ -230,6 +230,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
+    "push_c", "push_gain", "map",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -238,7 +239,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
- U_PM_POINTS) = range(len(AUV_PARAMS))
+ U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -443,6 +444,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                                              p[U_DR_DQ_U], p[U_DR_LAG], p[U_DT])
             (ns[S_DR_V], ns[S_DR_FV], v_dr) = model_velocity(s[S_DR_V], s[S_DR_FV], v_dr, p[U_DR_M_V], p[U_DR_DL_V],
                                                              p[U_DR_DQ_V], p[U_DR_LAG], p[U_DT])
+        blk_l, blk_r = False, False  # a remembered point beside the hull blocks that side
         for slot, side in ((S_L_X, 1.0), (S_R_X, -1.0)):  # one memory per side: x, y, steps left
             f_r, f_b = (feed_l_r, feed_l_b) if side > 0.0 else (feed_r_r, feed_r_b)
             m_x, m_y, m_n = return_memory(f_r, f_b, side, s[slot], s[slot + 1], int(s[slot + 2]), u_dr, v_dr,
@@ -450,9 +452,9 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                           p[U_MEM_BACK])
             ns[slot], ns[slot + 1], ns[slot + 2] = m_x, m_y, m_n
             beside = memory_side(m_x, m_y, m_n, d_o, p[U_MEM_FRONT], p[U_MEM_BACK], p[U_MEM_SIDE], p[U_FAN_HALF])
-            if v_sway * beside > 0.0:
+            if v_sway * beside > 0.0 and not (blk_l if beside > 0.0 else blk_r):  # once per side
                 o_surge += p[U_MEM_SURGE] if m_x < 0.0 else -p[U_MEM_SURGE]  # get clear of it lengthwise
-            o_sway, v_sway = no_sway_toward(o_sway, v_sway, beside, p[U_MEM_VU])
+            blk_l, blk_r = blk_l or beside > 0.0, blk_r or beside < 0.0
         k_pts = int(p[U_PM_POINTS])
         if k_pts > 0:  # D9 (Round 5): several remembered points per side, fed what D7 is fed
             for side_i in range(2):
@@ -463,12 +465,28 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                 beside, _ = point_memory(s[base:end], ns[base:end], f_r, f_b, side, u_dr, v_dr, rate, p[U_DT],
                                          p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]), p[U_MEM_BACK], d_o,
                                          p[U_MEM_FRONT], p[U_MEM_SIDE], p[U_FAN_HALF], k_pts)
-                o_sway, v_sway = no_sway_toward(o_sway, v_sway, beside, p[U_MEM_VU])
+                if use_sectors and p[U_MAP] > 0.5:  # D12: every sector's return on this side is stored too
+                    width = p[U_HFOV] / SONAR_SECTORS
+                    for k in range(SONAR_SECTORS):
+                        b_k = -0.5 * p[U_HFOV] + (k + 0.5) * width
+                        if b_k * side > 0.0 and sec[k] <= p[U_MEM_RANGE]:
+                            point_feed(ns[base:end], sec[k], b_k, int(p[U_MEM_STEPS]), k_pts)
+                blk_l, blk_r = blk_l or beside > 0.0, blk_r or beside < 0.0
+        o_sway, v_sway = no_sway_toward(o_sway, v_sway, blk_l, blk_r, p[U_MEM_VU])
+        surge, sway = o_surge + v_surge, o_sway + v_sway
+        if p[U_PUSH_C] > 0.0:  # D11: away from the remembered points the hull is closing on
+            fx, fy = 0.0, 0.0
+            for j in range(2 + 2 * MAX_MEMORY_POINTS):  # D7's point per side, then D9's (left, right)
+                at = (S_L_X if j == 0 else S_R_X) if j < 2 else S_PM + 3 * (j - 2)
+                gx, gy = point_push(ns[at], ns[at + 1], int(ns[at + 2]), d_o, p[U_FAN_HALF], p[U_PUSH_C],
+                                    p[U_PUSH_GAIN])
+                fx, fy = fx + gx, fy + gy
+            surge, sway = surge + clip(fx, p[U_O_X]), sway + clip(fy, p[U_O_Y])
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
         heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
                                                  p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])
-        actions[r, 0] = clip(o_surge + v_surge, 1.0)
-        actions[r, 1] = clip(o_sway + v_sway, 1.0)
+        actions[r, 0] = clip(surge, 1.0)
+        actions[r, 1] = clip(sway, 1.0)
         ns[S_LAST_SURGE], ns[S_LAST_SWAY] = np.float64(actions[r, 0]), np.float64(actions[r, 1])
         actions[r, 2] = heave
         actions[r, 3] = roll

@@ -15,6 +15,8 @@ import numba as nb
 import numpy as np
 
 from dogwalk_env._jit_cache import register_root
+from dogwalk_env.engine.tank import SONAR_OFFSET
+from dogwalk_env.hulls import AUV_HULL
 
 #: The controllers' kernel sources: a change to either starts a fresh cache for both.
 KERNEL_FILES: Final[tuple[str, ...]] = ("kernels.py", "kernels_core.py")
@@ -28,6 +30,13 @@ ZONE_LOST: Final[int] = 2  # tag not in view
 AVOID_OFF: Final[int] = 0
 AVOID_ACTIVE: Final[int] = 1
 AVOID_HOLD: Final[int] = 2
+#: The AUV hull's footprint in the sonar's frame (m), where the memory keeps its points (D11).
+HULL_BOW: Final[float] = 0.5 * AUV_HULL[0] - float(SONAR_OFFSET[0])
+HULL_STERN: Final[float] = -0.5 * AUV_HULL[0] - float(SONAR_OFFSET[0])
+HULL_HALF_BEAM: Final[float] = 0.5 * AUV_HULL[1]
+#: A remembered point counts as in view (D11) when the sonar's nearest return is at most this much
+#: nearer (m): its own return, within the sonar's range noise.
+IN_VIEW_TOL: Final[float] = 0.05
 #: Smallest sonar range used in alpha / d_O (m): guards a zero reading.
 D_O_FLOOR: Final[float] = 1e-6
 #: Tolerance of the weighting decision integral >= t_o (s): the window sum is k * dt, rounded.
@@ -194,14 +203,35 @@ def carry_point(x: float, y: float, left: int, u: float, v: float, c: float, s: 
 
 
 @nb.njit(cache=True)
-def no_sway_toward(o_sway: float, v_sway: float, beside: float, visual_gain: float) -> tuple[float, float]:
-    """(o_sway, v_sway) with no avoidance sway toward a remembered point's side ``beside`` (+1 left, -1
-    right, 0 none) and the visual sway toward it scaled by ``visual_gain`` (D7, D9)."""
-    if o_sway * beside > 0.0:
+def no_sway_toward(o_sway: float, v_sway: float, blocked_left: bool, blocked_right: bool,
+                   visual_gain: float) -> tuple[float, float]:
+    """(o_sway, v_sway) with no avoidance sway toward a side a remembered point blocks and the visual
+    sway toward it scaled by ``visual_gain``, once however many memories block it (D7, D9)."""
+    if (o_sway > 0.0 and blocked_left) or (o_sway < 0.0 and blocked_right):
         o_sway = 0.0
-    if v_sway * beside > 0.0:
+    if (v_sway > 0.0 and blocked_left) or (v_sway < 0.0 and blocked_right):
         v_sway *= visual_gain
     return o_sway, v_sway
+
+
+@nb.njit(cache=True)
+def point_push(x: float, y: float, left: int, d_o: float, fan_half: float, c_safe: float,
+               gain: float) -> tuple[float, float]:
+    """D11: the push (surge, sway, normalised) away from a live remembered point (x, y from the sonar,
+    ``left`` > 0 steps to go) out of the sonar's view (outside the fan, or behind a return ``d_o``
+    nearer than it), whose distance c to the hull's footprint is under ``c_safe``: ``gain`` (1 - c /
+    c_safe) along the line from the point to the nearest point of the hull."""
+    if left <= 0 or (abs(math.atan2(y, x)) <= fan_half and d_o >= math.hypot(x, y) - IN_VIEW_TOL):
+        return 0.0, 0.0
+    dx = x - HULL_BOW if x > HULL_BOW else (x - HULL_STERN if x < HULL_STERN else 0.0)
+    dy = y - HULL_HALF_BEAM if y > HULL_HALF_BEAM else (y + HULL_HALF_BEAM if y < -HULL_HALF_BEAM else 0.0)
+    c = math.hypot(dx, dy)
+    if c >= c_safe:
+        return 0.0, 0.0
+    if c < 1e-9:  # on the hull (the memory is off by its dead reckoning): straight out sideways
+        return 0.0, -gain if y > 0.0 else gain
+    k = gain * (1.0 - c / c_safe) / c
+    return -k * dx, -k * dy
 
 
 @nb.njit(cache=True)
@@ -240,23 +270,30 @@ def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, sid
             x, y, n = carry_point(x, y, n, u, v, c, sn, dt, x_back)
         new[3 * k], new[3 * k + 1], new[3 * k + 2] = x, y, n
     if at_fan_edge(r, bearing, side, d_mem, b_mem):
-        cx, cy = r * math.cos(bearing), r * math.sin(bearing)
-        best, best_d, oldest, oldest_n = -1, 0.3, 0, n_mem + 1
-        for k in range(k_pts):
-            n = int(new[3 * k + 2])
-            if n > 0:
-                d = math.hypot(new[3 * k] - cx, new[3 * k + 1] - cy)
-                if d < best_d:
-                    best, best_d = k, d
-            if n < oldest_n:
-                oldest, oldest_n = k, n
-        k = best if best >= 0 else oldest
-        new[3 * k], new[3 * k + 1], new[3 * k + 2] = cx, cy, n_mem
+        point_feed(new, r, bearing, n_mem, k_pts)
     for k in range(k_pts):
         b = memory_side(new[3 * k], new[3 * k + 1], int(new[3 * k + 2]), d_o, x_front, x_back, y_side, fan_half)
         if b != 0.0:
             return b, new[3 * k]
     return 0.0, 0.0
+
+
+@nb.njit(cache=True)
+def point_feed(new: np.ndarray, r: float, bearing: float, n_mem: int, k_pts: int) -> None:
+    """Store the return (r, bearing) in a side's D9 points ``new``: it refreshes the live point within
+    0.3 m of it, else takes the slot with the fewest steps left (D9, D12)."""
+    cx, cy = r * math.cos(bearing), r * math.sin(bearing)
+    best, best_d, oldest, oldest_n = -1, 0.3, 0, n_mem + 1
+    for k in range(k_pts):
+        n = int(new[3 * k + 2])
+        if n > 0:
+            d = math.hypot(new[3 * k] - cx, new[3 * k + 1] - cy)
+            if d < best_d:
+                best, best_d = k, d
+        if n < oldest_n:
+            oldest, oldest_n = k, n
+    k = best if best >= 0 else oldest
+    new[3 * k], new[3 * k + 1], new[3 * k + 2] = cx, cy, n_mem
 
 
 @nb.njit(cache=True)

@@ -32,12 +32,14 @@ SAFE_AREA = (0.375, 100.0 / 240.0)
 def auv_at_rest(cfg: DogWalkingConfig, sonar_range: float | None = None
                 ) -> tuple[AUVController, dict[str, slice], np.ndarray]:
     """A single AUV controller, its observation fields and an observation with the ASV's tag centred
-    (V u^U = 0) at the reference depth; ``sonar_range`` set when given (4.0: nothing in view)."""
+    (V u^U = 0) at the reference depth and nothing in any sonar sector; ``sonar_range`` set when given
+    (4.0: nothing in view)."""
     env = dogwalk_env.parallel_env(scenario="case1")
     f = env.observation_fields("auv")
     obs = np.zeros(env.observation_space("auv").shape, dtype=np.float32)
     obs[f["tag_detected"]] = 1.0
     obs[f["depth"]] = cfg.depth_ref
+    obs[f["sonar_sectors"]] = env.config.sonar_max_range  # D12 would store a 0 m return in every sector
     if sonar_range is not None:
         obs[f["sonar_range"]] = sonar_range
     return AUVController(f, CONTROL_DT, SAFE_AREA, cfg), f, obs

@@ -72,30 +72,35 @@ def test_memory_side_is_a_return_beside_the_hull_the_sonar_cannot_see(mx: float,
 @pytest.mark.parametrize("side", [1.0, -1.0])
 def test_no_sway_toward_a_remembered_return_beside_the_hull(side: float) -> None:
     """A return passes out of the fan on one side; V u then pulls the AUV that way (the ASV's tag off to
-    that side): no sway toward it while it is beside the hull, and the AUV backs off (it lies ahead of
-    the sonar); V u toward the other side is not touched, and without the memory the pull goes through."""
-    cfg = DogWalkingConfig()
-    auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
-    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.62, side * 1.13  # at the fan's edge (no eq. (4))
-    auv.act(obs)
-    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 4.0, 0.0  # out of view now
-    obs[f["tag_pixel"]] = (side * 0.2, 0.0)  # +x_n = the AUV's left: V u sways toward side
-    a = auv.act(obs)
-    assert a[1] == 0.0 and a[0] == pytest.approx(-cfg.memory_surge)
-    obs[f["tag_pixel"]] = (-side * 0.2, 0.0)
-    assert auv.act(obs)[1] == pytest.approx(-side * cfg.auv_rho * cfg.auv_xi_max[1] * 0.2 / SAFE[0])
+    that side): V u's sway toward it is scaled by memory_visual_gain (0 and the default 0.5) while it
+    is beside the hull, and the AUV backs off (it lies ahead of the sonar); V u toward the other side is
+    not touched, and without the memory the pull goes through. (Abeam extent 0.6 m: the point, 0.27 m
+    off the hull, is beyond D11's push and beyond d_safe, so eq. (4) stays off.)"""
+    pull = side * DogWalkingConfig().auv_rho * DogWalkingConfig().auv_xi_max[1] * 0.2 / SAFE[0]
+    for gain in (0.0, DogWalkingConfig().memory_visual_gain):
+        cfg = DogWalkingConfig(memory_visual_gain=gain, memory_box=(0.4, 1.2, 0.6))
+        auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+        obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.62, side * 1.13  # at the fan's edge (no eq. (4))
+        auv.act(obs)
+        obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 4.0, 0.0  # out of view now
+        obs[f["tag_pixel"]] = (side * 0.2, 0.0)  # +x_n = the AUV's left: V u sways toward side
+        a = auv.act(obs)
+        assert a[1] == pytest.approx(gain * pull) and a[0] == pytest.approx(-cfg.memory_surge)
+        obs[f["tag_pixel"]] = (-side * 0.2, 0.0)
+        assert auv.act(obs)[1] == pytest.approx(-pull)
     free, f2, obs2 = auv_at_rest(cfg.replace(memory_range=0.0), sonar_range=4.0)
     obs2[f2["sonar_range"]], obs2[f2["sonar_bearing"]] = 0.62, side * 1.13
     free.act(obs2)
     obs2[f2["sonar_range"]], obs2[f2["sonar_bearing"]] = 4.0, 0.0
     obs2[f2["tag_pixel"]] = (side * 0.2, 0.0)
-    assert free.act(obs2)[1] == pytest.approx(side * cfg.auv_rho * cfg.auv_xi_max[1] * 0.2 / SAFE[0])
+    assert free.act(obs2)[1] == pytest.approx(pull)
 
 
 @pytest.mark.parametrize("field,value", [("reverse_range", -0.1), ("reverse_bearing", 4.0), ("memory_range", -1.0),
                                          ("memory_hold", 0.0), ("memory_box", (0.4, 0.8)),
                                          ("memory_box", (0.4, 0.0, 0.6)), ("memory_visual_gain", 1.5),
-                                         ("memory_surge", -0.1), ("auv_speed", (0.5,)), ("memory_fan", 4.0)])
+                                         ("memory_surge", -0.1), ("auv_speed", (0.5,)), ("memory_fan", 4.0),
+                                         ("memory_push", -0.1), ("memory_push_gain", 1.5), ("memory_map", 1)])
 def test_config_rejects_bad_bearing_avoidance_values_naming_the_field(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field):
         DogWalkingConfig(**{field: value})
@@ -169,7 +174,7 @@ def test_point_memory_keeps_several_returns_per_side_and_blocks_on_any() -> None
     takes a new slot, one within 0.3 m refreshes that point); all are carried by the motion; a kept
     point beside the hull and unseen blocks that side; with every slot live the one closest to
     expiring is replaced."""
-    cfg = DogWalkingConfig()
+    cfg = DogWalkingConfig(memory_box=(0.4, 1.2, 0.6))  # the first point lies 0.58 m abeam
     n, d, b, box = round(cfg.memory_hold / DT), cfg.memory_range, cfg.memory_bearing, cfg.memory_box
     old, new = np.zeros(3 * 3), np.zeros(3 * 3)
 
@@ -200,3 +205,46 @@ def test_memory_points_must_be_a_small_integer() -> None:
     for bad in (-1, 9, 2.0, True):
         with pytest.raises(ValueError, match=r"^memory_points must be an integer in 0\.\.8, got "):
             DogWalkingConfig(memory_points=bad)
+
+
+@pytest.mark.parametrize("x,y,left,d_o,expected", [
+    (-0.2, -0.3875, 10, 4.0, (0.0, 0.25)),  # 0.1 m off the right side: pushed left, half the gain
+    (-0.2, 0.3375, 10, 4.0, (0.0, -0.375)),  # 0.05 m off the left side: pushed right
+    (-0.5, 0.0, 10, 4.0, (0.5 * (1.0 - (0.5 - 0.2 - 0.2285) / 0.2), 0.0)),  # behind the stern: pushed ahead
+    (0.1, 0.0, 10, 4.0, (0.0, 0.0)),  # ahead in the fan and nothing nearer in view: the sonar sees it
+    (0.1, 0.0, 10, 0.02, (-0.5 * (1.0 - (0.1 - 0.2285 + 0.2) / 0.2), 0.0)),  # ... behind a nearer return
+    (-0.2, -0.55, 10, 4.0, (0.0, 0.0)),  # 0.26 m off: beyond memory_push
+    (-0.2, -0.3875, 0, 4.0, (0.0, 0.0)),  # dropped
+])
+def test_push_away_from_a_remembered_point_close_to_the_hull(x: float, y: float, left: int, d_o: float,
+                                                             expected: tuple[float, float]) -> None:
+    """D11: a remembered point out of view within memory_push of the hull's footprint (the sonar 0.2 m
+    ahead of the centre of the 0.457 x 0.575 m hull) pushes the AUV straight away from it, gain x (1 -
+    clearance / memory_push)."""
+    cfg = DogWalkingConfig()
+    assert (cfg.memory_push, cfg.memory_push_gain) == (0.2, 0.5)
+    push = K.point_push(x, y, left, d_o, cfg.memory_fan, cfg.memory_push, cfg.memory_push_gain)
+    assert push == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("memory_map", [True, False])
+def test_every_sector_return_on_a_side_is_remembered_with_memory_map(memory_map: bool) -> None:
+    """D12: a return in a sector off the fan's edge (43 deg, where D7 and D9's nearest-return feed do not
+    store it) enters that side's D9 points at its sector's centre bearing; without memory_map it does not."""
+    cfg = DogWalkingConfig(memory_map=memory_map)
+    auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    width = cfg.sonar_hfov / 9
+    k = 6  # sector 6 of 9: centred at +43 deg (left), inside memory_bearing
+    bearing = -0.5 * cfg.sonar_hfov + (k + 0.5) * width
+    assert 0.0 < bearing < cfg.memory_bearing
+    obs[f["sonar_sectors"].start + k] = 1.2
+    auv.act(obs)
+    state = auv._core.state[0]  # the kernel state row (test only)
+    left = state[K.S_PM:K.S_PM + 3 * 8].reshape(8, 3)
+    right = state[K.S_PM + 3 * 8:K.S_PM + 6 * 8].reshape(8, 3)
+    assert not right[:, 2].any()
+    live = left[left[:, 2] > 0]
+    if memory_map:
+        assert len(live) == 1 and live[0, :2] == pytest.approx([1.2 * math.cos(bearing), 1.2 * math.sin(bearing)])
+    else:
+        assert len(live) == 0
