@@ -111,8 +111,8 @@ def mechanism_options(off: frozenset[str] | set[str] | tuple[str, ...] = (), con
     * ``algorithm_i``: the ASV's Level 2 turn, Algorithm I (the walker never yanks back);
     * ``lambda_inference``: the AUV's reading of that turn, eq. (7) (lambda stays ``lam0``);
     * ``avoidance_memory``: the AUV's avoidance memory (docs/controllers.md): no hold after the sonar
-      loses the obstacle (``avoid_hold = 0``) and none while it is still near (``d_hold = d_safe``), so
-      eq. (4) acts alone.
+      loses the obstacle (``avoid_hold = 0``), none while it is still near (``d_hold = d_safe``) and no
+      remembered return (``memory_range = 0``: D7, D9, D12 and so D11 off), so eq. (4) acts alone.
     """
     unknown = sorted(set(off) - set(MECHANISMS))
     if unknown:
@@ -121,7 +121,7 @@ def mechanism_options(off: frozenset[str] | set[str] | tuple[str, ...] = (), con
     auv = {"level2": "lambda_inference" not in off}
     cfg = config or DogWalkingConfig()
     if "avoidance_memory" in off:
-        cfg = cfg.replace(avoid_hold=0.0, d_hold=cfg.d_safe)
+        cfg = cfg.replace(avoid_hold=0.0, d_hold=cfg.d_safe, memory_range=0.0)
     return asv, auv, cfg
 
 

@@ -79,6 +79,8 @@ def test_no_lambda_inference(streams: list, full: dict[str, list]) -> None:
 
 
 def test_no_avoidance_memory(streams: list, full: dict[str, list]) -> None:
+    cfg = mechanism_options(("avoidance_memory",))[2]
+    assert (cfg.avoid_hold, cfg.d_hold, cfg.memory_range) == (0.0, cfg.d_safe, 0.0)  # no hold, no remembered return
     abl = _replay(("avoidance_memory",), streams)
     assert all(r.extra["hold"] == 0 for r in abl["rec_auv"])
     assert not _same(abl["actions_auv"], full["actions_auv"])
