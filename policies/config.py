@@ -82,7 +82,8 @@ class DogWalkingConfig:
         memory_hold: Longest time a remembered return is kept (s).
         memory_box: (ahead, behind, abeam) extent (m, from the sonar) within which a remembered return
             the sonar cannot see now (out of the fan, |bearing| > memory_fan, or behind a nearer return)
-            stops any sway toward its side: eq. (4)'s, the held one, and V u's times memory_visual_gain.
+            stops any sway toward its side: eq. (4)'s, the held one, and V u's times memory_visual_gain
+            (once, however many remembered points block that side).
         memory_surge: Surge (normalised) added meanwhile to get clear of it lengthwise (forward when it
             is behind the sonar, back when ahead).
         sector_range, sector_bearing: Sector guard (Round 3; the env's ``sonar_sectors``, read by name,
@@ -108,11 +109,13 @@ class DogWalkingConfig:
             times memory_visual_gain) but, unlike D7's, adds no surge.
         memory_map: D12: every sonar sector's return within memory_range on a side (not only the
             nearest return at the fan's edge) refreshes or takes one of that side's D9 points, so the
-            memory holds the faces of an obstacle the fan swept past (needs ``sonar_sectors``).
+            memory holds the faces of an obstacle the fan swept past (needs ``sonar_sectors`` and
+            memory_points > 0).
         memory_push, memory_push_gain: D11: a remembered point out of the sonar's view closer than
             memory_push (m, 0 = off) to the hull's footprint pushes the AUV away from it, memory_push_gain
-            (normalised command) x (1 - clearance / memory_push), summed over the points and clipped to
-            o_max: without a DVL a stopped sway command does not stop the drift.
+            (normalised command) x (1 - clearance / memory_push), summed over the points (D9's, which
+            hold every return D7's does, or D7's when memory_points = 0) and clipped to o_max: without a
+            DVL a stopped sway command does not stop the drift.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -177,8 +180,8 @@ class DogWalkingConfig:
     dead_reckoning: str = "model"  # D8, Round 5
     memory_points: int = 8  # D9, Round 5
     memory_map: bool = True  # D12, Round 6
-    memory_push: float = 0.2  # D11, Round 6
-    memory_push_gain: float = 0.5
+    memory_push: float = 0.15  # D11, Round 6
+    memory_push_gain: float = 1.0
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:

@@ -476,7 +476,8 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         surge, sway = o_surge + v_surge, o_sway + v_sway
         if p[U_PUSH_C] > 0.0:  # D11: away from the remembered points the hull is closing on
             fx, fy = 0.0, 0.0
-            for j in range(2 + 2 * MAX_MEMORY_POINTS):  # D7's point per side, then D9's (left, right)
+            # D9's points (left, right) hold every return D7's do: with D9 on, D7's copy is not pushed twice
+            for j in range(0 if k_pts == 0 else 2, 2 + 2 * MAX_MEMORY_POINTS):
                 at = (S_L_X if j == 0 else S_R_X) if j < 2 else S_PM + 3 * (j - 2)
                 gx, gy = point_push(ns[at], ns[at + 1], int(ns[at + 2]), d_o, p[U_FAN_HALF], p[U_PUSH_C],
                                     p[U_PUSH_GAIN])

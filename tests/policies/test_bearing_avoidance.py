@@ -207,44 +207,74 @@ def test_memory_points_must_be_a_small_integer() -> None:
             DogWalkingConfig(memory_points=bad)
 
 
-@pytest.mark.parametrize("x,y,left,d_o,expected", [
-    (-0.2, -0.3875, 10, 4.0, (0.0, 0.25)),  # 0.1 m off the right side: pushed left, half the gain
-    (-0.2, 0.3375, 10, 4.0, (0.0, -0.375)),  # 0.05 m off the left side: pushed right
-    (-0.5, 0.0, 10, 4.0, (0.5 * (1.0 - (0.5 - 0.2 - 0.2285) / 0.2), 0.0)),  # behind the stern: pushed ahead
-    (0.1, 0.0, 10, 4.0, (0.0, 0.0)),  # ahead in the fan and nothing nearer in view: the sonar sees it
-    (0.1, 0.0, 10, 0.02, (-0.5 * (1.0 - (0.1 - 0.2285 + 0.2) / 0.2), 0.0)),  # ... behind a nearer return
-    (-0.2, -0.55, 10, 4.0, (0.0, 0.0)),  # 0.26 m off: beyond memory_push
-    (-0.2, -0.3875, 0, 4.0, (0.0, 0.0)),  # dropped
+@pytest.mark.parametrize("x,y,left,d_o,clearance,away", [
+    (-0.2, -0.3875, 10, 4.0, 0.1, (0.0, 1.0)),  # 0.1 m off the right side: pushed left
+    (-0.2, 0.3375, 10, 4.0, 0.05, (0.0, -1.0)),  # 0.05 m off the left side: pushed right
+    (-0.5, 0.0, 10, 4.0, 0.5 - 0.2 - 0.2285, (1.0, 0.0)),  # behind the stern: pushed ahead
+    (-0.5, -0.3875, 10, 4.0, math.hypot(0.0715, 0.1), (0.0715 / math.hypot(0.0715, 0.1),
+                                                      0.1 / math.hypot(0.0715, 0.1))),  # off the corner
+    (0.1, 0.0, 10, 4.0, None, None),  # ahead in the fan and nothing nearer in view: the sonar sees it
+    (0.1, 0.0, 10, 0.02, 0.1 - 0.2285 + 0.2, (-1.0, 0.0)),  # ... behind a nearer return: pushed back
+    (-0.2, -0.55, 10, 4.0, None, None),  # 0.26 m off: beyond memory_push
+    (-0.2, -0.3875, 0, 4.0, None, None),  # dropped
 ])
 def test_push_away_from_a_remembered_point_close_to_the_hull(x: float, y: float, left: int, d_o: float,
-                                                             expected: tuple[float, float]) -> None:
+                                                             clearance: float | None,
+                                                             away: tuple[float, float] | None) -> None:
     """D11: a remembered point out of view within memory_push of the hull's footprint (the sonar 0.2 m
     ahead of the centre of the 0.457 x 0.575 m hull) pushes the AUV straight away from it, gain x (1 -
     clearance / memory_push)."""
     cfg = DogWalkingConfig()
-    assert (cfg.memory_push, cfg.memory_push_gain) == (0.2, 0.5)
     push = K.point_push(x, y, left, d_o, cfg.memory_fan, cfg.memory_push, cfg.memory_push_gain)
-    assert push == pytest.approx(expected, abs=1e-9)
+    if away is None:
+        assert push == (0.0, 0.0)
+    else:
+        size = cfg.memory_push_gain * (1.0 - clearance / cfg.memory_push)
+        assert clearance < cfg.memory_push and push == pytest.approx((size * away[0], size * away[1]), abs=1e-9)
 
 
-@pytest.mark.parametrize("memory_map", [True, False])
-def test_every_sector_return_on_a_side_is_remembered_with_memory_map(memory_map: bool) -> None:
-    """D12: a return in a sector off the fan's edge (43 deg, where D7 and D9's nearest-return feed do not
-    store it) enters that side's D9 points at its sector's centre bearing; without memory_map it does not."""
+@pytest.mark.parametrize("memory_map,k,r,side", [
+    (True, 6, 1.2, "left"),  # sector 6 of 9: +43 deg, inside memory_bearing: stored on the left
+    (True, 2, 1.2, "right"),  # -43 deg: on the right
+    (True, 4, 1.2, None),  # the middle sector looks straight ahead: no side, not stored
+    (True, 6, 1.6, None),  # beyond memory_range
+    (False, 6, 1.2, None),  # D12 off: D7 and D9's nearest-return feed do not store it
+])
+def test_every_sector_return_on_a_side_is_remembered_with_memory_map(memory_map: bool, k: int, r: float,
+                                                                     side: str | None) -> None:
+    """D12: a return in a sector off the fan's edge (where D7 and D9's nearest-return feed do not store
+    it) within memory_range enters that side's D9 points at its sector's centre bearing."""
     cfg = DogWalkingConfig(memory_map=memory_map)
     auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
-    width = cfg.sonar_hfov / 9
-    k = 6  # sector 6 of 9: centred at +43 deg (left), inside memory_bearing
-    bearing = -0.5 * cfg.sonar_hfov + (k + 0.5) * width
-    assert 0.0 < bearing < cfg.memory_bearing
-    obs[f["sonar_sectors"].start + k] = 1.2
+    bearing = -0.5 * cfg.sonar_hfov + (k + 0.5) * cfg.sonar_hfov / 9
+    assert abs(bearing) < cfg.memory_bearing
+    obs[f["sonar_sectors"].start + k] = r
     auv.act(obs)
     state = auv._core.state[0]  # the kernel state row (test only)
-    left = state[K.S_PM:K.S_PM + 3 * 8].reshape(8, 3)
-    right = state[K.S_PM + 3 * 8:K.S_PM + 6 * 8].reshape(8, 3)
-    assert not right[:, 2].any()
-    live = left[left[:, 2] > 0]
-    if memory_map:
-        assert len(live) == 1 and live[0, :2] == pytest.approx([1.2 * math.cos(bearing), 1.2 * math.sin(bearing)])
-    else:
-        assert len(live) == 0
+    points = {"left": state[K.S_PM:K.S_PM + 3 * 8].reshape(8, 3),
+              "right": state[K.S_PM + 3 * 8:K.S_PM + 6 * 8].reshape(8, 3)}
+    for name, pts in points.items():
+        live = pts[pts[:, 2] > 0]
+        if name == side:
+            assert len(live) == 1 and live[0, :2] == pytest.approx([r * math.cos(bearing), r * math.sin(bearing)])
+        else:
+            assert len(live) == 0
+
+
+@pytest.mark.parametrize("memory_points", [0, 8])
+def test_the_controller_pushes_once_off_a_remembered_point_close_to_the_hull(memory_points: int) -> None:
+    """D11 through the controller: a return stored at the left fan edge, 0.12 m off the hull, then out of
+    view: the AUV at rest is pushed away from it by point_push's amount once, whether D7 alone holds the
+    point or D9 holds a copy too."""
+    cfg = DogWalkingConfig(d_safe=0.3, d_hold=0.3, memory_points=memory_points)  # no eq. (4) at 0.35 m
+    auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    r, b = 0.35, 1.13
+    push = K.point_push(r * math.cos(b), r * math.sin(b), 10, 4.0, cfg.memory_fan, cfg.memory_push,
+                        cfg.memory_push_gain)
+    assert push[0] < 0.0 and push[1] < 0.0  # back and to the right, away from it
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = r, b  # at the fan's edge, beyond memory_fan: pushed
+    assert auv.act(obs)[:2] == pytest.approx(push, abs=1e-6)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 4.0, 0.0  # out of view (the push has moved it 1 mm)
+    assert auv.act(obs)[:2] == pytest.approx(push, rel=0.02)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.3 * r, 0.0  # a nearer return ahead hides it too
+    assert auv.act(obs)[:2] != pytest.approx([0.0, 0.0], abs=1e-3)
