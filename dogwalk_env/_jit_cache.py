@@ -71,16 +71,29 @@ def cache_dir() -> Path:
 
 #: Package folders whose kernels this module caches -> the kernel source patterns under them.
 _ROOTS: dict[Path, tuple[str, ...]] = {_PACKAGE: KERNEL_SOURCES}
-_state: dict[str, Any] = {"target": None, "fallback": None, "warned": set(), "started": time.time()}
+_state: dict[str, Any] = {"target": None, "fallback": None, "warned": set(), "started": time.time(),
+                          "root_targets": {}}
 
 
 def register_root(root: Path, patterns: tuple[str, ...]) -> None:
     """Cache the kernels under ``root`` here too (the controllers' kernels register their package).
 
     Call before any of their functions is decorated. Their sources join the hash of the next
-    :func:`package_cache`.
+    :func:`package_cache`; registered after it (the controllers import the simulator first), they get a
+    folder of their own keyed by every registered source, so an edit of any file of ``patterns`` (not
+    only the file of the kernel numba stamps) starts a fresh cache for them: a kernel of one file that
+    calls or inlines another's never runs stale machine code.
     """
-    _ROOTS[Path(root).resolve()] = tuple(patterns)
+    root = Path(root).resolve()
+    _ROOTS[root] = tuple(patterns)
+    if _state["target"] is not None and not os.environ.get("NUMBA_CACHE_DIR"):
+        target = cache_dir()
+        if _state["root_targets"].get(root) != str(target):
+            with contextlib.suppress(OSError):
+                target.mkdir(parents=True, exist_ok=True)
+                os.utime(target)
+                _report_damage(target, check_cache(target))
+            _state["root_targets"][root] = str(target)
 
 
 def _warn_once(key: str, message: str) -> None:
@@ -114,11 +127,12 @@ class PackageCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
         root = next((r for r in _ROOTS if r in path.parents), None)
         if root is None or _state["target"] is None:
             return None  # not ours: numba's own locators take it
-        self = cls(py_func, py_file, root, _state["target"])
+        target = _state["root_targets"].get(root, _state["target"])
+        self = cls(py_func, py_file, root, target)
         try:
             self.ensure_cache_path()
         except OSError:
-            _warn_once("fallback", f"dogwalk_env: warning: cannot write the kernel cache in {_state['target']}; compiling "
+            _warn_once("fallback", f"dogwalk_env: warning: cannot write the kernel cache in {target}; compiling "
                                    f"into {_fallback_dir()} for this process only (set XDG_CACHE_HOME to a "
                                    "writable folder to keep the compiled kernels)")
             self = cls(py_func, py_file, root, _fallback_dir())
@@ -216,12 +230,15 @@ def record_manifest(target: Path | None = None, since: float | None = None) -> N
     """Record the checksum of every cache file not yet in the manifest, and of every one written since
     ``since`` (a time.time(); this process's start by default), at exit of each process.
 
-    A rewritten file: the controllers' kernels share the simulator's folder, keyed by the simulator's
-    sources, so after an edit of a controller kernel numba rewrites that kernel's data file in place
-    (its own source stamp is stale); its new checksum replaces the old one, or the next run would take
-    the rewritten file for a damaged one."""
-    target = target or (Path(_state["target"]) if _state["target"] else None)
-    if target is None or not target.is_dir():
+    A rewritten file: numba rewrites a kernel's data file in place when its own source stamp is stale
+    (a folder is keyed by the sources' contents, a stamp by the file's time, so a file touched or edited
+    and restored does it); its new checksum replaces the old one, or the next run would take the
+    rewritten file for a damaged one. ``target`` None: every folder this process compiles into."""
+    if target is None:
+        for t in _active_targets():
+            record_manifest(Path(t), since)
+        return
+    if not target.is_dir():
         return
     since = _state["started"] if since is None else since
     manifest = _read_manifest(target)
@@ -250,15 +267,28 @@ def _prune(current: Path) -> None:
             shutil.rmtree(other, ignore_errors=True)
 
 
+def _report_damage(target: Path, removed: list[str]) -> None:
+    if removed:
+        _warn_once("damaged", f"dogwalk_env: warning: removed {len(removed)} damaged file(s) of the compiled-kernel cache "
+                              f"in {target} ({removed[0]}{', ...' if len(removed) > 1 else ''}); those kernels are "
+                              "compiled again")
+
+
 def active_cache_dir() -> Path | None:
     """The cache folder this process compiles into (None when ``NUMBA_CACHE_DIR`` decides)."""
     return Path(_state["target"]) if _state["target"] else None
 
 
+def _active_targets() -> list[str]:
+    """Every cache folder this process compiles into: the simulator's, then the late-registered roots'."""
+    main = [_state["target"]] if _state["target"] else []
+    return main + [t for t in dict.fromkeys(_state["root_targets"].values()) if t not in main]
+
+
 def is_cold() -> bool:
     """Whether this source version has no compiled kernels cached yet (the next run compiles them)."""
-    target = _state["target"]
-    return target is None or not any(Path(target).rglob("*.nbi"))
+    targets = _active_targets()
+    return not targets or any(not any(Path(t).rglob("*.nbi")) for t in targets)
 
 
 @contextlib.contextmanager
@@ -276,11 +306,7 @@ def package_cache() -> Iterator[None]:
         target.mkdir(parents=True, exist_ok=True)
         os.utime(target)  # mark this version as in use
         _prune(target)
-        removed = check_cache(target)
-        if removed:
-            _warn_once("damaged", f"dogwalk_env: warning: removed {len(removed)} damaged file(s) of the compiled-kernel cache "
-                                  f"in {target} ({removed[0]}{', ...' if len(removed) > 1 else ''}); those kernels are "
-                                  "compiled again")
+        _report_damage(target, check_cache(target))
     except OSError:
         pass  # unwritable: the locator falls back to a temporary folder, with a warning
     _state["target"] = str(target)

@@ -152,3 +152,29 @@ def test_a_data_file_rewritten_in_place_gets_its_new_checksum(tmp_path: Path) ->
     assert new[str(rewritten.relative_to(target))] == old[str(rewritten.relative_to(target))]
     assert new[str(untouched.relative_to(target))] == old[str(untouched.relative_to(target))]
     assert _jit_cache.check_cache(target) == []
+
+
+def test_a_root_registered_late_gets_a_folder_keyed_by_its_own_sources(tmp_path: Path,
+                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """The controllers register their kernel files after the simulator set its cache up: they get a
+    folder of their own keyed by every registered source, so editing one of their files (not only the
+    file of the kernel numba stamps: a kernel there may call the edited one) starts a fresh cache, and
+    the simulator's folder stays where it is."""
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.setattr(_jit_cache, "_ROOTS", dict(_jit_cache._ROOTS))
+    monkeypatch.setitem(_jit_cache._state, "root_targets", {})
+    monkeypatch.setitem(_jit_cache._state, "target", str(tmp_path / "xdg" / "dogwalk_env" / "numba-sim"))
+    root = tmp_path / "ctrl"
+    root.mkdir()
+    (root / "a.py").write_text("x = 1\n")
+    (root / "b.py").write_text("y = 1\n")
+    _jit_cache.register_root(root, ("a.py", "b.py"))
+    first = _jit_cache._state["root_targets"][root.resolve()]
+    assert Path(first).is_dir() and first == str(_jit_cache.cache_dir())
+    (root / "b.py").write_text("y = 2\n")  # an edit of the other file
+    _jit_cache.register_root(root, ("a.py", "b.py"))
+    second = _jit_cache._state["root_targets"][root.resolve()]
+    assert second != first and Path(second).is_dir()
+    assert _jit_cache.active_cache_dir() == tmp_path / "xdg" / "dogwalk_env" / "numba-sim"  # the simulator's
+    assert _jit_cache._active_targets() == [str(tmp_path / "xdg" / "dogwalk_env" / "numba-sim"), second]
