@@ -19,7 +19,6 @@ Variants, per family and noise setting:
 from __future__ import annotations
 
 import argparse
-import math
 from collections import Counter
 
 import numpy as np
@@ -31,9 +30,9 @@ from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
 from dogwalk_env.engine.tank import SONAR_OFFSET
 from dogwalk_env.hulls import AUV_HULL
+from collision_geometry import DT, FAN, SEEN_RANGE  # "seen": in the fan within 1.2 m, as collision_geometry.py
 from tune_controllers import _pairs  # FIELD=VALUE words, as tune_controllers.py reads them (benchmarks/ is on the path)
 
-FAN, SEEN_RANGE = math.radians(65.0), 1.2
 #: Where on the AUV's axis the oracle takes each obstacle's nearest point (m ahead of the centre).
 PROBES = (float(SONAR_OFFSET[0]), 0.0, -0.5 * AUV_HULL[0])
 
@@ -71,8 +70,9 @@ def run(family: str, first: int, noise: bool, cfg: DogWalkingConfig, oracle: str
     """Outcome counts of dog walking on n training tanks with the given memory (see the module doc)."""
     counts = (1, 1) if family == "random:1" else (1, 3)
     tanks = [random_tank(0, first + i, counts) for i in range(n)]
-    obstacles, seen = Obstacles(tanks), np.zeros(Obstacles(tanks).kind.shape, bool)
-    steps_kept = round(cfg.memory_hold / 0.1)
+    obstacles = Obstacles(tanks)
+    seen = np.zeros(obstacles.kind.shape, bool)
+    steps_kept = round(cfg.memory_hold / DT)
 
     def observer(env, pol, t, infos) -> None:
         pose = np.asarray(infos["true_pose"]["auv"])

@@ -90,9 +90,7 @@ def register_root(root: Path, patterns: tuple[str, ...]) -> None:
         target = cache_dir()
         if _state["root_targets"].get(root) != str(target):
             with contextlib.suppress(OSError):
-                target.mkdir(parents=True, exist_ok=True)
-                os.utime(target)
-                _report_damage(target, check_cache(target))
+                _open_target(target)
             _state["root_targets"][root] = str(target)
 
 
@@ -267,7 +265,12 @@ def _prune(current: Path) -> None:
             shutil.rmtree(other, ignore_errors=True)
 
 
-def _report_damage(target: Path, removed: list[str]) -> None:
+def _open_target(target: Path) -> None:
+    """Make ``target`` this process's cache folder on disk: created, marked in use, checked for damage
+    (removed files named in one warning line). Raises OSError when it cannot be written."""
+    target.mkdir(parents=True, exist_ok=True)
+    os.utime(target)  # mark this version as in use
+    removed = check_cache(target)
     if removed:
         _warn_once("damaged", f"dogwalk_env: warning: removed {len(removed)} damaged file(s) of the compiled-kernel cache "
                               f"in {target} ({removed[0]}{', ...' if len(removed) > 1 else ''}); those kernels are "
@@ -303,10 +306,8 @@ def package_cache() -> Iterator[None]:
         return
     target = cache_dir()
     try:
-        target.mkdir(parents=True, exist_ok=True)
-        os.utime(target)  # mark this version as in use
+        _open_target(target)
         _prune(target)
-        _report_damage(target, check_cache(target))
     except OSError:
         pass  # unwritable: the locator falls back to a temporary folder, with a warning
     _state["target"] = str(target)

@@ -32,9 +32,8 @@ from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
 from dogwalk_policies.config import MAX_MEMORY_POINTS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, KERNEL_FILES, T_O_TOL, ZONE_INTEGRATION,
-    ZONE_LOST, ZONE_SAFE, clip, point_feed, point_push, fresh_sample, lambda_update, memory_side, model_velocity, no_sway_toward, point_memory,
-    repulsion_lambda, return_memory, sector_sides, sign,
-    wrap, zone_code)
+    ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, model_velocity, no_sway_toward, point_feed,
+    point_memory, point_push, repulsion_lambda, return_memory, sector_centre, sector_sides, sign, wrap, zone_code)
 
 # The controllers' kernels share the simulator's kernel cache (one per source version, the same for
 # every clone), instead of numba's in-tree __pycache__ keyed by this checkout's absolute path.
@@ -466,9 +465,8 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                          p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]), p[U_MEM_BACK], d_o,
                                          p[U_MEM_FRONT], p[U_MEM_SIDE], p[U_FAN_HALF], k_pts)
                 if use_sectors and p[U_MAP] > 0.5:  # D12: every sector's return on this side is stored too
-                    width = p[U_HFOV] / SONAR_SECTORS
                     for k in range(SONAR_SECTORS):
-                        b_k = -0.5 * p[U_HFOV] + (k + 0.5) * width
+                        b_k = sector_centre(k, SONAR_SECTORS, p[U_HFOV])
                         if b_k * side > 0.0 and sec[k] <= p[U_MEM_RANGE]:
                             point_feed(ns[base:end], sec[k], b_k, int(p[U_MEM_STEPS]), k_pts)
                 blk_l, blk_r = blk_l or beside > 0.0, blk_r or beside < 0.0
@@ -477,8 +475,8 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         if p[U_PUSH_C] > 0.0:  # D11: away from the remembered points the hull is closing on
             fx, fy = 0.0, 0.0
             # D9's points (left, right) hold every return D7's do: with D9 on, D7's copy is not pushed twice
-            for j in range(0 if k_pts == 0 else 2, 2 + 2 * MAX_MEMORY_POINTS):
-                at = (S_L_X if j == 0 else S_R_X) if j < 2 else S_PM + 3 * (j - 2)
+            for j in range(2 if k_pts == 0 else 2 * MAX_MEMORY_POINTS):
+                at = (S_L_X if j == 0 else S_R_X) if k_pts == 0 else S_PM + 3 * j
                 gx, gy = point_push(ns[at], ns[at + 1], int(ns[at + 2]), d_o, p[U_FAN_HALF], p[U_PUSH_C],
                                     p[U_PUSH_GAIN])
                 fx, fy = fx + gx, fy + gy

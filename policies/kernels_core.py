@@ -221,7 +221,7 @@ def point_push(x: float, y: float, left: int, d_o: float, fan_half: float, c_saf
     ``left`` > 0 steps to go) out of the sonar's view (outside the fan, or behind a return ``d_o``
     nearer than it), whose distance c to the hull's footprint is under ``c_safe``: ``gain`` (1 - c /
     c_safe) along the line from the point to the nearest point of the hull."""
-    if left <= 0 or (abs(math.atan2(y, x)) <= fan_half and d_o >= math.hypot(x, y) - IN_VIEW_TOL):
+    if left <= 0 or in_view(x, y, d_o, fan_half, IN_VIEW_TOL):
         return 0.0, 0.0
     dx = x - HULL_BOW if x > HULL_BOW else (x - HULL_STERN if x < HULL_STERN else 0.0)
     dy = y - HULL_HALF_BEAM if y > HULL_HALF_BEAM else (y + HULL_HALF_BEAM if y < -HULL_HALF_BEAM else 0.0)
@@ -304,25 +304,37 @@ def memory_side(mx: float, my: float, left: int, d_o: float, x_front: float, x_b
     its fan (|bearing| > fan_half), or inside it but behind a nearer return (only the nearest is reported)."""
     if left <= 0 or mx > x_front or mx < -x_back or abs(my) > y_side:
         return 0.0
-    if abs(math.atan2(my, mx)) <= fan_half and d_o >= math.hypot(mx, my):
+    if in_view(mx, my, d_o, fan_half, 0.0):
         return 0.0
     return 1.0 if my > 0.0 else -1.0
+
+
+@nb.njit(cache=True)
+def in_view(x: float, y: float, d_o: float, fan_half: float, tol: float) -> bool:
+    """Whether the sonar sees a remembered point (x, y from the sonar): inside the fan (|bearing| <=
+    fan_half) with no return nearer than its own distance less ``tol`` (only the nearest is reported)."""
+    return abs(math.atan2(y, x)) <= fan_half and d_o >= math.hypot(x, y) - tol
 
 
 # --------------------------------------------------------------------------------------------------
 # Sonar sectors (Round 3): the nearest return per bearing sector of the fan (dogwalk_env sonar_sectors)
 # --------------------------------------------------------------------------------------------------
 @nb.njit(cache=True)
+def sector_centre(k: int, n: int, hfov: float) -> float:
+    """Centre bearing of sector k of n across a fan of ``hfov`` (0 the rightmost, CCW + = left)."""
+    return -0.5 * hfov + (k + 0.5) * (hfov / n)
+
+
+@nb.njit(cache=True)
 def sector_sides(sec: np.ndarray, hfov: float, b_guard: float, b_mem: float) -> tuple:
     """(nearest return left, right among the sectors centred at |bearing| >= b_guard; then per side, left
     first, the nearest return and its sector's centre bearing among those at |bearing| >= b_mem).
     Sector k of K spans bearings -hfov/2 + [k, k + 1] hfov / K (0 the rightmost, CCW + = left)."""
     n = sec.shape[0]
-    width = hfov / n
     g_l, g_r, m_l, m_r = np.inf, np.inf, np.inf, np.inf
     b_l, b_r = 0.0, 0.0
     for k in range(n):
-        b = -0.5 * hfov + (k + 0.5) * width
+        b = sector_centre(k, n, hfov)
         d = sec[k]
         if abs(b) >= b_guard:
             if b > 0.0:
