@@ -34,6 +34,9 @@ AVOID_HOLD: Final[int] = 2
 HULL_BOW: Final[float] = 0.5 * AUV_HULL[0] - float(SONAR_OFFSET[0])
 HULL_STERN: Final[float] = -0.5 * AUV_HULL[0] - float(SONAR_OFFSET[0])
 HULL_HALF_BEAM: Final[float] = 0.5 * AUV_HULL[1]
+HULL_HALF_LENGTH: Final[float] = 0.5 * AUV_HULL[0]
+#: The sonar's offset ahead of the AUV's centre (m): the body yaws about its centre, not the sonar.
+SONAR_X: Final[float] = float(SONAR_OFFSET[0])
 #: A remembered point counts as in view (D11) when the sonar's nearest return is at most this much
 #: nearer (m): its own return, within the sonar's range noise.
 IN_VIEW_TOL: Final[float] = 0.05
@@ -195,8 +198,8 @@ def carry_point(x: float, y: float, left: int, u: float, v: float, c: float, s: 
                 x_back: float) -> tuple[float, float, int]:
     """A live remembered point (``left`` > 0 steps to go) one step on: moved by the AUV's velocity (u, v)
     and turned by its yaw over the step (c, s = cos, sin of r dt), dropped once ``x_back`` behind."""
-    x, y = x - u * dt, y - v * dt
-    x, y = c * x + s * y, -s * x + c * y  # the body turned by r dt: the point turns by -r dt
+    x, y = x - u * dt + SONAR_X, y - v * dt  # to the frame at the hull's centre, about which it yaws
+    x, y = c * x + s * y - SONAR_X, -s * x + c * y  # the body turned by r dt: the point turns by -r dt
     if x < -x_back:
         return x, y, 0
     return x, y, left - 1
@@ -232,6 +235,14 @@ def point_push(x: float, y: float, left: int, d_o: float, fan_half: float, c_saf
         return 0.0, -gain if y > 0.0 else gain
     k = gain * (1.0 - c / c_safe) / c
     return -k * dx, -k * dy
+
+
+@nb.njit(cache=True)
+def reverse_room(room: float, u: float, rate: float, dt: float, cap: float) -> float:
+    """D13: the water behind the stern the AUV has come through (m, at most ``cap``), one step on: its
+    surge ``u`` (m/s, dead-reckoned) adds to it or uses it up, and a yaw of ``rate`` dt takes the stern
+    HULL_HALF_LENGTH |rate| dt sideways out of its own track. 0 at the start: nothing behind was seen."""
+    return max(0.0, min(cap, room + u * dt) - HULL_HALF_LENGTH * abs(rate) * dt)
 
 
 @nb.njit(cache=True)

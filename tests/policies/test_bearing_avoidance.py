@@ -26,7 +26,7 @@ DT, SAFE = CONTROL_DT, SAFE_AREA
     (0.3, 0.1, 0.5),  # dead ahead (|bearing| < reverse_bearing): lambda decides
 ])
 def test_eq4_sway_reversed_away_from_a_close_return_on_its_side(d_o: float, bearing: float, expected: float) -> None:
-    cfg = DogWalkingConfig(memory_range=0.0)
+    cfg = DogWalkingConfig(memory_range=0.0, reverse_room=0.0)  # D13 off: it would stop the backing at rest
     auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
     obs[f["sonar_range"]], obs[f["sonar_bearing"]] = d_o, bearing
     a = auv.act(obs)
@@ -46,8 +46,11 @@ def test_return_memory_stores_per_side_and_dead_reckons_out_of_view() -> None:
     for _ in range(50):
         px, py, pl = K.return_memory(4.0, 0.0, -1.0, px, py, pl, 0.1, 0.0, 0.0, DT, d, b, n, 0.8)
     assert (px, py, pl) == pytest.approx((x - 0.5, y, n - 50))
+    # The body yaws about its centre, 0.2 m behind the sonar: the point turns by -r dt about the centre.
     rx, ry, _ = K.return_memory(4.0, 0.0, -1.0, 0.0, -0.5, n, 0.0, 0.0, 0.1, DT, d, b, n, 0.8)
-    assert math.atan2(ry, rx) == pytest.approx(-math.pi / 2 - 0.01)
+    cx = K.SONAR_X
+    assert math.atan2(ry, rx + cx) == pytest.approx(math.atan2(-0.5, cx) - 0.01)
+    assert math.hypot(rx + cx, ry) == pytest.approx(math.hypot(cx, -0.5))
     # Dropped once further behind than the box, and when the hold runs out.
     assert K.return_memory(4.0, 0.0, -1.0, -0.795, -0.5, n, 0.1, 0.0, 0.0, DT, d, b, n, 0.8)[2] == 0
     assert K.return_memory(4.0, 0.0, -1.0, 0.0, -0.5, 1, 0.0, 0.0, 0.0, DT, d, b, n, 0.8)[2] == 0
@@ -72,13 +75,13 @@ def test_memory_side_is_a_return_beside_the_hull_the_sonar_cannot_see(mx: float,
 @pytest.mark.parametrize("side", [1.0, -1.0])
 def test_no_sway_toward_a_remembered_return_beside_the_hull(side: float) -> None:
     """A return passes out of the fan on one side; V u then pulls the AUV that way (the ASV's tag off to
-    that side): V u's sway toward it is scaled by memory_visual_gain (0 and the default 0.5) while it
-    is beside the hull, and the AUV backs off (it lies ahead of the sonar); V u toward the other side is
-    not touched, and without the memory the pull goes through. (Abeam extent 0.6 m: the point, 0.27 m
+    that side): V u's sway toward it is scaled by memory_visual_gain (0 and the default) while it
+    is beside the hull, and the AUV backs off (it lies ahead of the sonar; D13 off, which would stop a
+    backing at rest); V u toward the other side is not touched, and without the memory the pull goes through. (Abeam extent 0.6 m: the point, 0.27 m
     off the hull, is beyond D11's push and beyond d_safe, so eq. (4) stays off.)"""
     pull = side * DogWalkingConfig().auv_rho * DogWalkingConfig().auv_xi_max[1] * 0.2 / SAFE[0]
     for gain in (0.0, DogWalkingConfig().memory_visual_gain):
-        cfg = DogWalkingConfig(memory_visual_gain=gain, memory_box=(0.4, 1.2, 0.6))
+        cfg = DogWalkingConfig(memory_visual_gain=gain, memory_box=(0.4, 1.2, 0.6), reverse_room=0.0)
         auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
         obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.62, side * 1.13  # at the fan's edge (no eq. (4))
         auv.act(obs)
@@ -265,8 +268,8 @@ def test_every_sector_return_on_a_side_is_remembered_with_memory_map(memory_map:
 def test_the_controller_pushes_once_off_a_remembered_point_close_to_the_hull(memory_points: int) -> None:
     """D11 through the controller: a return stored at the left fan edge, 0.12 m off the hull, then out of
     view: the AUV at rest is pushed away from it by point_push's amount once, whether D7 alone holds the
-    point or D9 holds a copy too."""
-    cfg = DogWalkingConfig(d_safe=0.3, d_hold=0.3, memory_points=memory_points)  # no eq. (4) at 0.35 m
+    point or D9 holds a copy too (D13 off: it would stop the push's backing at rest)."""
+    cfg = DogWalkingConfig(d_safe=0.3, d_hold=0.3, memory_points=memory_points, reverse_room=0.0)  # no eq. (4) at 0.35 m
     auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
     r, b = 0.35, 1.13
     push = K.point_push(r * math.cos(b), r * math.sin(b), 10, 4.0, cfg.memory_fan, cfg.memory_push,
@@ -278,3 +281,39 @@ def test_the_controller_pushes_once_off_a_remembered_point_close_to_the_hull(mem
     assert auv.act(obs)[:2] == pytest.approx(push, rel=0.02)
     obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.3 * r, 0.0  # a nearer return ahead hides it too
     assert auv.act(obs)[:2] != pytest.approx([0.0, 0.0], abs=1e-3)
+
+
+def test_reverse_room_counts_the_water_it_has_come_through() -> None:
+    """D13's room: forward surge adds to it up to the cap, backing uses it up, a yaw takes the stern
+    HULL_HALF_LENGTH |r| dt out of its track, and it never goes below 0."""
+    cap = DogWalkingConfig().reverse_room
+    assert K.reverse_room(0.0, 0.2, 0.0, DT, cap) == pytest.approx(0.2 * DT)
+    assert K.reverse_room(cap, 0.2, 0.0, DT, cap) == pytest.approx(cap)
+    assert K.reverse_room(0.5, -0.2, 0.0, DT, cap) == pytest.approx(0.5 - 0.2 * DT)
+    assert K.reverse_room(0.5, 0.0, 0.4, DT, cap) == pytest.approx(0.5 - K.HULL_HALF_LENGTH * 0.4 * DT)
+    assert K.reverse_room(0.01, -0.2, 0.0, DT, cap) == 0.0
+
+
+def test_the_auv_backs_only_into_water_it_has_come_through() -> None:
+    """D13 through the controller: at rest, eq. (4)'s backing off a close return ahead is stopped (its
+    sway is not); after surging forward (the ASV's tag ahead) it backs, until the room it made is used
+    up by its own dead-reckoned backing; with D13 off it backs from the start."""
+    cfg = DogWalkingConfig()
+    auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.3, -0.1
+    a = auv.act(obs)
+    assert a[0] == 0.0 and a[1] != 0.0
+    off, f0, obs0 = auv_at_rest(cfg.replace(reverse_room=0.0), sonar_range=4.0)
+    obs0[f0["sonar_range"]], obs0[f0["sonar_bearing"]] = 0.3, -0.1
+    assert off.act(obs0)[0] < 0.0
+    auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    obs[f["tag_pixel"]] = (0.0, -0.5)  # the ASV's tag ahead (-y: forward): V u surges forward
+    for _ in range(30):
+        assert auv.act(obs)[0] > 0.0
+    room = auv._core.state[0, K.S_ROOM]  # the kernel state row (test only)
+    assert 0.0 < room < cfg.reverse_room
+    obs[f["tag_pixel"]] = (0.0, 0.0)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.3, -0.1
+    backing = [auv.act(obs)[0] for _ in range(200)]
+    first_stop = next(i for i, u in enumerate(backing) if u == 0.0)
+    assert first_stop > 0 and all(u < 0.0 for u in backing[:first_stop])

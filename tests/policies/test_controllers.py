@@ -180,7 +180,7 @@ def test_held_repulsion_is_lateral_only_and_saturated() -> None:
 def test_auv_controller_keeps_avoiding_while_the_obstacle_is_abeam(lam0: int) -> None:
     env = dogwalk_env.parallel_env(scenario="case1")
     f = env.observation_fields("auv")
-    cfg = DogWalkingConfig(lam0=lam0, avoid_hold=1.0)
+    cfg = DogWalkingConfig(lam0=lam0, avoid_hold=1.0, reverse_room=0.0)  # D13 would stop the backing at rest
     auv = AUVController(f, DT, SAFE, cfg)
     obs = np.zeros(env.observation_space("auv").shape, dtype=np.float32)
     obs[f["tag_detected"]] = 1.0  # ASV tag centred: V u^U = 0
