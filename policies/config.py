@@ -168,7 +168,7 @@ class DogWalkingConfig:
     memory_bearing: float = 0.8  # 0.6-1.0 the same
     memory_hold: float = 120.0  # Round 6 (60 s before; 180 s the same); dropped sooner once x_back behind
     memory_box: tuple[float, float, float] = (0.4, 1.2, 0.5)  # Round 6: abeam 0.5 m (Round 5: 0.6, behind 1.2)
-    memory_visual_gain: float = 0.25  # Round 7 (Round 6: 0.5)
+    memory_visual_gain: float = 0.5  # Round 6 (0 before)
     memory_fan: float = 1.0
     memory_surge: float = 0.2
     sector_range: float = 0.0
@@ -182,7 +182,7 @@ class DogWalkingConfig:
     memory_map: bool = True  # D12, Round 6
     memory_push: float = 0.15  # D11, Round 6
     memory_push_gain: float = 1.0
-    reverse_room: float = 1.2  # D13, Round 7
+    reverse_room: float = 0.0  # D13, Round 7: off (it costs in currents)
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:

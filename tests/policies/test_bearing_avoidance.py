@@ -286,7 +286,7 @@ def test_the_controller_pushes_once_off_a_remembered_point_close_to_the_hull(mem
 def test_reverse_room_counts_the_water_it_has_come_through() -> None:
     """D13's room: forward surge adds to it up to the cap, backing uses it up, a yaw takes the stern
     HULL_HALF_LENGTH |r| dt out of its track, and it never goes below 0."""
-    cap = DogWalkingConfig().reverse_room
+    cap = 1.2
     assert K.reverse_room(0.0, 0.2, 0.0, DT, cap) == pytest.approx(0.2 * DT)
     assert K.reverse_room(cap, 0.2, 0.0, DT, cap) == pytest.approx(cap)
     assert K.reverse_room(0.5, -0.2, 0.0, DT, cap) == pytest.approx(0.5 - 0.2 * DT)
@@ -297,8 +297,8 @@ def test_reverse_room_counts_the_water_it_has_come_through() -> None:
 def test_the_auv_backs_only_into_water_it_has_come_through() -> None:
     """D13 through the controller: at rest, eq. (4)'s backing off a close return ahead is stopped (its
     sway is not); after surging forward (the ASV's tag ahead) it backs, until the room it made is used
-    up by its own dead-reckoned backing; with D13 off it backs from the start."""
-    cfg = DogWalkingConfig()
+    up by its own dead-reckoned backing; with D13 off (the default) it backs from the start."""
+    cfg = DogWalkingConfig(reverse_room=1.2)
     auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
     obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.3, -0.1
     a = auv.act(obs)
