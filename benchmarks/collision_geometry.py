@@ -6,7 +6,9 @@ the beam), whether eq. (4) or its hold was engaged in the last second, whether l
 obstacle's side, whether the AUV commanded sway toward it in most of the last second, whether the
 obstacle was ever in the sonar's +-65 deg fan within 1.2 m and how long before, and whether D7's memory
 held a point beside the hull on that side. Ground truth (poses, obstacles) is read for this diagnosis
-only. Then the dead reckoning's velocity error (command vs D8's model) against the true body velocity.
+only. For each wall hit: whether the wall lay behind the beam, whether the AUV was backing (surge
+command < 0 in most of the last second) and whether it was the end wall it started by (Round 7). Then
+the dead reckoning's velocity error (command vs D8's model) against the true body velocity.
 ``python benchmarks/collision_geometry.py [--set FIELD=VALUE ...]`` (about 60 s; the defaults, or e.g.
 Round 4's memory: ``--set dead_reckoning=command memory_points=0 memory_hold=30 memory_box=0.4,0.8,0.6``).
 """
@@ -50,7 +52,7 @@ def main() -> None:
     n, steps = args.episodes, 1300
     tanks = [random_tank(0, i, (1, 3)) for i in range(n)]
     pose, vel = np.full((steps, n, 6), np.nan), np.full((steps, n, 6), np.nan)
-    sway, out = np.full((steps, n), np.nan), np.full((steps, n), -1)
+    sway, surge, out = np.full((steps, n), np.nan), np.full((steps, n), np.nan), np.full((steps, n), -1)
     rec, mem, pred = np.full((steps, n, 8), np.nan), np.full((steps, n, 6), np.nan), np.full((steps, n, 2), np.nan)
     last: dict = {}
 
@@ -71,11 +73,11 @@ def main() -> None:
             pol.act = recording
             return
         pose[t], vel[t] = infos["true_pose"]["auv"], infos["true_velocity"]["auv"]
-        sway[t - 1] = np.asarray(last["a"]["auv"])[:, 1]
+        sway[t - 1], surge[t - 1] = np.asarray(last["a"]["auv"])[:, 1], np.asarray(last["a"]["auv"])[:, 0]
         out[t] = infos["outcome"]
 
     run_episodes(dog_walking_spec(cfg), tanks, list(range(n)), observer=observer, env_kwargs={"preset": "honest"})
-    rows = []
+    rows, walls = [], []
     for i in range(n):
         ends = np.flatnonzero(out[:, i] >= 0)
         if not len(ends) or out[ends[0], i] != 1:  # 1: collision
@@ -84,7 +86,11 @@ def main() -> None:
         x, y, psi = pose[te, i, 0], pose[te, i, 1], pose[te, i, 5]
         hit = min(tanks[i].obstacles, key=lambda o: o.footprint_distance(x, y))
         ang, d = _towards(hit, x, y)
-        if d > 0.45:  # the hull touched a wall, not this obstacle
+        if d > 0.45:  # the hull touched a wall, not this obstacle: where, and was it backing?
+            tank = tanks[i].tank
+            gap, wall_b = min((x, math.pi), (tank.length - x, 0.0), (y, -math.pi / 2), (tank.width - y, math.pi / 2))
+            walls.append((abs(_wrap(wall_b - psi)) > math.pi / 2, (surge[te - 10:te, i] < -0.02).mean() >= 0.5,
+                          wall_b in (0.0, math.pi) and abs(x - pose[1, i, 0]) < 0.5))
             continue
         b = _wrap(ang - psi)  # CCW + (left), FLU
         side = 1.0 if b > 0 else -1.0
@@ -104,6 +110,9 @@ def main() -> None:
               f"sway commanded toward it {int(q[:, 3].sum())}; ever in the fan within {SEEN_RANGE} m {int(q[:, 4].sum())}, "
               f"last seen {np.nanpercentile(q[:, 5], [25, 50, 75]).round(1)} s before; D7 point beside the hull "
               f"{int(q[:, 6].sum())}")
+    w = np.array(walls, dtype=bool).reshape(-1, 3)
+    print(f"wall collisions {len(w)}: behind the beam {int(w[:, 0].sum())}, backing in most of the last second "
+          f"{int(w[:, 1].sum())}, at the end wall within 0.5 m of the start {int(w[:, 2].sum())}")
     # The observer at step t sees the controller state after its call at t - 1: there S_LAST_* is the
     # command for the step to t (compared with the true velocity at t), while D8's state is its
     # estimate at t - 1 (so its pred[t + 1] is the estimate for t).

@@ -99,7 +99,8 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "dr_dq_u": _AUV.damping_quadratic[0], "dr_dq_v": _AUV.damping_quadratic[1],
         "dr_lag": _AUV.thruster_time_constant, "pm_points": cfg.memory_points,
         "push_c": cfg.memory_push, "push_gain": cfg.memory_push_gain,
-        "map": float(cfg.memory_map), "room": cfg.reverse_room,
+        "map": float(cfg.memory_map), "room": cfg.reverse_room, "room_close": cfg.reverse_close,
+        "barrier": cfg.sway_barrier,
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

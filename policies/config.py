@@ -116,6 +116,14 @@ class DogWalkingConfig:
             (normalised command) x (1 - clearance / memory_push), summed over the points (D9's, which
             hold every return D7's does, or D7's when memory_points = 0) and clipped to o_max: without a
             DVL a stopped sway command does not stop the drift.
+        reverse_room, reverse_close: D13 (opt-in, 0 = off): the AUV keeps the water it has come
+            through behind its stern (its dead-reckoned forward travel, at most reverse_room m, less its
+            backing and the stern's sideways sweep by yaw) and with none left commands no backward
+            surge, unless its nearest return is nearer than reverse_close (m). Off by default: it counts
+            travel through the water, and a current carries the AUV over ground it has not come through.
+        sway_barrier: D14 (1/s, 0 = off): the AUV's own model sway velocity toward an unseen
+            remembered point abreast of the hull may close at most sway_barrier x its clearance (m/s);
+            sway toward it is capped at that, and past it the AUV brakes, commanding the excess away.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -183,6 +191,8 @@ class DogWalkingConfig:
     memory_push: float = 0.15  # D11, Round 6
     memory_push_gain: float = 1.0
     reverse_room: float = 0.0  # D13, Round 7: off (it costs in currents)
+    reverse_close: float = 0.0  # D13: backs anyway from a return nearer than this (m)
+    sway_barrier: float = 0.5  # D14, Round 7
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -227,6 +237,8 @@ class DogWalkingConfig:
         check_number("memory_push", self.memory_push, lo=0.0)
         check_number("memory_push_gain", self.memory_push_gain, lo=0.0, hi=1.0)
         check_number("reverse_room", self.reverse_room, lo=0.0)
+        check_number("reverse_close", self.reverse_close, lo=0.0)
+        check_number("sway_barrier", self.sway_barrier, lo=0.0)
         check_number("sector_range", self.sector_range, lo=0.0)
         check_number("sector_bearing", self.sector_bearing, lo=0.0, hi=math.pi)
         check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)

@@ -34,7 +34,7 @@ from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the bloc
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, HULL_HALF_LENGTH, KERNEL_FILES, SONAR_X, T_O_TOL,
     ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, model_velocity,
     no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room, sector_centre,
-    sector_sides, sign, wrap, zone_code)
+    sector_sides, side_clearances, sign, sway_barrier, wrap, zone_code)
 
 # The controllers' kernels share the simulator's kernel cache (one per source version, the same for
 # every clone), instead of numba's in-tree __pycache__ keyed by this checkout's absolute path.
@@ -230,7 +230,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
-    "push_c", "push_gain", "map", "room",
+    "push_c", "push_gain", "map", "room", "room_close", "barrier",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -239,7 +239,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
- U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM) = range(len(AUV_PARAMS))
+ U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -483,9 +483,12 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                     p[U_PUSH_GAIN])
                 fx, fy = fx + gx, fy + gy
             surge, sway = surge + clip(fx, p[U_O_X]), sway + clip(fy, p[U_O_Y])
+        if p[U_BARRIER] > 0.0 and k_pts > 0:  # D14: close on an unseen remembered point slowly, by its own model
+            c_l, c_r = side_clearances(ns[S_PM:S_PM + 6 * MAX_MEMORY_POINTS], d_o, p[U_FAN_HALF])
+            sway = sway_barrier(sway, v_dr, c_l, c_r, p[U_BARRIER], p[U_V_SCALE])
         if p[U_ROOM] > 0.0:  # D13: its sonar looks ahead, so it backs only into water it has come through
             ns[S_ROOM] = reverse_room(s[S_ROOM], u_dr, rate, p[U_DT], p[U_ROOM])
-            surge = max(surge, 0.0) if ns[S_ROOM] <= 0.0 else surge
+            surge = max(surge, 0.0) if ns[S_ROOM] <= 0.0 and d_o > p[U_ROOM_CLOSE] else surge
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
         heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
                                                  p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])

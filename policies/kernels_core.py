@@ -218,6 +218,45 @@ def no_sway_toward(o_sway: float, v_sway: float, blocked_left: bool, blocked_rig
 
 
 @nb.njit(cache=True)
+def hull_offset(x: float, y: float) -> tuple[float, float, float]:
+    """(dx, dy, distance) from the hull's footprint's nearest point to a point (x, y from the sonar)."""
+    dx = x - HULL_BOW if x > HULL_BOW else (x - HULL_STERN if x < HULL_STERN else 0.0)
+    dy = y - HULL_HALF_BEAM if y > HULL_HALF_BEAM else (y + HULL_HALF_BEAM if y < -HULL_HALF_BEAM else 0.0)
+    return dx, dy, math.hypot(dx, dy)
+
+
+@nb.njit(cache=True)
+def sway_barrier(sway: float, v: float, c_left: float, c_right: float, rate: float, v_scale: float) -> float:
+    """D14: the sway command (normalised, ``v_scale`` m/s per unit) such that the AUV's own model
+    velocity ``v`` (m/s, + left) closes on a side's nearest unseen remembered point (clearance c m) at
+    most ``rate`` c: toward it at most that, and past it braking, the excess commanded away (without a
+    DVL a stopped command does not stop the BlueROV2's sway: it coasts)."""
+    for side, c in ((1.0, c_left), (-1.0, c_right)):
+        allowed, toward = rate * c, side * v
+        cap = -(toward - allowed) / v_scale if toward > allowed else allowed / v_scale
+        if sway * side > cap:
+            sway = side * cap
+    return sway
+
+
+@nb.njit(cache=True)
+def side_clearances(points: np.ndarray, d_o: float, fan_half: float) -> tuple[float, float]:
+    """(left, right) clearance (m) from the hull's footprint to the nearest live remembered point
+    (x, y, steps left per row of ``points``) out of the sonar's view abreast of it (|y| > half beam)."""
+    c_l, c_r = np.inf, np.inf
+    for k in range(points.shape[0] // 3):
+        x, y, n = points[3 * k], points[3 * k + 1], points[3 * k + 2]
+        if n <= 0 or abs(y) <= HULL_HALF_BEAM or in_view(x, y, d_o, fan_half, IN_VIEW_TOL):
+            continue
+        c = hull_offset(x, y)[2]
+        if y > 0.0:
+            c_l = min(c_l, c)
+        else:
+            c_r = min(c_r, c)
+    return c_l, c_r
+
+
+@nb.njit(cache=True)
 def point_push(x: float, y: float, left: int, d_o: float, fan_half: float, c_safe: float,
                gain: float) -> tuple[float, float]:
     """D11: the push (surge, sway, normalised) away from a live remembered point (x, y from the sonar,
@@ -226,9 +265,7 @@ def point_push(x: float, y: float, left: int, d_o: float, fan_half: float, c_saf
     c_safe) along the line from the point to the nearest point of the hull."""
     if left <= 0 or in_view(x, y, d_o, fan_half, IN_VIEW_TOL):
         return 0.0, 0.0
-    dx = x - HULL_BOW if x > HULL_BOW else (x - HULL_STERN if x < HULL_STERN else 0.0)
-    dy = y - HULL_HALF_BEAM if y > HULL_HALF_BEAM else (y + HULL_HALF_BEAM if y < -HULL_HALF_BEAM else 0.0)
-    c = math.hypot(dx, dy)
+    dx, dy, c = hull_offset(x, y)
     if c >= c_safe:
         return 0.0, 0.0
     if c < 1e-9:  # on the hull (the memory is off by its dead reckoning): straight out sideways

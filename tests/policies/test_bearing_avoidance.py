@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from dogwalk_policies import kernels as K
+from dogwalk_policies import kernels_core as KC
 from dogwalk_policies.config import DogWalkingConfig
 from tests.helpers import CONTROL_DT, SAFE_AREA, auv_at_rest
 
@@ -317,3 +318,50 @@ def test_the_auv_backs_only_into_water_it_has_come_through() -> None:
     backing = [auv.act(obs)[0] for _ in range(200)]
     first_stop = next(i for i, u in enumerate(backing) if u == 0.0)
     assert first_stop > 0 and all(u < 0.0 for u in backing[:first_stop])
+
+
+def test_sway_barrier_caps_and_brakes_by_the_clearance() -> None:
+    """D14's rule: toward a side with an unseen point c m off, the command is capped at rate c (in
+    normalised units of v_scale); moving toward it faster than that, the excess is commanded away; the
+    other side and a side with nothing remembered are not touched."""
+    rate, vs, inf = 0.5, 0.45, math.inf
+    assert KC.sway_barrier(0.4, 0.0, 0.1, inf, rate, vs) == pytest.approx(rate * 0.1 / vs)  # capped
+    assert KC.sway_barrier(0.02, 0.0, 0.1, inf, rate, vs) == 0.02  # under the cap
+    assert KC.sway_barrier(0.4, 0.08, 0.1, inf, rate, vs) == pytest.approx(-(0.08 - rate * 0.1) / vs)  # brakes
+    assert KC.sway_barrier(-0.4, 0.0, 0.1, inf, rate, vs) == -0.4  # away from it
+    assert KC.sway_barrier(-0.4, -0.1, inf, 0.05, rate, vs) == pytest.approx((0.1 - rate * 0.05) / vs)  # right side
+    assert KC.sway_barrier(0.4, 0.2, inf, inf, rate, vs) == 0.4  # nothing remembered
+
+
+def test_side_clearances_take_the_nearest_unseen_point_abreast() -> None:
+    """The clearance per side from the hull's footprint (the sonar 0.2 m ahead of its centre) to the
+    nearest live point out of view abreast of the hull: a point in view, an expired one and one
+    within the hull's beam ahead do not count."""
+    half = KC.HULL_HALF_BEAM
+    pts = np.array([-0.3, half + 0.10, 5,   # left, abeam, 0.10 m off
+                    -0.3, half + 0.05, 0,   # expired
+                    -0.3, -(half + 0.2), 5,  # right, abeam, 0.2 m off
+                    0.6, 0.0, 5,             # ahead within the beam: sway does not close on it
+                    0.5, half + 0.02, 5])    # in the fan, in view (no nearer return): the sonar has it
+    c_l, c_r = KC.side_clearances(pts, 4.0, DogWalkingConfig().memory_fan)
+    assert c_l == pytest.approx(0.10) and c_r == pytest.approx(0.2)
+    assert KC.side_clearances(pts[:3] * np.array([1, 1, 0]), 4.0, 1.0) == (math.inf, math.inf)
+
+
+def test_the_controller_brakes_its_sway_toward_a_remembered_point() -> None:
+    """D14 through the controller: a return stored at the left fan edge, then out of view 0.25 m off the
+    hull; the ASV's tag off to the left pulls V u left: with the barrier the sway command is capped at
+    sway_barrier x clearance, without it V u's half-gain pull goes through."""
+    cmds = {}
+    for rate in (0.0, DogWalkingConfig().sway_barrier):
+        cfg = DogWalkingConfig(sway_barrier=rate, reverse_room=0.0, memory_push=0.0)
+        auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+        obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.62, 1.13  # at the left fan edge
+        auv.act(obs)
+        obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 4.0, 0.0
+        obs[f["tag_pixel"]] = (0.5, 0.0)  # V u sways left
+        cmds[rate] = auv.act(obs)[1]
+    x, y = 0.62 * math.cos(1.13), 0.62 * math.sin(1.13)
+    clearance = KC.hull_offset(x, y)[2]
+    cap = DogWalkingConfig().sway_barrier * clearance / DogWalkingConfig().auv_speed[1]
+    assert cmds[0.0] > cap and cmds[DogWalkingConfig().sway_barrier] == pytest.approx(cap, rel=0.02)

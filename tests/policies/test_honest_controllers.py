@@ -211,7 +211,8 @@ def test_the_auv_reads_tag_age_by_name_when_the_camera_has_it() -> None:
 def test_the_auv_reads_sonar_sectors_by_name_and_round_2_is_unchanged_without_them() -> None:
     """Round 3 (docs/controllers.md): the kernel reads the fan's sectors by name (-1 without them); the
     sectors split right to left; a sector guard stops eq. (4)'s sway toward a side blocked behind a
-    nearer return, and by default (guard and sector memory off) the sectors change no command."""
+    nearer return, and with the guard and sector memory off (their defaults) the sectors change no
+    command (D14 off: it brakes toward the points D12 stores from the sectors, a later round's)."""
     env = dogwalk_env.parallel_env(scenario="case1")
     fields = dict(env.observation_fields("auv"))
     n = env.observation_space("auv").shape[0]
@@ -233,7 +234,7 @@ def test_the_auv_reads_sonar_sectors_by_name_and_round_2_is_unchanged_without_th
 
     blocked, clear = sec.copy(), np.full(9, 4.0)
     blocked[4] = clear[4] = 0.3
-    base = DogWalkingConfig(lam0=1)
+    base = DogWalkingConfig(lam0=1, sway_barrier=0.0)
     assert sway(base, blocked) == sway(base, clear) > 0.0  # off by default: round 2's command
     guard = base.replace(sector_range=0.6)
     assert sway(guard, clear) > 0.0 and sway(guard, blocked) == 0.0  # the left is blocked behind d_O
