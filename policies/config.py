@@ -119,11 +119,13 @@ class DogWalkingConfig:
         reverse_room, reverse_close: D13 (opt-in, 0 = off): the AUV keeps the water it has come
             through behind its stern (its dead-reckoned forward travel, at most reverse_room m, less its
             backing and the stern's sideways sweep by yaw) and with none left commands no backward
-            surge, unless its nearest return is nearer than reverse_close (m). Off by default: it counts
-            travel through the water, and a current carries the AUV over ground it has not come through.
-        sway_barrier: D14 (1/s, 0 = off): the AUV's own model sway velocity toward an unseen
-            remembered point abreast of the hull may close at most sway_barrier x its clearance (m/s);
-            sway toward it is capped at that, and past it the AUV brakes, commanding the excess away.
+            surge, unless its nearest return is nearer than reverse_close (m). It stops the command, not
+            the coast (the AUV backs on by its momentum). Off by default: it counts travel through the
+            water, and a current carries the AUV over ground it has not come through.
+        sway_barrier: D14 (1/s, 0 = off): the sway velocity the memory's dead reckoning uses (D8's
+            model, or the last command with dead_reckoning="command") toward an unseen D9 point abreast
+            of the hull may close at most sway_barrier x its clearance (m/s); sway toward it is capped at
+            that, and past it the AUV brakes, commanding the excess away. Needs memory_points > 0.
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 

@@ -112,7 +112,7 @@ def mechanism_options(off: frozenset[str] | set[str] | tuple[str, ...] = (), con
     * ``lambda_inference``: the AUV's reading of that turn, eq. (7) (lambda stays ``lam0``);
     * ``avoidance_memory``: the AUV's avoidance memory (docs/controllers.md): no hold after the sonar
       loses the obstacle (``avoid_hold = 0``), none while it is still near (``d_hold = d_safe``) and no
-      remembered return (``memory_range = 0``: D7, D9, D12 and so D11 off), so eq. (4) acts alone.
+      remembered return (``memory_range = 0``: D7, D9, D12 and so D11 and D14 off), so eq. (4) acts alone.
     """
     unknown = sorted(set(off) - set(MECHANISMS))
     if unknown:

@@ -230,13 +230,22 @@ def sway_barrier(sway: float, v: float, c_left: float, c_right: float, rate: flo
     """D14: the sway command (normalised, ``v_scale`` m/s per unit) such that the AUV's own model
     velocity ``v`` (m/s, + left) closes on a side's nearest unseen remembered point (clearance c m) at
     most ``rate`` c: toward it at most that, and past it braking, the excess commanded away (without a
-    DVL a stopped command does not stop the BlueROV2's sway: it coasts)."""
-    for side, c in ((1.0, c_left), (-1.0, c_right)):
-        allowed, toward = rate * c, side * v
-        cap = -(toward - allowed) / v_scale if toward > allowed else allowed / v_scale
-        if sway * side > cap:
-            sway = side * cap
-    return sway
+    DVL a stopped command does not stop the BlueROV2's sway: it coasts). The left point bounds the
+    command from above, the right one from below; where the two bounds cross (both sides close), the
+    command is their midpoint, the same rule for either side."""
+    upper = barrier_bound(v, c_left, rate, v_scale)
+    lower = -barrier_bound(-v, c_right, rate, v_scale)
+    if upper < lower:
+        return 0.5 * (upper + lower)
+    return min(max(sway, lower), upper)
+
+
+@nb.njit(cache=True)
+def barrier_bound(toward: float, c: float, rate: float, v_scale: float) -> float:
+    """D14's largest command toward a point at clearance ``c`` (inf: none) given the model velocity
+    ``toward`` it (m/s): rate c / v_scale, or, moving toward it faster than rate c, minus the excess."""
+    allowed = rate * c
+    return -(toward - allowed) / v_scale if toward > allowed else allowed / v_scale
 
 
 @nb.njit(cache=True)

@@ -323,7 +323,8 @@ def test_the_auv_backs_only_into_water_it_has_come_through() -> None:
 def test_sway_barrier_caps_and_brakes_by_the_clearance() -> None:
     """D14's rule: toward a side with an unseen point c m off, the command is capped at rate c (in
     normalised units of v_scale); moving toward it faster than that, the excess is commanded away; the
-    other side and a side with nothing remembered are not touched."""
+    other side and a side with nothing remembered are not touched; with points on both sides the
+    bounds cross only when it must brake, and then it takes their midpoint, the same either way."""
     rate, vs, inf = 0.5, 0.45, math.inf
     assert KC.sway_barrier(0.4, 0.0, 0.1, inf, rate, vs) == pytest.approx(rate * 0.1 / vs)  # capped
     assert KC.sway_barrier(0.02, 0.0, 0.1, inf, rate, vs) == 0.02  # under the cap
@@ -331,27 +332,36 @@ def test_sway_barrier_caps_and_brakes_by_the_clearance() -> None:
     assert KC.sway_barrier(-0.4, 0.0, 0.1, inf, rate, vs) == -0.4  # away from it
     assert KC.sway_barrier(-0.4, -0.1, inf, 0.05, rate, vs) == pytest.approx((0.1 - rate * 0.05) / vs)  # right side
     assert KC.sway_barrier(0.4, 0.2, inf, inf, rate, vs) == 0.4  # nothing remembered
+    assert KC.sway_barrier(0.3, 0.0, 0.1, 0.1, rate, vs) == pytest.approx(rate * 0.1 / vs)  # both sides, at rest
+    left = KC.sway_barrier(0.0, 0.3, 0.1, 0.1, rate, vs)  # moving left fast between two close points
+    right = KC.sway_barrier(0.0, -0.3, 0.1, 0.1, rate, vs)
+    assert left < 0.0 and right == pytest.approx(-left)  # brakes, mirror-symmetric
 
 
 def test_side_clearances_take_the_nearest_unseen_point_abreast() -> None:
     """The clearance per side from the hull's footprint (the sonar 0.2 m ahead of its centre) to the
     nearest live point out of view abreast of the hull: a point in view, an expired one and one
     within the hull's beam ahead do not count."""
-    half = KC.HULL_HALF_BEAM
-    pts = np.array([-0.3, half + 0.10, 5,   # left, abeam, 0.10 m off
+    half, bow, fan = KC.HULL_HALF_BEAM, KC.HULL_BOW, DogWalkingConfig().memory_fan
+    ahead_x = bow + 0.02  # 0.02 m ahead of the bow within the beam: nearer than the others
+    seen = (0.36 * math.cos(fan - 0.05), 0.36 * math.sin(fan - 0.05))  # in the fan at 0.36 m: in view
+    assert seen[1] > half and KC.hull_offset(*seen)[2] < 0.2
+    pts = np.array([-0.3, half + 0.30, 5,   # left, abeam, 0.30 m off
                     -0.3, half + 0.05, 0,   # expired
                     -0.3, -(half + 0.2), 5,  # right, abeam, 0.2 m off
-                    0.6, 0.0, 5,             # ahead within the beam: sway does not close on it
-                    0.5, half + 0.02, 5])    # in the fan, in view (no nearer return): the sonar has it
-    c_l, c_r = KC.side_clearances(pts, 4.0, DogWalkingConfig().memory_fan)
-    assert c_l == pytest.approx(0.10) and c_r == pytest.approx(0.2)
+                    ahead_x, -0.01, 5,       # ahead within the beam: sway does not close on it
+                    seen[0], seen[1], 5])    # in view (no nearer return): the sonar has it
+    c_l, c_r = KC.side_clearances(pts, 4.0, fan)
+    assert c_l == pytest.approx(0.30) and c_r == pytest.approx(0.2)
+    assert KC.side_clearances(pts, 0.1, fan)[0] == pytest.approx(KC.hull_offset(*seen)[2])  # hidden now
     assert KC.side_clearances(pts[:3] * np.array([1, 1, 0]), 4.0, 1.0) == (math.inf, math.inf)
 
 
 def test_the_controller_brakes_its_sway_toward_a_remembered_point() -> None:
-    """D14 through the controller: a return stored at the left fan edge, then out of view 0.25 m off the
-    hull; the ASV's tag off to the left pulls V u left: with the barrier the sway command is capped at
-    sway_barrier x clearance, without it V u's half-gain pull goes through."""
+    """D14 through the controller: a return stored at the left fan edge, then out of view (0.36 m off
+    the hull, outside memory_box's 0.5 m abeam, so V u is not scaled); the ASV's tag off to the left
+    pulls V u left: with the barrier the sway command at rest is capped at sway_barrier x clearance,
+    without it the pull goes through."""
     cmds = {}
     for rate in (0.0, DogWalkingConfig().sway_barrier):
         cfg = DogWalkingConfig(sway_barrier=rate, reverse_room=0.0, memory_push=0.0)
