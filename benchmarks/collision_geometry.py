@@ -73,7 +73,8 @@ def main() -> None:
             pol.act = recording
             return
         pose[t], vel[t] = infos["true_pose"]["auv"], infos["true_velocity"]["auv"]
-        sway[t - 1], surge[t - 1] = np.asarray(last["a"]["auv"])[:, 1], np.asarray(last["a"]["auv"])[:, 0]
+        a = np.asarray(last["a"]["auv"])
+        sway[t - 1], surge[t - 1] = a[:, 1], a[:, 0]
         out[t] = infos["outcome"]
 
     run_episodes(dog_walking_spec(cfg), tanks, list(range(n)), observer=observer, env_kwargs={"preset": "honest"})
@@ -88,7 +89,7 @@ def main() -> None:
         ang, d = _towards(hit, x, y)
         if d > 0.45:  # the hull touched a wall, not this obstacle: where, and was it backing?
             tank = tanks[i].tank
-            gap, wall_b = min((x, math.pi), (tank.length - x, 0.0), (y, -math.pi / 2), (tank.width - y, math.pi / 2))
+            _, wall_b = min((x, math.pi), (tank.length - x, 0.0), (y, -math.pi / 2), (tank.width - y, math.pi / 2))
             walls.append((abs(_wrap(wall_b - psi)) > math.pi / 2, (surge[te - 10:te, i] < -0.02).mean() >= 0.5,
                           wall_b in (0.0, math.pi) and abs(x - pose[1, i, 0]) < 0.5))
             continue

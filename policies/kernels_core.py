@@ -31,12 +31,12 @@ AVOID_OFF: Final[int] = 0
 AVOID_ACTIVE: Final[int] = 1
 AVOID_HOLD: Final[int] = 2
 #: The AUV hull's footprint in the sonar's frame (m), where the memory keeps its points (D11).
-HULL_BOW: Final[float] = 0.5 * AUV_HULL[0] - float(SONAR_OFFSET[0])
-HULL_STERN: Final[float] = -0.5 * AUV_HULL[0] - float(SONAR_OFFSET[0])
-HULL_HALF_BEAM: Final[float] = 0.5 * AUV_HULL[1]
-HULL_HALF_LENGTH: Final[float] = 0.5 * AUV_HULL[0]
 #: The sonar's offset ahead of the AUV's centre (m): the body yaws about its centre, not the sonar.
 SONAR_X: Final[float] = float(SONAR_OFFSET[0])
+HULL_HALF_LENGTH: Final[float] = 0.5 * AUV_HULL[0]
+HULL_BOW: Final[float] = HULL_HALF_LENGTH - SONAR_X
+HULL_STERN: Final[float] = -HULL_HALF_LENGTH - SONAR_X
+HULL_HALF_BEAM: Final[float] = 0.5 * AUV_HULL[1]
 #: A remembered point counts as in view (D11) when the sonar's nearest return is at most this much
 #: nearer (m): its own return, within the sonar's range noise.
 IN_VIEW_TOL: Final[float] = 0.05
@@ -226,6 +226,15 @@ def hull_offset(x: float, y: float) -> tuple[float, float, float]:
 
 
 @nb.njit(cache=True)
+def unseen_offset(x: float, y: float, left: int, d_o: float, fan_half: float) -> tuple[float, float, float]:
+    """:func:`hull_offset` of a live remembered point (``left`` > 0 steps to go) the sonar cannot see
+    now (out of the fan, or behind a nearer return ``d_o``); distance inf for any other (D11, D14)."""
+    if left <= 0 or in_view(x, y, d_o, fan_half, IN_VIEW_TOL):
+        return 0.0, 0.0, np.inf
+    return hull_offset(x, y)
+
+
+@nb.njit(cache=True)
 def sway_barrier(sway: float, v: float, c_left: float, c_right: float, rate: float, v_scale: float) -> float:
     """D14: the sway command (normalised, ``v_scale`` m/s per unit) such that the AUV's own model
     velocity ``v`` (m/s, + left) closes on a side's nearest unseen remembered point (clearance c m) at
@@ -254,10 +263,10 @@ def side_clearances(points: np.ndarray, d_o: float, fan_half: float) -> tuple[fl
     (x, y, steps left per row of ``points``) out of the sonar's view abreast of it (|y| > half beam)."""
     c_l, c_r = np.inf, np.inf
     for k in range(points.shape[0] // 3):
-        x, y, n = points[3 * k], points[3 * k + 1], points[3 * k + 2]
-        if n <= 0 or abs(y) <= HULL_HALF_BEAM or in_view(x, y, d_o, fan_half, IN_VIEW_TOL):
+        y = points[3 * k + 1]
+        if abs(y) <= HULL_HALF_BEAM:
             continue
-        c = hull_offset(x, y)[2]
+        c = unseen_offset(points[3 * k], y, int(points[3 * k + 2]), d_o, fan_half)[2]
         if y > 0.0:
             c_l = min(c_l, c)
         else:
@@ -272,10 +281,8 @@ def point_push(x: float, y: float, left: int, d_o: float, fan_half: float, c_saf
     ``left`` > 0 steps to go) out of the sonar's view (outside the fan, or behind a return ``d_o``
     nearer than it), whose distance c to the hull's footprint is under ``c_safe``: ``gain`` (1 - c /
     c_safe) along the line from the point to the nearest point of the hull."""
-    if left <= 0 or in_view(x, y, d_o, fan_half, IN_VIEW_TOL):
-        return 0.0, 0.0
-    dx, dy, c = hull_offset(x, y)
-    if c >= c_safe:
+    dx, dy, c = unseen_offset(x, y, left, d_o, fan_half)
+    if c >= c_safe:  # also none when the point is not live or in view (c = inf)
         return 0.0, 0.0
     if c < 1e-9:  # on the hull (the memory is off by its dead reckoning): straight out sideways
         return 0.0, -gain if y > 0.0 else gain
