@@ -32,12 +32,11 @@ from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
 from dogwalk_policies.config import MAX_MEMORY_POINTS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, HULL_HALF_LENGTH, KERNEL_FILES, SONAR_X, T_O_TOL,
-    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, model_velocity,
+    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, launch_guard, memory_side, model_velocity,
     no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room, sector_centre,
     sector_sides, side_clearances, sign, sway_barrier, wrap, zone_code)
 
-# The controllers' kernels share the simulator's kernel cache (one per source version, the same for
-# every clone), instead of numba's in-tree __pycache__ keyed by this checkout's absolute path.
+# The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
 register_root(Path(__file__).resolve().parent, KERNEL_FILES)
 
 # --------------------------------------------------------------------------------------------------
@@ -230,7 +229,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
-    "push_c", "push_gain", "map", "room", "room_close", "barrier",
+    "push_c", "push_gain", "map", "room", "room_close", "barrier", "launch", "launch_rate",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -239,7 +238,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
- U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER) = range(len(AUV_PARAMS))
+ U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_LAUNCH, U_LAUNCH_RATE) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -250,14 +249,15 @@ AUV_STATE: Final[tuple[str, ...]] = (
     "r_x", "r_y", "r_left", "last_surge", "last_sway", "l_x", "l_y", "l_left",
     "dr_u", "dr_v", "dr_fu", "dr_fv",
     *(f"pm_{side}{k}_{c}" for side in "lr" for k in range(MAX_MEMORY_POINTS) for c in "xyn"), "room",
+    "launch_x", "launch_y", "launch_phi",
 )
 (SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
  S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT,
  S_D_STEP, S_D_HAS_LAST, S_D_LAST_T, S_D_LAST_YAW, S_D_LAST_X, S_D_LAST_Y, S_LAM_O,
  S_R_X, S_R_Y, S_R_LEFT, S_LAST_SURGE, S_LAST_SWAY, S_L_X, S_L_Y, S_L_LEFT,
- S_DR_U, S_DR_V, S_DR_FU, S_DR_FV) = range(len(AUV_STATE) - 6 * MAX_MEMORY_POINTS - 1)
+ S_DR_U, S_DR_V, S_DR_FU, S_DR_FV) = range(len(AUV_STATE) - 6 * MAX_MEMORY_POINTS - 4)
 S_PM: Final[int] = S_DR_FV + 1  # D9: MAX_MEMORY_POINTS x (x, y, steps left) per side, left first
-S_ROOM: Final[int] = S_PM + 6 * MAX_MEMORY_POINTS  # D13: water behind the stern it has come through (m)
+S_ROOM, S_LAUNCH = S_PM + 6 * MAX_MEMORY_POINTS, S_PM + 6 * MAX_MEMORY_POINTS + 1  # D13's room; D15's point
 AUV_BUF: Final[int] = len(AUV_STATE)
 AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold", "lam_o")
 #: AUV observation fields read, in ``ix`` order (checked against dogwalk_env.layout.AUV_OBSERVATION).
@@ -489,6 +489,9 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         if p[U_ROOM] > 0.0:  # D13: its sonar looks ahead, so it backs only into water it has come through
             ns[S_ROOM] = reverse_room(s[S_ROOM], u_dr, rate, p[U_DT], p[U_ROOM])
             surge = max(surge, 0.0) if ns[S_ROOM] <= 0.0 and d_o > p[U_ROOM_CLOSE] else surge
+        if p[U_LAUNCH] > 0.0:  # D15: behind and beside its launch point is water its sonar never saw
+            surge, sway = launch_guard(s[S_LAUNCH:], ns[S_LAUNCH:], surge, sway, u_dr, v_dr, rate, p[U_DT],
+                                       p[U_LAUNCH], p[U_LAUNCH_RATE], p[U_U_SCALE], p[U_V_SCALE])
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
         heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
                                                  p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])
