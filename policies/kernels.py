@@ -32,7 +32,7 @@ from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
 from dogwalk_policies.config import MAX_MEMORY_POINTS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, HULL_HALF_LENGTH, KERNEL_FILES, SONAR_X, T_O_TOL,
-    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, launch_guard, memory_side, model_velocity,
+    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, behind_launch, launch_guard, memory_side, model_velocity,
     no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room, sector_centre,
     sector_sides, side_clearances, sign, sway_barrier, wrap, zone_code)
 
@@ -229,7 +229,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
-    "push_c", "push_gain", "map", "room", "room_close", "barrier", "launch", "launch_rate",
+    "push_c", "push_gain", "map", "room", "room_close", "barrier", "launch", "launch_rate", "launch_close",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -238,7 +238,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
- U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_LAUNCH, U_LAUNCH_RATE) = range(len(AUV_PARAMS))
+ U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -473,6 +473,8 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                             point_feed(ns[base:end], sec[k], b_k, int(p[U_MEM_STEPS]), k_pts)
                 blk_l, blk_r = blk_l or beside > 0.0, blk_r or beside < 0.0
         o_sway, v_sway = no_sway_toward(o_sway, v_sway, blk_l, blk_r, p[U_MEM_VU])
+        if p[U_LAUNCH] > 0.0 and d_o > p[U_LAUNCH_CLOSE] and behind_launch(s[S_LAUNCH:S_LAUNCH + 3]):
+            o_surge = max(o_surge, 0.0)  # D15: behind the launch line eq. (4) backs off a close return only
         surge, sway = o_surge + v_surge, o_sway + v_sway
         if p[U_PUSH_C] > 0.0:  # D11: away from the remembered points the hull is closing on
             fx, fy = 0.0, 0.0
@@ -498,9 +500,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         actions[r, 0] = clip(surge, 1.0)
         actions[r, 1] = clip(sway, 1.0)
         ns[S_LAST_SURGE], ns[S_LAST_SWAY] = np.float64(actions[r, 0]), np.float64(actions[r, 1])
-        actions[r, 2] = heave
-        actions[r, 3] = roll
-        actions[r, 4] = pitch
+        actions[r, 2], actions[r, 3], actions[r, 4] = heave, roll, pitch
         actions[r, 5] = clip(v_yaw, 1.0)
         level = 0.0
         if level2_left > 0:

@@ -330,6 +330,19 @@ def launch_guard(old: np.ndarray, new: np.ndarray, surge: float, sway: float, u:
 
 
 @nb.njit(cache=True)
+def behind_launch(launch: np.ndarray) -> bool:
+    """D15: whether a footprint corner lies behind the beam line of the launch point (``launch``: x, y
+    from the hull's centre, m, and heading, rad from the bow, as :func:`launch_guard` carries them)."""
+    ax, ay = math.cos(launch[2]), math.sin(launch[2])
+    for k in range(4):
+        px = HULL_HALF_LENGTH if k < 2 else -HULL_HALF_LENGTH
+        py = HULL_HALF_BEAM if k % 2 == 0 else -HULL_HALF_BEAM
+        if (px - launch[0]) * ax + (py - launch[1]) * ay < 0.0:
+            return True
+    return False
+
+
+@nb.njit(cache=True)
 def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[float, float]:
     """The point nearest (cu, cv) with e . c <= b for the first ``n`` rows (e_x, e_y, b) of ``bounds``:
     itself, else the nearest of its projections on one bound's line and the lines' crossings that keep

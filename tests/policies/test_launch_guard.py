@@ -148,3 +148,26 @@ def test_the_controller_guards_its_sway_and_carries_the_launch_point() -> None:
         last = (float(got[0]), float(got[1]))
     assert launch[0] < 0.0 and launch[1] < 0.0 and launch[2] == 0.0  # it went forward and left
     assert np.all(off._core.state[0, K.S_LAUNCH:K.S_LAUNCH + 3] == 0.0)
+
+
+def test_behind_launch_names_a_corner_behind_the_launch_line() -> None:
+    """At the start the stern corners are behind the beam line; 1 m past it none is; with the launch
+    heading reversed the bow corners are."""
+    assert KC.behind_launch(np.zeros(3))
+    assert not KC.behind_launch(np.array([-1.0, 0.0, 0.0]))
+    assert not KC.behind_launch(np.array([-L - 1e-6, 0.3, 0.0]))  # the stern just past the line
+    assert KC.behind_launch(np.array([-1.0, 0.0, math.pi]))
+
+
+@pytest.mark.parametrize("d_o,backs", [(0.55, False), (0.40, True)])
+def test_behind_the_launch_line_eq4_backs_off_a_close_return_only(d_o: float, backs: bool) -> None:
+    """A return dead ahead within d_safe (0.6 m) at the start: off, eq. (4) backs the AUV off; with D15
+    it does not while the return is farther than launch_close (0.45 m) (the guard's cut of the sway
+    then leaves a small forward surge), and does nearer than that."""
+    base = DogWalkingConfig(lam0=1)
+    off, _, obs = auv_at_rest(base, sonar_range=d_o)
+    on, _, _ = auv_at_rest(base.replace(launch_clearance=RADIUS), sonar_range=d_o)
+    assert base.replace(launch_clearance=RADIUS).launch_close == 0.45 and d_o < base.d_safe
+    assert off.act(obs)[0] < -0.1
+    surge = float(on.act(obs)[0])
+    assert (surge < -0.1) if backs else (surge >= 0.0)
