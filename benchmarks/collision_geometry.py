@@ -9,7 +9,9 @@ held a point beside the hull on that side. Ground truth (poses, obstacles) is re
 only. For each wall hit: whether the wall lay behind the beam, whether the AUV was backing (surge
 command < 0 in most of the last second) and whether it was the end wall it started by (Round 7). Then
 the dead reckoning's velocity error (command vs D8's model) against the true body velocity.
-``python benchmarks/collision_geometry.py [--set FIELD=VALUE ...]`` (about 60 s; the defaults, or e.g.
+``python benchmarks/collision_geometry.py [--set FIELD=VALUE ...] [--walls]`` (about 60 s; ``--walls`` prints
+each wall hit: when, how far the AUV had got ahead of its start, its yaw from the wall's normal, the
+nearest obstacle at the start, and its commands over the last 2 s (Round 8); the defaults, or e.g.
 Round 4's memory: ``--set dead_reckoning=command memory_points=0 memory_hold=30 memory_box=0.4,0.8,0.6``).
 """
 
@@ -46,6 +48,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", nargs="*", default=[], help="DogWalkingConfig overrides, field=value")
     ap.add_argument("--episodes", type=int, default=500)
+    ap.add_argument("--walls", action="store_true", help="print each wall hit (Round 8)")
     args = ap.parse_args()
     cfg = DogWalkingConfig().replace(**_pairs(args.set))
     args.dead_reckoning = cfg.dead_reckoning
@@ -90,6 +93,14 @@ def main() -> None:
         if d > 0.45:  # the hull touched a wall, not this obstacle: where, and was it backing?
             tank = tanks[i].tank
             _, wall_b = min((x, math.pi), (tank.length - x, 0.0), (y, -math.pi / 2), (tank.width - y, math.pi / 2))
+            if args.walls:
+                x0, y0 = pose[1, i, 0], pose[1, i, 1]
+                ahead = 1.0 if x0 < tank.length / 2 else -1.0  # the generator starts at one end, facing the other
+                start_obstacle = min(o.footprint_distance(x0, y0) for o in tanks[i].obstacles)
+                print(f"wall hit: tank {i} at {te * DT:.1f} s, at most {np.nanmax((pose[1:te + 1, i, 0] - x0) * ahead):.2f} m "
+                      f"ahead of its start, yaw {_wrap(psi - wall_b - math.pi):+.2f} rad from the wall's normal, "
+                      f"nearest obstacle {start_obstacle:.2f} m from its start, last 2 s surge "
+                      f"{np.nanmean(surge[max(te - 20, 1):te, i]):+.2f} sway {np.nanmean(sway[max(te - 20, 1):te, i]):+.2f}")
             walls.append((abs(_wrap(wall_b - psi)) > math.pi / 2, (surge[te - 10:te, i] < -0.02).mean() >= 0.5,
                           wall_b in (0.0, math.pi) and abs(x - pose[1, i, 0]) < 0.5))
             continue

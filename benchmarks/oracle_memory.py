@@ -11,9 +11,11 @@ Variants, per family and noise setting:
   stern of each obstacle that has been in the sonar's +-65 deg fan within 1.2 m earlier in the episode,
   where they lie inside ``memory_box`` (up to ``memory_points`` per side); D7's point stays the robot's own.
 - ``oracle all``: the same for every obstacle, seen or not.
+- ``current`` (with ``--current``, Round 8): D16's current estimate replaced every step by the tank's true
+  current (in the frame of the AUV's own gyro heading); the memory stays the robot's own.
 
-``python benchmarks/oracle_memory.py [--set FIELD=VALUE ...] [--first 500] [--noise off|on|both]``
-(about 15 s per cell).
+``python benchmarks/oracle_memory.py [--set FIELD=VALUE ...] [--first 500] [--noise off|on|both]
+[--families random:1+current ...] [--current]`` (about 15 s per cell).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from collections import Counter
 
 import numpy as np
 
-from dogwalk.families import random_tank
+from dogwalk.families import parse_family, random_tank
 from dogwalk_policies import kernels as K
 from dogwalk_policies.config import MAX_MEMORY_POINTS, DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
@@ -68,14 +70,25 @@ class Obstacles:
 
 def run(family: str, first: int, noise: bool, cfg: DogWalkingConfig, oracle: str, n: int = 500) -> Counter:
     """Outcome counts of dog walking on n training tanks with the given memory (see the module doc)."""
-    counts = (1, 1) if family == "random:1" else (1, 3)
-    tanks = [random_tank(0, first + i, counts) for i in range(n)]
+    fam = parse_family(family)
+    tanks = [random_tank(0, first + i, fam.counts, fam.current_max) for i in range(n)]
+    if oracle == "current":
+        cfg = cfg.replace(current_prior=cfg.current_prior or 1.0)
+        current = np.array([(t.current or (0.0, 0.0, 0.0))[:2] for t in tanks])
     obstacles = Obstacles(tanks)
     seen = np.zeros(obstacles.kind.shape, bool)
     steps_kept = round(cfg.memory_hold / DT)
 
     def observer(env, pol, t, infos) -> None:
         pose = np.asarray(infos["true_pose"]["auv"])
+        if oracle == "current":  # D16's fit made certain of the true current, in its own heading's frame
+            state = pol.controllers["auv"].state
+            start = pose[:, 5] - state[:, K.S_CUR]  # the tank-frame heading its gyro's frame started at
+            c, s, big = np.cos(start), np.sin(start), 1e9
+            state[:, K.S_CUR + 1:K.S_CUR + 4] = (big, 0.0, big)
+            state[:, K.S_CUR + 4] = big * (c * current[:, 0] + s * current[:, 1])
+            state[:, K.S_CUR + 5] = big * (-s * current[:, 0] + c * current[:, 1])
+            return
         x, y, c, s = pose[:, 0], pose[:, 1], np.cos(pose[:, 5]), np.sin(pose[:, 5])
         sx, sy = x + SONAR_OFFSET[0] * c, y + SONAR_OFFSET[0] * s  # the sonar, where D9's points are kept
         q = obstacles.nearest(sx, sy)
@@ -107,11 +120,12 @@ def main() -> None:
     ap.add_argument("--first", type=int, default=0, help="first training tank (500: the check split)")
     ap.add_argument("--noise", choices=["off", "on", "both"], default="off")
     ap.add_argument("--families", nargs="+", default=["random:1", "random"])
+    ap.add_argument("--current", action="store_true", help="also the true-current variant (D16, Round 8)")
     args = ap.parse_args()
     cfg = DogWalkingConfig().replace(**_pairs(args.set))
     for family in args.families:
         for noise in {"off": [False], "on": [True], "both": [False, True]}[args.noise]:
-            for oracle in ("memory", "seen", "all"):
+            for oracle in ("memory", "seen", "all", *(("current",) if args.current else ())):
                 c = run(family, args.first, noise, cfg, oracle)
                 n = sum(c.values())
                 print(f"{family:8s} noise={int(noise)} n={n}@{args.first} {oracle:6s} success {c['success'] / n:.3f} "

@@ -101,7 +101,7 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "push_c": cfg.memory_push, "push_gain": cfg.memory_push_gain,
         "map": float(cfg.memory_map), "room": cfg.reverse_room, "room_close": cfg.reverse_close,
         "barrier": cfg.sway_barrier, "launch": cfg.launch_clearance, "launch_rate": cfg.launch_rate,
-        "launch_close": cfg.launch_close,
+        "launch_close": cfg.launch_close, "cur_prior": cfg.current_prior,
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

@@ -126,14 +126,19 @@ class DogWalkingConfig:
             model, or the last command with dead_reckoning="command") toward an unseen D9 point abreast
             of the hull may close at most sway_barrier x its clearance (m/s); sway toward it is capped at
             that, and past it the AUV brakes, commanding the excess away. Needs memory_points > 0.
-        launch_clearance, launch_rate, launch_close: D15 (opt-in, 0 = off): the water the AUV is trusted
-            to have around its launch point (m): no corner of its footprint behind the launch point's
-            beam line goes further than launch_clearance from that point faster than launch_rate (1/s) x
-            its margin, by its own model velocity and the gyro (its sonar looks ahead: behind and beside
-            where it was launched is water it never saw); while a corner is behind that line, eq. (4)
-            backs off only a return nearer than launch_close (m), so the AUV creeps on past the line.
-            Off by default: it trades wall hits for timeouts in still water and, dead-reckoned through
-            the water, costs in currents (docs/controllers.md, Round 8).
+        launch_clearance, launch_rate, launch_close: D15 (opt-in, 0 = off): launch_clearance is the
+            water (m) the AUV is trusted to have around its launch point (its sonar looks ahead: behind
+            and beside where it was launched is water it never saw). While a corner of its footprint is
+            behind the launch point's beam line, the corner's distance from that point may grow at most
+            launch_rate (1/s) x its margin to launch_clearance (m/s, by its own model velocity and the
+            gyro), and eq. (4) backs off only a return nearer than launch_close (m), so the AUV creeps on
+            past the line. Off by default: it trades wall hits for timeouts in still water and,
+            dead-reckoned through the water, costs in currents (docs/controllers.md, Round 8).
+        current_prior: D16 (opt-in, 0 = off): the AUV estimates the water current from its sonar (the
+            part of a static surface's range rate its own motion through the water does not explain),
+            a least-squares fit with current_prior readings' weight on no current, and adds it to D8's
+            velocity for the memory and D13-D15. Off by default: it costs in still water what it gains
+            in currents (docs/controllers.md, Round 8).
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -206,6 +211,7 @@ class DogWalkingConfig:
     launch_clearance: float = 0.0  # D15, Round 8: off (timeouts in still water, collisions in currents)
     launch_rate: float = 0.5
     launch_close: float = 0.45
+    current_prior: float = 0.0  # D16, Round 8: off (a still-water cost for a currents gain)
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -255,6 +261,7 @@ class DogWalkingConfig:
         check_number("launch_clearance", self.launch_clearance, lo=0.0)
         check_number("launch_rate", self.launch_rate, lo=0.0)
         check_number("launch_close", self.launch_close, lo=0.0)
+        check_number("current_prior", self.current_prior, lo=0.0)
         check_number("sector_range", self.sector_range, lo=0.0)
         check_number("sector_bearing", self.sector_bearing, lo=0.0, hi=math.pi)
         check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)

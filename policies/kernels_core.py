@@ -19,7 +19,7 @@ from dogwalk_env.engine.tank import SONAR_OFFSET
 from dogwalk_env.hulls import AUV_HULL
 
 #: The controllers' kernel sources: a change to either starts a fresh cache for both.
-KERNEL_FILES: Final[tuple[str, ...]] = ("kernels.py", "kernels_core.py")
+KERNEL_FILES: Final[tuple[str, ...]] = ("kernels.py", "kernels_core.py", "kernels_nav.py")
 register_root(Path(__file__).resolve().parent, KERNEL_FILES)
 
 # Zone codes (strings in :mod:`policies.blocks`).
@@ -299,100 +299,21 @@ def reverse_room(room: float, u: float, rate: float, dt: float, cap: float) -> f
 
 
 @nb.njit(cache=True)
-def launch_guard(old: np.ndarray, new: np.ndarray, surge: float, sway: float, u: float, v: float, rate: float,
-                 dt: float, radius: float, gain: float, u_scale: float, v_scale: float) -> tuple[float, float]:
-    """D15: (surge, sway) such that no hull corner behind the launch point's beam line moves further than
-    ``radius`` (m) from it faster than ``gain`` x its margin (m/s), by the AUV's own model velocity (u, v)
-    and the gyro's ``rate``: its sonar looks ahead, so the water behind and beside where it was launched
-    is unseen. ``old``/``new``: the launch point (x, y from the hull's centre, m) and heading (rad from
-    the bow), carried by the same dead reckoning as the memory; all zero at the start. The command is
-    the nearest (in m/s) that keeps every corner's bound (:func:`nearest_within`)."""
-    x, y = old[0] - u * dt, old[1] - v * dt
-    c, s = math.cos(rate * dt), math.sin(rate * dt)
-    x, y, phi = c * x + s * y, -s * x + c * y, wrap(old[2] - rate * dt)
-    new[0], new[1], new[2] = x, y, phi
-    ax, ay = math.cos(phi), math.sin(phi)
-    bounds = np.zeros((4, 3))  # per corner behind the line: outward direction (x, y), largest command along it
-    n = 0
-    for k in range(4):  # the footprint's corners
-        px = HULL_HALF_LENGTH if k < 2 else -HULL_HALF_LENGTH
-        py = HULL_HALF_BEAM if k % 2 == 0 else -HULL_HALF_BEAM
-        wx, wy = px - x, py - y
-        d = math.hypot(wx, wy)
-        if wx * ax + wy * ay >= 0.0 or d < 1e-9:  # ahead of the launch line: the sonar looked there
-            continue
-        ex, ey = wx / d, wy / d
-        toward = (u - rate * py) * ex + (v + rate * px) * ey  # the corner's own velocity, yaw included
-        bounds[n, 0], bounds[n, 1], bounds[n, 2] = ex, ey, barrier_bound(toward, radius - d, gain, 1.0)
-        n += 1
-    cu, cv = nearest_within(surge * u_scale, sway * v_scale, bounds, n)
-    return cu / u_scale, cv / v_scale
-
-
-@nb.njit(cache=True)
-def behind_launch(launch: np.ndarray) -> bool:
-    """D15: whether a footprint corner lies behind the beam line of the launch point (``launch``: x, y
-    from the hull's centre, m, and heading, rad from the bow, as :func:`launch_guard` carries them)."""
-    ax, ay = math.cos(launch[2]), math.sin(launch[2])
-    for k in range(4):
-        px = HULL_HALF_LENGTH if k < 2 else -HULL_HALF_LENGTH
-        py = HULL_HALF_BEAM if k % 2 == 0 else -HULL_HALF_BEAM
-        if (px - launch[0]) * ax + (py - launch[1]) * ay < 0.0:
-            return True
-    return False
-
-
-@nb.njit(cache=True)
-def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[float, float]:
-    """The point nearest (cu, cv) with e . c <= b for the first ``n`` rows (e_x, e_y, b) of ``bounds``:
-    itself, else the nearest of its projections on one bound's line and the lines' crossings that keep
-    all of them; where none does (bounds that exclude each other), the projections made one by one."""
-    def ok(x: float, y: float) -> bool:
-        for k in range(n):
-            if bounds[k, 0] * x + bounds[k, 1] * y > bounds[k, 2] + 1e-12:
-                return False
-        return True
-    if ok(cu, cv):
-        return cu, cv
-    best, bx, by = np.inf, cu, cv
-    for k in range(n):
-        ex, ey, b = bounds[k, 0], bounds[k, 1], bounds[k, 2]
-        t = ex * cu + ey * cv - b
-        x, y = cu - t * ex, cv - t * ey
-        if t > 0.0 and ok(x, y) and (x - cu) ** 2 + (y - cv) ** 2 < best:
-            best, bx, by = (x - cu) ** 2 + (y - cv) ** 2, x, y
-        for m in range(k + 1, n):
-            det = ex * bounds[m, 1] - ey * bounds[m, 0]
-            if abs(det) < 1e-9:
-                continue
-            x = (b * bounds[m, 1] - ey * bounds[m, 2]) / det
-            y = (ex * bounds[m, 2] - b * bounds[m, 0]) / det
-            if ok(x, y) and (x - cu) ** 2 + (y - cv) ** 2 < best:
-                best, bx, by = (x - cu) ** 2 + (y - cv) ** 2, x, y
-    if best < np.inf:
-        return bx, by
-    for k in range(n):
-        t = bounds[k, 0] * cu + bounds[k, 1] * cv - bounds[k, 2]
-        if t > 0.0:
-            cu, cv = cu - t * bounds[k, 0], cv - t * bounds[k, 1]
-    return cu, cv
-
-
-@nb.njit(cache=True)
 def model_velocity(vel: float, thrust: float, command: float, mass: float, d_lin: float, d_quad: float,
-                   lag: float, dt: float) -> tuple[float, float, float]:
+                   lag: float, dt: float, accel: float = 0.0) -> tuple[float, float, float]:
     """(velocity, thrust, mean velocity over the step) of one horizontal DoF as the AUV's own model
     predicts it (D8): the feed-forward thrust of the commanded velocity, (d_lin + d_quad |c|) c, reached
     through the thrusters' first-order lag, drives mass dv/dt = thrust - (d_lin + d_quad |v|) v (mass
     with added mass; Fossen 2021, eq. 6.63 for one DoF), 10 semi-implicit Euler substeps per control
     step (the env's default ``substeps``). Its own commands and its own model only: no sensor reading,
-    no current, no Coriolis coupling or thrust saturation."""
+    no Coriolis coupling or thrust saturation. ``accel`` (m/s^2): the change of the current it estimates
+    (D16) as its body turns, which the velocity through the water takes up (0: no current)."""
     target = (d_lin + d_quad * abs(command)) * command
     h = dt / 10.0
     total = 0.0
     for _ in range(10):
         thrust += (h / lag) * (target - thrust)
-        vel += h * (thrust - (d_lin + d_quad * abs(vel)) * vel) / mass
+        vel += h * (thrust - (d_lin + d_quad * abs(vel)) * vel) / mass + h * accel
         total += vel
     return vel, thrust, total / 10.0
 

@@ -14,6 +14,7 @@ import pytest
 
 from dogwalk_policies import kernels as K
 from dogwalk_policies import kernels_core as KC
+from dogwalk_policies import kernels_nav as KN
 from dogwalk_policies.config import DogWalkingConfig
 from tests.helpers import CONTROL_DT, auv_at_rest
 
@@ -25,7 +26,7 @@ def guard(surge: float, sway: float, old: tuple[float, float, float] = (0.0, 0.0
           v: float = 0.0, rate: float = 0.0) -> tuple[tuple[float, float], np.ndarray]:
     """launch_guard at the test's radius, gain and scales: (surge, sway) and the carried launch state."""
     new = np.zeros(3)
-    out = KC.launch_guard(np.array(old, dtype=float), new, surge, sway, u, v, rate, DT, RADIUS, GAIN, US, VS)
+    out = KN.launch_guard(np.array(old, dtype=float), new, surge, sway, u, v, rate, DT, RADIUS, GAIN, US, VS)
     return out, new
 
 
@@ -153,10 +154,10 @@ def test_the_controller_guards_its_sway_and_carries_the_launch_point() -> None:
 def test_behind_launch_names_a_corner_behind_the_launch_line() -> None:
     """At the start the stern corners are behind the beam line; 1 m past it none is; with the launch
     heading reversed the bow corners are."""
-    assert KC.behind_launch(np.zeros(3))
-    assert not KC.behind_launch(np.array([-1.0, 0.0, 0.0]))
-    assert not KC.behind_launch(np.array([-L - 1e-6, 0.3, 0.0]))  # the stern just past the line
-    assert KC.behind_launch(np.array([-1.0, 0.0, math.pi]))
+    assert KN.behind_launch(np.zeros(3))
+    assert not KN.behind_launch(np.array([-1.0, 0.0, 0.0]))
+    assert not KN.behind_launch(np.array([-L - 1e-6, 0.3, 0.0]))  # the stern just past the line
+    assert KN.behind_launch(np.array([-1.0, 0.0, math.pi]))
 
 
 @pytest.mark.parametrize("d_o,backs", [(0.55, False), (0.40, True)])
@@ -171,3 +172,48 @@ def test_behind_the_launch_line_eq4_backs_off_a_close_return_only(d_o: float, ba
     assert off.act(obs)[0] < -0.1
     surge = float(on.act(obs)[0])
     assert (surge < -0.1) if backs else (surge >= 0.0)
+
+
+def _bounds(old: np.ndarray, u: float, v: float, rate: float) -> list[tuple[float, float, float]]:
+    """D15's bounds worked out here from the geometry alone (an independent statement of it): the launch
+    point carried one step, then per corner behind its beam line the outward direction and the largest
+    commanded velocity (m/s) along it, by the corner's own velocity u - r y, v + r x through the water."""
+    x, y = old[0] - u * DT, old[1] - v * DT
+    c, s = math.cos(rate * DT), math.sin(rate * DT)
+    x, y, phi = c * x + s * y, -s * x + c * y, old[2] - rate * DT
+    out = []
+    for px, py in ((L, B), (L, -B), (-L, B), (-L, -B)):
+        wx, wy = px - x, py - y
+        if wx * math.cos(phi) + wy * math.sin(phi) >= 0.0:
+            continue
+        d = math.hypot(wx, wy)
+        ex, ey = wx / d, wy / d
+        toward, allowed = (u - rate * py) * ex + (v + rate * px) * ey, GAIN * (RADIUS - d)
+        out.append((ex, ey, -(toward - allowed) if toward > allowed else allowed))  # as D14: brake the excess
+    return out
+
+
+def test_the_guard_is_the_nearest_command_within_every_corners_bound() -> None:
+    """Seeded random states (launch point, any heading, yaw rate, drift, command): the guard's command
+    keeps every bound worked out independently above and no command on a 2 mm/s grid that keeps them
+    is nearer the input (in m/s). Catches a sign slip in the yaw sweep or the heading, a wrong line."""
+    rng = np.random.default_rng(11)
+    g = np.arange(-0.7, 0.7, 0.002)
+    gu, gv = np.meshgrid(g, g, indexing="ij")
+    bound_seen = 0
+    for _ in range(60):
+        old = np.array([*rng.uniform(-0.5, 0.5, 2), rng.uniform(-math.pi, math.pi)])
+        u, v, rate = *rng.uniform(-0.15, 0.15, 2), float(rng.uniform(-0.4, 0.4))
+        cmd = tuple(rng.uniform(-1.0, 1.0, 2))
+        (s, w), _ = guard(*cmd, old=tuple(old), u=u, v=v, rate=rate)
+        cu, cv = s * US, w * VS
+        bounds = _bounds(old, u, v, rate)
+        assert all(ex * cu + ey * cv <= b + 1e-9 for ex, ey, b in bounds)
+        ok = np.ones_like(gu, dtype=bool)
+        for ex, ey, b in bounds:
+            ok &= ex * gu + ey * gv <= b
+        if not ok.all():
+            bound_seen += 1
+        dist = (gu - cmd[0] * US) ** 2 + (gv - cmd[1] * VS) ** 2
+        assert (cu - cmd[0] * US) ** 2 + (cv - cmd[1] * VS) ** 2 <= dist[ok].min() + 1e-5
+    assert bound_seen > 30  # most cases had a bound to keep

@@ -1,0 +1,150 @@
+"""The AUV's own navigation kernels (numba), used by :mod:`.kernels`: the water around where it was
+launched (D15) and the water current its sonar shows (D16), docs/controllers.md Round 8.
+
+Split from :mod:`.kernels_core` for the 500-line limit; one kernel source set with it and
+:mod:`.kernels` (``kernels_core.KERNEL_FILES``), so an edit here starts a fresh cache for all three.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+import numba as nb
+import numpy as np
+
+from dogwalk_policies.kernels_core import HULL_HALF_BEAM, HULL_HALF_LENGTH, SONAR_X, barrier_bound, wrap
+
+#: D16 reads a return nearer than this (m; the sonar reads 4 m for nothing) within this bearing (rad;
+#: inside the +-65 deg fan, where the nearest return is a surface's nearest point, not the fan's edge).
+SONAR_FAR: Final[float] = 3.9
+SONAR_INNER: Final[float] = 0.9
+#: D16's window (steps): the range to one static surface is compared over this many steps, so the
+#: sonar's range noise (0.03 m) shows as ~0.03 m / 1.9 s in the rate, not 0.03 m / 0.1 s.
+CURRENT_WINDOW: Final[int] = 20
+#: D16: a step's range residual jumping more than this (m) is a new surface: the window starts again.
+CURRENT_GATE: Final[float] = 0.15
+#: D16: nor may its bearing jump more than this (rad): another surface at a like range.
+CURRENT_TURN: Final[float] = 0.1
+
+
+@nb.njit(cache=True)
+def launch_guard(old: np.ndarray, new: np.ndarray, surge: float, sway: float, u: float, v: float, rate: float,
+                 dt: float, radius: float, gain: float, u_scale: float, v_scale: float) -> tuple[float, float]:
+    """D15: (surge, sway) such that no hull corner behind the launch point's beam line moves further than
+    ``radius`` (m) from it faster than ``gain`` x its margin (m/s), by the AUV's own model velocity (u, v)
+    and the gyro's ``rate``: its sonar looks ahead, so the water behind and beside where it was launched
+    is unseen. ``old``/``new``: the launch point (x, y from the hull's centre, m) and heading (rad from
+    the bow), carried by the same dead reckoning as the memory; all zero at the start. The command is
+    the nearest (in m/s) that keeps every corner's bound (:func:`nearest_within`)."""
+    x, y = old[0] - u * dt, old[1] - v * dt
+    c, s = math.cos(rate * dt), math.sin(rate * dt)
+    x, y, phi = c * x + s * y, -s * x + c * y, wrap(old[2] - rate * dt)
+    new[0], new[1], new[2] = x, y, phi
+    ax, ay = math.cos(phi), math.sin(phi)
+    bounds = np.zeros((4, 3))  # per corner behind the line: outward direction (x, y), largest command along it
+    n = 0
+    for k in range(4):  # the footprint's corners
+        px = HULL_HALF_LENGTH if k < 2 else -HULL_HALF_LENGTH
+        py = HULL_HALF_BEAM if k % 2 == 0 else -HULL_HALF_BEAM
+        wx, wy = px - x, py - y
+        d = math.hypot(wx, wy)
+        if wx * ax + wy * ay >= 0.0 or d < 1e-9:  # ahead of the launch line: the sonar looked there
+            continue
+        ex, ey = wx / d, wy / d
+        toward = (u - rate * py) * ex + (v + rate * px) * ey  # the corner's own velocity, yaw included
+        bounds[n, 0], bounds[n, 1], bounds[n, 2] = ex, ey, barrier_bound(toward, radius - d, gain, 1.0)
+        n += 1
+    cu, cv = nearest_within(surge * u_scale, sway * v_scale, bounds, n)
+    return cu / u_scale, cv / v_scale
+
+
+@nb.njit(cache=True)
+def behind_launch(launch: np.ndarray) -> bool:
+    """D15: whether a footprint corner lies behind the beam line of the launch point (``launch``: x, y
+    from the hull's centre, m, and heading, rad from the bow, as :func:`launch_guard` carries them)."""
+    ax, ay = math.cos(launch[2]), math.sin(launch[2])
+    for k in range(4):
+        px = HULL_HALF_LENGTH if k < 2 else -HULL_HALF_LENGTH
+        py = HULL_HALF_BEAM if k % 2 == 0 else -HULL_HALF_BEAM
+        if (px - launch[0]) * ax + (py - launch[1]) * ay < 0.0:
+            return True
+    return False
+
+
+@nb.njit(cache=True)
+def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[float, float]:
+    """The point nearest (cu, cv) with e . c <= b for the first ``n`` rows (e_x, e_y, b) of ``bounds``:
+    itself, else the nearest of its projections on one bound's line and the lines' crossings that keep
+    all of them; where none does (bounds that exclude each other), the projections made one by one."""
+    def ok(x: float, y: float) -> bool:
+        for k in range(n):
+            if bounds[k, 0] * x + bounds[k, 1] * y > bounds[k, 2] + 1e-12:
+                return False
+        return True
+    if ok(cu, cv):
+        return cu, cv
+    best, bx, by = np.inf, cu, cv
+    for k in range(n):
+        ex, ey, b = bounds[k, 0], bounds[k, 1], bounds[k, 2]
+        t = ex * cu + ey * cv - b
+        x, y = cu - t * ex, cv - t * ey
+        if t > 0.0 and ok(x, y) and (x - cu) ** 2 + (y - cv) ** 2 < best:
+            best, bx, by = (x - cu) ** 2 + (y - cv) ** 2, x, y
+        for m in range(k + 1, n):
+            det = ex * bounds[m, 1] - ey * bounds[m, 0]
+            if abs(det) < 1e-9:
+                continue
+            x = (b * bounds[m, 1] - ey * bounds[m, 2]) / det
+            y = (ex * bounds[m, 2] - b * bounds[m, 0]) / det
+            if ok(x, y) and (x - cu) ** 2 + (y - cv) ** 2 < best:
+                best, bx, by = (x - cu) ** 2 + (y - cv) ** 2, x, y
+    if best < np.inf:
+        return bx, by
+    for k in range(n):
+        t = bounds[k, 0] * cu + bounds[k, 1] * cv - bounds[k, 2]
+        if t > 0.0:
+            cu, cv = cu - t * bounds[k, 0], cv - t * bounds[k, 1]
+    return cu, cv
+
+
+@nb.njit(cache=True)
+def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float, rate: float,
+                   dt: float, prior: float) -> tuple[float, float]:
+    """D16: the water current (m/s, body frame) as the sonar's nearest return shows it. That return is a
+    static surface's nearest point, so its range closes at the sonar's ground velocity along the bearing;
+    the part the AUV's own motion through the water (D8's model u, v and the gyro's ``rate``) does not
+    explain, over CURRENT_WINDOW steps of the same surface, is the current along that bearing. A current
+    is steady in the tank: the estimate is the least-squares fit of all such readings in the gyro's
+    heading frame, with ``prior`` readings' weight on no current (it decides until the readings do).
+    ``old``/``new``: heading, the fit's sums (e e', e m), the residual's accumulator, valid steps, ring
+    head, the estimate (body frame), the last bearing, ring of residuals."""
+    k_w = CURRENT_WINDOW
+    psi, acc, n_ok, head = old[0] + rate * dt, old[6], int(old[7]), int(old[8])
+    a11, a12, a22, b1, b2 = old[1], old[2], old[3], old[4], old[5]
+    cb, sb = math.cos(bearing), math.sin(bearing)
+    acc -= (u * cb + (v + SONAR_X * rate) * sb) * dt  # the range change its own motion explains
+    z = d_o - acc
+    ring = 12
+    inside = abs(bearing) <= SONAR_INNER and d_o < SONAR_FAR  # a surface's nearest point, not the fan's edge
+    jump = abs(z - old[ring + (head - 1) % k_w]) > CURRENT_GATE or abs(bearing - old[11]) > CURRENT_TURN
+    new[11] = bearing
+    if not inside or (n_ok > 0 and jump):
+        n_ok = 0  # nothing in view, a return at the fan's edge, or a new surface: the window starts again
+    if inside:
+        new[ring + head] = z
+        head, n_ok = (head + 1) % k_w, min(n_ok + 1, k_w)
+        if n_ok == k_w:  # a full window of one surface: its residual's rate is the current along e
+            m = -(z - new[ring + head]) / ((k_w - 1) * dt)
+            ex, ey = math.cos(psi + bearing), math.sin(psi + bearing)
+            a11, a12, a22, b1, b2 = a11 + ex * ex, a12 + ex * ey, a22 + ey * ey, b1 + ex * m, b2 + ey * m
+    new[0], new[1], new[2], new[3], new[4], new[5] = psi, a11, a12, a22, b1, b2
+    new[6], new[7], new[8] = acc, n_ok, head
+    p11, p22 = a11 + prior, a22 + prior
+    det = p11 * p22 - a12 * a12
+    cx, cy = (p22 * b1 - a12 * b2) / det, (p11 * b2 - a12 * b1) / det
+    c, s = math.cos(psi), math.sin(psi)
+    new[9], new[10] = c * cx + s * cy, -s * cx + c * cy
+    return new[9], new[10]
+
+

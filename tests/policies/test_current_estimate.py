@@ -1,0 +1,124 @@
+"""D16, the current the AUV's sonar shows (docs/controllers.md, Round 8), alone and in D8's model.
+
+A static surface's nearest sonar return closes at the sonar's ground velocity along its bearing; what
+the AUV's own motion through the water does not explain, over a window of one surface, is the current.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dogwalk_policies import kernels as K
+from dogwalk_policies import kernels_core as KC
+from dogwalk_policies import kernels_nav as KN
+from dogwalk_policies.config import DogWalkingConfig
+from tests.helpers import CONTROL_DT
+
+DT = CONTROL_DT
+N_STATE = 12 + KN.CURRENT_WINDOW  # heading, sums (5), accumulator, valid steps, head, estimate (2), bearing, ring
+
+
+def feed(ranges, bearings, u: float = 0.0, v: float = 0.0, rates=None, prior: float = 1e-3, state=None):
+    """Steps current_update through the readings; returns (body-frame estimates per step, last state)."""
+    st = np.zeros(N_STATE) if state is None else state.copy()
+    out = []
+    for k, (d, b) in enumerate(zip(ranges, bearings)):
+        new = st.copy()
+        r = 0.0 if rates is None else rates[k]
+        out.append(KN.current_update(st, new, d, b, u, v, r, DT, prior))
+        st = new
+    return np.array(out), st
+
+
+def test_a_wall_ahead_shows_the_current_along_the_heading() -> None:
+    """Surging at 0.2 m/s through the water with a 0.05 m/s following current, a wall ahead closes at
+    0.25 m/s: the estimate converges on (0.05, 0) once a window of readings is in, and not before."""
+    n = 200
+    d = 3.0 - 0.25 * DT * np.arange(1, n + 1)
+    est, _ = feed(d, np.zeros(n), u=0.2)
+    assert np.all(est[: KN.CURRENT_WINDOW - 1] == 0.0)  # no full window yet: no reading, no current
+    assert est[-1] == pytest.approx((0.05, 0.0), abs=1e-6)
+
+
+def test_still_water_shows_no_current_and_a_cross_current_needs_a_return_abeam() -> None:
+    """Closing exactly at its own speed: no current. A current across the heading does not change the
+    range to a wall ahead, so the estimate does not see it; a return at 0.7 rad (inside the fan) does."""
+    n = 200
+    est, _ = feed(3.0 - 0.2 * DT * np.arange(1, n + 1), np.zeros(n), u=0.2)
+    assert est[-1] == pytest.approx((0.0, 0.0), abs=1e-9)
+    b = 0.7  # a point at bearing b, 2 m off, with the AUV drifting left at 0.05 m/s: range rate -0.05 sin b
+    est, _ = feed(2.0 - 0.05 * math.sin(b) * DT * np.arange(1, n + 1), np.full(n, b))
+    cx, cy = est[-1]
+    assert cx * math.cos(b) + cy * math.sin(b) == pytest.approx(0.05 * math.sin(b), abs=1e-6)
+
+
+@pytest.mark.parametrize("d_o,bearing", [(4.0, 0.0), (2.0, 1.0), (2.0, -1.0)])
+def test_nothing_in_view_or_a_return_at_the_fans_edge_gives_no_reading(d_o: float, bearing: float) -> None:
+    """The sonar's 'nothing' (its 4 m) or a return beyond SONAR_INNER (the fan's edge, not a surface's
+    nearest point): the fit's sums stay zero however long it lasts."""
+    _, st = feed(np.full(100, d_o), np.full(100, bearing), u=0.3)
+    assert np.all(st[1:6] == 0.0)
+
+
+def test_a_new_surface_starts_the_window_again() -> None:
+    """A jump of the range (another surface) or of the bearing resets the valid steps, so no reading
+    mixes two surfaces: a 1 m jump in an otherwise still scene leaves the estimate at zero."""
+    n = 120
+    d = np.full(n, 2.0)
+    d[60:] = 1.0
+    est, st = feed(d, np.zeros(n))
+    assert np.all(np.abs(est) < 1e-12)
+    b = np.zeros(65)
+    b[60:] = 0.3  # the same range at another bearing: a different return
+    _, st2 = feed(np.full(65, 2.0), b)
+    assert st2[7] == 5  # counting again from the switch (at most CURRENT_WINDOW)
+    assert st[7] == KN.CURRENT_WINDOW
+
+
+def test_the_estimate_is_kept_in_the_gyros_frame_and_turned_into_the_body() -> None:
+    """A fitted current (0.05, 0) in the frame the AUV started in, after it has turned 90 deg left, lies
+    on its right: (0, -0.05) in the body frame."""
+    st = np.zeros(N_STATE)
+    big = 1e9
+    st[0], st[1], st[3], st[4] = math.pi / 2, big, big, big * 0.05
+    est, _ = feed([4.0], [0.0], state=st, prior=1.0)
+    assert est[0] == pytest.approx((0.0, -0.05), abs=1e-6)
+
+
+def test_the_model_takes_up_a_turning_current_and_zero_changes_nothing() -> None:
+    """D8 with the current's turn in the body frame (accel, m/s^2): over one step the velocity through the
+    water changes by about accel x dt more; accel = 0 gives the old model's numbers bit for bit."""
+    args = (0.1, 5.0, 0.2, 20.0, 4.0, 18.0, 0.05, DT)
+    base = KC.model_velocity(*args)
+    assert KC.model_velocity(*args, 0.0) == base
+    moved = KC.model_velocity(*args, 0.02)
+    assert moved[0] - base[0] == pytest.approx(0.02 * DT, rel=0.05)
+
+
+def test_config_rejects_a_negative_prior_and_d16_is_off_by_default() -> None:
+    with pytest.raises(ValueError, match="current_prior") as err:
+        DogWalkingConfig(current_prior=-1.0)
+    assert "\n" not in str(err.value)
+    assert DogWalkingConfig().current_prior == 0.0
+
+
+def test_through_the_controller_only_when_on() -> None:
+    """A return 1.5 m dead ahead that never closes while the controller commands its own motion: with
+    D16 on the fit reads a current against that motion (its sums fill, the estimate is nonzero and
+    opposes the model's surge); off, its slots stay zero."""
+    from tests.helpers import auv_at_rest
+
+    base = DogWalkingConfig()
+    off, f, obs = auv_at_rest(base, sonar_range=1.5)
+    on, _, _ = auv_at_rest(base.replace(current_prior=1.0), sonar_range=1.5)
+    obs[f["tag_pixel"]] = (0.0, -0.5)  # the ASV's tag ahead: V u surges forward
+    for _ in range(3 * KN.CURRENT_WINDOW):
+        off.act(obs)
+        on.act(obs)
+    assert np.all(off._core.state[0, K.S_CUR:K.S_CUR + 12] == 0.0)
+    row = on._core.state[0]
+    assert row[K.S_CUR + 1] > 0.0  # readings along the heading were fitted
+    assert row[K.S_DR_U] > 0.01 and row[K.S_CUR + 9] < -0.005  # surging, yet not closing: a head current
