@@ -102,6 +102,7 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "map": float(cfg.memory_map), "room": cfg.reverse_room, "room_close": cfg.reverse_close,
         "barrier": cfg.sway_barrier, "launch": cfg.launch_clearance, "launch_rate": cfg.launch_rate,
         "launch_close": cfg.launch_close, "cur_prior": cfg.current_prior,
+        "cur_floor": cfg.current_floor,
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

@@ -134,11 +134,12 @@ class DogWalkingConfig:
             gyro), and eq. (4) backs off only a return nearer than launch_close (m), so the AUV creeps on
             past the line. Off by default: it trades wall hits for timeouts in still water and,
             dead-reckoned through the water, costs in currents (docs/controllers.md, Round 8).
-        current_prior: D16 (opt-in, 0 = off): the AUV estimates the water current from its sonar (the
-            part of a static surface's range rate its own motion through the water does not explain),
-            a least-squares fit with current_prior readings' weight on no current, and adds it to D8's
-            velocity for the memory and D13-D15. Off by default: it costs in still water what it gains
-            in currents (docs/controllers.md, Round 8).
+        current_prior, current_floor: D16 (0 = off): the AUV estimates the water current from its sonar
+            (the part of a static surface's range rate its own motion through the water does not
+            explain), a least-squares fit with current_prior readings' weight on no current, and adds
+            it to D8's velocity for the memory and D13-D15 when it is at least current_floor (m/s;
+            below that its own model's errors in still water could make it) (docs/controllers.md,
+            Round 8).
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -211,7 +212,8 @@ class DogWalkingConfig:
     launch_clearance: float = 0.0  # D15, Round 8: off (timeouts in still water, collisions in currents)
     launch_rate: float = 0.5
     launch_close: float = 0.45
-    current_prior: float = 0.0  # D16, Round 8: off (a still-water cost for a currents gain)
+    current_prior: float = 20.0  # D16, Round 8 (readings)
+    current_floor: float = 0.01  # D16: m/s
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -262,6 +264,7 @@ class DogWalkingConfig:
         check_number("launch_rate", self.launch_rate, lo=0.0)
         check_number("launch_close", self.launch_close, lo=0.0)
         check_number("current_prior", self.current_prior, lo=0.0)
+        check_number("current_floor", self.current_floor, lo=0.0)
         check_number("sector_range", self.sector_range, lo=0.0)
         check_number("sector_bearing", self.sector_bearing, lo=0.0, hi=math.pi)
         check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)

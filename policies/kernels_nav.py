@@ -110,13 +110,14 @@ def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[fl
 
 @nb.njit(cache=True)
 def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float, rate: float,
-                   dt: float, prior: float) -> tuple[float, float]:
+                   dt: float, prior: float, floor: float) -> tuple[float, float]:
     """D16: the water current (m/s, body frame) as the sonar's nearest return shows it. That return is a
     static surface's nearest point, so its range closes at the sonar's ground velocity along the bearing;
     the part the AUV's own motion through the water (D8's model u, v and the gyro's ``rate``) does not
     explain, over CURRENT_WINDOW steps of the same surface, is the current along that bearing. A current
     is steady in the tank: the estimate is the least-squares fit of all such readings in the gyro's
-    heading frame, with ``prior`` readings' weight on no current (it decides until the readings do).
+    heading frame, with ``prior`` readings' weight on no current (it decides until the readings do); a fit
+    slower than ``floor`` (m/s) counts as none.
     ``old``/``new``: heading, the fit's sums (e e', e m), the residual's accumulator, valid steps, ring
     head, the estimate (body frame), the last bearing, ring of residuals."""
     k_w = CURRENT_WINDOW
@@ -144,6 +145,8 @@ def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float,
     det = p11 * p22 - a12 * a12
     cx, cy = (p22 * b1 - a12 * b2) / det, (p11 * b2 - a12 * b1) / det
     c, s = math.cos(psi), math.sin(psi)
+    if math.hypot(cx, cy) < floor:  # no more than its own model's errors show in still water: no current
+        cx, cy = 0.0, 0.0
     new[9], new[10] = c * cx + s * cy, -s * cx + c * cy
     return new[9], new[10]
 

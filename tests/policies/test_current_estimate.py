@@ -21,14 +21,15 @@ DT = CONTROL_DT
 N_STATE = 12 + KN.CURRENT_WINDOW  # heading, sums (5), accumulator, valid steps, head, estimate (2), bearing, ring
 
 
-def feed(ranges, bearings, u: float = 0.0, v: float = 0.0, rates=None, prior: float = 1e-3, state=None):
+def feed(ranges, bearings, u: float = 0.0, v: float = 0.0, rates=None, prior: float = 1e-3, state=None,
+         floor: float = 0.0):
     """Steps current_update through the readings; returns (body-frame estimates per step, last state)."""
     st = np.zeros(N_STATE) if state is None else state.copy()
     out = []
     for k, (d, b) in enumerate(zip(ranges, bearings)):
         new = st.copy()
         r = 0.0 if rates is None else rates[k]
-        out.append(KN.current_update(st, new, d, b, u, v, r, DT, prior))
+        out.append(KN.current_update(st, new, d, b, u, v, r, DT, prior, floor))
         st = new
     return np.array(out), st
 
@@ -98,11 +99,21 @@ def test_the_model_takes_up_a_turning_current_and_zero_changes_nothing() -> None
     assert moved[0] - base[0] == pytest.approx(0.02 * DT, rel=0.05)
 
 
-def test_config_rejects_a_negative_prior_and_d16_is_off_by_default() -> None:
-    with pytest.raises(ValueError, match="current_prior") as err:
-        DogWalkingConfig(current_prior=-1.0)
+@pytest.mark.parametrize("field", ["current_prior", "current_floor"])
+def test_config_rejects_negative_d16_values_naming_the_field(field: str) -> None:
+    with pytest.raises(ValueError, match=field) as err:
+        DogWalkingConfig(**{field: -1.0})
     assert "\n" not in str(err.value)
-    assert DogWalkingConfig().current_prior == 0.0
+    assert (DogWalkingConfig().current_prior, DogWalkingConfig().current_floor) == (20.0, 0.01)  # Round 8
+
+
+def test_a_fit_slower_than_the_floor_counts_as_no_current() -> None:
+    """The same readings as a 0.05 m/s following current: under a 0.06 m/s floor no current, under 0.04
+    the whole of it (a floor, not a shrinkage: a current above it is not made smaller)."""
+    n = 200
+    d = 3.0 - 0.25 * DT * np.arange(1, n + 1)
+    assert feed(d, np.zeros(n), u=0.2, floor=0.06)[0][-1] == pytest.approx((0.0, 0.0), abs=0.0)
+    assert feed(d, np.zeros(n), u=0.2, floor=0.04)[0][-1] == pytest.approx((0.05, 0.0), abs=1e-6)
 
 
 def test_through_the_controller_only_when_on() -> None:
@@ -111,9 +122,9 @@ def test_through_the_controller_only_when_on() -> None:
     opposes the model's surge); off, its slots stay zero."""
     from tests.helpers import auv_at_rest
 
-    base = DogWalkingConfig()
+    base = DogWalkingConfig(current_prior=0.0)
     off, f, obs = auv_at_rest(base, sonar_range=1.5)
-    on, _, _ = auv_at_rest(base.replace(current_prior=1.0), sonar_range=1.5)
+    on, _, _ = auv_at_rest(base.replace(current_prior=1.0, current_floor=0.0), sonar_range=1.5)
     obs[f["tag_pixel"]] = (0.0, -0.5)  # the ASV's tag ahead: V u surges forward
     for _ in range(3 * KN.CURRENT_WINDOW):
         off.act(obs)
