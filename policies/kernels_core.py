@@ -1,8 +1,8 @@
 """Scalar helpers and the Level 2 detector kernels of the controllers (numba), used by :mod:`.kernels`.
 
-Split from :mod:`dogwalk_policies.kernels` for the 500-line limit. Both files are one kernel source
-set for the cache (``register_root`` below hashes both), so a kernel of either that inlines code of
-the other never runs stale machine code.
+Split from :mod:`dogwalk_policies.kernels` for the 500-line limit. It, :mod:`.kernels` and
+:mod:`.kernels_nav` are one kernel source set for the cache (``register_root`` below hashes all three),
+so a kernel of one that inlines code of another never runs stale machine code.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from dogwalk_env._jit_cache import register_root
 from dogwalk_env.engine.tank import SONAR_OFFSET
 from dogwalk_env.hulls import AUV_HULL
 
-#: The controllers' kernel sources: a change to either starts a fresh cache for both.
+#: The controllers' kernel sources: a change to any of them starts a fresh cache for all.
 KERNEL_FILES: Final[tuple[str, ...]] = ("kernels.py", "kernels_core.py", "kernels_nav.py")
 register_root(Path(__file__).resolve().parent, KERNEL_FILES)
 

@@ -1,7 +1,7 @@
 """The AUV's own navigation kernels (numba), used by :mod:`.kernels`: the water around where it was
 launched (D15) and the water current its sonar shows (D16), docs/controllers.md Round 8.
 
-Split from :mod:`.kernels_core` for the 500-line limit; one kernel source set with it and
+Split from :mod:`.kernels_core` for the file-length limit (about 500 lines); one kernel source set with it and
 :mod:`.kernels` (``kernels_core.KERNEL_FILES``), so an edit here starts a fresh cache for all three.
 """
 

@@ -7,6 +7,7 @@ the AUV's own motion through the water does not explain, over a window of one su
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
@@ -21,15 +22,18 @@ DT = CONTROL_DT
 N_STATE = 12 + KN.CURRENT_WINDOW  # heading, sums (5), accumulator, valid steps, head, estimate (2), bearing, ring
 
 
-def feed(ranges, bearings, u: float = 0.0, v: float = 0.0, rates=None, prior: float = 1e-3, state=None,
-         floor: float = 0.0):
-    """Steps current_update through the readings; returns (body-frame estimates per step, last state)."""
+def feed(ranges: Sequence[float], bearings: Sequence[float], u: float | Sequence[float] = 0.0,
+         v: float | Sequence[float] = 0.0, rates: Sequence[float] | None = None, prior: float = 1e-3,
+         state: np.ndarray | None = None, floor: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Steps current_update through the readings (u, v: m/s through the water, one value or one per
+    step; rates: the gyro's, rad/s); returns (body-frame estimates per step, last state)."""
     st = np.zeros(N_STATE) if state is None else state.copy()
     out = []
     for k, (d, b) in enumerate(zip(ranges, bearings)):
         new = st.copy()
         r = 0.0 if rates is None else rates[k]
-        out.append(KN.current_update(st, new, d, b, u, v, r, DT, prior, floor))
+        uk, vk = (u if np.isscalar(u) else u[k]), (v if np.isscalar(v) else v[k])
+        out.append(KN.current_update(st, new, d, b, uk, vk, r, DT, prior, floor))
         st = new
     return np.array(out), st
 
@@ -133,3 +137,70 @@ def test_through_the_controller_only_when_on() -> None:
     row = on._core.state[0]
     assert row[K.S_CUR + 1] > 0.0  # readings along the heading were fitted
     assert row[K.S_DR_U] > 0.01 and row[K.S_CUR + 9] < -0.005  # surging, yet not closing: a head current
+
+
+def _readings(u: float, v: float, r: float, current: tuple[float, float], post: tuple[float, float],
+              n: int) -> tuple[list[float], list[float], float]:
+    """(ranges, bearings, final heading) of a post from the sonar head of an AUV moving at (u, v) through
+    the water and turning at r in a current (the frame it started in), worked out here from the
+    kinematics (100 substeps a step, sampled at each step's end as the env's sensors are)."""
+    p, psi, d, b, c_w = np.zeros(2), 0.0, [], [], np.asarray(current)
+    for _ in range(n):
+        for _ in range(100):
+            c, s = math.cos(psi), math.sin(psi)
+            p = p + DT / 100 * (np.array([c * u - s * v, s * u + c * v]) + c_w)
+            psi += DT / 100 * r
+        c, s = math.cos(psi), math.sin(psi)
+        w = np.asarray(post) - (p + KC.SONAR_X * np.array([c, s]))
+        d.append(float(np.hypot(*w)))
+        b.append(math.atan2(-s * w[0] + c * w[1], c * w[0] + s * w[1]))
+    assert max(abs(x) for x in b) < KN.SONAR_INNER  # the post stays inside the fan: every reading counts
+    return d, b, psi
+
+
+def test_a_swaying_turning_auv_finds_the_current_of_the_tank() -> None:
+    """Swaying left at 0.05 m/s, surging 0.03 m/s and turning at 0.03 rad/s in a current of (0.03, -0.04)
+    m/s, a post ahead and to the left: the fit, turned into the body frame, is the current there, to the
+    window's own smoothing of the turning bearing (a few mm/s; a sign slip in the sway or the heading is
+    tens)."""
+    n, r, c_w = 250, 0.03, (0.03, -0.04)
+    d, b, psi = _readings(0.03, 0.05, r, c_w, (2.5, 1.0), n)
+    est, _ = feed(d, b, u=0.03, v=0.05, rates=[r] * n)
+    c, s = math.cos(psi), math.sin(psi)
+    assert est[-1] == pytest.approx((c * c_w[0] + s * c_w[1], -s * c_w[0] + c * c_w[1]), abs=6e-3)
+
+
+def test_turning_in_place_in_still_water_is_no_current() -> None:
+    """Turning at 0.1 rad/s about the hull's centre swings the sonar head (SONAR_X ahead) across a post:
+    its range changes though nothing moves over the ground; the fit stays at no current (the head's
+    sweep explained; with its sign wrong it would read about 0.01 m/s)."""
+    n, r = 90, 0.1
+    d, b, _ = _readings(0.0, 0.0, r, (0.0, 0.0), (1.5 * math.cos(0.45), 1.5 * math.sin(0.45)), n)
+    est, _ = feed(d, b, rates=[r] * n)
+    assert np.hypot(*est[-1]) < 1.5e-3
+
+
+def test_the_state_slots_are_where_the_names_say() -> None:
+    """The kernels index the AUV state by position: D13's room, D15's launch point and D16's fit sit at
+    the names' places, D16's ring last."""
+    names = K.AUV_STATE
+    assert (K.S_ROOM, K.S_LAUNCH, K.S_CUR) == (names.index("room"), names.index("launch_x"), names.index("cur_psi"))
+    assert K.S_CUR + 9 == names.index("cur_cx") and K.S_CUR + 11 == names.index("cur_bearing")
+    assert K.S_CUR + 12 == names.index("cur_z0") and K.AUV_BUF == K.S_CUR + 12 + KN.CURRENT_WINDOW
+
+
+def test_the_model_turns_the_current_with_the_body() -> None:
+    """Through the controller, at rest with nothing commanded: a current (0, 0.05) m/s estimated last
+    step and a gyro rate of 0.2 rad/s make D8's model velocity through the water take up -d(R^T v_c)/dt
+    = (-r c_y, r c_x) dt over the step, (-0.001, 0): the body turning left under a current on its left
+    meets it more from ahead."""
+    from tests.helpers import auv_at_rest
+
+    ctrl, f, obs = auv_at_rest(DogWalkingConfig(current_floor=0.0), sonar_range=4.0)
+    obs[f["angular_rates"]] = (0.0, 0.0, 0.2)
+    row = ctrl._core.state[0]
+    row[K.S_CUR + 9], row[K.S_CUR + 10] = 0.0, 0.05
+    ctrl.act(obs)
+    row = ctrl._core.state[0]
+    assert row[K.S_DR_U] == pytest.approx(-0.2 * 0.05 * DT, rel=0.1)
+    assert abs(row[K.S_DR_V]) < 1e-4
