@@ -13,6 +13,7 @@ import numpy as np
 
 from dogwalk.families import parse_family, random_tank
 from dogwalk_policies import kernels as K
+from dogwalk_policies.kernels_nav import C_CX, C_CY
 from dogwalk_policies.config import DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
@@ -41,7 +42,7 @@ def main() -> None:
         if t not in err:
             return
         s, live = pol.controllers["auv"].state, np.asarray(infos["outcome"]) < 0
-        est = s[:, K.S_CUR + 9:K.S_CUR + 11]  # its estimate in its body frame, FLU
+        est = s[:, [K.S_CUR + C_CX, K.S_CUR + C_CY]]  # its estimate in its body frame, FLU
         yaw = np.asarray(infos["true_pose"]["auv"])[:, 5]
         cur = np.array([(tk.current or (0.0, 0.0, 0.0))[:2] for tk in tanks])
         c, sn = np.cos(yaw), np.sin(yaw)

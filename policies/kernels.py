@@ -8,10 +8,9 @@ parameters and a packed state; they return new arrays and never write their inpu
 
 Users: :mod:`policies.blocks` (the blocks as small classes, unit-tested alone),
 :mod:`policies.batched` (the controllers over N tanks) and :mod:`policies.dog_walking` (the single
-controllers, N = 1 views of the batched ones). The scalar helpers and the Level 2 detector kernels are
-in :mod:`.kernels_core`, D15-D16 in :mod:`.kernels_nav` (the 500-line limit); the files are one kernel
-source set, so the cache of all is rebuilt when one changes (numba's ``cache=True`` keys a function by
-its file only, and a kernel inlining another file's code could run stale machine code).
+controllers, N = 1 views of the batched ones). Scalar helpers and the Level 2 detector are in :mod:`.kernels_core`,
+D15-D16 in :mod:`.kernels_nav` (the 500-line limit): one kernel source set, whose cache is rebuilt when any file
+changes (numba's ``cache=True`` keys a function by its file only; an inlined helper could run stale code).
 
 Observation values are float32; each is converted with ``np.float64`` as it is read (numba's
 ``float()`` keeps float32), so every sum and product is done in float64 exactly as the Python
@@ -35,7 +34,7 @@ from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the bloc
     ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, model_velocity,
     no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room, sector_centre,
     sector_sides, side_clearances, sign, sway_barrier, wrap, zone_code)
-from dogwalk_policies.kernels_nav import CURRENT_WINDOW, behind_launch, current_update, launch_guard
+from dogwalk_policies.kernels_nav import C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, behind_launch, current_update, launch_guard
 
 # The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
 register_root(Path(__file__).resolve().parent, KERNEL_FILES)
@@ -230,7 +229,8 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
-    "push_c", "push_gain", "map", "room", "room_close", "barrier", "launch", "launch_rate", "launch_close", "cur_prior", "cur_floor",
+    "push_c", "push_gain", "map", "room", "room_close", "barrier",
+    "launch", "launch_rate", "launch_close", "cur_prior", "cur_floor",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -239,7 +239,8 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
- U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_CUR_PRIOR, U_CUR_FLOOR) = range(len(AUV_PARAMS))
+ U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER,
+ U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_CUR_PRIOR, U_CUR_FLOOR) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -250,8 +251,7 @@ AUV_STATE: Final[tuple[str, ...]] = (
     "r_x", "r_y", "r_left", "last_surge", "last_sway", "l_x", "l_y", "l_left",
     "dr_u", "dr_v", "dr_fu", "dr_fv",
     *(f"pm_{side}{k}_{c}" for side in "lr" for k in range(MAX_MEMORY_POINTS) for c in "xyn"), "room",
-    "launch_x", "launch_y", "launch_phi", *(f"cur_{k}" for k in ("psi", "a11", "a12", "a22", "b1", "b2", "acc", "n",
-    "head", "cx", "cy", "bearing")), *(f"cur_z{k}" for k in range(CURRENT_WINDOW)))
+    "launch_x", "launch_y", "launch_phi", *(f"cur_{k}" for k in CURRENT_SLOTS), *(f"cur_z{k}" for k in range(CURRENT_WINDOW)))
 (SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
  S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT,
  S_D_STEP, S_D_HAS_LAST, S_D_LAST_T, S_D_LAST_YAW, S_D_LAST_X, S_D_LAST_Y, S_LAM_O,
@@ -442,7 +442,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         # Return memory (D7): a return that left the fan is still beside the hull; no sway into it.
         rate = np.float64(o[ix[G_RATES] + 2]) if has_rates else 0.0
         u_dr, v_dr = s[S_LAST_SURGE] * p[U_U_SCALE], s[S_LAST_SWAY] * p[U_V_SCALE]
-        a_u, a_v = -rate * s[S_CUR + 10], rate * s[S_CUR + 9]  # D16's current turning in the body frame
+        a_u, a_v = -rate * s[S_CUR + C_CY], rate * s[S_CUR + C_CX]  # D16's current turning in the body frame
         if p[U_DR_MODEL] > 0.5:  # D8: the velocity its own model predicts under those commands
             (ns[S_DR_U], ns[S_DR_FU], u_dr) = model_velocity(s[S_DR_U], s[S_DR_FU], u_dr, p[U_DR_M_U], p[U_DR_DL_U],
                                                              p[U_DR_DQ_U], p[U_DR_LAG], p[U_DT], a_u)

@@ -198,11 +198,18 @@ def carry_point(x: float, y: float, left: int, u: float, v: float, c: float, s: 
                 x_back: float) -> tuple[float, float, int]:
     """A live remembered point (``left`` > 0 steps to go) one step on: moved by the AUV's velocity (u, v)
     and turned by its yaw over the step (c, s = cos, sin of r dt), dropped once ``x_back`` behind."""
-    x, y = x - u * dt + SONAR_X, y - v * dt  # to the frame at the hull's centre, about which it yaws
-    x, y = c * x + s * y - SONAR_X, -s * x + c * y  # the body turned by r dt: the point turns by -r dt
+    x, y = turn_point(x - u * dt + SONAR_X, y - v * dt, c, s)  # about the hull's centre, where it yaws
+    x -= SONAR_X
     if x < -x_back:
         return x, y, 0
     return x, y, left - 1
+
+
+@nb.njit(cache=True)
+def turn_point(x: float, y: float, c: float, s: float) -> tuple[float, float]:
+    """A point (x, y) of the body frame after the body turned by an angle of cosine c and sine s: the
+    point turns the other way."""
+    return c * x + s * y, -s * x + c * y
 
 
 @nb.njit(cache=True)

@@ -13,7 +13,7 @@ from typing import Final
 import numba as nb
 import numpy as np
 
-from dogwalk_policies.kernels_core import HULL_HALF_BEAM, HULL_HALF_LENGTH, SONAR_X, barrier_bound, wrap
+from dogwalk_policies.kernels_core import HULL_HALF_BEAM, HULL_HALF_LENGTH, SONAR_X, barrier_bound, turn_point, wrap
 
 #: D16 reads a return nearer than this (m; the sonar reads 4 m for nothing) within this bearing (rad;
 #: inside the +-65 deg fan, where the nearest return is a surface's nearest point, not the fan's edge).
@@ -26,6 +26,20 @@ CURRENT_WINDOW: Final[int] = 20
 CURRENT_GATE: Final[float] = 0.15
 #: D16: nor may its bearing jump more than this (rad): another surface at a like range.
 CURRENT_TURN: Final[float] = 0.1
+#: D16's state slots (the AUV state's ``cur_*``): gyro heading, the fit's sums (e e', e m), the range
+#: residual's accumulator, valid steps, ring head, the estimate in the body frame, the last bearing; then
+#: the ring of CURRENT_WINDOW residuals.
+CURRENT_SLOTS: Final[tuple[str, ...]] = ("psi", "a11", "a12", "a22", "b1", "b2", "acc", "n", "head", "cx", "cy",
+                                         "bearing")
+(C_PSI, C_A11, C_A12, C_A22, C_B1, C_B2, C_ACC, C_N, C_HEAD, C_CX, C_CY, C_BEARING) = range(len(CURRENT_SLOTS))
+C_RING: Final[int] = len(CURRENT_SLOTS)
+
+
+@nb.njit(cache=True)
+def footprint_corner(k: int) -> tuple[float, float]:
+    """Corner ``k`` (0-3: bow left, bow right, stern left, stern right) of the hull's footprint, from its
+    centre (m, FLU)."""
+    return (HULL_HALF_LENGTH if k < 2 else -HULL_HALF_LENGTH), (HULL_HALF_BEAM if k % 2 == 0 else -HULL_HALF_BEAM)
 
 
 @nb.njit(cache=True)
@@ -37,16 +51,17 @@ def launch_guard(old: np.ndarray, new: np.ndarray, surge: float, sway: float, u:
     is unseen. ``old``/``new``: the launch point (x, y from the hull's centre, m) and heading (rad from
     the bow), carried by the same dead reckoning as the memory; all zero at the start. The command is
     the nearest (in m/s) that keeps every corner's bound (:func:`nearest_within`)."""
-    x, y = old[0] - u * dt, old[1] - v * dt
-    c, s = math.cos(rate * dt), math.sin(rate * dt)
-    x, y, phi = c * x + s * y, -s * x + c * y, wrap(old[2] - rate * dt)
+    x, y = turn_point(old[0] - u * dt, old[1] - v * dt, math.cos(rate * dt), math.sin(rate * dt))
+    phi = wrap(old[2] - rate * dt)
     new[0], new[1], new[2] = x, y, phi
+    cu, cv = surge * u_scale, sway * v_scale  # m/s, where the bounds are
+    if not behind_launch(new):  # past the launch line (most of an episode): nothing to bound, no allocation
+        return cu / u_scale, cv / v_scale
     ax, ay = math.cos(phi), math.sin(phi)
     bounds = np.zeros((4, 3))  # per corner behind the line: outward direction (x, y), largest command along it
     n = 0
-    for k in range(4):  # the footprint's corners
-        px = HULL_HALF_LENGTH if k < 2 else -HULL_HALF_LENGTH
-        py = HULL_HALF_BEAM if k % 2 == 0 else -HULL_HALF_BEAM
+    for k in range(4):
+        px, py = footprint_corner(k)
         wx, wy = px - x, py - y
         d = math.hypot(wx, wy)
         if wx * ax + wy * ay >= 0.0 or d < 1e-9:  # ahead of the launch line: the sonar looked there
@@ -55,7 +70,7 @@ def launch_guard(old: np.ndarray, new: np.ndarray, surge: float, sway: float, u:
         toward = (u - rate * py) * ex + (v + rate * px) * ey  # the corner's own velocity, yaw included
         bounds[n, 0], bounds[n, 1], bounds[n, 2] = ex, ey, barrier_bound(toward, radius - d, gain, 1.0)
         n += 1
-    cu, cv = nearest_within(surge * u_scale, sway * v_scale, bounds, n)
+    cu, cv = nearest_within(cu, cv, bounds, n)
     return cu / u_scale, cv / v_scale
 
 
@@ -65,8 +80,7 @@ def behind_launch(launch: np.ndarray) -> bool:
     from the hull's centre, m, and heading, rad from the bow, as :func:`launch_guard` carries them)."""
     ax, ay = math.cos(launch[2]), math.sin(launch[2])
     for k in range(4):
-        px = HULL_HALF_LENGTH if k < 2 else -HULL_HALF_LENGTH
-        py = HULL_HALF_BEAM if k % 2 == 0 else -HULL_HALF_BEAM
+        px, py = footprint_corner(k)
         if (px - launch[0]) * ax + (py - launch[1]) * ay < 0.0:
             return True
     return False
@@ -118,18 +132,16 @@ def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float,
     is steady in the tank: the estimate is the least-squares fit of all such readings in the gyro's
     heading frame, with ``prior`` readings' weight on no current (it decides until the readings do); a fit
     slower than ``floor`` (m/s) counts as none.
-    ``old``/``new``: heading, the fit's sums (e e', e m), the residual's accumulator, valid steps, ring
-    head, the estimate (body frame), the last bearing, ring of residuals."""
-    k_w = CURRENT_WINDOW
-    psi, acc, n_ok, head = old[0] + rate * dt, old[6], int(old[7]), int(old[8])
-    a11, a12, a22, b1, b2 = old[1], old[2], old[3], old[4], old[5]
+    ``old``/``new``: the CURRENT_SLOTS, then the ring of residuals (C_RING on)."""
+    k_w, ring = CURRENT_WINDOW, C_RING
+    psi, acc, n_ok, head = old[C_PSI] + rate * dt, old[C_ACC], int(old[C_N]), int(old[C_HEAD])
+    a11, a12, a22, b1, b2 = old[C_A11], old[C_A12], old[C_A22], old[C_B1], old[C_B2]
     cb, sb = math.cos(bearing), math.sin(bearing)
     acc -= (u * cb + (v + SONAR_X * rate) * sb) * dt  # the range change its own motion explains
     z = d_o - acc
-    ring = 12
     inside = abs(bearing) <= SONAR_INNER and d_o < SONAR_FAR  # a surface's nearest point, not the fan's edge
-    jump = abs(z - old[ring + (head - 1) % k_w]) > CURRENT_GATE or abs(bearing - old[11]) > CURRENT_TURN
-    new[11] = bearing
+    jump = abs(z - old[ring + (head - 1) % k_w]) > CURRENT_GATE or abs(bearing - old[C_BEARING]) > CURRENT_TURN
+    new[C_BEARING] = bearing
     if not inside or (n_ok > 0 and jump):
         n_ok = 0  # nothing in view, a return at the fan's edge, or a new surface: the window starts again
     if inside:
@@ -139,15 +151,14 @@ def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float,
             m = -(z - new[ring + head]) / ((k_w - 1) * dt)
             ex, ey = math.cos(psi + bearing), math.sin(psi + bearing)
             a11, a12, a22, b1, b2 = a11 + ex * ex, a12 + ex * ey, a22 + ey * ey, b1 + ex * m, b2 + ey * m
-    new[0], new[1], new[2], new[3], new[4], new[5] = psi, a11, a12, a22, b1, b2
-    new[6], new[7], new[8] = acc, n_ok, head
+    new[C_PSI], new[C_A11], new[C_A12], new[C_A22], new[C_B1], new[C_B2] = psi, a11, a12, a22, b1, b2
+    new[C_ACC], new[C_N], new[C_HEAD] = acc, n_ok, head
     p11, p22 = a11 + prior, a22 + prior
     det = p11 * p22 - a12 * a12
     cx, cy = (p22 * b1 - a12 * b2) / det, (p11 * b2 - a12 * b1) / det
-    c, s = math.cos(psi), math.sin(psi)
     if math.hypot(cx, cy) < floor:  # no more than its own model's errors show in still water: no current
         cx, cy = 0.0, 0.0
-    new[9], new[10] = c * cx + s * cy, -s * cx + c * cy
-    return new[9], new[10]
+    new[C_CX], new[C_CY] = turn_point(cx, cy, math.cos(psi), math.sin(psi))  # heading frame -> body
+    return new[C_CX], new[C_CY]
 
 
