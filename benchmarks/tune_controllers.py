@@ -47,7 +47,7 @@ def run(policy: str, family: str, episodes: int, seed: int, noise: bool, preset:
         raise ValueError(f"family must be random, random:K or either +current (training tanks), got {family!r}")
     tanks = [random_tank(seed, i, fam.counts, fam.current_max) for i in range(first, first + episodes)]
     spec = dog_walking_spec(cfg, off) if policy == "dog_walking" else ibvs_spec(cfg)
-    flips, turns = np.zeros(episodes), np.zeros(episodes)
+    flips, turns, stalls = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
     # Weighting pulses (rising edges of K_P = beta K_V), steps weighted, and reversals of the ASV's sway
     # command (|sway| > 0.05 with the sign of the last such command flipped): the issue's "staircase".
     engaged, weighted_steps, reversals = np.zeros(episodes), np.zeros(episodes), np.zeros(episodes)
@@ -55,12 +55,16 @@ def run(policy: str, family: str, episodes: int, seed: int, noise: bool, preset:
     last: dict[str, Any] = {}
 
     def observer(env: Any, pol: Any, t: int, infos: Any) -> None:
-        # The controllers' own counters after every step (a frozen tank repeats its last frame: no new event).
+        # The controllers' own counters after every step, while the tank runs (an ended tank repeats its
+        # last frame, which D17 would read as a stall).
         n = env.n_envs
         sl = slice(offset[0], offset[0] + n)
-        flips[sl] = pol.controllers["auv"].state[:, K.S_D_FLIPS]
-        turns[sl] = pol.controllers["asv"].state[:, K.S_T_FIRED]
-        w = pol.controllers["asv"].state[:, K.S_W_WEIGHTED] > 0.5
+        live = last["running"] if t > 0 else np.ones(n, bool)
+        asv, auv = pol.controllers["asv"].state, pol.controllers["auv"].state
+        flips[sl] = np.where(live, auv[:, K.S_D_FLIPS], flips[sl])
+        turns[sl] = np.where(live, asv[:, K.S_T_FIRED], turns[sl])  # Algorithm I's and D17's
+        stalls[sl] = np.where(live, asv[:, K.S_ST_FIRED], stalls[sl])
+        w = asv[:, K.S_W_WEIGHTED] > 0.5
         if t == 0:
             act = pol.act
             last.update(running=np.ones(n, bool), w=w.copy(), sign=np.zeros(n), act=None)
@@ -91,7 +95,7 @@ def run(policy: str, family: str, episodes: int, seed: int, noise: bool, preset:
     out: dict[str, Any] = {"n": episodes}
     for name in ("success", "collision", "timeout", "formation_broken"):
         out[name] = sum(o == name for o in outcomes)
-    out["flips"], out["turns"] = float(flips.mean()), float(turns.mean())
+    out["flips"], out["turns"], out["stalls"] = float(flips.mean()), float(turns.mean()), float(stalls.mean())
     out["pulses"], out["reversals"] = float(engaged.mean()), float(reversals.mean())
     # Mean length of a weighting engagement (s); 0.1 s control step.
     out["pulse_s"] = float(weighted_steps.sum() / max(engaged.sum(), 1) * 0.1)
@@ -132,7 +136,7 @@ def main() -> None:
                 print(f"{policy:11s} {family:8s} noise={int(noise)} {args.preset} n={n}@{args.first} "
                       f"success {r['success'] / n:.3f} [{lo:.3f},{hi:.3f}] coll {r['collision'] / n:.3f} "
                       f"timeout {r['timeout'] / n:.3f} fb {r['formation_broken'] / n:.3f} "
-                      f"flips {r['flips']:.2f} turns {r['turns']:.2f} pulses {r['pulses']:.1f} x {r['pulse_s']:.1f} s "
+                      f"flips {r['flips']:.2f} turns {r['turns']:.2f} (stall {r['stalls']:.2f}) pulses {r['pulses']:.1f} x {r['pulse_s']:.1f} s "
                       f"sway rev {r['reversals']:.1f} ({time.perf_counter() - t0:.0f} s) "
                       f"{item_str(changes)} {item_str(env)} {off}" + (f" hits {r['hits']}" if args.hits else ""),
                       flush=True)

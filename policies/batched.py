@@ -67,6 +67,7 @@ def asv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], weig
         "d_wall_safe": cfg.d_wall_safe, "turn_rate": cfg.turn_rate, "n_turn": _steps(cfg.t_1, dt, 1),
         "n_cool": _steps(cfg.turn_cooldown, dt, 0), "use_weighting": float(weighting), "use_level2": float(level2),
         "n_release": _steps(cfg.weighting_release, dt, 0),
+        "n_stall": _steps(cfg.stall_time, dt, 0), "stall_progress": cfg.stall_progress,
     }
     return np.array([float(values[k]) for k in K.ASV_PARAMS]), n_window
 
@@ -202,7 +203,7 @@ class BatchedASVController(BatchedController):
         return len(K.ASV_RECORD)
 
     def _initial_record(self) -> np.ndarray:
-        return np.array([0.0, 1.0, K.ZONE_SAFE, 0.0, 0.0, 0.0, 0.0])
+        return np.array([0.0, 1.0, K.ZONE_SAFE, 0.0, 0.0, 0.0, 0.0, 0.0])
 
     @staticmethod
     def _kernel(obs: np.ndarray, state: np.ndarray, params: np.ndarray, ix: np.ndarray) -> tuple:
@@ -210,9 +211,9 @@ class BatchedASVController(BatchedController):
 
     def record(self, i: int = 0) -> ControllerRecord:
         """Tank i's record of the last ``act`` (the single controller's ``record``)."""
-        level, k_ratio, zone, avoiding, integral, mu, turns = self.rec[i].tolist()
+        level, k_ratio, zone, avoiding, integral, mu, turns, stalls = self.rec[i].tolist()
         return ControllerRecord(level=int(level), k_ratio=k_ratio, zone=ZONE_NAMES[int(zone)], avoiding=avoiding > 0.5,
-                                extra={"k_integral": integral, "mu": mu, "turns": turns})
+                                extra={"k_integral": integral, "mu": mu, "turns": turns, "stalls": stalls})
 
 
 class BatchedAUVController(BatchedController):

@@ -63,6 +63,11 @@ class DogWalkingConfig:
         turn_rate: C u^S_psi, the Level 2 yaw rate (normalised, > 0).
         t_1: Duration of the turn and the AUV's detection window (s).
         turn_cooldown: Time after a turn before Algorithm I may fire again (s); documented choice.
+        stall_time, stall_progress: D17 (0 = off): when the ASV's LiDAR-localised distance to its
+            waypoint has not fallen by stall_progress (m) for stall_time (s) and it sees the AUV's tag,
+            the walker yanks: an Algorithm I turn (t_1 at turn_rate, then turn_cooldown) away from the
+            side the AUV is on, so the AUV flips lambda and tries the obstacle's other side
+            (docs/controllers.md, Round 9).
         yaw_change_threshold: V psi^S_1, the relative-yaw change over t_1 that flips lambda (rad).
         yaw_rate_window: The detector's window (s): the change over t_1 is t_1 times the least-squares
             slope of the relative yaw over the fresh camera samples of this window (issue 11).
@@ -132,8 +137,9 @@ class DogWalkingConfig:
             behind the launch point's beam line, the corner's distance from that point may grow at most
             launch_rate (1/s) x its margin to launch_clearance (m/s, by its own model velocity and the
             gyro), and eq. (4) backs off only a return nearer than launch_close (m), so the AUV creeps on
-            past the line. Off by default: it trades wall hits for timeouts in still water and,
-            dead-reckoned through the water, costs in currents (docs/controllers.md, Round 8).
+            past the line. Its launch point is dead-reckoned through the water, so once D16 shows a
+            current the guard is off for the rest of the episode. On since Round 9, with D17 (alone, in
+            Round 8, it traded wall hits for timeouts; docs/controllers.md).
         current_prior, current_floor: D16 (0 = off): the AUV estimates the water current from its sonar
             (the part of a static surface's range rate its own motion through the water does not
             explain), a least-squares fit with current_prior readings' weight on no current, and adds
@@ -181,6 +187,8 @@ class DogWalkingConfig:
     turn_rate: float = 0.6  # 0.48 rad/s
     t_1: float = 1.0
     turn_cooldown: float = 15.0  # 3 s: repeated yanks spin both robots (case 3 timeout)
+    stall_time: float = 45.0  # D17, Round 9 (training tanks)
+    stall_progress: float = 0.5
     yaw_change_threshold: float = 0.25  # with the 2 s window: a 1 s turn at 0.48 rad/s fits to ~0.33 rad
     yaw_rate_window: float = 2.0  # 1.0 doubles the noisy flips on the training tanks (docs/controllers.md)
     yaw_rate_samples: int = 4
@@ -209,8 +217,8 @@ class DogWalkingConfig:
     reverse_room: float = 0.0  # D13, Round 7: off (it costs in currents)
     reverse_close: float = 0.0  # D13: backs anyway from a return nearer than this (m)
     sway_barrier: float = 0.5  # D14, Round 7
-    launch_clearance: float = 0.0  # D15, Round 8: off (timeouts in still water, collisions in currents)
-    launch_rate: float = 0.5
+    launch_clearance: float = 0.8  # D15, Round 9 (with D17 and the current latch; off in Round 8)
+    launch_rate: float = 1.0
     launch_close: float = 0.45
     current_prior: float = 20.0  # D16, Round 8 (readings)
     current_floor: float = 0.01  # D16: m/s
@@ -243,6 +251,8 @@ class DogWalkingConfig:
             raise ValueError(f"lam0 must be 1 (left) or -1 (right), got {self.lam0!r}")
         check_number("d_wall_safe", self.d_wall_safe, lo=0.0, lo_open=True)
         check_number("t_1", self.t_1, lo=0.0, lo_open=True)
+        check_number("stall_time", self.stall_time, lo=0.0)
+        check_number("stall_progress", self.stall_progress, lo=0.0, lo_open=True)
         check_number("yaw_change_threshold", self.yaw_change_threshold, lo=0.0, hi=math.pi, lo_open=True)
         check_number("yaw_rate_window", self.yaw_rate_window, lo=0.0, lo_open=True)
         check_number("flip_defer_bearing", self.flip_defer_bearing, lo=0.0, hi=math.pi)

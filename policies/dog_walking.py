@@ -108,7 +108,7 @@ def mechanism_options(off: frozenset[str] | set[str] | tuple[str, ...] = (), con
     """(ASV options, AUV options, config) that switch the mechanisms in ``off`` off:
 
     * ``weighting``: the ASV's Level 1 weighting, eqs. (5)-(6) (K_P = K_V always);
-    * ``algorithm_i``: the ASV's Level 2 turn, Algorithm I (the walker never yanks back);
+    * ``algorithm_i``: the ASV's Level 2 turns, Algorithm I and D17's stall yank (the walker never yanks);
     * ``lambda_inference``: the AUV's reading of that turn, eq. (7) (lambda stays ``lam0``);
     * ``avoidance_memory``: the AUV's avoidance memory (docs/controllers.md): no hold after the sonar
       loses the obstacle (``avoid_hold = 0``), none while it is still near (``d_hold = d_safe``) and no

@@ -31,9 +31,9 @@ from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
 from dogwalk_policies.config import MAX_MEMORY_POINTS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, HULL_HALF_LENGTH, KERNEL_FILES, SONAR_X, T_O_TOL,
-    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, lambda_update, memory_side, model_velocity,
-    no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room, sector_centre,
-    sector_sides, side_clearances, sign, sway_barrier, wrap, zone_code)
+    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, indicator_step, lambda_update, memory_side,
+    model_velocity, no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room,
+    sector_centre, sector_sides, side_clearances, sign, stall_update, sway_barrier, wrap, zone_code)
 from dogwalk_policies.kernels_nav import C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, behind_launch, current_update, launch_guard
 
 # The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
@@ -166,25 +166,6 @@ def weighting_update(zone: int, buf: np.ndarray, i: int, total: float, count: fl
     return weighted, integral, i, total, count, step, k, write_i, float(k), safe_run
 
 
-@nb.njit(cache=True)
-def indicator_step(d_w: float, tag_in_integration: bool, left: int, cool: int, mu: float, fired: int,
-                   d_wall_safe: float, turn_rate: float, n_turn: int, n_cool: int) -> tuple:
-    """Algorithm I (docs/paper.md R4) with a cooldown: (yaw increment, left, cool, mu, fired)."""
-    if left == 0:
-        if cool > 0:
-            cool -= 1
-        elif abs(d_w) <= d_wall_safe and tag_in_integration and d_w != 0.0:
-            mu = sign(d_w)
-            left = n_turn
-            fired += 1
-    if left > 0:
-        left -= 1
-        if left == 0:
-            cool = n_cool
-        return mu * turn_rate, left, cool, mu, fired
-    return 0.0, left, cool, mu, fired
-
-
 # --------------------------------------------------------------------------------------------------
 # Packed parameters and states of the two controllers
 # --------------------------------------------------------------------------------------------------
@@ -193,27 +174,28 @@ ASV_PARAMS: Final[tuple[str, ...]] = (
     "safe_x", "safe_y", "kp", "kd", "p_max", "path_yaw_kp", "path_yaw_max", "segment", "wp_jump",
     "xi_surge", "xi_sway", "damping", "yaw_gain", "yaw_max", "dt", "rho",
     "window", "eval_every", "t_o", "beta", "d_wall_safe", "turn_rate", "n_turn", "n_cool",
-    "use_weighting", "use_level2", "n_release",
+    "use_weighting", "use_level2", "n_release", "n_stall", "stall_progress",
 )
 (A_SAFE_X, A_SAFE_Y, A_KP, A_KD, A_PMAX, A_PYAW_KP, A_PYAW_MAX, A_SEGMENT, A_WP_JUMP,
  A_XI_SURGE, A_XI_SWAY, A_DAMPING, A_YAW_GAIN, A_YAW_MAX, A_DT, A_RHO,
  A_WINDOW, A_EVAL_EVERY, A_T_O, A_BETA, A_D_WALL, A_TURN_RATE, A_N_TURN, A_N_COOL,
- A_USE_WEIGHTING, A_USE_LEVEL2, A_N_RELEASE) = range(len(ASV_PARAMS))
-#: ASV state row: path follower, visual connection, weighting timer, Algorithm I, then the
-#: weighting window (n_window slots).
+ A_USE_WEIGHTING, A_USE_LEVEL2, A_N_RELEASE, A_N_STALL, A_STALL_PROGRESS) = range(len(ASV_PARAMS))
+#: ASV state row: path follower, visual connection, weighting timer, Algorithm I, D17's stall count, then
+#: the weighting window (n_window slots).
 ASV_STATE: Final[tuple[str, ...]] = (
     "has_seg", "seg_x", "seg_y", "wp_x", "wp_y", "heading_ref",
     "v_last_surge", "v_last_sway", "v_has_prev", "v_prev_x", "v_prev_y",
     "w_i", "w_total", "w_count", "w_step", "w_k", "w_weighted",
-    "t_left", "t_cool", "t_mu", "t_fired", "w_safe_run",
+    "t_left", "t_cool", "t_mu", "t_fired", "w_safe_run", "st_best", "st_count", "st_fired",
 )
 (S_HAS_SEG, S_SEG_X, S_SEG_Y, S_WP_X, S_WP_Y, S_HEADING,
  SA_V_SURGE, SA_V_SWAY, SA_V_HAS, SA_V_PX, SA_V_PY,
  S_W_I, S_W_TOTAL, S_W_COUNT, S_W_STEP, S_W_K, S_W_WEIGHTED,
- S_T_LEFT, S_T_COOL, S_T_MU, S_T_FIRED, S_W_SAFE_RUN) = range(len(ASV_STATE))
+ S_T_LEFT, S_T_COOL, S_T_MU, S_T_FIRED, S_W_SAFE_RUN, S_ST_BEST, S_ST_COUNT, S_ST_FIRED) = range(len(ASV_STATE))
 ASV_BUF: Final[int] = len(ASV_STATE)
-#: ASV record row: level, K_P / K_V, zone code, avoiding, window integral, mu, turns fired.
-ASV_RECORD: Final[tuple[str, ...]] = ("level", "k_ratio", "zone", "avoiding", "k_integral", "mu", "turns")
+#: ASV record row: level, K_P / K_V, zone code, avoiding, window integral, mu, turns fired (Algorithm I and
+#: D17), D17's yanks.
+ASV_RECORD: Final[tuple[str, ...]] = ("level", "k_ratio", "zone", "avoiding", "k_integral", "mu", "turns", "stalls")
 #: ASV observation fields read, in ``ix`` order (``ix[F_*]`` is the field's start in an observation row,
 #: from the env's ``observation_fields``). The sizes the kernel assumes are checked against the one
 #: definition of the layout, :data:`dogwalk_env.layout.ASV_OBSERVATION`, at import.
@@ -251,7 +233,7 @@ AUV_STATE: Final[tuple[str, ...]] = (
     "r_x", "r_y", "r_left", "last_surge", "last_sway", "l_x", "l_y", "l_left",
     "dr_u", "dr_v", "dr_fu", "dr_fv",
     *(f"pm_{side}{k}_{c}" for side in "lr" for k in range(MAX_MEMORY_POINTS) for c in "xyn"), "room",
-    "launch_x", "launch_y", "launch_phi", *(f"cur_{k}" for k in CURRENT_SLOTS), *(f"cur_z{k}" for k in range(CURRENT_WINDOW)))
+    "launch_x", "launch_y", "launch_phi", "launch_off", *(f"cur_{k}" for k in CURRENT_SLOTS), *(f"cur_z{k}" for k in range(CURRENT_WINDOW)))
 (SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
  S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT,
  S_D_STEP, S_D_HAS_LAST, S_D_LAST_T, S_D_LAST_YAW, S_D_LAST_X, S_D_LAST_Y, S_LAM_O,
@@ -259,7 +241,8 @@ AUV_STATE: Final[tuple[str, ...]] = (
  S_DR_U, S_DR_V, S_DR_FU, S_DR_FV) = range(AUV_STATE.index("dr_fv") + 1)
 S_PM: Final[int] = S_DR_FV + 1  # D9: MAX_MEMORY_POINTS x (x, y, steps left) per side, left first
 S_ROOM: Final[int] = S_PM + 6 * MAX_MEMORY_POINTS  # D13: water behind the stern it has come through (m)
-S_LAUNCH, S_CUR = S_ROOM + 1, S_ROOM + 4  # D15's launch point and heading; D16's current estimate
+S_LAUNCH, S_LAUNCH_OFF = S_ROOM + 1, S_ROOM + 4  # D15's launch point and heading; 1 once a current is seen
+S_CUR: Final[int] = S_ROOM + 5  # D16's current estimate
 AUV_BUF: Final[int] = len(AUV_STATE)
 AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold", "lam_o")
 #: AUV observation fields read, in ``ix`` order (checked against dogwalk_env.layout.AUV_OBSERVATION).
@@ -326,11 +309,20 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                 ns[ASV_BUF + write_i] = write_v
         k_p = p[A_BETA] if weighted else 1.0
         yaw = k_p * p_yaw + v_yaw
-        turn = 0.0
+        turn, t_left, mu, fired = 0.0, int(s[S_T_LEFT]), s[S_T_MU], int(s[S_T_FIRED])
+        if use_level2 and p[A_N_STALL] > 0.0:  # D17: no progress along the path for stall_time -> yank
+            moved_on = s[S_HAS_SEG] < 0.5 or math.hypot(ns[S_WP_X] - s[S_WP_X], ns[S_WP_Y] - s[S_WP_Y]) > p[A_WP_JUMP]
+            d_wp = math.hypot(np.float64(o[iw]), np.float64(o[iw + 1]))
+            ns[S_ST_BEST], count = stall_update(d_wp, s[S_ST_BEST], int(s[S_ST_COUNT]), moved_on, p[A_STALL_PROGRESS])
+            if count >= p[A_N_STALL] and t_left == 0 and s[S_T_COOL] == 0.0 and detected:
+                # Turn away from the side the AUV is on (+x_n: starboard -> CCW), so it tries the other.
+                t_left, mu, fired, count = int(p[A_N_TURN]), (1.0 if px >= 0.0 else -1.0), fired + 1, 0
+                ns[S_ST_BEST], ns[S_ST_FIRED] = d_wp, s[S_ST_FIRED] + 1.0
+            ns[S_ST_COUNT] = count
         if use_level2:  # Algorithm I line 2 (docs/paper.md R4)
             turn, t_left, t_cool, ns[S_T_MU], t_fired = indicator_step(
-                np.float64(o[ix[F_WALL]]), zone == ZONE_INTEGRATION, int(s[S_T_LEFT]), int(s[S_T_COOL]), s[S_T_MU],
-                int(s[S_T_FIRED]), p[A_D_WALL], p[A_TURN_RATE], int(p[A_N_TURN]), int(p[A_N_COOL]))
+                np.float64(o[ix[F_WALL]]), zone == ZONE_INTEGRATION, t_left, int(s[S_T_COOL]), mu, fired,
+                p[A_D_WALL], p[A_TURN_RATE], int(p[A_N_TURN]), int(p[A_N_COOL]))
             ns[S_T_LEFT], ns[S_T_COOL], ns[S_T_FIRED] = t_left, t_cool, t_fired
         yaw += turn
         actions[r, 0] = clip(k_p * p_surge + v_surge, 1.0)
@@ -343,6 +335,7 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         rec[r, 4] = integral
         rec[r, 5] = ns[S_T_MU]
         rec[r, 6] = ns[S_T_FIRED]
+        rec[r, 7] = ns[S_ST_FIRED]
     return actions, new, rec
 
 
@@ -452,6 +445,8 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             c_x, c_y = current_update(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_CUR_PRIOR],
                                       p[U_CUR_FLOOR])
             u_dr, v_dr = u_dr + c_x, v_dr + c_y
+            if c_x != 0.0 or c_y != 0.0:  # D15 trusts a launch point dead-reckoned through still water only
+                ns[S_LAUNCH_OFF] = 1.0
         blk_l, blk_r = False, False  # a remembered point beside the hull blocks that side
         for slot, side in ((S_L_X, 1.0), (S_R_X, -1.0)):  # one memory per side: x, y, steps left
             f_r, f_b = (feed_l_r, feed_l_b) if side > 0.0 else (feed_r_r, feed_r_b)
@@ -480,7 +475,8 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                             point_feed(ns[base:end], sec[k], b_k, int(p[U_MEM_STEPS]), k_pts)
                 blk_l, blk_r = blk_l or beside > 0.0, blk_r or beside < 0.0
         o_sway, v_sway = no_sway_toward(o_sway, v_sway, blk_l, blk_r, p[U_MEM_VU])
-        if p[U_LAUNCH] > 0.0 and d_o > p[U_LAUNCH_CLOSE] and behind_launch(s[S_LAUNCH:S_LAUNCH + 3]):
+        launch_on = p[U_LAUNCH] > 0.0 and ns[S_LAUNCH_OFF] == 0.0
+        if launch_on and d_o > p[U_LAUNCH_CLOSE] and behind_launch(s[S_LAUNCH:S_LAUNCH + 3]):
             o_surge = max(o_surge, 0.0)  # D15: behind the launch line eq. (4) backs off a close return only
         surge, sway = o_surge + v_surge, o_sway + v_sway
         if p[U_PUSH_C] > 0.0:  # D11: away from the remembered points the hull is closing on
@@ -498,7 +494,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         if p[U_ROOM] > 0.0:  # D13: its sonar looks ahead, so it backs only into water it has come through
             ns[S_ROOM] = reverse_room(s[S_ROOM], u_dr, rate, p[U_DT], p[U_ROOM])
             surge = max(surge, 0.0) if ns[S_ROOM] <= 0.0 and d_o > p[U_ROOM_CLOSE] else surge
-        if p[U_LAUNCH] > 0.0:  # D15: behind and beside its launch point is water its sonar never saw
+        if launch_on:  # D15: behind and beside its launch point is water its sonar never saw
             surge, sway = launch_guard(s[S_LAUNCH:], ns[S_LAUNCH:], surge, sway, u_dr, v_dr, rate, p[U_DT],
                                        p[U_LAUNCH], p[U_LAUNCH_RATE], p[U_U_SCALE], p[U_V_SCALE])
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD

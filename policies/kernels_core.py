@@ -420,3 +420,36 @@ def sector_sides(sec: np.ndarray, hfov: float, b_guard: float, b_mem: float) -> 
                 m_r, b_r = d, b
     return g_l, g_r, m_l, b_l, m_r, b_r
 
+
+# --------------------------------------------------------------------------------------------------
+# The ASV's Level 2 cue: Algorithm I and the stall yank (D17)
+# --------------------------------------------------------------------------------------------------
+@nb.njit(cache=True)
+def indicator_step(d_w: float, tag_in_integration: bool, left: int, cool: int, mu: float, fired: int,
+                   d_wall_safe: float, turn_rate: float, n_turn: int, n_cool: int) -> tuple:
+    """Algorithm I (docs/paper.md R4) with a cooldown: (yaw increment, left, cool, mu, fired)."""
+    if left == 0:
+        if cool > 0:
+            cool -= 1
+        elif abs(d_w) <= d_wall_safe and tag_in_integration and d_w != 0.0:
+            mu = sign(d_w)
+            left = n_turn
+            fired += 1
+    if left > 0:
+        left -= 1
+        if left == 0:
+            cool = n_cool
+        return mu * turn_rate, left, cool, mu, fired
+    return 0.0, left, cool, mu, fired
+
+
+@nb.njit(cache=True)
+def stall_update(d_wp: float, best: float, count: int, restart: bool, progress: float) -> tuple[float, int]:
+    """D17: (best distance to the waypoint, control steps since it was last bettered by ``progress`` m).
+
+    ``d_wp`` is the ASV's LiDAR-localised distance to its planner's waypoint; ``restart`` (the planner
+    moved on, or the first step) starts the count afresh from ``d_wp``.
+    """
+    if restart or d_wp < best - progress:
+        return d_wp, 0
+    return best, count + 1

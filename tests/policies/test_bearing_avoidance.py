@@ -27,7 +27,8 @@ DT, SAFE = CONTROL_DT, SAFE_AREA
     (0.3, 0.1, 0.5),  # dead ahead (|bearing| < reverse_bearing): lambda decides
 ])
 def test_eq4_sway_reversed_away_from_a_close_return_on_its_side(d_o: float, bearing: float, expected: float) -> None:
-    cfg = DogWalkingConfig(memory_range=0.0, reverse_room=0.0)  # D13 off: it would stop the backing at rest
+    # D13 and D15 off: at rest at its launch point they would stop or slow the backing
+    cfg = DogWalkingConfig(memory_range=0.0, reverse_room=0.0, launch_clearance=0.0)
     auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
     obs[f["sonar_range"]], obs[f["sonar_bearing"]] = d_o, bearing
     a = auv.act(obs)
@@ -82,7 +83,8 @@ def test_no_sway_toward_a_remembered_return_beside_the_hull(side: float) -> None
     off the hull, is beyond D11's push and beyond d_safe, so eq. (4) stays off.)"""
     pull = side * DogWalkingConfig().auv_rho * DogWalkingConfig().auv_xi_max[1] * 0.2 / SAFE[0]
     for gain in (0.0, DogWalkingConfig().memory_visual_gain):
-        cfg = DogWalkingConfig(memory_visual_gain=gain, memory_box=(0.4, 1.2, 0.6), reverse_room=0.0)
+        cfg = DogWalkingConfig(memory_visual_gain=gain, memory_box=(0.4, 1.2, 0.6), reverse_room=0.0,
+                               launch_clearance=0.0)  # D15 off too: at its launch point it would cut the sway
         auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
         obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.62, side * 1.13  # at the fan's edge (no eq. (4))
         auv.act(obs)

@@ -184,7 +184,8 @@ def test_the_state_slots_are_where_the_names_say() -> None:
     """The kernels index the AUV state by position: D13's room, D15's launch point and D16's fit sit at
     the names' places, D16's ring last."""
     names = K.AUV_STATE
-    assert (K.S_ROOM, K.S_LAUNCH, K.S_CUR) == (names.index("room"), names.index("launch_x"), names.index("cur_psi"))
+    assert (K.S_ROOM, K.S_LAUNCH, K.S_LAUNCH_OFF, K.S_CUR) == (names.index("room"), names.index("launch_x"),
+                                                          names.index("launch_off"), names.index("cur_psi"))
     assert K.S_CUR + 9 == names.index("cur_cx") and K.S_CUR + 11 == names.index("cur_bearing")
     assert K.S_CUR + 12 == names.index("cur_z0") and K.AUV_BUF == K.S_CUR + 12 + KN.CURRENT_WINDOW
 

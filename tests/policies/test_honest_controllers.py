@@ -105,7 +105,7 @@ def test_lambda_detector_skips_held_frames_and_gaps() -> None:
 
 
 def test_a_flip_waits_until_the_obstacle_being_passed_is_clear() -> None:
-    cfg = DogWalkingConfig(avoid_hold=1.0)
+    cfg = DogWalkingConfig(avoid_hold=1.0, launch_clearance=0.0)  # D15 off: at its launch point it would cut the sway
     auv, f, obs = auv_at_rest(cfg)
 
     def act(d_o: float, bearing: float, yaw: float) -> np.ndarray:

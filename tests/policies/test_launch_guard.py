@@ -127,14 +127,14 @@ def test_config_rejects_negative_launch_values_naming_the_field(field: str) -> N
     with pytest.raises(ValueError, match=field) as err:
         DogWalkingConfig(**{field: -0.1})
     assert "\n" not in str(err.value)
-    assert DogWalkingConfig().launch_clearance == 0.0  # off by default
+    assert (DogWalkingConfig().launch_clearance, DogWalkingConfig().launch_rate) == (0.8, 1.0)  # on since Round 9
 
 
 def test_the_controller_guards_its_sway_and_carries_the_launch_point() -> None:
     """Through the controller, the ASV's tag off to the left (V u sways left), "command" dead
     reckoning: each step's command is launch_guard applied to the unguarded controller's command, with
     the launch point carried by its own last command; the guarded sway is smaller. Off, nothing moves."""
-    base = DogWalkingConfig(dead_reckoning="command", memory_push=0.0)
+    base = DogWalkingConfig(dead_reckoning="command", memory_push=0.0, launch_clearance=0.0)
     off, f, obs = auv_at_rest(base, sonar_range=4.0)
     on, _, _ = auv_at_rest(base.replace(launch_clearance=RADIUS, launch_rate=GAIN), sonar_range=4.0)
     obs[f["tag_pixel"]] = (0.5, 0.0)
@@ -165,7 +165,7 @@ def test_behind_the_launch_line_eq4_backs_off_a_close_return_only(d_o: float, ba
     """A return dead ahead within d_safe (0.6 m) at the start: off, eq. (4) backs the AUV off; with D15
     it does not while the return is farther than launch_close (0.45 m) (the guard's cut of the sway
     then leaves a small forward surge), and does nearer than that."""
-    base = DogWalkingConfig(lam0=1)
+    base = DogWalkingConfig(lam0=1, launch_clearance=0.0)
     off, _, obs = auv_at_rest(base, sonar_range=d_o)
     on, _, _ = auv_at_rest(base.replace(launch_clearance=RADIUS), sonar_range=d_o)
     assert base.replace(launch_clearance=RADIUS).launch_close == 0.45 and d_o < base.d_safe

@@ -1,0 +1,111 @@
+"""D17, the walker's yank when the pair makes no progress (docs/controllers.md, Round 9), and D15's
+trust in its launch point only in still water.
+
+The ASV localises itself with its LiDAR, so it knows when it has come no nearer its planner's waypoint
+for a while: it then turns as Algorithm I does, away from the side the AUV is on, and the AUV's lambda
+detector reads the turn and sends it round the other side of what blocks it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dogwalk_env
+from dogwalk_policies import kernels as K
+from dogwalk_policies import kernels_core as KC
+from dogwalk_policies import kernels_nav as KN
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.dog_walking import ASVController
+from tests.helpers import CONTROL_DT, SAFE_AREA, auv_at_rest
+
+DT = CONTROL_DT
+
+
+def test_stall_update_counts_steps_without_progress_and_restarts_on_a_new_waypoint() -> None:
+    assert KC.stall_update(2.0, 0.0, 7, True, 0.5) == (2.0, 0)  # first step / planner moved on
+    assert KC.stall_update(1.6, 2.0, 7, False, 0.5) == (2.0, 8)  # 0.4 m nearer: not yet progress
+    assert KC.stall_update(1.4, 2.0, 7, False, 0.5) == (1.4, 0)  # 0.6 m nearer: progress
+    assert KC.stall_update(2.5, 2.0, 7, False, 0.5) == (2.0, 8)  # further away counts as no progress
+
+
+def _asv(cfg: DogWalkingConfig, level2: bool = True) -> tuple[ASVController, dict[str, slice], np.ndarray]:
+    """An ASV controller and an observation: waypoint 2 m ahead, the AUV's tag decoded at the image centre,
+    no wall within d_W's reach."""
+    env = dogwalk_env.parallel_env(scenario="case1")
+    f = env.observation_fields("asv")
+    obs = np.zeros(env.observation_space("asv").shape, dtype=np.float32)
+    obs[f["tag_detected"]] = 1.0
+    obs[f["wall_distance"]] = env.config.lidar_max_range
+    obs[f["waypoint"]] = (2.0, 0.0)
+    return ASVController(f, DT, SAFE_AREA, cfg, level2=level2), f, obs
+
+
+def _yaw_increments(asv: ASVController, obs: np.ndarray, steps: int, plain: ASVController) -> np.ndarray:
+    """Per step, the yaw command beyond what the same controller without D17 commands."""
+    return np.array([float(asv.act(obs)[2]) - float(plain.act(obs)[2]) for _ in range(steps)])
+
+
+@pytest.mark.parametrize("pixel_x,mu", [(0.2, 1.0), (-0.2, -1.0)])
+def test_a_stalled_asv_turns_away_from_the_side_the_auv_is_on(pixel_x: float, mu: float) -> None:
+    """At rest with the waypoint 2 m ahead for stall_time: one turn of t_1 at turn_rate, CCW when the
+    AUV's tag is to starboard (+x_n) and CW when to port; then the cooldown holds off another."""
+    cfg = DogWalkingConfig(stall_time=3.0)
+    asv, f, obs = _asv(cfg)
+    plain, _, _ = _asv(cfg.replace(stall_time=0.0))
+    obs[f["tag_pixel"]] = (pixel_x, 0.0)
+    extra = _yaw_increments(asv, obs, 30 + 10 + 100, plain)
+    n_stall, n_turn = round(cfg.stall_time / DT), round(cfg.t_1 / DT)
+    turning = np.flatnonzero(np.abs(extra) > 1e-6)
+    assert turning.tolist() == list(range(n_stall, n_stall + n_turn))  # n_stall steps after the first
+    assert extra[turning] == pytest.approx(mu * cfg.turn_rate)
+    assert asv.record.extra["stalls"] == 1.0 and asv.record.extra["turns"] == 1.0
+
+
+def test_progress_toward_the_waypoint_keeps_the_asv_from_yanking() -> None:
+    """Coming 0.1 m nearer each second (stall_progress 0.25 m): never stalled; at 0.02 m/s it is."""
+    for rate, expect in ((0.1, 0.0), (0.02, 1.0)):
+        asv, f, obs = _asv(DogWalkingConfig(stall_time=3.0, stall_progress=0.25))
+        for k in range(100):
+            obs[f["waypoint"]] = (2.0 - rate * k * DT, 0.0)
+            asv.act(obs)
+        assert asv.record.extra["stalls"] == expect, rate
+
+
+@pytest.mark.parametrize("case", ["off", "baseline", "tag lost"])
+def test_no_yank_when_off_for_the_baseline_or_without_the_auvs_tag(case: str) -> None:
+    cfg = DogWalkingConfig(stall_time=0.0 if case == "off" else 3.0)
+    asv, f, obs = _asv(cfg, level2=case != "baseline")
+    obs[f["tag_detected"]] = 0.0 if case == "tag lost" else 1.0
+    for _ in range(100):
+        asv.act(obs)
+    assert asv.record.extra["stalls"] == 0.0 and asv.record.extra["turns"] == 0.0
+
+
+def test_config_rejects_bad_stall_values_naming_the_field() -> None:
+    for field, value in (("stall_time", -1.0), ("stall_progress", 0.0)):
+        with pytest.raises(ValueError, match=field) as err:
+            DogWalkingConfig(**{field: value})
+        assert "\n" not in str(err.value)
+
+
+def test_d15_stops_trusting_its_launch_point_once_its_sonar_shows_a_current() -> None:
+    """With D15 on and D16's estimate above its floor the AUV latches D15 off (its launch point is
+    dead-reckoned through moving water): the command is the unguarded one from then on, and stays so
+    once the estimate is gone. In still water (estimate zero) the guard stays on."""
+    cfg = DogWalkingConfig(launch_clearance=0.3, memory_push=0.0)
+    free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=4.0)
+    on, _, _ = auv_at_rest(cfg, sonar_range=4.0)
+    obs[f["tag_pixel"]] = (0.0, 0.8)  # the ASV's tag far aft (+y) in the up camera: V u^U backs the AUV
+    for _ in range(5):
+        assert on.act(obs)[0] > free.act(obs)[0]  # the guard slows the backing behind the launch line
+    assert on._core.state[0, K.S_LAUNCH_OFF] == 0.0
+    row = on._core.state[0]
+    row[K.S_CUR + KN.C_A11], row[K.S_CUR + KN.C_B1] = 100.0, 5.0  # 100 readings of 0.05 m/s along the heading
+    on.act(obs)
+    free.act(obs)
+    assert on._core.state[0, K.S_LAUNCH_OFF] == 1.0
+    row = on._core.state[0]
+    row[K.S_CUR + KN.C_A11], row[K.S_CUR + KN.C_B1] = 0.0, 0.0  # the estimate gone again
+    for _ in range(5):
+        assert on.act(obs)[0] == pytest.approx(free.act(obs)[0])
