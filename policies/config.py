@@ -217,8 +217,8 @@ class DogWalkingConfig:
     reverse_room: float = 0.0  # D13, Round 7: off (it costs in currents)
     reverse_close: float = 0.0  # D13: backs anyway from a return nearer than this (m)
     sway_barrier: float = 0.5  # D14, Round 7
-    launch_clearance: float = 0.8  # D15, Round 9 (with D17 and the current latch; off in Round 8)
-    launch_rate: float = 1.0
+    launch_clearance: float = 1.2  # D15, Round 9 (with D17 and the current latch; off in Round 8)
+    launch_rate: float = 0.5
     launch_close: float = 0.45
     current_prior: float = 20.0  # D16, Round 8 (readings)
     current_floor: float = 0.01  # D16: m/s

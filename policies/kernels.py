@@ -311,9 +311,12 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         yaw = k_p * p_yaw + v_yaw
         turn, t_left, mu, fired = 0.0, int(s[S_T_LEFT]), s[S_T_MU], int(s[S_T_FIRED])
         if use_level2 and p[A_N_STALL] > 0.0:  # D17: no progress along the path for stall_time -> yank
-            moved_on = s[S_HAS_SEG] < 0.5 or math.hypot(ns[S_WP_X] - s[S_WP_X], ns[S_WP_Y] - s[S_WP_Y]) > p[A_WP_JUMP]
+            # Restart: the first step, the planner moved on, or a Level 2 turn (either kind) under way, so
+            # that the AUV gets stall_time on the side the turn sent it to.
+            restart = (s[S_HAS_SEG] < 0.5 or t_left > 0
+                       or math.hypot(ns[S_WP_X] - s[S_WP_X], ns[S_WP_Y] - s[S_WP_Y]) > p[A_WP_JUMP])
             d_wp = math.hypot(np.float64(o[iw]), np.float64(o[iw + 1]))
-            ns[S_ST_BEST], count = stall_update(d_wp, s[S_ST_BEST], int(s[S_ST_COUNT]), moved_on, p[A_STALL_PROGRESS])
+            ns[S_ST_BEST], count = stall_update(d_wp, s[S_ST_BEST], int(s[S_ST_COUNT]), restart, p[A_STALL_PROGRESS])
             if count >= p[A_N_STALL] and t_left == 0 and s[S_T_COOL] == 0.0 and detected:
                 # Turn away from the side the AUV is on (+x_n: starboard -> CCW), so it tries the other.
                 t_left, mu, fired, count = int(p[A_N_TURN]), (1.0 if px >= 0.0 else -1.0), fired + 1, 0

@@ -127,7 +127,7 @@ def test_config_rejects_negative_launch_values_naming_the_field(field: str) -> N
     with pytest.raises(ValueError, match=field) as err:
         DogWalkingConfig(**{field: -0.1})
     assert "\n" not in str(err.value)
-    assert (DogWalkingConfig().launch_clearance, DogWalkingConfig().launch_rate) == (0.8, 1.0)  # on since Round 9
+    assert (DogWalkingConfig().launch_clearance, DogWalkingConfig().launch_rate) == (1.2, 0.5)  # on since Round 9
 
 
 def test_the_controller_guards_its_sway_and_carries_the_launch_point() -> None:

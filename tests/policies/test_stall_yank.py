@@ -62,6 +62,27 @@ def test_a_stalled_asv_turns_away_from_the_side_the_auv_is_on(pixel_x: float, mu
     assert asv.record.extra["stalls"] == 1.0 and asv.record.extra["turns"] == 1.0
 
 
+def test_an_algorithm_i_turn_restarts_the_stall_count() -> None:
+    """A wall turn (Algorithm I) already sends the AUV to its other side: the stall count starts again
+    when it ends, so D17 yanks stall_time after that turn, not stall_time after the last progress (the
+    noisy case 3 showed a yank undoing a wall turn)."""
+    cfg = DogWalkingConfig(stall_time=3.0, turn_cooldown=0.5)
+    asv, f, obs = _asv(cfg)
+    n_stall, n_turn, n_cool = round(cfg.stall_time / DT), round(cfg.t_1 / DT), round(cfg.turn_cooldown / DT)
+    wall_at = 20  # steps of no progress before the wall shows up beside the ASV
+    mus = []
+    for k in range(wall_at + n_turn + n_cool + n_stall + 30):
+        near = k == wall_at
+        obs[f["wall_distance"]] = 0.8 if near else 4.0  # Algorithm I: a wall on the right for one step
+        obs[f["tag_pixel"]] = (0.0, 0.45) if near else (0.2, 0.0)  # ... with the tag in Omega_I then
+        asv.act(obs)
+        mus.append((asv.record.extra["turns"], asv.record.extra["stalls"]))
+    first_stall = next(k for k, (_, st) in enumerate(mus) if st == 1.0)
+    assert mus[wall_at][0] == 1.0 and mus[wall_at][1] == 0.0  # the wall turn fired, no yank yet
+    assert first_stall > wall_at + n_stall  # not at n_stall steps after the start
+    assert first_stall == wall_at + n_turn - 1 + n_stall  # n_stall steps after the turn's last step
+
+
 def test_progress_toward_the_waypoint_keeps_the_asv_from_yanking() -> None:
     """Coming 0.1 m nearer each second (stall_progress 0.25 m): never stalled; at 0.02 m/s it is."""
     for rate, expect in ((0.1, 0.0), (0.02, 1.0)):
