@@ -62,7 +62,7 @@ class DogWalkingConfig:
         d_wall_safe: d^S_S, the ASV's safe distance to a wall (m).
         turn_rate: C u^S_psi, the Level 2 yaw rate (normalised, > 0).
         t_1: Duration of the turn and the AUV's detection window (s).
-        turn_cooldown: Time after a turn before Algorithm I may fire again (s); documented choice.
+        turn_cooldown: Time after a turn before Algorithm I (or D17) may fire again (s); documented choice.
         stall_time, stall_progress: D17 (0 = off): when the ASV's LiDAR-localised distance to its
             waypoint has not fallen by stall_progress (m) for stall_time (s) and it sees the AUV's tag,
             the walker yanks: an Algorithm I turn (t_1 at turn_rate, then turn_cooldown) away from the
@@ -131,7 +131,7 @@ class DogWalkingConfig:
             model, or the last command with dead_reckoning="command") toward an unseen D9 point abreast
             of the hull may close at most sway_barrier x its clearance (m/s); sway toward it is capped at
             that, and past it the AUV brakes, commanding the excess away. Needs memory_points > 0.
-        launch_clearance, launch_rate, launch_close: D15 (opt-in, 0 = off): launch_clearance is the
+        launch_clearance, launch_rate, launch_close: D15 (0 = off; on since Round 9): launch_clearance is the
             water (m) the AUV is trusted to have around its launch point (its sonar looks ahead: behind
             and beside where it was launched is water it never saw). While a corner of its footprint is
             behind the launch point's beam line, the corner's distance from that point may grow at most

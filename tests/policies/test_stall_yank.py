@@ -83,6 +83,20 @@ def test_an_algorithm_i_turn_restarts_the_stall_count() -> None:
     assert first_stall == wall_at + n_turn - 1 + n_stall  # n_stall steps after the turn's last step
 
 
+def test_a_new_waypoint_restarts_the_stall_count() -> None:
+    """The planner moving on (the waypoint jumps by more than PathFollower.WP_JUMP) restarts the count:
+    the yank comes n_stall steps after the jump, not after the first step."""
+    cfg = DogWalkingConfig(stall_time=3.0)
+    asv, f, obs = _asv(cfg)
+    n_stall, jump_at = round(cfg.stall_time / DT), 20
+    stalls = []
+    for k in range(jump_at + n_stall + 10):
+        obs[f["waypoint"]] = (2.0, 0.0) if k < jump_at else (2.0, 1.0)  # the next waypoint, 1 m to the left
+        asv.act(obs)
+        stalls.append(asv.record.extra["stalls"])
+    assert stalls.index(1.0) == jump_at + n_stall
+
+
 def test_progress_toward_the_waypoint_keeps_the_asv_from_yanking() -> None:
     """Coming 0.1 m nearer each second (stall_progress 0.25 m): never stalled; at 0.02 m/s it is."""
     for rate, expect in ((0.1, 0.0), (0.02, 1.0)):
@@ -130,3 +144,19 @@ def test_d15_stops_trusting_its_launch_point_once_its_sonar_shows_a_current() ->
     row[K.S_CUR + KN.C_A11], row[K.S_CUR + KN.C_B1] = 0.0, 0.0  # the estimate gone again
     for _ in range(5):
         assert on.act(obs)[0] == pytest.approx(free.act(obs)[0])
+
+
+def test_the_latch_also_ends_d15s_hold_on_eq4s_backing() -> None:
+    """A return 0.55 m ahead (inside d_safe, beyond launch_close): behind the launch line D15 keeps eq. (4)
+    from backing the AUV off; once latched off by a current, eq. (4) backs it off as without D15."""
+    cfg = DogWalkingConfig(launch_clearance=1.2, lam0=1)
+    free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=0.55)
+    on, _, _ = auv_at_rest(cfg, sonar_range=0.55)
+    assert on.act(obs)[0] >= 0.0 and free.act(obs)[0] < -0.1
+    row = on._core.state[0]
+    row[K.S_CUR + KN.C_A11], row[K.S_CUR + KN.C_B1] = 100.0, 5.0
+    on.act(obs)
+    free.act(obs)
+    assert on._core.state[0, K.S_LAUNCH_OFF] == 1.0
+    got, unguarded = float(on.act(obs)[0]), float(free.act(obs)[0])
+    assert got == pytest.approx(unguarded) and unguarded < -0.1
