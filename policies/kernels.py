@@ -311,10 +311,9 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         yaw = k_p * p_yaw + v_yaw
         turn, t_left, mu, fired = 0.0, int(s[S_T_LEFT]), s[S_T_MU], int(s[S_T_FIRED])
         if use_level2 and p[A_N_STALL] > 0.0:  # D17: no progress along the path for stall_time -> yank
-            # Restart: the first step, the planner moved on, or a Level 2 turn (either kind) under way, so
-            # that the AUV gets stall_time on the side the turn sent it to.
-            restart = (s[S_HAS_SEG] < 0.5 or t_left > 0
-                       or math.hypot(ns[S_WP_X] - s[S_WP_X], ns[S_WP_Y] - s[S_WP_Y]) > p[A_WP_JUMP])
+            # Restart: the first step, a new segment (path_command moved its start: the planner moved on),
+            # or a Level 2 turn (either kind) under way, so the AUV gets stall_time on its new side.
+            restart = s[S_HAS_SEG] < 0.5 or t_left > 0 or ns[S_SEG_X] != s[S_SEG_X] or ns[S_SEG_Y] != s[S_SEG_Y]
             d_wp = math.hypot(np.float64(o[iw]), np.float64(o[iw + 1]))
             ns[S_ST_BEST], count = stall_update(d_wp, s[S_ST_BEST], int(s[S_ST_COUNT]), restart, p[A_STALL_PROGRESS])
             if count >= p[A_N_STALL] and t_left == 0 and s[S_T_COOL] == 0.0 and detected:
@@ -364,6 +363,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
     i_sec = ix[G_SECTORS]
     use_sectors = i_sec >= 0
     sec = np.empty(SONAR_SECTORS)
+    bounds = np.empty((4, 3))  # D15's per-corner bounds, one scratch array for every tank
     for r in range(n):
         o, s, ns = obs[r], state[r], new[r]
         px, py = np.float64(o[ix[G_TAG]]), np.float64(o[ix[G_TAG] + 1])
@@ -499,7 +499,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             surge = max(surge, 0.0) if ns[S_ROOM] <= 0.0 and d_o > p[U_ROOM_CLOSE] else surge
         if launch_on:  # D15: behind and beside its launch point is water its sonar never saw
             surge, sway = launch_guard(s[S_LAUNCH:], ns[S_LAUNCH:], surge, sway, u_dr, v_dr, rate, p[U_DT],
-                                       p[U_LAUNCH], p[U_LAUNCH_RATE], p[U_U_SCALE], p[U_V_SCALE])
+                                       p[U_LAUNCH], p[U_LAUNCH_RATE], p[U_U_SCALE], p[U_V_SCALE], bounds)
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
         heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
                                                  p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])

@@ -44,21 +44,23 @@ def footprint_corner(k: int) -> tuple[float, float]:
 
 @nb.njit(cache=True)
 def launch_guard(old: np.ndarray, new: np.ndarray, surge: float, sway: float, u: float, v: float, rate: float,
-                 dt: float, radius: float, gain: float, u_scale: float, v_scale: float) -> tuple[float, float]:
+                 dt: float, radius: float, gain: float, u_scale: float, v_scale: float,
+                 bounds: np.ndarray) -> tuple[float, float]:
     """D15: (surge, sway) such that no hull corner behind the launch point's beam line moves further than
     ``radius`` (m) from it faster than ``gain`` x its margin (m/s), by the AUV's own model velocity (u, v)
     and the gyro's ``rate``: its sonar looks ahead, so the water behind and beside where it was launched
     is unseen. ``old``/``new``: the launch point (x, y from the hull's centre, m) and heading (rad from
     the bow), carried by the same dead reckoning as the memory; all zero at the start. The command is
-    the nearest (in m/s) that keeps every corner's bound (:func:`nearest_within`)."""
+    the nearest (in m/s) that keeps every corner's bound (:func:`nearest_within`); ``bounds`` is a [4, 3]
+    scratch array for them (the caller's, so the step path allocates nothing)."""
     x, y = turn_point(old[0] - u * dt, old[1] - v * dt, math.cos(rate * dt), math.sin(rate * dt))
     phi = wrap(old[2] - rate * dt)
     new[0], new[1], new[2] = x, y, phi
     cu, cv = surge * u_scale, sway * v_scale  # m/s, where the bounds are
-    if not behind_launch(new):  # past the launch line (most of an episode): nothing to bound, no allocation
+    if not behind_launch(new):  # past the launch line (most of an episode): nothing to bound
         return cu / u_scale, cv / v_scale
     ax, ay = math.cos(phi), math.sin(phi)
-    bounds = np.zeros((4, 3))  # per corner behind the line: outward direction (x, y), largest command along it
+    # bounds rows 0..n-1: per corner behind the line, outward direction (x, y), largest command along it
     n = 0
     for k in range(4):
         px, py = footprint_corner(k)

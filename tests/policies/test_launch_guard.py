@@ -26,7 +26,8 @@ def guard(surge: float, sway: float, old: tuple[float, float, float] = (0.0, 0.0
           v: float = 0.0, rate: float = 0.0) -> tuple[tuple[float, float], np.ndarray]:
     """launch_guard at the test's radius, gain and scales: (surge, sway) and the carried launch state."""
     new = np.zeros(3)
-    out = KN.launch_guard(np.array(old, dtype=float), new, surge, sway, u, v, rate, DT, RADIUS, GAIN, US, VS)
+    out = KN.launch_guard(np.array(old, dtype=float), new, surge, sway, u, v, rate, DT, RADIUS, GAIN, US, VS,
+                          np.empty((4, 3)))
     return out, new
 
 
