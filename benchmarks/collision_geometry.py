@@ -5,7 +5,9 @@ For each obstacle hit: the obstacle's bearing from the AUV's bow at the hit (abe
 the beam), whether eq. (4) or its hold was engaged in the last second, whether lambda_O pointed at the
 obstacle's side, whether the AUV commanded sway toward it in most of the last second, whether the
 obstacle was ever in the sonar's +-65 deg fan within 1.2 m and how long before, and whether D7's memory
-held a point beside the hull on that side. Ground truth (poses, obstacles) is read for this diagnosis
+held a point beside the hull on that side, and whether D9's points held the obstacle (a point within
+0.15 m of its footprint) and how far the nearest of them lay from the hull just before the hit (Round
+10). Ground truth (poses, obstacles) is read for this diagnosis
 only. For each wall hit: whether the wall lay behind the beam, whether the AUV was backing (surge
 command < 0 in most of the last second) and whether it was the end wall it started by (Round 7). Then
 the dead reckoning's velocity error (command vs D8's model) against the true body velocity.
@@ -24,6 +26,8 @@ import numpy as np
 
 from dogwalk.families import random_tank
 from dogwalk_policies import kernels as K
+from dogwalk_policies.config import MAX_MEMORY_POINTS
+from dogwalk_policies.kernels_core import SONAR_X, hull_offset
 from dogwalk_policies.config import DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
@@ -44,6 +48,18 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+def _held_clearance(points: np.ndarray, side: float, pose: np.ndarray, obstacle) -> float:
+    """Clearance (m) from the hull's footprint to the nearest of D9's points on ``side`` that lie within
+    0.15 m of the obstacle's footprint (by the true pose ``pose``), nan if none does (Round 10)."""
+    base, c, s, best = (0 if side > 0 else 3 * MAX_MEMORY_POINTS), math.cos(pose[5]), math.sin(pose[5]), np.nan
+    for k in range(MAX_MEMORY_POINTS):
+        x, y, left = points[base + 3 * k:base + 3 * k + 3]
+        bx = x + SONAR_X  # from the hull's centre
+        if left > 0 and obstacle.footprint_distance(pose[0] + c * bx - s * y, pose[1] + s * bx + c * y) < 0.15:
+            best = np.nanmin([best, hull_offset(x, y)[2]])
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", nargs="*", default=[], help="DogWalkingConfig overrides, field=value")
@@ -58,6 +74,7 @@ def main() -> None:
     sway, surge, out = np.full((steps, n), np.nan), np.full((steps, n), np.nan), np.full((steps, n), -1)
     rec, mem, pred = np.full((steps, n, 8), np.nan), np.full((steps, n, 6), np.nan), np.full((steps, n, 2), np.nan)
     last: dict = {}
+    points = np.zeros((n, 6 * MAX_MEMORY_POINTS))  # D9's points in the step before each tank's end (Round 10)
 
     def observer(env, pol, t, infos) -> None:
         auv = pol.controllers["auv"]
@@ -79,6 +96,8 @@ def main() -> None:
         a = np.asarray(last["a"]["auv"])
         sway[t - 1], surge[t - 1] = a[:, 1], a[:, 0]
         out[t] = infos["outcome"]
+        ended = (out[t] >= 0) & (out[t - 1] < 0)  # the state here is the controller's after its call at t - 1
+        points[ended] = s[ended, K.S_PM:K.S_PM + 6 * MAX_MEMORY_POINTS]
 
     run_episodes(dog_walking_spec(cfg), tanks, list(range(n)), observer=observer, env_kwargs={"preset": "honest"})
     rows, walls = [], []
@@ -110,9 +129,10 @@ def main() -> None:
             *_towards(hit, pose[t, i, 0], pose[t, i, 1]))]
         m = mem[te - 1, i, 0:3] if side > 0 else mem[te - 1, i, 3:6]
         beside = m[2] > 0 and -cfg.memory_box[1] <= m[0] <= cfg.memory_box[0] and abs(m[1]) <= cfg.memory_box[2]
+        held = _held_clearance(points[i], side, pose[te - 1, i], hit)
         rows.append((abs(b) > math.pi / 2, rec[te - 10:te, i, 3].mean() > 0.5, rec[te - 1, i, 7] * side > 0,
                      (sway[te - 10:te, i] * side > 0.02).mean() >= 0.5, bool(seen),
-                     (te - seen[-1]) * DT if seen else np.nan, beside))
+                     (te - seen[-1]) * DT if seen else np.nan, beside, held))
     r = np.array(rows, dtype=float)
     aft = r[:, 0] > 0
     print(f"obstacle collisions {len(r)} ({args.dead_reckoning} dead reckoning); behind the beam {int(aft.sum())}")
@@ -121,7 +141,8 @@ def main() -> None:
         print(f"  {name}: {len(q)}; eq. (4)/hold engaged {int(q[:, 1].sum())}; lambda_O toward it {int(q[:, 2].sum())}; "
               f"sway commanded toward it {int(q[:, 3].sum())}; ever in the fan within {SEEN_RANGE} m {int(q[:, 4].sum())}, "
               f"last seen {np.nanpercentile(q[:, 5], [25, 50, 75]).round(1)} s before; D7 point beside the hull "
-              f"{int(q[:, 6].sum())}")
+              f"{int(q[:, 6].sum())}; D9 holding it {int(np.isfinite(q[:, 7]).sum())}, its nearest point "
+              f"{np.nanpercentile(q[:, 7], [25, 50, 75]).round(2) if np.isfinite(q[:, 7]).any() else '-'} m from the hull")
     w = np.array(walls, dtype=bool).reshape(-1, 3)
     print(f"wall collisions {len(w)}: behind the beam {int(w[:, 0].sum())}, backing in most of the last second "
           f"{int(w[:, 1].sum())}, at the end wall within 0.5 m of the start {int(w[:, 2].sum())}")

@@ -131,6 +131,8 @@ class DogWalkingConfig:
             model, or the last command with dead_reckoning="command") toward an unseen D9 point abreast
             of the hull may close at most sway_barrier x its clearance (m/s); sway toward it is capped at
             that, and past it the AUV brakes, commanding the excess away. Needs memory_points > 0.
+        barrier_margin: D18 (m, 0 = off): D14 counts a point's clearance less this, as the surface the
+            point was sampled from may reach nearer the hull than the point.
         launch_clearance, launch_rate, launch_close: D15 (0 = off; on since Round 9): launch_clearance is the
             water (m) the AUV is trusted to have around its launch point (its sonar looks ahead: behind
             and beside where it was launched is water it never saw). While a corner of its footprint is
@@ -217,6 +219,7 @@ class DogWalkingConfig:
     reverse_room: float = 0.0  # D13, Round 7: off (it costs in currents)
     reverse_close: float = 0.0  # D13: backs anyway from a return nearer than this (m)
     sway_barrier: float = 0.5  # D14, Round 7
+    barrier_margin: float = 0.0
     launch_clearance: float = 1.2  # D15, Round 9 (with D17 and the current latch; off in Round 8)
     launch_rate: float = 0.5
     launch_close: float = 0.45
@@ -270,6 +273,7 @@ class DogWalkingConfig:
         check_number("reverse_room", self.reverse_room, lo=0.0)
         check_number("reverse_close", self.reverse_close, lo=0.0)
         check_number("sway_barrier", self.sway_barrier, lo=0.0)
+        check_number("barrier_margin", self.barrier_margin, lo=0.0)
         check_number("launch_clearance", self.launch_clearance, lo=0.0)
         check_number("launch_rate", self.launch_rate, lo=0.0)
         check_number("launch_close", self.launch_close, lo=0.0)

@@ -33,7 +33,7 @@ from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the bloc
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, HULL_HALF_LENGTH, KERNEL_FILES, SONAR_X, T_O_TOL,
     ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, indicator_step, lambda_update, memory_side,
     model_velocity, no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room,
-    sector_centre, sector_sides, side_clearances, sign, stall_update, sway_barrier, wrap, zone_code)
+    sector_centre, sector_sides, side_clearances, sign, stall_update, sway_barrier, wall_cue, wrap, zone_code)
 from dogwalk_policies.kernels_nav import C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, behind_launch, current_update, launch_guard
 
 # The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
@@ -211,7 +211,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
-    "push_c", "push_gain", "map", "room", "room_close", "barrier",
+    "push_c", "push_gain", "map", "room", "room_close", "barrier", "margin",
     "launch", "launch_rate", "launch_close", "cur_prior", "cur_floor",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
@@ -221,7 +221,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
- U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER,
+ U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_MARGIN,
  U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_CUR_PRIOR, U_CUR_FLOOR) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
@@ -310,22 +310,23 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         k_p = p[A_BETA] if weighted else 1.0
         yaw = k_p * p_yaw + v_yaw
         turn, t_left, mu, fired = 0.0, int(s[S_T_LEFT]), s[S_T_MU], int(s[S_T_FIRED])
-        if use_level2 and p[A_N_STALL] > 0.0:  # D17: no progress along the path for stall_time -> yank
-            # Restart: the first step, a new segment (path_command moved its start: the planner moved on),
-            # or a Level 2 turn (either kind) under way, so the AUV gets stall_time on its new side.
-            restart = s[S_HAS_SEG] < 0.5 or t_left > 0 or ns[S_SEG_X] != s[S_SEG_X] or ns[S_SEG_Y] != s[S_SEG_Y]
+        d_w, stall = np.float64(o[ix[F_WALL]]), use_level2 and p[A_N_STALL] > 0.0
+        if stall:  # D17: no progress for stall_time -> yank; restart: the first step, a new segment (below: a turn)
+            restart = s[S_HAS_SEG] < 0.5 or ns[S_SEG_X] != s[S_SEG_X] or ns[S_SEG_Y] != s[S_SEG_Y]
             d_wp = math.hypot(np.float64(o[iw]), np.float64(o[iw + 1]))
-            ns[S_ST_BEST], count = stall_update(d_wp, s[S_ST_BEST], int(s[S_ST_COUNT]), restart, p[A_STALL_PROGRESS])
-            if count >= p[A_N_STALL] and t_left == 0 and s[S_T_COOL] == 0.0 and detected:
-                # Turn away from the side the AUV is on (+x_n: starboard -> CCW), so it tries the other.
-                t_left, mu, fired, count = int(p[A_N_TURN]), (1.0 if px >= 0.0 else -1.0), fired + 1, 0
-                ns[S_ST_BEST], ns[S_ST_FIRED] = d_wp, s[S_ST_FIRED] + 1.0
-            ns[S_ST_COUNT] = count
+            best, count = stall_update(d_wp, s[S_ST_BEST], int(s[S_ST_COUNT]), restart, p[A_STALL_PROGRESS])
+            if count >= p[A_N_STALL] and t_left == 0 and s[S_T_COOL] == 0.0 and detected \
+                    and not wall_cue(d_w, zone == ZONE_INTEGRATION, p[A_D_WALL]):  # a wall's own turn wins
+                # Away from the side the AUV is on (+x_n: starboard -> CCW), so it tries the other.
+                t_left, mu, fired = int(p[A_N_TURN]), (1.0 if px >= 0.0 else -1.0), fired + 1
+                ns[S_ST_FIRED] = s[S_ST_FIRED] + 1.0
         if use_level2:  # Algorithm I line 2 (docs/paper.md R4)
             turn, t_left, t_cool, ns[S_T_MU], t_fired = indicator_step(
-                np.float64(o[ix[F_WALL]]), zone == ZONE_INTEGRATION, t_left, int(s[S_T_COOL]), mu, fired,
+                d_w, zone == ZONE_INTEGRATION, t_left, int(s[S_T_COOL]), mu, fired,
                 p[A_D_WALL], p[A_TURN_RATE], int(p[A_N_TURN]), int(p[A_N_COOL]))
             ns[S_T_LEFT], ns[S_T_COOL], ns[S_T_FIRED] = t_left, t_cool, t_fired
+        if stall:  # a Level 2 turn (either kind) restarts the count, so the AUV gets stall_time on its new side
+            ns[S_ST_BEST], ns[S_ST_COUNT] = (d_wp, 0) if turn != 0.0 else (best, count)
         yaw += turn
         actions[r, 0] = clip(k_p * p_surge + v_surge, 1.0)
         actions[r, 1] = clip(k_p * p_sway + v_sway, 1.0)
@@ -492,7 +493,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                 fx, fy = fx + gx, fy + gy
             surge, sway = surge + clip(fx, p[U_O_X]), sway + clip(fy, p[U_O_Y])
         if p[U_BARRIER] > 0.0 and k_pts > 0:  # D14: close on an unseen remembered point slowly, by its own model
-            c_l, c_r = side_clearances(ns[S_PM:S_PM + 6 * MAX_MEMORY_POINTS], d_o, p[U_FAN_HALF])
+            c_l, c_r = side_clearances(ns[S_PM:S_PM + 6 * MAX_MEMORY_POINTS], d_o, p[U_FAN_HALF], p[U_MARGIN])
             sway = sway_barrier(sway, v_dr, c_l, c_r, p[U_BARRIER], p[U_V_SCALE])
         if p[U_ROOM] > 0.0:  # D13: its sonar looks ahead, so it backs only into water it has come through
             ns[S_ROOM] = reverse_room(s[S_ROOM], u_dr, rate, p[U_DT], p[U_ROOM])

@@ -265,7 +265,7 @@ def barrier_bound(toward: float, c: float, rate: float, v_scale: float) -> float
 
 
 @nb.njit(cache=True)
-def side_clearances(points: np.ndarray, d_o: float, fan_half: float) -> tuple[float, float]:
+def side_clearances(points: np.ndarray, d_o: float, fan_half: float, margin: float) -> tuple[float, float]:
     """(left, right) clearance (m) from the hull's footprint to the nearest live remembered point
     (x, y, steps left per row of ``points``) out of the sonar's view abreast of it (|y| > half beam)."""
     c_l, c_r = np.inf, np.inf
@@ -273,7 +273,7 @@ def side_clearances(points: np.ndarray, d_o: float, fan_half: float) -> tuple[fl
         y = points[3 * k + 1]
         if abs(y) <= HULL_HALF_BEAM:
             continue
-        c = unseen_offset(points[3 * k], y, int(points[3 * k + 2]), d_o, fan_half)[2]
+        c = max(unseen_offset(points[3 * k], y, int(points[3 * k + 2]), d_o, fan_half)[2] - margin, 0.0)
         if y > 0.0:
             c_l = min(c_l, c)
         else:
@@ -431,7 +431,7 @@ def indicator_step(d_w: float, tag_in_integration: bool, left: int, cool: int, m
     if left == 0:
         if cool > 0:
             cool -= 1
-        elif abs(d_w) <= d_wall_safe and tag_in_integration and d_w != 0.0:
+        elif wall_cue(d_w, tag_in_integration, d_wall_safe):
             mu = sign(d_w)
             left = n_turn
             fired += 1
@@ -441,6 +441,12 @@ def indicator_step(d_w: float, tag_in_integration: bool, left: int, cool: int, m
             cool = n_cool
         return mu * turn_rate, left, cool, mu, fired
     return 0.0, left, cool, mu, fired
+
+
+@nb.njit(cache=True)
+def wall_cue(d_w: float, tag_in_integration: bool, d_wall_safe: float) -> bool:
+    """Algorithm I's cue (line 2): a side wall within d_wall_safe while the AUV's tag is in Omega_I."""
+    return abs(d_w) <= d_wall_safe and tag_in_integration and d_w != 0.0
 
 
 @nb.njit(cache=True)

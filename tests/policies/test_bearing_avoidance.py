@@ -353,10 +353,26 @@ def test_side_clearances_take_the_nearest_unseen_point_abreast() -> None:
                     -0.3, -(half + 0.2), 5,  # right, abeam, 0.2 m off
                     ahead_x, -0.01, 5,       # ahead within the beam: sway does not close on it
                     seen[0], seen[1], 5])    # in view (no nearer return): the sonar has it
-    c_l, c_r = KC.side_clearances(pts, 4.0, fan)
+    c_l, c_r = KC.side_clearances(pts, 4.0, fan, 0.0)
     assert c_l == pytest.approx(0.30) and c_r == pytest.approx(0.2)
-    assert KC.side_clearances(pts, 0.1, fan)[0] == pytest.approx(KC.hull_offset(*seen)[2])  # hidden now
-    assert KC.side_clearances(pts[:3] * np.array([1, 1, 0]), 4.0, 1.0) == (math.inf, math.inf)
+    assert KC.side_clearances(pts, 0.1, fan, 0.0)[0] == pytest.approx(KC.hull_offset(*seen)[2])  # hidden now
+    assert KC.side_clearances(pts[:3] * np.array([1, 1, 0]), 4.0, 1.0, 0.0) == (math.inf, math.inf)
+    # D18 (Round 10, opt-in): the clearance less barrier_margin, never below zero
+    assert KC.side_clearances(pts, 4.0, fan, 0.25) == (pytest.approx(0.05), 0.0)
+    assert KC.side_clearances(pts[:3] * np.array([1, 1, 0]), 4.0, 1.0, 0.25) == (math.inf, math.inf)
+
+
+def test_barrier_margin_brakes_the_sway_sooner_and_is_checked() -> None:
+    """With barrier_margin the controller's sway toward a remembered point 0.2 m off the hull is held
+    to what a point 0.2 - margin m off would allow; a negative margin is refused naming the field."""
+    with pytest.raises(ValueError, match="barrier_margin") as err:
+        DogWalkingConfig(barrier_margin=-0.1)
+    assert "\n" not in str(err.value)
+    half, rate, vs = KC.HULL_HALF_BEAM, DogWalkingConfig().sway_barrier, DogWalkingConfig().auv_speed[1]
+    pts = np.array([-0.3, half + 0.2, 5])
+    for margin in (0.0, 0.1, 0.2):
+        c_l, _ = KC.side_clearances(pts, 4.0, 1.0, margin)
+        assert KC.sway_barrier(0.5, 0.0, c_l, math.inf, rate, vs) == pytest.approx(rate * (0.2 - margin) / vs)
 
 
 def test_the_controller_brakes_its_sway_toward_a_remembered_point() -> None:
@@ -377,3 +393,10 @@ def test_the_controller_brakes_its_sway_toward_a_remembered_point() -> None:
     clearance = KC.hull_offset(x, y)[2]
     cap = DogWalkingConfig().sway_barrier * clearance / DogWalkingConfig().auv_speed[1]
     assert cmds[0.0] > cap and cmds[DogWalkingConfig().sway_barrier] == pytest.approx(cap, rel=0.02)
+    # D18 (Round 10, opt-in) through the controller: the same point counts barrier_margin nearer
+    cfg = DogWalkingConfig(reverse_room=0.0, memory_push=0.0, barrier_margin=0.1)
+    auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.62, 1.13
+    auv.act(obs)
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]], obs[f["tag_pixel"]] = 4.0, 0.0, (0.5, 0.0)
+    assert auv.act(obs)[1] == pytest.approx(cap * (clearance - 0.1) / clearance, rel=0.02)

@@ -62,11 +62,13 @@ def test_a_stalled_asv_turns_away_from_the_side_the_auv_is_on(pixel_x: float, mu
     assert asv.record.extra["stalls"] == 1.0 and asv.record.extra["turns"] == 1.0
 
 
-def test_an_algorithm_i_turn_restarts_the_stall_count() -> None:
+@pytest.mark.parametrize("t_1", [None, DT])
+def test_an_algorithm_i_turn_restarts_the_stall_count(t_1: float | None) -> None:
     """A wall turn (Algorithm I) already sends the AUV to its other side: the stall count starts again
     when it ends, so D17 yanks stall_time after that turn, not stall_time after the last progress (the
-    noisy case 3 showed a yank undoing a wall turn)."""
+    noisy case 3 showed a yank undoing a wall turn); also for a turn of a single control step."""
     cfg = DogWalkingConfig(stall_time=3.0, turn_cooldown=0.5)
+    cfg = cfg if t_1 is None else cfg.replace(t_1=t_1)
     asv, f, obs = _asv(cfg)
     n_stall, n_turn, n_cool = round(cfg.stall_time / DT), round(cfg.t_1 / DT), round(cfg.turn_cooldown / DT)
     wall_at = 20  # steps of no progress before the wall shows up beside the ASV
@@ -79,8 +81,32 @@ def test_an_algorithm_i_turn_restarts_the_stall_count() -> None:
         mus.append((asv.record.extra["turns"], asv.record.extra["stalls"]))
     first_stall = next(k for k, (_, st) in enumerate(mus) if st == 1.0)
     assert mus[wall_at][0] == 1.0 and mus[wall_at][1] == 0.0  # the wall turn fired, no yank yet
-    assert first_stall > wall_at + n_stall  # not at n_stall steps after the start
+    assert first_stall >= wall_at + n_stall  # not n_stall steps after the start (at 30)
     assert first_stall == wall_at + n_turn - 1 + n_stall  # n_stall steps after the turn's last step
+
+
+def test_a_wall_turn_due_in_the_same_step_wins_over_the_yank() -> None:
+    """When the count runs out in the very step Algorithm I's cue appears, the wall decides the side:
+    the turn is the wall's (mu = sign(d_W)), not D17's (away from the AUV's side), and the count starts
+    again from that turn."""
+    cfg = DogWalkingConfig(stall_time=3.0)
+    asv, f, obs = _asv(cfg)
+    plain, _, _ = _asv(cfg.replace(stall_time=0.0))
+    n_stall, n_turn = round(cfg.stall_time / DT), round(cfg.t_1 / DT)
+    obs[f["tag_pixel"]] = (0.0, 0.0)  # D17 alone would turn CCW (+x_n >= 0)
+    extra = []
+    for k in range(n_stall + n_turn + 5):
+        due = k == n_stall  # the step D17's count runs out (test above)
+        obs[f["wall_distance"]] = -0.8 if due else 4.0  # Algorithm I: mu = sign(d_W) = -1, CW
+        obs[f["tag_pixel"]] = (0.0, 0.45) if due else (0.0, 0.0)  # ... with the tag in Omega_I
+        yaw = float(asv.act(obs)[2])
+        extra.append(yaw - float(plain.act(obs)[2]))
+        if due:
+            wall_yaw = yaw
+    assert asv.record.extra["stalls"] == 0.0 and asv.record.extra["turns"] == 1.0
+    assert np.allclose(extra, 0.0)  # the same turn as the controller without D17
+    assert wall_yaw < 0.0  # clockwise: the wall's side, where D17 would have turned CCW
+    assert asv._core.state[0, K.S_ST_COUNT] == 5  # counted afresh from the turn's last step
 
 
 def test_a_new_waypoint_restarts_the_stall_count() -> None:
