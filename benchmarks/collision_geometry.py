@@ -26,9 +26,8 @@ import numpy as np
 
 from dogwalk.families import random_tank
 from dogwalk_policies import kernels as K
-from dogwalk_policies.config import MAX_MEMORY_POINTS
 from dogwalk_policies.kernels_core import SONAR_X, hull_offset
-from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.config import MAX_MEMORY_POINTS, DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
 from tune_controllers import _pairs  # FIELD=VALUE words, as tune_controllers.py reads them (benchmarks/ is on the path)

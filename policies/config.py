@@ -219,7 +219,7 @@ class DogWalkingConfig:
     reverse_room: float = 0.0  # D13, Round 7: off (it costs in currents)
     reverse_close: float = 0.0  # D13: backs anyway from a return nearer than this (m)
     sway_barrier: float = 0.5  # D14, Round 7
-    barrier_margin: float = 0.0
+    barrier_margin: float = 0.0  # D18, Round 10: off (opt-in)
     launch_clearance: float = 1.2  # D15, Round 9 (with D17 and the current latch; off in Round 8)
     launch_rate: float = 0.5
     launch_close: float = 0.45

@@ -363,8 +363,9 @@ def test_side_clearances_take_the_nearest_unseen_point_abreast() -> None:
 
 
 def test_barrier_margin_brakes_the_sway_sooner_and_is_checked() -> None:
-    """With barrier_margin the controller's sway toward a remembered point 0.2 m off the hull is held
-    to what a point 0.2 - margin m off would allow; a negative margin is refused naming the field."""
+    """With barrier_margin D14's cap on the sway toward a remembered point 0.2 m off the hull is what a
+    point 0.2 - margin m off would allow (the kernels; the controller's is checked in the next test); a
+    negative margin is refused naming the field."""
     with pytest.raises(ValueError, match="barrier_margin") as err:
         DogWalkingConfig(barrier_margin=-0.1)
     assert "\n" not in str(err.value)
