@@ -287,9 +287,9 @@ class LevelTwoIndicator:
         return self._left > 0
 
     def step(self, d_w: float, tag_in_integration: bool) -> float:
-        inc, self._left, self._cool, self.mu, self.fired = K.indicator_step(
+        inc, self._left, self._cool, self.mu, self.fired, _ = K.indicator_step(
             float(d_w), bool(tag_in_integration), self._left, self._cool, self.mu, self.fired, self.d_wall_safe,
-            self.turn_rate, self.n_turn, self.n_cool)
+            self.turn_rate, self.n_turn, self.n_cool, 0.0)  # Algorithm I alone (no D17 yank)
         return inc
 
 

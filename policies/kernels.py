@@ -33,7 +33,7 @@ from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the bloc
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, HULL_HALF_LENGTH, KERNEL_FILES, SONAR_X, T_O_TOL,
     ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, indicator_step, lambda_update, memory_side,
     model_velocity, no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room,
-    sector_centre, sector_sides, side_clearances, sign, stall_update, sway_barrier, wall_cue, wrap, zone_code)
+    sector_centre, sector_sides, side_clearances, sign, stall_update, sway_barrier, wrap, zone_code)
 from dogwalk_policies.kernels_nav import C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, behind_launch, current_update, launch_guard
 
 # The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
@@ -309,24 +309,22 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                 ns[ASV_BUF + write_i] = write_v
         k_p = p[A_BETA] if weighted else 1.0
         yaw = k_p * p_yaw + v_yaw
-        turn, t_left, mu, fired = 0.0, int(s[S_T_LEFT]), s[S_T_MU], int(s[S_T_FIRED])
-        d_w, stall = np.float64(o[ix[F_WALL]]), use_level2 and p[A_N_STALL] > 0.0
+        turn, yank_mu, yanked = 0.0, 0.0, False
+        stall = use_level2 and p[A_N_STALL] > 0.0
         if stall:  # D17: no progress for stall_time -> yank; restart: the first step, a new segment (below: a turn)
             restart = s[S_HAS_SEG] < 0.5 or ns[S_SEG_X] != s[S_SEG_X] or ns[S_SEG_Y] != s[S_SEG_Y]
             d_wp = math.hypot(np.float64(o[iw]), np.float64(o[iw + 1]))
             best, count = stall_update(d_wp, s[S_ST_BEST], int(s[S_ST_COUNT]), restart, p[A_STALL_PROGRESS])
-            if count >= p[A_N_STALL] and t_left == 0 and s[S_T_COOL] == 0.0 and detected \
-                    and not wall_cue(d_w, zone == ZONE_INTEGRATION, p[A_D_WALL]):  # a wall's own turn wins
-                # Away from the side the AUV is on (+x_n: starboard -> CCW), so it tries the other.
-                t_left, mu, fired = int(p[A_N_TURN]), (1.0 if px >= 0.0 else -1.0), fired + 1
-                ns[S_ST_FIRED] = s[S_ST_FIRED] + 1.0
-        if use_level2:  # Algorithm I line 2 (docs/paper.md R4)
-            turn, t_left, t_cool, ns[S_T_MU], t_fired = indicator_step(
-                d_w, zone == ZONE_INTEGRATION, t_left, int(s[S_T_COOL]), mu, fired,
-                p[A_D_WALL], p[A_TURN_RATE], int(p[A_N_TURN]), int(p[A_N_COOL]))
+            if count >= p[A_N_STALL] and detected:  # away from the side the AUV is on (+x_n: starboard -> CCW)
+                yank_mu = 1.0 if px >= 0.0 else -1.0
+        if use_level2:  # Algorithm I line 2 (docs/paper.md R4), and D17's yank where no wall turn is due
+            turn, t_left, t_cool, ns[S_T_MU], t_fired, yanked = indicator_step(
+                np.float64(o[ix[F_WALL]]), zone == ZONE_INTEGRATION, int(s[S_T_LEFT]), int(s[S_T_COOL]), s[S_T_MU],
+                int(s[S_T_FIRED]), p[A_D_WALL], p[A_TURN_RATE], int(p[A_N_TURN]), int(p[A_N_COOL]), yank_mu)
             ns[S_T_LEFT], ns[S_T_COOL], ns[S_T_FIRED] = t_left, t_cool, t_fired
         if stall:  # a Level 2 turn (either kind) restarts the count, so the AUV gets stall_time on its new side
             ns[S_ST_BEST], ns[S_ST_COUNT] = (d_wp, 0) if turn != 0.0 else (best, count)
+            ns[S_ST_FIRED] = s[S_ST_FIRED] + 1.0 if yanked else s[S_ST_FIRED]
         yaw += turn
         actions[r, 0] = clip(k_p * p_surge + v_surge, 1.0)
         actions[r, 1] = clip(k_p * p_sway + v_sway, 1.0)

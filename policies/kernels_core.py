@@ -426,27 +426,27 @@ def sector_sides(sec: np.ndarray, hfov: float, b_guard: float, b_mem: float) -> 
 # --------------------------------------------------------------------------------------------------
 @nb.njit(cache=True)
 def indicator_step(d_w: float, tag_in_integration: bool, left: int, cool: int, mu: float, fired: int,
-                   d_wall_safe: float, turn_rate: float, n_turn: int, n_cool: int) -> tuple:
-    """Algorithm I (docs/paper.md R4) with a cooldown: (yaw increment, left, cool, mu, fired)."""
+                   d_wall_safe: float, turn_rate: float, n_turn: int, n_cool: int, yank_mu: float) -> tuple:
+    """Algorithm I (docs/paper.md R4) with a cooldown, and D17's yank: (yaw increment, left, cool, mu, fired,
+    yanked). With no turn or cooldown running, a side wall within d_wall_safe while the AUV's tag is in
+    Omega_I turns the walker by mu = sign(d_W); else a yank asked for (``yank_mu`` = +-1; 0: none) turns it
+    by yank_mu, so the wall's own turn wins a step both would fire in (Round 10)."""
+    yanked = False
     if left == 0:
         if cool > 0:
             cool -= 1
-        elif wall_cue(d_w, tag_in_integration, d_wall_safe):
+        elif abs(d_w) <= d_wall_safe and tag_in_integration and d_w != 0.0:
             mu = sign(d_w)
             left = n_turn
             fired += 1
+        elif yank_mu != 0.0:
+            mu, left, fired, yanked = yank_mu, n_turn, fired + 1, True
     if left > 0:
         left -= 1
         if left == 0:
             cool = n_cool
-        return mu * turn_rate, left, cool, mu, fired
-    return 0.0, left, cool, mu, fired
-
-
-@nb.njit(cache=True)
-def wall_cue(d_w: float, tag_in_integration: bool, d_wall_safe: float) -> bool:
-    """Algorithm I's cue (line 2): a side wall within d_wall_safe while the AUV's tag is in Omega_I."""
-    return abs(d_w) <= d_wall_safe and tag_in_integration and d_w != 0.0
+        return mu * turn_rate, left, cool, mu, fired, yanked
+    return 0.0, left, cool, mu, fired, yanked
 
 
 @nb.njit(cache=True)
