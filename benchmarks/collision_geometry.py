@@ -7,7 +7,8 @@ obstacle's side, whether the AUV commanded sway toward it in most of the last se
 obstacle was ever in the sonar's +-65 deg fan within 1.2 m and how long before, and whether D7's memory
 held a point beside the hull on that side, and whether D9's points held the obstacle (a point within
 0.15 m of its footprint) and how far the nearest of them lay from the hull just before the hit (Round
-10). Ground truth (poses, obstacles) is read for this diagnosis
+10), and whether the surface point the hull touched was itself ever in the sonar's view within
+memory_range (in the fan, nothing nearer on the line of sight; Round 11). Ground truth (poses, obstacles) is read for this diagnosis
 only. For each wall hit: whether the wall lay behind the beam, whether the AUV was backing (surge
 command < 0 in most of the last second) and whether it was the end wall it started by (Round 7). Then
 the dead reckoning's velocity error (command vs D8's model) against the true body velocity.
@@ -25,6 +26,7 @@ import math
 import numpy as np
 
 from dogwalk.families import random_tank
+from dogwalk_env.hulls import AUV_HULL
 from dogwalk_policies import kernels as K
 from dogwalk_policies.kernels_core import SONAR_X, hull_offset
 from dogwalk_policies.config import MAX_MEMORY_POINTS, DogWalkingConfig
@@ -45,6 +47,33 @@ def _towards(obstacle, x: float, y: float) -> tuple[float, float]:
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _contact(obstacle, pose: np.ndarray) -> tuple[float, float]:
+    """The obstacle's footprint point nearest the hull's outline at ``pose`` (tank frame, m)."""
+    (length, beam), c, s = AUV_HULL[:2], math.cos(pose[5]), math.sin(pose[5])
+    edge = [(a, b) for a in np.linspace(-length / 2, length / 2, 21) for b in (-beam / 2, beam / 2)]
+    edge += [(a, b) for b in np.linspace(-beam / 2, beam / 2, 15) for a in (-length / 2, length / 2)]
+    hull = [(pose[0] + c * a - s * b, pose[1] + s * a + c * b) for a, b in edge]
+    hx, hy = min(hull, key=lambda q: obstacle.footprint_distance(*q))
+    ang, d = _towards(obstacle, hx, hy)
+    return hx + d * math.cos(ang), hy + d * math.sin(ang)
+
+
+def _in_view(obstacles, pose: np.ndarray, px: float, py: float, reach: float) -> bool:
+    """Whether the sonar at ``pose`` sees the surface point (px, py): within ``reach`` in its fan and no
+    obstacle nearer on the line of sight (marched by footprint distance; walls are not in the way)."""
+    sx, sy = pose[0] + SONAR_X * math.cos(pose[5]), pose[1] + SONAR_X * math.sin(pose[5])
+    dist = math.hypot(px - sx, py - sy)
+    if dist > reach or abs(_wrap(math.atan2(py - sy, px - sx) - pose[5])) > FAN:
+        return False
+    ux, uy, t = (px - sx) / dist, (py - sy) / dist, 0.0
+    while t < dist - 0.03:  # the last 3 cm are the surface itself
+        step = min(o.footprint_distance(sx + ux * t, sy + uy * t) for o in obstacles)
+        if step < 0.004:
+            return False
+        t += max(step, 0.004)
+    return True
 
 
 def _held_clearance(points: np.ndarray, side: float, pose: np.ndarray, obstacle) -> float:
@@ -129,9 +158,11 @@ def main() -> None:
         m = mem[te - 1, i, 0:3] if side > 0 else mem[te - 1, i, 3:6]
         beside = m[2] > 0 and -cfg.memory_box[1] <= m[0] <= cfg.memory_box[0] and abs(m[1]) <= cfg.memory_box[2]
         held = _held_clearance(points[i], side, pose[te - 1, i], hit)
+        px, py = _contact(hit, pose[te, i])
+        touched_seen = any(_in_view(tanks[i].obstacles, pose[t, i], px, py, cfg.memory_range) for t in range(1, te))
         rows.append((abs(b) > math.pi / 2, rec[te - 10:te, i, 3].mean() > 0.5, rec[te - 1, i, 7] * side > 0,
                      (sway[te - 10:te, i] * side > 0.02).mean() >= 0.5, bool(seen),
-                     (te - seen[-1]) * DT if seen else np.nan, beside, held))
+                     (te - seen[-1]) * DT if seen else np.nan, beside, held, touched_seen))
     r = np.array(rows, dtype=float)
     aft = r[:, 0] > 0
     print(f"obstacle collisions {len(r)} ({args.dead_reckoning} dead reckoning); behind the beam {int(aft.sum())}")
@@ -141,7 +172,8 @@ def main() -> None:
               f"sway commanded toward it {int(q[:, 3].sum())}; ever in the fan within {SEEN_RANGE} m {int(q[:, 4].sum())}, "
               f"last seen {np.nanpercentile(q[:, 5], [25, 50, 75]).round(1)} s before; D7 point beside the hull "
               f"{int(q[:, 6].sum())}; D9 holding it {int(np.isfinite(q[:, 7]).sum())}, its nearest point "
-              f"{np.nanpercentile(q[:, 7], [25, 50, 75]).round(2) if np.isfinite(q[:, 7]).any() else '-'} m from the hull")
+              f"{np.nanpercentile(q[:, 7], [25, 50, 75]).round(2) if np.isfinite(q[:, 7]).any() else '-'} m from the hull; "
+              f"the touched point itself in view within {cfg.memory_range} m {int(q[:, 8].sum())}")
     w = np.array(walls, dtype=bool).reshape(-1, 3)
     print(f"wall collisions {len(w)}: behind the beam {int(w[:, 0].sum())}, backing in most of the last second "
           f"{int(w[:, 1].sum())}, at the end wall within 0.5 m of the start {int(w[:, 2].sum())}")

@@ -18,7 +18,7 @@ from dogwalk_env.config import check_number
 #: Readings of the weighting mechanism (docs/paper.md R6).
 WEIGHTING_MODES: Final[tuple[str, ...]] = ("window", "counter")
 #: Most remembered points per side D9 keeps (``memory_points``); the AUV kernel's state has room for them.
-MAX_MEMORY_POINTS: Final[int] = 8
+MAX_MEMORY_POINTS: Final[int] = 24
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -109,18 +109,24 @@ class DogWalkingConfig:
             The model is the honest AUV without a DVL; under "ideal" or with a DVL it is a mismatch.
         memory_points: D9: extra remembered returns per side, kept alongside D7's one point (up to
             MAX_MEMORY_POINTS; 0 = D7's only). Each new return at the side's fan edge refreshes a
-            kept point within 0.3 m of it or replaces the one closest to expiring; any kept point
+            kept point within memory_spacing of it or replaces the one closest to expiring; any kept point
             beside the hull and unseen stops sway toward its side (eq. (4)'s, the held one, V u's
             times memory_visual_gain) but, unlike D7's, adds no surge.
         memory_map: D12: every sonar sector's return within memory_range on a side (not only the
             nearest return at the fan's edge) refreshes or takes one of that side's D9 points, so the
             memory holds the faces of an obstacle the fan swept past (needs ``sonar_sectors`` and
             memory_points > 0).
+        memory_spacing: D19 (m): a new return refreshes (moves to itself) the nearest kept D9 point
+            within this distance, else takes a slot of its own, so a face the fan swept past is kept as
+            points this far apart (0.3 m in Round 5-10: one point slid along the face, the rest was lost).
         memory_push, memory_push_gain: D11: a remembered point out of the sonar's view closer than
             memory_push (m, 0 = off) to the hull's footprint pushes the AUV away from it, memory_push_gain
-            (normalised command) x (1 - clearance / memory_push), summed over the points (D9's, which
-            hold every return D7's does, or D7's when memory_points = 0) and clipped to o_max: without a
-            DVL a stopped sway command does not stop the drift.
+            (normalised command) x (1 - clearance / memory_push), over the points (D9's, which hold every
+            return D7's does, or D7's when memory_points = 0) and clipped to o_max: without a DVL a
+            stopped sway command does not stop the drift.
+        memory_push_pool: How D11 combines the points' pushes: ``"max"`` (D19: the strongest on each
+            side of the hull, so the push does not grow with the memory's density) or ``"sum"``
+            (Round 6-10).
         reverse_room, reverse_close: D13 (opt-in, 0 = off): the AUV keeps the water it has come
             through behind its stern (its dead-reckoned forward travel, at most reverse_room m, less its
             backing and the stern's sideways sweep by yaw) and with none left commands no backward
@@ -202,7 +208,7 @@ class DogWalkingConfig:
     memory_bearing: float = 0.8  # 0.6-1.0 the same
     memory_hold: float = 120.0  # Round 6 (60 s before; 180 s the same); dropped sooner once x_back behind
     memory_box: tuple[float, float, float] = (0.4, 1.2, 0.5)  # Round 6: abeam 0.5 m (Round 5: 0.6, behind 1.2)
-    memory_visual_gain: float = 0.5  # Round 6 (0 before)
+    memory_visual_gain: float = 1.0  # Round 11 with D19 (Round 6-10: 0.5; 0 before)
     memory_fan: float = 1.0
     memory_surge: float = 0.2
     sector_range: float = 0.0
@@ -212,10 +218,12 @@ class DogWalkingConfig:
     sonar_hfov: float = math.radians(130.0)
     auv_speed: tuple[float, float] = (0.5, 0.45)  # the env's velocity-mode scale (m/s per unit command)
     dead_reckoning: str = "model"  # D8, Round 5
-    memory_points: int = 8  # D9, Round 5
+    memory_points: int = 16  # D19, Round 11 (D9, Round 5-10: 8)
     memory_map: bool = True  # D12, Round 6
+    memory_spacing: float = 0.1  # D19, Round 11 (0.3 before)
     memory_push: float = 0.15  # D11, Round 6
     memory_push_gain: float = 1.0
+    memory_push_pool: str = "max"  # D19, Round 11 ("sum" before)
     reverse_room: float = 0.0  # D13, Round 7: off (it costs in currents)
     reverse_close: float = 0.0  # D13: backs anyway from a return nearer than this (m)
     sway_barrier: float = 0.5  # D14, Round 7
@@ -274,6 +282,7 @@ class DogWalkingConfig:
         check_number("reverse_close", self.reverse_close, lo=0.0)
         check_number("sway_barrier", self.sway_barrier, lo=0.0)
         check_number("barrier_margin", self.barrier_margin, lo=0.0)
+        check_number("memory_spacing", self.memory_spacing, lo=0.0, lo_open=True)
         check_number("launch_clearance", self.launch_clearance, lo=0.0)
         check_number("launch_rate", self.launch_rate, lo=0.0)
         check_number("launch_close", self.launch_close, lo=0.0)
@@ -288,6 +297,8 @@ class DogWalkingConfig:
             raise ValueError(f"memory_points must be an integer in 0..{MAX_MEMORY_POINTS}, got {self.memory_points!r}")
         if self.dead_reckoning not in ("command", "model"):
             raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
+        if self.memory_push_pool not in ("max", "sum"):
+            raise ValueError(f"memory_push_pool must be 'max' or 'sum', got {self.memory_push_pool!r}")
         for name in ("sector_memory", "memory_map"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")

@@ -298,6 +298,29 @@ def point_push(x: float, y: float, left: int, d_o: float, fan_half: float, c_saf
 
 
 @nb.njit(cache=True)
+def memory_push(points: np.ndarray, d_o: float, fan_half: float, c_safe: float, gain: float,
+                pooled: bool) -> tuple[float, float]:
+    """D11's push (surge, sway, normalised) off the remembered points (x, y, steps left per row of
+    ``points``): with ``pooled`` (D19) the strongest :func:`point_push` on each side of the hull (by the
+    point's y now) plus the other side's, else their sum (Round 6-10). Pooled, the push does not grow
+    with how densely the memory samples one face."""
+    fx, fy = 0.0, 0.0
+    lx, ly, l2, rx, ry, r2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for k in range(points.shape[0] // 3):
+        gx, gy = point_push(points[3 * k], points[3 * k + 1], int(points[3 * k + 2]), d_o, fan_half, c_safe, gain)
+        m2 = gx * gx + gy * gy
+        if not pooled:
+            fx, fy = fx + gx, fy + gy
+        elif points[3 * k + 1] > 0.0 and m2 > l2:
+            lx, ly, l2 = gx, gy, m2
+        elif points[3 * k + 1] <= 0.0 and m2 > r2:
+            rx, ry, r2 = gx, gy, m2
+    if pooled:
+        return lx + rx, ly + ry
+    return fx, fy
+
+
+@nb.njit(cache=True)
 def reverse_room(room: float, u: float, rate: float, dt: float, cap: float) -> float:
     """D13: the water behind the stern the AUV has come through (m, at most ``cap``), one step on: its
     surge ``u`` (m/s, dead-reckoned) adds to it or uses it up, and a yaw of ``rate`` dt takes the stern
@@ -329,11 +352,11 @@ def model_velocity(vel: float, thrust: float, command: float, mass: float, d_lin
 def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, side: float,
                  u: float, v: float, rate: float, dt: float, d_mem: float, b_mem: float, n_mem: int,
                  x_back: float, d_o: float, x_front: float, y_side: float, fan_half: float,
-                 k_pts: int) -> tuple[float, float]:
+                 k_pts: int, spacing: float) -> tuple[float, float]:
     """D9 (Round 5): ``k_pts`` more remembered points per side, kept besides D7's one. Every live point
     (x, y, steps left in ``old``, written to ``new``) is carried as D7's is (:func:`carry_point`); the
-    return D7 is fed (r, bearing), if it is at this side's fan edge, refreshes the live point within
-    0.3 m of it or takes the slot with the fewest steps left. Returns (side if some point lies beside
+    return D7 is fed (r, bearing), if it is at this side's fan edge, is stored by :func:`point_feed`
+    (``spacing``: D19). Returns (side if some point lies beside
     the hull unseen (nearest return ``d_o``) else 0, its x)."""
     c, sn = math.cos(rate * dt), math.sin(rate * dt)
     for k in range(k_pts):
@@ -342,7 +365,7 @@ def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, sid
             x, y, n = carry_point(x, y, n, u, v, c, sn, dt, x_back)
         new[3 * k], new[3 * k + 1], new[3 * k + 2] = x, y, n
     if at_fan_edge(r, bearing, side, d_mem, b_mem):
-        point_feed(new, r, bearing, n_mem, k_pts)
+        point_feed(new, r, bearing, n_mem, k_pts, spacing)
     for k in range(k_pts):
         b = memory_side(new[3 * k], new[3 * k + 1], int(new[3 * k + 2]), d_o, x_front, x_back, y_side, fan_half)
         if b != 0.0:
@@ -351,11 +374,13 @@ def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, sid
 
 
 @nb.njit(cache=True)
-def point_feed(new: np.ndarray, r: float, bearing: float, n_mem: int, k_pts: int) -> None:
-    """Store the return (r, bearing) in a side's D9 points ``new``: it refreshes the live point within
-    0.3 m of it, else takes the slot with the fewest steps left (D9, D12)."""
+def point_feed(new: np.ndarray, r: float, bearing: float, n_mem: int, k_pts: int, spacing: float) -> None:
+    """Store the return (r, bearing) in a side's D9 points ``new``: it refreshes (moves to itself) the
+    nearest live point within ``spacing`` m of it, else takes the slot with the fewest steps left (D9,
+    D12). The spacing is how far apart the points of a face the fan swept past are kept (D19: 0.1 m;
+    Round 5-10: 0.3 m, where each new sighting moved one point along the face and the rest was lost)."""
     cx, cy = r * math.cos(bearing), r * math.sin(bearing)
-    best, best_d, oldest, oldest_n = -1, 0.3, 0, n_mem + 1
+    best, best_d, oldest, oldest_n = -1, spacing, 0, n_mem + 1
     for k in range(k_pts):
         n = int(new[3 * k + 2])
         if n > 0:

@@ -14,7 +14,7 @@ import pytest
 
 from dogwalk_policies import kernels as K
 from dogwalk_policies import kernels_core as KC
-from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.config import MAX_MEMORY_POINTS, DogWalkingConfig
 from tests.helpers import CONTROL_DT, SAFE_AREA, auv_at_rest
 
 DT, SAFE = CONTROL_DT, SAFE_AREA
@@ -176,17 +176,17 @@ def test_the_return_memory_moves_by_the_chosen_dead_reckoning(mode: str) -> None
 
 
 def test_point_memory_keeps_several_returns_per_side_and_blocks_on_any() -> None:
-    """D9: returns at the right fan edge fill separate slots (one 0.3 m or more from every kept point
-    takes a new slot, one within 0.3 m refreshes that point); all are carried by the motion; a kept
-    point beside the hull and unseen blocks that side; with every slot live the one closest to
-    expiring is replaced."""
+    """D9 at Round 5's spacing: returns at the right fan edge fill separate slots (one 0.3 m or more
+    from every kept point takes a new slot, one within 0.3 m refreshes that point); all are carried by
+    the motion; a kept point beside the hull and unseen blocks that side; with every slot live the one
+    closest to expiring is replaced."""
     cfg = DogWalkingConfig(memory_box=(0.4, 1.2, 0.6))  # the first point lies 0.58 m abeam
     n, d, b, box = round(cfg.memory_hold / DT), cfg.memory_range, cfg.memory_bearing, cfg.memory_box
     old, new = np.zeros(3 * 3), np.zeros(3 * 3)
 
     def step(r1: float, b1: float, u: float = 0.0) -> tuple[float, float]:
         out = K.point_memory(old, new, r1, b1, -1.0, u, 0.0, 0.0, DT, d, b, n, box[1], 4.0, box[0],
-                             box[2], cfg.memory_fan, 3)
+                             box[2], cfg.memory_fan, 3, 0.3)
         old[:] = new
         return out
 
@@ -208,9 +208,47 @@ def test_point_memory_keeps_several_returns_per_side_and_blocks_on_any() -> None
 
 
 def test_memory_points_must_be_a_small_integer() -> None:
-    for bad in (-1, 9, 2.0, True):
-        with pytest.raises(ValueError, match=r"^memory_points must be an integer in 0\.\.8, got "):
+    for bad in (-1, MAX_MEMORY_POINTS + 1, 2.0, True):
+        with pytest.raises(ValueError, match=rf"^memory_points must be an integer in 0\.\.{MAX_MEMORY_POINTS}, got "):
             DogWalkingConfig(memory_points=bad)
+
+
+@pytest.mark.parametrize("spacing,slots", [(0.3, 1), (0.1, 3)])
+def test_memory_spacing_keeps_a_swept_face_as_points(spacing: float, slots: int) -> None:
+    """D19: three returns 0.15 m apart along a face: at Round 5's 0.3 m each refreshes (moves) the one
+    point, so the face's first part is lost; at 0.1 m each keeps a slot of its own, where it was seen."""
+    new = np.zeros(3 * 4)
+    face = [(-0.3, -0.6), (-0.15, -0.6), (0.0, -0.6)]  # (x, y) from the sonar, in sighting order
+    for x, y in face:
+        K.point_feed(new, math.hypot(x, y), math.atan2(y, x), 100, 4, spacing)
+    live = new.reshape(4, 3)[new[2::3] > 0]
+    assert len(live) == slots
+    expected = face if slots == 3 else face[-1:]
+    assert sorted(map(tuple, live[:, :2].round(9))) == sorted(expected)
+
+
+def test_memory_spacing_and_push_pool_are_checked() -> None:
+    with pytest.raises(ValueError, match=r"^memory_spacing must be > 0.0, got 0"):
+        DogWalkingConfig(memory_spacing=0)
+    with pytest.raises(ValueError, match=r"^memory_push_pool must be 'max' or 'sum', got 'mean'"):
+        DogWalkingConfig(memory_push_pool="mean")
+
+
+def test_pooled_push_is_the_strongest_per_side_not_the_count_of_points() -> None:
+    """D19's pooling of D11: two points off the right side push the AUV left; pooled, the push is the
+    stronger one's alone (the same wherever the memory holds one or several points of that face), summed,
+    both; a point off the left side adds its own push either way; dead and in-view points push nothing."""
+    cfg = DogWalkingConfig()
+    c, g, fan = cfg.memory_push, cfg.memory_push_gain, cfg.memory_fan
+    rows = [(-0.2, -0.3875, 10), (-0.1, -0.40, 10), (-0.2, 0.3775, 10), (-0.2, -0.3775, 0), (0.3, 0.0, 10)]
+    pts = np.array(rows, dtype=float).ravel()
+    each = [K.point_push(x, y, n, 4.0, fan, c, g) for x, y, n in rows]
+    assert each[0][1] > each[1][1] > 0.0 > each[2][1] and each[3] == each[4] == (0.0, 0.0)
+    pooled = K.memory_push(pts, 4.0, fan, c, g, True)
+    assert pooled == pytest.approx((each[0][0] + each[2][0], each[0][1] + each[2][1]))
+    summed = K.memory_push(pts, 4.0, fan, c, g, False)
+    assert summed == pytest.approx(tuple(sum(p[i] for p in each) for i in range(2)))
+    assert summed[1] > pooled[1]
 
 
 @pytest.mark.parametrize("x,y,left,d_o,clearance,away", [
@@ -257,8 +295,9 @@ def test_every_sector_return_on_a_side_is_remembered_with_memory_map(memory_map:
     obs[f["sonar_sectors"].start + k] = r
     auv.act(obs)
     state = auv._core.state[0]  # the kernel state row (test only)
-    points = {"left": state[K.S_PM:K.S_PM + 3 * 8].reshape(8, 3),
-              "right": state[K.S_PM + 3 * 8:K.S_PM + 6 * 8].reshape(8, 3)}
+    m = MAX_MEMORY_POINTS
+    points = {"left": state[K.S_PM:K.S_PM + 3 * m].reshape(m, 3),
+              "right": state[K.S_PM + 3 * m:K.S_PM + 6 * m].reshape(m, 3)}
     for name, pts in points.items():
         live = pts[pts[:, 2] > 0]
         if name == side:
