@@ -126,7 +126,7 @@ class DogWalkingConfig:
             stopped sway command does not stop the drift.
         memory_push_pool: How D11 combines the points' pushes: ``"max"`` (D19: the strongest on each
             side of the hull, so the push does not grow with the memory's density) or ``"sum"``
-            (Round 6-10).
+            (Round 6-10). With memory_points = 0 (D7's one point per side) the two are the same.
         reverse_room, reverse_close: D13 (opt-in, 0 = off): the AUV keeps the water it has come
             through behind its stern (its dead-reckoned forward travel, at most reverse_room m, less its
             backing and the stern's sideways sweep by yaw) and with none left commands no backward

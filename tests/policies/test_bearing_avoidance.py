@@ -440,3 +440,44 @@ def test_the_controller_brakes_its_sway_toward_a_remembered_point() -> None:
     auv.act(obs)
     obs[f["sonar_range"]], obs[f["sonar_bearing"]], obs[f["tag_pixel"]] = 4.0, 0.0, (0.5, 0.0)
     assert auv.act(obs)[1] == pytest.approx(cap * (clearance - 0.1) / clearance, rel=0.02)
+
+
+def test_d19_settings_reach_the_kernel() -> None:
+    """The config's memory_spacing and memory_push_pool land in the AUV kernel's parameter row by name."""
+    from dogwalk_policies.batched import auv_params
+    for spacing, pool, flag in ((0.1, "max", 1.0), (0.25, "sum", 0.0)):
+        row, _ = auv_params(DogWalkingConfig(memory_spacing=spacing, memory_push_pool=pool), DT, SAFE, True)
+        assert row[K.U_MEM_SPACING] == spacing and row[K.U_PUSH_POOL] == flag
+
+
+@pytest.mark.parametrize("pool", ["max", "sum"])
+def test_the_controller_pools_the_push_off_two_points_of_one_face(pool: str) -> None:
+    """D19 through the controller: two remembered points 0.2 m apart beside the left side, 0.11 and 0.13 m
+    off the hull and out of view: the AUV at rest is pushed right by the nearer one's push alone with
+    "max", by both with "sum" (D13 off: it would stop the push's backing at rest)."""
+    cfg = DogWalkingConfig(memory_push_pool=pool, reverse_room=0.0)
+    auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    rows = [(-0.1, 0.40), (-0.3, 0.42)]
+    state = auv._core.state[0]  # the kernel state row (test only)
+    for k, (x, y) in enumerate(rows):
+        state[K.S_PM + 3 * k:K.S_PM + 3 * k + 3] = x, y, 100
+    each = [K.point_push(x, y, 100, 4.0, cfg.memory_fan, cfg.memory_push, cfg.memory_push_gain) for x, y in rows]
+    assert each[0][1] < each[1][1] < 0.0  # both push right, the nearer harder
+    expected = each[0] if pool == "max" else (each[0][0] + each[1][0], each[0][1] + each[1][1])
+    assert auv.act(obs)[:2] == pytest.approx(expected, abs=1e-6)
+
+
+@pytest.mark.parametrize("spacing,slots", [(0.1, 2), (0.3, 1)])
+def test_the_controller_keeps_two_sector_returns_apart_by_memory_spacing(spacing: float, slots: int) -> None:
+    """D19 through the controller: a sector's return at 1.2 m, then at 1.35 m on the same bearing (the AUV
+    at rest): 0.15 m apart, so with memory_spacing 0.1 m both are kept, with 0.3 m the second moves the
+    first."""
+    cfg = DogWalkingConfig(memory_spacing=spacing)
+    auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    for r in (1.2, 1.35):
+        obs[f["sonar_sectors"].start + 6] = r
+        auv.act(obs)
+    m = MAX_MEMORY_POINTS
+    left = auv._core.state[0, K.S_PM:K.S_PM + 3 * m].reshape(m, 3)
+    live = left[left[:, 2] > 0]
+    assert len(live) == slots and np.hypot(*live[:, :2].T).max() == pytest.approx(1.35, abs=1e-3)
