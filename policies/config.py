@@ -119,6 +119,9 @@ class DogWalkingConfig:
         memory_spacing: D19 (m): a new return refreshes (moves to itself) the nearest kept D9 point
             within this distance, else takes a slot of its own, so a face the fan swept past is kept as
             points this far apart (0.3 m in Round 5-10: one point slid along the face, the rest was lost).
+        memory_blend: D19: a refreshed point moves to memory_blend x its old place + (1 - memory_blend)
+            x the new return, averaging a surface's repeated returns against the sonar's range noise
+            (in [0, 1); 0 in Round 5-10: the return replaced the point).
         memory_push, memory_push_gain: D11: a remembered point out of the sonar's view closer than
             memory_push (m, 0 = off) to the hull's footprint pushes the AUV away from it, memory_push_gain
             (normalised command) x (1 - clearance / memory_push), over the points (D9's, which hold every
@@ -221,6 +224,7 @@ class DogWalkingConfig:
     memory_points: int = 16  # D19, Round 11 (D9, Round 5-10: 8)
     memory_map: bool = True  # D12, Round 6
     memory_spacing: float = 0.1  # D19, Round 11 (0.3 before)
+    memory_blend: float = 0.5  # D19, Round 11 (0 before)
     memory_push: float = 0.15  # D11, Round 6
     memory_push_gain: float = 1.0
     memory_push_pool: str = "max"  # D19, Round 11 ("sum" before)
@@ -283,6 +287,7 @@ class DogWalkingConfig:
         check_number("sway_barrier", self.sway_barrier, lo=0.0)
         check_number("barrier_margin", self.barrier_margin, lo=0.0)
         check_number("memory_spacing", self.memory_spacing, lo=0.0, lo_open=True)
+        check_number("memory_blend", self.memory_blend, lo=0.0, hi=1.0, hi_open=True)
         check_number("launch_clearance", self.launch_clearance, lo=0.0)
         check_number("launch_rate", self.launch_rate, lo=0.0)
         check_number("launch_close", self.launch_close, lo=0.0)

@@ -211,7 +211,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_range", "mem_bearing", "mem_steps", "mem_front", "mem_back", "mem_side", "mem_vu", "u_scale", "v_scale", "fan_half",
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
-    "push_c", "push_gain", "map", "room", "room_close", "barrier", "margin", "mem_spacing", "push_pool",
+    "push_c", "push_gain", "map", "room", "room_close", "barrier", "margin", "mem_spacing", "mem_blend", "push_pool",
     "launch", "launch_rate", "launch_close", "cur_prior", "cur_floor",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
@@ -221,7 +221,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_MEM_RANGE, U_MEM_BEARING, U_MEM_STEPS, U_MEM_FRONT, U_MEM_BACK, U_MEM_SIDE, U_MEM_VU, U_U_SCALE, U_V_SCALE,
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
- U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_MARGIN, U_MEM_SPACING, U_PUSH_POOL,
+ U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_MARGIN, U_MEM_SPACING, U_MEM_BLEND, U_PUSH_POOL,
  U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_CUR_PRIOR, U_CUR_FLOOR) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
@@ -469,12 +469,12 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                 end = base + 3 * MAX_MEMORY_POINTS
                 beside, _ = point_memory(s[base:end], ns[base:end], f_r, f_b, side, u_dr, v_dr, rate, p[U_DT],
                                          p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]), p[U_MEM_BACK], d_o,
-                                         p[U_MEM_FRONT], p[U_MEM_SIDE], p[U_FAN_HALF], k_pts, p[U_MEM_SPACING])
+                                         p[U_MEM_FRONT], p[U_MEM_SIDE], p[U_FAN_HALF], k_pts, p[U_MEM_SPACING], p[U_MEM_BLEND])
                 if use_sectors and p[U_MAP] > 0.5:  # D12: every sector's return on this side is stored too
                     for k in range(SONAR_SECTORS):
                         b_k = sector_centre(k, SONAR_SECTORS, p[U_HFOV])
                         if b_k * side > 0.0 and sec[k] <= p[U_MEM_RANGE]:
-                            point_feed(ns[base:end], sec[k], b_k, int(p[U_MEM_STEPS]), k_pts, p[U_MEM_SPACING])
+                            point_feed(ns[base:end], sec[k], b_k, int(p[U_MEM_STEPS]), k_pts, p[U_MEM_SPACING], p[U_MEM_BLEND])
                 blk_l, blk_r = blk_l or beside > 0.0, blk_r or beside < 0.0
         o_sway, v_sway = no_sway_toward(o_sway, v_sway, blk_l, blk_r, p[U_MEM_VU])
         launch_on = p[U_LAUNCH] > 0.0 and ns[S_LAUNCH_OFF] == 0.0

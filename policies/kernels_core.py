@@ -352,11 +352,11 @@ def model_velocity(vel: float, thrust: float, command: float, mass: float, d_lin
 def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, side: float,
                  u: float, v: float, rate: float, dt: float, d_mem: float, b_mem: float, n_mem: int,
                  x_back: float, d_o: float, x_front: float, y_side: float, fan_half: float,
-                 k_pts: int, spacing: float) -> tuple[float, float]:
+                 k_pts: int, spacing: float, blend: float) -> tuple[float, float]:
     """D9 (Round 5): ``k_pts`` more remembered points per side, kept besides D7's one. Every live point
     (x, y, steps left in ``old``, written to ``new``) is carried as D7's is (:func:`carry_point`); the
     return D7 is fed (r, bearing), if it is at this side's fan edge, is stored by :func:`point_feed`
-    (``spacing``: D19). Returns (side if some point lies beside
+    (``spacing``, ``blend``: D19). Returns (side if some point lies beside
     the hull unseen (nearest return ``d_o``) else 0, its x)."""
     c, sn = math.cos(rate * dt), math.sin(rate * dt)
     for k in range(k_pts):
@@ -365,7 +365,7 @@ def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, sid
             x, y, n = carry_point(x, y, n, u, v, c, sn, dt, x_back)
         new[3 * k], new[3 * k + 1], new[3 * k + 2] = x, y, n
     if at_fan_edge(r, bearing, side, d_mem, b_mem):
-        point_feed(new, r, bearing, n_mem, k_pts, spacing)
+        point_feed(new, r, bearing, n_mem, k_pts, spacing, blend)
     for k in range(k_pts):
         b = memory_side(new[3 * k], new[3 * k + 1], int(new[3 * k + 2]), d_o, x_front, x_back, y_side, fan_half)
         if b != 0.0:
@@ -374,11 +374,14 @@ def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, sid
 
 
 @nb.njit(cache=True)
-def point_feed(new: np.ndarray, r: float, bearing: float, n_mem: int, k_pts: int, spacing: float) -> None:
-    """Store the return (r, bearing) in a side's D9 points ``new``: it refreshes (moves to itself) the
-    nearest live point within ``spacing`` m of it, else takes the slot with the fewest steps left (D9,
-    D12). The spacing is how far apart the points of a face the fan swept past are kept (D19: 0.1 m;
-    Round 5-10: 0.3 m, where each new sighting moved one point along the face and the rest was lost)."""
+def point_feed(new: np.ndarray, r: float, bearing: float, n_mem: int, k_pts: int, spacing: float,
+               blend: float) -> None:
+    """Store the return (r, bearing) in a side's D9 points ``new``: it refreshes the nearest live point
+    within ``spacing`` m of it, moved to ``blend`` x its old place + (1 - blend) x the return, else
+    takes the slot with the fewest steps left (D9, D12). The spacing is how far apart the points of a
+    face the fan swept past are kept (D19: 0.1 m; Round 5-10: 0.3 m, where each new sighting moved one
+    point along the face and the rest was lost); the blend averages a surface's repeated returns
+    against the sonar's range noise (D19: 0.5; Round 5-10: 0, the return replaces the point)."""
     cx, cy = r * math.cos(bearing), r * math.sin(bearing)
     best, best_d, oldest, oldest_n = -1, spacing, 0, n_mem + 1
     for k in range(k_pts):
@@ -390,6 +393,8 @@ def point_feed(new: np.ndarray, r: float, bearing: float, n_mem: int, k_pts: int
         if n < oldest_n:
             oldest, oldest_n = k, n
     k = best if best >= 0 else oldest
+    if best >= 0:
+        cx, cy = blend * new[3 * k] + (1.0 - blend) * cx, blend * new[3 * k + 1] + (1.0 - blend) * cy
     new[3 * k], new[3 * k + 1], new[3 * k + 2] = cx, cy, n_mem
 
 

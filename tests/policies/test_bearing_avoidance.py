@@ -186,7 +186,7 @@ def test_point_memory_keeps_several_returns_per_side_and_blocks_on_any() -> None
 
     def step(r1: float, b1: float, u: float = 0.0) -> tuple[float, float]:
         out = K.point_memory(old, new, r1, b1, -1.0, u, 0.0, 0.0, DT, d, b, n, box[1], 4.0, box[0],
-                             box[2], cfg.memory_fan, 3, 0.3)
+                             box[2], cfg.memory_fan, 3, 0.3, 0.0)
         old[:] = new
         return out
 
@@ -220,16 +220,33 @@ def test_memory_spacing_keeps_a_swept_face_as_points(spacing: float, slots: int)
     new = np.zeros(3 * 4)
     face = [(-0.3, -0.6), (-0.15, -0.6), (0.0, -0.6)]  # (x, y) from the sonar, in sighting order
     for x, y in face:
-        K.point_feed(new, math.hypot(x, y), math.atan2(y, x), 100, 4, spacing)
+        K.point_feed(new, math.hypot(x, y), math.atan2(y, x), 100, 4, spacing, 0.0)
     live = new.reshape(4, 3)[new[2::3] > 0]
     assert len(live) == slots
     expected = face if slots == 3 else face[-1:]
     assert sorted(map(tuple, live[:, :2].round(9))) == sorted(expected)
 
 
+@pytest.mark.parametrize("blend", [0.0, 0.5])
+def test_memory_blend_averages_a_surfaces_repeated_returns(blend: float) -> None:
+    """D19: a return within memory_spacing of a kept point moves it to blend x its old place + (1 -
+    blend) x the return (0: replaced, Round 5-10); one farther off takes a slot of its own, unblended."""
+    new = np.zeros(3 * 4)
+    K.point_feed(new, 1.0, 0.9, 100, 4, 0.1, blend)
+    K.point_feed(new, 1.06, 0.9, 100, 4, 0.1, blend)  # 0.06 m farther on the same bearing: a refresh
+    live = new.reshape(4, 3)[new[2::3] > 0]
+    r = blend * 1.0 + (1.0 - blend) * 1.06
+    assert len(live) == 1 and live[0, :2] == pytest.approx([r * math.cos(0.9), r * math.sin(0.9)])
+    K.point_feed(new, 1.3, 0.9, 100, 4, 0.1, blend)  # 0.24 m beyond it: a new point where it was seen
+    live = new.reshape(4, 3)[new[2::3] > 0]
+    assert len(live) == 2 and sorted(np.hypot(*live[:, :2].T).round(9)) == pytest.approx(sorted([r, 1.3]))
+
+
 def test_memory_spacing_and_push_pool_are_checked() -> None:
     with pytest.raises(ValueError, match=r"^memory_spacing must be > 0.0, got 0"):
         DogWalkingConfig(memory_spacing=0)
+    with pytest.raises(ValueError, match=r"^memory_blend must be < 1.0, got 1.0"):
+        DogWalkingConfig(memory_blend=1.0)
     with pytest.raises(ValueError, match=r"^memory_push_pool must be 'max' or 'sum', got 'mean'"):
         DogWalkingConfig(memory_push_pool="mean")
 
@@ -443,11 +460,12 @@ def test_the_controller_brakes_its_sway_toward_a_remembered_point() -> None:
 
 
 def test_d19_settings_reach_the_kernel() -> None:
-    """The config's memory_spacing and memory_push_pool land in the AUV kernel's parameter row by name."""
+    """The config's memory_spacing, memory_blend and memory_push_pool land in the AUV kernel's parameter row by name."""
     from dogwalk_policies.batched import auv_params
-    for spacing, pool, flag in ((0.1, "max", 1.0), (0.25, "sum", 0.0)):
-        row, _ = auv_params(DogWalkingConfig(memory_spacing=spacing, memory_push_pool=pool), DT, SAFE, True)
-        assert row[K.U_MEM_SPACING] == spacing and row[K.U_PUSH_POOL] == flag
+    for spacing, blend, pool, flag in ((0.1, 0.5, "max", 1.0), (0.25, 0.0, "sum", 0.0)):
+        row, _ = auv_params(DogWalkingConfig(memory_spacing=spacing, memory_blend=blend, memory_push_pool=pool),
+                            DT, SAFE, True)
+        assert row[K.U_MEM_SPACING] == spacing and row[K.U_MEM_BLEND] == blend and row[K.U_PUSH_POOL] == flag
 
 
 @pytest.mark.parametrize("pool", ["max", "sum"])
@@ -471,7 +489,7 @@ def test_the_controller_pools_the_push_off_two_points_of_one_face(pool: str) -> 
 def test_the_controller_keeps_two_sector_returns_apart_by_memory_spacing(spacing: float, slots: int) -> None:
     """D19 through the controller: a sector's return at 1.2 m, then at 1.35 m on the same bearing (the AUV
     at rest): 0.15 m apart, so with memory_spacing 0.1 m both are kept, with 0.3 m the second moves the
-    first."""
+    first to their blend (memory_blend)."""
     cfg = DogWalkingConfig(memory_spacing=spacing)
     auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
     for r in (1.2, 1.35):
@@ -480,4 +498,5 @@ def test_the_controller_keeps_two_sector_returns_apart_by_memory_spacing(spacing
     m = MAX_MEMORY_POINTS
     left = auv._core.state[0, K.S_PM:K.S_PM + 3 * m].reshape(m, 3)
     live = left[left[:, 2] > 0]
-    assert len(live) == slots and np.hypot(*live[:, :2].T).max() == pytest.approx(1.35, abs=1e-3)
+    far = 1.35 if slots == 2 else cfg.memory_blend * 1.2 + (1.0 - cfg.memory_blend) * 1.35
+    assert len(live) == slots and np.hypot(*live[:, :2].T).max() == pytest.approx(far, abs=1e-3)

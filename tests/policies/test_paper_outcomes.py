@@ -143,5 +143,5 @@ def test_dog_walking_with_sensor_noise(scenario: str, preset: str) -> None:
     rate = sum(o == "success" for o in outcomes) / len(outcomes)
     print(f"{scenario} ({preset}): noisy success rate {rate:.2f} over seeds {NOISE_SEEDS}: {outcomes}")
     assert "collision" not in outcomes and "formation_broken" not in outcomes
-    assert rate >= 0.8  # measured 5/5 in every scenario but honest case 3 (4/5 since Round 11; docs/controllers.md)
+    assert rate >= 0.8  # measured 5/5 in every scenario (docs/controllers.md)
     assert all(r.min_clearance_m > 0.0 for r in results)
