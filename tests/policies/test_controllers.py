@@ -185,6 +185,7 @@ def test_auv_controller_keeps_avoiding_while_the_obstacle_is_abeam(lam0: int) ->
     obs = np.zeros(env.observation_space("auv").shape, dtype=np.float32)
     obs[f["tag_detected"]] = 1.0  # ASV tag centred: V u^U = 0
     obs[f["depth"]] = cfg.depth_ref
+    obs[f["sonar_sectors"]] = env.config.sonar_max_range  # nothing in any sector (0 m is below the sonar's r_min)
 
     def act(d_o: float) -> np.ndarray:
         obs[f["sonar_range"]] = d_o
