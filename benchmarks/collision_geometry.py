@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from dogwalk.families import random_tank
+from dogwalk_env.geometry import ray_obstacle_2d
 from dogwalk_env.hulls import AUV_HULL
 from dogwalk_policies import kernels as K
 from dogwalk_policies.kernels_core import SONAR_X, hull_offset
@@ -60,20 +61,16 @@ def _contact(obstacle, pose: np.ndarray) -> tuple[float, float]:
     return hx + d * math.cos(ang), hy + d * math.sin(ang)
 
 
-def _in_view(obstacles, pose: np.ndarray, px: float, py: float, reach: float) -> bool:
+def _in_view(obstacles: np.ndarray, pose: np.ndarray, px: float, py: float, reach: float) -> bool:
     """Whether the sonar at ``pose`` sees the surface point (px, py): within ``reach`` in its fan and no
-    obstacle nearer on the line of sight (marched by footprint distance; walls are not in the way)."""
+    obstacle footprint (rows of ``Scenario.obstacle_array``) nearer on the line of sight than 3 cm short
+    of it (the point's own obstacle meets the ray there; walls are not in the way)."""
     sx, sy = pose[0] + SONAR_X * math.cos(pose[5]), pose[1] + SONAR_X * math.sin(pose[5])
     dist = math.hypot(px - sx, py - sy)
     if dist > reach or abs(_wrap(math.atan2(py - sy, px - sx) - pose[5])) > FAN:
         return False
-    ux, uy, t = (px - sx) / dist, (py - sy) / dist, 0.0
-    while t < dist - 0.03:  # the last 3 cm are the surface itself
-        step = min(o.footprint_distance(sx + ux * t, sy + uy * t) for o in obstacles)
-        if step < 0.004:
-            return False
-        t += max(step, 0.004)
-    return True
+    ux, uy = (px - sx) / dist, (py - sy) / dist
+    return all(ray_obstacle_2d(sx, sy, ux, uy, row) >= dist - 0.03 for row in obstacles)
 
 
 def _held_clearance(points: np.ndarray, side: float, pose: np.ndarray, obstacle) -> float:
@@ -159,7 +156,8 @@ def main() -> None:
         beside = m[2] > 0 and -cfg.memory_box[1] <= m[0] <= cfg.memory_box[0] and abs(m[1]) <= cfg.memory_box[2]
         held = _held_clearance(points[i], side, pose[te - 1, i], hit)
         px, py = _contact(hit, pose[te, i])
-        touched_seen = any(_in_view(tanks[i].obstacles, pose[t, i], px, py, cfg.memory_range) for t in range(1, te))
+        rows_i = tanks[i].obstacle_array()
+        touched_seen = any(_in_view(rows_i, pose[t, i], px, py, cfg.memory_range) for t in range(1, te))
         rows.append((abs(b) > math.pi / 2, rec[te - 10:te, i, 3].mean() > 0.5, rec[te - 1, i, 7] * side > 0,
                      (sway[te - 10:te, i] * side > 0.02).mean() >= 0.5, bool(seen),
                      (te - seen[-1]) * DT if seen else np.nan, beside, held, touched_seen))

@@ -101,8 +101,9 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "dr_lag": _AUV.thruster_time_constant, "pm_points": cfg.memory_points,
         "push_c": cfg.memory_push, "push_gain": cfg.memory_push_gain,
         "map": float(cfg.memory_map), "room": cfg.reverse_room, "room_close": cfg.reverse_close,
-        "barrier": cfg.sway_barrier, "margin": cfg.barrier_margin, "mem_spacing": cfg.memory_spacing, "mem_blend": cfg.memory_blend,
-        "push_pool": float(cfg.memory_push_pool == "max"), "launch": cfg.launch_clearance, "launch_rate": cfg.launch_rate,
+        "barrier": cfg.sway_barrier, "margin": cfg.barrier_margin, "mem_spacing": cfg.memory_spacing,
+        "mem_blend": cfg.memory_blend, "push_pool": float(cfg.memory_push_pool == "max"),
+        "launch": cfg.launch_clearance, "launch_rate": cfg.launch_rate,
         "launch_close": cfg.launch_close, "cur_prior": cfg.current_prior,
         "cur_floor": cfg.current_floor,
     }
