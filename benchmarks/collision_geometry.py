@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from dogwalk.families import random_tank
+from dogwalk.families import parse_family, random_tank
 from dogwalk_env.geometry import ray_obstacle_2d
 from dogwalk_env.hulls import AUV_HULL
 from dogwalk_policies import kernels as K
@@ -90,11 +90,13 @@ def main() -> None:
     ap.add_argument("--set", nargs="*", default=[], help="DogWalkingConfig overrides, field=value")
     ap.add_argument("--episodes", type=int, default=500)
     ap.add_argument("--walls", action="store_true", help="print each wall hit (Round 8)")
+    ap.add_argument("--family", default="random", help="training family, e.g. random+current (Round 12)")
     args = ap.parse_args()
     cfg = DogWalkingConfig().replace(**_pairs(args.set))
     args.dead_reckoning = cfg.dead_reckoning
     n, steps = args.episodes, 1300
-    tanks = [random_tank(0, i, (1, 3)) for i in range(n)]
+    fam = parse_family(args.family)
+    tanks = [random_tank(0, i, fam.counts, fam.current_max) for i in range(n)]
     pose, vel = np.full((steps, n, 6), np.nan), np.full((steps, n, 6), np.nan)
     sway, surge, out = np.full((steps, n), np.nan), np.full((steps, n), np.nan), np.full((steps, n), -1)
     rec, mem, pred = np.full((steps, n, 8), np.nan), np.full((steps, n, 6), np.nan), np.full((steps, n, 2), np.nan)

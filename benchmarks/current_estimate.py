@@ -2,7 +2,7 @@
 estimate against the tank's true current, split along and across its heading, at a few times into the
 episode (episodes still running only). Training family only (seed 0, tanks 0-199 of ``random+current`` or
 ``--family``, honest); the true current and heading are read for this diagnosis only.
-``python benchmarks/current_estimate.py [--set current_prior=20] [--noise off|on]`` (about 20 s).
+``python benchmarks/current_estimate.py [--set current_prior=0.5] [--noise off|on]`` (about 20 s).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ DT = 0.1
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--set", nargs="*", default=["current_prior=20"], help="DogWalkingConfig overrides, field=value")
+    ap.add_argument("--set", nargs="*", default=[], help="DogWalkingConfig overrides, field=value (default: the defaults)")
     ap.add_argument("--noise", choices=["off", "on"], default="off")
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--family", default="random+current", help="e.g. random: still water, the error is the estimate")

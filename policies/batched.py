@@ -105,7 +105,8 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "mem_blend": cfg.memory_blend, "push_pool": float(cfg.memory_push_pool == "max"),
         "launch": cfg.launch_clearance, "launch_rate": cfg.launch_rate,
         "launch_close": cfg.launch_close, "cur_prior": cfg.current_prior,
-        "cur_floor": cfg.current_floor,
+        "cur_floor": cfg.current_floor, "cur_comp": cfg.current_compensation,
+        "cur_z": cfg.current_z,
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

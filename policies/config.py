@@ -106,7 +106,8 @@ class DogWalkingConfig:
             AUV's last velocity command, as if reached at once) or ``"model"`` (D8: the velocity its own
             surge and sway model, the BlueROV2's mass, added mass and drag, predicts under the
             feed-forward thrust of its commands, thruster lag included; no sensor, no ground truth).
-            The model is the honest AUV without a DVL; under "ideal" or with a DVL it is a mismatch.
+            The model is the honest AUV without a DVL; under "ideal" or with a DVL, whose loops hold
+            the commanded velocity, ``dog_walking.vehicle_config`` uses "command" (Round 12).
         memory_points: D9: extra remembered returns per side, kept alongside D7's one point (up to
             MAX_MEMORY_POINTS; 0 = D7's only). Each new return at the side's fan edge refreshes a
             kept point within memory_spacing of it or replaces the one closest to expiring; any kept point
@@ -156,7 +157,13 @@ class DogWalkingConfig:
             explain), a least-squares fit with current_prior readings' weight on no current, and adds
             it to D8's velocity for the memory and D13-D15 when it is at least current_floor (m/s;
             below that its own model's errors in still water could make it) (docs/controllers.md,
-            Round 8).
+            Round 8; the prior 20 readings then, 0.5 since Round 12).
+        current_compensation, current_z: D20 (Round 12): the AUV takes current_compensation x D16's
+            current off its surge and sway commands, so an AUV pushed through the water by feed-forward
+            thrust moves over the ground as commanded; and D16's fit counts as none unless it lies more
+            than current_z standard errors (by its readings' own scatter) from none (0 = no test).
+            ``dog_walking.vehicle_config`` sets dead_reckoning="command" and both D16 and D20 off for an
+            AUV whose velocity loop closes over the ground (preset "ideal", or a DVL).
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -235,8 +242,10 @@ class DogWalkingConfig:
     launch_clearance: float = 1.2  # D15, Round 9 (with D17 and the current latch; off in Round 8)
     launch_rate: float = 0.5
     launch_close: float = 0.45
-    current_prior: float = 20.0  # D16, Round 8 (readings)
+    current_prior: float = 0.5  # D20, Round 12 (D16, Rounds 8-11: 20 readings)
     current_floor: float = 0.01  # D16: m/s
+    current_compensation: float = 1.0  # D20, Round 12 (0 before)
+    current_z: float = 2.0  # D20, Round 12 (0 before)
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -293,6 +302,8 @@ class DogWalkingConfig:
         check_number("launch_close", self.launch_close, lo=0.0)
         check_number("current_prior", self.current_prior, lo=0.0)
         check_number("current_floor", self.current_floor, lo=0.0)
+        check_number("current_compensation", self.current_compensation, lo=0.0, hi=1.0)
+        check_number("current_z", self.current_z, lo=0.0)
         check_number("sector_range", self.sector_range, lo=0.0)
         check_number("sector_bearing", self.sector_bearing, lo=0.0, hi=math.pi)
         check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)

@@ -125,12 +125,23 @@ def mechanism_options(off: frozenset[str] | set[str] | tuple[str, ...] = (), con
     return asv, auv, cfg
 
 
+def vehicle_config(env: Any, cfg: DogWalkingConfig) -> DogWalkingConfig:
+    """``cfg`` for the AUV ``env`` simulates, from its static metadata (as a controller's designer knows
+    the vehicle's autopilot; no reading). D8's model, D16 and D20 are for an AUV whose thrusters push it
+    through the water as commanded, feed-forward (the honest BlueROV2 without a DVL). One whose velocity
+    loop closes over the ground (``preset="ideal"``, or ``dvl``) holds its commanded ground velocity: it
+    dead-reckons by its commands and needs no current estimate (docs/controllers.md, Round 12)."""
+    if env.config.preset == "ideal" or env.config.dvl:
+        return cfg.replace(dead_reckoning="command", current_prior=0.0, current_compensation=0.0)
+    return cfg
+
+
 def make_dog_walking(env: Any, config: DogWalkingConfig | None = None, off: tuple[str, ...] = (),
                      name: str = "dog_walking") -> MultiAgentPolicy:
     """The dog walking policy for ``env`` (reads only its static metadata), with the mechanisms in
     ``off`` switched off (:func:`mechanism_options`)."""
     asv, auv, cfg = mechanism_options(off, config)
-    dt, safe = env.config.dt, tuple(env.config.safe_area)
+    dt, safe, cfg = env.config.dt, tuple(env.config.safe_area), vehicle_config(env, cfg)
     return MultiAgentPolicy(
         {"asv": ASVController(env.observation_fields("asv"), dt, safe, cfg, **asv),
          "auv": AUVController(env.observation_fields("auv"), dt, safe, cfg, **auv)},
@@ -143,6 +154,7 @@ def make_batched_dog_walking(env: Any, n_envs: int | None = None, config: DogWal
     """The dog walking policy over ``n_envs`` tanks (default ``env.n_envs``) of a batched ``env``."""
     asv, auv, cfg = mechanism_options(off, config)
     dt, safe, n = env.config.dt, tuple(env.config.safe_area), int(n_envs if n_envs is not None else env.n_envs)
+    cfg = vehicle_config(env, cfg)
     return BatchedPolicy(
         {"asv": BatchedASVController(env.observation_fields("asv"), dt, safe, cfg, n, **asv),
          "auv": BatchedAUVController(env.observation_fields("auv"), dt, safe, cfg, n, **auv)},

@@ -34,7 +34,7 @@ from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the bloc
     ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, indicator_step, lambda_update, memory_push, memory_side,
     model_velocity, no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room,
     sector_centre, sector_sides, side_clearances, sign, stall_update, sway_barrier, wrap, zone_code)
-from dogwalk_policies.kernels_nav import C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, behind_launch, current_update, launch_guard
+from dogwalk_policies.kernels_nav import C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, behind_launch, current_offset, current_update, launch_guard
 
 # The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
 register_root(Path(__file__).resolve().parent, KERNEL_FILES)
@@ -212,7 +212,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
     "push_c", "push_gain", "map", "room", "room_close", "barrier", "margin", "mem_spacing", "mem_blend", "push_pool",
-    "launch", "launch_rate", "launch_close", "cur_prior", "cur_floor",
+    "launch", "launch_rate", "launch_close", "cur_prior", "cur_floor", "cur_comp", "cur_z",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -222,7 +222,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
  U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_MARGIN, U_MEM_SPACING, U_MEM_BLEND, U_PUSH_POOL,
- U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_CUR_PRIOR, U_CUR_FLOOR) = range(len(AUV_PARAMS))
+ U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -444,8 +444,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             (ns[S_DR_V], ns[S_DR_FV], v_dr) = model_velocity(s[S_DR_V], s[S_DR_FV], v_dr, p[U_DR_M_V], p[U_DR_DL_V],
                                                              p[U_DR_DQ_V], p[U_DR_LAG], p[U_DT], a_v)
         if p[U_CUR_PRIOR] > 0.0:  # D16: the current its sonar's static returns show, added to its water velocity
-            c_x, c_y = current_update(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_CUR_PRIOR],
-                                      p[U_CUR_FLOOR])
+            c_x, c_y = current_update(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])
             u_dr, v_dr = u_dr + c_x, v_dr + c_y
             if c_x != 0.0 or c_y != 0.0:  # D15 trusts a launch point dead-reckoned through still water only
                 ns[S_LAUNCH_OFF] = 1.0
@@ -504,6 +503,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
         heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
                                                  p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])
+        surge, sway = current_offset(surge, sway, ns[S_CUR + C_CX], ns[S_CUR + C_CY], p[U_CUR_COMP], p[U_U_SCALE], p[U_V_SCALE])
         actions[r, 0], actions[r, 1] = clip(surge, 1.0), clip(sway, 1.0)
         ns[S_LAST_SURGE], ns[S_LAST_SWAY] = np.float64(actions[r, 0]), np.float64(actions[r, 1])
         actions[r, 2], actions[r, 3], actions[r, 4] = heave, roll, pitch

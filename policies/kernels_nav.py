@@ -30,8 +30,9 @@ CURRENT_TURN: Final[float] = 0.1
 #: residual's accumulator, valid steps, ring head, the estimate in the body frame, the last bearing; then
 #: the ring of CURRENT_WINDOW residuals.
 CURRENT_SLOTS: Final[tuple[str, ...]] = ("psi", "a11", "a12", "a22", "b1", "b2", "acc", "n", "head", "cx", "cy",
-                                         "bearing")
-(C_PSI, C_A11, C_A12, C_A22, C_B1, C_B2, C_ACC, C_N, C_HEAD, C_CX, C_CY, C_BEARING) = range(len(CURRENT_SLOTS))
+                                         "bearing", "mm", "readings")
+(C_PSI, C_A11, C_A12, C_A22, C_B1, C_B2, C_ACC, C_N, C_HEAD, C_CX, C_CY, C_BEARING, C_MM,
+ C_READINGS) = range(len(CURRENT_SLOTS))
 C_RING: Final[int] = len(CURRENT_SLOTS)
 
 
@@ -126,7 +127,7 @@ def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[fl
 
 @nb.njit(cache=True)
 def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float, rate: float,
-                   dt: float, prior: float, floor: float) -> tuple[float, float]:
+                   dt: float, prior: float, floor: float, sig: float = 0.0) -> tuple[float, float]:
     """D16: the water current (m/s, body frame) as the sonar's nearest return shows it. That return is a
     static surface's nearest point, so its range closes at the sonar's ground velocity along the bearing;
     the part the AUV's own motion through the water (D8's model u, v and the gyro's ``rate``) does not
@@ -138,6 +139,7 @@ def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float,
     k_w, ring = CURRENT_WINDOW, C_RING
     psi, acc, n_ok, head = old[C_PSI] + rate * dt, old[C_ACC], int(old[C_N]), int(old[C_HEAD])
     a11, a12, a22, b1, b2 = old[C_A11], old[C_A12], old[C_A22], old[C_B1], old[C_B2]
+    mm, n_read = old[C_MM], old[C_READINGS]
     cb, sb = math.cos(bearing), math.sin(bearing)
     acc -= (u * cb + (v + SONAR_X * rate) * sb) * dt  # the range change its own motion explains
     z = d_o - acc
@@ -153,14 +155,33 @@ def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float,
             m = -(z - new[ring + head]) / ((k_w - 1) * dt)
             ex, ey = math.cos(psi + bearing), math.sin(psi + bearing)
             a11, a12, a22, b1, b2 = a11 + ex * ex, a12 + ex * ey, a22 + ey * ey, b1 + ex * m, b2 + ey * m
+            mm, n_read = mm + m * m, n_read + 1.0
     new[C_PSI], new[C_A11], new[C_A12], new[C_A22], new[C_B1], new[C_B2] = psi, a11, a12, a22, b1, b2
+    new[C_MM], new[C_READINGS] = mm, n_read
     new[C_ACC], new[C_N], new[C_HEAD] = acc, n_ok, head
     p11, p22 = a11 + prior, a22 + prior
     det = p11 * p22 - a12 * a12
     cx, cy = (p22 * b1 - a12 * b2) / det, (p11 * b2 - a12 * b1) / det
     if math.hypot(cx, cy) < floor:  # no more than its own model's errors show in still water: no current
         cx, cy = 0.0, 0.0
+    elif sig > 0.0:  # D20: nor a fit within sig standard errors of none, by the readings' own scatter
+        rss = max(mm - 2.0 * (cx * b1 + cy * b2) + cx * cx * a11 + 2.0 * cx * cy * a12 + cy * cy * a22, 0.0)
+        var = CURRENT_WINDOW * rss / max(n_read - 2.0, 1.0)  # one window's readings overlap: ~1 independent
+        if cx * cx * p11 + 2.0 * cx * cy * a12 + cy * cy * p22 < sig * sig * var:
+            cx, cy = 0.0, 0.0
     new[C_CX], new[C_CY] = turn_point(cx, cy, math.cos(psi), math.sin(psi))  # heading frame -> body
     return new[C_CX], new[C_CY]
 
 
+
+
+@nb.njit(cache=True)
+def current_offset(surge: float, sway: float, c_x: float, c_y: float, gain: float, u_scale: float,
+                   v_scale: float) -> tuple[float, float]:
+    """D20: the (surge, sway) command (normalised) with ``gain`` x the current D16 shows (c_x, c_y, m/s in
+    the body frame) taken off, so that an AUV whose thrusters push it through the water (no DVL) moves
+    over the ground as commanded: the feed-forward thrust for the water velocity command - current
+    (docs/controllers.md, Round 12). Unchanged at gain 0 or with no current shown."""
+    if gain <= 0.0 or (c_x == 0.0 and c_y == 0.0):
+        return surge, sway
+    return surge - gain * c_x / u_scale, sway - gain * c_y / v_scale

@@ -356,8 +356,10 @@ def test_reverse_room_counts_the_water_it_has_come_through() -> None:
 def test_the_auv_backs_only_into_water_it_has_come_through() -> None:
     """D13 through the controller: at rest, eq. (4)'s backing off a close return ahead is stopped (its
     sway is not); after surging forward (the ASV's tag ahead) it backs, until the room it made is used
-    up by its own dead-reckoned backing; with D13 off (the default) it backs from the start."""
-    cfg = DogWalkingConfig(reverse_room=1.2)
+    up by its own dead-reckoned backing; with D13 off (the default) it backs from the start. D13 alone:
+    the observation is held still, which D16 reads as a current cancelling the backing, and D15 would
+    brake the backing past the launch point."""
+    cfg = DogWalkingConfig(reverse_room=1.2, current_prior=0.0, launch_clearance=0.0)
     auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
     obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.3, -0.1
     a = auv.act(obs)

@@ -19,21 +19,23 @@ from dogwalk_policies.config import DogWalkingConfig
 from tests.helpers import CONTROL_DT
 
 DT = CONTROL_DT
-N_STATE = 12 + KN.CURRENT_WINDOW  # heading, sums (5), accumulator, valid steps, head, estimate (2), bearing, ring
+N_STATE = KN.C_RING + KN.CURRENT_WINDOW  # heading, sums (5), accumulator, valid steps, head, estimate (2), bearing,
+# D20's sum of squares and reading count, ring
 
 
 def feed(ranges: Sequence[float], bearings: Sequence[float], u: float | Sequence[float] = 0.0,
          v: float | Sequence[float] = 0.0, rates: Sequence[float] | None = None, prior: float = 1e-3,
-         state: np.ndarray | None = None, floor: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+         state: np.ndarray | None = None, floor: float = 0.0, sig: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Steps current_update through the readings (u, v: m/s through the water, one value or one per
-    step; rates: the gyro's, rad/s); returns (body-frame estimates per step, last state)."""
+    step; rates: the gyro's, rad/s; sig: D20's significance, 0 = off); returns (body-frame estimates per
+    step, last state)."""
     st = np.zeros(N_STATE) if state is None else state.copy()
     out = []
     for k, (d, b) in enumerate(zip(ranges, bearings)):
         new = st.copy()
         r = 0.0 if rates is None else rates[k]
         uk, vk = (u if np.isscalar(u) else u[k]), (v if np.isscalar(v) else v[k])
-        out.append(KN.current_update(st, new, d, b, uk, vk, r, DT, prior, floor))
+        out.append(KN.current_update(st, new, d, b, uk, vk, r, DT, prior, floor, sig))
         st = new
     return np.array(out), st
 
@@ -108,7 +110,7 @@ def test_config_rejects_negative_d16_values_naming_the_field(field: str) -> None
     with pytest.raises(ValueError, match=field) as err:
         DogWalkingConfig(**{field: -1.0})
     assert "\n" not in str(err.value)
-    assert (DogWalkingConfig().current_prior, DogWalkingConfig().current_floor) == (20.0, 0.01)  # Round 8
+    assert (DogWalkingConfig().current_prior, DogWalkingConfig().current_floor) == (0.5, 0.01)  # Rounds 12, 8
 
 
 def test_a_fit_slower_than_the_floor_counts_as_no_current() -> None:
@@ -133,7 +135,7 @@ def test_through_the_controller_only_when_on() -> None:
     for _ in range(3 * KN.CURRENT_WINDOW):
         off.act(obs)
         on.act(obs)
-    assert np.all(off._core.state[0, K.S_CUR:K.S_CUR + 12] == 0.0)
+    assert np.all(off._core.state[0, K.S_CUR:K.S_CUR + KN.C_RING] == 0.0)
     row = on._core.state[0]
     assert row[K.S_CUR + 1] > 0.0  # readings along the heading were fitted
     assert row[K.S_DR_U] > 0.01 and row[K.S_CUR + 9] < -0.005  # surging, yet not closing: a head current
@@ -187,7 +189,9 @@ def test_the_state_slots_are_where_the_names_say() -> None:
     assert (K.S_ROOM, K.S_LAUNCH, K.S_LAUNCH_OFF, K.S_CUR) == (names.index("room"), names.index("launch_x"),
                                                           names.index("launch_off"), names.index("cur_psi"))
     assert K.S_CUR + 9 == names.index("cur_cx") and K.S_CUR + 11 == names.index("cur_bearing")
-    assert K.S_CUR + 12 == names.index("cur_z0") and K.AUV_BUF == K.S_CUR + 12 + KN.CURRENT_WINDOW
+    assert K.S_CUR + KN.C_MM == names.index("cur_mm") and K.S_CUR + KN.C_READINGS == names.index("cur_readings")
+    assert K.S_CUR + 14 == K.S_CUR + KN.C_RING == names.index("cur_z0")
+    assert K.AUV_BUF == K.S_CUR + KN.C_RING + KN.CURRENT_WINDOW
 
 
 def test_the_model_turns_the_current_with_the_body() -> None:

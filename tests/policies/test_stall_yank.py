@@ -154,7 +154,7 @@ def test_d15_stops_trusting_its_launch_point_once_its_sonar_shows_a_current() ->
     """With D15 on and D16's estimate above its floor the AUV latches D15 off (its launch point is
     dead-reckoned through moving water): the command is the unguarded one from then on, and stays so
     once the estimate is gone. In still water (estimate zero) the guard stays on."""
-    cfg = DogWalkingConfig(launch_clearance=0.3, memory_push=0.0)
+    cfg = DogWalkingConfig(launch_clearance=0.3, memory_push=0.0, current_compensation=0.0)  # D15 alone
     free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=4.0)
     on, _, _ = auv_at_rest(cfg, sonar_range=4.0)
     obs[f["tag_pixel"]] = (0.0, 0.8)  # the ASV's tag far aft (+y) in the up camera: V u^U backs the AUV
@@ -175,7 +175,7 @@ def test_d15_stops_trusting_its_launch_point_once_its_sonar_shows_a_current() ->
 def test_the_latch_also_ends_d15s_hold_on_eq4s_backing() -> None:
     """A return 0.55 m ahead (inside d_safe, beyond launch_close): behind the launch line D15 keeps eq. (4)
     from backing the AUV off; once latched off by a current, eq. (4) backs it off as without D15."""
-    cfg = DogWalkingConfig(launch_clearance=1.2, lam0=1)
+    cfg = DogWalkingConfig(launch_clearance=1.2, lam0=1, current_compensation=0.0)  # D15 alone
     free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=0.55)
     on, _, _ = auv_at_rest(cfg, sonar_range=0.55)
     assert on.act(obs)[0] >= 0.0 and free.act(obs)[0] < -0.1
