@@ -29,7 +29,7 @@ from dogwalk.families import parse_family, random_tank
 from dogwalk_policies import kernels as K
 from dogwalk_policies.config import MAX_MEMORY_POINTS, DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
-from dogwalk_policies.kernels_nav import C_A11, C_A12, C_A22, C_B1, C_B2, C_PSI
+from dogwalk_policies.kernels_nav import C_A11, C_A12, C_A22, C_B1, C_B2, C_MM, C_PSI, C_READINGS
 from dogwalk_policies.runner import run_episodes
 from dogwalk_env.engine.tank import SONAR_OFFSET
 from dogwalk_env.hulls import AUV_HULL
@@ -89,6 +89,8 @@ def run(family: str, first: int, noise: bool, cfg: DogWalkingConfig, oracle: str
             state[:, [K.S_CUR + C_A11, K.S_CUR + C_A12, K.S_CUR + C_A22]] = (big, 0.0, big)
             state[:, K.S_CUR + C_B1] = big * (c * current[:, 0] + s * current[:, 1])
             state[:, K.S_CUR + C_B2] = big * (-s * current[:, 0] + c * current[:, 1])
+            state[:, K.S_CUR + C_MM] = big * (current[:, 0] ** 2 + current[:, 1] ** 2)  # noise-free readings:
+            state[:, K.S_CUR + C_READINGS] = 2.0 * big  # D20's gate sees no scatter
             return
         x, y, c, s = pose[:, 0], pose[:, 1], np.cos(pose[:, 5]), np.sin(pose[:, 5])
         sx, sy = x + SONAR_OFFSET[0] * c, y + SONAR_OFFSET[0] * s  # the sonar, where D9's points are kept

@@ -106,7 +106,7 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "launch": cfg.launch_clearance, "launch_rate": cfg.launch_rate,
         "launch_close": cfg.launch_close, "cur_prior": cfg.current_prior,
         "cur_floor": cfg.current_floor, "cur_comp": cfg.current_compensation,
-        "cur_z": cfg.current_z,
+        "cur_z": cfg.current_z, "cur_walls": float(cfg.current_walls), "sonar_beams": cfg.sonar_beams,
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

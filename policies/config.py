@@ -162,8 +162,15 @@ class DogWalkingConfig:
             current off its surge and sway commands, so an AUV pushed through the water by feed-forward
             thrust moves over the ground as commanded; and D16's fit counts as none unless it lies more
             than current_z standard errors (by its readings' own scatter) from none (0 = no test).
-            ``dog_walking.vehicle_config`` sets dead_reckoning="command" and both D16 and D20 off for an
-            AUV whose velocity loop closes over the ground (preset "ideal", or a DVL).
+            The test is a gate chosen on the training tanks, not a calibrated significance level.
+        current_walls, sonar_beams: D21 (Round 13): a flat wall beside the AUV in the three outer sectors
+            of a side (their edge beams, at bearings the sonar's sonar_beams and sonar_hfov fix) adds
+            readings of the current along its normal to D16's fit: across the heading, where D16's
+            nearest return sees little.
+        match_vehicle: ``dog_walking.vehicle_config`` applies what the env's AUV dictates (True): the
+            env's sonar_beams, and for an AUV whose velocity loop closes over the ground (preset
+            "ideal", or a DVL) dead_reckoning="command" with D16 and D20 off; False leaves the config as
+            given (e.g. Round 11's ideal rows).
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -246,6 +253,9 @@ class DogWalkingConfig:
     current_floor: float = 0.01  # D16: m/s
     current_compensation: float = 1.0  # D20, Round 12 (0 before)
     current_z: float = 2.0  # D20, Round 12 (0 before)
+    current_walls: bool = True  # D21, Round 13 (off before)
+    sonar_beams: int = 64  # the sonar's beams (env sonar_beams): D21 reads the sectors' edge beams
+    match_vehicle: bool = True  # Round 12: vehicle_config sets what the env's AUV dictates
     level2_hold: float = 2.0
 
     def __post_init__(self) -> None:
@@ -315,7 +325,7 @@ class DogWalkingConfig:
             raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
         if self.memory_push_pool not in ("max", "sum"):
             raise ValueError(f"memory_push_pool must be 'max' or 'sum', got {self.memory_push_pool!r}")
-        for name in ("sector_memory", "memory_map"):
+        for name in ("sector_memory", "memory_map", "current_walls", "match_vehicle"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name, size in (("memory_box", 3), ("auv_speed", 2)):
@@ -324,6 +334,8 @@ class DogWalkingConfig:
                 raise ValueError(f"{name} must be a tuple of {size} positive numbers, got {values!r}")
             for i, v in enumerate(values):
                 check_number(f"{name}[{i}]", v, lo=0.0, lo_open=True)
+        if isinstance(self.sonar_beams, bool) or not isinstance(self.sonar_beams, int) or self.sonar_beams < 2:
+            raise ValueError(f"sonar_beams must be an integer >= 2, got {self.sonar_beams!r}")
         if isinstance(self.yaw_rate_samples, bool) or not isinstance(self.yaw_rate_samples, int) \
                 or self.yaw_rate_samples < 2:
             raise ValueError(f"yaw_rate_samples must be an integer >= 2, got {self.yaw_rate_samples!r}")

@@ -130,7 +130,11 @@ def vehicle_config(env: Any, cfg: DogWalkingConfig) -> DogWalkingConfig:
     the vehicle's autopilot; no reading). D8's model, D16 and D20 are for an AUV whose thrusters push it
     through the water as commanded, feed-forward (the honest BlueROV2 without a DVL). One whose velocity
     loop closes over the ground (``preset="ideal"``, or ``dvl``) holds its commanded ground velocity: it
-    dead-reckons by its commands and needs no current estimate (docs/controllers.md, Round 12)."""
+    dead-reckons by its commands and needs no current estimate (docs/controllers.md, Round 12). Off with
+    ``match_vehicle=False``: the config as given."""
+    if not cfg.match_vehicle:
+        return cfg
+    cfg = cfg.replace(sonar_beams=int(env.config.sonar_beams))  # D21 reads the sectors' edge beams
     if env.config.preset == "ideal" or env.config.dvl:
         return cfg.replace(dead_reckoning="command", current_prior=0.0, current_compensation=0.0)
     return cfg

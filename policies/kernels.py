@@ -31,10 +31,11 @@ from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
 from dogwalk_policies.config import MAX_MEMORY_POINTS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, HULL_HALF_LENGTH, KERNEL_FILES, SONAR_X, T_O_TOL,
-    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, indicator_step, lambda_update, memory_push, memory_side,
-    model_velocity, no_sway_toward, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room,
+    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, held_repulsion, indicator_step, lambda_update, memory_push,
+    memory_side, model_velocity, no_sway_toward, obstacle_repulsion, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room,
     sector_centre, sector_sides, side_clearances, sign, stall_update, sway_barrier, wrap, zone_code)
-from dogwalk_policies.kernels_nav import C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, behind_launch, current_offset, current_update, launch_guard
+from dogwalk_policies.kernels_nav import (C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, WALL_SIDE, behind_launch, current_fit,
+                                          current_offset, current_update, launch_guard, wall_update)
 
 # The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
 register_root(Path(__file__).resolve().parent, KERNEL_FILES)
@@ -102,21 +103,6 @@ def depth_attitude_hold(depth: float, roll: float, pitch: float, depth_ref: floa
     """P u^U: (heave, roll, pitch) holding depth_ref (m, positive down) and roll = pitch = 0."""
     return (clip(depth_kp * (depth - depth_ref), 1.0), clip(-attitude_kp * roll, 1.0),
             clip(-attitude_kp * pitch, 1.0))
-
-
-@nb.njit(cache=True)
-def obstacle_repulsion(d_o: float, d_safe: float, alpha: float, o_x: float, o_y: float, lam: float) -> tuple:
-    """O u^U (eq. (4), docs/paper.md R1-R2): (surge, sway) when d_O <= d^U_S, else (0, 0)."""
-    if d_o > d_safe:
-        return 0.0, 0.0
-    mag = alpha / max(d_o, D_O_FLOOR)
-    return -min(mag, o_x), lam * min(mag, o_y)
-
-
-@nb.njit(cache=True)
-def held_repulsion(o_y: float, lam: float) -> tuple:
-    """O u^U while the avoidance memory holds: no surge, sway lambda * Xi^U_max|y."""
-    return 0.0, lam * o_y
 
 
 @nb.njit(cache=True)
@@ -212,7 +198,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
     "push_c", "push_gain", "map", "room", "room_close", "barrier", "margin", "mem_spacing", "mem_blend", "push_pool",
-    "launch", "launch_rate", "launch_close", "cur_prior", "cur_floor", "cur_comp", "cur_z",
+    "launch", "launch_rate", "launch_close", "cur_prior", "cur_floor", "cur_comp", "cur_z", "cur_walls", "sonar_beams",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -222,7 +208,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
  U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_MARGIN, U_MEM_SPACING, U_MEM_BLEND, U_PUSH_POOL,
- U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z) = range(len(AUV_PARAMS))
+ U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z, U_CUR_WALLS, U_BEAMS) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -233,7 +219,8 @@ AUV_STATE: Final[tuple[str, ...]] = (
     "r_x", "r_y", "r_left", "last_surge", "last_sway", "l_x", "l_y", "l_left",
     "dr_u", "dr_v", "dr_fu", "dr_fv",
     *(f"pm_{side}{k}_{c}" for side in "lr" for k in range(MAX_MEMORY_POINTS) for c in "xyn"), "room",
-    "launch_x", "launch_y", "launch_phi", "launch_off", *(f"cur_{k}" for k in CURRENT_SLOTS), *(f"cur_z{k}" for k in range(CURRENT_WINDOW)))
+    "launch_x", "launch_y", "launch_phi", "launch_off", *(f"cur_{k}" for k in CURRENT_SLOTS), *(f"cur_z{k}" for k in range(CURRENT_WINDOW)),
+    *(f"wall_{k}" for k in range(2 * WALL_SIDE)))
 (SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
  S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT,
  S_D_STEP, S_D_HAS_LAST, S_D_LAST_T, S_D_LAST_YAW, S_D_LAST_X, S_D_LAST_Y, S_LAM_O,
@@ -243,6 +230,7 @@ S_PM: Final[int] = S_DR_FV + 1  # D9: MAX_MEMORY_POINTS x (x, y, steps left) per
 S_ROOM: Final[int] = S_PM + 6 * MAX_MEMORY_POINTS  # D13: water behind the stern it has come through (m)
 S_LAUNCH, S_LAUNCH_OFF = S_ROOM + 1, S_ROOM + 4  # D15's launch point and heading; 1 once a current is seen
 S_CUR: Final[int] = S_ROOM + 5  # D16's current estimate
+S_WALL: Final[int] = S_CUR + len(CURRENT_SLOTS) + CURRENT_WINDOW  # D21's walls, left then right
 AUV_BUF: Final[int] = len(AUV_STATE)
 AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold", "lam_o")
 #: AUV observation fields read, in ``ix`` order (checked against dogwalk_env.layout.AUV_OBSERVATION).
@@ -445,6 +433,9 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                                              p[U_DR_DQ_V], p[U_DR_LAG], p[U_DT], a_v)
         if p[U_CUR_PRIOR] > 0.0:  # D16: the current its sonar's static returns show, added to its water velocity
             c_x, c_y = current_update(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])
+            if p[U_CUR_WALLS] > 0.5 and use_sectors:  # D21: a wall beside it shows the current across the heading
+                wall_update(s[S_WALL:], ns[S_WALL:], ns[S_CUR:], sec, int(p[U_BEAMS]), p[U_HFOV], u_dr, v_dr, rate, p[U_DT])
+                c_x, c_y = current_fit(ns[S_CUR:], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])
             u_dr, v_dr = u_dr + c_x, v_dr + c_y
             if c_x != 0.0 or c_y != 0.0:  # D15 trusts a launch point dead-reckoned through still water only
                 ns[S_LAUNCH_OFF] = 1.0

@@ -489,3 +489,18 @@ def stall_update(d_wp: float, best: float, count: int, restart: bool, progress: 
     if restart or d_wp < best - progress:
         return d_wp, 0
     return best, count + 1
+
+
+@nb.njit(cache=True)
+def obstacle_repulsion(d_o: float, d_safe: float, alpha: float, o_x: float, o_y: float, lam: float) -> tuple:
+    """O u^U (eq. (4), docs/paper.md R1-R2): (surge, sway) when d_O <= d^U_S, else (0, 0)."""
+    if d_o > d_safe:
+        return 0.0, 0.0
+    mag = alpha / max(d_o, D_O_FLOOR)
+    return -min(mag, o_x), lam * min(mag, o_y)
+
+
+@nb.njit(cache=True)
+def held_repulsion(o_y: float, lam: float) -> tuple:
+    """O u^U while the avoidance memory holds: no surge, sway lambda * Xi^U_max|y."""
+    return 0.0, lam * o_y

@@ -127,14 +127,15 @@ def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[fl
 
 @nb.njit(cache=True)
 def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float, rate: float,
-                   dt: float, prior: float, floor: float, sig: float = 0.0) -> tuple[float, float]:
+                   dt: float, prior: float, floor: float, sig: float) -> tuple[float, float]:
     """D16: the water current (m/s, body frame) as the sonar's nearest return shows it. That return is a
     static surface's nearest point, so its range closes at the sonar's ground velocity along the bearing;
     the part the AUV's own motion through the water (D8's model u, v and the gyro's ``rate``) does not
     explain, over CURRENT_WINDOW steps of the same surface, is the current along that bearing. A current
     is steady in the tank: the estimate is the least-squares fit of all such readings in the gyro's
     heading frame, with ``prior`` readings' weight on no current (it decides until the readings do); a fit
-    slower than ``floor`` (m/s) counts as none.
+    slower than ``floor`` (m/s) counts as none, and (D20, ``sig`` > 0) so does one that does not stand out
+    of its readings' scatter (:func:`current_fit`).
     ``old``/``new``: the CURRENT_SLOTS, then the ring of residuals (C_RING on)."""
     k_w, ring = CURRENT_WINDOW, C_RING
     psi, acc, n_ok, head = old[C_PSI] + rate * dt, old[C_ACC], int(old[C_N]), int(old[C_HEAD])
@@ -159,14 +160,26 @@ def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float,
     new[C_PSI], new[C_A11], new[C_A12], new[C_A22], new[C_B1], new[C_B2] = psi, a11, a12, a22, b1, b2
     new[C_MM], new[C_READINGS] = mm, n_read
     new[C_ACC], new[C_N], new[C_HEAD] = acc, n_ok, head
+    return current_fit(new, prior, floor, sig)
+
+
+@nb.njit(cache=True)
+def current_fit(new: np.ndarray, prior: float, floor: float, sig: float) -> tuple[float, float]:
+    """D16's estimate (m/s, body frame) from the fit's sums in ``new`` (the CURRENT_SLOTS), stored there too:
+    the least-squares current with ``prior`` readings' weight on none, none below ``floor`` or (D20) within
+    ``sig`` standard errors of none."""
+    psi, a11, a12, a22, b1, b2 = new[C_PSI], new[C_A11], new[C_A12], new[C_A22], new[C_B1], new[C_B2]
+    mm, n_read = new[C_MM], new[C_READINGS]
     p11, p22 = a11 + prior, a22 + prior
     det = p11 * p22 - a12 * a12
     cx, cy = (p22 * b1 - a12 * b2) / det, (p11 * b2 - a12 * b1) / det
     if math.hypot(cx, cy) < floor:  # no more than its own model's errors show in still water: no current
         cx, cy = 0.0, 0.0
-    elif sig > 0.0:  # D20: nor a fit within sig standard errors of none, by the readings' own scatter
+    elif sig > 0.0:  # D20: nor a fit that does not stand out of its readings' own scatter
         rss = max(mm - 2.0 * (cx * b1 + cy * b2) + cx * cx * a11 + 2.0 * cx * cy * a12 + cy * cy * a22, 0.0)
-        var = CURRENT_WINDOW * rss / max(n_read - 2.0, 1.0)  # one window's readings overlap: ~1 independent
+        # A gate chosen on the training tanks, not a calibrated level: the variance is counted CURRENT_WINDOW
+        # times over, which for range noise alone (its windows' differences telescope) is far stricter.
+        var = CURRENT_WINDOW * rss / max(n_read - 2.0, 1.0)
         if cx * cx * p11 + 2.0 * cx * cy * a12 + cy * cy * p22 < sig * sig * var:
             cx, cy = 0.0, 0.0
     new[C_CX], new[C_CY] = turn_point(cx, cy, math.cos(psi), math.sin(psi))  # heading frame -> body
@@ -185,3 +198,81 @@ def current_offset(surge: float, sway: float, c_x: float, c_y: float, gain: floa
     if gain <= 0.0 or (c_x == 0.0 and c_y == 0.0):
         return surge, sway
     return surge - gain * c_x / u_scale, sway - gain * c_y / v_scale
+
+
+#: D21 (Round 12): the flat wall beside the AUV in the fan's three outer sectors of a side. Each sector's
+#: nearest return on a wall whose normal lies outside the fan is its edge beam's (the beam nearest the
+#: normal), at a bearing the sonar's geometry fixes; two give the wall's line, the third must lie on it.
+WALL_COL: Final[float] = 0.2  # m: the third return off the line (sonar range noise 0.03 m, sector minima)
+WALL_TURN: Final[float] = 0.15  # rad: the line's normal (heading frame) jumping more is another surface
+WALL_ALPHA: Final[float] = 0.1  # the normal's smoothing per step (its two-point angle is noisy)
+#: D21's slots per side (the AUV state's ``wall_*``, left then right): the range residual's accumulator,
+#: the smoothed normal (heading frame), valid steps, ring head; then the ring of CURRENT_WINDOW residuals.
+(W_ACC, W_PHI, W_N, W_HEAD) = range(4)
+W_RING: Final[int] = 4
+WALL_SIDE: Final[int] = W_RING + CURRENT_WINDOW
+
+
+@nb.njit(cache=True)
+def edge_bearing(k: int, outer: bool, n_beams: int, hfov: float, n_sectors: int) -> float:
+    """Bearing (rad) of sector ``k``'s beam nearest the fan's edge on its side (``outer``: its highest
+    beam for the left sectors, else its lowest), as ``sonar_sectors.sector_of_beam`` assigns beams."""
+    step, best = hfov / (n_beams - 1), -1
+    for i in range(n_beams):
+        if min(i * n_sectors // (n_beams - 1), n_sectors - 1) == k and (best < 0 or outer):
+            best = i
+    return -0.5 * hfov + step * best
+
+
+@nb.njit(cache=True)
+def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarray, n_beams: int, hfov: float,
+                u: float, v: float, rate: float, dt: float) -> None:
+    """D21: readings of the current from a flat wall beside the AUV, added to D16's sums in ``cur`` (the
+    CURRENT_SLOTS of this step, its gyro heading already advanced). The wall's normal distance from the
+    sonar head closes at the head's ground velocity along the normal, across the heading where D16's
+    nearest return sees little: the part its own motion through the water (u, v, ``rate``) does not
+    explain, over CURRENT_WINDOW steps of one wall, is the current along the normal.
+    ``old``/``new``: 2 x WALL_SIDE slots (left, right); ``sec``: the sectors' nearest returns (m)."""
+    k_s, k_w, psi = sec.shape[0], CURRENT_WINDOW, cur[C_PSI]
+    for side in range(2):
+        base, sgn = side * WALL_SIDE, 1.0 if side == 0 else -1.0
+        ks = (k_s - 1, k_s - 2, k_s - 3) if side == 0 else (0, 1, 2)
+        xs, ys = np.empty(3), np.empty(3)
+        far = False
+        for j in range(3):
+            b = edge_bearing(ks[j], side == 0, n_beams, hfov, k_s)
+            xs[j], ys[j] = sec[ks[j]] * math.cos(b), sec[ks[j]] * math.sin(b)
+            far = far or sec[ks[j]] >= SONAR_FAR
+        tx, ty = xs[0] - xs[1], ys[0] - ys[1]
+        length = math.hypot(tx, ty)
+        ok = not far and length > 1e-6
+        nx, ny = (-ty / length, tx / length) if ok else (0.0, 0.0)
+        dist = nx * xs[0] + ny * ys[0]
+        if dist < 0.0:
+            nx, ny = -nx, -ny
+        phi = math.atan2(ny, nx)
+        b0 = edge_bearing(ks[0], side == 0, n_beams, hfov, k_s)
+        ok = ok and sgn * phi > abs(b0) and sgn * phi < math.pi - 0.2  # its normal outside the fan, this side
+        ok = ok and abs(nx * xs[2] + ny * ys[2] - abs(dist)) < WALL_COL  # a third return on the line: flat
+        acc, n_ok, head, prev = old[base + W_ACC], int(old[base + W_N]), int(old[base + W_HEAD]), old[base + W_PHI]
+        turn = wrap(phi + psi - prev)
+        if ok and n_ok > 0 and abs(turn) > WALL_TURN:
+            n_ok = 0  # another surface
+        sm = phi + psi if n_ok == 0 else prev + WALL_ALPHA * turn
+        cb, sb = math.cos(sm - psi), math.sin(sm - psi)
+        acc -= (u * cb + (v + SONAR_X * rate) * sb) * dt  # the normal distance its own motion explains
+        z = 0.5 * (cb * (xs[0] + xs[1]) + sb * (ys[0] + ys[1])) - acc
+        if ok and n_ok > 0 and abs(z - old[base + W_RING + (head - 1) % k_w]) > CURRENT_GATE:
+            n_ok, sm = 0, phi + psi
+        if not ok:
+            n_ok = 0
+        else:
+            new[base + W_RING + head] = z
+            head, n_ok = (head + 1) % k_w, min(n_ok + 1, k_w)
+            if n_ok == k_w:
+                m = -(z - new[base + W_RING + head]) / ((k_w - 1) * dt)
+                ex, ey = math.cos(sm), math.sin(sm)
+                cur[C_A11], cur[C_A12], cur[C_A22] = cur[C_A11] + ex * ex, cur[C_A12] + ex * ey, cur[C_A22] + ey * ey
+                cur[C_B1], cur[C_B2] = cur[C_B1] + ex * m, cur[C_B2] + ey * m
+                cur[C_MM], cur[C_READINGS] = cur[C_MM] + m * m, cur[C_READINGS] + 1.0
+        new[base + W_ACC], new[base + W_PHI], new[base + W_N], new[base + W_HEAD] = acc, sm, n_ok, head

@@ -81,14 +81,31 @@ def test_the_command_has_the_current_taken_off() -> None:
 
 
 def test_no_current_shown_no_change() -> None:
-    """With the fit below its floor (or nothing fitted) D20 changes no command: still water is bit for
-    bit the controller without it."""
+    """With the fit below its floor (or nothing fitted) D20 changes no command: while D16 shows no
+    current the controller is bit for bit the one without D20."""
     cfg = DogWalkingConfig(memory_push=0.0, launch_clearance=0.0)
     on, obs = _with_current(cfg, 0.005, 0.0)
     off, _ = _with_current(cfg.replace(current_compensation=0.0), 0.005, 0.0)
-    obs[4] = 0.3  # whatever the commands are
+    f = on.fields
+    obs[f["tag_pixel"]] = (0.3, -0.2)  # the ASV's tag off centre: V u commands surge and sway
     for _ in range(10):
-        assert np.array_equal(on.act(obs), off.act(obs))
+        a, b = on.act(obs), off.act(obs)
+        assert np.array_equal(a, b) and np.any(a[:2] != 0.0)
+
+
+def test_the_controller_gates_a_scattered_fit() -> None:
+    """Through the controller: 100 readings averaging (0.02, 0) m/s but scattered by 0.1 m/s rms (their
+    sum of squares): with current_z 2 that fit counts as no current and nothing is taken off the command;
+    with current_z 0 it is a current of 0.02 m/s and it is."""
+    cfg = DogWalkingConfig(memory_push=0.0, launch_clearance=0.0, current_floor=0.0)
+    got = {}
+    for z in (0.0, 2.0):
+        ctrl, obs = _with_current(cfg.replace(current_z=z), 0.02, 0.0)
+        row = ctrl._core.state[0]
+        row[K.S_CUR + KN.C_MM] += 100.0 * 0.1**2  # the readings' scatter about their mean
+        got[z] = (np.asarray(ctrl.act(obs), dtype=np.float64), ctrl._core.state[0, K.S_CUR + KN.C_CX])
+    assert got[0.0][1] == pytest.approx(0.02, rel=0.02) and got[0.0][0][0] < -0.03
+    assert got[2.0][1] == 0.0 and got[2.0][0][0] == pytest.approx(0.0, abs=1e-6)
 
 
 @pytest.mark.parametrize("field,value", [("current_compensation", 1.5), ("current_compensation", -0.1),

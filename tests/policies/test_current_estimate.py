@@ -184,14 +184,15 @@ def test_turning_in_place_in_still_water_is_no_current() -> None:
 
 def test_the_state_slots_are_where_the_names_say() -> None:
     """The kernels index the AUV state by position: D13's room, D15's launch point and D16's fit sit at
-    the names' places, D16's ring last."""
+    the names' places, D16's ring after them and D21's walls last."""
     names = K.AUV_STATE
     assert (K.S_ROOM, K.S_LAUNCH, K.S_LAUNCH_OFF, K.S_CUR) == (names.index("room"), names.index("launch_x"),
                                                           names.index("launch_off"), names.index("cur_psi"))
     assert K.S_CUR + 9 == names.index("cur_cx") and K.S_CUR + 11 == names.index("cur_bearing")
     assert K.S_CUR + KN.C_MM == names.index("cur_mm") and K.S_CUR + KN.C_READINGS == names.index("cur_readings")
     assert K.S_CUR + 14 == K.S_CUR + KN.C_RING == names.index("cur_z0")
-    assert K.AUV_BUF == K.S_CUR + KN.C_RING + KN.CURRENT_WINDOW
+    assert K.S_WALL == K.S_CUR + KN.C_RING + KN.CURRENT_WINDOW == names.index("wall_0")
+    assert K.AUV_BUF == K.S_WALL + 2 * KN.WALL_SIDE
 
 
 def test_the_model_turns_the_current_with_the_body() -> None:

@@ -151,9 +151,9 @@ def test_config_rejects_bad_stall_values_naming_the_field() -> None:
 
 
 def test_d15_stops_trusting_its_launch_point_once_its_sonar_shows_a_current() -> None:
-    """With D15 on and D16's estimate above its floor the AUV latches D15 off (its launch point is
-    dead-reckoned through moving water): the command is the unguarded one from then on, and stays so
-    once the estimate is gone. In still water (estimate zero) the guard stays on."""
+    """With D15 on and D16's estimate above its floor (and through D20's gate) the AUV latches D15 off
+    (its launch point is dead-reckoned through moving water): the command is the unguarded one from then
+    on, and stays so once the estimate is gone. In still water (estimate zero) the guard stays on."""
     cfg = DogWalkingConfig(launch_clearance=0.3, memory_push=0.0, current_compensation=0.0)  # D15 alone
     free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=4.0)
     on, _, _ = auv_at_rest(cfg, sonar_range=4.0)

@@ -1,0 +1,174 @@
+"""D21, the current a flat wall beside the AUV shows (docs/controllers.md, Round 13): the fan's three
+outer sectors on a side give the wall's line, and its normal distance closes at the sonar head's ground
+velocity along the normal, across the heading, where D16's nearest return sees little.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import dogwalk_env
+from dogwalk_env.layout import SONAR_SECTORS
+from dogwalk_env.sensors import sonar_fan
+from dogwalk_env.sonar_sectors import sector_of_beam
+from dogwalk_policies import kernels as K
+from dogwalk_policies import kernels_core as KC
+from dogwalk_policies import kernels_nav as KN
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.dog_walking import vehicle_config
+from tests.helpers import CONTROL_DT, auv_at_rest
+
+DT = CONTROL_DT
+HFOV = math.radians(130.0)
+NB = 64
+
+
+def _sectors(dist: float, phi: float, far: float = 4.0, n_beams: int = NB) -> np.ndarray:
+    """Each sector's nearest return of a flat wall at normal distance ``dist`` (m) from the sonar head,
+    its normal at bearing ``phi`` (rad), over the fan's beams as the env casts them (4 m: nothing)."""
+    fan = sonar_fan(n_beams, HFOV)
+    out = np.full(SONAR_SECTORS, far)
+    for i in range(n_beams):
+        c = fan[i] * math.cos(phi) + fan[n_beams + i] * math.sin(phi)  # cos(beam - normal)
+        if c > 1e-9:
+            k = sector_of_beam(i, n_beams, SONAR_SECTORS)
+            out[k] = min(out[k], dist / c, far)
+    return out
+
+
+def test_edge_beams_are_the_envs() -> None:
+    """The bearings D21 reads are those of the env's own beams at each sector's edge on its side."""
+    fan = sonar_fan(NB, HFOV)
+    bearing = np.arctan2(fan[NB:], fan[:NB])
+    for k, outer in ((8, True), (7, True), (6, True), (0, False), (1, False), (2, False)):
+        beams = [i for i in range(NB) if sector_of_beam(i, NB, SONAR_SECTORS) == k]
+        want = bearing[max(beams) if outer else min(beams)]
+        assert KN.edge_bearing(k, outer, NB, HFOV, SONAR_SECTORS) == pytest.approx(want, abs=1e-12)
+    assert KN.edge_bearing(8, True, NB, HFOV, SONAR_SECTORS) == pytest.approx(HFOV / 2)
+
+
+def _run(side: float, c_across: float, v_water: float, n: int = 120, yaw_rate: float = 0.0,
+         third_off: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Steps wall_update for a wall on ``side`` (+1 left) at 1.6 m, the AUV swaying at ``v_water`` (m/s
+    through the water, toward +y) in a current ``c_across`` across its heading (+y), turning at
+    ``yaw_rate``; ``third_off`` (m) moves the third sector's return off the wall's line. Returns (the fit's
+    sums: A11, A12, A22, B1, B2, readings; the last body-frame estimate from them)."""
+    cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
+    old = np.zeros(2 * KN.WALL_SIDE)
+    y, psi = 0.0, 0.0  # the hull's centre (m, +y left of where it started) and its heading
+    for _ in range(n):
+        for _ in range(100):  # the kinematics, worked out here: through the water in the body, plus the current
+            y += DT / 100 * (math.cos(psi) * v_water + c_across)
+            psi += DT / 100 * yaw_rate
+        cur[KN.C_PSI] = psi
+        # the wall y = side * 1.6 seen from the sonar head (SONAR_X ahead of the centre): its normal at
+        # bearing side * pi/2 - psi in the body
+        dist = 1.6 - side * (y + KC.SONAR_X * math.sin(psi))
+        sec = _sectors(dist, side * math.pi / 2 - psi)
+        k3 = 6 if side > 0 else 2
+        sec[k3] += third_off
+        new = old.copy()
+        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, v_water, yaw_rate, DT)
+        old = new
+    sums = cur[[KN.C_A11, KN.C_A12, KN.C_A22, KN.C_B1, KN.C_B2, KN.C_READINGS]]
+    return sums, np.array(KN.current_fit(cur, 1e-6, 0.0, 0.0))
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_a_side_wall_shows_the_current_across_the_heading(side: float) -> None:
+    """Swaying at 0.05 m/s toward the wall in a 0.04 m/s current across the heading, the normal distance
+    closes at 0.09 m/s: the readings are along the normal (across the heading), and the fit's across
+    part is the current (its along part stays unknown: the sums there are zero)."""
+    sums, est = _run(side, 0.04, 0.05 * side)
+    a11, a12, a22, b1, b2, n_read = sums
+    assert n_read == 120 - KN.CURRENT_WINDOW + 1
+    assert a11 == pytest.approx(0.0, abs=1e-9) and a22 == pytest.approx(n_read)
+    assert est[1] == pytest.approx(0.04, abs=1e-3)
+
+
+def test_turning_beside_a_still_wall_is_no_current() -> None:
+    """Turning at 0.05 rad/s (the wall's normal sweeping across the edge beams) in still water, at rest:
+    the normal distance from the head changes only by the head's swing about the hull's centre, which its
+    own gyro explains; the fit stays near no current."""
+    sums, est = _run(1.0, 0.0, 0.0, n=100, yaw_rate=0.05)
+    assert sums[5] > 0
+    assert np.hypot(*est) < 2e-3
+
+
+def test_a_return_off_the_line_is_not_a_wall() -> None:
+    """An obstacle in the third sector (its return 0.4 m nearer than the wall there): not flat, no
+    reading; nothing in the two outer sectors (4 m): none either."""
+    sums, _ = _run(1.0, 0.04, 0.05, third_off=-0.4)
+    assert sums[5] == 0 and np.all(sums[:5] == 0.0)
+    cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
+    old = np.zeros(2 * KN.WALL_SIDE)
+    for _ in range(40):
+        new = old.copy()
+        KN.wall_update(old, new, cur, np.full(SONAR_SECTORS, 4.0), NB, HFOV, 0.2, 0.0, 0.0, DT)
+        old = new
+    assert cur[KN.C_READINGS] == 0
+
+
+def test_a_wall_ahead_is_left_to_d16() -> None:
+    """A wall square ahead (its normal inside the fan): the edge sectors' nearest returns are not their
+    edge beams, so D21 reads nothing (D16's nearest return has it)."""
+    cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
+    old = np.zeros(2 * KN.WALL_SIDE)
+    for k in range(40):
+        new = old.copy()
+        KN.wall_update(old, new, cur, _sectors(2.0 - 0.01 * k, 0.0), NB, HFOV, 0.1, 0.0, 0.0, DT)
+        old = new
+    assert cur[KN.C_READINGS] == 0
+
+
+def test_through_the_controller_only_when_on() -> None:
+    """At rest beside a still wall on its left (the sectors read it), swaying toward it by its own command
+    while the returns never close: with D21 the fit's across-heading sum fills (a current against the
+    sway); off, only D16's readings (none: nothing ahead)."""
+    cfg = DogWalkingConfig(memory_push=0.0, launch_clearance=0.0, sway_barrier=0.0, memory_range=0.0)
+    on, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    off, _, _ = auv_at_rest(cfg.replace(current_walls=False), sonar_range=4.0)
+    obs[f["sonar_sectors"]] = _sectors(1.6, math.pi / 2)
+    obs[f["tag_pixel"]] = (-0.5, 0.0)  # the ASV's tag to one side: V u sways the AUV
+    for _ in range(3 * KN.CURRENT_WINDOW):
+        on.act(obs)
+        off.act(obs)
+    assert on._core.state[0, K.S_CUR + KN.C_READINGS] > 0
+    assert on._core.state[0, K.S_CUR + KN.C_A22] > 0.5 * on._core.state[0, K.S_CUR + KN.C_READINGS]
+    assert off._core.state[0, K.S_CUR + KN.C_READINGS] == 0
+
+
+def test_state_and_params() -> None:
+    """D21's slots follow D16's ring; its switch and the beam count are in the params row; defaults."""
+    names = K.AUV_STATE
+    assert K.S_WALL == names.index("wall_0") == K.S_CUR + KN.C_RING + KN.CURRENT_WINDOW
+    assert K.AUV_BUF == K.S_WALL + 2 * KN.WALL_SIDE
+    cfg = DogWalkingConfig()
+    assert (cfg.current_walls, cfg.sonar_beams, cfg.match_vehicle) == (True, 64, True)
+    from dogwalk_policies.batched import auv_params
+    from tests.helpers import SAFE_AREA
+    row, _ = auv_params(cfg.replace(current_walls=False, sonar_beams=32), DT, SAFE_AREA, True)
+    assert (row[K.U_CUR_WALLS], row[K.U_BEAMS]) == (0.0, 32.0)
+
+
+@pytest.mark.parametrize("field,value", [("current_walls", 1), ("match_vehicle", "yes"), ("sonar_beams", 1),
+                                         ("sonar_beams", 64.0), ("sonar_beams", True)])
+def test_config_rejects_bad_values_naming_the_field(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=field) as err:
+        DogWalkingConfig(**{field: value})
+    assert "\n" not in str(err.value)
+
+
+def test_the_vehicle_gives_the_beam_count_unless_told_not_to() -> None:
+    """vehicle_config copies the env's sonar_beams (the sectors' edge beams depend on it); with
+    match_vehicle=False the config is left as given, under any preset."""
+    env = dogwalk_env.parallel_env(scenario="case1", sonar_beams=48)
+    assert vehicle_config(env, DogWalkingConfig()).sonar_beams == 48
+    as_given = DogWalkingConfig(match_vehicle=False, current_prior=20.0)
+    assert vehicle_config(env, as_given) == as_given
+    ideal = dogwalk_env.parallel_env(scenario="case1", preset="ideal")
+    assert vehicle_config(ideal, as_given) == as_given
+    assert vehicle_config(ideal, DogWalkingConfig()).dead_reckoning == "command"
