@@ -1,5 +1,6 @@
 """The AUV's own navigation kernels (numba), used by :mod:`.kernels`: the water around where it was
-launched (D15) and the water current its sonar shows (D16), docs/controllers.md Round 8.
+launched (D15) and the water current its sonar shows (D16), docs/controllers.md Round 8; steering over
+the ground in it (D20, Round 12) and the wall beside it (D21, Round 13).
 
 Split from :mod:`.kernels_core` for the file-length limit (about 500 lines); one kernel source set with it and
 :mod:`.kernels` (``kernels_core.KERNEL_FILES``), so an edit here starts a fresh cache for all three.
@@ -200,7 +201,7 @@ def current_offset(surge: float, sway: float, c_x: float, c_y: float, gain: floa
     return surge - gain * c_x / u_scale, sway - gain * c_y / v_scale
 
 
-#: D21 (Round 12): the flat wall beside the AUV in the fan's three outer sectors of a side. Each sector's
+#: D21 (Round 13): the flat wall beside the AUV in the fan's three outer sectors of a side. Each sector's
 #: nearest return on a wall whose normal lies outside the fan is its edge beam's (the beam nearest the
 #: normal), at a bearing the sonar's geometry fixes; two give the wall's line, the third must lie on it.
 WALL_COL: Final[float] = 0.2  # m: the third return off the line (sonar range noise 0.03 m, sector minima)

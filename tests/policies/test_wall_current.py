@@ -172,3 +172,69 @@ def test_the_vehicle_gives_the_beam_count_unless_told_not_to() -> None:
     ideal = dogwalk_env.parallel_env(scenario="case1", preset="ideal")
     assert vehicle_config(ideal, as_given) == as_given
     assert vehicle_config(ideal, DogWalkingConfig()).dead_reckoning == "command"
+
+
+def _walk(psi0: float, u: float, v: float, c: tuple[float, float], yaw_rate: float, n: int,
+          wall_jump: tuple[int, float, float] | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+    """Steps wall_update beside the wall y = 1.6 (left) for an AUV starting at heading ``psi0`` in the tank,
+    moving at (u, v) through the water (body) in a current ``c`` (tank frame), turning at ``yaw_rate``;
+    its gyro's frame starts at ``psi0``. ``wall_jump`` = (step, distance offset m, normal turn rad): from
+    that step the wall seen moves (another surface). Returns (the wall slots, the fit's slots, heading)."""
+    cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
+    old = np.zeros(2 * KN.WALL_SIDE)
+    y, psi = 0.0, psi0
+    for k in range(n):
+        for _ in range(100):
+            y += DT / 100 * (math.sin(psi) * u + math.cos(psi) * v + c[1])
+            psi += DT / 100 * yaw_rate
+        cur[KN.C_PSI] = psi - psi0
+        off, turn = (wall_jump[1], wall_jump[2]) if wall_jump is not None and k >= wall_jump[0] else (0.0, 0.0)
+        dist = 1.6 + off - (y + KC.SONAR_X * math.sin(psi))
+        new = old.copy()
+        KN.wall_update(old, new, cur, _sectors(dist, math.pi / 2 - psi + turn), NB, HFOV, u, v, yaw_rate, DT)
+        old = new
+    return old, cur, psi
+
+
+def test_surging_at_an_angle_to_the_wall_and_turning_in_a_current() -> None:
+    """Surging at 0.3 m/s at 0.35 rad toward the wall (its normal at 70 deg, just outside the fan), turning
+    away from it at 0.06 rad/s (to 111 deg), in a current of 0.04 m/s toward the wall: the fit (kept in the gyro's
+    frame, turned into the body) has the current's part along the wall's normal; the surge's own closing
+    is explained by D8's model velocity."""
+    psi0, c = 0.35, (0.0, 0.04)
+    _, cur, psi = _walk(psi0, 0.3, 0.0, c, -0.06, 120)
+    assert cur[KN.C_READINGS] > 50
+    a11, a12, a22 = cur[KN.C_A11], cur[KN.C_A12], cur[KN.C_A22]
+    assert a11 * a22 - a12 * a12 < 1e-6 * (a11 + a22) ** 2  # one wall, one direction in the gyro's frame
+    est = np.array(KN.current_fit(cur, 1e-3, 0.0, 0.0))  # body frame
+    normal = np.array([math.cos(math.pi / 2 - psi), math.sin(math.pi / 2 - psi)])  # the wall's, in the body
+    truth = np.array([math.cos(psi) * c[0] + math.sin(psi) * c[1], -math.sin(psi) * c[0] + math.cos(psi) * c[1]])
+    assert est @ normal == pytest.approx(truth @ normal, abs=2e-3)
+
+
+@pytest.mark.parametrize("jump", [(60, 0.5, 0.0), (60, 0.0, -0.3)])
+def test_another_surface_starts_the_window_again(jump: tuple[int, float, float]) -> None:
+    """The wall seen jumping 0.5 m farther (the range gate) or turning 0.3 rad (WALL_TURN) at
+    step 60 (its normal still outside the fan): the window restarts there, so no reading spans the two
+    surfaces."""
+    n = 60 + KN.CURRENT_WINDOW - 1
+    walls, cur, _ = _walk(0.0, 0.0, 0.0, (0.0, 0.0), 0.0, n, wall_jump=jump)
+    assert walls[KN.W_N] == KN.CURRENT_WINDOW - 1  # counting again from the jump: not yet a full window
+    steady, _, _ = _walk(0.0, 0.0, 0.0, (0.0, 0.0), 0.0, n)
+    assert steady[KN.W_N] == KN.CURRENT_WINDOW
+
+
+def test_the_controller_refits_with_the_walls_readings() -> None:
+    """Through the controller the estimate after a step is the fit of all the sums, the walls' included
+    (not the fit before D21 added its readings)."""
+    cfg = DogWalkingConfig(memory_push=0.0, launch_clearance=0.0, sway_barrier=0.0, memory_range=0.0,
+                           current_floor=0.0, current_z=0.0)
+    ctrl, f, obs = auv_at_rest(cfg, sonar_range=4.0)
+    obs[f["sonar_sectors"]] = _sectors(1.6, math.pi / 2)
+    obs[f["tag_pixel"]] = (-0.5, 0.0)
+    for _ in range(2 * KN.CURRENT_WINDOW):
+        ctrl.act(obs)
+    row = ctrl._core.state[0, K.S_CUR:K.S_CUR + KN.C_RING].copy()
+    assert row[KN.C_READINGS] > 0
+    want = KN.current_fit(row.copy(), cfg.current_prior, 0.0, 0.0)
+    assert (row[KN.C_CX], row[KN.C_CY]) == pytest.approx(want, abs=1e-12) and abs(want[1]) > 1e-3
