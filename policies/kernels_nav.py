@@ -218,11 +218,12 @@ WALL_SIDE: Final[int] = W_RING + CURRENT_WINDOW
 def edge_bearing(k: int, outer: bool, n_beams: int, hfov: float, n_sectors: int) -> float:
     """Bearing (rad) of sector ``k``'s beam nearest the fan's edge on its side (``outer``: its highest
     beam for the left sectors, else its lowest), as ``sonar_sectors.sector_of_beam`` assigns beams."""
-    step, best = hfov / (n_beams - 1), -1
-    for i in range(n_beams):
-        if min(i * n_sectors // (n_beams - 1), n_sectors - 1) == k and (best < 0 or outer):
-            best = i
-    return -0.5 * hfov + step * best
+    m = n_beams - 1  # beam i is in sector min(i K // m, K - 1): the sector's beams are ceil(k m / K) ..
+    if outer:
+        best = m if k == n_sectors - 1 else ((k + 1) * m + n_sectors - 1) // n_sectors - 1  # .. ceil((k+1) m / K) - 1
+    else:
+        best = (k * m + n_sectors - 1) // n_sectors
+    return -0.5 * hfov + (hfov / m) * best
 
 
 @nb.njit(cache=True)
