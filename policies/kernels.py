@@ -35,7 +35,7 @@ from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the bloc
     memory_side, model_velocity, no_sway_toward, obstacle_repulsion, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room,
     sector_centre, sector_sides, side_clearances, sign, stall_update, sway_barrier, wrap, zone_code)
 from dogwalk_policies.kernels_nav import (C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, WALL_SIDE, behind_launch, current_fit,
-                                          current_offset, current_update, launch_guard, wall_update)
+                                          current_offset, current_readings, launch_guard, wall_update)
 
 # The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
 register_root(Path(__file__).resolve().parent, KERNEL_FILES)
@@ -432,10 +432,10 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             (ns[S_DR_V], ns[S_DR_FV], v_dr) = model_velocity(s[S_DR_V], s[S_DR_FV], v_dr, p[U_DR_M_V], p[U_DR_DL_V],
                                                              p[U_DR_DQ_V], p[U_DR_LAG], p[U_DT], a_v)
         if p[U_CUR_PRIOR] > 0.0:  # D16: the current its sonar's static returns show, added to its water velocity
-            c_x, c_y = current_update(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])
+            current_readings(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT])
             if p[U_CUR_WALLS] > 0.5 and use_sectors:  # D21: a wall beside it shows the current across the heading
                 wall_update(s[S_WALL:], ns[S_WALL:], ns[S_CUR:], sec, int(p[U_BEAMS]), p[U_HFOV], u_dr, v_dr, rate, p[U_DT])
-                c_x, c_y = current_fit(ns[S_CUR:], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])
+            c_x, c_y = current_fit(ns[S_CUR:], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])
             u_dr, v_dr = u_dr + c_x, v_dr + c_y
             if c_x != 0.0 or c_y != 0.0:  # D15 trusts a launch point dead-reckoned through still water only
                 ns[S_LAUNCH_OFF] = 1.0

@@ -127,21 +127,39 @@ def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[fl
 
 
 @nb.njit(cache=True)
-def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float, rate: float,
-                   dt: float, prior: float, floor: float, sig: float) -> tuple[float, float]:
-    """D16: the water current (m/s, body frame) as the sonar's nearest return shows it. That return is a
-    static surface's nearest point, so its range closes at the sonar's ground velocity along the bearing;
-    the part the AUV's own motion through the water (D8's model u, v and the gyro's ``rate``) does not
-    explain, over CURRENT_WINDOW steps of the same surface, is the current along that bearing. A current
-    is steady in the tank: the estimate is the least-squares fit of all such readings in the gyro's
-    heading frame, with ``prior`` readings' weight on no current (it decides until the readings do); a fit
-    slower than ``floor`` (m/s) counts as none, and (D20, ``sig`` > 0) so does one that does not stand out
-    of its readings' scatter (:func:`current_fit`).
+def window_step(buf: np.ndarray, ring: int, z: float, head: int, n_ok: int, dt: float) -> tuple[int, int, bool, float]:
+    """One step of a CURRENT_WINDOW ring of range residuals at ``buf[ring:]``: store ``z``, and once the
+    window is full, its rate over the window is a reading of the current along the surface's direction
+    (m/s, positive toward the surface). Returns (head, valid steps, whether a reading, the reading)."""
+    k_w = CURRENT_WINDOW
+    buf[ring + head] = z
+    head, n_ok = (head + 1) % k_w, min(n_ok + 1, k_w)
+    if n_ok < k_w:
+        return head, n_ok, False, 0.0
+    return head, n_ok, True, -(z - buf[ring + head]) / ((k_w - 1) * dt)
+
+
+@nb.njit(cache=True)
+def fit_add(cur: np.ndarray, ex: float, ey: float, m: float) -> None:
+    """Add a reading ``m`` of the current along (ex, ey) (the gyro's heading frame) to D16's sums in
+    ``cur`` (the CURRENT_SLOTS)."""
+    cur[C_A11], cur[C_A12], cur[C_A22] = cur[C_A11] + ex * ex, cur[C_A12] + ex * ey, cur[C_A22] + ey * ey
+    cur[C_B1], cur[C_B2] = cur[C_B1] + ex * m, cur[C_B2] + ey * m
+    cur[C_MM], cur[C_READINGS] = cur[C_MM] + m * m, cur[C_READINGS] + 1.0
+
+
+@nb.njit(cache=True)
+def current_readings(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float,
+                     rate: float, dt: float) -> None:
+    """D16's readings: the sonar's nearest return is a static surface's nearest point, so its range closes
+    at the sonar's ground velocity along the bearing; the part the AUV's own motion through the water
+    (D8's model u, v and the gyro's ``rate``) does not explain, over CURRENT_WINDOW steps of the same
+    surface, is the current along that bearing, added to the fit's sums in the gyro's heading frame.
     ``old``/``new``: the CURRENT_SLOTS, then the ring of residuals (C_RING on)."""
     k_w, ring = CURRENT_WINDOW, C_RING
     psi, acc, n_ok, head = old[C_PSI] + rate * dt, old[C_ACC], int(old[C_N]), int(old[C_HEAD])
-    a11, a12, a22, b1, b2 = old[C_A11], old[C_A12], old[C_A22], old[C_B1], old[C_B2]
-    mm, n_read = old[C_MM], old[C_READINGS]
+    for k in (C_A11, C_A12, C_A22, C_B1, C_B2, C_MM, C_READINGS):
+        new[k] = old[k]
     cb, sb = math.cos(bearing), math.sin(bearing)
     acc -= (u * cb + (v + SONAR_X * rate) * sb) * dt  # the range change its own motion explains
     z = d_o - acc
@@ -151,16 +169,21 @@ def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float,
     if not inside or (n_ok > 0 and jump):
         n_ok = 0  # nothing in view, a return at the fan's edge, or a new surface: the window starts again
     if inside:
-        new[ring + head] = z
-        head, n_ok = (head + 1) % k_w, min(n_ok + 1, k_w)
-        if n_ok == k_w:  # a full window of one surface: its residual's rate is the current along e
-            m = -(z - new[ring + head]) / ((k_w - 1) * dt)
-            ex, ey = math.cos(psi + bearing), math.sin(psi + bearing)
-            a11, a12, a22, b1, b2 = a11 + ex * ex, a12 + ex * ey, a22 + ey * ey, b1 + ex * m, b2 + ey * m
-            mm, n_read = mm + m * m, n_read + 1.0
-    new[C_PSI], new[C_A11], new[C_A12], new[C_A22], new[C_B1], new[C_B2] = psi, a11, a12, a22, b1, b2
-    new[C_MM], new[C_READINGS] = mm, n_read
-    new[C_ACC], new[C_N], new[C_HEAD] = acc, n_ok, head
+        head, n_ok, full, m = window_step(new, ring, z, head, n_ok, dt)
+        if full:  # a full window of one surface: its residual's rate is the current along e
+            fit_add(new, math.cos(psi + bearing), math.sin(psi + bearing), m)
+    new[C_PSI], new[C_ACC], new[C_N], new[C_HEAD] = psi, acc, n_ok, head
+
+
+@nb.njit(cache=True)
+def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float, rate: float,
+                   dt: float, prior: float, floor: float, sig: float) -> tuple[float, float]:
+    """D16: the water current (m/s, body frame) as the sonar's nearest return shows it
+    (:func:`current_readings`). A current is steady in the tank: the estimate is the least-squares fit of
+    all such readings, with ``prior`` readings' weight on no current (it decides until the readings do);
+    a fit slower than ``floor`` (m/s) counts as none, and (D20, ``sig`` > 0) so does one that does not
+    stand out of its readings' scatter (:func:`current_fit`)."""
+    current_readings(old, new, d_o, bearing, u, v, rate, dt)
     return current_fit(new, prior, floor, sig)
 
 
@@ -237,25 +260,24 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
     ``old``/``new``: 2 x WALL_SIDE slots (left, right); ``sec``: the sectors' nearest returns (m)."""
     k_s, k_w, psi = sec.shape[0], CURRENT_WINDOW, cur[C_PSI]
     for side in range(2):
-        base, sgn = side * WALL_SIDE, 1.0 if side == 0 else -1.0
-        ks = (k_s - 1, k_s - 2, k_s - 3) if side == 0 else (0, 1, 2)
-        xs, ys = np.empty(3), np.empty(3)
-        far = False
-        for j in range(3):
-            b = edge_bearing(ks[j], side == 0, n_beams, hfov, k_s)
-            xs[j], ys[j] = sec[ks[j]] * math.cos(b), sec[ks[j]] * math.sin(b)
-            far = far or sec[ks[j]] >= SONAR_FAR
-        tx, ty = xs[0] - xs[1], ys[0] - ys[1]
+        base, sgn, left = side * WALL_SIDE, 1.0 if side == 0 else -1.0, side == 0
+        k0, k1, k2 = (k_s - 1, k_s - 2, k_s - 3) if left else (0, 1, 2)
+        b0 = edge_bearing(k0, left, n_beams, hfov, k_s)
+        b1, b2 = edge_bearing(k1, left, n_beams, hfov, k_s), edge_bearing(k2, left, n_beams, hfov, k_s)
+        x0, y0 = sec[k0] * math.cos(b0), sec[k0] * math.sin(b0)
+        x1, y1 = sec[k1] * math.cos(b1), sec[k1] * math.sin(b1)
+        x2, y2 = sec[k2] * math.cos(b2), sec[k2] * math.sin(b2)
+        far = sec[k0] >= SONAR_FAR or sec[k1] >= SONAR_FAR or sec[k2] >= SONAR_FAR
+        tx, ty = x0 - x1, y0 - y1
         length = math.hypot(tx, ty)
         ok = not far and length > 1e-6
         nx, ny = (-ty / length, tx / length) if ok else (0.0, 0.0)
-        dist = nx * xs[0] + ny * ys[0]
+        dist = nx * x0 + ny * y0
         if dist < 0.0:
             nx, ny = -nx, -ny
         phi = math.atan2(ny, nx)
-        b0 = edge_bearing(ks[0], side == 0, n_beams, hfov, k_s)
         ok = ok and sgn * phi > abs(b0) and sgn * phi < math.pi - 0.2  # its normal outside the fan, this side
-        ok = ok and abs(nx * xs[2] + ny * ys[2] - abs(dist)) < WALL_COL  # a third return on the line: flat
+        ok = ok and abs(nx * x2 + ny * y2 - abs(dist)) < WALL_COL  # a third return on the line: flat
         acc, n_ok, head, prev = old[base + W_ACC], int(old[base + W_N]), int(old[base + W_HEAD]), old[base + W_PHI]
         turn = wrap(phi + psi - prev)
         if ok and n_ok > 0 and abs(turn) > WALL_TURN:
@@ -263,18 +285,13 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
         sm = phi + psi if n_ok == 0 else prev + WALL_ALPHA * turn
         cb, sb = math.cos(sm - psi), math.sin(sm - psi)
         acc -= (u * cb + (v + SONAR_X * rate) * sb) * dt  # the normal distance its own motion explains
-        z = 0.5 * (cb * (xs[0] + xs[1]) + sb * (ys[0] + ys[1])) - acc
+        z = 0.5 * (cb * (x0 + x1) + sb * (y0 + y1)) - acc
         if ok and n_ok > 0 and abs(z - old[base + W_RING + (head - 1) % k_w]) > CURRENT_GATE:
             n_ok, sm = 0, phi + psi
         if not ok:
             n_ok = 0
         else:
-            new[base + W_RING + head] = z
-            head, n_ok = (head + 1) % k_w, min(n_ok + 1, k_w)
-            if n_ok == k_w:
-                m = -(z - new[base + W_RING + head]) / ((k_w - 1) * dt)
-                ex, ey = math.cos(sm), math.sin(sm)
-                cur[C_A11], cur[C_A12], cur[C_A22] = cur[C_A11] + ex * ex, cur[C_A12] + ex * ey, cur[C_A22] + ey * ey
-                cur[C_B1], cur[C_B2] = cur[C_B1] + ex * m, cur[C_B2] + ey * m
-                cur[C_MM], cur[C_READINGS] = cur[C_MM] + m * m, cur[C_READINGS] + 1.0
+            head, n_ok, full, m = window_step(new, base + W_RING, z, head, n_ok, dt)
+            if full:
+                fit_add(cur, math.cos(sm), math.sin(sm), m)
         new[base + W_ACC], new[base + W_PHI], new[base + W_N], new[base + W_HEAD] = acc, sm, n_ok, head
