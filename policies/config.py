@@ -163,12 +163,12 @@ class DogWalkingConfig:
             thrust moves over the ground as commanded; and D16's fit counts as none unless it lies more
             than current_z standard errors (by its readings' own scatter) from none (0 = no test).
             The test is a gate chosen on the training tanks, not a calibrated significance level.
-        current_walls, sonar_beams: D21 (Round 13): a flat wall beside the AUV in the three outer sectors
-            of a side (their edge beams, at bearings the sonar's sonar_beams and sonar_hfov fix) adds
-            readings of the current along its normal to D16's fit: across the heading, where D16's
-            nearest return sees little.
+        current_walls, sonar_beams: D21 (Round 13; Round 14's chord and window): a flat wall beside the
+            AUV in the three outer sectors of a side (their edge beams, at bearings the sonar's
+            sonar_beams and sonar_hfov fix) adds readings of the current along its normal to D16's fit:
+            across the heading, where D16's nearest return sees little.
         match_vehicle: ``dog_walking.vehicle_config`` applies what the env's AUV dictates (True): the
-            env's sonar_beams, and for an AUV whose velocity loop closes over the ground (preset
+            env's sonar_beams and (Round 14) aperture, and for an AUV whose velocity loop closes over the ground (preset
             "ideal", or a DVL) dead_reckoning="command" with D16 and D20 off; False leaves the config as
             given (e.g. Round 11's ideal rows).
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).

@@ -17,6 +17,8 @@ views of :mod:`dogwalk_policies.batched`, so single and batched runs give the sa
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Mapping
 from typing import Any, Final
 
@@ -134,7 +136,8 @@ def vehicle_config(env: Any, cfg: DogWalkingConfig) -> DogWalkingConfig:
     ``match_vehicle=False``: the config as given."""
     if not cfg.match_vehicle:
         return cfg
-    cfg = cfg.replace(sonar_beams=int(env.config.sonar_beams))  # D21 reads the sectors' edge beams
+    # the sonar's fan: the sectors' bearings, and D21's edge beams (Round 14 copies the aperture too)
+    cfg = cfg.replace(sonar_beams=int(env.config.sonar_beams), sonar_hfov=math.radians(env.config.sonar_hfov_deg))
     if env.config.preset == "ideal" or env.config.dvl:
         return cfg.replace(dead_reckoning="command", current_prior=0.0, current_compensation=0.0)
     return cfg

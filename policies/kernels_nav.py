@@ -226,15 +226,18 @@ def current_offset(surge: float, sway: float, c_x: float, c_y: float, gain: floa
 
 #: D21 (Round 13): the flat wall beside the AUV in the fan's three outer sectors of a side. Each sector's
 #: nearest return on a wall whose normal lies outside the fan is its edge beam's (the beam nearest the
-#: normal), at a bearing the sonar's geometry fixes; two give the wall's line, the third must lie on it.
-WALL_COL: Final[float] = 0.2  # m: the third return off the line (sonar range noise 0.03 m, sector minima)
-WALL_TURN: Final[float] = 0.15  # rad: the line's normal (heading frame) jumping more is another surface
-WALL_ALPHA: Final[float] = 0.1  # the normal's smoothing per step (its two-point angle is noisy)
-#: D21's slots per side (the AUV state's ``wall_*``, left then right): the range residual's accumulator,
-#: the smoothed normal (heading frame), valid steps, ring head; then the ring of CURRENT_WINDOW residuals.
-(W_ACC, W_PHI, W_N, W_HEAD) = range(4)
-W_RING: Final[int] = 4
-WALL_SIDE: Final[int] = W_RING + CURRENT_WINDOW
+#: normal), at a bearing the sonar's geometry fixes; the outermost and the third give the wall's line
+#: (Round 14: the longest chord, its normal the least noisy), the middle one must lie on it.
+WALL_COL: Final[float] = 0.1  # m: the middle return off the chord (sonar range noise 0.03 m, sector minima)
+WALL_TURN: Final[float] = 0.3  # rad: the chord's normal (heading frame) jumping more is another surface
+WALL_ALPHA: Final[float] = 0.1  # the normal's smoothing per step (a chord's angle is noisy)
+#: D21's slots per side (the AUV state's ``wall_*``, left then right): the sonar head's own displacement
+#: through the water (x, y, heading frame), the smoothed normal (heading frame), valid steps, ring head;
+#: then the rings of CURRENT_WINDOW wall points (x, then y; heading frame, own displacement added):
+#: kept as points, not ranges, so that a window is read along one normal, the latest (Round 14).
+(W_AX, W_AY, W_PHI, W_N, W_HEAD) = range(5)
+W_RING: Final[int] = 5
+WALL_SIDE: Final[int] = W_RING + 2 * CURRENT_WINDOW
 
 
 @nb.njit(cache=True)
@@ -256,9 +259,13 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
     CURRENT_SLOTS of this step, its gyro heading already advanced). The wall's normal distance from the
     sonar head closes at the head's ground velocity along the normal, across the heading where D16's
     nearest return sees little: the part its own motion through the water (u, v, ``rate``) does not
-    explain, over CURRENT_WINDOW steps of one wall, is the current along the normal.
+    explain, over CURRENT_WINDOW steps of one wall, is the current along the normal. The window keeps the
+    wall points (the three returns' centroid, own displacement added, heading frame) and reads their
+    displacement along the latest smoothed normal (Round 14), so a normal still settling, or one that
+    changed at a restart, does not show as a current.
     ``old``/``new``: 2 x WALL_SIDE slots (left, right); ``sec``: the sectors' nearest returns (m)."""
     k_s, k_w, psi = sec.shape[0], CURRENT_WINDOW, cur[C_PSI]
+    c_psi, s_psi = math.cos(psi), math.sin(psi)
     for side in range(2):
         base, sgn, left = side * WALL_SIDE, 1.0 if side == 0 else -1.0, side == 0
         k0, k1, k2 = (k_s - 1, k_s - 2, k_s - 3) if left else (0, 1, 2)
@@ -268,7 +275,7 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
         x1, y1 = sec[k1] * math.cos(b1), sec[k1] * math.sin(b1)
         x2, y2 = sec[k2] * math.cos(b2), sec[k2] * math.sin(b2)
         far = sec[k0] >= SONAR_FAR or sec[k1] >= SONAR_FAR or sec[k2] >= SONAR_FAR
-        tx, ty = x0 - x1, y0 - y1
+        tx, ty = x0 - x2, y0 - y2  # the longest chord: its normal is the least noisy
         length = math.hypot(tx, ty)
         ok = not far and length > 1e-6
         nx, ny = (-ty / length, tx / length) if ok else (0.0, 0.0)
@@ -277,21 +284,30 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
             nx, ny = -nx, -ny
         phi = math.atan2(ny, nx)
         ok = ok and sgn * phi > abs(b0) and sgn * phi < math.pi - 0.2  # its normal outside the fan, this side
-        ok = ok and abs(nx * x2 + ny * y2 - abs(dist)) < WALL_COL  # a third return on the line: flat
-        acc, n_ok, head, prev = old[base + W_ACC], int(old[base + W_N]), int(old[base + W_HEAD]), old[base + W_PHI]
+        ok = ok and abs(nx * x1 + ny * y1 - abs(dist)) < WALL_COL  # the middle return on the line: flat
+        n_ok, head, prev = int(old[base + W_N]), int(old[base + W_HEAD]), old[base + W_PHI]
+        ring_x, ring_y = base + W_RING, base + W_RING + k_w
         turn = wrap(phi + psi - prev)
         if ok and n_ok > 0 and abs(turn) > WALL_TURN:
             n_ok = 0  # another surface
         sm = phi + psi if n_ok == 0 else prev + WALL_ALPHA * turn
-        cb, sb = math.cos(sm - psi), math.sin(sm - psi)
-        acc -= (u * cb + (v + SONAR_X * rate) * sb) * dt  # the normal distance its own motion explains
-        z = 0.5 * (cb * (x0 + x1) + sb * (y0 + y1)) - acc
-        if ok and n_ok > 0 and abs(z - old[base + W_RING + (head - 1) % k_w]) > CURRENT_GATE:
-            n_ok, sm = 0, phi + psi
+        # the head's own displacement through the water (D8's model, the gyro's swing), heading frame
+        dx, dy = turn_point(u * dt, (v + SONAR_X * rate) * dt, c_psi, -s_psi)
+        ax, ay = old[base + W_AX] + dx, old[base + W_AY] + dy
+        # the wall point at the three returns' centroid, where it would be had the water not moved the AUV
+        qx, qy = turn_point((x0 + x1 + x2) / 3.0, (y0 + y1 + y2) / 3.0, c_psi, -s_psi)
+        qx, qy = qx + ax, qy + ay
+        cs, ss = math.cos(sm), math.sin(sm)
+        last = (head - 1) % k_w
+        if ok and n_ok > 0 and abs(cs * (qx - old[ring_x + last]) + ss * (qy - old[ring_y + last])) > CURRENT_GATE:
+            n_ok, sm = 0, phi + psi  # a jump along the normal: another surface
+            cs, ss = math.cos(sm), math.sin(sm)
         if not ok:
             n_ok = 0
-        else:
-            head, n_ok, full, m = window_step(new, base + W_RING, z, head, n_ok, dt)
+        else:  # the window's displacement along the latest normal: its rate is the current along it
+            _, _, _, m_x = window_step(new, ring_x, qx, head, n_ok, dt)
+            head, n_ok, full, m_y = window_step(new, ring_y, qy, head, n_ok, dt)
             if full:
-                fit_add(cur, math.cos(sm), math.sin(sm), m)
-        new[base + W_ACC], new[base + W_PHI], new[base + W_N], new[base + W_HEAD] = acc, sm, n_ok, head
+                fit_add(cur, cs, ss, cs * m_x + ss * m_y)
+        new[base + W_AX], new[base + W_AY], new[base + W_PHI] = ax, ay, sm
+        new[base + W_N], new[base + W_HEAD] = n_ok, head

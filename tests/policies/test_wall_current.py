@@ -51,10 +51,10 @@ def test_edge_beams_are_the_envs() -> None:
 
 
 def _run(side: float, c_across: float, v_water: float, n: int = 120, yaw_rate: float = 0.0,
-         third_off: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+         off: tuple[int, float] = (2, 0.0)) -> tuple[np.ndarray, np.ndarray]:
     """Steps wall_update for a wall on ``side`` (+1 left) at 1.6 m, the AUV swaying at ``v_water`` (m/s
     through the water, toward +y) in a current ``c_across`` across its heading (+y), turning at
-    ``yaw_rate``; ``third_off`` (m) moves the third sector's return off the wall's line. Returns (the fit's
+    ``yaw_rate``; ``off`` = (j, m) moves the side's j-th sector from the fan's edge (0-2) off the wall's line. Returns (the fit's
     sums: A11, A12, A22, B1, B2, readings; the last body-frame estimate from them)."""
     cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
     old = np.zeros(2 * KN.WALL_SIDE)
@@ -68,8 +68,7 @@ def _run(side: float, c_across: float, v_water: float, n: int = 120, yaw_rate: f
         # bearing side * pi/2 - psi in the body
         dist = 1.6 - side * (y + KC.SONAR_X * math.sin(psi))
         sec = _sectors(dist, side * math.pi / 2 - psi)
-        k3 = 6 if side > 0 else 2
-        sec[k3] += third_off
+        sec[SONAR_SECTORS - 1 - off[0] if side > 0 else off[0]] += off[1]
         new = old.copy()
         KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, v_water, yaw_rate, DT)
         old = new
@@ -98,10 +97,12 @@ def test_turning_beside_a_still_wall_is_no_current() -> None:
     assert np.hypot(*est) < 2e-3
 
 
-def test_a_return_off_the_line_is_not_a_wall() -> None:
-    """An obstacle in the third sector (its return 0.4 m nearer than the wall there): not flat, no
-    reading; nothing in the two outer sectors (4 m): none either."""
-    sums, _ = _run(1.0, 0.04, 0.05, third_off=-0.4)
+@pytest.mark.parametrize("off", [(2, -0.4), (1, -0.25)])
+def test_a_return_off_the_line_is_not_a_wall(off: tuple[int, float]) -> None:
+    """An obstacle in the third sector (its return 0.4 m nearer than the wall there: the chord turns
+    off the wall) or the middle one (0.25 m nearer): not flat, no reading; nothing in the two outer
+    sectors (4 m): none either."""
+    sums, _ = _run(1.0, 0.04, 0.05, off=off)
     assert sums[5] == 0 and np.all(sums[:5] == 0.0)
     cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
     old = np.zeros(2 * KN.WALL_SIDE)
@@ -163,10 +164,13 @@ def test_config_rejects_bad_values_naming_the_field(field: str, value: object) -
 
 
 def test_the_vehicle_gives_the_beam_count_unless_told_not_to() -> None:
-    """vehicle_config copies the env's sonar_beams (the sectors' edge beams depend on it); with
-    match_vehicle=False the config is left as given, under any preset."""
-    env = dogwalk_env.parallel_env(scenario="case1", sonar_beams=48)
-    assert vehicle_config(env, DogWalkingConfig()).sonar_beams == 48
+    """vehicle_config copies the env's sonar_beams and aperture (the sectors' edge beams depend on
+    them); with match_vehicle=False the config is left as given, under any preset."""
+    env = dogwalk_env.parallel_env(scenario="case1", sonar_beams=48, sonar_hfov_deg=120.0)
+    matched = vehicle_config(env, DogWalkingConfig())
+    assert (matched.sonar_beams, matched.sonar_hfov) == (48, pytest.approx(math.radians(120.0)))
+    assert vehicle_config(dogwalk_env.parallel_env(scenario="case1"), DogWalkingConfig()).sonar_hfov == \
+        DogWalkingConfig().sonar_hfov  # the default fan: the same bits
     as_given = DogWalkingConfig(match_vehicle=False, current_prior=20.0)
     assert vehicle_config(env, as_given) == as_given
     ideal = dogwalk_env.parallel_env(scenario="case1", preset="ideal")
@@ -212,10 +216,10 @@ def test_surging_at_an_angle_to_the_wall_and_turning_in_a_current() -> None:
     assert est @ normal == pytest.approx(truth @ normal, abs=2e-3)
 
 
-@pytest.mark.parametrize("jump", [(60, 0.5, 0.0), (60, 0.0, -0.3)])
+@pytest.mark.parametrize("jump", [(60, 0.5, 0.0), (60, 0.0, -0.4)])
 def test_another_surface_starts_the_window_again(jump: tuple[int, float, float]) -> None:
-    """The wall seen jumping 0.5 m farther (the range gate) or turning 0.3 rad (WALL_TURN) at
-    step 60 (its normal still outside the fan): the window restarts there, so no reading spans the two
+    """The wall seen jumping 0.5 m farther (the range gate) or turning 0.4 rad (more than WALL_TURN)
+    at step 60 (its normal still outside the fan): the window restarts there, so no reading spans the two
     surfaces."""
     n = 60 + KN.CURRENT_WINDOW - 1
     walls, cur, _ = _walk(0.0, 0.0, 0.0, (0.0, 0.0), 0.0, n, wall_jump=jump)
@@ -238,3 +242,88 @@ def test_the_controller_refits_with_the_walls_readings() -> None:
     assert row[KN.C_READINGS] > 0
     want = KN.current_fit(row.copy(), cfg.current_prior, 0.0, 0.0)
     assert (row[KN.C_CX], row[KN.C_CY]) == pytest.approx(want, abs=1e-12) and abs(want[1]) > 1e-3
+
+
+def _readings_at_rest(n: int, wall: callable, rng: np.random.Generator | None = None,
+                      noise: float = 0.0) -> list[float]:
+    """Each step's D21 reading (m/s along the wall's normal; none: no entry) for an AUV at rest in still
+    water beside the wall ``wall(k)`` = (normal distance m, normal bearing rad) at step k, the sectors'
+    returns with Gaussian range noise ``noise`` (m) from ``rng``."""
+    cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
+    old = np.zeros(2 * KN.WALL_SIDE)
+    out = []
+    for k in range(n):
+        dist, phi = wall(k)
+        sec = _sectors(dist, phi)
+        if rng is not None:
+            sec = np.minimum(sec + rng.normal(0.0, noise, sec.shape), 4.0)
+        before = cur[[KN.C_A11, KN.C_A22, KN.C_B1, KN.C_B2, KN.C_READINGS]].copy()
+        new = old.copy()
+        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+        old = new
+        if cur[KN.C_READINGS] > before[4]:  # m e added to B, e e' to A: m = dB . e with |e| = 1
+            ex, ey = math.sqrt(cur[KN.C_A11] - before[0]), math.sqrt(cur[KN.C_A22] - before[1])
+            b1, b2 = cur[KN.C_B1] - before[2], cur[KN.C_B2] - before[3]
+            out.append(b1 * math.copysign(ex, b1) + b2 * math.copysign(ey, b2) if abs(b1) + abs(b2) > 0 else 0.0)
+    return out
+
+
+def test_a_window_reads_along_its_latest_normal() -> None:
+    """Beside a still wall, at rest, the smoothed normal set 0.1 rad off once the window is full: the
+    window's wall points are read along that one normal, so no current shows (Round 14; read as ranges
+    along each step's own normal, the settling normal's turn showed as one)."""
+    cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
+    old = np.zeros(2 * KN.WALL_SIDE)
+    sec = _sectors(1.6, math.pi / 2)
+    for _ in range(KN.CURRENT_WINDOW):
+        new = old.copy()
+        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+        old = new
+    assert cur[KN.C_READINGS] == 1
+    old[KN.W_PHI] += 0.1  # the smoothed normal off (within WALL_TURN): the next reading is along it
+    b_before = cur[[KN.C_B1, KN.C_B2]].copy()
+    new = old.copy()
+    KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+    assert cur[KN.C_READINGS] == 2
+    assert cur[[KN.C_B1, KN.C_B2]] == pytest.approx(b_before, abs=1e-12)
+
+
+def test_a_range_gate_restart_reads_the_new_wall_only() -> None:
+    """The wall seen jumping 0.5 m farther and turning 0.12 rad (within WALL_TURN: the range gate
+    restarts the window) at step 40, at rest in still water: every reading, before and after, is no
+    current (the new window's first point is taken at the new wall's normal, not the old one's)."""
+    reads = _readings_at_rest(40 + 3 * KN.CURRENT_WINDOW,
+                              lambda k: (1.6, math.pi / 2) if k < 40 else (2.1, math.pi / 2 - 0.12))
+    assert len(reads) == (40 - KN.CURRENT_WINDOW + 1) + (2 * KN.CURRENT_WINDOW + 1)
+    assert max(abs(m) for m in reads) < 1e-9
+
+
+def test_under_the_sonars_range_noise_a_wall_still_reads() -> None:
+    """With the env's sonar range noise (0.03 m) on every sector, a still wall beside the AUV at rest
+    still gives readings on most steps (the chord from the outermost to the third sector's edge return
+    holds its normal within WALL_TURN; Round 14), and they average to no current."""
+    rng = np.random.default_rng(0)
+    n = 400
+    reads = _readings_at_rest(n, lambda k: (1.6, math.pi / 2), rng, 0.03)
+    assert len(reads) > 0.5 * n
+    assert abs(np.mean(reads)) < 0.01
+
+
+@pytest.mark.parametrize("off,restart", [(0.1, False), (0.4, True)])
+def test_a_normal_turned_past_wall_turn_is_another_wall(off: float, restart: bool) -> None:
+    """At rest beside a still wall with a full window, the smoothed normal set ``off`` rad from the one
+    the sectors show (the points themselves unmoved, so the range gate sees nothing): within WALL_TURN
+    the window goes on, past it a new wall's window starts at the normal now seen."""
+    old = np.zeros(2 * KN.WALL_SIDE)
+    cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
+    sec = _sectors(1.6, math.pi / 2)
+    for _ in range(KN.CURRENT_WINDOW):
+        new = old.copy()
+        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+        old = new
+    old[KN.W_PHI] += off
+    new = old.copy()
+    KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+    assert new[KN.W_N] == (1 if restart else KN.CURRENT_WINDOW)
+    if restart:
+        assert new[KN.W_PHI] == pytest.approx(math.pi / 2, abs=1e-9)
