@@ -30,6 +30,7 @@ from dogwalk_env.geometry import ray_obstacle_2d
 from dogwalk_env.hulls import AUV_HULL
 from dogwalk_policies import kernels as K
 from dogwalk_policies.kernels_core import SONAR_X, hull_offset
+from dogwalk_policies.kernels_nav import C_CX, C_CY
 from dogwalk_policies.config import MAX_MEMORY_POINTS, DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
@@ -100,6 +101,7 @@ def main() -> None:
     pose, vel = np.full((steps, n, 6), np.nan), np.full((steps, n, 6), np.nan)
     sway, surge, out = np.full((steps, n), np.nan), np.full((steps, n), np.nan), np.full((steps, n), -1)
     rec, mem, pred = np.full((steps, n, 8), np.nan), np.full((steps, n, 6), np.nan), np.full((steps, n, 2), np.nan)
+    cur = np.zeros((steps, n, 2))  # D16's current (body frame), from the same call as pred's velocity
     last: dict = {}
     points = np.zeros((n, 6 * MAX_MEMORY_POINTS))  # D9's points in the step before each tank's end (Round 10)
 
@@ -111,6 +113,7 @@ def main() -> None:
             pred[t] = s[:, [K.S_DR_U, K.S_DR_V]]
         else:
             pred[t] = s[:, [K.S_LAST_SURGE, K.S_LAST_SWAY]] * np.array(DogWalkingConfig().auv_speed)
+        cur[t] = s[:, [K.S_CUR + C_CX, K.S_CUR + C_CY]]
         if t == 0:
             act = pol.act
 
@@ -186,7 +189,10 @@ def main() -> None:
     truth = vel[..., :2][live]
     guess = np.roll(pred, shift, axis=0)[live]
     rms = np.sqrt(np.mean((guess - truth) ** 2, axis=0))
+    # the memory's velocity over the ground is D8's through the water plus D16's current (Round 14 prints both)
+    ground = np.sqrt(np.mean((np.roll(pred + cur, shift, axis=0)[live] - truth) ** 2, axis=0))
     print(f"dead reckoning velocity error (rms over {int(live.sum())} steps, m/s): surge {rms[0]:.4f}, sway {rms[1]:.4f} "
+          f"through the water alone, {ground[0]:.4f}, {ground[1]:.4f} with D16's current "
           f"(true rms {np.sqrt(np.mean(truth[:, 0] ** 2)):.3f}, {np.sqrt(np.mean(truth[:, 1] ** 2)):.3f})")
 
 

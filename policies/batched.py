@@ -104,7 +104,7 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "barrier": cfg.sway_barrier, "margin": cfg.barrier_margin, "mem_spacing": cfg.memory_spacing,
         "mem_blend": cfg.memory_blend, "push_pool": float(cfg.memory_push_pool == "max"),
         "launch": cfg.launch_clearance, "launch_rate": cfg.launch_rate,
-        "launch_close": cfg.launch_close, "cur_prior": cfg.current_prior,
+        "launch_close": cfg.launch_close, "launch_latch": float(cfg.launch_latch), "cur_prior": cfg.current_prior,
         "cur_floor": cfg.current_floor, "cur_comp": cfg.current_compensation,
         "cur_z": cfg.current_z, "cur_walls": float(cfg.current_walls), "sonar_beams": cfg.sonar_beams,
     }

@@ -149,9 +149,12 @@ class DogWalkingConfig:
             behind the launch point's beam line, the corner's distance from that point may grow at most
             launch_rate (1/s) x its margin to launch_clearance (m/s, by its own model velocity and the
             gyro), and eq. (4) backs off only a return nearer than launch_close (m), so the AUV creeps on
-            past the line. Its launch point is dead-reckoned through the water, so once D16 shows a
-            current the guard is off for the rest of the episode. On since Round 9, with D17 (alone, in
-            Round 8, it traded wall hits for timeouts; docs/controllers.md).
+            past the line. On since Round 9, with D17 (alone, in Round 8, it traded wall hits for
+            timeouts; docs/controllers.md).
+        launch_latch: D15 off for the rest of the episode once D16 shows a current (Rounds 9-13: its
+            launch point was then dead-reckoned through the water). False since Round 14: with D16's
+            current in the dead reckoning and D20's commands over the ground, the guard holds in a
+            current too.
         current_prior, current_floor: D16 (0 = off): the AUV estimates the water current from its sonar
             (the part of a static surface's range rate its own motion through the water does not
             explain), a least-squares fit with current_prior readings' weight on no current, and adds
@@ -249,6 +252,7 @@ class DogWalkingConfig:
     launch_clearance: float = 1.2  # D15, Round 9 (with D17 and the current latch; off in Round 8)
     launch_rate: float = 0.5
     launch_close: float = 0.45
+    launch_latch: bool = False  # Round 14 (True in Rounds 9-13)
     current_prior: float = 0.5  # D20, Round 12 (D16, Rounds 8-11: 20 readings)
     current_floor: float = 0.01  # D16: m/s
     current_compensation: float = 1.0  # D20, Round 12 (0 before)
@@ -325,7 +329,7 @@ class DogWalkingConfig:
             raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
         if self.memory_push_pool not in ("max", "sum"):
             raise ValueError(f"memory_push_pool must be 'max' or 'sum', got {self.memory_push_pool!r}")
-        for name in ("sector_memory", "memory_map", "current_walls", "match_vehicle"):
+        for name in ("sector_memory", "memory_map", "launch_latch", "current_walls", "match_vehicle"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name, size in (("memory_box", 3), ("auv_speed", 2)):

@@ -198,7 +198,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
     "push_c", "push_gain", "map", "room", "room_close", "barrier", "margin", "mem_spacing", "mem_blend", "push_pool",
-    "launch", "launch_rate", "launch_close", "cur_prior", "cur_floor", "cur_comp", "cur_z", "cur_walls", "sonar_beams",
+    "launch", "launch_rate", "launch_close", "launch_latch", "cur_prior", "cur_floor", "cur_comp", "cur_z", "cur_walls", "sonar_beams",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -208,7 +208,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
  U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_MARGIN, U_MEM_SPACING, U_MEM_BLEND, U_PUSH_POOL,
- U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z, U_CUR_WALLS, U_BEAMS) = range(len(AUV_PARAMS))
+ U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_LAUNCH_LATCH, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z, U_CUR_WALLS, U_BEAMS) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -228,7 +228,7 @@ AUV_STATE: Final[tuple[str, ...]] = (
  S_DR_U, S_DR_V, S_DR_FU, S_DR_FV) = range(AUV_STATE.index("dr_fv") + 1)
 S_PM: Final[int] = S_DR_FV + 1  # D9: MAX_MEMORY_POINTS x (x, y, steps left) per side, left first
 S_ROOM: Final[int] = S_PM + 6 * MAX_MEMORY_POINTS  # D13: water behind the stern it has come through (m)
-S_LAUNCH, S_LAUNCH_OFF = S_ROOM + 1, S_ROOM + 4  # D15's launch point and heading; 1 once a current is seen
+S_LAUNCH, S_LAUNCH_OFF = S_ROOM + 1, S_ROOM + 4  # D15's launch point and heading; 1 once a current is seen (launch_latch)
 S_CUR: Final[int] = S_ROOM + 5  # D16's current estimate
 S_WALL: Final[int] = S_CUR + len(CURRENT_SLOTS) + CURRENT_WINDOW  # D21's walls, left then right
 AUV_BUF: Final[int] = len(AUV_STATE)
@@ -437,7 +437,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                 wall_update(s[S_WALL:], ns[S_WALL:], ns[S_CUR:], sec, int(p[U_BEAMS]), p[U_HFOV], u_dr, v_dr, rate, p[U_DT])
             c_x, c_y = current_fit(ns[S_CUR:], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])
             u_dr, v_dr = u_dr + c_x, v_dr + c_y
-            if c_x != 0.0 or c_y != 0.0:  # D15 trusts a launch point dead-reckoned through still water only
+            if p[U_LAUNCH_LATCH] > 0.5 and (c_x != 0.0 or c_y != 0.0):  # Rounds 9-13: D15 off in a current
                 ns[S_LAUNCH_OFF] = 1.0
         blk_l, blk_r = False, False  # a remembered point beside the hull blocks that side
         for slot, side in ((S_L_X, 1.0), (S_R_X, -1.0)):  # one memory per side: x, y, steps left

@@ -151,10 +151,12 @@ def test_config_rejects_bad_stall_values_naming_the_field() -> None:
 
 
 def test_d15_stops_trusting_its_launch_point_once_its_sonar_shows_a_current() -> None:
-    """With D15 on and D16's estimate above its floor (and through D20's gate) the AUV latches D15 off
-    (its launch point is dead-reckoned through moving water): the command is the unguarded one from then
-    on, and stays so once the estimate is gone. In still water (estimate zero) the guard stays on."""
-    cfg = DogWalkingConfig(launch_clearance=0.3, memory_push=0.0, current_compensation=0.0)  # D15 alone
+    """With ``launch_latch`` (Rounds 9-13), D15 on and D16's estimate above its floor (and through D20's
+    gate) the AUV latches D15 off (its launch point was dead-reckoned through moving water): the command
+    is the unguarded one from then on, and stays so once the estimate is gone. In still water (estimate
+    zero) the guard stays on."""
+    cfg = DogWalkingConfig(launch_clearance=0.3, memory_push=0.0, current_compensation=0.0,
+                           launch_latch=True)  # D15 alone
     free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=4.0)
     on, _, _ = auv_at_rest(cfg, sonar_range=4.0)
     obs[f["tag_pixel"]] = (0.0, 0.8)  # the ASV's tag far aft (+y) in the up camera: V u^U backs the AUV
@@ -174,8 +176,9 @@ def test_d15_stops_trusting_its_launch_point_once_its_sonar_shows_a_current() ->
 
 def test_the_latch_also_ends_d15s_hold_on_eq4s_backing() -> None:
     """A return 0.55 m ahead (inside d_safe, beyond launch_close): behind the launch line D15 keeps eq. (4)
-    from backing the AUV off; once latched off by a current, eq. (4) backs it off as without D15."""
-    cfg = DogWalkingConfig(launch_clearance=1.2, lam0=1, current_compensation=0.0)  # D15 alone
+    from backing the AUV off; once latched off by a current (``launch_latch``, Rounds 9-13), eq. (4)
+    backs it off as without D15."""
+    cfg = DogWalkingConfig(launch_clearance=1.2, lam0=1, current_compensation=0.0, launch_latch=True)  # D15 alone
     free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=0.55)
     on, _, _ = auv_at_rest(cfg, sonar_range=0.55)
     assert on.act(obs)[0] >= 0.0 and free.act(obs)[0] < -0.1
@@ -186,3 +189,42 @@ def test_the_latch_also_ends_d15s_hold_on_eq4s_backing() -> None:
     assert on._core.state[0, K.S_LAUNCH_OFF] == 1.0
     got, unguarded = float(on.act(obs)[0]), float(free.act(obs)[0])
     assert got == pytest.approx(unguarded) and unguarded < -0.1
+
+
+def test_without_the_latch_d15_holds_in_a_current() -> None:
+    """The default since Round 14 (no ``launch_latch``): D16 showing a current leaves D15 on (its launch
+    point is dead-reckoned with that current): the guard still slows the backing behind the launch line
+    and still keeps eq. (4) from backing off a return beyond launch_close."""
+    cfg = DogWalkingConfig(launch_clearance=0.3, memory_push=0.0, current_compensation=0.0)
+    assert cfg.launch_latch is False
+    free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=4.0)
+    on, _, _ = auv_at_rest(cfg, sonar_range=4.0)
+    obs[f["tag_pixel"]] = (0.0, 0.8)  # V u^U backs the AUV
+    for tank in (on, free):
+        row = tank._core.state[0]
+        row[K.S_CUR + KN.C_A11], row[K.S_CUR + KN.C_B1] = 100.0, 5.0  # a current along the heading
+    for _ in range(5):
+        assert on.act(obs)[0] > free.act(obs)[0]
+    assert on._core.state[0, K.S_LAUNCH_OFF] == 0.0
+    assert on._core.state[0, K.S_CUR + KN.C_CX] != 0.0  # the current is shown, and the guard holds
+    cfg = DogWalkingConfig(launch_clearance=1.2, lam0=1, current_compensation=0.0)
+    free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=0.55)
+    on, _, _ = auv_at_rest(cfg, sonar_range=0.55)
+    row = on._core.state[0]
+    row[K.S_CUR + KN.C_A11], row[K.S_CUR + KN.C_B1] = 100.0, 5.0
+    assert on.act(obs)[0] >= 0.0 and free.act(obs)[0] < -0.1
+    assert on._core.state[0, K.S_LAUNCH_OFF] == 0.0
+
+
+@pytest.mark.parametrize("value", [1, "no", None])
+def test_config_rejects_a_bad_launch_latch(value: object) -> None:
+    with pytest.raises(ValueError, match="launch_latch") as err:
+        DogWalkingConfig(launch_latch=value)
+    assert "\n" not in str(err.value)
+
+
+def test_the_latch_is_in_the_params_row() -> None:
+    from dogwalk_policies.batched import auv_params
+    for latch in (False, True):
+        row, _ = auv_params(DogWalkingConfig(launch_latch=latch), CONTROL_DT, SAFE_AREA, True)
+        assert row[K.U_LAUNCH_LATCH] == float(latch)
