@@ -154,7 +154,7 @@ class DogWalkingConfig:
         launch_latch: D15 off for the rest of the episode once D16 shows a current (Rounds 9-13: its
             launch point was then dead-reckoned through the water). False since Round 14: with D16's
             current in the dead reckoning and D20's commands over the ground, the guard holds in a
-            current too.
+            current too (its launch point keeps the drift from before D16's first estimate).
         current_prior, current_floor: D16 (0 = off): the AUV estimates the water current from its sonar
             (the part of a static surface's range rate its own motion through the water does not
             explain), a least-squares fit with current_prior readings' weight on no current, and adds
@@ -249,7 +249,7 @@ class DogWalkingConfig:
     reverse_close: float = 0.0  # D13: backs anyway from a return nearer than this (m)
     sway_barrier: float = 0.5  # D14, Round 7
     barrier_margin: float = 0.0  # D18, Round 10: off (opt-in)
-    launch_clearance: float = 1.2  # D15, Round 9 (with D17 and the current latch; off in Round 8)
+    launch_clearance: float = 1.2  # D15, Round 9 (with D17; latched off in a current until Round 14; off in Round 8)
     launch_rate: float = 0.5
     launch_close: float = 0.45
     launch_latch: bool = False  # Round 14 (True in Rounds 9-13)

@@ -23,7 +23,8 @@ SONAR_INNER: Final[float] = 0.9
 #: D16's window (steps): the range to one static surface is compared over this many steps, so the
 #: sonar's range noise (0.03 m) shows as ~0.03 m / 1.9 s in the rate, not 0.03 m / 0.1 s.
 CURRENT_WINDOW: Final[int] = 20
-#: D16: a step's range residual jumping more than this (m) is a new surface: the window starts again.
+#: D16: a step's range residual jumping more than this (m) is a new surface: the window starts again
+#: (D21: its wall point's jump along the wall's normal).
 CURRENT_GATE: Final[float] = 0.15
 #: D16: nor may its bearing jump more than this (rad): another surface at a like range.
 CURRENT_TURN: Final[float] = 0.1
@@ -128,9 +129,11 @@ def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[fl
 
 @nb.njit(cache=True)
 def window_step(buf: np.ndarray, ring: int, z: float, head: int, n_ok: int, dt: float) -> tuple[int, int, bool, float]:
-    """One step of a CURRENT_WINDOW ring of range residuals at ``buf[ring:]``: store ``z``, and once the
-    window is full, its rate over the window is a reading of the current along the surface's direction
-    (m/s, positive toward the surface). Returns (head, valid steps, whether a reading, the reading)."""
+    """One step of a CURRENT_WINDOW ring at ``buf[ring:]``: store ``z``, and once the window is full,
+    return minus its rate over the window (m/s). For D16's ring of range residuals that is a reading of
+    the current along the surface's direction (positive toward the surface); D21 keeps a ring per
+    coordinate of its wall points and projects the two rates on the wall's normal. Returns (head, valid
+    steps, whether a reading, the reading)."""
     k_w = CURRENT_WINDOW
     buf[ring + head] = z
     head, n_ok = (head + 1) % k_w, min(n_ok + 1, k_w)
@@ -294,7 +297,8 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
         # the head's own displacement through the water (D8's model, the gyro's swing), heading frame
         dx, dy = turn_point(u * dt, (v + SONAR_X * rate) * dt, c_psi, -s_psi)
         ax, ay = old[base + W_AX] + dx, old[base + W_AY] + dy
-        # the wall point at the three returns' centroid, where it would be had the water not moved the AUV
+        # the wall point at the three returns' centroid with the head's own displacement through the water
+        # added: still over a window of one wall if the water is
         qx, qy = turn_point((x0 + x1 + x2) / 3.0, (y0 + y1 + y2) / 3.0, c_psi, -s_psi)
         qx, qy = qx + ax, qy + ay
         cs, ss = math.cos(sm), math.sin(sm)

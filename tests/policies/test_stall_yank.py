@@ -150,7 +150,7 @@ def test_config_rejects_bad_stall_values_naming_the_field() -> None:
         assert "\n" not in str(err.value)
 
 
-def test_d15_stops_trusting_its_launch_point_once_its_sonar_shows_a_current() -> None:
+def test_with_the_latch_d15_stops_trusting_its_launch_point_once_its_sonar_shows_a_current() -> None:
     """With ``launch_latch`` (Rounds 9-13), D15 on and D16's estimate above its floor (and through D20's
     gate) the AUV latches D15 off (its launch point was dead-reckoned through moving water): the command
     is the unguarded one from then on, and stays so once the estimate is gone. In still water (estimate

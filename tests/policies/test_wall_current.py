@@ -244,28 +244,34 @@ def test_the_controller_refits_with_the_walls_readings() -> None:
     assert (row[KN.C_CX], row[KN.C_CY]) == pytest.approx(want, abs=1e-12) and abs(want[1]) > 1e-3
 
 
-def _readings_at_rest(n: int, wall: callable, rng: np.random.Generator | None = None,
-                      noise: float = 0.0) -> list[float]:
-    """Each step's D21 reading (m/s along the wall's normal; none: no entry) for an AUV at rest in still
-    water beside the wall ``wall(k)`` = (normal distance m, normal bearing rad) at step k, the sectors'
-    returns with Gaussian range noise ``noise`` (m) from ``rng``."""
+def _readings(n: int, wall: callable, u: float = 0.0, rng: np.random.Generator | None = None,
+              noise: float = 0.0) -> list[float]:
+    """Each step's D21 reading (m/s along the wall's normal, positive toward it; a step without one: no
+    entry) for an AUV at heading 0 surging at ``u`` (m/s) in still water beside the wall ``wall(k, x)`` =
+    (normal distance from the sonar head m, normal bearing rad) at step k with the hull's centre at x, the
+    sectors' returns with Gaussian range noise ``noise`` (m) from ``rng``. The reading is the step's
+    change of the fit's sums projected on the wall's known normal (the sums alone cannot tell e, m from
+    -e, -m)."""
     cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
     old = np.zeros(2 * KN.WALL_SIDE)
-    out = []
+    out, x = [], 0.0
     for k in range(n):
-        dist, phi = wall(k)
+        x += u * DT
+        dist, phi = wall(k, x)
         sec = _sectors(dist, phi)
         if rng is not None:
             sec = np.minimum(sec + rng.normal(0.0, noise, sec.shape), 4.0)
-        before = cur[[KN.C_A11, KN.C_A22, KN.C_B1, KN.C_B2, KN.C_READINGS]].copy()
+        before = cur[[KN.C_B1, KN.C_B2, KN.C_READINGS]].copy()
         new = old.copy()
-        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+        KN.wall_update(old, new, cur, sec, NB, HFOV, u, 0.0, 0.0, DT)
         old = new
-        if cur[KN.C_READINGS] > before[4]:  # m e added to B, e e' to A: m = dB . e with |e| = 1
-            ex, ey = math.sqrt(cur[KN.C_A11] - before[0]), math.sqrt(cur[KN.C_A22] - before[1])
-            b1, b2 = cur[KN.C_B1] - before[2], cur[KN.C_B2] - before[3]
-            out.append(b1 * math.copysign(ex, b1) + b2 * math.copysign(ey, b2) if abs(b1) + abs(b2) > 0 else 0.0)
+        if cur[KN.C_READINGS] > before[2]:  # m e added to B: m = dB . e for the wall's unit normal e
+            out.append((cur[KN.C_B1] - before[0]) * math.cos(phi) + (cur[KN.C_B2] - before[1]) * math.sin(phi))
     return out
+
+
+def _still_wall(k: int, x: float) -> tuple[float, float]:
+    return 1.6, math.pi / 2
 
 
 def test_a_window_reads_along_its_latest_normal() -> None:
@@ -291,25 +297,44 @@ def test_a_window_reads_along_its_latest_normal() -> None:
 def test_a_range_gate_restart_reads_the_new_wall_only() -> None:
     """The wall seen jumping 0.5 m farther and turning 0.12 rad (within WALL_TURN: the range gate
     restarts the window) at step 40, at rest in still water: every reading, before and after, is no
-    current (the new window's first point is taken at the new wall's normal, not the old one's)."""
-    reads = _readings_at_rest(40 + 3 * KN.CURRENT_WINDOW,
-                              lambda k: (1.6, math.pi / 2) if k < 40 else (2.1, math.pi / 2 - 0.12))
+    current (no window spans the two walls; which normal the new window is read along shows only in
+    motion, the next test)."""
+    reads = _readings(40 + 3 * KN.CURRENT_WINDOW,
+                      lambda k, x: (1.6, math.pi / 2) if k < 40 else (2.1, math.pi / 2 - 0.12))
     assert len(reads) == (40 - KN.CURRENT_WINDOW + 1) + (2 * KN.CURRENT_WINDOW + 1)
+    assert max(abs(m) for m in reads) < 1e-9
+
+
+def test_surging_past_a_restart_reads_no_current() -> None:
+    """Surging at 0.3 m/s along a still wall, then (step 40) along another 0.5 m farther and turned 0.12
+    rad, fixed in the tank (the range gate restarts the window): every reading, before and after, is no
+    current. The new window is read along the new wall's normal, taken at the restart (kept from the old
+    wall, the sliding wall point would show as about 0.004 m/s)."""
+    def wall(k: int, x: float) -> tuple[float, float]:
+        if k < 40:
+            return 1.6, math.pi / 2
+        turned = math.pi / 2 - 0.12  # the second wall passes through (x at step 40 + SONAR_X, 2.1)
+        x40 = 41 * 0.3 * DT
+        return (x40 - x) * math.cos(turned) + 2.1 * math.sin(turned), turned
+    reads = _readings(40 + 3 * KN.CURRENT_WINDOW, wall, u=0.3)
+    assert len(reads) > 2 * KN.CURRENT_WINDOW
     assert max(abs(m) for m in reads) < 1e-9
 
 
 def test_under_the_sonars_range_noise_a_wall_still_reads() -> None:
     """With the env's sonar range noise (0.03 m) on every sector, a still wall beside the AUV at rest
-    still gives readings on most steps (the chord from the outermost to the third sector's edge return
-    holds its normal within WALL_TURN; Round 14), and they average to no current."""
+    still gives readings on most steps (the long chord, from the outermost to the third sector's edge
+    return, keeps its normal steady enough; Round 14; the short one did not), and they average to no
+    current within their scatter."""
     rng = np.random.default_rng(0)
     n = 400
-    reads = _readings_at_rest(n, lambda k: (1.6, math.pi / 2), rng, 0.03)
+    reads = np.array(_readings(n, _still_wall, rng=rng, noise=0.03))
     assert len(reads) > 0.5 * n
-    assert abs(np.mean(reads)) < 0.01
+    assert abs(reads.mean()) < 3.0 * reads.std() / math.sqrt(len(reads) / KN.CURRENT_WINDOW) + 1e-3
+    assert reads.std() < 0.05
 
 
-@pytest.mark.parametrize("off,restart", [(0.1, False), (0.4, True)])
+@pytest.mark.parametrize("off,restart", [(0.1, False), (0.2, False), (0.4, True)])
 def test_a_normal_turned_past_wall_turn_is_another_wall(off: float, restart: bool) -> None:
     """At rest beside a still wall with a full window, the smoothed normal set ``off`` rad from the one
     the sectors show (the points themselves unmoved, so the range gate sees nothing): within WALL_TURN
