@@ -31,9 +31,10 @@ from dogwalk_env.layout import ASV_OBSERVATION, AUV_OBSERVATION, SONAR_SECTORS
 from dogwalk_policies.config import MAX_MEMORY_POINTS
 from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the blocks read them as K.*)
     AVOID_ACTIVE, AVOID_HOLD, AVOID_OFF, D_O_FLOOR, HEADING_DEADBAND, HULL_HALF_LENGTH, KERNEL_FILES, SONAR_X, T_O_TOL,
-    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, held_repulsion, indicator_step, lambda_update, memory_push,
-    memory_side, model_velocity, no_sway_toward, obstacle_repulsion, point_feed, point_memory, point_push, repulsion_lambda, return_memory, reverse_room,
-    sector_centre, sector_sides, side_clearances, sign, stall_update, sway_barrier, wrap, zone_code)
+    ZONE_INTEGRATION, ZONE_LOST, ZONE_SAFE, clip, fresh_sample, held_repulsion, indicator_step, lambda_update,
+    memory_push, memory_side, model_velocity, no_sway_toward, obstacle_repulsion, point_feed, point_memory, point_push,
+    repulsion_lambda, return_memory, reverse_room, sector_centre, sector_sides, side_clearances, sign, stall_update,
+    sway_barrier, wrap, zone_code)
 from dogwalk_policies.kernels_nav import (C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, WALL_SIDE, behind_launch, current_fit,
                                           current_offset, current_readings, launch_guard, wall_update)
 

@@ -179,22 +179,12 @@ def current_readings(old: np.ndarray, new: np.ndarray, d_o: float, bearing: floa
 
 
 @nb.njit(cache=True)
-def current_update(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float, rate: float,
-                   dt: float, prior: float, floor: float, sig: float) -> tuple[float, float]:
-    """D16: the water current (m/s, body frame) as the sonar's nearest return shows it
-    (:func:`current_readings`). A current is steady in the tank: the estimate is the least-squares fit of
-    all such readings, with ``prior`` readings' weight on no current (it decides until the readings do);
-    a fit slower than ``floor`` (m/s) counts as none, and (D20, ``sig`` > 0) so does one that does not
-    stand out of its readings' scatter (:func:`current_fit`)."""
-    current_readings(old, new, d_o, bearing, u, v, rate, dt)
-    return current_fit(new, prior, floor, sig)
-
-
-@nb.njit(cache=True)
 def current_fit(new: np.ndarray, prior: float, floor: float, sig: float) -> tuple[float, float]:
-    """D16's estimate (m/s, body frame) from the fit's sums in ``new`` (the CURRENT_SLOTS), stored there too:
-    the least-squares current with ``prior`` readings' weight on none, none below ``floor`` or (D20) within
-    ``sig`` standard errors of none."""
+    """D16's estimate (m/s, body frame) from the fit's sums in ``new`` (the CURRENT_SLOTS; its readings,
+    :func:`current_readings`, and D21's, :func:`wall_update`), stored there too. A current is steady in the
+    tank: the least-squares current with ``prior`` readings' weight on none (it decides until the readings
+    do), none below ``floor`` (m/s) or (D20, ``sig`` > 0) within ``sig`` standard errors of none, by the
+    readings' own scatter."""
     psi, a11, a12, a22, b1, b2 = new[C_PSI], new[C_A11], new[C_A12], new[C_A22], new[C_B1], new[C_B2]
     mm, n_read = new[C_MM], new[C_READINGS]
     p11, p22 = a11 + prior, a22 + prior
@@ -211,8 +201,6 @@ def current_fit(new: np.ndarray, prior: float, floor: float, sig: float) -> tupl
             cx, cy = 0.0, 0.0
     new[C_CX], new[C_CY] = turn_point(cx, cy, math.cos(psi), math.sin(psi))  # heading frame -> body
     return new[C_CX], new[C_CY]
-
-
 
 
 @nb.njit(cache=True)
@@ -283,11 +271,11 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
         ok = not far and length > 1e-6
         nx, ny = (-ty / length, tx / length) if ok else (0.0, 0.0)
         dist = nx * x0 + ny * y0
-        if dist < 0.0:
-            nx, ny = -nx, -ny
+        if dist < 0.0:  # the normal away from the sonar head
+            nx, ny, dist = -nx, -ny, -dist
         phi = math.atan2(ny, nx)
         ok = ok and sgn * phi > abs(b0) and sgn * phi < math.pi - 0.2  # its normal outside the fan, this side
-        ok = ok and abs(nx * x1 + ny * y1 - abs(dist)) < WALL_COL  # the middle return on the line: flat
+        ok = ok and abs(nx * x1 + ny * y1 - dist) < WALL_COL  # the middle return on the line: flat
         n_ok, head, prev = int(old[base + W_N]), int(old[base + W_HEAD]), old[base + W_PHI]
         ring_x, ring_y = base + W_RING, base + W_RING + k_w
         turn = wrap(phi + psi - prev)

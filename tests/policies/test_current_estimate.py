@@ -26,16 +26,17 @@ N_STATE = KN.C_RING + KN.CURRENT_WINDOW  # heading, sums (5), accumulator, valid
 def feed(ranges: Sequence[float], bearings: Sequence[float], u: float | Sequence[float] = 0.0,
          v: float | Sequence[float] = 0.0, rates: Sequence[float] | None = None, prior: float = 1e-3,
          state: np.ndarray | None = None, floor: float = 0.0, sig: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Steps current_update through the readings (u, v: m/s through the water, one value or one per
-    step; rates: the gyro's, rad/s; sig: D20's significance, 0 = off); returns (body-frame estimates per
-    step, last state)."""
+    """Steps D16 (current_readings, then current_fit) through the readings (u, v: m/s through the water,
+    one value or one per step; rates: the gyro's, rad/s; sig: D20's significance, 0 = off); returns
+    (body-frame estimates per step, last state)."""
     st = np.zeros(N_STATE) if state is None else state.copy()
     out = []
     for k, (d, b) in enumerate(zip(ranges, bearings)):
         new = st.copy()
         r = 0.0 if rates is None else rates[k]
         uk, vk = (u if np.isscalar(u) else u[k]), (v if np.isscalar(v) else v[k])
-        out.append(KN.current_update(st, new, d, b, uk, vk, r, DT, prior, floor, sig))
+        KN.current_readings(st, new, d, b, uk, vk, r, DT)
+        out.append(KN.current_fit(new, prior, floor, sig))
         st = new
     return np.array(out), st
 
