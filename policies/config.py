@@ -174,6 +174,12 @@ class DogWalkingConfig:
             env's sonar_beams and (Round 14) aperture, and for an AUV whose velocity loop closes over the ground (preset
             "ideal", or a DVL) dead_reckoning="command" with D16 and D20 off; False leaves the config as
             given (e.g. Round 11's ideal rows).
+        lambda_room: D22 (Round 15; 0 = off): at the onset of an avoidance (eq. (4) engaging with no
+            avoidance under way) the AUV sets lambda to the side of its sonar's fan with more lateral
+            room (per side, the sum over its sectors of min(range, lambda_room) x |sin bearing|, m)
+            rather than keep lam0 or the side it was last told; not while it reports a Level 2 turn
+            (level2_hold), nor in the baseline or without ``lambda_inference`` (lambda fixed at lam0).
+            Level 2 still flips lambda during an avoidance (docs/controllers.md, Round 15).
         level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
     """
 
@@ -253,6 +259,7 @@ class DogWalkingConfig:
     launch_rate: float = 0.5
     launch_close: float = 0.45
     launch_latch: bool = False  # Round 14 (True in Rounds 9-13)
+    lambda_room: float = 1.0  # D22, Round 15 (training tanks; 0 before)
     current_prior: float = 0.5  # D20, Round 12 (D16, Rounds 8-11: 20 readings)
     current_floor: float = 0.01  # D16: m/s
     current_compensation: float = 1.0  # D20, Round 12 (0 before)
@@ -318,6 +325,7 @@ class DogWalkingConfig:
         check_number("current_floor", self.current_floor, lo=0.0)
         check_number("current_compensation", self.current_compensation, lo=0.0, hi=1.0)
         check_number("current_z", self.current_z, lo=0.0)
+        check_number("lambda_room", self.lambda_room, lo=0.0)
         check_number("sector_range", self.sector_range, lo=0.0)
         check_number("sector_bearing", self.sector_bearing, lo=0.0, hi=math.pi)
         check_number("sector_back", self.sector_back, lo=0.0, hi=1.0)

@@ -127,17 +127,28 @@ def mechanism_options(off: frozenset[str] | set[str] | tuple[str, ...] = (), con
     return asv, auv, cfg
 
 
+#: Config bearings set relative to the sonar fan's +-65 deg edge (a return there is "alongside" or "at the
+#: edge"): :func:`vehicle_config` moves them with another aperture's edge (as ``kernels_nav.inner_bearing``).
+EDGE_BEARINGS: Final[tuple[str, ...]] = ("flip_defer_bearing", "side_guard_bearing", "memory_bearing", "memory_fan")
+
+
 def vehicle_config(env: Any, cfg: DogWalkingConfig) -> DogWalkingConfig:
     """``cfg`` for the AUV ``env`` simulates, from its static metadata (as a controller's designer knows
     the vehicle's autopilot; no reading). D8's model, D16 and D20 are for an AUV whose thrusters push it
     through the water as commanded, feed-forward (the honest BlueROV2 without a DVL). One whose velocity
     loop closes over the ground (``preset="ideal"``, or ``dvl``) holds its commanded ground velocity: it
-    dead-reckons by its commands and needs no current estimate (docs/controllers.md, Round 12). Off with
-    ``match_vehicle=False``: the config as given."""
+    dead-reckons by its commands and needs no current estimate (docs/controllers.md, Round 12). The
+    env's sonar beams and aperture are copied, and the EDGE_BEARINGS moved by half the aperture's
+    change (Round 15). Off with ``match_vehicle=False``: the config as given."""
     if not cfg.match_vehicle:
         return cfg
-    # the sonar's fan: the sectors' bearings, and D21's edge beams (Round 14 copies the aperture too)
-    cfg = cfg.replace(sonar_beams=int(env.config.sonar_beams), sonar_hfov=math.radians(env.config.sonar_hfov_deg))
+    # the sonar's fan: the sectors' bearings, and D21's edge beams (Round 14 copies the aperture too);
+    # the bearings set relative to the fan's edge keep their margin to it (Round 15)
+    hfov = math.radians(env.config.sonar_hfov_deg)
+    shift = 0.5 * (hfov - cfg.sonar_hfov)
+    if shift != 0.0:
+        cfg = cfg.replace(**{name: min(max(getattr(cfg, name) + shift, 0.0), math.pi) for name in EDGE_BEARINGS})
+    cfg = cfg.replace(sonar_beams=int(env.config.sonar_beams), sonar_hfov=hfov)
     if env.config.preset == "ideal" or env.config.dvl:
         return cfg.replace(dead_reckoning="command", current_prior=0.0, current_compensation=0.0)
     return cfg

@@ -36,7 +36,7 @@ from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the bloc
     repulsion_lambda, return_memory, reverse_room, sector_centre, sector_sides, side_clearances, sign, stall_update,
     sway_barrier, wrap, zone_code)
 from dogwalk_policies.kernels_nav import (C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, WALL_SIDE, behind_launch, current_fit,
-                                          current_offset, current_readings, launch_guard, wall_update)
+                                          current_offset, current_readings, launch_guard, room_side, wall_update)
 
 # The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
 register_root(Path(__file__).resolve().parent, KERNEL_FILES)
@@ -199,7 +199,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
     "push_c", "push_gain", "map", "room", "room_close", "barrier", "margin", "mem_spacing", "mem_blend", "push_pool",
-    "launch", "launch_rate", "launch_close", "launch_latch", "cur_prior", "cur_floor", "cur_comp", "cur_z", "cur_walls", "sonar_beams",
+    "launch", "launch_rate", "launch_close", "launch_latch", "cur_prior", "cur_floor", "cur_comp", "cur_z", "cur_walls", "sonar_beams", "lam_room",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -209,7 +209,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
  U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_MARGIN, U_MEM_SPACING, U_MEM_BLEND, U_PUSH_POOL,
- U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_LAUNCH_LATCH, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z, U_CUR_WALLS, U_BEAMS) = range(len(AUV_PARAMS))
+ U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_LAUNCH_LATCH, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z, U_CUR_WALLS, U_BEAMS, U_LAM_ROOM) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -387,8 +387,18 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         m_state, m_left = avoid_update(d_o, p[U_D_SAFE], int(s[S_M_LEFT]), int(s[S_M_STATE]), int(p[U_N_HOLD]),
                                        p[U_D_HOLD])
         ns[S_M_STATE], ns[S_M_LEFT] = m_state, m_left
+        if use_sectors:
+            for k in range(SONAR_SECTORS):
+                sec[k] = np.float64(o[i_sec + k])
+        # D22: a new avoidance goes round the fan's roomier side unless a Level 2 turn is being read (the
+        # walker's side); nothing is under way, so no held sway is reversed and eq. (4) takes it at once.
+        picked = room_side(sec, p[U_HFOV], p[U_LAM_ROOM]) if use_level2 and use_sectors and level2_left == 0 \
+            and p[U_LAM_ROOM] > 0.0 and int(s[S_M_STATE]) == AVOID_OFF and m_state == AVOID_ACTIVE else 0.0
+        lam = picked if picked != 0.0 else lam
+        ns[S_LAM] = lam
         # A flip reaches the repulsion only once it cannot reverse a held sway into the obstacle.
-        lam_o = repulsion_lambda(lam, s[S_LAM_O], m_state, np.float64(o[ix[G_BEARING]]), p[U_DEFER_BEARING])
+        lam_o = lam if picked != 0.0 else repulsion_lambda(lam, s[S_LAM_O], m_state, np.float64(o[ix[G_BEARING]]),
+                                                          p[U_DEFER_BEARING])
         ns[S_LAM_O] = lam_o
         if m_state == AVOID_ACTIVE:  # eq. (4) (docs/paper.md R1-R2)
             o_surge, o_sway = obstacle_repulsion(d_o, p[U_D_SAFE], p[U_ALPHA], p[U_O_X], p[U_O_Y], lam_o)
@@ -405,8 +415,6 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         feed_l_r, feed_l_b, feed_r_r, feed_r_b = d_o, bearing, d_o, bearing
         sec_memory = use_sectors and p[U_SEC_MEMORY] > 0.5
         if use_sectors:  # Round 3: the fan's sectors see a return behind the nearest one
-            for k in range(SONAR_SECTORS):
-                sec[k] = np.float64(o[i_sec + k])
             block_l, block_r, f_l_r, f_l_b, f_r_r, f_r_b = sector_sides(sec, p[U_HFOV], p[U_SEC_BEARING],
                                                                         p[U_MEM_BEARING])
             if p[U_SEC_RANGE] > 0.0:
@@ -433,7 +441,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             (ns[S_DR_V], ns[S_DR_FV], v_dr) = model_velocity(s[S_DR_V], s[S_DR_FV], v_dr, p[U_DR_M_V], p[U_DR_DL_V],
                                                              p[U_DR_DQ_V], p[U_DR_LAG], p[U_DT], a_v)
         if p[U_CUR_PRIOR] > 0.0:  # D16: the current its sonar's static returns show, added to its water velocity
-            current_readings(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT])
+            current_readings(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_HFOV])
             if p[U_CUR_WALLS] > 0.5 and use_sectors:  # D21: a wall beside it shows the current across the heading
                 wall_update(s[S_WALL:], ns[S_WALL:], ns[S_CUR:], sec, int(p[U_BEAMS]), p[U_HFOV], u_dr, v_dr, rate, p[U_DT])
             c_x, c_y = current_fit(ns[S_CUR:], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])

@@ -1,6 +1,7 @@
 """The AUV's own navigation kernels (numba), used by :mod:`.kernels`: the water around where it was
 launched (D15) and the water current its sonar shows (D16), docs/controllers.md Round 8; steering over
-the ground in it (D20, Round 12) and the wall beside it (D21, Round 13).
+the ground in it (D20, Round 12), the wall beside it (D21, Round 13) and the side with more room (D22,
+Round 15).
 
 Split from :mod:`.kernels_core` for the file-length limit (about 500 lines); one kernel source set with it and
 :mod:`.kernels` (``kernels_core.KERNEL_FILES``), so an edit here starts a fresh cache for all three.
@@ -14,12 +15,16 @@ from typing import Final
 import numba as nb
 import numpy as np
 
-from dogwalk_policies.kernels_core import HULL_HALF_BEAM, HULL_HALF_LENGTH, SONAR_X, barrier_bound, turn_point, wrap
+from dogwalk_policies.kernels_core import (HULL_HALF_BEAM, HULL_HALF_LENGTH, SONAR_X, barrier_bound, sector_centre,
+                                           turn_point, wrap)
 
 #: D16 reads a return nearer than this (m; the sonar reads 4 m for nothing) within this bearing (rad;
-#: inside the +-65 deg fan, where the nearest return is a surface's nearest point, not the fan's edge).
+#: inside the +-65 deg fan, where the nearest return is a surface's nearest point, not the fan's edge;
+#: another aperture moves it with the edge, :func:`inner_bearing`).
 SONAR_FAR: Final[float] = 3.9
 SONAR_INNER: Final[float] = 0.9
+#: The aperture SONAR_INNER and the controllers' edge-relative bearings were set for (rad; the env's default).
+SONAR_HFOV_SET: Final[float] = math.radians(130.0)
 #: D16's window (steps): the range to one static surface is compared over this many steps, so the
 #: sonar's range noise (0.03 m) shows as ~0.03 m / 1.9 s in the rate, not 0.03 m / 0.1 s.
 CURRENT_WINDOW: Final[int] = 20
@@ -152,13 +157,20 @@ def fit_add(cur: np.ndarray, ex: float, ey: float, m: float) -> None:
 
 
 @nb.njit(cache=True)
+def inner_bearing(hfov: float) -> float:
+    """SONAR_INNER for a fan of ``hfov`` (rad): the same margin inside its edge (Round 15)."""
+    return SONAR_INNER + 0.5 * (hfov - SONAR_HFOV_SET)
+
+
+@nb.njit(cache=True)
 def current_readings(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float,
-                     rate: float, dt: float) -> None:
+                     rate: float, dt: float, hfov: float) -> None:
     """D16's readings: the sonar's nearest return is a static surface's nearest point, so its range closes
     at the sonar's ground velocity along the bearing; the part the AUV's own motion through the water
     (D8's model u, v and the gyro's ``rate``) does not explain, over CURRENT_WINDOW steps of the same
     surface, is the current along that bearing, added to the fit's sums in the gyro's heading frame.
-    ``old``/``new``: the CURRENT_SLOTS, then the ring of residuals (C_RING on)."""
+    ``old``/``new``: the CURRENT_SLOTS, then the ring of residuals (C_RING on); ``hfov``: the sonar's
+    aperture (rad), which places the fan's edge (:func:`inner_bearing`)."""
     k_w, ring = CURRENT_WINDOW, C_RING
     psi, acc, n_ok, head = old[C_PSI] + rate * dt, old[C_ACC], int(old[C_N]), int(old[C_HEAD])
     for k in (C_A11, C_A12, C_A22, C_B1, C_B2, C_MM, C_READINGS):
@@ -166,7 +178,7 @@ def current_readings(old: np.ndarray, new: np.ndarray, d_o: float, bearing: floa
     cb, sb = math.cos(bearing), math.sin(bearing)
     acc -= (u * cb + (v + SONAR_X * rate) * sb) * dt  # the range change its own motion explains
     z = d_o - acc
-    inside = abs(bearing) <= SONAR_INNER and d_o < SONAR_FAR  # a surface's nearest point, not the fan's edge
+    inside = abs(bearing) <= inner_bearing(hfov) and d_o < SONAR_FAR  # a surface's nearest point, not the fan's edge
     jump = abs(z - old[ring + (head - 1) % k_w]) > CURRENT_GATE or abs(bearing - old[C_BEARING]) > CURRENT_TURN
     new[C_BEARING] = bearing
     if not inside or (n_ok > 0 and jump):
@@ -257,6 +269,7 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
     ``old``/``new``: 2 x WALL_SIDE slots (left, right); ``sec``: the sectors' nearest returns (m)."""
     k_s, k_w, psi = sec.shape[0], CURRENT_WINDOW, cur[C_PSI]
     c_psi, s_psi = math.cos(psi), math.sin(psi)
+    c_mid, s_mid = math.cos(psi - 0.5 * rate * dt), math.sin(psi - 0.5 * rate * dt)
     for side in range(2):
         base, sgn, left = side * WALL_SIDE, 1.0 if side == 0 else -1.0, side == 0
         k0, k1, k2 = (k_s - 1, k_s - 2, k_s - 3) if left else (0, 1, 2)
@@ -282,8 +295,9 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
         if ok and n_ok > 0 and abs(turn) > WALL_TURN:
             n_ok = 0  # another surface
         sm = phi + psi if n_ok == 0 else prev + WALL_ALPHA * turn
-        # the head's own displacement through the water (D8's model, the gyro's swing), heading frame
-        dx, dy = turn_point(u * dt, (v + SONAR_X * rate) * dt, c_psi, -s_psi)
+        # the head's own displacement through the water (D8's model, the gyro's swing), heading frame: turned
+        # by the step's mid heading (Round 15; the end heading leaked ~u rate dt / 2 into a turning window)
+        dx, dy = turn_point(u * dt, (v + SONAR_X * rate) * dt, c_mid, -s_mid)
         ax, ay = old[base + W_AX] + dx, old[base + W_AY] + dy
         # the wall point at the three returns' centroid with the head's own displacement through the water
         # added: still over a window of one wall if the water is
@@ -303,3 +317,15 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
                 fit_add(cur, cs, ss, cs * m_x + ss * m_y)
         new[base + W_AX], new[base + W_AY], new[base + W_PHI] = ax, ay, sm
         new[base + W_N], new[base + W_HEAD] = n_ok, head
+
+
+@nb.njit(cache=True)
+def room_side(sec: np.ndarray, hfov: float, cap: float) -> float:
+    """D22 (Round 15): the side of the fan with more lateral room, +1 left, -1 right, 0 a tie: per side the
+    sum over its sectors (``sec``, nearest returns, m) of min(range, ``cap``) x |sin bearing| (the sector's
+    centre), the water beside the path the AUV would sway into; a return beyond ``cap`` counts as open."""
+    room = 0.0
+    k_s = sec.shape[0]
+    for k in range(k_s // 2):  # mirrored pairs (right sector k, left k_s - 1 - k): open water both ways ties
+        room += (min(sec[k_s - 1 - k], cap) - min(sec[k], cap)) * abs(math.sin(sector_centre(k, k_s, hfov)))
+    return 1.0 if room > 0.0 else (-1.0 if room < 0.0 else 0.0)

@@ -35,7 +35,7 @@ def feed(ranges: Sequence[float], bearings: Sequence[float], u: float | Sequence
         new = st.copy()
         r = 0.0 if rates is None else rates[k]
         uk, vk = (u if np.isscalar(u) else u[k]), (v if np.isscalar(v) else v[k])
-        KN.current_readings(st, new, d, b, uk, vk, r, DT)
+        KN.current_readings(st, new, d, b, uk, vk, r, DT, KN.SONAR_HFOV_SET)
         out.append(KN.current_fit(new, prior, floor, sig))
         st = new
     return np.array(out), st

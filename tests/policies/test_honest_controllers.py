@@ -234,7 +234,7 @@ def test_the_auv_reads_sonar_sectors_by_name_and_round_2_is_unchanged_without_th
 
     blocked, clear = sec.copy(), np.full(9, 4.0)
     blocked[4] = clear[4] = 0.3
-    base = DogWalkingConfig(lam0=1, sway_barrier=0.0)
+    base = DogWalkingConfig(lam0=1, sway_barrier=0.0, lambda_room=0.0)  # D22 off: it would go right, Round 15's
     assert sway(base, blocked) == sway(base, clear) > 0.0  # off by default: round 2's command
     guard = base.replace(sector_range=0.6)
     assert sway(guard, clear) > 0.0 and sway(guard, blocked) == 0.0  # the left is blocked behind d_O

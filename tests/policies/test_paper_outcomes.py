@@ -14,6 +14,8 @@ import pytest
 
 from dogwalk import registry
 from dogwalk_env.scenarios import load
+from dogwalk_policies.config import DogWalkingConfig
+from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import EpisodeResult, run_episode
 
 SEED = 0
@@ -27,11 +29,16 @@ _HONEST_CASE2 = pytest.mark.xfail(strict=True, reason="measured: under preset ho
                                   "(success 47.2 s); the paper reports it stuck")
 
 
+#: The paper's lambda rule (Sec. VI-A: the follower's initial choice is left "in all experiments", changed
+#: only by Level 2): dog walking with D22 off (docs/controllers.md, Round 15).
+PAPER_LAMBDA = "dog_walking:lambda_room=0"
+
+
 def _run(policy: str, scenario: str, seed: int = SEED, noise: bool = False, preset: str = "ideal") -> EpisodeResult:
     key = (policy, scenario, seed, noise, preset)
     if key not in _CACHE:
-        _CACHE[key] = run_episode(registry.get(policy), load(scenario), seed, sensor_noise=noise,
-                                  env_kwargs={"preset": preset})
+        spec = dog_walking_spec(DogWalkingConfig(lambda_room=0.0)) if policy == PAPER_LAMBDA else registry.get(policy)
+        _CACHE[key] = run_episode(spec, load(scenario), seed, sensor_noise=noise, env_kwargs={"preset": preset})
     return _CACHE[key]
 
 
@@ -104,7 +111,9 @@ def test_dog_walking_case1_asv_lets_the_auv_lead() -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", PRESETS)
 def test_dog_walking_case3_level2_flips_lambda_before_the_auv_passes(preset: str) -> None:
-    r = _run("dog_walking", "case3", preset=preset)
+    """Under the paper's lambda rule (lam0 left until Level 2 flips it), as the paper reports case 3."""
+    r = _run(PAPER_LAMBDA, "case3", preset=preset)
+    assert r.outcome == "success"
     assert 2 in _levels(r, "asv") and 2 in _levels(r, "auv")
     lams = np.array([rec.lam for rec in r.records["auv"]])
     assert lams[0] == 1.0
@@ -116,6 +125,24 @@ def test_dog_walking_case3_level2_flips_lambda_before_the_auv_passes(preset: str
     assert flip < passed
     # It passed on the right (the roomy side), -y of the cylinder at y = 2.75 - 0.55.
     assert r.auv_poses[passed, 1] < 2.2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", PRESETS)
+def test_dog_walking_case3_goes_right_by_its_own_sonar_with_d22(preset: str) -> None:
+    """The default (D22): at the first avoidance the AUV's fan shows more room on the right of the
+    cylinder, whose centre lies 0.35 m left of the path, so lambda goes to -1 there and the walker
+    never has to yank (no Level 2); it passes on the right."""
+    r = _run("dog_walking", "case3", preset=preset)
+    assert r.outcome == "success"
+    assert 2 not in _levels(r, "asv")
+    lams = np.array([rec.lam for rec in r.records["auv"]])
+    avoiding = np.array([rec.level == 1 for rec in r.records["auv"]])
+    assert lams[0] == 1.0
+    first = int(np.argmax(avoiding))
+    assert avoiding[first] and lams[first] == -1.0 and np.all(lams[:first] == 1.0)
+    passed = int(np.argmax(r.auv_poses[:, 0] > 2.5))
+    assert first < passed and r.auv_poses[passed, 1] < 2.2
 
 
 @pytest.mark.slow
