@@ -224,7 +224,7 @@ class BatchedAUVController(BatchedController):
     """The dog in N tanks (see :class:`dogwalk_policies.dog_walking.AUVController` for the equations).
 
     Args:
-        level2: Read the ASV's Level 2 cue and update lambda (False: fixed lambda, the baseline).
+        level2: Read the ASV's Level 2 cue and update lambda, and choose it by D22 (False: fixed lambda, the baseline).
     """
 
     agent = "auv"

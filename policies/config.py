@@ -180,7 +180,7 @@ class DogWalkingConfig:
             rather than keep lam0 or the side it was last told; not while it reports a Level 2 turn
             (level2_hold), nor in the baseline or without ``lambda_inference`` (lambda fixed at lam0).
             Level 2 still flips lambda during an avoidance (docs/controllers.md, Round 15).
-        level2_hold: How long the AUV reports Level 2 after a flip (s, record only).
+        level2_hold: How long the AUV reports Level 2 after a flip (s; the record's, and D22 does not choose then).
     """
 
     # --- path following

@@ -73,7 +73,7 @@ class AUVController(Controller):
 
     Args:
         fields, dt, safe_area, config: As for :class:`ASVController`.
-        level2: Read the ASV's Level 2 cue and update lambda (False: fixed lambda, the baseline).
+        level2: Read the ASV's Level 2 cue and update lambda, and choose it by D22 (False: fixed lambda, the baseline).
     """
 
     def __init__(self, fields: Mapping[str, slice], dt: float, safe_area: tuple[float, float],
@@ -111,7 +111,7 @@ def mechanism_options(off: frozenset[str] | set[str] | tuple[str, ...] = (), con
 
     * ``weighting``: the ASV's Level 1 weighting, eqs. (5)-(6) (K_P = K_V always);
     * ``algorithm_i``: the ASV's Level 2 turns, Algorithm I and D17's stall yank (the walker never yanks);
-    * ``lambda_inference``: the AUV's reading of that turn, eq. (7) (lambda stays ``lam0``);
+    * ``lambda_inference``: the AUV's reading of that turn, eq. (7), and with it D22's own choice (lambda stays ``lam0``);
     * ``avoidance_memory``: the AUV's avoidance memory (docs/controllers.md): no hold after the sonar
       loses the obstacle (``avoid_hold = 0``), none while it is still near (``d_hold = d_safe``) and no
       remembered return (``memory_range = 0``: D7, D9, D12 and so D11 and D14 off), so eq. (4) acts alone.

@@ -331,7 +331,7 @@ def asv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
 
 @nb.njit(cache=True)
 def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -> tuple:
-    """The dog in N tanks: u^U = O u^U + V u^U + P u^U (eq. (2b)), lambda from Level 2.
+    """The dog in N tanks: u^U = O u^U + V u^U + P u^U (eq. (2b)), lambda from Level 2 and D22.
 
     Args:
         obs: [N, obs_dim] float32 AUV observations. state: [N, AUV_BUF + 3 n1] (not written).

@@ -5,7 +5,7 @@
 # drags the ASV towards that wall, which triggers the Level 2 yaw cue. Passing RIGHT needs
 # y <= 2.2 - 0.367 = 1.833 (0.57 m detour), with 1.83 m of room to the right wall.
 # Expected (docs/paper.md outcome table): baseline stuck; dog walking reaches the target (Level 1, then Level 2 flips
-# lambda to -1).
+# lambda to -1: under the paper's lambda rule, lambda_room=0; with D22 the AUV goes right at its first avoidance).
 name: case3
 description: >-
   Case 3 (paper Section VI): large cylinder (r = 0.55 m) left of the straight path y = 2.4. Avoiding left

@@ -30,7 +30,8 @@ _HONEST_CASE2 = pytest.mark.xfail(strict=True, reason="measured: under preset ho
 
 
 #: The paper's lambda rule (Sec. VI-A: the follower's initial choice is left "in all experiments", changed
-#: only by Level 2): dog walking with D22 off (docs/controllers.md, Round 15).
+#: only by Level 2): dog walking with D22 off (docs/controllers.md, Round 15). A key of this file's cache,
+#: not a registered policy name.
 PAPER_LAMBDA = "dog_walking:lambda_room=0"
 
 

@@ -104,6 +104,34 @@ def test_the_side_is_chosen_once_per_avoidance_not_while_one_is_under_way() -> N
     assert auv.lam == 1.0
 
 
+def test_no_choice_when_eq4_engages_again_during_the_hold() -> None:
+    """The memory's hold (the return still within d_hold, beyond d_safe) is the same avoidance: eq. (4)
+    engaging again from it keeps the side even where the room now lies the other way."""
+    cfg = DogWalkingConfig(launch_clearance=0.0, reverse_room=0.0)
+    auv, f, obs, _ = _meet(cfg, _sectors(0.5, FAR, 0.4))
+    assert auv.lam == -1.0
+    obs[f["sonar_range"]] = 0.5 * (cfg.d_safe + cfg.d_hold)  # beyond d_safe, within d_hold: the hold
+    auv.act(obs)
+    assert int(auv._core.state[0, K.S_M_STATE]) == K.AVOID_HOLD  # the kernel state row (test only)
+    obs[f["sonar_range"]], obs[f["sonar_sectors"]] = 0.4, _sectors(FAR, 0.5, 0.4)  # eq. (4) again
+    auv.act(obs)
+    assert int(auv._core.state[0, K.S_M_STATE]) == K.AVOID_ACTIVE and auv.lam == -1.0
+
+
+def test_the_chosen_side_reaches_eq4_at_once_even_at_the_fans_edge() -> None:
+    """D2 defers a flip while eq. (4)'s return lies alongside (|bearing| >= flip_defer_bearing); a side
+    chosen at an onset is not a flip of a sway under way, so eq. (4) takes it at once: a return at the
+    left edge with the left blocked sways right (deferred, the old left would be zeroed by D3's guard)."""
+    cfg = DogWalkingConfig(launch_clearance=0.0, reverse_room=0.0)
+    auv, f, obs = auv_at_rest(cfg, sonar_range=FAR)
+    auv.act(obs)
+    bearing = cfg.flip_defer_bearing + 0.05
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 0.5, bearing  # beyond reverse_range: D6 leaves it
+    obs[f["sonar_sectors"]] = _sectors(0.5, FAR, FAR)
+    a = auv.act(obs)
+    assert auv.lam == -1.0 and auv.record.extra["lam_o"] == -1.0 and a[1] < 0.0
+
+
 def test_no_choice_while_a_level2_turn_is_being_read() -> None:
     """While the AUV reports Level 2 (a turn just read, level2_hold), the walker's side stands."""
     cfg = DogWalkingConfig(launch_clearance=0.0, reverse_room=0.0)
@@ -123,6 +151,7 @@ def test_lambda_room_is_checked() -> None:
 def test_edge_bearings_follow_the_envs_aperture() -> None:
     """Another aperture moves every edge-relative bearing, and D16's inner bearing, by half its change;
     the default fan leaves them bit for bit; applying it twice changes nothing more."""
+    assert EDGE_BEARINGS == ("flip_defer_bearing", "side_guard_bearing", "memory_bearing", "memory_fan")
     base = DogWalkingConfig()
     same = vehicle_config(dogwalk_env.parallel_env(scenario="case1"), base)
     assert all(getattr(same, n) == getattr(base, n) for n in EDGE_BEARINGS)
@@ -148,6 +177,23 @@ def test_d16_reads_a_return_by_the_fan_it_comes_from() -> None:
         return st[KN.C_READINGS]
     assert readings(HFOV) > 0.0
     assert readings(math.radians(100.0)) == 0.0
+
+
+@pytest.mark.parametrize("hfov_deg,read", [(130.0, True), (100.0, False)])
+def test_the_controller_gives_d16_its_envs_aperture(hfov_deg: float, read: bool) -> None:
+    """Through the controller: the AUV of a 100 deg-fan env (vehicle_config) counts a still return at
+    0.8 rad as the fan's edge, the default fan's AUV reads it as a surface."""
+    env = dogwalk_env.parallel_env(scenario="case1", sonar_hfov_deg=hfov_deg)
+    cfg = vehicle_config(env, DogWalkingConfig(launch_clearance=0.0, reverse_room=0.0))
+    f = env.observation_fields("auv")
+    auv = AUVController(f, CONTROL_DT, SAFE_AREA, cfg)
+    obs = np.zeros(env.observation_space("auv").shape, dtype=np.float32)
+    obs[f["tag_detected"]], obs[f["depth"]] = 1.0, cfg.depth_ref
+    obs[f["sonar_sectors"]] = env.config.sonar_max_range
+    obs[f["sonar_range"]], obs[f["sonar_bearing"]] = 1.0, 0.8
+    for _ in range(KN.CURRENT_WINDOW + 2):
+        auv.act(obs)
+    assert (auv._core.state[0, K.S_CUR + KN.C_READINGS] > 0.0) == read  # the kernel state row (test only)
 
 
 def test_wall_displacement_is_turned_by_the_mid_step_heading() -> None:
