@@ -1,7 +1,9 @@
-"""Helpers shared by the benchmark scripts: the row format and the JSON writer."""
+"""Helpers shared by the benchmark scripts: the row format, the JSON writer, and the training tanks a
+controller diagnostic runs on."""
 
 from __future__ import annotations
 
+import argparse
 import json
 from typing import Any
 
@@ -23,3 +25,19 @@ def write_json(path: str | None, records: list[dict[str, Any]]) -> None:
     if path:
         with open(path, "w", encoding="utf-8") as fh:
             json.dump(records, fh, indent=2)
+
+
+def training_tanks(description: str) -> tuple[dict[str, Any], list[int], list[Any]]:
+    """The command line of a tank-by-tank diagnostic (``--set FIELD=VALUE ...``, ``--first``,
+    ``--episodes``): (the DogWalkingConfig overrides, the seeds, the training family's 1-3 obstacle
+    tanks: seed 0, ``random``, tank i with seed i)."""
+    from dogwalk.families import random_tank
+    from tune_controllers import _pairs  # FIELD=VALUE words, as tune_controllers.py reads them
+
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--set", nargs="*", default=[], help="DogWalkingConfig overrides, field=value")
+    ap.add_argument("--first", type=int, default=0)
+    ap.add_argument("--episodes", type=int, default=500)
+    args = ap.parse_args()
+    seeds = list(range(args.first, args.first + args.episodes))
+    return _pairs(args.set), seeds, [random_tank(0, i, (1, 3)) for i in seeds]

@@ -8,16 +8,14 @@ truth, read for this diagnosis only.
 
 from __future__ import annotations
 
-import argparse
 from collections import Counter
 
 import numpy as np
 
-from dogwalk.families import random_tank
 from dogwalk_policies.config import DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
-from tune_controllers import _pairs  # FIELD=VALUE words, as tune_controllers.py reads them (benchmarks/ is on the path)
+from common import training_tanks  # benchmarks/ is on the path
 
 STEPS, AHEAD = 1300, 0.6  # the longest episode (120 s at 10 Hz, with margin); the distance reported (m)
 
@@ -40,15 +38,9 @@ def _run(cfg: DogWalkingConfig, tanks: list, seeds: list[int]) -> tuple[list[str
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--set", nargs="*", default=[], help="DogWalkingConfig overrides, field=value")
-    ap.add_argument("--first", type=int, default=0)
-    ap.add_argument("--episodes", type=int, default=500)
-    args = ap.parse_args()
-    seeds = list(range(args.first, args.first + args.episodes))
-    tanks = [random_tank(0, i, (1, 3)) for i in seeds]
+    changes, seeds, tanks = training_tanks(__doc__.splitlines()[0])
     before, _ = _run(DogWalkingConfig(), tanks, seeds)
-    after, ahead = _run(DogWalkingConfig().replace(**_pairs(args.set)), tanks, seeds)
+    after, ahead = _run(DogWalkingConfig().replace(**changes), tanks, seeds)
     for (a, b), k in sorted(Counter(zip(before, after)).items()):
         print(f"{a:>16s} -> {b:<16s} {k}")
     lost = [i for i, (a, b) in enumerate(zip(before, after)) if a == "success" and b == "timeout"]

@@ -8,30 +8,22 @@ about 20 s).
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections import Counter
 
 import numpy as np
 
-from dogwalk.families import random_tank
 from dogwalk_policies.config import DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
-from tune_controllers import _pairs  # FIELD=VALUE words, as tune_controllers.py reads them (benchmarks/ is on the path)
+from common import training_tanks  # benchmarks/ is on the path
 
 STEPS, LAST = 1202, 300  # the 120 s limit at 10 Hz, with margin; the last 30 s
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--set", nargs="*", default=[], help="DogWalkingConfig overrides, field=value")
-    ap.add_argument("--first", type=int, default=0)
-    ap.add_argument("--episodes", type=int, default=500)
-    args = ap.parse_args()
-    cfg = DogWalkingConfig().replace(**_pairs(args.set))
-    seeds = list(range(args.first, args.first + args.episodes))
-    tanks = [random_tank(0, i, (1, 3)) for i in seeds]
+    changes, seeds, tanks = training_tanks(__doc__.splitlines()[0])
+    cfg = DogWalkingConfig().replace(**changes)
     n = len(tanks)
     pose = np.full((STEPS, n, 3), np.nan)  # AUV x, y, yaw
     lam, avoiding = np.zeros((STEPS, n)), np.zeros((STEPS, n))
@@ -43,7 +35,7 @@ def main() -> None:
             lam[t], avoiding[t] = rec[:, 1], rec[:, 3]
 
     results = run_episodes(dog_walking_spec(cfg), tanks, seeds, observer=observer, env_kwargs={"preset": "honest"})
-    print(dict(Counter(r.outcome for r in results)), "of", n, "tanks", args.set or "(defaults)")
+    print(dict(Counter(r.outcome for r in results)), "of", n, "tanks", changes or "(defaults)")
     sides, near, moved, busy, home = Counter(), [], [], [], 0
     for i, r in enumerate(results):
         if r.outcome != "timeout":

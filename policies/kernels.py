@@ -383,7 +383,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             1.0, p[U_SAFE_X], p[U_SAFE_Y], p[U_XI_SURGE], p[U_XI_SWAY], p[U_DAMPING], p[U_YAW_GAIN],
             p[U_YAW_MAX], p[U_DT], p[U_RHO])  # up camera: +x_n = the AUV's left = +sway
         ns[SU_V_HAS] = 1.0 if v_has else 0.0
-        d_o = np.float64(o[ix[G_SONAR]])
+        d_o, bearing = np.float64(o[ix[G_SONAR]]), np.float64(o[ix[G_BEARING]])
         m_state, m_left = avoid_update(d_o, p[U_D_SAFE], int(s[S_M_LEFT]), int(s[S_M_STATE]), int(p[U_N_HOLD]),
                                        p[U_D_HOLD])
         ns[S_M_STATE], ns[S_M_LEFT] = m_state, m_left
@@ -397,8 +397,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
         lam = picked if picked != 0.0 else lam
         ns[S_LAM] = lam
         # A flip reaches the repulsion only once it cannot reverse a held sway into the obstacle.
-        lam_o = lam if picked != 0.0 else repulsion_lambda(lam, s[S_LAM_O], m_state, np.float64(o[ix[G_BEARING]]),
-                                                          p[U_DEFER_BEARING])
+        lam_o = lam if picked != 0.0 else repulsion_lambda(lam, s[S_LAM_O], m_state, bearing, p[U_DEFER_BEARING])
         ns[S_LAM_O] = lam_o
         if m_state == AVOID_ACTIVE:  # eq. (4) (docs/paper.md R1-R2)
             o_surge, o_sway = obstacle_repulsion(d_o, p[U_D_SAFE], p[U_ALPHA], p[U_O_X], p[U_O_Y], lam_o)
@@ -406,7 +405,6 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             o_surge, o_sway = held_repulsion(p[U_O_Y], lam_o)
         else:
             o_surge, o_sway = 0.0, 0.0
-        bearing = np.float64(o[ix[G_BEARING]])
         if m_state == AVOID_ACTIVE and o_sway * bearing > 0.0 and abs(bearing) >= p[U_REVERSE_BEARING] \
                 and d_o <= p[U_REVERSE_RANGE]:
             o_sway = -o_sway  # eq. (4) would sway toward the side its return lies on: away from it (D6)
