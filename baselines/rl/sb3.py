@@ -283,6 +283,7 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
     """
     require_rl()
     import torch
+    from stable_baselines3.common.logger import Logger
 
     if resume is not None:
         out = Path(resume)
@@ -330,6 +331,9 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
         else:
             kwargs.update(batch_size=config.batch_size)
         model = algo("MlpPolicy", venv, **kwargs)
+    # SB3's default logger makes an empty SB3-<time> folder in the temp dir on every learn(); this run
+    # logs through its own callback (learning_curve.csv), so SB3's logger gets no outputs and no folder.
+    model.set_logger(Logger(folder=None, output_formats=[]))
     remaining = max(config.timesteps - model.num_timesteps, 0)
     tracker = _callback(config, out, wall_offset, partner)
     if remaining:

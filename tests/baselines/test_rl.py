@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import json
+import tempfile
 
 import numpy as np
 import pytest
@@ -151,12 +152,17 @@ def test_wrapper_in_dummy_and_subproc_vec_envs_agree():
 
 
 @pytest.mark.slow
-def test_training_run_saves_reloads_resumes_and_evaluates(tmp_path):
+def test_training_run_saves_reloads_resumes_and_evaluates(tmp_path, monkeypatch):
     short = write_short_scenario(tmp_path, 8.0, base="case1")
     out = tmp_path / "run"
     config = TrainConfig(agent="auv", algo="ppo", scenarios=(str(short),), timesteps=2048, n_envs=4, n_steps=128,
                          batch_size=64, eval_every=1024, eval_episodes=2, out=str(out), seed=3)
+    temp = tmp_path / "temp"  # where SB3's default logger would make an empty SB3-<time> folder per learn()
+    temp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
     train(config)
+    assert list(temp.glob("SB3-*")) == []
     for name in ("config.json", "model.zip", "learning_curve.csv", "learning_curve.png"):
         assert (out / name).exists(), name
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
