@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import hashlib
 import io
@@ -25,6 +26,7 @@ import json
 import os
 import pickle
 import pickletools
+import shutil
 import sys
 import tempfile
 import time
@@ -104,6 +106,8 @@ def _warn_once(key: str, message: str) -> None:
 def _fallback_dir() -> str:
     if _state["fallback"] is None:
         _state["fallback"] = tempfile.mkdtemp(prefix="dogwalk_env-numba-")
+        # This process's alone (the warning says so): removed at exit, not left in the temp dir per run.
+        atexit.register(shutil.rmtree, _state["fallback"], ignore_errors=True)
     return str(_state["fallback"])
 
 

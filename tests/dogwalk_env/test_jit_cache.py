@@ -38,8 +38,10 @@ def _probe_files(target: Path) -> list[Path]:
     return files
 
 
-def _run(home: Path) -> subprocess.CompletedProcess:
+def _run(home: Path, temp: Path | None = None) -> subprocess.CompletedProcess:
     env = {**os.environ, "XDG_CACHE_HOME": str(home)}
+    if temp is not None:
+        env["TMPDIR"] = str(temp)
     env.pop("NUMBA_CACHE_DIR", None)
     return subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, env=env, timeout=300)
 
@@ -96,10 +98,13 @@ def test_an_unwritable_cache_folder_is_not_fatal(tmp_path: Path) -> None:
     folder for the process, with a one-line warning, instead of numba's 'no locator available'."""
     blocker = tmp_path / "not_a_dir"
     blocker.write_text("x")
-    out = _run(blocker)
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    out = _run(blocker, temp)
     assert out.returncode == 0, out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "dogwalk_env: warning: cannot write the kernel cache" in lines[0]
+    assert str(temp) in lines[0] and list(temp.iterdir()) == []  # the process's folder went with it
     assert out.stdout.strip() == repr(lidar_wall_distance(1.0, 2.0, 0.3, 36, 10.0, 5.0, 4.0)[0])
 
 
