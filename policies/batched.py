@@ -107,7 +107,7 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "launch_close": cfg.launch_close, "launch_latch": float(cfg.launch_latch), "cur_prior": cfg.current_prior,
         "cur_floor": cfg.current_floor, "cur_comp": cfg.current_compensation,
         "cur_z": cfg.current_z, "cur_walls": float(cfg.current_walls), "sonar_beams": cfg.sonar_beams,
-        "lam_room": cfg.lambda_room,
+        "lam_room": cfg.lambda_room, "recarry": float(cfg.current_recarry),
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

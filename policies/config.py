@@ -166,6 +166,11 @@ class DogWalkingConfig:
             thrust moves over the ground as commanded; and D16's fit counts as none unless it lies more
             than current_z standard errors (by its readings' own scatter) from none (0 = no test).
             The test is a gate chosen on the training tanks, not a calibrated significance level.
+        current_recarry: D23 (Round 16): when D16's estimate changes, every dead-reckoned point (D7's and
+            D9's remembered returns, D15's launch point) is moved by the change x its age, as if carried
+            with the latest estimate all along (a current is steady in the tank: the fit's own premise).
+            Without it a point keeps the drift of the estimates it was carried with, the first seconds'
+            included (Rounds 8-15).
         current_walls, sonar_beams: D21 (Round 13; Round 14's chord and window): a flat wall beside the
             AUV in the three outer sectors of a side (their edge beams, at bearings the sonar's
             sonar_beams and sonar_hfov fix) adds readings of the current along its normal to D16's fit:
@@ -261,6 +266,7 @@ class DogWalkingConfig:
     launch_latch: bool = False  # Round 14 (True in Rounds 9-13)
     lambda_room: float = 1.0  # D22, Round 15 (training tanks; 0 before)
     current_prior: float = 0.5  # D20, Round 12 (D16, Rounds 8-11: 20 readings)
+    current_recarry: bool = True  # D23, Round 16 (training tanks; off before)
     current_floor: float = 0.01  # D16: m/s
     current_compensation: float = 1.0  # D20, Round 12 (0 before)
     current_z: float = 2.0  # D20, Round 12 (0 before)
@@ -337,7 +343,7 @@ class DogWalkingConfig:
             raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
         if self.memory_push_pool not in ("max", "sum"):
             raise ValueError(f"memory_push_pool must be 'max' or 'sum', got {self.memory_push_pool!r}")
-        for name in ("sector_memory", "memory_map", "launch_latch", "current_walls", "match_vehicle"):
+        for name in ("sector_memory", "memory_map", "launch_latch", "current_walls", "current_recarry", "match_vehicle"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name, size in (("memory_box", 3), ("auv_speed", 2)):

@@ -36,7 +36,7 @@ from dogwalk_policies.kernels_core import (  # noqa: F401 (re-exported: the bloc
     repulsion_lambda, return_memory, reverse_room, sector_centre, sector_sides, side_clearances, sign, stall_update,
     sway_barrier, wrap, zone_code)
 from dogwalk_policies.kernels_nav import (C_CX, C_CY, CURRENT_SLOTS, CURRENT_WINDOW, WALL_SIDE, behind_launch, current_fit,
-                                          current_offset, current_readings, launch_guard, room_side, wall_update)
+                                          current_offset, current_readings, current_shift, launch_guard, room_side, wall_update)
 
 # The simulator's kernel cache (one per source version, for every clone), not numba's per-checkout __pycache__.
 register_root(Path(__file__).resolve().parent, KERNEL_FILES)
@@ -199,7 +199,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
     "push_c", "push_gain", "map", "room", "room_close", "barrier", "margin", "mem_spacing", "mem_blend", "push_pool",
-    "launch", "launch_rate", "launch_close", "launch_latch", "cur_prior", "cur_floor", "cur_comp", "cur_z", "cur_walls", "sonar_beams", "lam_room",
+    "launch", "launch_rate", "launch_close", "launch_latch", "cur_prior", "cur_floor", "cur_comp", "cur_z", "cur_walls", "sonar_beams", "lam_room", "recarry",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -209,7 +209,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
  U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_MARGIN, U_MEM_SPACING, U_MEM_BLEND, U_PUSH_POOL,
- U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_LAUNCH_LATCH, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z, U_CUR_WALLS, U_BEAMS, U_LAM_ROOM) = range(len(AUV_PARAMS))
+ U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_LAUNCH_LATCH, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z, U_CUR_WALLS, U_BEAMS, U_LAM_ROOM, U_RECARRY) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -220,7 +220,7 @@ AUV_STATE: Final[tuple[str, ...]] = (
     "r_x", "r_y", "r_left", "last_surge", "last_sway", "l_x", "l_y", "l_left",
     "dr_u", "dr_v", "dr_fu", "dr_fv",
     *(f"pm_{side}{k}_{c}" for side in "lr" for k in range(MAX_MEMORY_POINTS) for c in "xyn"), "room",
-    "launch_x", "launch_y", "launch_phi", "launch_off", *(f"cur_{k}" for k in CURRENT_SLOTS), *(f"cur_z{k}" for k in range(CURRENT_WINDOW)),
+    "launch_x", "launch_y", "launch_phi", "launch_age", "launch_off", *(f"cur_{k}" for k in CURRENT_SLOTS), *(f"cur_z{k}" for k in range(CURRENT_WINDOW)),
     *(f"wall_{k}" for k in range(2 * WALL_SIDE)))
 (SU_V_SURGE, SU_V_SWAY, SU_V_HAS, SU_V_PX, SU_V_PY,
  S_D_I, S_LAM, S_D_FLIPS, S_D_LAST, S_M_LEFT, S_M_STATE, S_L2_LEFT,
@@ -229,8 +229,8 @@ AUV_STATE: Final[tuple[str, ...]] = (
  S_DR_U, S_DR_V, S_DR_FU, S_DR_FV) = range(AUV_STATE.index("dr_fv") + 1)
 S_PM: Final[int] = S_DR_FV + 1  # D9: MAX_MEMORY_POINTS x (x, y, steps left) per side, left first
 S_ROOM: Final[int] = S_PM + 6 * MAX_MEMORY_POINTS  # D13: water behind the stern it has come through (m)
-S_LAUNCH, S_LAUNCH_OFF = S_ROOM + 1, S_ROOM + 4  # D15's launch point and heading; 1 once a current is seen (launch_latch)
-S_CUR: Final[int] = S_ROOM + 5  # D16's current estimate
+S_LAUNCH, S_LAUNCH_OFF = S_ROOM + 1, S_ROOM + 5  # D15's launch point, heading, age; 1 once a current is seen (launch_latch)
+S_CUR: Final[int] = S_ROOM + 6  # D16's current estimate
 S_WALL: Final[int] = S_CUR + len(CURRENT_SLOTS) + CURRENT_WINDOW  # D21's walls, left then right
 AUV_BUF: Final[int] = len(AUV_STATE)
 AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold", "lam_o")
@@ -438,12 +438,14 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                                              p[U_DR_DQ_U], p[U_DR_LAG], p[U_DT], a_u)
             (ns[S_DR_V], ns[S_DR_FV], v_dr) = model_velocity(s[S_DR_V], s[S_DR_FV], v_dr, p[U_DR_M_V], p[U_DR_DL_V],
                                                              p[U_DR_DQ_V], p[U_DR_LAG], p[U_DT], a_v)
+        sh_x, sh_y = 0.0, 0.0  # D23: no change of the current estimate, nothing re-carried
         if p[U_CUR_PRIOR] > 0.0:  # D16: the current its sonar's static returns show, added to its water velocity
             current_readings(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_HFOV])
             if p[U_CUR_WALLS] > 0.5 and use_sectors:  # D21: a wall beside it shows the current across the heading
                 wall_update(s[S_WALL:], ns[S_WALL:], ns[S_CUR:], sec, int(p[U_BEAMS]), p[U_HFOV], u_dr, v_dr, rate, p[U_DT])
             c_x, c_y = current_fit(ns[S_CUR:], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])
             u_dr, v_dr = u_dr + c_x, v_dr + c_y
+            sh_x, sh_y = current_shift(s[S_CUR:], ns[S_CUR:], rate, p[U_DT], p[U_RECARRY] > 0.5)  # D23: re-carried
             if p[U_LAUNCH_LATCH] > 0.5 and (c_x != 0.0 or c_y != 0.0):  # Rounds 9-13: D15 off in a current
                 ns[S_LAUNCH_OFF] = 1.0
         blk_l, blk_r = False, False  # a remembered point beside the hull blocks that side
@@ -451,7 +453,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             f_r, f_b = (feed_l_r, feed_l_b) if side > 0.0 else (feed_r_r, feed_r_b)
             m_x, m_y, m_n = return_memory(f_r, f_b, side, s[slot], s[slot + 1], int(s[slot + 2]), u_dr, v_dr,
                                           rate, p[U_DT], p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]),
-                                          p[U_MEM_BACK])
+                                          p[U_MEM_BACK], sh_x, sh_y)
             ns[slot], ns[slot + 1], ns[slot + 2] = m_x, m_y, m_n
             beside = memory_side(m_x, m_y, m_n, d_o, p[U_MEM_FRONT], p[U_MEM_BACK], p[U_MEM_SIDE], p[U_FAN_HALF])
             if v_sway * beside > 0.0 and not (blk_l if beside > 0.0 else blk_r):  # once per side
@@ -465,8 +467,8 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                 f_r, f_b = (feed_l_r, feed_l_b) if side > 0.0 else (feed_r_r, feed_r_b)
                 end = base + 3 * MAX_MEMORY_POINTS
                 beside, _ = point_memory(s[base:end], ns[base:end], f_r, f_b, side, u_dr, v_dr, rate, p[U_DT],
-                                         p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]), p[U_MEM_BACK], d_o,
-                                         p[U_MEM_FRONT], p[U_MEM_SIDE], p[U_FAN_HALF], k_pts, p[U_MEM_SPACING], p[U_MEM_BLEND])
+                                         p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]), p[U_MEM_BACK], d_o, p[U_MEM_FRONT],
+                                         p[U_MEM_SIDE], p[U_FAN_HALF], k_pts, p[U_MEM_SPACING], p[U_MEM_BLEND], sh_x, sh_y)
                 if use_sectors and p[U_MAP] > 0.5:  # D12: every sector's return on this side is stored too
                     for k in range(SONAR_SECTORS):
                         b_k = sector_centre(k, SONAR_SECTORS, p[U_HFOV])
@@ -497,7 +499,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
             surge = max(surge, 0.0) if ns[S_ROOM] <= 0.0 and d_o > p[U_ROOM_CLOSE] else surge
         if launch_on:  # D15: behind and beside its launch point is water its sonar never saw
             surge, sway = launch_guard(s[S_LAUNCH:], ns[S_LAUNCH:], surge, sway, u_dr, v_dr, rate, p[U_DT],
-                                       p[U_LAUNCH], p[U_LAUNCH_RATE], p[U_U_SCALE], p[U_V_SCALE], bounds)
+                                       p[U_LAUNCH], p[U_LAUNCH_RATE], p[U_U_SCALE], p[U_V_SCALE], bounds, sh_x, sh_y)
         avoiding = m_state == AVOID_ACTIVE or m_state == AVOID_HOLD
         heave, roll, pitch = depth_attitude_hold(np.float64(o[ix[G_DEPTH]]), np.float64(o[ix[G_ROLL]]), np.float64(o[ix[G_PITCH]]),
                                                  p[U_DEPTH_REF], p[U_DEPTH_KP], p[U_ATT_KP])

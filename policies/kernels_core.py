@@ -169,7 +169,8 @@ def repulsion_lambda(lam: float, lam_o: float, m_state: int, bearing: float, def
 # --------------------------------------------------------------------------------------------------
 @nb.njit(cache=True)
 def return_memory(d_o: float, bearing: float, side: float, mx: float, my: float, left: int, u: float, v: float,
-                  r: float, dt: float, d_mem: float, b_mem: float, n_mem: int, x_back: float) -> tuple:
+                  r: float, dt: float, d_mem: float, b_mem: float, n_mem: int, x_back: float, shift_x: float = 0.0,
+                  shift_y: float = 0.0) -> tuple:
     """(mx, my, left): the last close sonar return on ``side`` (+1 left, -1 right) in the body frame (FLU, m,
     sonar origin); one memory per side, so a wall seen on one side does not erase an obstacle on the other.
 
@@ -178,12 +179,15 @@ def return_memory(d_o: float, bearing: float, side: float, mx: float, my: float,
     view the stored point is carried by the AUV's own motion, dead-reckoned from the velocity it commanded
     last step (``u``, ``v`` m/s: the env's velocity loop without a DVL tracks its command open loop) and the
     gyro's yaw rate ``r``, for ``n_mem`` steps or until it lies more than ``x_back`` behind. No pose, no map.
+    ``shift_x``, ``shift_y`` (m per step of the point's age): D23's re-carry (:func:`kernels_nav.current_shift`).
     """
     if at_fan_edge(d_o, bearing, side, d_mem, b_mem):
         return d_o * math.cos(bearing), d_o * math.sin(bearing), n_mem
     if left <= 0:
         return mx, my, 0
-    return carry_point(mx, my, left, u, v, math.cos(r * dt), math.sin(r * dt), dt, x_back)
+    age = n_mem - left
+    return carry_point(mx - shift_x * age, my - shift_y * age, left, u, v, math.cos(r * dt), math.sin(r * dt), dt,
+                       x_back)
 
 
 @nb.njit(cache=True)
@@ -352,17 +356,18 @@ def model_velocity(vel: float, thrust: float, command: float, mass: float, d_lin
 def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, side: float,
                  u: float, v: float, rate: float, dt: float, d_mem: float, b_mem: float, n_mem: int,
                  x_back: float, d_o: float, x_front: float, y_side: float, fan_half: float,
-                 k_pts: int, spacing: float, blend: float) -> tuple[float, float]:
+                 k_pts: int, spacing: float, blend: float, shift_x: float = 0.0,
+                 shift_y: float = 0.0) -> tuple[float, float]:
     """D9 (Round 5): ``k_pts`` more remembered points per side, kept besides D7's one. Every live point
     (x, y, steps left in ``old``, written to ``new``) is carried as D7's is (:func:`carry_point`); the
     return D7 is fed (r, bearing), if it is at this side's fan edge, is stored by :func:`point_feed`
-    (``spacing``, ``blend``: D19). Returns (side if some point lies beside
-    the hull unseen (nearest return ``d_o``) else 0, its x)."""
+    (``spacing``, ``blend``: D19); ``shift_x``, ``shift_y``: D23's re-carry, as :func:`return_memory`'s.
+    Returns (side if some point lies beside the hull unseen (nearest return ``d_o``) else 0, its x)."""
     c, sn = math.cos(rate * dt), math.sin(rate * dt)
     for k in range(k_pts):
         x, y, n = old[3 * k], old[3 * k + 1], int(old[3 * k + 2])
         if n > 0:
-            x, y, n = carry_point(x, y, n, u, v, c, sn, dt, x_back)
+            x, y, n = carry_point(x - shift_x * (n_mem - n), y - shift_y * (n_mem - n), n, u, v, c, sn, dt, x_back)
         new[3 * k], new[3 * k + 1], new[3 * k + 2] = x, y, n
     if at_fan_edge(r, bearing, side, d_mem, b_mem):
         point_feed(new, r, bearing, n_mem, k_pts, spacing, blend)

@@ -53,17 +53,20 @@ def footprint_corner(k: int) -> tuple[float, float]:
 @nb.njit(cache=True)
 def launch_guard(old: np.ndarray, new: np.ndarray, surge: float, sway: float, u: float, v: float, rate: float,
                  dt: float, radius: float, gain: float, u_scale: float, v_scale: float,
-                 bounds: np.ndarray) -> tuple[float, float]:
+                 bounds: np.ndarray, shift_x: float = 0.0, shift_y: float = 0.0) -> tuple[float, float]:
     """D15: (surge, sway) such that no hull corner behind the launch point's beam line moves further than
     ``radius`` (m) from it faster than ``gain`` x its margin (m/s), by the AUV's own model velocity (u, v)
     and the gyro's ``rate``: its sonar looks ahead, so the water behind and beside where it was launched
-    is unseen. ``old``/``new``: the launch point (x, y from the hull's centre, m) and heading (rad from
-    the bow), carried by the same dead reckoning as the memory; all zero at the start. The command is
-    the nearest (in m/s) that keeps every corner's bound (:func:`nearest_within`); ``bounds`` is a [4, 3]
-    scratch array for them (the caller's, so the step path allocates nothing)."""
-    x, y = turn_point(old[0] - u * dt, old[1] - v * dt, math.cos(rate * dt), math.sin(rate * dt))
+    is unseen. ``old``/``new``: the launch point (x, y from the hull's centre, m), heading (rad from the
+    bow) and age (steps), carried by the same dead reckoning as the memory (with D23's re-carry ``shift_x``,
+    ``shift_y``, m per step of age); all zero at the start. The command is the nearest (in m/s) that keeps
+    every corner's bound (:func:`nearest_within`); ``bounds`` is a [4, 3] scratch array for them (the
+    caller's, so the step path allocates nothing)."""
+    age = old[3]
+    x, y = turn_point(old[0] - shift_x * age - u * dt, old[1] - shift_y * age - v * dt, math.cos(rate * dt),
+                      math.sin(rate * dt))
     phi = wrap(old[2] - rate * dt)
-    new[0], new[1], new[2] = x, y, phi
+    new[0], new[1], new[2], new[3] = x, y, phi, age + 1.0
     cu, cv = surge * u_scale, sway * v_scale  # m/s, where the bounds are
     if not behind_launch(new):  # past the launch line (most of an episode): nothing to bound
         return cu / u_scale, cv / v_scale
@@ -213,6 +216,20 @@ def current_fit(new: np.ndarray, prior: float, floor: float, sig: float) -> tupl
             cx, cy = 0.0, 0.0
     new[C_CX], new[C_CY] = turn_point(cx, cy, math.cos(psi), math.sin(psi))  # heading frame -> body
     return new[C_CX], new[C_CY]
+
+
+@nb.njit(cache=True)
+def current_shift(old: np.ndarray, new: np.ndarray, rate: float, dt: float, on: bool) -> tuple[float, float]:
+    """D23 (Round 16): the change of D16's estimate over the step (``old``/``new``: the CURRENT_SLOTS) x dt
+    (m per step of a point's age), in the frame the step's velocity is taken in (the body's at the step's
+    end, as :func:`kernels_core.carry_point` takes it). A current is steady in the tank (the fit's own
+    premise), so a point carried for its age with the estimates before is off by their difference from the
+    latest; re-carried by this each step, every dead-reckoned point (D7, D9, D15) has moved with the latest
+    estimate all along. Zero when not ``on``."""
+    if not on:
+        return 0.0, 0.0
+    o_x, o_y = turn_point(old[C_CX], old[C_CY], math.cos(rate * dt), math.sin(rate * dt))  # into the new frame
+    return (new[C_CX] - o_x) * dt, (new[C_CY] - o_y) * dt
 
 
 @nb.njit(cache=True)

@@ -24,11 +24,12 @@ L, B = KC.HULL_HALF_LENGTH, KC.HULL_HALF_BEAM
 
 def guard(surge: float, sway: float, old: tuple[float, float, float] = (0.0, 0.0, 0.0), u: float = 0.0,
           v: float = 0.0, rate: float = 0.0) -> tuple[tuple[float, float], np.ndarray]:
-    """launch_guard at the test's radius, gain and scales: (surge, sway) and the carried launch state."""
-    new = np.zeros(3)
-    out = KN.launch_guard(np.array(old, dtype=float), new, surge, sway, u, v, rate, DT, RADIUS, GAIN, US, VS,
-                          np.empty((4, 3)))
-    return out, new
+    """launch_guard at the test's radius, gain and scales: (surge, sway) and the carried launch state
+    (x, y, heading; its fourth slot, the age D23 reads, starts at 0)."""
+    new = np.zeros(4)
+    out = KN.launch_guard(np.array((*old, 0.0), dtype=float), new, surge, sway, u, v, rate, DT, RADIUS, GAIN, US,
+                          VS, np.empty((4, 3)))
+    return out, new[:3]
 
 
 def radial(cmd: tuple[float, float], corner: tuple[float, float], launch: tuple[float, float]) -> float:
