@@ -266,11 +266,11 @@ class DogWalkingConfig:
     launch_latch: bool = False  # Round 14 (True in Rounds 9-13)
     lambda_room: float = 1.0  # D22, Round 15 (training tanks; 0 before)
     current_prior: float = 0.5  # D20, Round 12 (D16, Rounds 8-11: 20 readings)
-    current_recarry: bool = True  # D23, Round 16 (training tanks; off before)
     current_floor: float = 0.01  # D16: m/s
     current_compensation: float = 1.0  # D20, Round 12 (0 before)
     current_z: float = 2.0  # D20, Round 12 (0 before)
     current_walls: bool = True  # D21, Round 13 (off before)
+    current_recarry: bool = True  # D23, Round 16 (training tanks; off before)
     sonar_beams: int = 64  # the sonar's beams (env sonar_beams): D21 reads the sectors' edge beams
     match_vehicle: bool = True  # Round 12: vehicle_config sets what the env's AUV dictates
     level2_hold: float = 2.0
@@ -343,7 +343,8 @@ class DogWalkingConfig:
             raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
         if self.memory_push_pool not in ("max", "sum"):
             raise ValueError(f"memory_push_pool must be 'max' or 'sum', got {self.memory_push_pool!r}")
-        for name in ("sector_memory", "memory_map", "launch_latch", "current_walls", "current_recarry", "match_vehicle"):
+        for name in ("sector_memory", "memory_map", "launch_latch", "current_walls", "current_recarry",
+                     "match_vehicle"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name, size in (("memory_box", 3), ("auv_speed", 2)):

@@ -175,8 +175,7 @@ ASV_STATE: Final[tuple[str, ...]] = (
     "w_i", "w_total", "w_count", "w_step", "w_k", "w_weighted",
     "t_left", "t_cool", "t_mu", "t_fired", "w_safe_run", "st_best", "st_count", "st_fired",
 )
-(S_HAS_SEG, S_SEG_X, S_SEG_Y, S_WP_X, S_WP_Y, S_HEADING,
- SA_V_SURGE, SA_V_SWAY, SA_V_HAS, SA_V_PX, SA_V_PY,
+(S_HAS_SEG, S_SEG_X, S_SEG_Y, S_WP_X, S_WP_Y, S_HEADING, SA_V_SURGE, SA_V_SWAY, SA_V_HAS, SA_V_PX, SA_V_PY,
  S_W_I, S_W_TOTAL, S_W_COUNT, S_W_STEP, S_W_K, S_W_WEIGHTED,
  S_T_LEFT, S_T_COOL, S_T_MU, S_T_FIRED, S_W_SAFE_RUN, S_ST_BEST, S_ST_COUNT, S_ST_FIRED) = range(len(ASV_STATE))
 ASV_BUF: Final[int] = len(ASV_STATE)
@@ -229,8 +228,8 @@ AUV_STATE: Final[tuple[str, ...]] = (
  S_DR_U, S_DR_V, S_DR_FU, S_DR_FV) = range(AUV_STATE.index("dr_fv") + 1)
 S_PM: Final[int] = S_DR_FV + 1  # D9: MAX_MEMORY_POINTS x (x, y, steps left) per side, left first
 S_ROOM: Final[int] = S_PM + 6 * MAX_MEMORY_POINTS  # D13: water behind the stern it has come through (m)
-S_LAUNCH, S_LAUNCH_OFF = S_ROOM + 1, S_ROOM + 5  # D15's launch point, heading, age; 1 once a current is seen (launch_latch)
-S_CUR: Final[int] = S_ROOM + 6  # D16's current estimate
+S_LAUNCH, S_LAUNCH_OFF = AUV_STATE.index("launch_x"), AUV_STATE.index("launch_off")  # D15's point, heading, age; latch
+S_CUR: Final[int] = AUV_STATE.index("cur_psi")  # D16's current estimate
 S_WALL: Final[int] = S_CUR + len(CURRENT_SLOTS) + CURRENT_WINDOW  # D21's walls, left then right
 AUV_BUF: Final[int] = len(AUV_STATE)
 AUV_RECORD: Final[tuple[str, ...]] = ("level", "lam", "zone", "avoiding", "d_o", "yaw_change", "hold", "lam_o")
@@ -438,7 +437,7 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                                              p[U_DR_DQ_U], p[U_DR_LAG], p[U_DT], a_u)
             (ns[S_DR_V], ns[S_DR_FV], v_dr) = model_velocity(s[S_DR_V], s[S_DR_FV], v_dr, p[U_DR_M_V], p[U_DR_DL_V],
                                                              p[U_DR_DQ_V], p[U_DR_LAG], p[U_DT], a_v)
-        sh_x, sh_y = 0.0, 0.0  # D23: no change of the current estimate, nothing re-carried
+        sh_x, sh_y = 0.0, 0.0  # D16 off: no estimate, so D23 has nothing to re-carry
         if p[U_CUR_PRIOR] > 0.0:  # D16: the current its sonar's static returns show, added to its water velocity
             current_readings(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_HFOV])
             if p[U_CUR_WALLS] > 0.5 and use_sectors:  # D21: a wall beside it shows the current across the heading
@@ -467,8 +466,9 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                 f_r, f_b = (feed_l_r, feed_l_b) if side > 0.0 else (feed_r_r, feed_r_b)
                 end = base + 3 * MAX_MEMORY_POINTS
                 beside, _ = point_memory(s[base:end], ns[base:end], f_r, f_b, side, u_dr, v_dr, rate, p[U_DT],
-                                         p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]), p[U_MEM_BACK], d_o, p[U_MEM_FRONT],
-                                         p[U_MEM_SIDE], p[U_FAN_HALF], k_pts, p[U_MEM_SPACING], p[U_MEM_BLEND], sh_x, sh_y)
+                                         p[U_MEM_RANGE], p[U_MEM_BEARING], int(p[U_MEM_STEPS]), p[U_MEM_BACK], d_o,
+                                         p[U_MEM_FRONT], p[U_MEM_SIDE], p[U_FAN_HALF], k_pts, p[U_MEM_SPACING],
+                                         p[U_MEM_BLEND], sh_x, sh_y)
                 if use_sectors and p[U_MAP] > 0.5:  # D12: every sector's return on this side is stored too
                     for k in range(SONAR_SECTORS):
                         b_k = sector_centre(k, SONAR_SECTORS, p[U_HFOV])

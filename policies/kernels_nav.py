@@ -1,7 +1,7 @@
 """The AUV's own navigation kernels (numba), used by :mod:`.kernels`: the water around where it was
 launched (D15) and the water current its sonar shows (D16), docs/controllers.md Round 8; steering over
-the ground in it (D20, Round 12), the wall beside it (D21, Round 13) and the side with more room (D22,
-Round 15).
+the ground in it (D20, Round 12), the wall beside it (D21, Round 13), the side with more room (D22,
+Round 15) and the dead-reckoned points re-carried by the current's latest estimate (D23, Round 16).
 
 Split from :mod:`.kernels_core` for the file-length limit (about 500 lines); one kernel source set with it and
 :mod:`.kernels` (``kernels_core.KERNEL_FILES``), so an edit here starts a fresh cache for all three.
@@ -50,6 +50,9 @@ def footprint_corner(k: int) -> tuple[float, float]:
     return (HULL_HALF_LENGTH if k < 2 else -HULL_HALF_LENGTH), (HULL_HALF_BEAM if k % 2 == 0 else -HULL_HALF_BEAM)
 
 
+LAUNCH_AGE: Final[int] = 3  # D15's slots: launch point x, y, heading, then its age in steps (D23)
+
+
 @nb.njit(cache=True)
 def launch_guard(old: np.ndarray, new: np.ndarray, surge: float, sway: float, u: float, v: float, rate: float,
                  dt: float, radius: float, gain: float, u_scale: float, v_scale: float,
@@ -62,11 +65,11 @@ def launch_guard(old: np.ndarray, new: np.ndarray, surge: float, sway: float, u:
     ``shift_y``, m per step of age); all zero at the start. The command is the nearest (in m/s) that keeps
     every corner's bound (:func:`nearest_within`); ``bounds`` is a [4, 3] scratch array for them (the
     caller's, so the step path allocates nothing)."""
-    age = old[3]
+    age = old[LAUNCH_AGE]
     x, y = turn_point(old[0] - shift_x * age - u * dt, old[1] - shift_y * age - v * dt, math.cos(rate * dt),
                       math.sin(rate * dt))
     phi = wrap(old[2] - rate * dt)
-    new[0], new[1], new[2], new[3] = x, y, phi, age + 1.0
+    new[0], new[1], new[2], new[LAUNCH_AGE] = x, y, phi, age + 1.0
     cu, cv = surge * u_scale, sway * v_scale  # m/s, where the bounds are
     if not behind_launch(new):  # past the launch line (most of an episode): nothing to bound
         return cu / u_scale, cv / v_scale
@@ -221,11 +224,13 @@ def current_fit(new: np.ndarray, prior: float, floor: float, sig: float) -> tupl
 @nb.njit(cache=True)
 def current_shift(old: np.ndarray, new: np.ndarray, rate: float, dt: float, on: bool) -> tuple[float, float]:
     """D23 (Round 16): the change of D16's estimate over the step (``old``/``new``: the CURRENT_SLOTS) x dt
-    (m per step of a point's age), in the frame the step's velocity is taken in (the body's at the step's
-    end, as :func:`kernels_core.carry_point` takes it). A current is steady in the tank (the fit's own
-    premise), so a point carried for its age with the estimates before is off by their difference from the
-    latest; re-carried by this each step, every dead-reckoned point (D7, D9, D15) has moved with the latest
-    estimate all along. Zero when not ``on``."""
+    (m per step of a point's age), in the frame the step's velocity is in (the body's at the step's end;
+    :func:`kernels_core.carry_point` subtracts it before turning the point). A current is steady in the tank
+    (the fit's own premise), so a point carried for its age with the estimates before is off by their
+    difference from the latest; re-carried by this each step, every dead-reckoned point (D7, D9, D15) has
+    moved with the latest estimate all along: exactly so at a steady yaw rate, else within rate x dt of
+    the shift. A D9 point refreshed by a return (D19's blend) restarts its age with part of its old place
+    in it, which later changes then miss. Zero when not ``on``."""
     if not on:
         return 0.0, 0.0
     o_x, o_y = turn_point(old[C_CX], old[C_CY], math.cos(rate * dt), math.sin(rate * dt))  # into the new frame

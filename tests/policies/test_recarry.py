@@ -20,7 +20,7 @@ from dogwalk_policies import kernels_nav as KN
 from dogwalk_policies.config import MAX_MEMORY_POINTS, DogWalkingConfig
 from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import run_episodes
-from tests.helpers import CONTROL_DT
+from tests.helpers import CONTROL_DT, auv_at_rest
 
 DT = CONTROL_DT
 N_MEM = 10_000  # steps a point is kept: none expires here
@@ -122,11 +122,12 @@ def test_a_point_just_seen_is_not_moved() -> None:
 
 def test_the_launch_age_slot_is_the_kernels() -> None:
     names = K.AUV_STATE
-    assert K.S_LAUNCH + 3 == names.index("launch_age") and K.S_LAUNCH_OFF == names.index("launch_off")
+    assert K.S_LAUNCH + KN.LAUNCH_AGE == names.index("launch_age") and K.S_LAUNCH_OFF == names.index("launch_off")
 
 
 def test_nothing_changes_in_still_water_where_the_estimate_stays_none() -> None:
-    """Case 2 has no current: D16 shows none, so D23 moves nothing and the episode is the same."""
+    """Case 2 has no current: D16 shows none there, so D23 moves nothing and the episode is the same (what
+    users of the still-water tanks see; the controller test below is D23's own)."""
     runs = [run_episodes(dog_walking_spec(DogWalkingConfig(current_recarry=on)), [load("case2")], [0])[0]
             for on in (True, False)]
     assert runs[0].outcome == runs[1].outcome == "success"
@@ -136,9 +137,35 @@ def test_nothing_changes_in_still_water_where_the_estimate_stays_none() -> None:
 def test_in_a_current_the_points_move_and_the_run_differs() -> None:
     """Not vacuous: in a current D16's estimate changes, and the re-carried memory steers another run."""
     tank = load("case2").replace(current=(0.06, -0.03, 0.0))
-    runs = [run_episodes(dog_walking_spec(DogWalkingConfig(current_recarry=on)), [tank], [0])[0] for on in (True, False)]
+    runs = [run_episodes(dog_walking_spec(DogWalkingConfig(current_recarry=on)), [tank], [0])[0]
+            for on in (True, False)]
     n = min(len(runs[0].times), len(runs[1].times))
     assert not np.array_equal(runs[0].auv_poses[:n], runs[1].auv_poses[:n])
+
+
+def test_the_controller_moves_each_point_by_the_estimates_change_times_its_age() -> None:
+    """Through the AUV's kernel: when D16's estimate jumps, D7's and D9's points and D15's launch point
+    of a controller with D23 lie the change x dt x their age from those of one without it, and the
+    launch point's age counts the steps."""
+    cfg = DogWalkingConfig()
+    n_mem = round(cfg.memory_hold / DT)
+    runs = {}
+    for on in (True, False):
+        auv, _, obs = auv_at_rest(cfg.replace(current_recarry=on), sonar_range=4.0)  # nothing in view
+        auv.act(obs)
+        row = auv._core.state[0]
+        row[K.S_L_X:K.S_L_X + 3] = (-0.2, 0.8, n_mem - 30)  # D7's left point, carried for 30 steps
+        row[K.S_PM:K.S_PM + 3] = (-0.3, 0.9, n_mem - 50)  # a D9 point, 50 steps
+        row[K.S_LAUNCH:K.S_LAUNCH + 4] = (-1.0, 0.2, 0.0, 200.0)  # the launch point, 200 steps
+        row[K.S_CUR + KN.C_A11], row[K.S_CUR + KN.C_B1] = 100.0, 5.0  # the fit now shows 0.05 m/s ahead
+        auv.act(obs)
+        runs[on] = auv._core.state[0].copy()
+    on, off = runs[True], runs[False]
+    c = on[K.S_CUR + KN.C_CX], on[K.S_CUR + KN.C_CY]
+    assert c[0] > 0.04 and (c[0], c[1]) == (off[K.S_CUR + KN.C_CX], off[K.S_CUR + KN.C_CY])
+    for slot, age in ((K.S_L_X, 30), (K.S_PM, 50), (K.S_LAUNCH, 200)):
+        np.testing.assert_allclose(on[slot:slot + 2], off[slot:slot + 2] - np.array(c) * DT * age, atol=1e-12)
+    assert on[K.S_LAUNCH + KN.LAUNCH_AGE] == off[K.S_LAUNCH + KN.LAUNCH_AGE] == 201.0
 
 
 def test_the_config_field_is_a_bool() -> None:
