@@ -135,7 +135,13 @@ def test_pyproject_installs_every_package_under_its_floor_name() -> None:
     cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     listed = set(cfg["packages"])
     on_disk = {m for m, p in MODULES.items() if p.name == "__init__.py"}
-    assert listed == on_disk
+    assert on_disk <= listed
+    # The rest are data folders (no Python in them), listed so setuptools ships their package data
+    # without its "package would be ignored" warning.
+    for name in listed - on_disk:
+        top, *rest = name.split(".")
+        folder = ROOT / cfg.get("package-dir", {}).get(top, top) / Path(*rest)
+        assert folder.is_dir() and not list(folder.glob("*.py")), name
     assert cfg["package-dir"] == {"dogwalk_policies": "policies", "dogwalk_baselines": "baselines"}
     assert not {"policies", "baselines"} & {p.split(".")[0] for p in listed}  # no generic top-level names
 
