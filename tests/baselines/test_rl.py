@@ -71,7 +71,7 @@ def test_vec_env_equals_single_envs_across_auto_resets(partner):
     assert min(resets) >= 2
 
 
-def test_vec_env_conventions_and_ppo_smoke():
+def test_vec_env_conventions_and_ppo_smoke(tmp_path, monkeypatch):
     """SB3 conventions: a time-limit end is a truncation with the terminal observation; PPO learns on it."""
     from stable_baselines3 import PPO
 
@@ -92,6 +92,7 @@ def test_vec_env_conventions_and_ppo_smoke():
     assert infos[0]["terminal_observation"].shape == (AUV_OBSERVATION.size,)
     venv = DogWalkVecEnv(4, learner="auv", partner=RANDOM, scenario="case1", seed=0)
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    monkeypatch.setenv("SB3_LOGDIR", str(tmp_path))  # SB3's default logger folder, kept out of the temp dir
     model.learn(256)
     assert model.num_timesteps == 256
 
