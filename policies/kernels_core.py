@@ -185,9 +185,7 @@ def return_memory(d_o: float, bearing: float, side: float, mx: float, my: float,
         return d_o * math.cos(bearing), d_o * math.sin(bearing), n_mem
     if left <= 0:
         return mx, my, 0
-    age = n_mem - left
-    return carry_point(mx - shift_x * age, my - shift_y * age, left, u, v, math.cos(r * dt), math.sin(r * dt), dt,
-                       x_back)
+    return carry_point(mx, my, left, u, v, math.cos(r * dt), math.sin(r * dt), dt, x_back, n_mem, shift_x, shift_y)
 
 
 @nb.njit(cache=True)
@@ -199,9 +197,13 @@ def at_fan_edge(r: float, bearing: float, side: float, d_mem: float, b_mem: floa
 
 @nb.njit(cache=True)
 def carry_point(x: float, y: float, left: int, u: float, v: float, c: float, s: float, dt: float,
-                x_back: float) -> tuple[float, float, int]:
+                x_back: float, n_mem: int = 0, shift_x: float = 0.0, shift_y: float = 0.0) -> tuple[float, float, int]:
     """A live remembered point (``left`` > 0 steps to go) one step on: moved by the AUV's velocity (u, v)
-    and turned by its yaw over the step (c, s = cos, sin of r dt), dropped once ``x_back`` behind."""
+    and turned by its yaw over the step (c, s = cos, sin of r dt), dropped once ``x_back`` behind. D23:
+    first re-carried by ``shift_x``, ``shift_y`` (m per step of its age, ``n_mem`` - ``left``;
+    :func:`kernels_nav.current_shift`)."""
+    age = n_mem - left
+    x, y = x - shift_x * age, y - shift_y * age
     x, y = turn_point(x - u * dt + SONAR_X, y - v * dt, c, s)  # about the hull's centre, where it yaws
     x -= SONAR_X
     if x < -x_back:
@@ -367,7 +369,7 @@ def point_memory(old: np.ndarray, new: np.ndarray, r: float, bearing: float, sid
     for k in range(k_pts):
         x, y, n = old[3 * k], old[3 * k + 1], int(old[3 * k + 2])
         if n > 0:
-            x, y, n = carry_point(x - shift_x * (n_mem - n), y - shift_y * (n_mem - n), n, u, v, c, sn, dt, x_back)
+            x, y, n = carry_point(x, y, n, u, v, c, sn, dt, x_back, n_mem, shift_x, shift_y)
         new[3 * k], new[3 * k + 1], new[3 * k + 2] = x, y, n
     if at_fan_edge(r, bearing, side, d_mem, b_mem):
         point_feed(new, r, bearing, n_mem, k_pts, spacing, blend)

@@ -56,9 +56,10 @@ def test_no_shift_when_off_or_when_the_estimate_holds_in_the_tank() -> None:
     assert jump == pytest.approx((0.04 * DT, -0.01 * DT))
 
 
-def _carried(steps: int, recarry: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _carried(steps: int, recarry: bool, history: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """D9's points, D7's point and D15's launch point after ``steps`` steps of dead reckoning: with the
-    estimate of each step and D23's shift (``recarry``), or with the last step's estimate all along."""
+    estimate of each step and D23's shift (``recarry``), with the last step's estimate all along, or
+    (``history``) with the estimate of each step and no shift (Rounds 8-15)."""
     pts = np.zeros(3 * MAX_MEMORY_POINTS)
     pts[0:3] = (1.2, 0.9, N_MEM)  # two points seen at step 0
     pts[3:6] = (0.4, 1.1, N_MEM)
@@ -66,9 +67,10 @@ def _carried(steps: int, recarry: bool) -> tuple[np.ndarray, np.ndarray, np.ndar
     launch = np.zeros(5)  # x, y, heading, age, (launch_off)
     bounds = np.zeros((4, 3))
     last = world_current(steps)
+    each = recarry or history
     for k in range(1, steps + 1):
-        est = to_body(world_current(k) if recarry else last, k)
-        before = to_body(world_current(k - 1) if recarry else last, k - 1)
+        est = to_body(world_current(k) if each else last, k)
+        before = to_body(world_current(k - 1) if each else last, k - 1)
         sx, sy = KN.current_shift(slots(before), slots(est), RATE, DT, recarry)
         u, v = WATER[0] + est[0], WATER[1] + est[1]
         new = pts.copy()
@@ -92,20 +94,8 @@ def test_recarried_points_end_where_the_latest_estimate_all_along_puts_them() ->
     np.testing.assert_allclose(launch[:3], want_launch[:3], atol=1e-9)
     assert launch[3] == steps  # the launch point's age, in steps
     # Not vacuous: without the shift the estimates' history is kept, the first 3 s of none included.
-    pts0 = _carried_without_shift(steps)
+    pts0 = _carried(steps, recarry=False, history=True)[0]
     assert np.abs(pts0 - want_pts).max() > 0.05
-
-
-def _carried_without_shift(steps: int) -> np.ndarray:
-    pts = np.zeros(3 * MAX_MEMORY_POINTS)
-    pts[0:3], pts[3:6] = (1.2, 0.9, N_MEM), (0.4, 1.1, N_MEM)
-    for k in range(1, steps + 1):
-        est = to_body(world_current(k), k)
-        new = pts.copy()
-        KC.point_memory(pts, new, 9.0, 0.0, 1.0, WATER[0] + est[0], WATER[1] + est[1], RATE, DT, 1.5, 0.8, N_MEM,
-                        50.0, 9.0, 0.4, 0.5, 1.1, MAX_MEMORY_POINTS, 0.1, 0.5)
-        pts = new
-    return pts[:6]
 
 
 def test_a_point_just_seen_is_not_moved() -> None:
