@@ -19,7 +19,7 @@ from typing import Final
 
 from dogwalk_baselines.ibvs import IBVS
 from dogwalk_env.config import EnvConfig
-from dogwalk_policies.dog_walking import DOG_WALKING
+from dogwalk_policies.dog_walking import DOG_WALKING, DOG_WALKING_PAPER
 from dogwalk_policies.spec import RANDOM, PolicySpec
 
 #: Suffixes taken as learned-model files when given to ``--policy``.
@@ -31,7 +31,7 @@ LEARNED: Final[tuple[str, ...]] = ("learned_auv", "learned_team")
 #: The preset of every model (and record) saved before presets were recorded: the only one there was.
 LEGACY_PRESET: Final[str] = "ideal"
 
-_SCRIPTED: dict[str, PolicySpec] = {spec.name: spec for spec in (DOG_WALKING, IBVS, RANDOM)}
+_SCRIPTED: dict[str, PolicySpec] = {spec.name: spec for spec in (DOG_WALKING, DOG_WALKING_PAPER, IBVS, RANDOM)}
 
 
 class UnknownPolicyError(KeyError):

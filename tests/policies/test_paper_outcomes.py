@@ -14,8 +14,6 @@ import pytest
 
 from dogwalk import registry
 from dogwalk_env.scenarios import load
-from dogwalk_policies.config import DogWalkingConfig
-from dogwalk_policies.dog_walking import dog_walking_spec
 from dogwalk_policies.runner import EpisodeResult, run_episode
 
 SEED = 0
@@ -30,16 +28,14 @@ _HONEST_CASE2 = pytest.mark.xfail(strict=True, reason="measured: under preset ho
 
 
 #: The paper's lambda rule (Sec. VI-A: the follower's initial choice is left "in all experiments", changed
-#: only by Level 2): dog walking with D22 off (docs/controllers.md, Round 15). A key of this file's cache,
-#: not a registered policy name.
-PAPER_LAMBDA = "dog_walking:lambda_room=0"
+#: only by Level 2): dog walking with D22 off (docs/controllers.md, Round 15), registered as this name.
+PAPER_LAMBDA = "dog_walking_paper"
 
 
 def _run(policy: str, scenario: str, seed: int = SEED, noise: bool = False, preset: str = "ideal") -> EpisodeResult:
     key = (policy, scenario, seed, noise, preset)
     if key not in _CACHE:
-        spec = dog_walking_spec(DogWalkingConfig(lambda_room=0.0)) if policy == PAPER_LAMBDA else registry.get(policy)
-        _CACHE[key] = run_episode(spec, load(scenario), seed, sensor_noise=noise, env_kwargs={"preset": preset})
+        _CACHE[key] = run_episode(registry.get(policy), load(scenario), seed, sensor_noise=noise, env_kwargs={"preset": preset})
     return _CACHE[key]
 
 
