@@ -1,9 +1,11 @@
 """How often D21 reads a wall beside the AUV, and off which surfaces (docs/controllers.md, Round 14): per
 side, the share of steps in the first 30 s with a reading, and, at each reading, what the three edge
 beams D21 reads hit when cast from the AUV's true sonar head (one wall, two walls at a corner, an
-obstacle in some or all of them). Training family only (seed 0, tanks 0-199 of ``random+current`` or
-``--family``), honest preset; the true pose and tank are read for this diagnosis only.
-``python benchmarks/wall_readings.py [--noise on] [--episodes 200]`` (about 40 s).
+obstacle in some or all of them). Per kind (Round 17) the reading's size (m/s: in still water, all of
+it is error) and how far D21's smoothed normal turned over the reading's window. Training family only
+(seed 0, tanks 0-199 of ``random+current`` or ``--family``), honest preset; the true pose and tank are
+read for this diagnosis only.
+``python benchmarks/wall_readings.py [--noise on] [--episodes 200] [--family random]`` (about 40 s).
 """
 
 from __future__ import annotations
@@ -55,14 +57,19 @@ def main() -> None:
              for side in range(2)}
     early, live_steps = np.zeros(2), 0
     kinds = dict.fromkeys(KINDS, 0)
+    sizes: dict[str, list[tuple[float, float]]] = {k: [] for k in KINDS}  # (|reading|, normal's turn) per kind
     last: dict = {}
+    phis: list[np.ndarray] = []  # D21's smoothed normals (tank x side), one per step
+    k_w, slot = KN.CURRENT_WINDOW, [K.S_WALL + side * KN.WALL_SIDE for side in range(2)]
 
     def observer(env, pol, t, infos) -> None:
         nonlocal live_steps
         s, live = pol.controllers["auv"].state, np.asarray(infos["outcome"]) < 0
         pose = np.asarray(infos["true_pose"]["auv"])
+        phis.append(s[:, [b + KN.W_PHI for b in slot]].copy())
+        del phis[:-k_w]
         if "pose" in last:  # the state after the call at t - 1 read the sonar at the pose of t - 1
-            full = s[:, [K.S_WALL + side * KN.WALL_SIDE + KN.W_N for side in range(2)]] >= KN.CURRENT_WINDOW
+            full = s[:, [b + KN.W_N for b in slot]] >= KN.CURRENT_WINDOW
             if t <= EARLY:
                 early[:] += full[live].sum(axis=0)
                 live_steps += int(live.sum())
@@ -72,7 +79,15 @@ def main() -> None:
                 for side in np.flatnonzero(full[i]):
                     hits = [_surface(tanks[i], rows[i], sx, sy, yaw + b) for b in beams[side]]
                     n_o = hits.count("o")
-                    kinds[KINDS[3] if n_o == 3 else KINDS[2] if n_o else KINDS[0] if len(set(hits)) == 1 else KINDS[1]] += 1
+                    kind = KINDS[3] if n_o == 3 else KINDS[2] if n_o else KINDS[0] if len(set(hits)) == 1 else KINDS[1]
+                    kinds[kind] += 1
+                    # the reading D21 added (kernels_nav.wall_update): the ring's points along the latest normal
+                    b, head = slot[side], int(s[i, slot[side] + KN.W_HEAD])
+                    cs, ss = math.cos(s[i, b + KN.W_PHI]), math.sin(s[i, b + KN.W_PHI])
+                    rx, ry, newest = b + KN.W_RING, b + KN.W_RING + k_w, (head - 1) % k_w
+                    m = -(cs * (s[i, rx + newest] - s[i, rx + head]) + ss * (s[i, ry + newest] - s[i, ry + head]))
+                    turn = abs(math.remainder(phis[-1][i, side] - phis[0][i, side], 2 * math.pi))
+                    sizes[kind].append((abs(m) / ((k_w - 1) * env.config.dt), turn))
         last["pose"] = pose.copy()
 
     run_episodes(dog_walking_spec(cfg), tanks, list(range(n)), sensor_noise=args.noise == "on", observer=observer,
@@ -82,6 +97,11 @@ def main() -> None:
     print(f"  steps with a wall reading in the first {EARLY * 0.1:.0f} s: left {early[0] / max(live_steps, 1):.3f}, "
           f"right {early[1] / max(live_steps, 1):.3f}")
     print(f"  readings {total}: " + ", ".join(f"{k} {v / total:.3f}" for k, v in kinds.items()))
+    for kind, rows_k in sizes.items():
+        if rows_k:
+            a = np.array(rows_k)
+            print(f"  {kind}: |reading| median {np.median(a[:, 0]):.4f}, 90th {np.percentile(a[:, 0], 90):.4f} m/s; "
+                  f"the normal's turn over the window median {np.median(a[:, 1]):.4f}, 90th {np.percentile(a[:, 1], 90):.4f} rad")
 
 
 if __name__ == "__main__":
