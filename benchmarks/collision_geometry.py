@@ -1,5 +1,6 @@
 """Where dog walking's remaining obstacle collisions happen, and how well the AUV knows its own motion
-(docs/controllers.md, Round 5). Training family only (seed 0, ``random``, tanks 0-499, honest, no noise).
+(docs/controllers.md, Round 5). Training family only (seed 0, ``random``, tanks 0-499, honest, no noise
+unless ``--noise on``).
 
 For each obstacle hit: the obstacle's bearing from the AUV's bow at the hit (abeam-to-aft means behind
 the beam), whether eq. (4) or its hold was engaged in the last second, whether lambda_O pointed at the
@@ -12,7 +13,7 @@ memory_range (in the fan, nothing nearer on the line of sight; Round 11). Ground
 only. For each wall hit: whether the wall lay behind the beam, whether the AUV was backing (surge
 command < 0 in most of the last second) and whether it was the end wall it started by (Round 7). Then
 the dead reckoning's velocity error (command vs D8's model) against the true body velocity.
-``python benchmarks/collision_geometry.py [--set FIELD=VALUE ...] [--walls]`` (about 60 s; ``--walls`` prints
+``python benchmarks/collision_geometry.py [--set FIELD=VALUE ...] [--walls] [--noise on]`` (about 60 s; ``--walls`` prints
 each wall hit: when, how far the AUV had got ahead of its start, its yaw from the wall's normal, the
 nearest obstacle at the start, and its commands over the last 2 s (Round 8); the defaults, or e.g.
 Round 4's memory: ``--set dead_reckoning=command memory_points=0 memory_hold=30 memory_box=0.4,0.8,0.6``).
@@ -92,6 +93,7 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=500)
     ap.add_argument("--walls", action="store_true", help="print each wall hit (Round 8)")
     ap.add_argument("--family", default="random", help="training family, e.g. random+current (Round 12)")
+    ap.add_argument("--noise", choices=["off", "on"], default="off", help="sensor noise (Round 17)")
     args = ap.parse_args()
     cfg = DogWalkingConfig().replace(**_pairs(args.set))
     args.dead_reckoning = cfg.dead_reckoning
@@ -129,7 +131,8 @@ def main() -> None:
         ended = (out[t] >= 0) & (out[t - 1] < 0)  # the state here is the controller's after its call at t - 1
         points[ended] = s[ended, K.S_PM:K.S_PM + 6 * MAX_MEMORY_POINTS]
 
-    run_episodes(dog_walking_spec(cfg), tanks, list(range(n)), observer=observer, env_kwargs={"preset": "honest"})
+    run_episodes(dog_walking_spec(cfg), tanks, list(range(n)), sensor_noise=args.noise == "on", observer=observer,
+                 env_kwargs={"preset": "honest"})
     rows, walls = [], []
     for i in range(n):
         ends = np.flatnonzero(out[:, i] >= 0)

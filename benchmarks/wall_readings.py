@@ -101,7 +101,8 @@ def main() -> None:
         if rows_k:
             a = np.array(rows_k)
             print(f"  {kind}: |reading| median {np.median(a[:, 0]):.4f}, 90th {np.percentile(a[:, 0], 90):.4f} m/s; "
-                  f"the normal's turn over the window median {np.median(a[:, 1]):.4f}, 90th {np.percentile(a[:, 1], 90):.4f} rad")
+                  f"the normal's turn over the window median {np.median(a[:, 1]):.4f}, "
+                  f"90th {np.percentile(a[:, 1], 90):.4f} rad")
 
 
 if __name__ == "__main__":

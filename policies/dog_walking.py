@@ -189,7 +189,8 @@ def dog_walking_spec(config: DogWalkingConfig | None = None, off: tuple[str, ...
         name,
         lambda env: make_dog_walking(env, config, off, name),
         lambda env, n: make_batched_dog_walking(env, n, config, off, name),
-        description=description or "the paper's dog walking controllers" + (f" without {', '.join(off)}" if off else ""),
+        description=description or ("the paper's dog walking controllers"
+                                    + (f" without {', '.join(off)}" if off else "")),
     )
 
 
