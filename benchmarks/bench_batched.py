@@ -30,7 +30,7 @@ import sys
 import time
 from typing import Any
 
-from common import record, write_json
+from common import cpu_name, record, write_json
 
 #: Batch steps timed per N (about 0.2-1 s each on 2 cores), and steps run before timing.
 _STEPS = {1: 3000, 64: 400, 1024: 100, 4096: 30}
@@ -212,7 +212,7 @@ def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_ti
     import numba
     import torch
 
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, threads {threads}, "
+    print(f"machine: {cpu_name()}, {os.cpu_count()} cpus, threads {threads}, "
           f"python {platform.python_version()}, torch {torch.__version__}, numba {numba.__version__} "
           f"({layer} threading layer); load average before {load_start[0]:.2f}, "
           f"after {os.getloadavg()[0]:.2f} (1 min)", flush=True)

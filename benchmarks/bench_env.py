@@ -19,7 +19,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from common import record, write_json
+from common import cpu_name, record, write_json
 
 
 def _time_steps(make_env: Callable[[], Any], steps: int, seed: int) -> float:
@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     best_ours, best_peer = max(ours), max(peer)
     row = record(f"dogwalk_env parallel_env({args.scenario}, all sensors, noise on, preset {preset})", 1, best_ours,
                  f"mpe2 {spread_name} (continuous actions)", best_peer)
-    print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
+    print(f"machine: {cpu_name()}, python {platform.python_version()}")
     print(f"{'env':<60} {'steps/s':>10}")
     print(f"{row['name']:<60} {best_ours:>10.0f}")
     print(f"{row['peer']:<60} {best_peer:>10.0f}")

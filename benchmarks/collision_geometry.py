@@ -13,8 +13,8 @@ memory_range (in the fan, nothing nearer on the line of sight; Round 11). Ground
 only. For each wall hit: whether the wall lay behind the beam, whether the AUV was backing (surge
 command < 0 in most of the last second) and whether it was the end wall it started by (Round 7). Then
 the dead reckoning's velocity error (command vs D8's model) against the true body velocity.
-``python benchmarks/collision_geometry.py [--set FIELD=VALUE ...] [--walls] [--noise on]`` (about 60 s; ``--walls`` prints
-each wall hit: when, how far the AUV had got ahead of its start, its yaw from the wall's normal, the
+``python benchmarks/collision_geometry.py [--set FIELD=VALUE ...] [--walls] [--noise on]`` (about 60 s;
+``--walls`` prints each wall hit: when, how far the AUV had got ahead of its start, its yaw from the wall's normal, the
 nearest obstacle at the start, and its commands over the last 2 s (Round 8); the defaults, or e.g.
 Round 4's memory: ``--set dead_reckoning=command memory_points=0 memory_hold=30 memory_box=0.4,0.8,0.6``).
 """
@@ -171,7 +171,8 @@ def main() -> None:
                      (te - seen[-1]) * DT if seen else np.nan, beside, held, touched_seen))
     r = np.array(rows, dtype=float)
     aft = r[:, 0] > 0
-    print(f"obstacle collisions {len(r)} ({args.dead_reckoning} dead reckoning); behind the beam {int(aft.sum())}")
+    print(f"{args.family}, {n} tanks, noise {args.noise}: obstacle collisions {len(r)} ({args.dead_reckoning} "
+          f"dead reckoning); behind the beam {int(aft.sum())}")
     for name, sel in (("behind the beam", aft), ("ahead of the beam", ~aft)):
         q = r[sel]
         print(f"  {name}: {len(q)}; eq. (4)/hold engaged {int(q[:, 1].sum())}; lambda_O toward it {int(q[:, 2].sum())}; "

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import platform
 from typing import Any
 
 
@@ -18,6 +19,24 @@ def record(name: str, n_envs: int, ours: float, peer: str, peer_rate: float) -> 
         "peer_env_steps_per_s": round(peer_rate, 1),
         "ratio": round(ours / peer_rate, 2),
     }
+
+
+def cpu_name() -> str:
+    """The host CPU as the kernel names it and as LLVM targets it (numba compiles for the latter): the
+    ratios move with the host (an AVX-512 Xeon and an AVX2 EPYC gave different N = 1,024 ratios for the
+    same code, benchmarks/README.md)."""
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            model = next((line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")), model)
+    except OSError:
+        pass
+    try:
+        import llvmlite.binding as llvm
+
+        return f"{model} (LLVM target {llvm.get_host_cpu_name()})"
+    except ImportError:
+        return model
 
 
 def write_json(path: str | None, records: list[dict[str, Any]]) -> None:

@@ -110,7 +110,8 @@ def run(policy: str, family: str, episodes: int, seed: int, noise: bool, preset:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--policy", nargs="+", default=["dog_walking", "ibvs"])
+    ap.add_argument("--policy", nargs="+", default=["dog_walking", "ibvs"], choices=("dog_walking", "ibvs"),
+                    help="the paper's lambda rule (dog_walking_paper) is --policy dog_walking --set lambda_room=0")
     ap.add_argument("--families", nargs="+", default=["random:1", "random"])
     ap.add_argument("--episodes", type=int, default=500)
     ap.add_argument("--seed", type=int, default=0)

@@ -3,8 +3,8 @@ side, the share of steps in the first 30 s with a reading, and, at each reading,
 beams D21 reads hit when cast from the AUV's true sonar head (one wall, two walls at a corner, an
 obstacle in some or all of them). Per kind (Round 17) the reading's size (m/s: in still water, all of
 it is error) and how far D21's smoothed normal turned over the reading's window. Training family only
-(seed 0, tanks 0-199 of ``random+current`` or ``--family``), honest preset; the true pose and tank are
-read for this diagnosis only.
+(seed 0, the first ``--episodes`` tanks, 200 by default, of ``random+current`` or ``--family``), honest
+preset; the true pose and tank are read for this diagnosis only.
 ``python benchmarks/wall_readings.py [--noise on] [--episodes 200] [--family random]`` (about 40 s).
 """
 
@@ -82,9 +82,9 @@ def main() -> None:
                     kind = KINDS[3] if n_o == 3 else KINDS[2] if n_o else KINDS[0] if len(set(hits)) == 1 else KINDS[1]
                     kinds[kind] += 1
                     # the reading D21 added (kernels_nav.wall_update): the ring's points along the latest normal
-                    b, head = slot[side], int(s[i, slot[side] + KN.W_HEAD])
-                    cs, ss = math.cos(s[i, b + KN.W_PHI]), math.sin(s[i, b + KN.W_PHI])
-                    rx, ry, newest = b + KN.W_RING, b + KN.W_RING + k_w, (head - 1) % k_w
+                    base, head = slot[side], int(s[i, slot[side] + KN.W_HEAD])
+                    cs, ss = math.cos(s[i, base + KN.W_PHI]), math.sin(s[i, base + KN.W_PHI])
+                    rx, ry, newest = base + KN.W_RING, base + KN.W_RING + k_w, (head - 1) % k_w
                     m = -(cs * (s[i, rx + newest] - s[i, rx + head]) + ss * (s[i, ry + newest] - s[i, ry + head]))
                     turn = abs(math.remainder(phis[-1][i, side] - phis[0][i, side], 2 * math.pi))
                     sizes[kind].append((abs(m) / ((k_w - 1) * env.config.dt), turn))

@@ -117,7 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run episodes in K processes; results are identical to K = 1 (default 1)")
     p.add_argument("--no-batch", action="store_true",
                    help="run every episode in its own single env, even for policies with batched controllers "
-                        "(dog_walking, ibvs), which otherwise run as one batched env; results are identical")
+                        "(dog_walking, dog_walking_paper, ibvs), which otherwise run as one batched env; results are "
+                        "identical")
     p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser(

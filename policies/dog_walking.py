@@ -182,7 +182,8 @@ def make_batched_dog_walking(env: Any, n_envs: int | None = None, config: DogWal
 
 def dog_walking_spec(config: DogWalkingConfig | None = None, off: tuple[str, ...] = (),
                      name: str = "dog_walking", description: str | None = None) -> PolicySpec:
-    """Dog walking with ``config`` and the mechanisms in ``off`` switched off, in both forms."""
+    """Dog walking with ``config`` and the mechanisms in ``off`` switched off, in both forms, named
+    ``name`` (``description``: its one line in listings, by default said from ``off``)."""
     off = tuple(sorted(set(off)))
     mechanism_options(off)  # unknown names fail here, not at the first episode
     return PolicySpec(
@@ -197,8 +198,8 @@ def dog_walking_spec(config: DogWalkingConfig | None = None, off: tuple[str, ...
 #: The dog walking policy (paper Section V) with the default :class:`DogWalkingConfig`.
 DOG_WALKING = dog_walking_spec()
 #: Dog walking with the paper's lambda rule (Sec. VI-A: the AUV starts left and only Level 2 changes its
-#: side; D22 off, docs/controllers.md Round 15): the paper's mechanisms on the built-ins, case 3's Level 2
-#: flip included, at the cost the training tanks measured (Round 15's table).
+#: side; D22 off, docs/controllers.md Round 15; the other additions stay on): case 3's Level 2 flip as the
+#: paper reports it, at the cost the training tanks measured (Round 15's table).
 DOG_WALKING_PAPER = dog_walking_spec(
     DogWalkingConfig(lambda_room=0.0), name="dog_walking_paper",
     description="dog walking with the paper's lambda rule (left until Level 2 flips it; D22 off)")

@@ -1,8 +1,8 @@
 """A named policy in both of its forms: one episode (:class:`MultiAgentPolicy`) and N tanks at once.
 
-Every policy the project ships is a :class:`PolicySpec` defined beside its code (``DOG_WALKING`` in
-:mod:`dogwalk_policies.dog_walking`, ``RANDOM`` here, ``IBVS`` in :mod:`dogwalk_baselines.ibvs`,
-learned ones from :func:`dogwalk_policies.learned.learned_spec`); the application's registry
+Every policy the project ships is a :class:`PolicySpec` defined beside its code (``DOG_WALKING`` and
+``DOG_WALKING_PAPER`` in :mod:`dogwalk_policies.dog_walking`, ``RANDOM`` here, ``IBVS`` in
+:mod:`dogwalk_baselines.ibvs`, learned ones from :func:`dogwalk_policies.learned.learned_spec`); the application's registry
 (:mod:`dogwalk.registry`) only maps names to these objects. A policy without a compiled batched form
 runs in a batch as :class:`PerTankPolicy`, one independent copy per tank, which gives the same actions
 as running each episode on its own.

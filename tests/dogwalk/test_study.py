@@ -55,6 +55,22 @@ def test_bad_specs_name_the_field(doc: dict, needle: str) -> None:
     assert needle in msg and "spec.yaml" in msg and "\n" not in msg
 
 
+def test_dog_walking_paper_variants_keep_the_papers_lambda_rule() -> None:
+    """A dog_walking_paper variant's config overrides apply on top of its lambda_room=0 (the registered
+    policy's config), and without overrides it is the registered policy's config."""
+    study = parse_study(_with(variants=[{"name": "paper", "policy": "dog_walking_paper"},
+                                        {"name": "paper t_o", "policy": "dog_walking_paper", "config": {"t_o": 2.0}},
+                                        {"name": "paper D22", "policy": "dog_walking_paper",
+                                         "config": {"lambda_room": 1.0}}]), "spec.yaml")
+    import dogwalk_env
+    from dogwalk_policies.dog_walking import DOG_WALKING_PAPER
+
+    env = dogwalk_env.parallel_env(scenario="case1")
+    cfgs = [v.policy_spec().make(env).controllers["auv"].cfg for v in study.variants]
+    assert cfgs[0] == DOG_WALKING_PAPER.make(env).controllers["auv"].cfg
+    assert (cfgs[0].lambda_room, cfgs[1].lambda_room, cfgs[1].t_o, cfgs[2].lambda_room) == (0.0, 0.0, 2.0, 1.0)
+
+
 def test_builtin_studies_load_and_expand() -> None:
     assert builtin_names() == ["honest", "noise", "paper_ablation", "paper_presets", "sensitivity", "stiffness"]
     ablation = load_study("paper_ablation")

@@ -24,7 +24,7 @@ from tests.helpers import reference_episode
 
 AGENTS = ("asv", "auv")
 PAPER = ("case1", "case2", "case3", "obscured_tank")
-POLICIES = ("dog_walking", "ibvs")
+POLICIES = ("dog_walking", "dog_walking_paper", "ibvs")
 MAX_STEPS = 3100  # step cap of every loop here: the longest episode (obscured tank, 300 s at dt = 0.1 s) + 1
 
 

@@ -35,7 +35,8 @@ PAPER_LAMBDA = "dog_walking_paper"
 def _run(policy: str, scenario: str, seed: int = SEED, noise: bool = False, preset: str = "ideal") -> EpisodeResult:
     key = (policy, scenario, seed, noise, preset)
     if key not in _CACHE:
-        _CACHE[key] = run_episode(registry.get(policy), load(scenario), seed, sensor_noise=noise, env_kwargs={"preset": preset})
+        _CACHE[key] = run_episode(registry.get(policy), load(scenario), seed, sensor_noise=noise,
+                                  env_kwargs={"preset": preset})
     return _CACHE[key]
 
 
