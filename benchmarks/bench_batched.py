@@ -109,6 +109,7 @@ def _make_single(learner: str, scenario: str) -> Any:
 
 def _time_ppo(which: str, n: int, timesteps: int, scenario: str) -> dict[str, float]:
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from dogwalk_baselines.rl.vec_env import DogWalkVecEnv
@@ -119,6 +120,7 @@ def _time_ppo(which: str, n: int, timesteps: int, scenario: str) -> dict[str, fl
     else:
         venv = SubprocVecEnv([_make_single("auv", scenario) for _ in range(n)])
     model = PPO("MlpPolicy", venv, n_steps=128, batch_size=256, n_epochs=1, seed=0, device="cpu")
+    model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's default would leave a /tmp/SB3-<time> folder
     model.learn(n * 128)  # warm-up (compilation caches, process start)
     t0 = time.perf_counter()
     model.learn(timesteps, reset_num_timesteps=False)
