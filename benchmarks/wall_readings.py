@@ -56,7 +56,6 @@ def main() -> None:
                     for k in ((SONAR_SECTORS - 1, SONAR_SECTORS - 2, SONAR_SECTORS - 3) if side == 0 else (0, 1, 2))]
              for side in range(2)}
     early, live_steps = np.zeros(2), 0
-    kinds = dict.fromkeys(KINDS, 0)
     sizes: dict[str, list[tuple[float, float]]] = {k: [] for k in KINDS}  # (|reading|, normal's turn) per kind
     last: dict = {}
     phis: list[np.ndarray] = []  # D21's smoothed normals (tank x side), one per step
@@ -80,9 +79,9 @@ def main() -> None:
                     hits = [_surface(tanks[i], rows[i], sx, sy, yaw + b) for b in beams[side]]
                     n_o = hits.count("o")
                     kind = KINDS[3] if n_o == 3 else KINDS[2] if n_o else KINDS[0] if len(set(hits)) == 1 else KINDS[1]
-                    kinds[kind] += 1
                     # the reading D21 added (kernels_nav.wall_update): the ring's points along the latest normal
-                    base, head = slot[side], int(s[i, slot[side] + KN.W_HEAD])
+                    base = slot[side]
+                    head = int(s[i, base + KN.W_HEAD])
                     cs, ss = math.cos(s[i, base + KN.W_PHI]), math.sin(s[i, base + KN.W_PHI])
                     rx, ry, newest = base + KN.W_RING, base + KN.W_RING + k_w, (head - 1) % k_w
                     m = -(cs * (s[i, rx + newest] - s[i, rx + head]) + ss * (s[i, ry + newest] - s[i, ry + head]))
@@ -92,11 +91,11 @@ def main() -> None:
 
     run_episodes(dog_walking_spec(cfg), tanks, list(range(n)), sensor_noise=args.noise == "on", observer=observer,
                  env_kwargs={"preset": "honest"})
-    total = max(sum(kinds.values()), 1)
+    total = max(sum(len(v) for v in sizes.values()), 1)
     print(f"{args.family}, {n} tanks, noise {args.noise}; {' '.join(args.set)}")
     print(f"  steps with a wall reading in the first {EARLY * 0.1:.0f} s: left {early[0] / max(live_steps, 1):.3f}, "
           f"right {early[1] / max(live_steps, 1):.3f}")
-    print(f"  readings {total}: " + ", ".join(f"{k} {v / total:.3f}" for k, v in kinds.items()))
+    print(f"  readings {total}: " + ", ".join(f"{k} {len(v) / total:.3f}" for k, v in sizes.items()))
     for kind, rows_k in sizes.items():
         if rows_k:
             a = np.array(rows_k)

@@ -200,6 +200,7 @@ DOG_WALKING = dog_walking_spec()
 #: Dog walking with the paper's lambda rule (Sec. VI-A: the AUV starts left and only Level 2 changes its
 #: side; D22 off, docs/controllers.md Round 15; the other additions stay on): case 3's Level 2 flip as the
 #: paper reports it, at the cost the training tanks measured (Round 15's table).
+PAPER_CONFIG: Final[DogWalkingConfig] = DogWalkingConfig(lambda_room=0.0)
 DOG_WALKING_PAPER = dog_walking_spec(
-    DogWalkingConfig(lambda_room=0.0), name="dog_walking_paper",
+    PAPER_CONFIG, name="dog_walking_paper",
     description="dog walking with the paper's lambda rule (left until Level 2 flips it; D22 off)")

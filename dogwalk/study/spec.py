@@ -45,7 +45,7 @@ from dogwalk_baselines.ibvs import BASELINE_OFF
 from dogwalk_env.config import EnvConfig
 from dogwalk_env.scenarios.limits import MAX_CURRENT
 from dogwalk_policies.config import DogWalkingConfig
-from dogwalk_policies.dog_walking import MECHANISMS, dog_walking_spec
+from dogwalk_policies.dog_walking import MECHANISMS, PAPER_CONFIG, dog_walking_spec
 from dogwalk_policies.spec import PolicySpec
 
 
@@ -60,8 +60,8 @@ SWITCHES: Final[tuple[str, ...]] = (*MECHANISMS, *ENV_SWITCHES)
 #: Policies whose config and mechanisms a variant may change (the others run as they are).
 CONFIGURABLE: Final[tuple[str, ...]] = ("dog_walking", "dog_walking_paper", "ibvs")
 #: The config a configurable policy starts from, before a variant's overrides (the registered
-#: dog_walking_paper is dog walking with the paper's lambda rule, docs/controllers.md Round 17).
-BASE_CONFIG: Final[dict[str, dict[str, Any]]] = {"dog_walking_paper": {"lambda_room": 0.0}}
+#: dog_walking_paper's, the paper's lambda rule: docs/controllers.md Round 17); DogWalkingConfig() otherwise.
+BASE_CONFIG: Final[dict[str, DogWalkingConfig]] = {"dog_walking_paper": PAPER_CONFIG}
 #: Env settings a variant may set besides the EnvConfig fields.
 ENV_EXTRA: Final[tuple[str, ...]] = ("sensor_noise", "noise_scale", "current")
 #: EnvConfig fields that are noise levels (scaled by ``noise_scale``).
@@ -106,7 +106,7 @@ class Variant:
         mech = tuple(o for o in self.off if o in MECHANISMS)
         if self.policy not in CONFIGURABLE:
             return registry.get(self.policy)
-        cfg = DogWalkingConfig(**{**BASE_CONFIG.get(self.policy, {}), **dict(self.config)})
+        cfg = BASE_CONFIG.get(self.policy, DogWalkingConfig()).replace(**dict(self.config))
         off = tuple(sorted(set(mech) | (set(BASELINE_OFF) if self.policy == "ibvs" else set())))
         return dog_walking_spec(cfg, off, name=self.label)
 
