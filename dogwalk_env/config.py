@@ -87,6 +87,9 @@ class EnvConfig:
             edge bands x < 200, x > 440, y < 140, y > 340 of a 640 x 480 image (docs/model.md M3).
     Sonar and LiDAR: beam counts, apertures (deg) and ranges (m); see :mod:`dogwalk_env.sensors`.
     Noise (used when ``sensor_noise=True``): standard deviations, and the per-frame tag dropout rate.
+        Under "honest" the tag yaw's standard deviation follows from ``pixel_noise_px``, the range and
+        the viewing angle (``honest.tag_yaw_sigma``), so ``pixel_noise_px`` sets both the pixel and the
+        yaw noise and ``tag_yaw_noise`` (the "ideal" preset's fixed yaw noise) is not read.
     Episode:
         formation_grace: A tag may be out of view this long before the formation counts as broken (s).
         success_radius: ASV distance to the target that counts as arrival (m).

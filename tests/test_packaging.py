@@ -45,3 +45,19 @@ def test_bench_finds_mpe_simple_spread_under_either_name() -> None:
         sys.path.remove(str(ROOT / "benchmarks"))
     module, name = bench._simple_spread()
     assert name in ("simple_spread_v4", "simple_spread_v3") and hasattr(module, "parallel_env")
+
+
+def test_kernel_profile_runs_and_names_every_part(capsys: pytest.CaptureFixture[str]) -> None:
+    """benchmarks/profile_kernel.py on a handful of tanks: every part it times gets a line (no time checked)."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        spec = importlib.util.spec_from_file_location("profile_kernel", ROOT / "benchmarks" / "profile_kernel.py")
+        profile = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(profile)
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    assert profile.main(["--n", "4", "--repeats", "1", "--rounds", "1"]) == 0
+    out = capsys.readouterr().out
+    for part in ("physics, both vehicles", "AUV (no DVL)", "sonar scan", "noise row", "camera memory and scoring",
+                 "whole batch kernel, 1 thread", "BatchedDogWalkEnv.step"):
+        assert part in out

@@ -133,8 +133,9 @@ def test_honest_env_reads_the_side_wall() -> None:
 # Step 3 (first part): the tag a square that decodes with its four corners in the image, and yaw
 # noise growing with range and viewing angle ("honest")
 # --------------------------------------------------------------------------------------------------
-def _sense(preset: str, dy: float, z_auv: float = -1.5, noise_yaw: float = 0.0):
-    """Both robots' readings in case1's tank, the AUV below the ASV and ``dy`` to its left (tank y)."""
+def _sense(preset: str, dy: float, z_auv: float = -1.5, noise_yaw: float = 0.0, **config: float):
+    """Both robots' readings in case1's tank, the AUV below the ASV and ``dy`` to its left (tank y);
+    ``config``: EnvConfig fields besides the preset."""
     from dogwalk_env.engine.tank import sense, start_state_into
     from dogwalk_env.env import make_scene
     from dogwalk_env.layout import N_DROPOUT, N_TAG_YAW, NOISE_DIM, STATE_DIM
@@ -147,7 +148,8 @@ def _sense(preset: str, dy: float, z_auv: float = -1.5, noise_yaw: float = 0.0):
     row = np.zeros(NOISE_DIM)
     row[N_DROPOUT:] = 0.5  # no dropout
     row[N_TAG_YAW] = noise_yaw  # the ASV camera's tag yaw noise, in standard deviations
-    obs_asv, _, aux = sense(state, pack_sensors(EnvConfig(preset=preset)), tuple(scene), 0, row, noise_yaw != 0.0)
+    obs_asv, _, aux = sense(state, pack_sensors(EnvConfig(preset=preset, **config)), tuple(scene), 0, row,
+                            noise_yaw != 0.0)
     return obs_asv, aux
 
 
@@ -186,6 +188,11 @@ def test_honest_tag_yaw_noise_in_the_kernel(dy: float) -> None:
     dist = math.hypot(z, dy)
     expect = tag_yaw_sigma(EnvConfig().pixel_noise_px, dist, EnvConfig().focal_px, TAG_SIZE, z / dist)
     assert honest - clean == pytest.approx(expect, abs=1e-6)
+    # The honest yaw noise comes from the pixel noise alone (EnvConfig docstring): tag_yaw_noise is the
+    # ideal preset's, and doubling pixel_noise_px doubles the honest yaw noise.
+    assert _sense("honest", dy, noise_yaw=1.0, tag_yaw_noise=0.3)[0][i_yaw][0] == honest
+    doubled = _sense("honest", dy, noise_yaw=1.0, pixel_noise_px=2 * EnvConfig().pixel_noise_px)[0][i_yaw][0]
+    assert doubled - clean == pytest.approx(2 * expect, abs=1e-6)
 
 
 # --------------------------------------------------------------------------------------------------
