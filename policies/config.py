@@ -211,10 +211,10 @@ class DogWalkingConfig:
     attitude_kp: float = 1.0
     # --- Level 1
     alpha: float = 0.4  # alpha / d_safe > Xi_max: the repulsion is saturated whenever active
-    d_safe: float = 0.6  # sonar-to-surface; 0.7 needs detours beyond the image, 0.5 works too
+    d_safe: float = 0.55  # Round 18, training tanks (0.6 before; 0.7 needs detours beyond the image)
     o_max: tuple[float, float] = (0.5, 0.5)
     avoid_hold: float = 12.0  # tuned on the training tanks (issue 11); 8 s under ideal (docs/controllers.md)
-    d_hold: float = 0.8  # tuned on the training tanks (issue 11); the sonar reads 0.6-0.85 m sliding past
+    d_hold: float = 0.85  # Round 18, training tanks (0.8 since round 1); the sonar reads 0.6-0.85 m sliding past
     beta: float = 0.2
     t_o: float = 4.0
     weighting_rate_hz: float = 1.0
@@ -253,7 +253,7 @@ class DogWalkingConfig:
     memory_map: bool = True  # D12, Round 6
     memory_spacing: float = 0.1  # D19, Round 11 (0.3 before)
     memory_blend: float = 0.5  # D19, Round 11 (0 before)
-    memory_push: float = 0.15  # D11, Round 6
+    memory_push: float = 0.2  # D11, Round 18 (0.15 since Round 6)
     memory_push_gain: float = 1.0
     memory_push_pool: str = "max"  # D19, Round 11 ("sum" before)
     reverse_room: float = 0.0  # D13, Round 7: off (it costs in currents)

@@ -474,8 +474,9 @@ def test_d19_settings_reach_the_kernel() -> None:
 def test_the_controller_pools_the_push_off_two_points_of_one_face(pool: str) -> None:
     """D19 through the controller: two remembered points 0.2 m apart beside the left side, 0.11 and 0.13 m
     off the hull and out of view: the AUV at rest is pushed right by the nearer one's push alone with
-    "max", by both with "sum" (D13 off: it would stop the push's backing at rest)."""
-    cfg = DogWalkingConfig(memory_push_pool=pool, reverse_room=0.0)
+    "max", by both with "sum" (D13 off: it would stop the push's backing at rest). At D11's reach of
+    Rounds 6-17, 0.15 m: at Round 18's 0.2 m the two pushes' sum would pass o_max's clip."""
+    cfg = DogWalkingConfig(memory_push_pool=pool, reverse_room=0.0, memory_push=0.15)
     auv, f, obs = auv_at_rest(cfg, sonar_range=4.0)
     rows = [(-0.1, 0.40), (-0.3, 0.42)]
     state = auv._core.state[0]  # the kernel state row (test only)

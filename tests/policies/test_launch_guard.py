@@ -162,9 +162,9 @@ def test_behind_launch_names_a_corner_behind_the_launch_line() -> None:
     assert KN.behind_launch(np.array([-1.0, 0.0, math.pi]))
 
 
-@pytest.mark.parametrize("d_o,backs", [(0.55, False), (0.40, True)])
+@pytest.mark.parametrize("d_o,backs", [(0.50, False), (0.40, True)])
 def test_behind_the_launch_line_eq4_backs_off_a_close_return_only(d_o: float, backs: bool) -> None:
-    """A return dead ahead within d_safe (0.6 m) at the start: off, eq. (4) backs the AUV off; with D15
+    """A return dead ahead within d_safe (0.55 m) at the start: off, eq. (4) backs the AUV off; with D15
     it does not while the return is farther than launch_close (0.45 m) (the guard's cut of the sway
     then leaves a small forward surge), and does nearer than that."""
     base = DogWalkingConfig(lam0=1, launch_clearance=0.0)

@@ -20,11 +20,12 @@ SEED = 0
 NOISE_SEEDS = (0, 1, 2, 3, 4)
 PRESETS = ("ideal", "honest")
 _CACHE: dict[tuple[str, str, int, bool, str], EpisodeResult] = {}
-#: Measured under the honest preset (docs/controllers.md): the baseline AUV, driven open loop, drifts far
-#: enough left of the stiff ASV to clear case 2's obstacle (success at 47 s, seed 0 and 5/5 noisy seeds).
-#: Reported, not fitted: the built-ins are not tuned on.
-_HONEST_CASE2 = pytest.mark.xfail(strict=True, reason="measured: under preset honest the baseline gets round case 2 "
-                                  "(success 47.2 s); the paper reports it stuck")
+#: Measured (docs/controllers.md, "Measured outcomes"): the baseline gets round case 2's obstacle under
+#: both presets, seed 0 (under honest since issue 11's Round 1, under ideal since Round 18's d_safe,
+#: d_hold and memory_push, chosen on the training tanks). Reported, not fitted: the built-ins are not
+#: tuned on.
+_CASE2 = pytest.mark.xfail(strict=True, reason="measured: the baseline gets round case 2 (honest 39.2 s, ideal 43.2 s, "
+                           "Round 18); the paper reports it stuck")
 
 
 #: The paper's lambda rule (Sec. VI-A: the follower's initial choice is left "in all experiments", changed
@@ -41,9 +42,8 @@ def _run(policy: str, scenario: str, seed: int = SEED, noise: bool = False, pres
 
 
 def _cases(scenarios: tuple[str, ...]) -> list:
-    """(scenario, preset) pairs, the honest baseline's case 2 an xfail."""
-    return [pytest.param(sc, pr, marks=_HONEST_CASE2) if (sc, pr) == ("case2", "honest") else (sc, pr)
-            for pr in PRESETS for sc in scenarios]
+    """(scenario, preset) pairs, the baseline's case 2 an xfail under both presets."""
+    return [pytest.param(sc, pr, marks=_CASE2) if sc == "case2" else (sc, pr) for pr in PRESETS for sc in scenarios]
 
 
 def _levels(r: EpisodeResult, agent: str) -> set[int]:

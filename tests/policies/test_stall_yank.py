@@ -175,12 +175,12 @@ def test_with_the_latch_d15_stops_trusting_its_launch_point_once_its_sonar_shows
 
 
 def test_the_latch_also_ends_d15s_hold_on_eq4s_backing() -> None:
-    """A return 0.55 m ahead (inside d_safe, beyond launch_close): behind the launch line D15 keeps eq. (4)
+    """A return 0.50 m ahead (inside d_safe, 0.55 m, beyond launch_close, 0.45 m): behind the launch line D15 keeps eq. (4)
     from backing the AUV off; once latched off by a current (``launch_latch``, Rounds 9-13), eq. (4)
     backs it off as without D15."""
     cfg = DogWalkingConfig(launch_clearance=1.2, lam0=1, current_compensation=0.0, launch_latch=True)  # D15 alone
-    free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=0.55)
-    on, _, _ = auv_at_rest(cfg, sonar_range=0.55)
+    free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=0.50)
+    on, _, _ = auv_at_rest(cfg, sonar_range=0.50)
     assert on.act(obs)[0] >= 0.0 and free.act(obs)[0] < -0.1
     row = on._core.state[0]
     row[K.S_CUR + KN.C_A11], row[K.S_CUR + KN.C_B1] = 100.0, 5.0
@@ -208,8 +208,8 @@ def test_without_the_latch_d15_holds_in_a_current() -> None:
     assert on._core.state[0, K.S_LAUNCH_OFF] == 0.0
     assert on._core.state[0, K.S_CUR + KN.C_CX] != 0.0  # the current is shown, and the guard holds
     cfg = DogWalkingConfig(launch_clearance=1.2, lam0=1, current_compensation=0.0)
-    free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=0.55)
-    on, _, _ = auv_at_rest(cfg, sonar_range=0.55)
+    free, f, obs = auv_at_rest(cfg.replace(launch_clearance=0.0), sonar_range=0.50)
+    on, _, _ = auv_at_rest(cfg, sonar_range=0.50)
     row = on._core.state[0]
     row[K.S_CUR + KN.C_A11], row[K.S_CUR + KN.C_B1] = 100.0, 5.0
     assert on.act(obs)[0] >= 0.0 and free.act(obs)[0] < -0.1
