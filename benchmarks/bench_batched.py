@@ -30,12 +30,13 @@ import sys
 import time
 from typing import Any
 
-from common import cpu_name, record, write_json
+from common import STEADY_BANK, STEADY_WARMUP, cpu_name, record, steady_batched_env, write_json
 
-#: Batch steps timed per N (about 0.2-1 s each on 2 cores), and steps run before timing.
+#: Batch steps timed per N (about 0.2-1 s each on 2 cores); both sides run STEADY_WARMUP steps first and
+#: cycle STEADY_BANK pre-drawn action sets (common.py).
 _STEPS = {1: 3000, 64: 400, 1024: 100, 4096: 30}
-_WARMUP = 150
-_BANK = 8  # distinct pre-drawn action sets, cycled
+_WARMUP = STEADY_WARMUP
+_BANK = STEADY_BANK
 _OURS = "BatchedDogWalkEnv({scenario}, all sensors, noise on, preset {preset}; numba {layer} layer)"
 _VMAS = "vmas navigation (2 agents, cpu, continuous)"
 
@@ -46,17 +47,7 @@ def _steps(n: int) -> int:
 
 # ------------------------------------------------------------------------------------------ workers
 def _time_ours(n: int, scenario: str, preset: str) -> dict[str, float]:
-    import numpy as np
-
-    from dogwalk_env.batched import BatchedDogWalkEnv
-
-    env = BatchedDogWalkEnv(n, scenario=scenario, sensor_noise=True, preset=preset)
-    rng = np.random.default_rng(0)
-    bank = [{a: rng.uniform(-1, 1, (n, env.action_space(a).shape[0])) for a in ("asv", "auv")}
-            for _ in range(_BANK)]
-    env.reset(seed=0)
-    for k in range(_WARMUP):  # compilation is cached; this brings the auto-resets to their steady rate
-        env.step(bank[k % _BANK])
+    env, bank = steady_batched_env(n, scenario, preset)
     steps, ends = _steps(n), 0
     t0 = time.perf_counter()
     for k in range(steps):

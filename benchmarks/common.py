@@ -39,6 +39,31 @@ def cpu_name() -> str:
         return model
 
 
+#: The batched benchmark's tanks: pre-drawn random action sets, cycled, and the batch steps run before
+#: timing, so that the random actions' episode ends and auto-resets have reached their steady rate.
+STEADY_BANK = 8
+STEADY_WARMUP = 150
+
+
+def steady_batched_env(n: int, scenario: str, preset: str | None = None) -> tuple[Any, list[dict[str, Any]]]:
+    """``BatchedDogWalkEnv(n, scenario, sensor noise on, preset)`` reset with seed 0 and stepped
+    STEADY_WARMUP times on its action bank, and that bank (STEADY_BANK dicts of uniform [-1, 1] actions,
+    seed 0): the tanks ``bench_batched.py`` times and ``profile_kernel.py`` takes apart."""
+    import numpy as np
+
+    from dogwalk_env.batched import BatchedDogWalkEnv
+
+    kwargs = {} if preset is None else {"preset": preset}
+    env = BatchedDogWalkEnv(n, scenario=scenario, sensor_noise=True, **kwargs)
+    rng = np.random.default_rng(0)
+    bank = [{a: rng.uniform(-1, 1, (n, env.action_space(a).shape[0])) for a in ("asv", "auv")}
+            for _ in range(STEADY_BANK)]
+    env.reset(seed=0)
+    for k in range(STEADY_WARMUP):  # compilation is cached; this brings the auto-resets to their steady rate
+        env.step(bank[k % STEADY_BANK])
+    return env, bank
+
+
 def write_json(path: str | None, records: list[dict[str, Any]]) -> None:
     """Write the rows to ``path`` (nothing when it is None)."""
     if path:

@@ -1,7 +1,7 @@
 """Where a batch step's time goes: each part of the per-tank kernel timed alone, one thread.
 
-The tanks are ``bench_batched.py``'s (obscured_tank, all sensors, noise on, uniform random actions),
-captured in steady state (after 150 batch steps). Each part runs in a compiled loop over the captured
+The tanks are ``bench_batched.py``'s (``common.steady_batched_env``: obscured_tank, all sensors, noise
+on, uniform random actions), captured in steady state. Each part runs in a compiled loop over the captured
 tanks, ``--repeats`` times over, best of ``--rounds``; then the whole batch kernel (one and two threads)
 and ``BatchedDogWalkEnv.step``. The parts are timed on fixed commands and states (not a rollout), so
 they do not add up to the kernel exactly: the kernel also decodes the actions, builds the infos' rows
@@ -19,9 +19,9 @@ from collections.abc import Callable
 import numba as nb
 import numpy as np
 
-from common import cpu_name
+from common import cpu_name, steady_batched_env
 from dogwalk_env import noise
-from dogwalk_env.batched import _CHUNKS_PER_THREAD, BatchedDogWalkEnv
+from dogwalk_env.batched import _CHUNKS_PER_THREAD
 from dogwalk_env.engine import batch, scoring, tank
 from dogwalk_env.engine import camera as cam
 from dogwalk_env.engine.structs import BatchParams, Episode, Physics, Slots, Tanks
@@ -44,6 +44,7 @@ from dogwalk_env.layout import (
 )
 from dogwalk_env.physics.actuation import MODE_VELOCITY_ESTIMATE, MODE_VELOCITY_NO_DVL
 from dogwalk_env.physics.integrator import substeps_row
+from dogwalk_env.physics.vehicles import MAX_THRUSTERS
 from dogwalk_env.sonar_sectors import SCAN_WORK_PER_BEAM, sonar_scan_into
 
 #: The fixed normalised command every timed physics step gets ([2, 6], Fossen DoF order).
@@ -61,7 +62,7 @@ def _physics(physics: Physics, state: np.ndarray, slots: Slots, out: np.ndarray,
 @nb.njit
 def _vehicle(p: np.ndarray, rows: np.ndarray, mode: int, n_substeps: int, dt: float, reps: int) -> None:
     row = np.empty(rows.shape[1])
-    work = np.empty(8)
+    work = np.empty(MAX_THRUSTERS)
     for _ in range(reps):
         for i in range(rows.shape[0]):
             row[:] = rows[i]
@@ -140,12 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     n, reps = args.n, args.repeats
 
-    env = BatchedDogWalkEnv(n, scenario="obscured_tank", sensor_noise=True)
-    rng = np.random.default_rng(0)
-    bank = [{a: rng.uniform(-1, 1, (n, env.action_space(a).shape[0])) for a in ("asv", "auv")} for _ in range(16)]
-    env.reset(seed=0)
-    for k in range(150):
-        env.step(bank[k % len(bank)])
+    env, bank = steady_batched_env(n, "obscured_tank")
     tanks = env._tanks
     physics, params, slots = Physics(*tuple(env._physics)), BatchParams(*tuple(env._params)), Slots(*tuple(env._slots))
     sp = params.sensors
