@@ -48,12 +48,16 @@ def sonar_scan_into(
         sectors[k] = r_max
     best_r = np.inf
     best_b = 0.0
+    # Beam i's sector is sector_of_beam(i, ...), stepped on here without its integer division: sector k
+    # ends where i K reaches (k + 1) (n_beams - 1).
+    k = n_sectors // 2 if n_beams == 1 else 0
     for i in range(n_beams):
         r = min(max(ranges[i], r_min), r_max)
         if r < best_r:  # the first index on ties, as sensors._sonar_scan
             best_r = r
             best_b = b0 + step * i
-        k = sector_of_beam(i, n_beams, n_sectors)
+        while n_beams > 1 and k < n_sectors - 1 and i * n_sectors >= (k + 1) * (n_beams - 1):
+            k += 1
         if r < sectors[k]:
             sectors[k] = r
     if best_r >= r_max:

@@ -81,6 +81,24 @@ def test_nearest_return_equals_the_sonar_nearest_scan():
             assert sectors[s] == ranges[beams].min(), (k, s)
 
 
+@pytest.mark.parametrize("n_beams", [1, 2, 5, 8, 9, 10, 17, 63, 100])
+@pytest.mark.parametrize("n_sectors", [1, 4, SONAR_SECTORS, 12])
+def test_sectors_are_their_beams_minimum_for_any_count(n_beams, n_sectors):
+    # The scan steps from sector to sector without sector_of_beam's division: the same beams per sector.
+    rng = np.random.default_rng(n_beams * 100 + n_sectors)
+    for k in range(20):
+        sc = random_scenario(k, n_obstacles=3)
+        pose = np.array([rng.uniform(0, sc.tank.length), rng.uniform(0, sc.tank.width), -1.0, 0, 0,
+                         rng.uniform(-4, 4)])
+        args = (pose, MOUNT, n_beams, SONAR_HFOV, SONAR_VFOV, R_MIN, R_MAX, sc.obstacle_array(), sc.tank.length,
+                sc.tank.width)
+        _, _, ranges = sonar_nearest(*args)
+        _, _, sectors = sonar_sectors(*args, n_sectors=n_sectors)
+        for s in range(n_sectors):
+            beams = [i for i in range(n_beams) if sector_of_beam(i, n_beams, n_sectors) == s]
+            assert sectors[s] == (ranges[beams].min() if beams else R_MAX), (k, s)
+
+
 def test_bad_counts_are_one_line_value_errors():
     with pytest.raises(ValueError, match="n_sectors must be >= 1"):
         sonar_sectors(POSE, MOUNT, N_BEAMS, SONAR_HFOV, SONAR_VFOV, R_MIN, R_MAX, np.zeros((0, 8)), 40.0, 40.0,
