@@ -108,6 +108,7 @@ def auv_params(cfg: DogWalkingConfig, dt: float, safe: tuple[float, float], leve
         "cur_floor": cfg.current_floor, "cur_comp": cfg.current_compensation,
         "cur_z": cfg.current_z, "cur_walls": float(cfg.current_walls), "sonar_beams": cfg.sonar_beams,
         "lam_room": cfg.lambda_room, "recarry": float(cfg.current_recarry),
+        "cur_slope": float(cfg.current_rate == "slope"),
     }
     return np.array([float(values[k]) for k in K.AUV_PARAMS]), _steps(cfg.yaw_rate_window, dt, 1) + 1
 

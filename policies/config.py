@@ -171,6 +171,10 @@ class DogWalkingConfig:
             with the latest estimate all along (a current is steady in the tank: the fit's own premise).
             Without it a point keeps the drift of the estimates it was carried with, the first seconds'
             included (Rounds 8-15).
+        current_rate: D26 (Round 19): how D16 and D21 read a surface's rate over their window of
+            CURRENT_WINDOW steps: ``"slope"``, the least-squares slope over every step of it, or
+            ``"ends"``, the difference of its two ends (Rounds 8-18), whose error under the sonar's range
+            noise is about 1.9 times the slope's.
         current_walls, sonar_beams: D21 (Round 13; Round 14's chord and window): a flat wall beside the
             AUV in the three outer sectors of a side (their edge beams, at bearings the sonar's
             sonar_beams and sonar_hfov fix) adds readings of the current along its normal to D16's fit:
@@ -235,7 +239,7 @@ class DogWalkingConfig:
     side_guard_bearing: float = 1.0
     reverse_bearing: float = 0.2  # D6, training tanks: 0.0-0.4 rad the same; a return dead ahead keeps lambda
     reverse_range: float = 0.4  # D6, training tanks: 0.3-0.5 m; 0.5 trades collisions for timeouts
-    memory_range: float = 1.5  # Round 6 with D12 (1.0 before; 1.2 the same)
+    memory_range: float = 1.7  # Round 19 (1.5 since Round 6 with D12; 1.0 before)
     memory_bearing: float = 0.8  # 0.6-1.0 the same
     memory_hold: float = 120.0  # Round 6 (60 s before; 180 s the same); dropped sooner once x_back behind
     memory_box: tuple[float, float, float] = (0.4, 1.2, 0.5)  # Round 6: abeam 0.5 m (Round 5: 0.6, behind 1.2)
@@ -271,6 +275,7 @@ class DogWalkingConfig:
     current_z: float = 2.0  # D20, Round 12 (0 before)
     current_walls: bool = True  # D21, Round 13 (off before)
     current_recarry: bool = True  # D23, Round 16 (training tanks; off before)
+    current_rate: str = "slope"  # D26, Round 19 (training tanks; "ends" before)
     sonar_beams: int = 64  # the sonar's beams (env sonar_beams): D21 reads the sectors' edge beams
     match_vehicle: bool = True  # Round 12: vehicle_config sets what the env's AUV dictates
     level2_hold: float = 2.0
@@ -341,6 +346,8 @@ class DogWalkingConfig:
             raise ValueError(f"memory_points must be an integer in 0..{MAX_MEMORY_POINTS}, got {self.memory_points!r}")
         if self.dead_reckoning not in ("command", "model"):
             raise ValueError(f"dead_reckoning must be 'command' or 'model', got {self.dead_reckoning!r}")
+        if self.current_rate not in ("slope", "ends"):
+            raise ValueError(f"current_rate must be 'slope' or 'ends', got {self.current_rate!r}")
         if self.memory_push_pool not in ("max", "sum"):
             raise ValueError(f"memory_push_pool must be 'max' or 'sum', got {self.memory_push_pool!r}")
         for name in ("sector_memory", "memory_map", "launch_latch", "current_walls", "current_recarry",

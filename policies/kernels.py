@@ -6,11 +6,10 @@ tuple of scalars out; ring buffers are read, and the caller writes the one slot 
 :func:`asv_act` and :func:`auv_act` compose the blocks for one robot in each of N tanks, from packed
 parameters and a packed state; they return new arrays and never write their inputs.
 
-Users: :mod:`policies.blocks` (the blocks as small classes, unit-tested alone),
-:mod:`policies.batched` (the controllers over N tanks) and :mod:`policies.dog_walking` (the single
-controllers, N = 1 views of the batched ones). Scalar helpers and the Level 2 detector are in :mod:`.kernels_core`,
-D15-D16 in :mod:`.kernels_nav` (the 500-line limit): one kernel source set, whose cache is rebuilt when any file
-changes (numba's ``cache=True`` keys a function by its file only; an inlined helper could run stale code).
+Users: :mod:`policies.blocks` (the blocks alone), :mod:`policies.batched` (N tanks), :mod:`policies.dog_walking`
+(N = 1 views). Scalar helpers and the Level 2 detector are in :mod:`.kernels_core`, D15-D16 and their kin in
+:mod:`.kernels_nav` (the 500-line limit): one kernel source set, whose cache is rebuilt when any file changes
+(numba's ``cache=True`` keys a function by its file only; an inlined helper could run stale code).
 
 Observation values are float32; each is converted with ``np.float64`` as it is read (numba's
 ``float()`` keeps float32), so every sum and product is done in float64 exactly as the Python
@@ -198,7 +197,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
     "mem_surge", "sec_range", "sec_bearing", "sec_back", "sec_memory", "sonar_hfov",
     "dr_model", "dr_m_u", "dr_m_v", "dr_dl_u", "dr_dl_v", "dr_dq_u", "dr_dq_v", "dr_lag", "pm_points",
     "push_c", "push_gain", "map", "room", "room_close", "barrier", "margin", "mem_spacing", "mem_blend", "push_pool",
-    "launch", "launch_rate", "launch_close", "launch_latch", "cur_prior", "cur_floor", "cur_comp", "cur_z", "cur_walls", "sonar_beams", "lam_room", "recarry",
+    "launch", "launch_rate", "launch_close", "launch_latch", "cur_prior", "cur_floor", "cur_comp", "cur_z", "cur_walls", "sonar_beams", "lam_room", "recarry", "cur_slope",
 )
 (U_SAFE_X, U_SAFE_Y, U_XI_SURGE, U_XI_SWAY, U_DAMPING, U_YAW_GAIN, U_YAW_MAX, U_DT, U_RHO,
  U_THRESHOLD, U_N_HOLD, U_D_HOLD, U_D_SAFE, U_ALPHA, U_O_X, U_O_Y, U_HOLD_STEPS,
@@ -208,7 +207,7 @@ AUV_PARAMS: Final[tuple[str, ...]] = (
  U_FAN_HALF, U_MEM_SURGE, U_SEC_RANGE, U_SEC_BEARING, U_SEC_BACK, U_SEC_MEMORY, U_HFOV,
  U_DR_MODEL, U_DR_M_U, U_DR_M_V, U_DR_DL_U, U_DR_DL_V, U_DR_DQ_U, U_DR_DQ_V, U_DR_LAG,
  U_PM_POINTS, U_PUSH_C, U_PUSH_GAIN, U_MAP, U_ROOM, U_ROOM_CLOSE, U_BARRIER, U_MARGIN, U_MEM_SPACING, U_MEM_BLEND, U_PUSH_POOL,
- U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_LAUNCH_LATCH, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z, U_CUR_WALLS, U_BEAMS, U_LAM_ROOM, U_RECARRY) = range(len(AUV_PARAMS))
+ U_LAUNCH, U_LAUNCH_RATE, U_LAUNCH_CLOSE, U_LAUNCH_LATCH, U_CUR_PRIOR, U_CUR_FLOOR, U_CUR_COMP, U_CUR_Z, U_CUR_WALLS, U_BEAMS, U_LAM_ROOM, U_RECARRY, U_CUR_SLOPE) = range(len(AUV_PARAMS))
 #: AUV state row: visual connection, lambda detector (its clock and last decoded sample), avoidance
 #: memory, Level 2 record timer, the lambda the repulsion uses, then the detector's ring buffers of
 #: sample time, relative yaw and validity (n1 slots each).
@@ -439,9 +438,10 @@ def auv_act(obs: np.ndarray, state: np.ndarray, p: np.ndarray, ix: np.ndarray) -
                                                              p[U_DR_DQ_V], p[U_DR_LAG], p[U_DT], a_v)
         sh_x, sh_y = 0.0, 0.0  # D16 off: no estimate, so D23 has nothing to re-carry
         if p[U_CUR_PRIOR] > 0.0:  # D16: the current its sonar's static returns show, added to its water velocity
-            current_readings(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_HFOV])
+            slope = p[U_CUR_SLOPE] > 0.5  # D26: each window's least-squares rate
+            current_readings(s[S_CUR:], ns[S_CUR:], d_o, bearing, u_dr, v_dr, rate, p[U_DT], p[U_HFOV], slope)
             if p[U_CUR_WALLS] > 0.5 and use_sectors:  # D21: a wall beside it shows the current across the heading
-                wall_update(s[S_WALL:], ns[S_WALL:], ns[S_CUR:], sec, int(p[U_BEAMS]), p[U_HFOV], u_dr, v_dr, rate, p[U_DT])
+                wall_update(s[S_WALL:], ns[S_WALL:], ns[S_CUR:], sec, int(p[U_BEAMS]), p[U_HFOV], u_dr, v_dr, rate, p[U_DT], slope)
             c_x, c_y = current_fit(ns[S_CUR:], p[U_CUR_PRIOR], p[U_CUR_FLOOR], p[U_CUR_Z])
             u_dr, v_dr = u_dr + c_x, v_dr + c_y
             sh_x, sh_y = current_shift(s[S_CUR:], ns[S_CUR:], rate, p[U_DT], p[U_RECARRY] > 0.5)  # D23: re-carried

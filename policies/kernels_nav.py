@@ -139,18 +139,29 @@ def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[fl
 
 
 @nb.njit(cache=True)
-def window_step(buf: np.ndarray, ring: int, z: float, head: int, n_ok: int, dt: float) -> tuple[int, int, bool, float]:
+def window_step(buf: np.ndarray, ring: int, z: float, head: int, n_ok: int, dt: float,
+                slope: bool = True) -> tuple[int, int, bool, float]:
     """One step of a CURRENT_WINDOW ring at ``buf[ring:]``: store ``z``, and once the window is full,
     return minus its rate over the window (m/s). For D16's ring of range residuals that is a reading of
     the current along the surface's direction (positive toward the surface); D21 keeps a ring per
     coordinate of its wall points and projects the two rates on the wall's normal. Returns (head, valid
-    steps, whether a reading, the reading)."""
+    steps, whether a reading, the reading).
+
+    The rate is the least-squares slope over the window's k steps (D26, Round 19; ``slope``), whose
+    standard error under independent range noise sigma is sigma sqrt(12 / (k (k^2 - 1))) / dt, 0.0116
+    m/s for sigma = 0.03 m and k = 20; the two ends' difference (Rounds 8-18, ``slope`` False) has
+    sigma sqrt(2) / ((k - 1) dt), 0.0223 m/s."""
     k_w = CURRENT_WINDOW
     buf[ring + head] = z
     head, n_ok = (head + 1) % k_w, min(n_ok + 1, k_w)
     if n_ok < k_w:
         return head, n_ok, False, 0.0
-    return head, n_ok, True, -(z - buf[ring + head]) / ((k_w - 1) * dt)
+    if not slope:
+        return head, n_ok, True, -(z - buf[ring + head]) / ((k_w - 1) * dt)
+    acc = 0.0  # sum of (j - mean j) z_j over the window, oldest (at the new head) first
+    for j in range(k_w):
+        acc += (j - 0.5 * (k_w - 1)) * buf[ring + (head + j) % k_w]
+    return head, n_ok, True, -acc / (dt * k_w * (k_w * k_w - 1) / 12.0)
 
 
 @nb.njit(cache=True)
@@ -170,13 +181,13 @@ def inner_bearing(hfov: float) -> float:
 
 @nb.njit(cache=True)
 def current_readings(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float,
-                     rate: float, dt: float, hfov: float) -> None:
+                     rate: float, dt: float, hfov: float, slope: bool = True) -> None:
     """D16's readings: the sonar's nearest return is a static surface's nearest point, so its range closes
     at the sonar's ground velocity along the bearing; the part the AUV's own motion through the water
     (D8's model u, v and the gyro's ``rate``) does not explain, over CURRENT_WINDOW steps of the same
     surface, is the current along that bearing, added to the fit's sums in the gyro's heading frame.
     ``old``/``new``: the CURRENT_SLOTS, then the ring of residuals (C_RING on); ``hfov``: the sonar's
-    aperture (rad), which places the fan's edge (:func:`inner_bearing`)."""
+    aperture (rad), which places the fan's edge (:func:`inner_bearing`); ``slope``: :func:`window_step`'s."""
     k_w, ring = CURRENT_WINDOW, C_RING
     psi, acc, n_ok, head = old[C_PSI] + rate * dt, old[C_ACC], int(old[C_N]), int(old[C_HEAD])
     for k in (C_A11, C_A12, C_A22, C_B1, C_B2, C_MM, C_READINGS):
@@ -190,7 +201,7 @@ def current_readings(old: np.ndarray, new: np.ndarray, d_o: float, bearing: floa
     if not inside or (n_ok > 0 and jump):
         n_ok = 0  # nothing in view, a return at the fan's edge, or a new surface: the window starts again
     if inside:
-        head, n_ok, full, m = window_step(new, ring, z, head, n_ok, dt)
+        head, n_ok, full, m = window_step(new, ring, z, head, n_ok, dt, slope)
         if full:  # a full window of one surface: its residual's rate is the current along e
             fit_add(new, math.cos(psi + bearing), math.sin(psi + bearing), m)
     new[C_PSI], new[C_ACC], new[C_N], new[C_HEAD] = psi, acc, n_ok, head
@@ -279,7 +290,7 @@ def edge_bearing(k: int, outer: bool, n_beams: int, hfov: float, n_sectors: int)
 
 @nb.njit(cache=True)
 def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarray, n_beams: int, hfov: float,
-                u: float, v: float, rate: float, dt: float) -> None:
+                u: float, v: float, rate: float, dt: float, slope: bool = True) -> None:
     """D21: readings of the current from a flat wall beside the AUV, added to D16's sums in ``cur`` (the
     CURRENT_SLOTS of this step, its gyro heading already advanced). The wall's normal distance from the
     sonar head closes at the head's ground velocity along the normal, across the heading where D16's
@@ -288,7 +299,8 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
     wall points (the three returns' centroid, own displacement added, heading frame) and reads their
     displacement along the latest smoothed normal (Round 14), so a normal still settling, or one that
     changed at a restart, does not show as a current.
-    ``old``/``new``: 2 x WALL_SIDE slots (left, right); ``sec``: the sectors' nearest returns (m)."""
+    ``old``/``new``: 2 x WALL_SIDE slots (left, right); ``sec``: the sectors' nearest returns (m); ``slope``:
+    :func:`window_step`'s."""
     k_s, k_w, psi = sec.shape[0], CURRENT_WINDOW, cur[C_PSI]
     c_psi, s_psi = math.cos(psi), math.sin(psi)
     c_mid, s_mid = math.cos(psi - 0.5 * rate * dt), math.sin(psi - 0.5 * rate * dt)
@@ -333,8 +345,8 @@ def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarr
         if not ok:
             n_ok = 0
         else:  # the window's displacement along the latest normal: its rate is the current along it
-            _, _, _, m_x = window_step(new, ring_x, qx, head, n_ok, dt)
-            head, n_ok, full, m_y = window_step(new, ring_y, qy, head, n_ok, dt)
+            _, _, _, m_x = window_step(new, ring_x, qx, head, n_ok, dt, slope)
+            head, n_ok, full, m_y = window_step(new, ring_y, qy, head, n_ok, dt, slope)
             if full:
                 fit_add(cur, cs, ss, cs * m_x + ss * m_y)
         new[base + W_AX], new[base + W_AY], new[base + W_PHI] = ax, ay, sm

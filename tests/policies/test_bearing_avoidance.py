@@ -298,7 +298,7 @@ def test_push_away_from_a_remembered_point_close_to_the_hull(x: float, y: float,
     (True, 6, 1.2, "left"),  # sector 6 of 9: +43 deg, inside memory_bearing: stored on the left
     (True, 2, 1.2, "right"),  # -43 deg: on the right
     (True, 4, 1.2, None),  # the middle sector looks straight ahead: no side, not stored
-    (True, 6, 1.6, None),  # beyond memory_range
+    (True, 6, DogWalkingConfig().memory_range + 0.1, None),  # beyond memory_range
     (False, 6, 1.2, None),  # D12 off: D7 and D9's nearest-return feed do not store it
 ])
 def test_every_sector_return_on_a_side_is_remembered_with_memory_map(memory_map: bool, k: int, r: float,

@@ -27,18 +27,28 @@ def _ranges(closing: float, noise: float, seed: int = 0) -> np.ndarray:
     return 3.5 - closing * DT * np.arange(1, N + 1) + rng.normal(0.0, noise, N)
 
 
-def test_range_noise_alone_is_no_current_a_real_one_is_kept() -> None:
+@pytest.mark.parametrize("slope", [False, True])
+def test_range_noise_alone_is_no_current_a_real_one_is_kept(slope: bool) -> None:
     """Holding still in still water, the sonar's 0.03 m range noise makes the first windows' fit wander by
     about 0.02 m/s, which the 0.01 m/s floor alone does not always stop; within two standard errors of its own
     readings' scatter it counts as none. A 0.05 m/s following current read through the same noise stands
-    out of its scatter and is kept (a significance test, not a shrinkage)."""
-    loose = [np.abs(feed(_ranges(0.0, 0.03, k), np.zeros(N), prior=0.5, floor=0.01)[0]).max() for k in range(20)]
+    out of its scatter and is kept (a significance test, not a shrinkage). With the window's ends
+    (Rounds 8-18) not one step of 20 runs counts a current; with D26's slope, whose readings scatter less
+    (so the test by their scatter is looser), a brief one below 0.02 m/s is left in 1 % of the steps at
+    most."""
+    loose = [np.abs(feed(_ranges(0.0, 0.03, k), np.zeros(N), prior=0.5, floor=0.01, slope=slope)[0]).max()
+             for k in range(20)]
     assert sum(x > 0.0 for x in loose) >= 5  # without D20's test some noise-only runs pass the floor
+    counted = 0
     for k in range(20):
-        est, _ = feed(_ranges(0.0, 0.03, k), np.zeros(N), prior=0.5, floor=0.01, sig=2.0)
-        assert np.all(est[KN.CURRENT_WINDOW:] == 0.0)
-    est, _ = feed(_ranges(0.25, 0.03), np.zeros(N), u=0.2, prior=0.5, floor=0.01, sig=2.0)
-    assert est[-1, 0] == pytest.approx(0.05, abs=0.01) and est[-1, 1] == pytest.approx(0.0, abs=1e-9)
+        est, _ = feed(_ranges(0.0, 0.03, k), np.zeros(N), prior=0.5, floor=0.01, sig=2.0, slope=slope)
+        tail = np.abs(est[KN.CURRENT_WINDOW:])
+        counted += int(np.count_nonzero(tail.max(axis=1)))
+        assert tail.max() < 0.02
+    assert counted == 0 if not slope else counted <= 0.01 * 20 * (N - KN.CURRENT_WINDOW)
+    est, _ = feed(_ranges(0.25, 0.03), np.zeros(N), u=0.2, prior=0.5, floor=0.01, sig=2.0, slope=slope)
+    assert est[-1, 0] == pytest.approx(0.05, abs=0.01 if not slope else 0.005)
+    assert est[-1, 1] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_the_fits_sums_of_squares_are_kept() -> None:

@@ -25,17 +25,18 @@ N_STATE = KN.C_RING + KN.CURRENT_WINDOW  # heading, sums (5), accumulator, valid
 
 def feed(ranges: Sequence[float], bearings: Sequence[float], u: float | Sequence[float] = 0.0,
          v: float | Sequence[float] = 0.0, rates: Sequence[float] | None = None, prior: float = 1e-3,
-         state: np.ndarray | None = None, floor: float = 0.0, sig: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+         state: np.ndarray | None = None, floor: float = 0.0, sig: float = 0.0,
+         slope: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Steps D16 (current_readings, then current_fit) through the readings (u, v: m/s through the water,
-    one value or one per step; rates: the gyro's, rad/s; sig: D20's significance, 0 = off); returns
-    (body-frame estimates per step, last state)."""
+    one value or one per step; rates: the gyro's, rad/s; sig: D20's significance, 0 = off; slope: D26's
+    least-squares rate, False: the window's ends); returns (body-frame estimates per step, last state)."""
     st = np.zeros(N_STATE) if state is None else state.copy()
     out = []
     for k, (d, b) in enumerate(zip(ranges, bearings)):
         new = st.copy()
         r = 0.0 if rates is None else rates[k]
         uk, vk = (u if np.isscalar(u) else u[k]), (v if np.isscalar(v) else v[k])
-        KN.current_readings(st, new, d, b, uk, vk, r, DT, KN.SONAR_HFOV_SET)
+        KN.current_readings(st, new, d, b, uk, vk, r, DT, KN.SONAR_HFOV_SET, slope)
         out.append(KN.current_fit(new, prior, floor, sig))
         st = new
     return np.array(out), st
@@ -49,6 +50,32 @@ def test_a_wall_ahead_shows_the_current_along_the_heading() -> None:
     est, _ = feed(d, np.zeros(n), u=0.2)
     assert np.all(est[: KN.CURRENT_WINDOW - 1] == 0.0)  # no full window yet: no reading, no current
     assert est[-1] == pytest.approx((0.05, 0.0), abs=1e-6)
+
+
+def test_a_window_reads_a_steady_rate_the_same_either_way() -> None:
+    """D26: on a surface closing at a steady rate the window's least-squares slope and its two ends'
+    difference are the same reading (to round-off), so the choice matters only under noise."""
+    d = 3.0 - 0.25 * DT * np.arange(1, 201)
+    est_slope, _ = feed(d, np.zeros(200), u=0.2, slope=True)
+    est_ends, _ = feed(d, np.zeros(200), u=0.2, slope=False)
+    assert est_slope == pytest.approx(est_ends, abs=1e-12)
+    assert est_slope[-1] == pytest.approx((0.05, 0.0), abs=1e-6)
+
+
+def test_the_slope_reads_range_noise_at_about_half_the_ends_scatter() -> None:
+    """D26: under independent range noise sigma the slope over k = CURRENT_WINDOW steps has standard error
+    sigma sqrt(12 / (k (k^2 - 1))) / dt and the ends' difference sigma sqrt(2) / ((k - 1) dt): 0.0116
+    against 0.0223 m/s at 0.03 m. Measured on the readings one window of a still wall gives."""
+    k, sigma, n = KN.CURRENT_WINDOW, 0.03, 20000
+    z = np.random.default_rng(3).normal(0.0, sigma, n)
+    for slope, expected in ((True, sigma * math.sqrt(12.0 / (k * (k * k - 1))) / DT),
+                            (False, sigma * math.sqrt(2.0) / ((k - 1) * DT))):
+        buf, head, n_ok, readings = np.zeros(k), 0, 0, []
+        for x in z:
+            head, n_ok, full, m = KN.window_step(buf, 0, x, head, n_ok, DT, slope)
+            if full:
+                readings.append(m)
+        assert np.std(readings) == pytest.approx(expected, rel=0.05)
 
 
 def test_still_water_shows_no_current_and_a_cross_current_needs_a_return_abeam() -> None:
