@@ -140,7 +140,7 @@ def nearest_within(cu: float, cv: float, bounds: np.ndarray, n: int) -> tuple[fl
 
 @nb.njit(cache=True)
 def window_step(buf: np.ndarray, ring: int, z: float, head: int, n_ok: int, dt: float,
-                slope: bool = True) -> tuple[int, int, bool, float]:
+                slope: bool) -> tuple[int, int, bool, float]:
     """One step of a CURRENT_WINDOW ring at ``buf[ring:]``: store ``z``, and once the window is full,
     return minus its rate over the window (m/s). For D16's ring of range residuals that is a reading of
     the current along the surface's direction (positive toward the surface); D21 keeps a ring per
@@ -181,7 +181,7 @@ def inner_bearing(hfov: float) -> float:
 
 @nb.njit(cache=True)
 def current_readings(old: np.ndarray, new: np.ndarray, d_o: float, bearing: float, u: float, v: float,
-                     rate: float, dt: float, hfov: float, slope: bool = True) -> None:
+                     rate: float, dt: float, hfov: float, slope: bool) -> None:
     """D16's readings: the sonar's nearest return is a static surface's nearest point, so its range closes
     at the sonar's ground velocity along the bearing; the part the AUV's own motion through the water
     (D8's model u, v and the gyro's ``rate``) does not explain, over CURRENT_WINDOW steps of the same
@@ -290,7 +290,7 @@ def edge_bearing(k: int, outer: bool, n_beams: int, hfov: float, n_sectors: int)
 
 @nb.njit(cache=True)
 def wall_update(old: np.ndarray, new: np.ndarray, cur: np.ndarray, sec: np.ndarray, n_beams: int, hfov: float,
-                u: float, v: float, rate: float, dt: float, slope: bool = True) -> None:
+                u: float, v: float, rate: float, dt: float, slope: bool) -> None:
     """D21: readings of the current from a flat wall beside the AUV, added to D16's sums in ``cur`` (the
     CURRENT_SLOTS of this step, its gyro heading already advanced). The wall's normal distance from the
     sonar head closes at the head's ground velocity along the normal, across the heading where D16's

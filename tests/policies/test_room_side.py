@@ -172,7 +172,7 @@ def test_d16_reads_a_return_by_the_fan_it_comes_from() -> None:
         st = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
         for _ in range(KN.CURRENT_WINDOW + 2):
             new = st.copy()
-            KN.current_readings(st, new, 1.0, 0.8, 0.0, 0.0, 0.0, CONTROL_DT, hfov)
+            KN.current_readings(st, new, 1.0, 0.8, 0.0, 0.0, 0.0, CONTROL_DT, hfov, True)
             st = new
         return st[KN.C_READINGS]
     assert readings(HFOV) > 0.0
@@ -203,7 +203,7 @@ def test_wall_displacement_is_turned_by_the_mid_step_heading() -> None:
     cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
     cur[KN.C_PSI] = psi  # the step's end heading, as current_readings leaves it
     old, new = np.zeros(2 * KN.WALL_SIDE), np.zeros(2 * KN.WALL_SIDE)
-    KN.wall_update(old, new, cur, np.full(SONAR_SECTORS, FAR), 64, HFOV, u, 0.0, r, dt)
+    KN.wall_update(old, new, cur, np.full(SONAR_SECTORS, FAR), 64, HFOV, u, 0.0, r, dt, True)
     dx, dy = u * dt, KN.SONAR_X * r * dt  # the head, ahead of the centre, swings sideways as it turns
     def heading_frame(a: float) -> tuple[float, float]:
         return dx * math.cos(a) - dy * math.sin(a), dx * math.sin(a) + dy * math.cos(a)

@@ -51,10 +51,11 @@ def test_edge_beams_are_the_envs() -> None:
 
 
 def _run(side: float, c_across: float, v_water: float, n: int = 120, yaw_rate: float = 0.0,
-         off: tuple[int, float] = (2, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+         off: tuple[int, float] = (2, 0.0), slope: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Steps wall_update for a wall on ``side`` (+1 left) at 1.6 m, the AUV swaying at ``v_water`` (m/s
     through the water, toward +y) in a current ``c_across`` across its heading (+y), turning at
-    ``yaw_rate``; ``off`` = (j, m) moves the side's j-th sector from the fan's edge (0-2) off the wall's line. Returns (the fit's
+    ``yaw_rate``; ``off`` = (j, m) moves the side's j-th sector from the fan's edge (0-2) off the wall's line;
+    ``slope``: D26's rate (else the window's ends). Returns (the fit's
     sums: A11, A12, A22, B1, B2, readings; the last body-frame estimate from them)."""
     cur = np.zeros(KN.C_RING + KN.CURRENT_WINDOW)
     old = np.zeros(2 * KN.WALL_SIDE)
@@ -70,18 +71,20 @@ def _run(side: float, c_across: float, v_water: float, n: int = 120, yaw_rate: f
         sec = _sectors(dist, side * math.pi / 2 - psi)
         sec[SONAR_SECTORS - 1 - off[0] if side > 0 else off[0]] += off[1]
         new = old.copy()
-        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, v_water, yaw_rate, DT)
+        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, v_water, yaw_rate, DT, slope)
         old = new
     sums = cur[[KN.C_A11, KN.C_A12, KN.C_A22, KN.C_B1, KN.C_B2, KN.C_READINGS]]
     return sums, np.array(KN.current_fit(cur, 1e-6, 0.0, 0.0))
 
 
+@pytest.mark.parametrize("slope", [True, False])
 @pytest.mark.parametrize("side", [1.0, -1.0])
-def test_a_side_wall_shows_the_current_across_the_heading(side: float) -> None:
+def test_a_side_wall_shows_the_current_across_the_heading(side: float, slope: bool) -> None:
     """Swaying at 0.05 m/s toward the wall in a 0.04 m/s current across the heading, the normal distance
     closes at 0.09 m/s: the readings are along the normal (across the heading), and the fit's across
-    part is the current (its along part stays unknown: the sums there are zero)."""
-    sums, est = _run(side, 0.04, 0.05 * side)
+    part is the current (its along part stays unknown: the sums there are zero); a steady rate, so D26's
+    slope and the window's ends read it alike."""
+    sums, est = _run(side, 0.04, 0.05 * side, slope=slope)
     a11, a12, a22, b1, b2, n_read = sums
     assert n_read == 120 - KN.CURRENT_WINDOW + 1
     assert a11 == pytest.approx(0.0, abs=1e-9) and a22 == pytest.approx(n_read)
@@ -108,7 +111,7 @@ def test_a_return_off_the_line_is_not_a_wall(off: tuple[int, float]) -> None:
     old = np.zeros(2 * KN.WALL_SIDE)
     for _ in range(40):
         new = old.copy()
-        KN.wall_update(old, new, cur, np.full(SONAR_SECTORS, 4.0), NB, HFOV, 0.2, 0.0, 0.0, DT)
+        KN.wall_update(old, new, cur, np.full(SONAR_SECTORS, 4.0), NB, HFOV, 0.2, 0.0, 0.0, DT, True)
         old = new
     assert cur[KN.C_READINGS] == 0
 
@@ -120,7 +123,7 @@ def test_a_wall_ahead_is_left_to_d16() -> None:
     old = np.zeros(2 * KN.WALL_SIDE)
     for k in range(40):
         new = old.copy()
-        KN.wall_update(old, new, cur, _sectors(2.0 - 0.01 * k, 0.0), NB, HFOV, 0.1, 0.0, 0.0, DT)
+        KN.wall_update(old, new, cur, _sectors(2.0 - 0.01 * k, 0.0), NB, HFOV, 0.1, 0.0, 0.0, DT, True)
         old = new
     assert cur[KN.C_READINGS] == 0
 
@@ -142,6 +145,26 @@ def test_through_the_controller_only_when_on() -> None:
     assert off._core.state[0, K.S_CUR + KN.C_READINGS] == 0
 
 
+def test_through_the_controller_the_slope_reads_a_noisy_still_wall_steadier() -> None:
+    """At rest beside a still wall on its left whose returns carry 0.03 m of range noise: both of D26's
+    rates take readings (the same count), and the slope's scatter about no current is well under the
+    window's ends' (in theory about 1 / 1.9 in rms; the mean square under half)."""
+    cfg = DogWalkingConfig(memory_push=0.0, launch_clearance=0.0, sway_barrier=0.0, memory_range=0.0)
+    base = _sectors(1.6, math.pi / 2)
+    mean_square, readings = {}, {}
+    for rate in ("slope", "ends"):
+        ctl, f, obs = auv_at_rest(cfg.replace(current_rate=rate), sonar_range=4.0)
+        rng = np.random.default_rng(3)
+        for _ in range(8 * KN.CURRENT_WINDOW):
+            obs[f["sonar_sectors"]] = np.where(base < 4.0, base + rng.normal(0.0, 0.03, base.shape), base)
+            ctl.act(obs)
+        st = ctl._core.state[0, K.S_CUR:]
+        readings[rate] = st[KN.C_READINGS]
+        mean_square[rate] = st[KN.C_MM] / st[KN.C_READINGS]
+    assert readings["slope"] == readings["ends"] > 0
+    assert mean_square["slope"] < 0.5 * mean_square["ends"]
+
+
 def test_state_and_params() -> None:
     """D21's slots follow D16's ring; its switch and the beam count are in the params row; defaults."""
     names = K.AUV_STATE
@@ -153,10 +176,13 @@ def test_state_and_params() -> None:
     from tests.helpers import SAFE_AREA
     row, _ = auv_params(cfg.replace(current_walls=False, sonar_beams=32), DT, SAFE_AREA, True)
     assert (row[K.U_CUR_WALLS], row[K.U_BEAMS]) == (0.0, 32.0)
+    assert cfg.current_rate == "slope" and auv_params(cfg, DT, SAFE_AREA, True)[0][K.U_CUR_SLOPE] == 1.0
+    assert auv_params(cfg.replace(current_rate="ends"), DT, SAFE_AREA, True)[0][K.U_CUR_SLOPE] == 0.0
 
 
 @pytest.mark.parametrize("field,value", [("current_walls", 1), ("match_vehicle", "yes"), ("sonar_beams", 1),
-                                         ("sonar_beams", 64.0), ("sonar_beams", True)])
+                                         ("sonar_beams", 64.0), ("sonar_beams", True), ("current_rate", "median"),
+                                         ("current_rate", True)])
 def test_config_rejects_bad_values_naming_the_field(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field) as err:
         DogWalkingConfig(**{field: value})
@@ -195,7 +221,7 @@ def _walk(psi0: float, u: float, v: float, c: tuple[float, float], yaw_rate: flo
         off, turn = (wall_jump[1], wall_jump[2]) if wall_jump is not None and k >= wall_jump[0] else (0.0, 0.0)
         dist = 1.6 + off - (y + KC.SONAR_X * math.sin(psi))
         new = old.copy()
-        KN.wall_update(old, new, cur, _sectors(dist, math.pi / 2 - psi + turn), NB, HFOV, u, v, yaw_rate, DT)
+        KN.wall_update(old, new, cur, _sectors(dist, math.pi / 2 - psi + turn), NB, HFOV, u, v, yaw_rate, DT, True)
         old = new
     return old, cur, psi
 
@@ -263,7 +289,7 @@ def _readings(n: int, wall: callable, u: float = 0.0, rng: np.random.Generator |
             sec = np.minimum(sec + rng.normal(0.0, noise, sec.shape), 4.0)
         before = cur[[KN.C_B1, KN.C_B2, KN.C_READINGS]].copy()
         new = old.copy()
-        KN.wall_update(old, new, cur, sec, NB, HFOV, u, 0.0, 0.0, DT)
+        KN.wall_update(old, new, cur, sec, NB, HFOV, u, 0.0, 0.0, DT, True)
         old = new
         if cur[KN.C_READINGS] > before[2]:  # m e added to B: m = dB . e for the wall's unit normal e
             out.append((cur[KN.C_B1] - before[0]) * math.cos(phi) + (cur[KN.C_B2] - before[1]) * math.sin(phi))
@@ -283,13 +309,13 @@ def test_a_window_reads_along_its_latest_normal() -> None:
     sec = _sectors(1.6, math.pi / 2)
     for _ in range(KN.CURRENT_WINDOW):
         new = old.copy()
-        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT, True)
         old = new
     assert cur[KN.C_READINGS] == 1
     old[KN.W_PHI] += 0.1  # the smoothed normal off (within WALL_TURN): the next reading is along it
     b_before = cur[[KN.C_B1, KN.C_B2]].copy()
     new = old.copy()
-    KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+    KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT, True)
     assert cur[KN.C_READINGS] == 2
     assert cur[[KN.C_B1, KN.C_B2]] == pytest.approx(b_before, abs=1e-12)
 
@@ -344,11 +370,11 @@ def test_a_normal_turned_past_wall_turn_is_another_wall(off: float, restart: boo
     sec = _sectors(1.6, math.pi / 2)
     for _ in range(KN.CURRENT_WINDOW):
         new = old.copy()
-        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+        KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT, True)
         old = new
     old[KN.W_PHI] += off
     new = old.copy()
-    KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT)
+    KN.wall_update(old, new, cur, sec, NB, HFOV, 0.0, 0.0, 0.0, DT, True)
     assert new[KN.W_N] == (1 if restart else KN.CURRENT_WINDOW)
     if restart:
         assert new[KN.W_PHI] == pytest.approx(math.pi / 2, abs=1e-9)
