@@ -109,8 +109,9 @@ class EnvConfig:
             the authors: 0.16 m is a documented choice (``honest.TAG_SIZE``).
         velocity_filter_tau: Time constant (s) of the low-pass on the "honest" ASV's LiDAR-localisation
             velocity (its observation and its velocity loop read the filtered value; 0: no filter).
-        dvl: The "honest" AUV carries a DVL: its surge and sway loops close on the DVL reading (else
-            feed-forward only, as ArduSub without one). docs/model.md M9.
+        dvl: The "honest" AUV carries a DVL: its surge and sway loops close on the DVL reading, which its
+            observation's ``dvl_velocity`` also holds (else feed-forward only, as ArduSub without one,
+            and that field is 0). docs/model.md M9.
         dvl_noise: DVL velocity noise per ping (m/s, standard deviation, with ``sensor_noise``).
         dvl_dropout: Probability that a ping gives no reading (the last one is held).
         dvl_rate_hz: Ping rate (Hz); the reading updates at most once per control step.

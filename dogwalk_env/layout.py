@@ -172,6 +172,9 @@ AUV_OBSERVATION: Final[Layout] = Layout("auv observation", [
     # Appended last, so that no older index moves (readers take the fields by name).
     Field("sonar_sectors", SONAR_SECTORS, "m", f"nearest return in each of {SONAR_SECTORS} equal bearing sectors of "
           "the fan, right to left; max range if none", lambda c, t: (c.sonar_min_range, c.sonar_max_range)),
+    Field("dvl_velocity", 2, "m/s", "the DVL's last reading of body surge u and sway v over the ground (FLU), held "
+          "between pings and over a lost one; 0 without a DVL (dvl=False, or preset ideal)",
+          lambda c, t: (-VELOCITY_LIMIT, VELOCITY_LIMIT)),
 ])
 OBSERVATIONS: Final[Mapping[str, Layout]] = MappingProxyType({"asv": ASV_OBSERVATION, "auv": AUV_OBSERVATION})
 ASV_OBS_DIM: Final[int] = ASV_OBSERVATION.size
@@ -182,7 +185,7 @@ OA_WAYPOINT, OA_TARGET, OA_TAG_AGE = _starts(ASV_OBSERVATION, "waypoint", "targe
 OU_TAG_PIXEL, OU_TAG_DETECTED, OU_TAG_YAW = _starts(AUV_OBSERVATION, "tag_pixel", "tag_detected", "tag_yaw")
 OU_SONAR_RANGE, OU_SONAR_BEARING, OU_DEPTH = _starts(AUV_OBSERVATION, "sonar_range", "sonar_bearing", "depth")
 OU_ROLL, OU_PITCH, OU_ANGULAR_RATES = _starts(AUV_OBSERVATION, "roll", "pitch", "angular_rates")
-OU_TAG_AGE, OU_SONAR_SECTORS = _starts(AUV_OBSERVATION, "tag_age", "sonar_sectors")
+OU_TAG_AGE, OU_SONAR_SECTORS, OU_DVL_VELOCITY = _starts(AUV_OBSERVATION, "tag_age", "sonar_sectors", "dvl_velocity")
 
 
 def observation_bounds(agent: str, config: Any, tank: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -53,9 +53,11 @@ def asv_velocity_estimate(state: np.ndarray, sp: np.ndarray, noise: np.ndarray, 
 
 
 @nb.njit(cache=True)
-def dvl_ping(state: np.ndarray, sp: np.ndarray, noise: np.ndarray, noisy: bool) -> None:
+def dvl_ping(state: np.ndarray, sp: np.ndarray, noise: np.ndarray, noisy: bool, out: np.ndarray) -> None:
     """The AUV's DVL (``EnvConfig.dvl``): on a ping, EST holds the bottom-track body velocity (FRD surge
     and sway, the truth plus ``dvl_noise``); between pings, and on a dropout, the last reading stays.
+    ``out`` [2] gets the reading held after this step in FLU (surge, sway left; the AUV observation's
+    ``dvl_velocity``, clipped to +-VELOCITY_LIMIT); without a DVL it is left as it is (zero).
 
     Pings come at ``dvl_rate_hz``: the phase in EST + 3 grows by rate * dt per control step and a ping
     fires when it reaches 1 (so at most one per step)."""
@@ -70,3 +72,5 @@ def dvl_ping(state: np.ndarray, sp: np.ndarray, noise: np.ndarray, noisy: bool) 
             row[EST] = row[NU] + n * noise[N_DVL] * sp[S_DVL_NOISE]
             row[EST + 1] = row[NU + 1] + n * noise[N_DVL + 1] * sp[S_DVL_NOISE]
     row[EST + 3] = min(phase, 1.0)
+    out[0] = min(max(row[EST], -VELOCITY_LIMIT), VELOCITY_LIMIT)
+    out[1] = min(max(-row[EST + 1], -VELOCITY_LIMIT), VELOCITY_LIMIT)

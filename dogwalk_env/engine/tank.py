@@ -64,6 +64,7 @@ from dogwalk_env.layout import (
     OU_ROLL,
     OU_SONAR_BEARING,
     OU_SONAR_RANGE,
+    OU_DVL_VELOCITY,
     OU_SONAR_SECTORS,
     OU_TAG_DETECTED,
     OU_TAG_PIXEL,
@@ -406,7 +407,7 @@ def sense_into(state: np.ndarray, sp: np.ndarray, obstacles: np.ndarray, dims: n
     obs_asv[OA_POSE + 2] = pyaw
     if honest:  # the localisation filter's estimate, also left in the state row for the autopilots
         asv_velocity_estimate(state, sp, noise, n, asv_vel, obs_asv[OA_VELOCITY : OA_VELOCITY + 3])
-        dvl_ping(state, sp, noise, noisy)
+        dvl_ping(state, sp, noise, noisy, obs_auv[OU_DVL_VELOCITY : OU_DVL_VELOCITY + 2])
     else:
         v_lim = VELOCITY_LIMIT
         obs_asv[OA_VELOCITY] = _clip(asv_vel[0] + n * noise[N_VELOCITY] * sp[S_SD_VEL], -v_lim, v_lim)

@@ -170,7 +170,7 @@ def test_training_run_saves_reloads_resumes_and_evaluates(tmp_path, monkeypatch)
     assert [int(r["timesteps"]) for r in rows] == [1024, 2048]
     assert json.loads((out / "config.json").read_text())["partner"] == "dog_walking"
     fields = json.loads((out / "observation_fields.json").read_text())  # what the model reads, by name
-    assert fields["auv"] == list(AUV_OBSERVATION.names) and fields["auv"][-2:] == ["tag_age", "sonar_sectors"]
+    assert fields["auv"] == list(AUV_OBSERVATION.names) and fields["auv"][-3:] == ["tag_age", "sonar_sectors", "dvl_velocity"]
 
     train(TrainConfig(timesteps=3072), resume=out)
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))

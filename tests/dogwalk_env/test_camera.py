@@ -27,9 +27,10 @@ ACTION = {"asv": np.array([0.4, 0.1, 0.05], np.float32), "auv": np.array([0.3, 0
 
 
 def test_tag_age_follows_every_older_field_of_both_observations() -> None:
-    # Appended after the older fields (only the AUV's sonar_sectors comes after it), so no older index moved.
+    # Appended after the older fields (only the AUV's sonar_sectors and dvl_velocity come after it), so no
+    # older index moved.
     assert ASV_OBSERVATION.names[-1] == "tag_age" and ASV_OBSERVATION["tag_age"].stop == ASV_OBSERVATION.size
-    assert AUV_OBSERVATION.names[-2:] == ("tag_age", "sonar_sectors")
+    assert AUV_OBSERVATION.names[-3:] == ("tag_age", "sonar_sectors", "dvl_velocity")
     env = dogwalk_env.parallel_env()
     for a in ("asv", "auv"):
         space = env.observation_space(a)

@@ -196,6 +196,46 @@ def test_dvl_reading_is_noisy_held_between_pings_and_on_dropouts() -> None:
     assert not dead[:, AUV, EST:EST + 2].any()  # every ping lost: the reading never leaves 0
 
 
+def _dvl_run(steps: int = 40, **config) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """case2 under fixed commands: per step the AUV observation's ``dvl_velocity``, the state row's held
+    DVL reading (FRD surge and sway) and the true body velocity from infos (FLU u, v)."""
+    env = dogwalk_env.parallel_env(scenario="case2", **config)
+    dvl = env.observation_fields("auv")["dvl_velocity"]
+    obs, info = env.reset(seed=4)
+    seen, held, truth = [obs["auv"][dvl]], [env._state[AUV, EST:EST + 2].copy()], [info["auv"]["true_velocity"][:2]]
+    for _ in range(steps):
+        obs, _, _, _, info = env.step({"asv": np.array([0.5, 0.0, 0.0], np.float32),
+                                       "auv": np.array([0.6, 0.4, 0.0, 0.0, 0.0, 0.3], np.float32)})
+        seen.append(obs["auv"][dvl])
+        held.append(env._state[AUV, EST:EST + 2].copy())
+        truth.append(info["auv"]["true_velocity"][:2])
+    return np.array(seen), np.array(held), np.array(truth)
+
+
+def test_the_auv_observes_its_dvl_reading_in_flu() -> None:
+    seen, held, truth = _dvl_run(preset="honest", dvl=True)
+    assert np.abs(truth[-10:]).min() > 0.05  # it moves in surge and sway
+    # No noise, a ping every step: the reading is the true body velocity of this step, as its loop reads it.
+    np.testing.assert_array_equal(seen, truth.astype(np.float32))
+    np.testing.assert_array_equal(seen, np.float32(held * [1.0, -1.0]))
+
+
+def test_the_observed_dvl_reading_is_held_between_pings_and_noisy() -> None:
+    seen, held, truth = _dvl_run(preset="honest", dvl=True, dvl_rate_hz=5.0, sensor_noise=True, dvl_noise=0.02,
+                                 dvl_dropout=0.0)
+    np.testing.assert_array_equal(seen, np.float32(held * [1.0, -1.0]))
+    assert np.array_equal(seen[1::2], seen[2::2])  # 5 Hz at 10 Hz steps: the step after a ping holds it
+    err = (seen[1::2] - truth[1::2]).ravel()
+    assert 0.01 < err.std() < 0.03
+
+
+@pytest.mark.parametrize("config", [{"preset": "honest"}, {"preset": "ideal", "dvl": True}])
+def test_without_a_dvl_the_auv_observes_no_velocity(config: dict) -> None:
+    seen, _, truth = _dvl_run(sensor_noise=True, **config)
+    assert np.abs(truth[-10:]).min() > 0.05
+    assert not seen.any()
+
+
 # --------------------------------------------------------------------------------------------------
 # Thrusters
 # --------------------------------------------------------------------------------------------------

@@ -108,7 +108,8 @@ def test_bad_counts_are_one_line_value_errors():
 @pytest.mark.parametrize("preset", ["ideal", "honest"])
 def test_env_reading_bounds_noise_and_single_equals_batched(preset):
     sl = AUV_OBSERVATION["sonar_sectors"]
-    assert sl.stop == AUV_OBSERVATION.size and sl.stop - sl.start == SONAR_SECTORS  # appended last
+    # Appended after tag_age (only dvl_velocity comes after it), so no older index moved.
+    assert sl.stop == AUV_OBSERVATION["dvl_velocity"].start and sl.stop - sl.start == SONAR_SECTORS
     seen = {}
     for noise in (False, True):
         env = dogwalk_env.parallel_env(scenario="random", sensor_noise=noise, preset=preset)
