@@ -266,6 +266,6 @@ def test_shipped_team_loads_and_crosses_case1() -> None:
     spec = registry.get("learned_team")
     assert spec.name == "learned_team" and spec.compiled_batch
     result = run_episode(spec, load("case1"), seed=0)
-    assert result.success  # docs/learned_team.md: case1 in 15.4 s
+    assert result.success  # docs/learned_team.md: case1 in 13.6 s
     mixed = registry.get("learned_team:auv")
     assert mixed.name == "learned_team:auv+dog_walking"

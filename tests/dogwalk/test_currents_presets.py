@@ -1,8 +1,9 @@
 """Random currents for the random families, ``--preset``, and learned policies in their training preset.
 
 Issue 11: "Currents that matter: ... a random-current option for the random family; outcomes change with
-them"; "``dogwalk evaluate --preset ideal|honest``"; the shipped learned models "marked as trained under
-``ideal``, loaded with that preset".
+them"; "``dogwalk evaluate --preset ideal|honest``"; a learned model runs in the preset it was trained in
+and is marked with it (the shipped ones are re-trained on the honest robots; models saved before presets
+were recorded are ideal's).
 """
 
 from __future__ import annotations
@@ -128,11 +129,11 @@ def test_preset_is_recorded_and_replayed(tmp_path: Path, capsys: pytest.CaptureF
 
 def test_learned_policies_keep_their_training_preset(tmp_path: Path) -> None:
     for name in ("learned_auv", "learned_team"):
-        assert registry.trained_preset(name) == "ideal"  # shipped models, trained before presets were recorded
-        assert registry.run_preset(name) == ("ideal", None)
-        preset, warning = registry.run_preset(name, "honest")
-        assert preset == "honest" and warning is not None and "\n" not in warning and "'ideal'" in warning
-        assert registry.run_preset(name, "ideal") == ("ideal", None)
+        assert registry.trained_preset(name) == "honest"  # the shipped models, re-trained on the honest robots
+        assert registry.run_preset(name) == ("honest", None)
+        preset, warning = registry.run_preset(name, "ideal")
+        assert preset == "ideal" and warning is not None and "\n" not in warning and "'honest'" in warning
+        assert registry.run_preset(name, "honest") == ("honest", None)
     assert registry.trained_preset("dog_walking") is None
     assert registry.run_preset("ibvs", "honest") == ("honest", None)
     model = tmp_path / "run" / "model.zip"
@@ -140,6 +141,9 @@ def test_learned_policies_keep_their_training_preset(tmp_path: Path) -> None:
     model.write_bytes(b"")
     (model.parent / "config.json").write_text(json.dumps({"agent": "auv", "preset": "honest"}))
     assert registry.trained_preset(str(model)) == "honest" and registry.run_preset(str(model))[0] == "honest"
+    (model.parent / "config.json").write_text(json.dumps({"agent": "auv"}))  # saved before presets were recorded
+    assert registry.trained_preset(str(model)) == registry.LEGACY_PRESET == "ideal"
+    assert registry.run_preset(str(model)) == ("ideal", None)
 
 
 def test_training_configs_record_their_preset(tmp_path: Path) -> None:
@@ -168,13 +172,13 @@ def test_team_training_configs_record_their_preset(tmp_path: Path) -> None:
 def test_the_table_marks_a_learned_policy_with_its_preset(capsys: pytest.CaptureFixture) -> None:
     pytest.importorskip("stable_baselines3", reason="the rl extra is not installed")
     assert cli.main(["evaluate", "--policy", "learned_auv", "--scenario", "random:1", "--episodes", "1",
-                     "--preset", "honest"]) == 0
+                     "--preset", "ideal"]) == 0
     captured = capsys.readouterr()
-    assert "learned_auv (honest)" in captured.out
-    assert "warning: learned_auv was trained in preset 'ideal'" in captured.err
+    assert "learned_auv (ideal)" in captured.out
+    assert "warning: learned_auv was trained in preset 'honest'" in captured.err
     assert cli.main(["evaluate", "--policy", "learned_auv", "--scenario", "random:1", "--episodes", "1"]) == 0
     captured = capsys.readouterr()
-    assert "learned_auv (ideal)" in captured.out and "warning" not in captured.err
+    assert "learned_auv (honest)" in captured.out and "warning" not in captured.err
 
 
 # ---------------------------------------------------------------------------------------------- studies

@@ -33,11 +33,13 @@ def test_learned_auv_beats_random_on_case1():
 
 def test_shipped_model_reads_the_fields_it_was_trained_on():
     model = load_model("learned_auv")
-    assert model.fields is None  # saved before observation_fields.json: the fields before tag_age
     fields = dogwalk_env.parallel_env().observation_fields("auv")
+    assert model.fields == tuple(fields)  # observation_fields.json beside it: every field of today's env
     cols = trained_columns(fields, model.fields)
-    assert cols.tolist() == list(range(fields["tag_age"].start))
+    assert cols.tolist() == list(range(sum(s.stop - s.start for s in fields.values())))
     assert model.model.observation_space.shape == (len(cols),)
+    # A model saved before observation_fields.json read the fields before tag_age.
+    assert trained_columns(fields, None).tolist() == list(range(fields["tag_age"].start))
     assert trained_columns(fields, ["tag_yaw", "tag_pixel", "tag_age"]).tolist() == [3, 0, 1, fields["tag_age"].start]
     with pytest.raises(ValueError, match=r"^the model reads observation fields \['dvl'\] this env lacks"):
         trained_columns(fields, ["dvl"])
@@ -49,7 +51,7 @@ def test_team_modules_read_the_fields_they_were_trained_on():
     from dogwalk_policies.learned_team import LearnedTeam
 
     env = dogwalk_env.parallel_env()
-    old = {"asv": 15, "auv": 12}  # the shipped team's sizes, before tag_age
+    old = {"asv": 15, "auv": 12}  # the first shipped team's sizes, before tag_age
     team = LearnedTeam("t", "mappo", {}, {a: (np.zeros(n), np.ones(n)) for a, n in old.items()})
     for a, n in old.items():
         assert team.columns(a, env.observation_fields(a)).tolist() == list(range(n))
