@@ -151,9 +151,9 @@ ASV_OBSERVATION: Final[Layout] = Layout("asv observation", [
     Field("waypoint", 2, "m", "planner's current waypoint in the ASV body frame (fwd, left)",
           lambda c, t: (-_reach(t), _reach(t))),
     Field("target", 2, "m", "final target in the ASV body frame (fwd, left)", lambda c, t: (-_reach(t), _reach(t))),
-    _tag_age(),  # last, so that no older index moves (the shipped learned models read the fields before it)
+    _tag_age(),  # last: no older index moves (a model without observation_fields.json reads the fields before it)
 ])
-#: The AUV's observation: its camera, sonar, pressure sensor and IMU.
+#: The AUV's observation: its camera, sonar, pressure sensor, IMU and (optional) DVL.
 AUV_OBSERVATION: Final[Layout] = Layout("auv observation", [
     Field("tag_pixel", 2, "-", "ASV tag in the up camera, normalised; +x right = AUV's left, +y down = aft",
           lambda c, t: (-1.0, 1.0)),

@@ -56,8 +56,8 @@ def algo_class(algo: str) -> Any:
 
 #: Written beside a new model's config.json: {agent: [observation field names it was trained on]}.
 FIELDS_FILE = "observation_fields.json"
-#: The first observation field added after the shipped models were trained (issue 11); a model without
-#: FIELDS_FILE was trained on the fields before it.
+#: The first observation field added after the first shipped models were trained (issue 11); a model
+#: without FIELDS_FILE was trained on the fields before it.
 FIRST_NEW_FIELD = "tag_age"
 
 

@@ -314,3 +314,9 @@ def test_without_inverting_the_curve_the_feed_forward_auv_falls_short_and_a_dvl_
 def test_batched_env_matches_the_single_env_with_the_onboard_options(config: dict) -> None:
     compare_batched_with_single("case3", n=2, steps=40, scale=0.6, seed=8, action_seed=3, sensor_noise=True,
                                 preset="honest", **config)
+
+def test_batched_env_matches_the_single_env_with_a_dvl_over_auto_resets() -> None:
+    # The observed DVL reading (and its hold between 5 Hz pings) across episode ends and new random tanks.
+    resets = compare_batched_with_single("random", n=3, steps=300, scale=1.0, seed=8, action_seed=4,
+                                         sensor_noise=True, preset="honest", dvl=True, dvl_rate_hz=5.0)
+    assert resets > 0

@@ -34,9 +34,10 @@ def test_learned_auv_beats_random_on_case1():
 def test_shipped_model_reads_the_fields_it_was_trained_on():
     model = load_model("learned_auv")
     fields = dogwalk_env.parallel_env().observation_fields("auv")
-    assert model.fields == tuple(fields)  # observation_fields.json beside it: every field of today's env
+    saved = json.loads(SHIPPED["learned_auv"].with_name("observation_fields.json").read_text())
+    assert model.fields == tuple(saved["auv"])  # the fields it was trained on, by name
     cols = trained_columns(fields, model.fields)
-    assert cols.tolist() == list(range(sum(s.stop - s.start for s in fields.values())))
+    assert cols.tolist() == [i for n in saved["auv"] for i in range(fields[n].start, fields[n].stop)]
     assert model.model.observation_space.shape == (len(cols),)
     # A model saved before observation_fields.json read the fields before tag_age.
     assert trained_columns(fields, None).tolist() == list(range(fields["tag_age"].start))
