@@ -13,9 +13,12 @@ Variants, per family and noise setting:
 - ``oracle all``: the same for every obstacle, seen or not.
 - ``current`` (with ``--current``, Round 8): D16's current estimate replaced every step by the tank's true
   current (in the frame of the AUV's own gyro heading); the memory stays the robot's own.
+- ``current+E`` (with ``--current-error E ...``, Round 20): the same, but the current it is given is off
+  the true one by E m/s, in a direction drawn once per tank (a fixed stream: every E gets the same
+  directions): how good D16's estimate has to be.
 
 ``python benchmarks/oracle_memory.py [--set FIELD=VALUE ...] [--first 500] [--noise off|on|both]
-[--families random:1+current ...] [--current]`` (about 15 s per cell).
+[--families random:1+current ...] [--current] [--current-error 0.0025 0.005]`` (about 15 s per cell).
 """
 
 from __future__ import annotations
@@ -35,6 +38,9 @@ from dogwalk_env.engine.tank import SONAR_OFFSET
 from dogwalk_env.hulls import AUV_HULL
 from collision_geometry import DT, FAN, SEEN_RANGE  # "seen": in the fan within 1.2 m, as collision_geometry.py
 from tune_controllers import _pairs  # FIELD=VALUE words, as tune_controllers.py reads them (benchmarks/ is on the path)
+
+#: The stream of ``current+E``'s error directions (with the first tank's index).
+ERROR_STREAM = 20
 
 #: Where on the AUV's axis the oracle takes each obstacle's nearest point (m ahead of the centre).
 PROBES = (float(SONAR_OFFSET[0]), 0.0, -0.5 * AUV_HULL[0])
@@ -69,13 +75,18 @@ class Obstacles:
         return out
 
 
-def run(family: str, first: int, noise: bool, cfg: DogWalkingConfig, oracle: str, n: int = 500) -> Counter:
-    """Outcome counts of dog walking on n training tanks with the given memory (see the module doc)."""
+def run(family: str, first: int, noise: bool, cfg: DogWalkingConfig, oracle: str, n: int = 500,
+        error: float = 0.0) -> Counter:
+    """Outcome counts of dog walking on n training tanks with the given memory (see the module doc); for
+    ``oracle="current"``, a true current off by ``error`` m/s."""
     fam = parse_family(family)
     tanks = [random_tank(0, first + i, fam.counts, fam.current_max) for i in range(n)]
     if oracle == "current":
         cfg = cfg.replace(current_prior=cfg.current_prior or 1.0)
         current = np.array([(t.current or (0.0, 0.0, 0.0))[:2] for t in tanks])
+        # one direction per tank from a fixed stream, so that every error size errs the same ways
+        angle = np.random.default_rng([ERROR_STREAM, first]).uniform(-np.pi, np.pi, n)
+        current += error * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
     obstacles = Obstacles(tanks)
     seen = np.zeros(obstacles.kind.shape, bool)
     steps_kept = round(cfg.memory_hold / DT)
@@ -124,14 +135,20 @@ def main() -> None:
     ap.add_argument("--noise", choices=["off", "on", "both"], default="off")
     ap.add_argument("--families", nargs="+", default=["random:1", "random"])
     ap.add_argument("--current", action="store_true", help="also the true-current variant (D16, Round 8)")
+    ap.add_argument("--current-error", nargs="+", type=float, default=[], metavar="E",
+                    help="also the true current off by E m/s per tank, for each E (Round 20)")
     args = ap.parse_args()
+    if any(e < 0.0 for e in args.current_error):
+        ap.error(f"--current-error must be >= 0 m/s, got {args.current_error}")
     cfg = DogWalkingConfig().replace(**_pairs(args.set))
+    variants = [("memory", 0.0), ("seen", 0.0), ("all", 0.0), *((("current", 0.0),) if args.current else ()),
+                *(("current", e) for e in args.current_error)]
     for family in args.families:
         for noise in {"off": [False], "on": [True], "both": [False, True]}[args.noise]:
-            for oracle in ("memory", "seen", "all", *(("current",) if args.current else ())):
-                c = run(family, args.first, noise, cfg, oracle)
-                n = sum(c.values())
-                print(f"{family:8s} noise={int(noise)} n={n}@{args.first} {oracle:6s} success {c['success'] / n:.3f} "
+            for oracle, error in variants:
+                c = run(family, args.first, noise, cfg, oracle, error=error)
+                n, name = sum(c.values()), f"current+{error:g}" if error else oracle
+                print(f"{family:8s} noise={int(noise)} n={n}@{args.first} {name:6s} success {c['success'] / n:.3f} "
                       f"coll {c['collision'] / n:.3f} timeout {c['timeout'] / n:.3f} "
                       f"fb {c['formation_broken'] / n:.3f} {' '.join(args.set)}", flush=True)
 

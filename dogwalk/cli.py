@@ -145,7 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
         "study", help="ablations and parameter sweeps with 95%% intervals (locally or on Ray)",
         description="Run a study (variants x scenario families x episodes) and write its JSON, CSV and figures.",
     )
-    p.add_argument("spec", metavar="SPEC", help="a built-in study (paper_ablation, sensitivity, noise) or a YAML file")
+    p.add_argument("spec", metavar="SPEC", help="a built-in study (dvl, honest, noise, paper_ablation, paper_presets, "
+                   "sensitivity, stiffness; docs/study.md) or a YAML file")
     p.add_argument("--episodes", type=_int_at_least(1), metavar="N", help="episodes per variant and family "
                    "(default: the spec's)")
     p.add_argument("--seed", type=_int_at_least(0), metavar="S", help="base seed (default: the spec's)")

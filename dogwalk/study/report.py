@@ -130,6 +130,10 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
     return paths
 
 
+#: A legend entry's width at fontsize 7 (in): the handle and padding, and per label character (DejaVu Sans).
+LEGEND_ENTRY_IN, LEGEND_CHAR_IN = 0.5, 0.045
+
+
 def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     """Success rate of every variant on every family: grouped bars with Wilson 95% intervals."""
     study, rows = result.study, _rows(result)
@@ -137,7 +141,12 @@ def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     fams = list(study.families)
     n = len(labels)
     width = 0.8 / n
-    fig = _figure((max(6.0, 1.1 * len(fams) * max(1.0, n / 5)), 3.8))
+    # The legend in rows of at most 4 entries, as few rows as that allows, and the figure at least as wide
+    # as a row of its longest label (about LEGEND_CHAR_IN per character at 7 pt): with constrained layout a
+    # legend wider than the figure collapses the axes.
+    ncols = min(4, -(-n // max(1, -(-n // 4))))
+    row = ncols * (LEGEND_ENTRY_IN + LEGEND_CHAR_IN * max(map(len, labels), default=0)) + 0.3
+    fig = _figure((max(6.0, 1.1 * len(fams) * max(1.0, n / 5), row), 3.8))
     ax = fig.add_subplot(1, 1, 1)
     cmap = _colours(n)
     for k, lab in enumerate(labels):
@@ -152,7 +161,7 @@ def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     ax.set_ylabel("success rate (bars: Wilson 95% interval)")
     ax.set_title(f"{study.name}: success rate per variant, n = {study.episodes} episodes per bar (seed {study.seed})",
                  fontsize=9)
-    ax.legend(fontsize=7, ncols=min(4, n), loc="upper center", bbox_to_anchor=(0.5, -0.12))
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, ncols=ncols, loc="outside lower center")
     ax.grid(axis="y", alpha=0.3)
     return _save(fig, out_dir / "variants")
 
@@ -177,8 +186,8 @@ def outcome_figure(result: StudyResult, out_dir: Path) -> list[Path]:
         ax.set_xticks(range(len(labels)), labels, rotation=60, ha="right", fontsize=7)
         if k % cols == 0:
             ax.set_ylabel("fraction of episodes")
-        if k == 0:
-            ax.legend(fontsize=7, loc="lower left")
+    # one legend for every panel, below them (inside a panel it would cover the bars)
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, ncols=len(OUTCOME_COLOURS), loc="outside lower center")
     fig.suptitle(f"{study.name}: outcome breakdown (seed {study.seed})", fontsize=10)
     return _save(fig, out_dir / "outcomes")
 

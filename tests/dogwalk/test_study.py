@@ -72,7 +72,7 @@ def test_dog_walking_paper_variants_keep_the_papers_lambda_rule() -> None:
 
 
 def test_builtin_studies_load_and_expand() -> None:
-    assert builtin_names() == ["honest", "noise", "paper_ablation", "paper_presets", "sensitivity", "stiffness"]
+    assert builtin_names() == ["dvl", "honest", "noise", "paper_ablation", "paper_presets", "sensitivity", "stiffness"]
     ablation = load_study("paper_ablation")
     assert {"dog walking", "IBVS baseline", "no weighting", "no Algorithm I", "no lambda inference",
             "no avoidance memory", "no formation constraint"} == {v.label for v in ablation.variants}
@@ -136,6 +136,41 @@ def test_output_files(small_result, tmp_path: Path) -> None:
     assert len(rows) == 4 and {"variant", "family", "success_rate", "success_ci95"} <= set(rows[0])
     assert (tmp_path / "variants.pdf").read_bytes()[:4] == b"%PDF" and (tmp_path / "outcomes.png").exists()
     assert all(p.exists() for p in paths)
+
+
+def test_figures_keep_their_axes_and_legends_in_the_figure(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Six long variant labels (the dvl study's) used to make the variants legend wider than the figure,
+    which constrained layout answers by collapsing the axes; the outcome legend sat on the bars."""
+    study = load_study("dvl")
+    summary = [{"variant": v.label, "family": fam, "success_rate": 0.6, "success_ci95": [0.55, 0.65],
+                "collision_rate": 0.05, "formation_break_rate": 0.05, "timeout_rate": 0.3}
+               for v in study.variants for fam in study.families]
+    figures = []
+    monkeypatch.setattr(report, "_save", lambda fig, stem: figures.append(fig) or [])
+    from dogwalk.study.run import StudyResult
+
+    result = StudyResult(study=study, episodes=[], summary=summary)
+    report.variant_figure(result, tmp_path)
+    report.outcome_figure(result, tmp_path)
+    for fig in figures:
+        fig.draw_without_rendering()
+        box = fig.bbox
+        (legend,) = fig.legends + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+        lb = legend.get_window_extent()
+        assert box.x0 <= lb.x0 and lb.x1 <= box.x1 and box.y0 <= lb.y0 and lb.y1 <= box.y1
+        for ax in fig.axes:
+            ab = ax.get_window_extent()
+            assert ab.height > 0.15 * box.height and ab.width > 0.2 * box.width / 3
+            assert not ab.overlaps(lb)
+
+
+def test_cli_help_names_every_builtin_study(capsys: pytest.CaptureFixture) -> None:
+    assert cli.main(["study", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "cli.md").read_text(encoding="utf-8").split())
+    for name in builtin_names():
+        assert name in text, name
+        assert f"`{name}`" in doc or f" {name}," in doc or f" {name} " in doc, name
 
 
 def test_sweep_figure_is_drawn(tmp_path: Path) -> None:
