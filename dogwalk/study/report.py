@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import tempfile
 from collections.abc import Mapping, Sequence
@@ -141,10 +142,10 @@ def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     fams = list(study.families)
     n = len(labels)
     width = 0.8 / n
-    # The legend in rows of at most 4 entries, as few rows as that allows, and the figure at least as wide
-    # as a row of its longest label (about LEGEND_CHAR_IN per character at 7 pt): with constrained layout a
-    # legend wider than the figure collapses the axes.
-    ncols = min(4, -(-n // max(1, -(-n // 4))))
+    # The legend in as few rows of at most 4 entries as hold it, filled evenly, and the figure at least as
+    # wide as a row of its longest label (about LEGEND_CHAR_IN per character at 7 pt): with constrained
+    # layout a legend wider than the figure collapses the axes.
+    ncols = max(1, math.ceil(n / max(1, math.ceil(n / 4))))
     row = ncols * (LEGEND_ENTRY_IN + LEGEND_CHAR_IN * max(map(len, labels), default=0)) + 0.3
     fig = _figure((max(6.0, 1.1 * len(fams) * max(1.0, n / 5), row), 3.8))
     ax = fig.add_subplot(1, 1, 1)

@@ -15,7 +15,7 @@ from dogwalk import cli
 from dogwalk.families import random_tank
 from dogwalk.study import StudyError, builtin_names, load_study, parse_study, run_study
 from dogwalk.study import report
-from dogwalk.study.run import run_unit
+from dogwalk.study.run import StudyResult, run_unit
 from dogwalk_policies.runner import run_episodes
 
 SMALL = {
@@ -147,8 +147,6 @@ def test_figures_keep_their_axes_and_legends_in_the_figure(tmp_path: Path, monke
                for v in study.variants for fam in study.families]
     figures = []
     monkeypatch.setattr(report, "_save", lambda fig, stem: figures.append(fig) or [])
-    from dogwalk.study.run import StudyResult
-
     result = StudyResult(study=study, episodes=[], summary=summary)
     report.variant_figure(result, tmp_path)
     report.outcome_figure(result, tmp_path)
