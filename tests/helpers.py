@@ -8,6 +8,8 @@ checked against, so it is deliberately written without the runner's code.
 
 from __future__ import annotations
 
+import importlib.util
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -139,3 +141,16 @@ def compare_batched_with_single(scenario: Any, n: int, steps: int, scale: float,
                     assert o[a].tobytes() == obs[a][i].tobytes()
                 assert infos["time"][i] == 0.0 and infos["outcome"][i] == -1
     return resets
+
+
+def benchmark_module(name: str) -> Any:
+    """benchmarks/<name>.py as a module (the scripts import their ``common`` beside them)."""
+    folder = Path(__file__).resolve().parents[1] / "benchmarks"
+    sys.path.insert(0, str(folder))
+    try:
+        spec = importlib.util.spec_from_file_location(name, folder / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(folder))
+    return module

@@ -3,12 +3,11 @@ from a checkout; the benchmark's MPE peer under both of mpe2's names."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
-from typing import Any
 
 import pytest
+
+from tests.helpers import benchmark_module
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,30 +34,19 @@ def test_install_hints_name_a_command_that_works_from_a_checkout() -> None:
         assert 'pip install -e ".[' in hint and "dogwalk-env[" not in hint
 
 
-def _benchmark(name: str) -> Any:
-    """benchmarks/<name>.py as a module (the scripts import their ``common`` beside them)."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
-    return module
-
-
 def test_bench_finds_mpe_simple_spread_under_either_name() -> None:
     pytest.importorskip("mpe2")
-    bench = _benchmark("bench_env")
+    bench = benchmark_module("bench_env")
     module, name = bench._simple_spread()
     assert name in ("simple_spread_v4", "simple_spread_v3") and hasattr(module, "parallel_env")
 
 
 def test_kernel_profile_runs_and_names_every_part(capsys: pytest.CaptureFixture[str]) -> None:
     """benchmarks/profile_kernel.py on a handful of tanks: every part it times gets a line (no time checked)."""
-    profile = _benchmark("profile_kernel")
+    profile = benchmark_module("profile_kernel")
     assert profile.main(["--n", "4", "--repeats", "1", "--rounds", "1"]) == 0
     out = capsys.readouterr().out
     for part in ("physics, both vehicles", "AUV (no DVL)", "sonar scan", "noise row", "camera memory and scoring",
                  "whole batch kernel, 1 thread", "BatchedDogWalkEnv.step"):
         assert part in out
+
