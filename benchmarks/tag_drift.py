@@ -14,13 +14,16 @@ only, the AUV can take:
 
 A least-squares fit of the start offset and the current (body frame, FLU) to the frames gives the
 estimate. The tank's true current is read only to score it, rotated into the AUV's body frame by its
-true yaw at the end of the hold. The printout is the rms error along and across the body axes and the
-median error magnitude, to set beside D16's (``current_estimate.py``: 0.017 / 0.025 m/s rms at 10 s
-with noise), and how far the ASV moved over the hold (its station keeping, which the fit takes as
-zero). Training family only (seed 0, tanks 0..``--episodes``-1 of ``random+current``), honest preset,
-sensor noise on.
+true yaw at the end of the hold. The printout, per hold:
+- the rms error along and across the body axes, to set beside D16's (``current_estimate.py``: 0.017 /
+  0.025 m/s rms at 10 s with noise);
+- the median error magnitude, and its correlation with the current's speed;
+- how far the ASV moved over the hold (its station keeping, which the fit takes as zero).
 
-    python benchmarks/tag_drift.py [--hold 5 10 20] [--episodes 200]   (about 20 s per hold)
+Training family only (seed 0, tanks 0..``--episodes``-1 of ``random+current``), honest preset, sensor
+noise on.
+
+    python benchmarks/tag_drift.py [--hold 5 10 20] [--episodes 200]   (about 45 s per hold)
 """
 
 from __future__ import annotations
@@ -116,7 +119,8 @@ def main() -> None:
         moved = np.array([m for _, _, m in rows])
         rms = np.sqrt((err ** 2).mean(axis=0))
         print(f"hold {hold:4.1f} s, {len(rows)} tanks: rms error along / across {rms[0]:.4f} / {rms[1]:.4f} m/s, "
-              f"median |error| {np.median(np.hypot(*err.T)):.4f} m/s (mean current {speed.mean():.3f} m/s); "
+              f"median |error| {np.median(np.hypot(*err.T)):.4f} m/s (mean current {speed.mean():.3f} m/s, "
+              f"correlation of |error| with it {np.corrcoef(np.hypot(*err.T), speed)[0, 1]:.2f}); "
               f"ASV moved a median {np.median(moved):.3f} m")
 
 
