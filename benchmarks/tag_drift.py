@@ -15,10 +15,16 @@ only, the AUV can take:
 A least-squares fit of the start offset and the current (body frame, FLU) to the frames gives the
 estimate. The tank's true current is read only to score it, rotated into the AUV's body frame by its
 true yaw at the end of the hold. The printout, per hold:
-- the rms error along and across the body axes, to set beside D16's (``current_estimate.py``: 0.017 /
-  0.025 m/s rms at 10 s with noise);
-- the median error magnitude, and its correlation with the current's speed;
-- how far the ASV moved over the hold (its station keeping, which the fit takes as zero).
+- how many tanks held to the end, and how the others' episodes ended (an AUV that sends no thrust drifts
+  into whatever lies downstream, walls first: the launch is 0.6 m from the end wall);
+- over the tanks that held to the end: the rms error along and across the body axes, to set beside D16's
+  (``current_estimate.py``: 0.017 / 0.025 m/s rms at 10 s with noise); the median error magnitude, and
+  its correlation with the current's speed; how far the ASV moved over the hold;
+- a diagnostic: the same fit with the ASV's true displacement taken off the offsets (ground truth), what
+  the ASV's station keeping costs the fit, which takes the ASV as still.
+
+The drift model is the simulator's own (the same M and D), so no model error enters: a real hull's
+would.
 
 Training family only (seed 0, tanks 0..``--episodes``-1 of ``random+current``), honest preset, sensor
 noise on.
@@ -30,6 +36,8 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections import Counter
+from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -71,9 +79,17 @@ def fit_current(t: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     return least_squares(residual, np.zeros(4)).x[2:]
 
 
-def one_tank(episode: int, hold: float) -> tuple[np.ndarray, np.ndarray, float] | None:
-    """(estimate, true current in the body frame, ASV displacement in m) for one training tank, or None
-    when fewer than 5 frames decoded during the hold."""
+def _body(yaw: float, v: np.ndarray) -> np.ndarray:
+    """A world-frame horizontal vector in the body frame of heading ``yaw`` (FLU)."""
+    return np.array([math.cos(yaw) * v[0] + math.sin(yaw) * v[1], -math.sin(yaw) * v[0] + math.cos(yaw) * v[1]])
+
+
+def one_tank(episode: int, hold: float) -> dict[str, Any] | None:
+    """One training tank's hold: ``end`` (``"hold"`` when the hold ran its full length, else the episode's
+    outcome and what it hit), the ``estimate``, the true current in the body frame (``truth``), the ASV's
+    displacement over the hold (``moved``, m) and ``still``, the fit with the ASV's true displacement taken
+    off the offsets (ground truth, a diagnostic of what the ASV's station keeping costs). None when fewer
+    than 5 frames decoded."""
     fam = parse_family("random+current")
     scenario = random_tank(0, episode, fam.counts, fam.current_max)
     env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=True, preset="honest")
@@ -81,8 +97,9 @@ def one_tank(episode: int, hold: float) -> tuple[np.ndarray, np.ndarray, float] 
     cfg = env.config
     f, cx, cy = cfg.focal_px, 0.5 * cfg.camera_width, 0.5 * cfg.camera_height
     zero = {a: np.zeros(env.action_space(a).shape, np.float32) for a in env.agents}
-    asv0 = np.asarray(infos["asv"]["true_pose"][:2])
+    asv_path = [np.asarray(infos["asv"]["true_pose"][:2])]  # ground truth: the diagnostic and scoring only
     times, pixels, depths = [], [], []
+    end = "hold"
     for k in range(round(hold / DT)):
         o = obs["auv"]
         depths.append(o[OU_DEPTH])
@@ -91,20 +108,26 @@ def one_tank(episode: int, hold: float) -> tuple[np.ndarray, np.ndarray, float] 
             times.append(k * DT - o[OU_TAG_AGE])
             pixels.append((o[OU_TAG_PIXEL], o[OU_TAG_PIXEL + 1]))
         obs, _, term, trunc, infos = env.step(zero)
+        asv_path.append(np.asarray(infos["asv"]["true_pose"][:2]))
         if any(term.values()) or any(trunc.values()):
+            end = f"{infos['auv']['outcome']} ({infos['auv']['collision_with']})"
             break
     if len(times) < 5:
         return None
+    t = np.asarray(times)
     # Camera x is the body's +y (port), camera y its -x (aft), README "Frames"; z_c the height above.
     height = float(np.mean(depths)) - AUV_CAMERA_OFFSET[2] + ASV_TAG_OFFSET[2]
     px = np.asarray(pixels)
     offsets = np.column_stack([-px[:, 1] * cy / f * height, px[:, 0] * cx / f * height])
-    estimate = fit_current(np.asarray(times), offsets)
-    c = np.asarray(scenario.current[:2])
-    yaw = infos["auv"]["true_pose"][5]  # scoring only
-    truth = np.array([math.cos(yaw) * c[0] + math.sin(yaw) * c[1], -math.sin(yaw) * c[0] + math.cos(yaw) * c[1]])
-    moved = float(np.hypot(*(np.asarray(infos["asv"]["true_pose"][:2]) - asv0)))
-    return estimate, truth, moved
+    yaw = infos["auv"]["true_pose"][5]  # scoring only (uncommanded, the AUV keeps its heading)
+    shift = np.array([_body(yaw, asv_path[max(0, round(tc / DT))] - asv_path[0]) for tc in t])
+    return {"end": end, "estimate": fit_current(t, offsets), "truth": _body(yaw, np.asarray(scenario.current[:2])),
+            "moved": float(np.hypot(*(asv_path[-1] - asv_path[0]))), "still": fit_current(t, offsets - shift)}
+
+
+def _errors(rows: list[dict[str, Any]], key: str) -> tuple[np.ndarray, float]:
+    err = np.array([r[key] - r["truth"] for r in rows])
+    return np.sqrt((err ** 2).mean(axis=0)), float(np.median(np.hypot(*err.T)))
 
 
 def main() -> None:
@@ -114,14 +137,21 @@ def main() -> None:
     args = ap.parse_args()
     for hold in args.hold:
         rows = [r for r in (one_tank(i, hold) for i in range(args.episodes)) if r is not None]
-        err = np.array([e - t for e, t, _ in rows])
-        speed = np.array([np.hypot(*t) for _, t, _ in rows])
-        moved = np.array([m for _, _, m in rows])
-        rms = np.sqrt((err ** 2).mean(axis=0))
-        print(f"hold {hold:4.1f} s, {len(rows)} tanks: rms error along / across {rms[0]:.4f} / {rms[1]:.4f} m/s, "
-              f"median |error| {np.median(np.hypot(*err.T)):.4f} m/s (mean current {speed.mean():.3f} m/s, "
-              f"correlation of |error| with it {np.corrcoef(np.hypot(*err.T), speed)[0, 1]:.2f}); "
-              f"ASV moved a median {np.median(moved):.3f} m")
+        ends = Counter(r["end"] for r in rows if r["end"] != "hold")
+        full = [r for r in rows if r["end"] == "hold"]
+        print(f"hold {hold:4.1f} s: {len(full)} of {args.episodes} tanks held to the end; ended early: "
+              + (", ".join(f"{n} {e}" for e, n in sorted(ends.items())) or "none"))
+        if len(full) < 2:
+            continue
+        (along, across), median = _errors(full, "estimate")
+        (s_along, s_across), s_median = _errors(full, "still")
+        speed = np.array([np.hypot(*r["truth"]) for r in full])
+        corr = np.corrcoef(np.hypot(*np.array([r["estimate"] - r["truth"] for r in full]).T), speed)[0, 1]
+        print(f"  those tanks: rms error along / across {along:.4f} / {across:.4f} m/s, median |error| {median:.4f} "
+              f"m/s (mean current {speed.mean():.3f} m/s, correlation of |error| with it {corr:.2f}); the ASV moved "
+              f"a median {np.median([r['moved'] for r in full]):.3f} m")
+        print(f"  diagnostic, the ASV's true motion taken off: rms {s_along:.4f} / {s_across:.4f} m/s, median "
+              f"{s_median:.4f} m/s")
 
 
 if __name__ == "__main__":

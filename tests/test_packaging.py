@@ -49,4 +49,3 @@ def test_kernel_profile_runs_and_names_every_part(capsys: pytest.CaptureFixture[
     for part in ("physics, both vehicles", "AUV (no DVL)", "sonar scan", "noise row", "camera memory and scoring",
                  "whole batch kernel, 1 thread", "BatchedDogWalkEnv.step"):
         assert part in out
-

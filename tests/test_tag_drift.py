@@ -27,8 +27,19 @@ def test_a_hull_released_at_rest_picks_up_the_current_slowly_across() -> None:
 
 
 def test_one_training_tank_gives_an_estimate_near_its_current() -> None:
+    """Tank 1 holds 5 s to the end; its fit is within 6 mm/s of the true current (the mount offsets left
+    out of the tag's height would put it at 8.6), and within 1.5 mm/s once the ASV's own motion is taken
+    off (the diagnostic)."""
     drift = benchmark_module("tag_drift")
     row = drift.one_tank(1, 5.0)
-    assert row is not None
-    estimate, truth, moved = row
-    assert np.all(np.isfinite(estimate)) and np.hypot(*(estimate - truth)) < 0.02 and 0.0 <= moved < 0.2
+    assert row is not None and row["end"] == "hold"
+    assert np.hypot(*(row["estimate"] - row["truth"])) < 0.006
+    assert np.hypot(*(row["still"] - row["truth"])) < 0.0015
+    assert 0.0 <= row["moved"] < 0.2
+
+
+def test_a_hold_that_hits_a_wall_is_reported_as_such() -> None:
+    """An AUV without thrust drifts downstream: some 10 s holds end early, and the end names the outcome."""
+    drift = benchmark_module("tag_drift")
+    ends = {drift.one_tank(i, 10.0)["end"] for i in range(12)}
+    assert "hold" in ends and any(e.startswith("collision") for e in ends)
