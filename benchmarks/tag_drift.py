@@ -45,6 +45,7 @@ from scipy.optimize import least_squares
 import dogwalk_env
 from dogwalk.families import parse_family, random_tank
 from dogwalk_env.engine.tank import ASV_TAG_OFFSET, AUV_CAMERA_OFFSET
+from dogwalk_env.geometry import rot_world_from_body
 from dogwalk_env.layout import OU_DEPTH, OU_TAG_AGE, OU_TAG_DETECTED, OU_TAG_PIXEL
 from dogwalk_env.physics.vehicles import bluerov2_heavy
 
@@ -77,11 +78,6 @@ def fit_current(t: np.ndarray, offsets: np.ndarray) -> np.ndarray:
         return (offsets - (p[:2] - model_drift(p[2:], t))).ravel()
 
     return least_squares(residual, np.zeros(4)).x[2:]
-
-
-def _body(yaw: float, v: np.ndarray) -> np.ndarray:
-    """A world-frame horizontal vector in the body frame of heading ``yaw`` (FLU)."""
-    return np.array([math.cos(yaw) * v[0] + math.sin(yaw) * v[1], -math.sin(yaw) * v[0] + math.cos(yaw) * v[1]])
 
 
 def one_tank(episode: int, hold: float) -> dict[str, Any] | None:
@@ -119,15 +115,17 @@ def one_tank(episode: int, hold: float) -> dict[str, Any] | None:
     height = float(np.mean(depths)) - AUV_CAMERA_OFFSET[2] + ASV_TAG_OFFSET[2]
     px = np.asarray(pixels)
     offsets = np.column_stack([-px[:, 1] * cy / f * height, px[:, 0] * cx / f * height])
-    yaw = infos["auv"]["true_pose"][5]  # scoring only (uncommanded, the AUV keeps its heading)
-    shift = np.array([_body(yaw, asv_path[max(0, round(tc / DT))] - asv_path[0]) for tc in t])
-    return {"end": end, "estimate": fit_current(t, offsets), "truth": _body(yaw, np.asarray(scenario.current[:2])),
+    # Scoring only: world -> body (FLU) by the true heading (uncommanded, the AUV keeps it).
+    to_body = rot_world_from_body(0.0, 0.0, infos["auv"]["true_pose"][5])[:2, :2].T
+    shift = np.array([asv_path[max(0, round(tc / DT))] - asv_path[0] for tc in t]) @ to_body.T
+    return {"end": end, "estimate": fit_current(t, offsets), "truth": to_body @ np.asarray(scenario.current[:2]),
             "moved": float(np.hypot(*(asv_path[-1] - asv_path[0]))), "still": fit_current(t, offsets - shift)}
 
 
-def _errors(rows: list[dict[str, Any]], key: str) -> tuple[np.ndarray, float]:
+def _errors(rows: list[dict[str, Any]], key: str) -> tuple[np.ndarray, np.ndarray]:
+    """(rms error along / across, error magnitude per row) of ``key`` against the truth."""
     err = np.array([r[key] - r["truth"] for r in rows])
-    return np.sqrt((err ** 2).mean(axis=0)), float(np.median(np.hypot(*err.T)))
+    return np.sqrt((err ** 2).mean(axis=0)), np.hypot(*err.T)
 
 
 def main() -> None:
@@ -143,15 +141,16 @@ def main() -> None:
               + (", ".join(f"{n} {e}" for e, n in sorted(ends.items())) or "none"))
         if len(full) < 2:
             continue
-        (along, across), median = _errors(full, "estimate")
-        (s_along, s_across), s_median = _errors(full, "still")
+        (along, across), size = _errors(full, "estimate")
+        (s_along, s_across), s_size = _errors(full, "still")
         speed = np.array([np.hypot(*r["truth"]) for r in full])
-        corr = np.corrcoef(np.hypot(*np.array([r["estimate"] - r["truth"] for r in full]).T), speed)[0, 1]
-        print(f"  those tanks: rms error along / across {along:.4f} / {across:.4f} m/s, median |error| {median:.4f} "
+        corr = np.corrcoef(size, speed)[0, 1]
+        print(f"  those tanks: rms error along / across {along:.4f} / {across:.4f} m/s, median |error| "
+              f"{np.median(size):.4f} "
               f"m/s (mean current {speed.mean():.3f} m/s, correlation of |error| with it {corr:.2f}); the ASV moved "
               f"a median {np.median([r['moved'] for r in full]):.3f} m")
         print(f"  diagnostic, the ASV's true motion taken off: rms {s_along:.4f} / {s_across:.4f} m/s, median "
-              f"{s_median:.4f} m/s")
+              f"{np.median(s_size):.4f} m/s")
 
 
 if __name__ == "__main__":
