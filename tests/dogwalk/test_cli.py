@@ -261,29 +261,60 @@ def test_output_paths_are_checked_before_the_run(tmp_path: Path, capsys: pytest.
 
 
 def test_interrupted_evaluate_exits_130_and_keeps_finished_episodes(tmp_path: Path) -> None:
-    """SIGINT during a run: one line on stderr, exit 130, and the JSON holds only whole episodes."""
+    """SIGINT during a run: one line on stderr, exit 130, and the JSON holds only whole episodes.
+
+    The signal goes once the run's progress bar (shown: stderr is a terminal here) counts an ended
+    episode, so the partial file is always there to check, whatever the machine's speed."""
+    import fcntl
+    import os
+    import pty
+    import re
+    import select
     import signal
-    import time
+    import struct
+    import termios
 
     out = tmp_path / "partial.json"
     exe = [str(Path(sys.executable).with_name("dogwalk"))]
     if not Path(exe[0]).exists():
         exe = [sys.executable, "-m", "dogwalk"]
+    main_fd, tty_fd = pty.openpty()
+    fcntl.ioctl(tty_fd, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # a new pty is 0 columns wide
     proc = subprocess.Popen([*exe, "evaluate", "--policy", "dog_walking", "--scenario", "random:1", "--episodes",
-                             "2000", "--json", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3.0)
-    deadline = time.monotonic() + 120
-    while proc.poll() is None and time.monotonic() < deadline:  # interrupt while it runs (step cap: 120 s)
-        proc.send_signal(signal.SIGINT)
+                             "2000", "--json", str(out)], stdout=subprocess.PIPE, stderr=tty_fd, text=True)
+    os.close(tty_fd)
+    err = b""
+
+    def read_more() -> bool:
+        nonlocal err
+        ready, _, _ = select.select([main_fd], [], [], TIMEOUT_S)
         try:
-            proc.wait(timeout=1.0)
-        except subprocess.TimeoutExpired:
+            chunk = os.read(main_fd, 4096) if ready else b""
+        except OSError:  # the terminal's other end closed: the process has exited
+            chunk = b""
+        err += chunk
+        return bool(chunk)
+
+    try:
+        ended = 0
+        while ended == 0:
+            assert read_more(), f"no progress from dogwalk evaluate: {err.decode(errors='replace')}"
+            counts = re.findall(rb"(\d+)/2000", err)
+            ended = int(counts[-1]) if counts else 0
+        proc.send_signal(signal.SIGINT)
+        stdout, _ = proc.communicate(timeout=TIMEOUT_S)
+        while read_more():
             pass
-    stdout, stderr = proc.communicate(timeout=TIMEOUT_S)
-    assert proc.returncode == 130, stderr
-    assert stderr.strip().splitlines() == [ln for ln in stderr.strip().splitlines() if "interrupted" in ln]
-    assert len(stderr.strip().splitlines()) == 1 and "Traceback" not in stderr
-    if out.exists():  # some episodes had ended: whole records, marked partial
-        doc = json.loads(out.read_text())
-        assert doc["meta"]["partial"] is True and 0 < len(doc["episodes"]) < 2000
-        assert not list(tmp_path.glob(".*.tmp"))
+    finally:
+        proc.kill()
+        os.close(main_fd)
+    text = err.decode(errors="replace")
+    assert proc.returncode == 130, text
+    # The terminal gets the bar's redraws (carriage returns, erase codes), then the one message.
+    lines = [ln.strip() for ln in re.split(r"[\r\n]+", re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", text))]
+    message = [ln for ln in lines if ln and not ln.startswith("episodes:")]
+    assert stdout == "" and "Traceback" not in text
+    assert len(message) == 1 and "interrupted" in message[0] and "meta.partial = true" in message[0], message
+    doc = json.loads(out.read_text())
+    assert doc["meta"]["partial"] is True and ended <= len(doc["episodes"]) < 2000
+    assert not list(tmp_path.glob(".*.tmp"))

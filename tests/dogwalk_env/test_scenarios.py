@@ -10,7 +10,6 @@ import copy
 import dataclasses
 import hashlib
 import math
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -739,10 +738,10 @@ def test_malformed_file_is_a_one_line_scenario_error(tmp_path: Path, make: Calla
                                                      needles: tuple[str, ...]) -> None:
     path = tmp_path / "bad-input.yaml"
     path.write_bytes(make())
-    started = time.perf_counter()
+    # No time limit (these machines are shared): a loader that walked or printed the alias bomb in full
+    # (9**9 leaves) would hang here, and the message's length bound below catches one that printed it.
     with pytest.raises(ScenarioError) as info:
         load(path)
-    assert time.perf_counter() - started < 5.0  # nothing walks or prints an alias bomb in full
     message = str(info.value)
     assert len(message.splitlines()) == 1, message
     assert len(message) < 600, message
@@ -1016,14 +1015,24 @@ def test_reachable_waypoints_are_accepted(mutate: Callable[[dict], None]) -> Non
     Scenario.from_dict(data)
 
 
-def test_reachability_in_the_largest_tank() -> None:
-    """A 100 m tank is gridded coarser (0.25 m) and stays quick; a true cut-off is still found."""
+def test_reachability_in_the_largest_tank(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A 100 m tank is gridded coarser (0.25 m: 400 x 400 cells, not 2000 x 2000); a true cut-off is still
+    found. The grid's size is read where it is labelled, not timed (these machines are shared)."""
+    from scipy import ndimage
+
+    grids: list[tuple[int, ...]] = []
+    label = ndimage.label
+
+    def spy(free: np.ndarray, *args: object, **kwargs: object) -> object:
+        grids.append(free.shape)
+        return label(free, *args, **kwargs)
+
+    monkeypatch.setattr(ndimage, "label", spy)
     base = load("empty").to_dict()
     base.update(tank={"length": 100.0, "width": 100.0, "depth": 2.5}, path=[[99.0, 99.0]])
     wall = {"shape": "box", "x": 50.0, "y": 50.0, "size_x": 0.2, "size_y": 100.0, "z_min": -2.5, "z_max": 0.0}
     gap = [{**wall, "y": 25.0 - 0.25, "size_y": 50.0 - 0.5}, {**wall, "y": 75.0 + 0.25, "size_y": 50.0 - 0.5}]
-    started = time.perf_counter()
     Scenario.from_dict({**base, "obstacles": gap})  # a gap of exactly the beam at y = 50
     with pytest.raises(ScenarioError, match="cut off"):
         Scenario.from_dict({**base, "obstacles": [wall]})
-    assert time.perf_counter() - started < 5.0
+    assert grids and all(shape == (400, 400) for shape in grids), grids

@@ -24,7 +24,8 @@ _CACHE: dict[tuple[str, str, int, bool, str], EpisodeResult] = {}
 #: both presets, seed 0 (under honest since issue 11's Round 1, under ideal since Round 18's d_safe,
 #: d_hold and memory_push, chosen on the training tanks). Reported, not fitted: the built-ins are not
 #: tuned on.
-_CASE2 = pytest.mark.xfail(strict=True, reason="measured: the baseline gets round case 2 (honest 39.2 s, ideal 43.2 s, "
+_CASE2 = pytest.mark.xfail(strict=True, raises=AssertionError,
+                           reason="measured: the baseline gets round case 2 (honest 39.2 s, ideal 43.2 s, "
                            "Round 18); the paper reports it stuck")
 
 
@@ -96,7 +97,8 @@ def test_case1_auv_avoids_when_it_meets_the_obstacle(policy: str, preset: str) -
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured: in case 1 the ASV's weighting never engages (its tag stays "
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="measured: under ideal, in case 1 the ASV's weighting never engages (its tag stays "
                    "out of Omega_I for less than t_o), so dog walking runs the baseline's episode exactly; the "
                    "paper reports a Level 1 pull from about t = 11 s to 17 s")
 def test_dog_walking_case1_asv_lets_the_auv_lead() -> None:
@@ -104,6 +106,17 @@ def test_dog_walking_case1_asv_lets_the_auv_lead() -> None:
     r = _run("dog_walking", "case1")
     pulled = [r.times[i] for i, rec in enumerate(r.records["asv"]) if rec.level == 1 and rec.k_ratio != 1.0]
     assert pulled and 5.0 < pulled[0] < 20.0
+
+
+@pytest.mark.slow
+def test_dog_walking_case1_honest_walker_yields_while_the_auv_avoids() -> None:
+    """Under honest the walker's weighting does engage in case 1, later than the paper's 11-17 s (measured
+    20.9-30.8 s, docs/controllers.md "Measured outcomes"), and only while the AUV avoids (Level 1)."""
+    r = _run("dog_walking", "case1", preset="honest")
+    pulled = [i for i, rec in enumerate(r.records["asv"]) if rec.level == 1 and rec.k_ratio != 1.0]
+    avoiding = {i for i, rec in enumerate(r.records["auv"]) if rec.level == 1}
+    assert r.success and pulled
+    assert all(i in avoiding for i in pulled)
 
 
 @pytest.mark.slow
@@ -168,5 +181,7 @@ def test_dog_walking_with_sensor_noise(scenario: str, preset: str) -> None:
     rate = sum(o == "success" for o in outcomes) / len(outcomes)
     print(f"{scenario} ({preset}): noisy success rate {rate:.2f} over seeds {NOISE_SEEDS}: {outcomes}")
     assert "collision" not in outcomes and "formation_broken" not in outcomes
-    assert rate >= 0.8  # measured 5/5 in every scenario (docs/controllers.md)
+    # Measured 5/5 in every scenario but the honest obscured tank, 4/5 (a timeout; README, docs/controllers.md
+    # "Measured outcomes"): that one is at the bound.
+    assert rate >= 0.8
     assert all(r.min_clearance_m > 0.0 for r in results)
