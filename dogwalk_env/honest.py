@@ -1,6 +1,6 @@
-"""Sensor kernels of the "honest" preset (``EnvConfig.preset``, issue 11): the readings as the robots'
-real sensors would give them, where :mod:`dogwalk_env.sensors` gives the ideal ones the "ideal" preset
-(the default) keeps. ``engine.tank.sense_into`` picks per reading by the packed ``preset`` parameter.
+"""Sensor kernels of the "honest" preset (``EnvConfig.preset``, the default; issue 11): the readings as the
+robots' real sensors would give them, where :mod:`dogwalk_env.sensors` gives the ideal ones that the "ideal"
+preset keeps. ``engine.tank.sense_into`` picks per reading by the packed ``preset`` parameter.
 """
 
 from __future__ import annotations

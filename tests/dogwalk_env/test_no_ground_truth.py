@@ -127,3 +127,73 @@ def test_the_env_physics_step_cannot_tell_either_robot_s_true_velocity(dvl: bool
     ideal0, ideal1 = thrusts("ideal", 0.0), thrusts("ideal", 0.2)
     for k in (ASV, AUV):
         assert not np.array_equal(ideal0[k], ideal1[k])
+
+
+
+def _after_one_substep(p: np.ndarray, st: np.ndarray, mode: int, dense: bool,
+                       current: tuple[float, float, float]) -> np.ndarray:
+    """The state row after one substep from ``st`` in water moving at ``current``."""
+    out = st.copy()
+    if dense:
+        substeps_dense(p, out, COMMAND, mode, 1, 0.01, np.array(current))
+    else:
+        substeps_row(p, out, COMMAND, mode, 1, 0.01, *current, np.empty(MAX_THRUSTERS))
+    return out
+
+
+def _loops(row: np.ndarray) -> bytes:
+    """What the onboard loops wrote: the commanded thrusts (the thrusters' state) and the integrators."""
+    return np.concatenate([row[THRUST:THRUST + MAX_THRUSTERS], row[INTEGRAL:INTEGRAL + 6]]).tobytes()
+
+
+@pytest.mark.parametrize(("vehicle", "mode"), [
+    ("asv", MODE_VELOCITY_ESTIMATE),
+    ("auv", MODE_VELOCITY_NO_DVL),
+    ("auv", MODE_VELOCITY_DVL),
+])
+@pytest.mark.parametrize("dense", [False, True])
+def test_onboard_loops_cannot_tell_the_true_position_heading_or_current(vehicle: str, mode: int, dense: bool) -> None:
+    """Neither robot localises itself onboard beyond its sensors: moving the true x, y, depth or heading,
+    or the water, changes no thrust and no integrator, while the same substep's physics does move with
+    them (so the perturbations are ones the simulator integrates)."""
+    p = pack(mallard() if vehicle == "asv" else bluerov2_heavy(t200=True))
+    st = _row(vehicle == "asv")
+    still, other = (0.05, -0.02, 0.0), (-0.08, 0.06, 0.0)
+    base = _after_one_substep(p, st, mode, dense, still)
+    moved = st.copy()
+    moved[0:2] += [1.3, -0.7]  # x, y
+    moved[5] += 0.9  # heading
+    if vehicle == "auv":
+        moved[2] += 0.4  # depth: the loop holds a heave rate, and never reads where it is
+    after_move = _after_one_substep(p, moved, mode, dense, still)
+    after_current = _after_one_substep(p, st, mode, dense, other)
+    assert _loops(after_move) == _loops(base)
+    assert _loops(after_current) == _loops(base)
+    # The physics sees both: the heading turns the step over the ground, the current the drag.
+    assert not np.array_equal(after_move[0:2] - moved[0:2], base[0:2] - st[0:2])
+    assert not np.array_equal(after_current[NU:NU + 6], base[NU:NU + 6])
+
+
+def test_the_walker_s_planner_steps_on_its_own_pose_reading() -> None:
+    """The ASV moves on to the next waypoint when the waypoint as it measures it (the observation's
+    ``waypoint`` field, from its noisy LiDAR pose) is within ``waypoint_radius``, whatever its true pose
+    says; with a coarse pose reading the two rules disagree at some step, so a planner on the truth fails."""
+    from dogwalk import registry
+    from dogwalk_env.layout import OA_WAYPOINT
+
+    env = dogwalk_env.parallel_env(scenario="obscured_tank", sensor_noise=True, pose_xy_noise=0.15)
+    policy = registry.get("dog_walking").make(env)
+    obs, infos = env.reset(seed=3)
+    policy.reset(3)
+    path, radius = np.asarray(env.scenario.path), env.config.waypoint_radius
+    waypoint, steps, disagree = infos["asv"]["waypoint_index"], 0, 0
+    while env.agents:
+        obs, _, _, _, infos = env.step(policy.act(obs))
+        seen = obs["asv"][OA_WAYPOINT : OA_WAYPOINT + 2]  # float32, as the planner takes it
+        by_reading = waypoint < len(path) - 1 and float(np.hypot(seen[0], seen[1])) <= radius
+        x, y = infos["asv"]["true_pose"][:2]
+        by_truth = waypoint < len(path) - 1 and float(np.hypot(x - path[waypoint][0], y - path[waypoint][1])) <= radius
+        assert infos["asv"]["waypoint_index"] == waypoint + int(by_reading), steps
+        disagree += by_reading != by_truth
+        waypoint, steps = infos["asv"]["waypoint_index"], steps + 1
+    assert waypoint > 0 and disagree > 0, (waypoint, disagree)
