@@ -19,13 +19,12 @@ from typing import Final
 import numpy as np
 
 from dogwalk.errors import EvaluationError
-from dogwalk_env.scenarios import Scenario, load, names, random_current, random_scenario
+from dogwalk_env.config import MAX_RANDOM_OBSTACLES  # noqa: F401 -- re-exported: the families' bound
+from dogwalk_env.scenarios import Scenario, ScenarioError, load, names, random_current, random_scenario
 from dogwalk_env.scenarios.limits import MAX_CURRENT
 from dogwalk_env.scenarios.random_tanks import DEFAULT_MAX_CURRENT
 
 RANDOM: Final[str] = "random"
-#: Most obstacles a random family may ask for.
-MAX_RANDOM_OBSTACLES: Final[int] = 10
 #: The suffix of a random family with currents (``random:1+current``, ``random:1+current=0.05``).
 CURRENT_SUFFIX: Final[str] = "+current"
 #: Third entropy word of a tank's current stream (ASCII "curr"): SeedSequence([S, i, CURRENT_STREAM]).
@@ -103,6 +102,9 @@ def resolve_scenario(value: str) -> ScenarioSource:
         return ScenarioSource(label=value, source=value)
     if value in names():
         return ScenarioSource(label=value, source=value)
+    if Path(value).suffix.lower() not in (".yaml", ".yml"):  # neither a name nor a file: say every form
+        raise ScenarioError("scenario", f"unknown scenario {value!r}: give a built-in name ({', '.join(names())}), "
+                                        f"a .yaml/.yml file, or a random family: {_FORMS}")
     scenario = load(value)
     return ScenarioSource(label=scenario.name, source=str(Path(value).resolve()))
 

@@ -21,7 +21,7 @@ from dogwalk_env import noise
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
-from dogwalk_env.env import DogWalkParallelEnv, make_physics, make_scene
+from dogwalk_env.env import DogWalkParallelEnv, check_seed, make_physics, make_scene
 from dogwalk_env.layout import (
     ACTION_DOFS,
     AGENTS,
@@ -289,6 +289,7 @@ class BatchedDogWalkEnv:
                 raise ValueError("pass either seed (one seed for the batch) or seeds (one per tank), not both")
             tank_seeds: list[Any] = self._check_seeds(seeds)
         else:
+            check_seed(seed)
             if seed is None and self._rngs is None:
                 seed = self._seed
             tank_seeds = [tank_seed(seed, i) for i in range(n)]

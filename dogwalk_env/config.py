@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 
@@ -49,6 +49,9 @@ from dogwalk_env.layout import (
     SENSOR_PARAMS,
     SENSOR_SIZE,
 )
+
+#: Most obstacles per random tank (``random_obstacles``; the ``random:MIN-MAX`` families).
+MAX_RANDOM_OBSTACLES: Final[int] = 10
 
 
 def check_preset(value: object) -> None:
@@ -211,8 +214,8 @@ class EnvConfig:
             raise ValueError(f"thrust_curve must be one of {', '.join(map(repr, THRUST_CURVES))}, "
                              f"got {self.thrust_curve!r}")
         check_number("tag_detection_range", self.tag_detection_range, lo=0.0, lo_open=True)
-        if len(self.safe_area) != 2:
-            raise ValueError(f"safe_area must be a pair (x, y), got {self.safe_area!r}")
+        if not isinstance(self.safe_area, (tuple, list, np.ndarray)) or len(self.safe_area) != 2:
+            raise ValueError(f"safe_area must be a pair (x, y) of fractions in (0, 1], got {self.safe_area!r}")
         for i, v in enumerate(self.safe_area):
             check_number(f"safe_area[{i}]", v, lo=0.0, hi=1.0, lo_open=True)
         check_number("sonar_hfov_deg", self.sonar_hfov_deg, lo=1.0, hi=360.0)
@@ -228,10 +231,11 @@ class EnvConfig:
         check_number("formation_grace", self.formation_grace, lo=0.0)
         check_number("success_radius", self.success_radius, lo=0.0, lo_open=True)
         check_number("waypoint_radius", self.waypoint_radius, lo=0.0, lo_open=True)
-        lo_hi = tuple(self.random_obstacles)
+        lo_hi = tuple(self.random_obstacles) if isinstance(self.random_obstacles, (tuple, list, np.ndarray)) else ()
         if len(lo_hi) != 2 or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in lo_hi) \
-                or not 0 <= lo_hi[0] <= lo_hi[1] <= 10:
-            raise ValueError(f"random_obstacles must be (min, max) integers with 0 <= min <= max <= 10, got {self.random_obstacles!r}")
+                or not 0 <= lo_hi[0] <= lo_hi[1] <= MAX_RANDOM_OBSTACLES:
+            raise ValueError(f"random_obstacles must be (min, max) integers with 0 <= min <= max <= "
+                             f"{MAX_RANDOM_OBSTACLES}, got {self.random_obstacles!r}")
         object.__setattr__(self, "random_obstacles", (int(lo_hi[0]), int(lo_hi[1])))
         for f in fields(self):
             if f.name.startswith("reward_"):

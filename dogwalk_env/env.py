@@ -50,7 +50,7 @@ from dogwalk_env.physics.actuation import MODE_VELOCITY_HONEST, MODE_VELOCITY_HO
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 
 __all__ = ["ACTION_DOFS", "AGENTS", "CONTROL_MODES", "OUTCOMES", "PITCH_LIMIT", "DogWalkParallelEnv", "PhysicsError",
-           "make_physics", "make_scene"]
+           "check_seed", "make_physics", "make_scene"]
 
 CONTROL_MODES: Final[Mapping[str, int]] = MappingProxyType({"velocity": MODE_VELOCITY, "wrench": MODE_WRENCH})
 _FIELDS: Final[Mapping[str, Mapping[str, slice]]] = MappingProxyType({a: OBSERVATIONS[a].slices for a in AGENTS})
@@ -85,6 +85,15 @@ def make_scene(scenario: Scenario) -> Scene:
         start=np.array([[asv.x, asv.y, 0.0, 0.0, 0.0, asv.yaw], [auv.x, auv.y, auv.z, 0.0, 0.0, auv.yaw]]),
         time_limit=float(scenario.time_limit),
     )
+
+
+def check_seed(seed: object, name: str = "seed") -> None:
+    """ValueError naming ``name`` unless ``seed`` is None, an integer >= 0 or a numpy SeedSequence (what
+    ``numpy.random.default_rng`` takes; the batched env seeds its tanks' envs with SeedSequences)."""
+    if seed is None or isinstance(seed, np.random.SeedSequence):
+        return
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"{name} must be None or an integer >= 0, got {seed!r}")
 
 
 class DogWalkParallelEnv(ParallelEnv):
@@ -179,6 +188,10 @@ class DogWalkParallelEnv(ParallelEnv):
             raise ValueError(f"control must be one of {sorted(CONTROL_MODES)}, got {control!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        flags = (("sensor_noise", sensor_noise), ("terminate_on_formation_break", terminate_on_formation_break))
+        for name, flag in flags:
+            if not isinstance(flag, (bool, np.bool_)):  # bool("no") is True: refuse rather than guess
+                raise ValueError(f"{name} must be True or False, got {flag!r}")
         self.config = EnvConfig(**overrides)
         self.control = control
         self.sensor_noise = bool(sensor_noise)
@@ -241,6 +254,7 @@ class DogWalkParallelEnv(ParallelEnv):
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         """Start an episode at the scenario's start poses; ``seed`` seeds the one generator of the env."""
+        check_seed(seed)
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
             self._noise_rng, self._scenario_rng = self._rng.spawn(2)
