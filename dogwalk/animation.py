@@ -16,6 +16,7 @@ from typing import Any, Final
 import numpy as np
 
 from dogwalk.plotting import VizDependencyError, _require, collision_text, collisions
+from dogwalk_env.atomic import atomic_output
 from dogwalk_env.config import EnvConfig
 from dogwalk_env.hulls import ASV_HULL, AUV_HULL
 from dogwalk_env.scenarios import Scenario
@@ -348,11 +349,13 @@ def write_animation(frames: Iterator[np.ndarray] | Sequence[np.ndarray], path: s
     """Write ``.gif`` or ``.mp4`` from RGB frames; returns the number of frames written.
 
     Frames are shrunk by :data:`ANIMATION_SHRINK` and padded (dark, right and bottom) to a multiple of
-    :data:`MACRO_BLOCK` pixels, so video encoders take them as they are (no resize, no warning).
+    :data:`MACRO_BLOCK` pixels, so video encoders take them as they are (no resize, no warning). The file
+    appears whole or not at all (see :func:`~dogwalk_env.atomic.atomic_output`).
 
     Raises:
         VizDependencyError: imageio missing, or imageio-ffmpeg missing for ``.mp4``.
         ValueError: another suffix, or no frames.
+        OSError: the file could not be written (it names ``path``); a previous file there is kept.
     """
     p = Path(path)
     suffix = p.suffix.lower()
@@ -365,22 +368,59 @@ def write_animation(frames: Iterator[np.ndarray] | Sequence[np.ndarray], path: s
     p.parent.mkdir(parents=True, exist_ok=True)
     shrink = ANIMATION_SHRINK
     count = 0
-    if suffix == ".gif":
-        # imageio's pillow plugin takes the frame duration in ms; loop=0 repeats forever.
-        writer = imageio.get_writer(p, mode="I", duration=1000.0 / fps, loop=0)
-    else:
-        writer = imageio.get_writer(p, mode="I", fps=fps, macro_block_size=MACRO_BLOCK)
-    with writer:
-        for frame in frames:
-            small = np.asarray(frame)[::shrink, ::shrink, :3]
-            h, w = small.shape[:2]
-            padded = np.empty((-(-h // MACRO_BLOCK) * MACRO_BLOCK, -(-w // MACRO_BLOCK) * MACRO_BLOCK, 3),
-                              dtype=np.uint8)
-            padded[:] = _BACKGROUND
-            padded[:h, :w] = small
-            writer.append_data(padded)
-            count += 1
-    if count == 0:
-        p.unlink(missing_ok=True)
-        raise ValueError("no frames to write")
+    # Written beside the target and renamed onto it only when whole: a failed or interrupted write (disk
+    # full, Ctrl-C, an episode that raises) leaves the previous file as it was.
+    with atomic_output(p, suffix=f".tmp{suffix}") as tmp:
+        if suffix == ".gif":
+            # imageio's pillow plugin takes the frame duration in ms; loop=0 repeats forever.
+            writer = imageio.get_writer(tmp, mode="I", duration=1000.0 / fps, loop=0)
+        else:
+            writer = imageio.get_writer(tmp, mode="I", fps=fps, macro_block_size=MACRO_BLOCK)
+        try:
+            for frame in frames:
+                small = np.asarray(frame)[::shrink, ::shrink, :3]
+                h, w = small.shape[:2]
+                padded = np.empty((-(-h // MACRO_BLOCK) * MACRO_BLOCK, -(-w // MACRO_BLOCK) * MACRO_BLOCK, 3),
+                                  dtype=np.uint8)
+                padded[:] = _BACKGROUND
+                padded[:h, :w] = small
+                writer.append_data(padded)
+                count += 1
+            if count == 0:
+                raise ValueError("no frames to write")
+            writer.close()
+            if suffix == ".mp4":
+                _check_video(tmp, count)
+        except BaseException:
+            _discard(writer)
+            raise
     return count
+
+
+def _check_video(path: Path, frames: int) -> None:
+    """Raise OSError unless the video at ``path`` holds ``frames`` frames. imageio-ffmpeg does not look at
+    ffmpeg's exit status, so a video ffmpeg could not finish (disk full, a file size limit) comes back as
+    written; counting its frames (a stream copy, no decoding) catches that before it replaces anything."""
+    import errno
+
+    import imageio_ffmpeg
+
+    try:
+        n, _ = imageio_ffmpeg.count_frames_and_secs(str(path))
+    except RuntimeError:
+        n = 0
+    if n != frames:
+        raise OSError(errno.EIO, f"ffmpeg did not finish the video ({n} of {frames} frames readable)")
+
+
+def _discard(writer: Any) -> None:
+    """Close an imageio writer whose file is thrown away, quietly. The pillow (GIF) plugin holds every frame
+    until close, and when that flush fails it tries again when collected, printing "Exception ignored in
+    __del__" tracebacks; dropping the held frames first leaves close only releasing the file."""
+    pending = getattr(getattr(writer, "instance", None), "images_to_write", None)
+    if isinstance(pending, list):
+        pending.clear()
+    try:
+        writer.close()
+    except Exception:  # noqa: BLE001 -- the write already failed, and that error is the one reported
+        pass

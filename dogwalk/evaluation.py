@@ -37,6 +37,7 @@ from dogwalk import registry
 from dogwalk.errors import EvaluationError
 from dogwalk.families import ScenarioSource, resolve_scenarios, scenario_for
 from dogwalk.stats import summarize
+from dogwalk_env.atomic import atomic_output
 from dogwalk_env.config import PRESETS, EnvConfig
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.runner import BATCH_MAX, EpisodeResult, EpisodesInterrupted, run_episodes
@@ -254,7 +255,6 @@ def run_specs(
                 traces[spec.index] = res
 
     bar = _progress(len(specs), progress)
-    done_specs: list[EpisodeSpec] = []
     try:
         if workers == 1:
             built: dict[tuple[str, int, int], Scenario] = {}  # each tank built once for every policy
@@ -321,19 +321,12 @@ def write_json(path: str | os.PathLike[str], evaluation: Evaluation) -> None:
     """Write ``{"meta": ..., "episodes": [...], "summary": [...]}`` (parents created). The file appears
     whole or not at all (written beside it, then renamed), so no reader sees a half-written record."""
     import json
-    import tempfile
 
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     doc = {"meta": evaluation.meta, "episodes": evaluation.episodes, "summary": evaluation.summary}
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(json.dumps(doc, indent=2) + "\n")
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_output(p) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(json.dumps(doc, indent=2) + "\n")
 
 
 @dataclass(kw_only=True)

@@ -24,6 +24,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from dogwalk_env.atomic import atomic_output
 from dogwalk_env.config import EnvConfig
 from dogwalk_env.hulls import ASV_DRAFT, AUV_HULL
 from dogwalk_env.scenarios import Box, Scenario
@@ -381,8 +382,9 @@ def save_figure(fig: Any, path: str | Path, dpi: int | None = None) -> Path:
     if p.suffix.lower() not in FIGURE_SUFFIXES:
         raise ValueError(f"figure file must end in {', '.join(FIGURE_SUFFIXES)}, got {p.name!r}")
     p.parent.mkdir(parents=True, exist_ok=True)
-    with matplotlib.rc_context({"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "path"}):
-        fig.savefig(p, dpi=dpi or DEFAULT_DPI, metadata=_metadata(p.suffix.lower()))
+    with (matplotlib.rc_context({"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "path"}),
+          atomic_output(p, suffix=f".tmp{p.suffix}") as tmp):
+        fig.savefig(tmp, format=p.suffix[1:].lower(), dpi=dpi or DEFAULT_DPI, metadata=_metadata(p.suffix.lower()))
     return p
 
 

@@ -16,13 +16,12 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Final
 
 from dogwalk.study.run import StudyResult
+from dogwalk_env.atomic import atomic_output
 
 OUTCOME_COLOURS: Final[dict[str, str]] = {"success_rate": "#2ca02c", "collision_rate": "#d62728",
                                           "formation_break_rate": "#9467bd", "timeout_rate": "#7f7f7f"}
@@ -42,14 +41,9 @@ AXIS_LABELS: Final[dict[str, str]] = {
 
 
 def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    # Whole or not at all, with the umask's mode (dogwalk_env.atomic).
+    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
+        fh.write(text)
 
 
 def write_json(result: StudyResult, path: Path) -> Path:
@@ -80,12 +74,10 @@ def _figure(figsize: tuple[float, float]) -> Any:
 
 
 def _save(fig: Any, stem: Path) -> list[Path]:
-    out = []
-    for suffix in (".pdf", ".png"):
-        p = stem.with_suffix(suffix)
-        fig.savefig(p, dpi=150)
-        out.append(p)
-    return out
+    # Through plotting.save_figure: written whole, fonts embedded as TrueType, no creation date.
+    from dogwalk.plotting import save_figure
+
+    return [save_figure(fig, stem.with_suffix(suffix), dpi=150) for suffix in (".pdf", ".png")]
 
 
 def _rows(result: StudyResult) -> dict[tuple[str, str], Mapping[str, Any]]:
