@@ -16,13 +16,21 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Final
 
 from dogwalk.errors import EvaluationError
 from dogwalk.families import parse_random, resolve_scenario, scenario_for
 from dogwalk_env.scenarios import Scenario
+from dogwalk_env.scenarios.fields import describe_value
 from dogwalk_policies.runner import EpisodeResult, run_episode
 from dogwalk_policies.spec import PolicySpec
+
+if TYPE_CHECKING:
+    from dogwalk.study.spec import Variant
+
+
+#: What :func:`replay_info` writes (``tank`` is informative: the tank is ``source`` at ``base_seed, episode``).
+_REPLAY_KEYS: Final[tuple[str, ...]] = ("family", "source", "tank", "episode", "base_seed", "seed", "variant")
 
 
 @dataclass(kw_only=True)
@@ -60,46 +68,108 @@ def from_family(policy: str, family: str, tank: int, base_seed: int, noise: bool
                    env_kwargs={"preset": registry.run_preset(policy, preset)[0]}, label=f"{src.label} tank {tank}" if parse_random(family) is not None else src.label)
 
 
-def from_record(record: Mapping[str, Any]) -> Episode:
-    """The episode a record describes.
+def from_record(record: Mapping[str, Any], where: str = "the record") -> Episode:
+    """The episode a record describes; ``where`` names the record in errors.
 
     Raises:
-        EvaluationError: the record has no ``replay`` entry, or it is malformed.
+        EvaluationError: the record has no ``replay`` entry, or a field of it is malformed (one line naming
+            the field, what it holds and what is allowed).
     """
-    from dogwalk.study.spec import StudyError, variant_from_overrides
+    variant, scenario, seed, label = _read_replay(record, where)
+    return Episode(policy=variant.policy_spec(), scenario=scenario, seed=seed, sensor_noise=variant.sensor_noise,
+                   env_kwargs=variant.env_kwargs(), label=label, record=record)
 
+
+def _read_replay(record: Any, where: str) -> tuple[Variant, Scenario, int, str]:
+    """The validated ``replay`` entry of ``record``: its variant, tank (current applied), seed and label."""
+    from dogwalk.registry import LEGACY_PRESET, policy_names
+    from dogwalk.study.spec import variant_from_overrides
+
+    if not isinstance(record, Mapping):
+        raise EvaluationError(f"{where}: a record is a mapping with a 'replay' entry (as dogwalk evaluate --json "
+                              f"and dogwalk study write it), got {describe_value(record)}")
     info = record.get("replay")
+    if info is None:
+        raise EvaluationError(f"{where}: the record has no 'replay' entry (records written by dogwalk evaluate "
+                              "--json or dogwalk study carry one)")
     if not isinstance(info, Mapping):
-        raise EvaluationError("the record has no 'replay' entry (records written by dogwalk evaluate --json or "
-                              "dogwalk study carry one)")
-    from dogwalk.registry import LEGACY_PRESET
-
+        raise EvaluationError(f"{where}: replay must be a mapping with keys {list(_REPLAY_KEYS)}, "
+                              f"got {describe_value(info)}")
+    family, source = _replay_text(info, "family", where), _replay_text(info, "source", where)
+    episode, base_seed, seed = (_replay_count(info, key, where) for key in ("episode", "base_seed", "seed"))
+    overrides = _replay_field(info, "variant", where)
+    if not isinstance(overrides, Mapping):
+        raise EvaluationError(f"{where}: replay.variant must be a mapping with policy, without, config and env, "
+                              f"got {describe_value(overrides)}")
+    if not isinstance(overrides.get("policy"), str):  # a variant left to default would replay another policy
+        found = describe_value(overrides["policy"]) if "policy" in overrides else "nothing"
+        raise EvaluationError(f"{where}: replay.variant.policy must be a policy name from {policy_names()}, "
+                              f"got {found}")
+    label = record.get("variant")
+    if label is not None and not isinstance(label, str):
+        raise EvaluationError(f"{where}: variant (the variant's name) must be a string, got {describe_value(label)}")
+    overrides = dict(overrides)
+    env = overrides.get("env")
+    if env is not None and not isinstance(env, Mapping):
+        raise EvaluationError(f"{where}: replay.variant.env must be a mapping of setting: value, "
+                              f"got {describe_value(env)}")
+    # A record written before records carried a preset ran in the legacy one.
+    overrides["env"] = {"preset": LEGACY_PRESET, **(env or {})}
+    variant = variant_from_overrides(overrides, label or overrides["policy"], where=f"{where}: replay.variant")
     try:
-        overrides = dict(info["variant"])
-        overrides["env"] = {"preset": LEGACY_PRESET, **dict(overrides.get("env") or {})}
-        variant = variant_from_overrides(overrides, str(record.get("variant") or info["variant"]["policy"]))
-        scenario = scenario_for(str(info["source"]), int(info["base_seed"]), int(info["episode"]))
-        seed = int(info["seed"])
-    except (KeyError, TypeError, ValueError, StudyError) as exc:
-        raise EvaluationError(f"the record's replay entry is malformed: {exc}") from None
+        scenario = scenario_for(source, base_seed, episode)
+    except (ValueError, OSError) as exc:  # ScenarioError is a ValueError; a scenario file may be gone
+        raise EvaluationError(f"{where}: replay.source {source!r}: {' '.join(str(exc).split())}") from None
     if variant.current is not None:
         scenario = scenario.replace(current=variant.current)
-    return Episode(policy=variant.policy_spec(), scenario=scenario, seed=seed, sensor_noise=variant.sensor_noise,
-                   env_kwargs=variant.env_kwargs(), label=str(info["family"]), record=record)
+    return variant, scenario, seed, family
+
+
+def _replay_field(info: Mapping[str, Any], key: str, where: str) -> Any:
+    if key not in info:
+        raise EvaluationError(f"{where}: replay.{key} is missing; a replay entry has {list(_REPLAY_KEYS)}")
+    return info[key]
+
+
+def _replay_text(info: Mapping[str, Any], key: str, where: str) -> str:
+    value = _replay_field(info, key, where)
+    if not isinstance(value, str):
+        raise EvaluationError(f"{where}: replay.{key} must be a string (a --scenario value), "
+                              f"got {describe_value(value)}")
+    return value
+
+
+def _replay_count(info: Mapping[str, Any], key: str, where: str) -> int:
+    # Exactly an integer: 1.5 or true would be replayed as another episode than the one recorded.
+    value = _replay_field(info, key, where)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise EvaluationError(f"{where}: replay.{key} must be an integer >= 0, got {describe_value(value)}")
+    return value
 
 
 def load_record(path: str | Path, episode: int) -> Mapping[str, Any]:
-    """Record ``episode`` (its position in ``episodes``) of a JSON file written by evaluate or study."""
+    """Record ``episode`` (its position in ``episodes``) of a JSON file written by evaluate or study, its
+    ``replay`` entry validated.
+
+    Raises:
+        EvaluationError: the file is missing or unreadable, ``episode`` is out of range, or the record is
+            malformed (naming the file, the episode and the field).
+    """
     p = Path(path)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise EvaluationError(f"--from {str(p)!r}: no such file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise EvaluationError(f"--from {str(p)!r}: not a readable JSON file ({exc})") from None
+    except (OSError, ValueError) as exc:  # ValueError: bad UTF-8 or JSON, a 5000-digit number
+        raise EvaluationError(f"--from {str(p)!r}: not a readable JSON file ({' '.join(str(exc).split())})") from None
+    except RecursionError:
+        raise EvaluationError(f"--from {str(p)!r}: not a readable JSON file (nested too deeply)") from None
     episodes = doc.get("episodes") if isinstance(doc, Mapping) else None
     if not isinstance(episodes, list) or not episodes:
         raise EvaluationError(f"--from {str(p)!r}: no 'episodes' list (a dogwalk evaluate or study JSON)")
     if not 0 <= episode < len(episodes):
         raise EvaluationError(f"--episode must be in 0..{len(episodes) - 1} for {p}, got {episode}")
-    return episodes[episode]
+    record = episodes[episode]
+    # Checked here, where the file and the index are known, so that an error names them.
+    _read_replay(record, f"--from {str(p)!r}: episodes[{episode}]")
+    return record

@@ -23,7 +23,8 @@ file::
       env.sensor_noise: [false, true]
 
 Every unknown key, field, mechanism or policy is refused with a :class:`StudyError` naming it and what
-is allowed; so is a study that expands to no variant.
+is allowed; so are a value of the wrong type (a name where a list is expected, a list where a mapping is),
+a repeated key and a study that expands to no variant.
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ from dogwalk.errors import EvaluationError
 from dogwalk.families import resolve_scenario
 from dogwalk_baselines.ibvs import BASELINE_OFF
 from dogwalk_env.config import EnvConfig
+from dogwalk_env.scenarios.fields import ScenarioError, describe_value, key_text, short_repr
+from dogwalk_env.scenarios.files import MAX_FILE_BYTES, StrictLoader
 from dogwalk_env.scenarios.limits import MAX_CURRENT
 from dogwalk_policies.config import DogWalkingConfig
 from dogwalk_policies.dog_walking import MECHANISMS, PAPER_CONFIG, dog_walking_spec
@@ -71,6 +74,8 @@ _TOP_KEYS: Final[tuple[str, ...]] = ("name", "description", "episodes", "seed", 
                                      "grid")
 # "without", not "off": YAML 1.1 reads a bare off as false.
 _VARIANT_KEYS: Final[tuple[str, ...]] = ("name", "policy", "without", "config", "env")
+_SWEEP_KEYS: Final[tuple[str, ...]] = ("parameter", "values", "policies", "without", "env")
+_SWITCH_WORDS: Final[tuple[str, str]] = ("switches", "switch(es)")
 #: Most variants x families x episodes one study may hold.
 MAX_EPISODES: Final[int] = 2_000_000
 
@@ -182,15 +187,30 @@ def load_study(value: str) -> Study:
         if not path.is_file():
             raise StudyError(f"unknown study {value!r}: not a built-in ({', '.join(builtin_names())}) nor a file")
         try:
-            text = path.read_text(encoding="utf-8")
+            with path.open("rb") as file:
+                raw = file.read(MAX_FILE_BYTES + 1)
+            text = raw.decode("utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise StudyError(f"{value}: cannot read the study file ({exc})") from None
+        if len(raw) > MAX_FILE_BYTES:
+            raise StudyError(f"{value}: larger than {MAX_FILE_BYTES >> 20} MiB; a study file is a few kilobytes "
+                             "of YAML")
         where = str(path)
+    return parse_study(_read_yaml(text, where), where)
+
+
+def _read_yaml(text: str, where: str) -> Any:
+    """The YAML document in ``text``, read as strictly as a scenario file (a repeated key is refused, not
+    silently dropped), or a one-line StudyError naming ``where``."""
     try:
-        data = yaml.safe_load(text)
+        return yaml.load(text, Loader=StrictLoader)  # noqa: S506 -- a SafeLoader subclass
+    except ScenarioError as exc:  # a repeated key or a scalar that cannot be built, with its line
+        raise StudyError(f"{where}: {' '.join((exc.detail or exc.field).split())}") from None
     except yaml.YAMLError as exc:
         raise StudyError(f"{where}: not valid YAML ({' '.join(str(exc).split())})") from None
-    return parse_study(data, where)
+    except RecursionError:  # PyYAML composes nested collections recursively
+        raise StudyError(f"{where}: lists or mappings are nested too deeply to read (a study needs 5 levels: "
+                         "variants, a variant, its env, current)") from None
 
 
 def parse_study(data: Any, where: str = "study") -> Study:
@@ -198,7 +218,8 @@ def parse_study(data: Any, where: str = "study") -> Study:
     if not isinstance(data, Mapping):
         raise StudyError(f"{where}: a study is a mapping with keys {list(_TOP_KEYS)}, got {type(data).__name__}")
     _check_keys(data, _TOP_KEYS, where)
-    name = str(data.get("name") or Path(where).stem)
+    name = _text(data, "name", where) or Path(where).stem
+    description = " ".join((_text(data, "description", where) or "").split())
     episodes = _check_count(f"{where}: episodes", data.get("episodes", 100), 1)
     seed = _check_count(f"{where}: seed", data.get("seed", 0), 0)
     families = data.get("families")
@@ -224,7 +245,7 @@ def parse_study(data: Any, where: str = "study") -> Study:
     if dupes:
         raise StudyError(f"{where}: variant names must be unique, repeated: {dupes}")
     study = Study(name=name, families=tuple(families), episodes=episodes, seed=seed, variants=tuple(variants),
-                  description=" ".join(str(data.get("description", "")).split()))
+                  description=description)
     _check_total(study)
     return study
 
@@ -237,8 +258,49 @@ def _as_list(value: Any, where: str) -> list[Any]:
     return value
 
 
+def _text(data: Mapping[str, Any], key: str, where: str) -> str | None:
+    """``data[key]`` if it is a string, None if absent or null; anything else is refused, not stringified."""
+    value = data.get(key)
+    if value is not None and not isinstance(value, str):
+        raise StudyError(f"{where}: {key} must be a string, got {describe_value(value)}")
+    return value
+
+
+def _mapping(value: Any, where: str) -> dict[Any, Any]:
+    """A ``field: value`` mapping (``config``, ``env``); absent or null is empty."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise StudyError(f"{where} must be a mapping of field: value, got {describe_value(value)}")
+    return dict(value)
+
+
+def _names(value: Any, allowed: Sequence[str], where: str, what: tuple[str, str]) -> list[str]:
+    """A list of names from ``allowed``; ``what`` is (plural, "unknown ..." form) of what they name. A lone
+    name is refused with a hint rather than read letter by letter; absent or null is empty."""
+    if value is None:
+        return []
+    if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+        hint = f" (write [{value}])" if isinstance(value, str) and value in allowed else ""
+        raise StudyError(f"{where} must be a list of {what[0]} from {list(allowed)}, got {describe_value(value)}{hint}")
+    bad = sorted(set(value) - set(allowed))
+    if bad:
+        raise StudyError(f"{where}: unknown {what[1]} {bad}; allowed: {list(allowed)}")
+    return value
+
+
+def _real(value: Any) -> bool:
+    """A finite int or float, not a bool (a 400-digit integer is not: it overflows a float)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _check_keys(data: Mapping[str, Any], allowed: Sequence[str], where: str) -> None:
-    unknown = sorted(str(k) for k in data if k not in allowed)
+    unknown = sorted(key_text(k) for k in data if k not in allowed)
     if unknown:
         raise StudyError(f"{where}: unknown field(s) {unknown}; allowed: {list(allowed)}")
 
@@ -257,72 +319,87 @@ def _check_total(study: Study) -> None:
 
 def _variant(entry: Any, where: str, label: str | None = None, swept: tuple[str, Any] | None = None) -> Variant:
     if not isinstance(entry, Mapping):
-        raise StudyError(f"{where}: a variant is a mapping with keys {list(_VARIANT_KEYS)}")
+        raise StudyError(f"{where}: a variant is a mapping with keys {list(_VARIANT_KEYS)}, "
+                         f"got {describe_value(entry)}")
     _check_keys(entry, _VARIANT_KEYS, where)
     policy = entry.get("policy", "dog_walking")
-    if not isinstance(policy, str) or policy not in registry.policy_names():
-        raise StudyError(f"{where}: policy {policy!r} unknown; known: {registry.policy_names()}")
-    off = entry.get("without") or []
-    if not isinstance(off, list) or not all(isinstance(o, str) for o in off):
-        raise StudyError(f"{where}: without must be a list of switches from {list(SWITCHES)}")
-    bad = sorted(set(off) - set(SWITCHES))
-    if bad:
-        raise StudyError(f"{where}: unknown switch(es) {bad}; allowed: {list(SWITCHES)}")
-    config = entry.get("config") or {}
-    env = entry.get("env") or {}
-    for name, value, kind in (("config", config, dict), ("env", env, dict)):
-        if not isinstance(value, kind):
-            raise StudyError(f"{where}: {name} must be a mapping of field: value")
+    if not isinstance(policy, str):
+        raise StudyError(f"{where}: policy must be a policy name from {registry.policy_names()}, "
+                         f"got {describe_value(policy)}")
+    if policy not in registry.policy_names():
+        raise StudyError(f"{where}: policy {short_repr(policy)} unknown; known: {registry.policy_names()}")
+    off = _names(entry.get("without"), SWITCHES, f"{where}: without", _SWITCH_WORDS)
+    config = _mapping(entry.get("config"), f"{where}: config")
+    env = _mapping(entry.get("env"), f"{where}: env")
     if (config or set(off) & set(MECHANISMS)) and policy not in CONFIGURABLE:
         raise StudyError(f"{where}: policy {policy!r} takes no config or mechanism switches (only {list(CONFIGURABLE)})")
     _check_config(config, f"{where}: config")
     _check_env(env, f"{where}: env")
-    name = label or entry.get("name") or _auto_label(policy, off, config, env)
-    return Variant(label=str(name), policy=policy, off=tuple(sorted(set(off))), config=tuple(sorted(config.items())),
+    name = label or _text(entry, "name", where) or _auto_label(policy, off, config, env)
+    return Variant(label=name, policy=policy, off=tuple(sorted(set(off))), config=tuple(sorted(config.items())),
                    env=tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in env.items())), swept=swept)
 
 
-def variant_from_overrides(overrides: Mapping[str, Any], label: str) -> Variant:
-    """A variant back from :meth:`Variant.overrides` (what a record's ``replay`` carries), validated."""
+def variant_from_overrides(overrides: Mapping[str, Any], label: str, where: str | None = None) -> Variant:
+    """A variant back from :meth:`Variant.overrides` (what a record's ``replay`` carries), validated;
+    ``where`` names it in errors (default ``variant 'label'``)."""
+    where = f"variant {label!r}" if where is None else where
     if not isinstance(overrides, Mapping):
-        raise StudyError(f"variant overrides must be a mapping, got {type(overrides).__name__}")
-    return _variant({"name": label, **overrides}, f"variant {label!r}")
+        raise StudyError(f"{where}: variant overrides must be a mapping, got {describe_value(overrides)}")
+    return _variant({"name": label, **overrides}, where)
 
 
 def _check_config(config: Mapping[str, Any], where: str) -> None:
     known = DogWalkingConfig.field_names()
-    unknown = sorted(set(config) - set(known))
+    unknown = sorted(key_text(k) for k in config if k not in known)
     if unknown:
         raise StudyError(f"{where}: unknown DogWalkingConfig field(s) {unknown}; allowed: {list(known)}")
+    _check_plain(config, where)
     try:
         DogWalkingConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in config.items()})
-    except (TypeError, ValueError) as exc:
-        raise StudyError(f"{where}: {exc}") from None
+    except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: a 400-digit integer
+        raise StudyError(f"{where}: {' '.join(str(exc).split())}") from None
 
 
 def _check_env(env: Mapping[str, Any], where: str) -> None:
     known = [f.name for f in dataclasses.fields(EnvConfig)]
-    unknown = sorted(set(env) - set(known) - set(ENV_EXTRA))
+    unknown = sorted(key_text(k) for k in env if k not in known and k not in ENV_EXTRA)
     if unknown:
         raise StudyError(f"{where}: unknown env setting(s) {unknown}; allowed: EnvConfig fields {known} and "
                          f"{list(ENV_EXTRA)}")
+    _check_plain(env, where)
     fields = {k: tuple(v) if isinstance(v, list) else v for k, v in env.items() if k not in ENV_EXTRA}
     try:
         EnvConfig(**fields)
-    except (TypeError, ValueError) as exc:
-        raise StudyError(f"{where}: {exc}") from None
+    except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: a 400-digit integer
+        raise StudyError(f"{where}: {' '.join(str(exc).split())}") from None
     if "sensor_noise" in env and not isinstance(env["sensor_noise"], bool):
-        raise StudyError(f"{where}: sensor_noise must be true or false, got {env['sensor_noise']!r}")
+        raise StudyError(f"{where}: sensor_noise must be true or false, got {describe_value(env['sensor_noise'])}")
     if "noise_scale" in env:
         s = env["noise_scale"]
-        if isinstance(s, bool) or not isinstance(s, (int, float)) or not (0 <= s <= 20 and math.isfinite(s)):
-            raise StudyError(f"{where}: noise_scale must be a number in [0, 20], got {s!r}")
+        if not _real(s) or not 0 <= s <= 20:
+            raise StudyError(f"{where}: noise_scale must be a number in [0, 20], got {describe_value(s)}")
     if "current" in env:
         c = env["current"]
-        if (not isinstance(c, list) or len(c) != 3
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in c)
-                or math.hypot(*c) > MAX_CURRENT):
-            raise StudyError(f"{where}: current must be [x, y, z] in m/s with a speed <= {MAX_CURRENT}, got {c!r}")
+        if not isinstance(c, list) or len(c) != 3 or not all(_real(x) for x in c) or math.hypot(*c) > MAX_CURRENT:
+            raise StudyError(f"{where}: current must be [x, y, z] in m/s with a speed <= {MAX_CURRENT}, "
+                             f"got {describe_value(c)}")
+
+
+def _check_plain(settings: Mapping[str, Any], where: str) -> None:
+    """Every setting is a number, a switch, a short name or a short flat list of them (a pair, [x, y, z]).
+
+    Checked before the configs see the values, whose messages print them in full: a nested list, an alias
+    bomb or a megabyte string would make that one line unreadable (or take minutes to write)."""
+    def plain(x: Any) -> bool:
+        return x is None or isinstance(x, (bool, int, float)) or (isinstance(x, str) and len(x) <= 100)
+
+    for k, v in settings.items():
+        if not (plain(v) or (isinstance(v, list) and len(v) <= 8 and all(plain(x) for x in v))):
+            raise StudyError(f"{where}: {k} must be a number, true/false, a name or a short list of numbers, "
+                             f"got {describe_value(v)}")
+        if any(isinstance(x, int) and x.bit_length() > 1000 for x in (v if isinstance(v, list) else [v])):
+            raise StudyError(f"{where}: {k} is out of range (no setting is near 1e300), got {describe_value(v)}")
 
 
 def _auto_label(policy: str, off: Sequence[str], config: Mapping[str, Any], env: Mapping[str, Any]) -> str:
@@ -331,10 +408,16 @@ def _auto_label(policy: str, off: Sequence[str], config: Mapping[str, Any], env:
     return " ".join(parts)
 
 
-def _fmt(value: Any) -> str:
+def _fmt(value: Any, depth: int = 0) -> str:
+    """A value as a label shows it (``2``, ``[0.3,0.5]``); labels are made before the value is validated, so
+    anything deeper or longer than a real setting (an alias bomb) is shown shortened, not walked."""
     if isinstance(value, (list, tuple)):
-        return "[" + ",".join(_fmt(v) for v in value) + "]"
-    return f"{value:g}" if isinstance(value, float) else str(value)
+        if depth >= 2 or len(value) > 8:
+            return short_repr(value)
+        return "[" + ",".join(_fmt(v, depth + 1) for v in value) + "]"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return value if isinstance(value, str) and len(value) <= 40 else short_repr(value)
 
 
 def _assign(entry: dict[str, Any], parameter: str, value: Any, where: str) -> None:
@@ -350,22 +433,30 @@ def _assign(entry: dict[str, Any], parameter: str, value: Any, where: str) -> No
 
 def _sweep(entry: Any, where: str) -> list[Variant]:
     if not isinstance(entry, Mapping):
-        raise StudyError(f"{where}: a sweep is a mapping with keys ['parameter', 'values', 'policies', 'without', 'env']")
-    _check_keys(entry, ("parameter", "values", "policies", "without", "env"), where)
+        raise StudyError(f"{where}: a sweep is a mapping with keys {list(_SWEEP_KEYS)}, got {describe_value(entry)}")
+    _check_keys(entry, _SWEEP_KEYS, where)
     parameter, values = entry.get("parameter"), entry.get("values")
     if not isinstance(parameter, str):
-        raise StudyError(f"{where}: parameter must be a string such as config.t_o or env.noise_scale")
+        raise StudyError(f"{where}: parameter must be a string such as config.t_o or env.noise_scale, "
+                         f"got {describe_value(parameter)}")
     if not isinstance(values, list) or not values:
-        raise StudyError(f"{where}: values must be a non-empty list")
-    policies = entry.get("policies") or ["dog_walking"]
+        raise StudyError(f"{where}: values must be a non-empty list, got {describe_value(values)}")
+    # Checked here, before they are copied into each variant: a lone name would be read letter by letter.
+    if entry.get("policies") == []:
+        raise StudyError(f"{where}: policies must be a non-empty list of policies from {registry.policy_names()} "
+                         "(leave it out for [dog_walking])")
+    policies = _names(entry.get("policies"), registry.policy_names(), f"{where}: policies",
+                      ("policies", "policy(ies)")) or ["dog_walking"]
+    without = _names(entry.get("without"), SWITCHES, f"{where}: without", _SWITCH_WORDS)
+    env = _mapping(entry.get("env"), f"{where}: env")
+    _check_env(env, f"{where}: env")
     # A sweep with its own preset says so in its labels, so one study can sweep a parameter in both presets.
-    preset = (entry.get("env") or {}).get("preset") if isinstance(entry.get("env"), Mapping) else None
+    preset = env.get("preset")
     tail = f" ({preset})" if preset is not None else ""
     out = []
     for policy in policies:
         for value in values:
-            v: dict[str, Any] = {"policy": policy, "without": list(entry.get("without") or []),
-                                 "env": dict(entry.get("env") or {})}
+            v: dict[str, Any] = {"policy": policy, "without": list(without), "env": dict(env)}
             _assign(v, parameter, value, where)
             out.append(_variant(v, f"{where} ({parameter}={_fmt(value)})",
                                 label=f"{policy} {parameter.split('.')[-1]}={_fmt(value)}{tail}",
@@ -378,14 +469,21 @@ def _grid(grid: Any, where: str) -> list[Variant]:
         raise StudyError(f"{where}: a grid is a non-empty mapping of parameter: [values]")
     keys = list(grid)
     for k in keys:
+        if not isinstance(k, str):
+            raise StudyError(f"{where}: parameter {short_repr(k)} must be policy, without, config.FIELD or env.FIELD")
         if not isinstance(grid[k], list) or not grid[k]:
-            raise StudyError(f"{where}: {k} must be a non-empty list of values")
+            raise StudyError(f"{where}: {k} must be a non-empty list of values, got {describe_value(grid[k])}")
+    # Counted before the product is built: a few aliased lists can name more variants than fit in memory.
+    size = math.prod(len(grid[k]) for k in keys)
+    if size > MAX_EPISODES:
+        raise StudyError(f"{where}: the grid has {size} combinations, more than {MAX_EPISODES}; "
+                         "give fewer parameters or values")
     out = []
     for combo in itertools.product(*(grid[k] for k in keys)):
         v: dict[str, Any] = {}
         for k, value in zip(keys, combo):
-            _assign(v, str(k), value, where)
-        label = " ".join(f"{k.split('.')[-1]}={_fmt(x)}" if k != "policy" else str(x) for k, x in zip(keys, combo))
-        swept = (str(keys[-1]), combo[-1]) if len(keys) <= 2 else None
+            _assign(v, k, value, where)
+        label = " ".join(f"{k.split('.')[-1]}={_fmt(x)}" if k != "policy" else _fmt(x) for k, x in zip(keys, combo))
+        swept = (keys[-1], combo[-1]) if len(keys) <= 2 else None
         out.append(_variant(v, f"{where} ({label})", label=label, swept=swept))
     return out

@@ -17,7 +17,7 @@ import numpy as np
 
 from dogwalk_env.scenarios.limits import YAW_SLACK
 
-__all__ = ["ScenarioError"]
+__all__ = ["ScenarioError", "describe_value", "key_text", "short_repr"]
 
 
 class ScenarioError(ValueError):
@@ -162,3 +162,9 @@ def _is_sequence(value: object) -> bool:
 def _set(obj: object, name: str, value: object) -> None:
     """Store a normalised value on a frozen dataclass from ``__post_init__``."""
     object.__setattr__(obj, name, value)
+
+
+# Public names of the bounded message helpers, for other loaders' messages (dogwalk.study.spec, dogwalk.replay).
+short_repr = _short
+describe_value = _describe
+key_text = _key_text

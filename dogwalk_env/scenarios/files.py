@@ -20,7 +20,7 @@ import yaml
 from dogwalk_env.scenarios.fields import ScenarioError, _describe, _key_text, _short
 from dogwalk_env.scenarios.schema import Scenario
 
-__all__ = ["MAX_FILE_BYTES", "from_yaml", "load", "names"]
+__all__ = ["MAX_FILE_BYTES", "StrictLoader", "from_yaml", "load", "names"]
 
 # Built-in scenario names, in the order the paper presents them (Section VI).
 _BUILTIN_NAMES: Final[tuple[str, ...]] = ("empty", "case1", "case2", "case3", "obscured_tank")
@@ -74,6 +74,8 @@ def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool
 
 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+#: The strict loader under a public name, for the other YAML files the package reads (study specs).
+StrictLoader = _StrictLoader
 
 
 def _mark(mark: yaml.Mark | None) -> str:
