@@ -6,9 +6,11 @@
 instead, on request), evaluates on held-out tanks every ``eval_every`` steps through the one episode
 runner (:func:`dogwalk_policies.runner.run_episodes`), writes checkpoints with the full config beside
 them, a CSV learning curve and a PNG plot of it. ``train(..., resume=DIR)`` continues from the last
-checkpoint. Training and inference read the observation through the same normalisation
-(:func:`dogwalk_policies.learned.normalize_observation`). torch and stable-baselines3 come with the ``rl``
-extra.
+checkpoint. A new run needs an output directory that does not exist yet or is empty (a second run into
+one would mix two runs' curves and checkpoints), and everything is checked (config, envs, partner, model)
+before anything is written there, so a run refused at the start leaves no trace. Training and inference
+read the observation through the same normalisation (:func:`dogwalk_policies.learned.normalize_observation`).
+torch and stable-baselines3 come with the ``rl`` extra.
 
 Output directory::
 
@@ -18,6 +20,9 @@ Output directory::
     DIR/checkpoints/step_N.zip periodic checkpoints
     DIR/learning_curve.csv     timesteps, wall_s, eval_success_rate, eval_return, eval_length
     DIR/learning_curve.png     the curve (needs matplotlib)
+
+config.json, observation_fields.json, model.zip, the checkpoints and the plot are each written whole or not at
+all (a temporary file beside it, then renamed), so an interrupted run never leaves a truncated one.
 """
 
 from __future__ import annotations
@@ -27,13 +32,14 @@ import dataclasses
 import json
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from dogwalk_env.atomic import atomic_output
 from dogwalk_env.config import EnvConfig, check_preset
 from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_env.scenarios import Scenario, load, random_scenario
@@ -140,6 +146,28 @@ class TrainConfig(JsonConfig):
         object.__setattr__(self, "net_arch", tuple(int(n) for n in self.net_arch))
         object.__setattr__(self, "n_obstacles", (int(lo), int(hi)))
 
+
+
+def check_new_out(out: Path) -> None:
+    """Refuse ``out`` for a new run unless it is missing or an empty folder: a second run there would replace
+    the first one's model and config, append to its curve and leave its checkpoints for a later resume."""
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"output folder {out} is a file: pass a new folder as --out")
+    if out.is_dir() and any(out.iterdir()):
+        raise FileExistsError(f"output folder {out} already exists and is not empty: pass a new folder as --out, "
+                              f"or continue the run in it with --resume {out}")
+
+
+def write_whole(path: Path, write: Callable[[Path], object]) -> None:
+    """``write(tmp)`` to a temporary file beside ``path``, then rename it to ``path``
+    (:func:`dogwalk_env.atomic.atomic_output`): a crash or Ctrl-C part-way leaves the old file (or none),
+    never a truncated one passed off as whole."""
+    with atomic_output(path, suffix=f".tmp{path.suffix}") as tmp:  # the suffix kept: SB3 adds .zip to a bare name
+        write(tmp)
+
+
+def _write_json(path: Path, data: Any) -> None:
+    write_whole(path, lambda tmp: tmp.write_text(json.dumps(data, indent=2)))
 
 
 def _is_random(config: TrainConfig) -> bool:
@@ -253,8 +281,8 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float, partner: Polic
                     writer.writeheader()
                 writer.writerow(row)
             (out / "checkpoints").mkdir(exist_ok=True)
-            self.model.save(out / "checkpoints" / f"step_{self.num_timesteps}.zip")
-            self.model.save(out / "model.zip")
+            write_whole(out / "checkpoints" / f"step_{self.num_timesteps}.zip", self.model.save)
+            write_whole(out / "model.zip", self.model.save)
 
         def _on_training_end(self) -> None:
             if self.bar is not None:
@@ -296,6 +324,7 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
         if config is None:
             config = TrainConfig()
         out = Path(config.out)
+        check_new_out(out)
         checkpoints = []
     if partner is None:
         if config.partner != DOG_WALKING.name:
@@ -303,34 +332,20 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
         partner = DOG_WALKING
     if partner.name != config.partner:
         raise ValueError(f"partner spec {partner.name!r} does not match the config's partner {config.partner!r}")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(json.dumps(config.to_json(), indent=2))
-    # The fields the model reads, by name, so a later observation layout still feeds it these (issue 11).
-    (out / FIELDS_FILE).write_text(json.dumps({a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS}, indent=2))
     torch.set_num_threads(1)  # small MLPs: threads only add overhead on 2 cores
+    # Everything that can refuse the run (env settings, scenarios, the model) runs before anything is written.
     venv = make_vec_env(config, partner)
-    algo = algo_class(config.algo)
-    wall_offset = 0.0
-    if checkpoints:
-        model = algo.load(checkpoints[-1], env=venv, device="cpu")
-        curve = out / "learning_curve.csv"
-        if curve.exists():
-            rows = list(csv.DictReader(curve.open()))
-            wall_offset = float(rows[-1]["wall_s"]) if rows else 0.0
-    else:
-        kwargs: dict[str, Any] = {
-            "learning_rate": config.learning_rate,
-            "gamma": config.gamma,
-            "policy_kwargs": {"net_arch": list(config.net_arch)},
-            "seed": config.seed,
-            "device": "cpu",
-            "verbose": 0,
-        }
-        if config.algo == "ppo":
-            kwargs.update(n_steps=config.n_steps, batch_size=config.batch_size)
-        else:
-            kwargs.update(batch_size=config.batch_size)
-        model = algo("MlpPolicy", venv, **kwargs)
+    try:
+        model, wall_offset = _model(config, venv, checkpoints, out)
+        if resume is None:
+            check_new_out(out)  # again: checking the settings can take minutes (a cold kernel cache)
+        out.mkdir(parents=True, exist_ok=True)
+        _write_json(out / "config.json", config.to_json())
+        # The fields the model reads, by name, so a later observation layout still feeds it these (issue 11).
+        _write_json(out / FIELDS_FILE, {a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS})
+    except Exception:
+        venv.close()  # a refused start leaves no worker processes behind
+        raise
     # SB3's default logger makes an empty SB3-<time> folder in the temp dir on every learn(); this run
     # logs through its own callback (learning_curve.csv), so SB3's logger gets no outputs and no folder.
     model.set_logger(Logger(folder=None, output_formats=[]))
@@ -344,6 +359,30 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
     venv.close()
     plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
     return out
+
+
+def _model(config: TrainConfig, venv: Any, checkpoints: list[Path], out: Path) -> tuple[Any, float]:
+    """The model to train on ``venv`` (the last checkpoint's, or a new one) and the wall clock it has
+    already trained for (the curve's last ``wall_s``)."""
+    algo = algo_class(config.algo)
+    if checkpoints:
+        model = algo.load(checkpoints[-1], env=venv, device="cpu")
+        curve = out / "learning_curve.csv"
+        rows = list(csv.DictReader(curve.open())) if curve.exists() else []
+        return model, float(rows[-1]["wall_s"]) if rows else 0.0
+    kwargs: dict[str, Any] = {
+        "learning_rate": config.learning_rate,
+        "gamma": config.gamma,
+        "policy_kwargs": {"net_arch": list(config.net_arch)},
+        "seed": config.seed,
+        "device": "cpu",
+        "verbose": 0,
+    }
+    if config.algo == "ppo":
+        kwargs.update(n_steps=config.n_steps, batch_size=config.batch_size)
+    else:
+        kwargs.update(batch_size=config.batch_size)
+    return algo("MlpPolicy", venv, **kwargs), 0.0
 
 
 def plot_learning_curve(csv_path: Path, png_path: Path) -> bool:
@@ -367,7 +406,7 @@ def plot_learning_curve(csv_path: Path, png_path: Path) -> bool:
     ax2.set_ylabel("held-out return")
     ax2.set_xlabel("timesteps")
     fig.tight_layout()
-    fig.savefig(png_path, dpi=100)
+    write_whole(Path(png_path), lambda tmp: fig.savefig(tmp, dpi=100, format="png"))
     plt.close(fig)
     return True
 

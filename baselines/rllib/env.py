@@ -257,4 +257,7 @@ class BatchedDogWalkVectorEnv(VectorMultiAgentEnv):
         return self._obs(obs, infos), rewards["asv"], terminated, truncated, final
 
     def close_extras(self, **kwargs: Any) -> None:
-        self.batched.close()
+        # Also called from __del__ after an __init__ that refused its settings, before the engine existed.
+        batched = getattr(self, "batched", None)
+        if batched is not None:
+            batched.close()

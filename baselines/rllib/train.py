@@ -6,7 +6,9 @@ until ``timesteps`` env steps (RLlib's ``num_env_steps_sampled_lifetime``) are s
 ``eval_every`` steps saves an RLlib checkpoint and evaluates it on held-out tanks through the one
 episode runner, loading the team from that checkpoint exactly as ``dogwalk evaluate --policy RUN_DIR``
 does (:mod:`dogwalk_policies.learned_team`). ``train(..., resume=DIR)`` restores the last checkpoint
-(modules, optimisers, counters) and continues to the new total.
+(modules, optimisers, counters) and continues to the new total. As for the SB3 runs, a new run needs an
+output directory that does not exist yet or is empty, and nothing is written there until the env settings
+have been checked and the Algorithm built.
 
 Output directory::
 
@@ -38,7 +40,15 @@ from typing import Any
 
 import numpy as np
 
-from dogwalk_baselines.rl.sb3 import EVAL_SEED_OFFSET, LEGACY_PRESET, JsonConfig, held_out_tanks, plot_learning_curve
+from dogwalk_baselines.rl.sb3 import (
+    EVAL_SEED_OFFSET,
+    LEGACY_PRESET,
+    JsonConfig,
+    check_new_out,
+    held_out_tanks,
+    plot_learning_curve,
+    write_whole,
+)
 from dogwalk_baselines.rllib import config as rl_config
 from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
 from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
@@ -225,27 +235,34 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
     else:
         config = config if config is not None else TeamTrainConfig()
         out = Path(config.out)
+        check_new_out(out)
         done = []
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(json.dumps(config.to_json(), indent=2))
+    # Everything that can refuse the run (env settings, Ray, the Algorithm) runs before anything is written.
     env_cfg = config.env_config()
     bounds = BatchedDogWalkVectorEnv(1, **env_cfg).observation_bounds()
     torch.set_num_threads(1)  # small MLPs: more threads only contend with the engine's on few cores
     _warm_kernels(env_cfg)
     started = _start_ray(ray_address, config.runners)
-    algo = config.algorithm_config().build_algo()
-    wall_offset = 0.0
-    if done:
-        algo.restore_from_path(str(done[-1].resolve()))
-        curve_rows = _read_curve(out)
-        wall_offset = float(curve_rows[-1]["wall_s"]) if curve_rows else 0.0
-    start = time.perf_counter()
-    steps = _steps(algo) if done else 0
-    next_eval = (steps // config.eval_every + 1) * config.eval_every
-    last_ckpt = int(done[-1].name.split("_")[1]) if done else -1
-    bar = _bar(config, steps)
-    train_stats: dict[str, float] = {}
+    algo: Any = None
+    bar: Any = None
     try:
+        algo = config.algorithm_config().build_algo()
+        wall_offset = 0.0
+        if done:
+            algo.restore_from_path(str(done[-1].resolve()))
+            curve_rows = _read_curve(out)
+            wall_offset = float(curve_rows[-1]["wall_s"]) if curve_rows else 0.0
+        else:
+            check_new_out(out)  # again: building the Algorithm can take minutes (a cold kernel cache)
+        out.mkdir(parents=True, exist_ok=True)
+        text = json.dumps(config.to_json(), indent=2)
+        write_whole(out / "config.json", lambda tmp: tmp.write_text(text))
+        start = time.perf_counter()
+        steps = _steps(algo) if done else 0
+        next_eval = (steps // config.eval_every + 1) * config.eval_every
+        last_ckpt = int(done[-1].name.split("_")[1]) if done else -1
+        bar = _bar(config, steps)
+        train_stats: dict[str, float] = {}
         while steps < config.timesteps:
             result = algo.train()
             runners = result.get(ENV_RUNNER_RESULTS, {})
@@ -265,8 +282,10 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         if steps != last_ckpt:
             _checkpoint(algo, config, out, steps, wall_offset + time.perf_counter() - start, train_stats, bounds)
     finally:
-        bar.close()
-        algo.stop()
+        if bar is not None:
+            bar.close()
+        if algo is not None:
+            algo.stop()
         if started:
             import ray
 
@@ -293,7 +312,7 @@ def _checkpoint(algo: Any, config: TeamTrainConfig, out: Path, steps: int, wall:
     algo.save_to_path(str(path.resolve()))
     meta = {"algo": config.algo, "checkpoint": str(path.relative_to(out)), "observation_bounds": bounds,
             "observation_fields": {a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS}, "timesteps": steps}
-    (out / TEAM_FILE).write_text(json.dumps(meta, indent=2))
+    write_whole(out / TEAM_FILE, lambda tmp: tmp.write_text(json.dumps(meta, indent=2)))
     episodes = evaluate_checkpoint(config, out, path, config.eval_episodes)
     with (out / EVAL_FILE).open("a") as fh:  # per-episode results (the marl-eval export reads them)
         fh.write(json.dumps({"timesteps": steps, "wall_s": round(wall, 2), "seed_offset": EVAL_SEED_OFFSET,

@@ -1,0 +1,166 @@
+"""`dogwalk train`'s output folder: a new run refuses a folder that holds anything (an earlier run's model,
+curve and checkpoints stay as they were, byte for byte), a run refused for its settings leaves no folder (or
+an empty one empty), a resumed run still continues in its own folder, and the files are written whole.
+SB3 runs are CI-sized (one 32-step rollout); the RLlib checks fail before Ray starts. No timing assertions.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from dogwalk_baselines.rl.sb3 import TrainConfig, train, write_whole  # noqa: E402
+from tests.helpers import write_short_scenario  # noqa: E402
+
+#: One PPO rollout of 2 tanks x 16 steps, evaluated once on a short tank.
+TINY = {"n_envs": 2, "n_steps": 16, "batch_size": 16, "eval_every": 32, "eval_episodes": 1}
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` (relative path -> bytes)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A finished 32-step SB3 run, trained into a folder that existed empty (copy it before changing it)."""
+    base = tmp_path_factory.mktemp("trained")
+    short = write_short_scenario(base, 2.0)
+    (base / "run").mkdir()  # an empty folder is a new run's to use
+    return train(TrainConfig(scenarios=(short,), timesteps=32, out=str(base / "run"), **TINY))
+
+
+@pytest.fixture
+def run(trained: Path, tmp_path: Path) -> Path:
+    copy = tmp_path / "run"
+    shutil.copytree(trained, copy)
+    return copy
+
+
+# ----------------------------------------------------------------------------------------------- SB3
+def test_new_run_into_a_run_folder_is_refused_and_changes_nothing(run: Path) -> None:
+    before = _snapshot(run)
+    assert {"config.json", "model.zip", "learning_curve.csv", "checkpoints/step_32.zip"} <= set(before)
+    # The audit's case: bad settings and another agent/algorithm into the old run's folder...
+    refused = rf"{re.escape(str(run))} already exists and is not empty.*--resume {re.escape(str(run))}"
+    with pytest.raises(FileExistsError, match=refused):
+        train(TrainConfig(agent="asv", algo="sac", n_obstacles=(0, 50), out=str(run)))
+    # ...and a run that would succeed: it must not replace the model or append to the curve either.
+    short = write_short_scenario(run.parent, 2.0)
+    with pytest.raises(FileExistsError, match="already exists and is not empty"):
+        train(TrainConfig(scenarios=(short,), timesteps=32, out=str(run), **TINY))
+    assert _snapshot(run) == before
+
+
+def test_new_run_refuses_any_non_empty_folder_and_a_file(tmp_path: Path) -> None:
+    notes = tmp_path / "notes"
+    notes.mkdir()
+    (notes / "readme.txt").write_text("mine")
+    with pytest.raises(FileExistsError, match="pass a new folder as --out"):
+        train(TrainConfig(timesteps=32, out=str(notes), **TINY))
+    assert _snapshot(notes) == {"readme.txt": b"mine"}
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    with pytest.raises(NotADirectoryError, match=f"{re.escape(str(afile))} is a file"):
+        train(TrainConfig(timesteps=32, out=str(afile), **TINY))
+    assert afile.read_text() == "mine"
+
+
+@pytest.mark.parametrize("vec_env", ["batched", "dummy"])
+def test_bad_settings_leave_no_folder(tmp_path: Path, vec_env: str) -> None:
+    """The env refuses 50 obstacles when the venv is built: by then nothing may have been written."""
+    fresh = tmp_path / "fresh" / "run"
+    with pytest.raises(ValueError, match=r"random_obstacles must be .*got \(0, 50\)"):
+        train(TrainConfig(n_obstacles=(0, 50), vec_env=vec_env, timesteps=32, out=str(fresh), **TINY))
+    assert not (tmp_path / "fresh").exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ValueError, match="random_obstacles must be"):
+        train(TrainConfig(n_obstacles=(0, 50), vec_env=vec_env, timesteps=32, out=str(empty), **TINY))
+    assert list(empty.iterdir()) == []
+
+
+def test_resume_continues_the_run_in_its_own_folder(run: Path) -> None:
+    rows = list(csv.DictReader((run / "learning_curve.csv").open()))
+    assert [int(r["timesteps"]) for r in rows] == [32]
+    out = train(TrainConfig(timesteps=64), resume=run)  # a non-empty folder, named by --resume: allowed
+    assert out == run
+    rows = list(csv.DictReader((run / "learning_curve.csv").open()))
+    assert [int(r["timesteps"]) for r in rows] == [32, 64]  # its own curve, continued
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["step_32.zip", "step_64.zip"]
+    assert json.loads((run / "config.json").read_text())["timesteps"] == 64
+    assert [p.name for p in run.rglob(".*")] == []  # no temporary files left beside the outputs
+
+
+def test_write_whole_keeps_the_old_file_when_the_write_fails(tmp_path: Path) -> None:
+    target = tmp_path / "model.zip"
+    target.write_bytes(b"old")
+
+    def half(tmp: Path) -> None:
+        tmp.write_bytes(b"ne")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_whole(target, half)
+    assert _snapshot(tmp_path) == {"model.zip": b"old"}
+    write_whole(target, lambda tmp: tmp.write_bytes(b"new"))
+    assert _snapshot(tmp_path) == {"model.zip": b"new"}
+
+
+def test_cli_refusal_is_one_line(run: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from dogwalk.cli import main
+
+    before = _snapshot(run)
+    args = ["--timesteps", "32", "--envs", "2", "--eval-every", "32", "--eval-episodes", "1", "--out", str(run)]
+    assert main(["train", "--agent", "asv", "--algo", "sac", *args]) == 1  # good settings: the folder refuses
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"{run} already exists and is not empty" in err, err
+    assert f"--resume {run}" in err and "Traceback" not in err
+    assert _snapshot(run) == before
+
+
+# --------------------------------------------------------------------------------------------- RLlib
+def _rllib_train() -> Any:
+    """dogwalk_baselines.rllib.train (the test skips without ray[rllib])."""
+    pytest.importorskip("ray.rllib", reason="needs ray[rllib]")
+    from dogwalk_baselines.rllib import train as rllib_train
+
+    return rllib_train
+
+
+def test_team_run_refuses_a_non_empty_folder_before_ray(tmp_path: Path) -> None:
+    rl = _rllib_train()
+    import ray
+    out = tmp_path / "team"
+    (out / "checkpoints" / "step_2048").mkdir(parents=True)
+    (out / "config.json").write_text('{"algo": "ippo"}')
+    (out / "learning_curve.csv").write_text("timesteps\n2048\n")
+    before = _snapshot(out)
+    refused = rf"{re.escape(str(out))} already exists and is not empty.*--resume {re.escape(str(out))}"
+    with pytest.raises(FileExistsError, match=refused):
+        rl.train(rl.TeamTrainConfig(algo="mappo", n_obstacles=(0, 50), out=str(out)))
+    assert _snapshot(out) == before and (out / "checkpoints" / "step_2048").is_dir()
+    assert not ray.is_initialized()
+
+
+def test_team_run_with_bad_settings_leaves_no_folder(tmp_path: Path) -> None:
+    rl = _rllib_train()
+    import ray
+    fresh = tmp_path / "fresh" / "team"
+    with pytest.raises(ValueError, match=r"random_obstacles must be .*got \(0, 50\)"):
+        rl.train(rl.TeamTrainConfig(n_obstacles=(0, 50), out=str(fresh)))
+    assert not (tmp_path / "fresh").exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ValueError, match="random_obstacles must be"):
+        rl.train(rl.TeamTrainConfig(n_obstacles=(0, 50), out=str(empty)))
+    assert list(empty.iterdir()) == []
+    assert not ray.is_initialized()
