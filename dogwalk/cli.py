@@ -18,183 +18,16 @@ import contextlib
 import os
 import re
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
-from dogwalk import evaluation, families, registry, stats
+from dogwalk import arguments, evaluation, families, registry, stats
+from dogwalk.arguments import FIGURE_SUFFIXES, PROG, SHOW_SUFFIXES, given, refuse_with
 from dogwalk.errors import EvaluationError
 from dogwalk.outputs import Interrupt, check_output_dir, check_output_file
-from dogwalk_env import __version__
 from dogwalk_env.scenarios import ScenarioError, load, names
 from dogwalk_policies.spec import PolicySpec
-
-PROG = "dogwalk"
-SHOW_SUFFIXES = (".png", ".pdf", ".svg", ".gif", ".mp4")  # figures (raster, vector, vector), animations
-FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
-
-
-class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors are one line (no usage block), exit status 2."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
-
-
-def _int_at_least(lo: int) -> Callable[[str], int]:
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {text!r}") from None
-        if value < lo:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {text!r}")
-        return value
-
-    parse.__name__ = f"integer >= {lo}"
-    return parse
-
-
-def plotting_choices() -> tuple[str, ...]:
-    """The values of ``evaluate --plots-episodes`` (:data:`dogwalk.plotting.PLOT_EPISODES`)."""
-    from dogwalk.plotting import PLOT_EPISODES
-
-    return PLOT_EPISODES
-
-
-def _add_common(p: argparse.ArgumentParser, seed_help: str, learned: bool = True) -> None:
-    from dogwalk_env.config import PRESETS, EnvConfig
-
-    p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S", help=seed_help)
-    p.add_argument("--noise", action="store_true", help="turn on sensor noise and tag dropout")
-    p.add_argument("--preset", choices=PRESETS, default=None, help=f"the EnvConfig preset (default "
-                   f"{EnvConfig().preset}" + ("; a learned policy runs in the preset it was trained in unless "
-                   "this is given, then with a warning)" if learned else ")"))
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``dogwalk``."""
-    parser = _Parser(prog=PROG, description="Evaluate, compare and show ASV-AUV 'dog walking' controllers.")
-    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="{scenarios,evaluate,show,study,train}", required=True)
-
-    p = sub.add_parser("scenarios", help="list the built-in scenarios, or export a random tank as YAML",
-                       description="List the built-in scenarios; with --export, write one tank as a YAML file.")
-    p.add_argument("--export", metavar="FAMILY", help="a random family (random, random:K, random:MIN-MAX) or a "
-                   "built-in name to write as YAML")
-    p.add_argument("--index", type=_int_at_least(0), default=0, metavar="K",
-                   help="tank K of the family (evaluate's episode K; default 0)")
-    p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
-                   help="the run's base seed S (tank K of seed S; evaluate it with --seed S+K; default 0)")
-    p.add_argument("--out", metavar="FILE", help="the YAML file to write (with --export)")
-    p.set_defaults(func=_cmd_scenarios)
-
-    p = sub.add_parser(
-        "evaluate", help="run policies on scenarios and print the comparison table",
-        description="Run every policy on every scenario for N episodes and print a policy x scenario table.",
-    )
-    p.add_argument("--policy", action="append", metavar="NAME_OR_PATH",
-                   help=f"registered policy name or model path; repeatable (default: "
-                        f"{' '.join(evaluation.DEFAULT_POLICIES)})")
-    p.add_argument("--scenario", action="append", metavar="NAME_OR_FILE",
-                   help=f"built-in name, a YAML file, or seeded random tanks: 'random' (1-3 obstacles), "
-                        f"'random:K' (K obstacles) or 'random:MIN-MAX', each optionally with '+current' (a random "
-                        f"current of up to {families.DEFAULT_MAX_CURRENT:g} m/s) or '+current=SPEED'; repeatable "
-                        f"(default: "
-                        f"{' '.join(evaluation.DEFAULT_SCENARIOS)})")
-    p.add_argument("--episodes", type=_int_at_least(1), default=1, metavar="N",
-                   help="episodes per policy and scenario (default 1)")
-    _add_common(p, "base seed: episode i uses seed S + i, and random tank i is fixed by (S, i) (default 0)")
-    p.add_argument("--json", metavar="FILE", help="write {'meta', 'episodes', 'summary'} as JSON")
-    p.add_argument("--plots", metavar="DIR",
-                   help="write comparison figures (one panel per policy) to DIR: DIR/<scenario>.png for episode 0, "
-                        "DIR/<scenario>_ep<i>.png with --plots-episodes failures or all")
-    p.add_argument("--plots-episodes", choices=plotting_choices(), default="first", metavar="{first,failures,all}",
-                   help="which episodes --plots draws: first (episode 0, default), failures (every episode in which "
-                        "some policy did not succeed) or all; failures and all re-run those episodes to keep "
-                        "their traces")
-    p.add_argument("--workers", type=_int_at_least(1), default=1, metavar="K",
-                   help="run episodes in K processes; results are identical to K = 1 (default 1)")
-    p.add_argument("--no-batch", action="store_true",
-                   help="run every episode in its own single env, even for policies with batched controllers "
-                        "(dog_walking, dog_walking_paper, ibvs), which otherwise run as one batched env; results are "
-                        "identical")
-    p.set_defaults(func=_cmd_evaluate)
-
-    p = sub.add_parser(
-        "show", help="draw one episode (PNG, PDF, SVG) or animate it (GIF, MP4)",
-        description="Run one episode (episode 0 of seed S) and draw it (.png raster; .pdf, .svg vector) or "
-                    "animate it (.gif, .mp4; annotated with a clock, scale bar, robot labels and a legend).",
-    )
-    p.add_argument("--policy", default="dog_walking", metavar="NAME_OR_PATH", help="policy (default dog_walking)")
-    p.add_argument("--scenario", default="case1", metavar="NAME_OR_FILE", help="scenario (default case1)")
-    _add_common(p, "base seed S: the episode is 'evaluate --seed S' episode K (tank (S, K), seed S + K; default 0)")
-    p.add_argument("--tank", type=_int_at_least(0), default=0, metavar="K",
-                   help="episode K of the scenario family (for random families: tank K; default 0)")
-    p.add_argument("--from", dest="from_file", metavar="FILE.json",
-                   help="replay an episode of a dogwalk evaluate --json or dogwalk study file (with --episode)")
-    p.add_argument("--episode", type=_int_at_least(0), default=None, metavar="K",
-                   help="with --from: the position of the episode in the file's 'episodes' list")
-    p.add_argument("--out", required=True, metavar="FILE",
-                   help="output file ending in .png, .pdf, .svg (figure) or .gif, .mp4 (animation)")
-    p.add_argument("--dpi", type=_int_at_least(1), default=None, metavar="N",
-                   help="resolution of a .png figure in dots per inch (default 150; .pdf and .svg are vector)")
-    p.set_defaults(func=_cmd_show)
-
-    p = sub.add_parser(
-        "study", help="ablations and parameter sweeps with 95%% intervals (locally or on Ray)",
-        description="Run a study (variants x scenario families x episodes) and write its JSON, CSV and figures.",
-    )
-    p.add_argument("spec", metavar="SPEC", help="a built-in study (dvl, honest, noise, paper_ablation, paper_presets, "
-                   "sensitivity, stiffness; docs/study.md) or a YAML file")
-    p.add_argument("--episodes", type=_int_at_least(1), metavar="N", help="episodes per variant and family "
-                   "(default: the spec's)")
-    p.add_argument("--seed", type=_int_at_least(0), metavar="S", help="base seed (default: the spec's)")
-    p.add_argument("--out", default=None, metavar="DIR", help="output folder (default runs/study/<name>)")
-    p.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
-                   help="fan the variants out over Ray: ADDRESS of a cluster ('auto' for `ray start --head` "
-                        "here), or none to start Ray in this process; results equal the local run")
-    p.add_argument("--no-figures", action="store_true", help="write the JSON and CSV only")
-    p.set_defaults(func=_cmd_study)
-
-    p = sub.add_parser(
-        "train", help="train one robot with stable-baselines3 (ppo, sac), or both with RLlib (ippo, mappo)",
-        description="Vectorised SB3 training of one agent beside a scripted partner (--algo ppo|sac, the rl "
-                    "extra), or of both robots with RLlib's PPO on the batched engine (--algo ippo: a module per "
-                    "robot; mappo: the same actors, critics on the global state; needs ray[rllib]); with held-out "
-                    "evaluation, checkpoints, a CSV learning curve and its plot.",
-    )
-    p.add_argument("--agent", choices=("auv", "asv"), default="auv", help="the learner (default auv; ppo/sac)")
-    p.add_argument("--algo", choices=("ppo", "sac", "ippo", "mappo"), default="ppo", help="algorithm (default ppo)")
-    p.add_argument("--partner", default="dog_walking", metavar="NAME",
-                   help="scripted controller of the other robot (default dog_walking; ppo/sac)")
-    p.add_argument("--scenario", action="append", metavar="NAME_OR_FILE|random",
-                   help="training scenario(s), repeatable (default: random single-obstacle tanks)")
-    p.add_argument("--obstacles", type=_int_at_least(0), nargs=2, default=(1, 1), metavar=("MIN", "MAX"),
-                   help="obstacles per random tank (default 1 1)")
-    p.add_argument("--timesteps", type=_int_at_least(1), default=200_000, metavar="N", help="total steps")
-    p.add_argument("--envs", type=_int_at_least(1), default=None, metavar="K",
-                   help="tanks stepped together by the batched engine (default 8; ippo/mappo: 64 per runner)")
-    p.add_argument("--vec-env", choices=("batched", "subproc", "dummy"), default="batched",
-                   help="batched engine (default), or SB3's SubprocVecEnv / DummyVecEnv of single envs")
-    _add_common(p, "seed (default 0)", learned=False)
-    p.add_argument("--eval-every", type=_int_at_least(1), default=20_000, metavar="N",
-                   help="held-out evaluation and checkpoint period in steps (default 20000)")
-    p.add_argument("--eval-episodes", type=_int_at_least(1), default=10, metavar="N",
-                   help="held-out episodes per evaluation (default 10)")
-    p.add_argument("--gamma", type=float, default=0.99, metavar="G", help="discount factor (default 0.99)")
-    p.add_argument("--learning-rate", type=float, default=3e-4, metavar="LR", help="learning rate (default 3e-4)")
-    p.add_argument("--runners", type=_int_at_least(0), default=0, metavar="K",
-                   help="ippo/mappo: remote RLlib env runners (default 0: sample in this process)")
-    p.add_argument("--ray", default=None, metavar="ADDRESS",
-                   help="ippo/mappo: join a running Ray cluster (ADDRESS, or 'auto' for `ray start --head` here); "
-                        "default: start Ray in this process")
-    p.add_argument("--out", default="runs/train", metavar="DIR", help="output directory (default runs/train)")
-    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint "
-                   "(its saved config is used; --timesteps sets the new total)")
-    p.set_defaults(func=_cmd_train)
-    return parser
-
 
 # ---------------------------------------------------------------------------------------------------
 # Commands
@@ -202,6 +35,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     if args.export is not None or args.out is not None:
         return _export_scenario(args)
+    refuse_with(args, "scenarios without --export", {"index": "--index", "seed": "--seed"},
+                 "--index and --seed choose the tank that --export FAMILY --out FILE writes")
     rows = []
     for name in names():
         sc = load(name)
@@ -277,8 +112,11 @@ def _safe_name(label: str) -> str:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    json_path = check_output_file(args.json, "--json")
+    json_path = check_output_file(args.json, "--json", (".json",))
     plots_dir = check_output_dir(args.plots, "--plots")
+    if plots_dir is None:
+        refuse_with(args, "evaluate without --plots", {"plots_episodes": "--plots-episodes"},
+                     "--plots-episodes chooses the episodes that --plots DIR draws")
     plotting = None
     if plots_dir is not None:
         from dogwalk import plotting
@@ -333,6 +171,13 @@ def _write_plots(plotting: Any, ev: evaluation.Evaluation, args: argparse.Namesp
               file=sys.stderr)
         return
     sources = {s.scenario: s.source for s in ev.specs}
+    # File names by label, made unique: two labels may shorten to one name ('random:1' and 'random_1').
+    stems: dict[str, str] = {}
+    for label in chosen:
+        stem, k = _safe_name(label), 2
+        while stem in stems.values():
+            stem, k = f"{_safe_name(label)}_{k}", k + 1
+        stems[label] = stem
     chunk = 16  # episodes re-run (and held in memory) at once
     for label, episodes in chosen.items():
         for lo in range(0, len(episodes), chunk):
@@ -347,7 +192,7 @@ def _write_plots(plotting: Any, ev: evaluation.Evaluation, args: argparse.Namesp
                 results = [traces[s.index] for s in specs if s.episode == i]
                 scenario = families.scenario_for(sources[label], args.seed, i)
                 fig = plotting.comparison_figure(results, scenario, label=label, episode=i)
-                name = f"{_safe_name(label)}.png" if which == "first" else f"{_safe_name(label)}_ep{i}.png"
+                name = f"{stems[label]}.png" if which == "first" else f"{stems[label]}_ep{i}.png"
                 path = plotting.save_figure(fig, out_dir / name)
                 print(f"wrote {path}", file=sys.stderr)
 
@@ -360,10 +205,14 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
     if suffix in FIGURE_SUFFIXES:
         plotting._figure((1.0, 1.0))  # fail early if matplotlib is missing
+    else:
+        refuse_with(args, f"show --out {suffix}", {"dpi": "--dpi"}, "an animation's frames have a fixed size")
     if args.from_file is not None:
-        if args.episode is None or args.preset is not None:
-            raise EvaluationError("--from FILE needs --episode K (the episode's position in the file) and takes no "
-                                  "--preset (the record's preset is used)")
+        if args.episode is None:
+            raise EvaluationError("--from FILE needs --episode K (the episode's position in the file)")
+        refuse_with(args, "show --from FILE", {"policy": "--policy", "scenario": "--scenario", "seed": "--seed",
+                                                "tank": "--tank", "noise": "--noise", "preset": "--preset"},
+                     "the record fixes the episode")
         ep = replay.from_record(replay.load_record(args.from_file, args.episode))
     else:
         if args.episode is not None:
@@ -397,6 +246,22 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from dogwalk_policies.learned import require_rl
     from dogwalk_policies.learned_team import is_team_run, require_rllib
 
+    if args.resume:
+        refuse_with(args, "train --resume DIR", {
+            "agent": "--agent", "algo": "--algo", "partner": "--partner", "scenario": "--scenario",
+            "obstacles": "--obstacles", "envs": "--envs", "vec_env": "--vec-env", "seed": "--seed", "noise": "--noise",
+            "preset": "--preset", "eval_every": "--eval-every", "eval_episodes": "--eval-episodes", "gamma": "--gamma",
+            "learning_rate": "--learning-rate", "out": "--out"}, "the run goes on with its saved settings; "
+                     "--timesteps sets the new total")
+    else:
+        lo, hi = args.obstacles
+        if not lo <= hi <= families.MAX_RANDOM_OBSTACLES:
+            raise EvaluationError(f"--obstacles MIN MAX needs 0 <= MIN <= MAX <= {families.MAX_RANDOM_OBSTACLES}, "
+                                  f"got {lo} {hi}")
+        check_output_dir(args.out, "--out")
+    if args.algo not in ("ippo", "mappo") and not (args.resume and is_team_run(args.resume)):
+        refuse_with(args, f"train --algo {args.algo}", {"runners": "--runners", "ray": "--ray"},
+                     "--runners and --ray are for ippo/mappo on RLlib")
     if args.algo in ("ippo", "mappo") or (args.resume and is_team_run(args.resume)):  # both robots, on RLlib
         require_rllib()
         from dogwalk_baselines.rllib.train import TeamTrainConfig
@@ -441,13 +306,20 @@ def _preset_kw(args: argparse.Namespace) -> dict[str, str]:
 
 def _partner(name: str) -> PolicySpec:
     """A scripted partner by name (a learned model cannot be a training partner)."""
+    scripted = [n for n in registry.policy_names() if n not in registry.LEARNED]
     if name in registry.LEARNED or registry.is_model_path(name):
-        raise EvaluationError(f"--partner must be a scripted policy, got {name!r}")
+        raise EvaluationError(f"--partner must be a scripted policy ({', '.join(scripted)}), got {name!r}")
     try:
         return registry.get(name)
     except registry.UnknownPolicyError:
-        raise registry.UnknownPolicyError(f"unknown partner {name!r}; known policies: "
-                                          f"{', '.join(registry.policy_names())}") from None
+        raise registry.UnknownPolicyError(f"unknown partner {name!r}; scripted policies: "
+                                          f"{', '.join(scripted)}") from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``dogwalk``, each command bound to its function (:mod:`dogwalk.arguments`)."""
+    return arguments.build_parser({"scenarios": _cmd_scenarios, "evaluate": _cmd_evaluate, "show": _cmd_show,
+                                   "study": _cmd_study, "train": _cmd_train})
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -470,6 +342,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         args = build_parser().parse_args(argv)
+        args.given = given(argv)
     except SystemExit as exc:  # --help, --version (0) or a malformed command line (2)
         return exc.code if isinstance(exc.code, int) else 2
     try:

@@ -23,10 +23,10 @@ def check_output_file(value: str | None, option: str, suffixes: Sequence[str] | 
     if not value.strip():
         raise EvaluationError(f"{option} needs a file name, got an empty string")
     path = Path(value)
-    if suffixes is not None and path.suffix.lower() not in suffixes:
-        raise EvaluationError(f"{option} must end in {', '.join(suffixes)}, got {value!r}")
     if path.is_dir():
         raise EvaluationError(f"{option} {value!r} is a folder; give a file name")
+    if suffixes is not None and path.suffix.lower() not in suffixes:
+        raise EvaluationError(f"{option} must end in {', '.join(suffixes)}, got {value!r}")
     _check_writable_dir(path.parent, option, value)
     return path
 
@@ -45,12 +45,19 @@ def check_output_dir(value: str | None, option: str) -> Path | None:
 
 
 def _check_writable_dir(folder: Path, option: str, value: str) -> None:
-    """Make the folder if needed and write a probe file in it (os.access says yes to root everywhere)."""
+    """Check that ``folder`` exists and takes a file, or can be made: its nearest existing ancestor is a
+    folder that takes a probe file (os.access says yes to root everywhere). Makes nothing: a run refused
+    for another reason leaves no empty folders behind; the writer makes the folders it needs."""
+    import errno
     import tempfile
 
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=folder):
+        if not existing.is_dir():
+            raise NotADirectoryError(errno.ENOTDIR, "Not a directory", str(existing))
+        with tempfile.TemporaryFile(dir=existing):
             pass
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__

@@ -260,6 +260,47 @@ def test_output_paths_are_checked_before_the_run(tmp_path: Path, capsys: pytest.
     assert blocker.read_text() == "x"  # nothing written where it was refused
 
 
+def test_options_that_conflict_or_do_nothing_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """An option the command would silently ignore, or one out of its range, fails at once with one line
+    naming it, and nothing is written (no folder made for a run that is refused)."""
+    record = tmp_path / "record.json"
+    record.write_text("{}")
+    cases = [
+        (["scenarios", "--index", "3"], 1, "takes no --index"),
+        (["scenarios", "--export", "nope", "--out", str(tmp_path / "new" / "sub" / "x.yaml")], 1, "unknown scenario"),
+        (["evaluate", "--plots-episodes", "all"], 1, "takes no --plots-episodes"),
+        (["evaluate", "--json", str(tmp_path / "out.csv")], 1, "must end in .json"),
+        (["evaluate", "--scenario", "nope", "--json", str(tmp_path / "new" / "x.json")], 1, "random family"),
+        (["evaluate", "--episodes", "100001"], 2, "from 1 to 100000"),
+        (["show", "--out", str(tmp_path / "a.gif"), "--dpi", "100"], 1, "takes no --dpi"),
+        (["show", "--out", str(tmp_path / "a.png"), "--dpi", "5000"], 2, "from 1 to 1200"),
+        (["show", "--from", str(record), "--episode", "0", "--seed", "3", "--noise", "--out", str(tmp_path / "a.png")],
+         1, "takes no --seed, --noise"),
+        (["show", "--from", str(record), "--episode", "0", "--policy", "dog_walking", "--out", str(tmp_path / "a.png")],
+         1, "takes no --policy"),  # given, though it is the default
+        (["train", "--resume", str(tmp_path / "run"), "--algo", "sac", "--timesteps", "10"], 1, "takes no --algo"),
+        (["train", "--obstacles", "0", "50", "--out", str(tmp_path / "new")], 1, "--obstacles MIN MAX"),
+        (["train", "--ray", "auto", "--out", str(tmp_path / "new")], 1, "takes no --ray"),
+    ]
+    for argv, code, needle in cases:
+        assert cli.main(argv) == code, argv
+        captured = capsys.readouterr()
+        assert captured.out == ""
+        lines = [ln for ln in captured.err.strip().splitlines() if "compiling the simulator" not in ln]
+        assert len(lines) == 1 and needle in lines[0], (argv, lines)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["record.json"]
+
+
+def test_plots_of_labels_with_one_file_name_do_not_overwrite_each_other(tmp_path: Path) -> None:
+    """'random:1' and a scenario named 'random_1' shorten to one file name: each gets its own figure."""
+    pytest.importorskip("matplotlib")
+    short = write_short_scenario(tmp_path, 2.0, name="random_1")
+    out = tmp_path / "plots"
+    assert cli.main(["evaluate", "--policy", "dog_walking", "--scenario", "random:1", "--scenario", short,
+                     "--plots", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["random_1.png", "random_1_2.png"]
+
+
 def test_interrupted_evaluate_exits_130_and_keeps_finished_episodes(tmp_path: Path) -> None:
     """SIGINT during a run: one line on stderr, exit 130, and the JSON holds only whole episodes.
 
