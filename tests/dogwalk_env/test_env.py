@@ -316,3 +316,31 @@ def test_observation_layout_is_defined_once():
         layout.ASV_OBSERVATION.require(pose=2)
     with pytest.raises(KeyError, match="no field 'sonar_range'"):
         layout.ASV_OBSERVATION.start("sonar_range")
+
+
+@pytest.mark.parametrize(("kwargs", "needle"), [
+    ({"sensor_noise": "yes"}, "sensor_noise must be True or False"),
+    ({"terminate_on_formation_break": "no"}, "terminate_on_formation_break must be True or False"),
+    ({"safe_area": 0.5}, "safe_area must be a pair"),
+    ({"random_obstacles": 3}, "random_obstacles must be (min, max) integers"),
+])
+def test_a_wrong_type_is_refused_naming_the_argument(kwargs: dict, needle: str) -> None:
+    """bool("no") is True and len(0.5) is a TypeError: neither may reach the user as the answer."""
+    with pytest.raises(ValueError) as info:
+        dogwalk_env.parallel_env(**kwargs)
+    assert needle in str(info.value) and len(str(info.value).splitlines()) == 1
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
+def test_reset_names_a_bad_seed_and_keeps_the_episode(seed: object) -> None:
+    env = dogwalk_env.parallel_env()
+    obs, _ = env.reset(seed=2)
+    with pytest.raises(ValueError, match="seed must be None or an integer >= 0"):
+        env.reset(seed=seed)
+    again, _ = env.step({a: np.zeros(env.action_space(a).shape, np.float32) for a in env.agents})[:2]
+    twin = dogwalk_env.parallel_env()
+    twin.reset(seed=2)
+    expected, _ = twin.step({a: np.zeros(twin.action_space(a).shape, np.float32) for a in twin.agents})[:2]
+    assert all(np.array_equal(again[a], expected[a]) for a in again)  # the refused reset changed nothing
+    env.reset(seed=np.int64(4))
+    env.reset(seed=np.random.SeedSequence(4))
