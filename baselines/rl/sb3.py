@@ -273,6 +273,11 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float, partner: Polic
             stats = evaluate_model(self.model, config, config.eval_episodes, partner)
             row = {"timesteps": self.num_timesteps,
                    "wall_s": round(wall_offset + time.perf_counter() - self.start, 2), **stats}
+            # The checkpoint first, then its curve row: a run stopped between the two leaves a checkpoint
+            # whose row is missing, never a row without its checkpoint, which a resume would write twice.
+            (out / "checkpoints").mkdir(exist_ok=True)
+            write_whole(out / "checkpoints" / f"step_{self.num_timesteps}.zip", self.model.save)
+            write_whole(out / "model.zip", self.model.save)
             path = out / "learning_curve.csv"
             new = not path.exists()
             with path.open("a", newline="") as fh:
@@ -280,9 +285,6 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float, partner: Polic
                 if new:
                     writer.writeheader()
                 writer.writerow(row)
-            (out / "checkpoints").mkdir(exist_ok=True)
-            write_whole(out / "checkpoints" / f"step_{self.num_timesteps}.zip", self.model.save)
-            write_whole(out / "model.zip", self.model.save)
 
         def _on_training_end(self) -> None:
             if self.bar is not None:
