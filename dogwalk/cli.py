@@ -26,6 +26,7 @@ from dogwalk import arguments, evaluation, families, registry, stats
 from dogwalk.arguments import FIGURE_SUFFIXES, PROG, SHOW_SUFFIXES, given, refuse_with
 from dogwalk.errors import EvaluationError
 from dogwalk.outputs import Interrupt, check_output_dir, check_output_file
+from dogwalk_baselines.rllib.cluster import check_reachable
 from dogwalk_env.scenarios import ScenarioError, load, names
 from dogwalk_policies.spec import PolicySpec
 
@@ -88,6 +89,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         print(f"{PROG} study: warning: {warning}", file=sys.stderr)
     out = check_output_dir(args.out or str(Path("runs") / "study" / _safe_name(study.name)), "--out")
     assert out is not None
+    check_reachable(args.ray)  # a wrong address is refused now, not after minutes of Ray's retries
     if not args.no_figures:
         from dogwalk import plotting
 
@@ -254,6 +256,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             "learning_rate": "--learning-rate", "out": "--out"}, "the run goes on with its saved settings; "
                      "--timesteps sets the new total")
     else:
+        check_reachable(args.ray)
         lo, hi = args.obstacles
         if not lo <= hi <= families.MAX_RANDOM_OBSTACLES:
             raise EvaluationError(f"--obstacles MIN MAX needs 0 <= MIN <= MAX <= {families.MAX_RANDOM_OBSTACLES}, "

@@ -50,6 +50,7 @@ from dogwalk_baselines.rl.sb3 import (
     write_whole,
 )
 from dogwalk_baselines.rllib import config as rl_config
+from dogwalk_baselines.rllib.cluster import check_reachable
 from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
 from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
 from dogwalk_env.config import EnvConfig, check_preset
@@ -175,6 +176,7 @@ def _start_ray(address: str | None, runners: int) -> bool:
         return False
     kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
     if address:
+        check_reachable(address)
         # `ray start` turns token authentication on (RAY_AUTH_MODE=token), but a driver joining it reads the
         # mode from its own environment, so without it every call is refused ("Authentication token is
         # missing"). With the mode unset and a token saved (~/.ray/auth_token, where `ray start` puts it),

@@ -19,6 +19,7 @@ from dogwalk.families import resolve_scenario, scenario_for
 from dogwalk.replay import replay_info
 from dogwalk.stats import summarize
 from dogwalk.study.spec import Study, Variant
+from dogwalk_baselines.rllib.cluster import check_reachable
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.runner import run_episodes
 
@@ -119,6 +120,7 @@ def _run_on_ray(units: Sequence[tuple[Variant, str]], study: Study, address: str
         raise ImportError('--ray needs the ray extra: pip install -e ".[ray]" (from the repository\'s folder)') from None
     started_here = not ray.is_initialized()
     if started_here:
+        check_reachable(address)
         # address None starts a Ray runtime in this process; "auto" joins the one `ray start --head` made.
         ray.init(address=address, log_to_driver=False, include_dashboard=False, configure_logging=False)
     try:

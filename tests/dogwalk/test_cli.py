@@ -359,3 +359,25 @@ def test_interrupted_evaluate_exits_130_and_keeps_finished_episodes(tmp_path: Pa
     doc = json.loads(out.read_text())
     assert doc["meta"]["partial"] is True and ended <= len(doc["episodes"]) < 2000
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_a_ray_address_where_nothing_answers_is_refused_at_once(tmp_path: Path,
+                                                                capsys: pytest.CaptureFixture) -> None:
+    """ray.init retries a dead address for minutes; the commands refuse it before any work, in one line."""
+    import socket
+
+    with socket.socket() as s:  # a port nothing listens on: bound, then closed
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text("families: [case1]\nvariants: [{name: a}]\nepisodes: 1\n")
+    cases = [(["study", str(spec), "--ray", f"127.0.0.1:{port}", "--no-figures", "--out", str(tmp_path / "s")],
+              "no Ray cluster answers there"),
+             (["study", str(spec), "--ray", "nonsense", "--out", str(tmp_path / "s")], "HOST:PORT"),
+             (["train", "--algo", "mappo", "--ray", f"127.0.0.1:{port}", "--out", str(tmp_path / "t")],
+              "no Ray cluster answers there")]
+    for argv, needle in cases:
+        assert cli.main(argv) == 1, argv
+        lines = [ln for ln in capsys.readouterr().err.strip().splitlines() if "compiling the simulator" not in ln]
+        assert len(lines) == 1 and needle in lines[0], (argv, lines)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]

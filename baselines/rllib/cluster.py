@@ -1,0 +1,32 @@
+"""Joining a Ray cluster by address (``dogwalk train --ray``, ``dogwalk study --ray``): refused at once
+when nothing answers there, since ``ray.init`` would otherwise retry its connection for minutes.
+
+Needs no Ray: the check is a TCP connection to the head's port.
+"""
+
+from __future__ import annotations
+
+import socket
+from typing import Final
+
+__all__ = ["check_reachable"]
+
+#: How long a head's port may take to accept a connection (s): a head on this machine or the LAN takes
+#: milliseconds, so this only bounds how long a wrong address takes to be refused.
+CONNECT_TIMEOUT_S: Final[float] = 5.0
+
+
+def check_reachable(address: str | None, option: str = "--ray") -> None:
+    """Refuse an address of the form ``[ray://]HOST:PORT`` that takes no TCP connection (ConnectionError)
+    or that is not of that form (ValueError); None, ``auto`` and ``local`` are Ray's own and pass."""
+    if address is None or address in ("", "auto", "local"):
+        return
+    host, sep, port = address.split("://", 1)[-1].rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"{option} must be 'auto' or a Ray head's HOST:PORT (e.g. 127.0.0.1:6379), got {address!r}")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        raise ConnectionError(f"{option} {address!r}: no Ray cluster answers there ({exc.strerror or exc}); start "
+                              "one with `ray start --head`, or give its head's address") from None
