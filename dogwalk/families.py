@@ -64,6 +64,8 @@ def parse_family(value: str) -> RandomFamily | None:
         name, eq, speed = tail.partition("=")
         if "+" + name != CURRENT_SUFFIX:
             raise bad
+        if eq and speed != speed.strip():
+            raise bad
         try:
             current = float(speed) if eq else DEFAULT_MAX_CURRENT
         except ValueError:
@@ -74,11 +76,10 @@ def parse_family(value: str) -> RandomFamily | None:
         return RandomFamily((1, 3), current)
     if not head.startswith(RANDOM + ":"):
         raise bad
-    try:
-        lo, _, hi = head[len(RANDOM) + 1 :].partition("-")
-        counts = (int(lo), int(hi) if hi else int(lo))
-    except ValueError:
-        raise bad from None
+    lo, dash, hi = head[len(RANDOM) + 1 :].partition("-")
+    if not lo.isdigit() or not lo.isascii() or (dash and not (hi.isdigit() and hi.isascii())):
+        raise bad  # int() would take " 1" and "random:1-" would read as random:1
+    counts = (int(lo), int(hi) if dash else int(lo))
     if not 0 <= counts[0] <= counts[1] <= MAX_RANDOM_OBSTACLES:
         raise bad
     return RandomFamily(counts, current)

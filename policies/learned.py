@@ -134,7 +134,16 @@ def load_config(model_path: Path) -> dict[str, Any]:
     """The ``config.json`` saved beside (or one level above) a model file."""
     for candidate in (model_path.parent / "config.json", model_path.parent.parent / "config.json"):
         if candidate.exists():
-            return json.loads(candidate.read_text())
+            try:
+                config = json.loads(candidate.read_text(encoding="utf-8"))
+            except (UnicodeDecodeError, ValueError) as exc:
+                raise ValueError(f"{candidate} is not a training config (JSON: {exc})") from None
+            missing = [k for k in ("algo", "agent", "partner") if not isinstance(config, dict)
+                       or not isinstance(config.get(k), str)]
+            if missing:
+                raise ValueError(f"{candidate} is not a training config: it needs the string field(s) "
+                                 f"{', '.join(missing)} (the algorithm, the learning robot, its partner)")
+            return config
     raise FileNotFoundError(f"no config.json beside {model_path}: it records the agent, algorithm and partner")
 
 

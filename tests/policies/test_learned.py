@@ -61,3 +61,20 @@ def test_team_modules_read_the_fields_they_were_trained_on():
     with pytest.raises(ValueError, match="^the asv module was trained on 15 observation entries, its fields have 16"):
         LearnedTeam("t", "mappo", {}, {"asv": (np.zeros(15), np.ones(15))},
                     fields={"asv": tuple(env.observation_fields("asv"))}).columns("asv", env.observation_fields("asv"))
+
+
+@pytest.mark.parametrize(("text", "needle"), [
+    ("{not json", "is not a training config (JSON:"),
+    ('{"agent": "auv", "partner": "dog_walking"}', "needs the string field(s) algo"),
+    ("[1, 2]", "needs the string field(s) algo, agent, partner"),
+])
+def test_a_broken_training_config_is_named(tmp_path, text: str, needle: str) -> None:
+    """A model whose config.json is not JSON or lacks a field: the error names that file and the field
+    (not a bare KeyError 'algo' or a JSON decoder's position)."""
+    import shutil
+
+    shutil.copy(SHIPPED["learned_auv"], tmp_path / "model.zip")
+    (tmp_path / "config.json").write_text(text)
+    with pytest.raises(ValueError) as info:
+        load_config(tmp_path / "model.zip")
+    assert str(tmp_path / "config.json") in str(info.value) and needle in str(info.value)
