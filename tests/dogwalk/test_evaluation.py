@@ -185,8 +185,8 @@ def test_random_family_obstacle_counts(value: str, counts: tuple[int, int]) -> N
         assert counts[0] <= n <= counts[1]
 
 
-@pytest.mark.parametrize("value", ["random:", "random:x", "random:3-1", "random:11", "random: 1", "random:1-", "random:-2",
-                                   "random:1+current= 0.05"])
+@pytest.mark.parametrize("value", ["random:", "random:x", "random:3-1", "random:11", "random: 1", "random:1-",
+                                   "random:-2", "random:1+current= 0.05"])
 def test_bad_random_family_is_refused(value: str) -> None:
     with pytest.raises(EvaluationError, match="random:K or random:MIN-MAX"):
         families.parse_random(value)
