@@ -215,8 +215,10 @@ def _cmd_show(args: argparse.Namespace) -> int:
         refuse_with(args, "show --from FILE", {"policy": "--policy", "scenario": "--scenario", "seed": "--seed",
                                                 "tank": "--tank", "noise": "--noise", "preset": "--preset"},
                      "the record fixes the episode")
-        ep = replay.from_record(replay.load_record(args.from_file, args.episode))
+        record = replay.load_record(args.from_file, args.episode)
+        ep = replay.from_record(record)
     else:
+        record = None
         if args.episode is not None:
             raise EvaluationError("--episode goes with --from FILE; for a tank of a family use --tank K")
         policy = evaluation.resolve_policy(args.policy)
@@ -226,14 +228,17 @@ def _cmd_show(args: argparse.Namespace) -> int:
         ep = replay.from_family(policy, args.scenario, args.tank, args.seed, args.noise, preset)
         evaluation.check_policy_builds(policy, ep.scenario, preset)
     spec, scenario, seed, noise = ep.policy, ep.scenario, ep.seed, ep.sensor_noise
+    result = ep.run(keep_trace=suffix in FIGURE_SUFFIXES)  # an animation's frames come from render_frames
+    changed = [] if record is None else replay.differences(record, result)
+    if changed:
+        print(f"{PROG} show: warning: the replay differs from the record ({'; '.join(changed)}): the file was "
+              "written by other code or on another machine; the output shows the replay", file=sys.stderr)
     if suffix in FIGURE_SUFFIXES:
-        result = ep.run()
         plotting.save_figure(plotting.episode_figure(result, scenario, label=ep.label), out, dpi=args.dpi)
         print(f"wrote {out}: {result.policy} on {ep.label}, {result.outcome} at t = {result.time_s:.1f} s")
     else:
         # The episode once through the runner (no trace: fast) gives the frames' clock, the robots' positions
         # for their labels and the outcome; the frames themselves come from render_frames.
-        result = ep.run(keep_trace=False)
         title = f"{result.policy} on {ep.label}, seed {seed}, noise {'on' if noise else 'off'}"
         frames = animation.render_frames(spec, scenario, seed, noise, env_kwargs=ep.env_kwargs)
         n = animation.write_animation(animation.annotate_frames(frames, scenario, result, title=title), out)

@@ -173,3 +173,15 @@ def load_record(path: str | Path, episode: int) -> Mapping[str, Any]:
     # Checked here, where the file and the index are known, so that an error names them.
     _read_replay(record, f"--from {str(p)!r}: episodes[{episode}]")
     return record
+
+
+#: The measured keys a replay gives again, bit for bit on one machine and code (README, "Replay any episode").
+REPLAYED_KEYS: Final[tuple[str, ...]] = ("outcome", "time_s", "asv_path_m", "auv_path_m", "min_clearance_m",
+                                         "reward")
+
+
+def differences(record: Mapping[str, Any], result: EpisodeResult) -> list[str]:
+    """Where the replayed ``result`` differs from the ``record`` it replays: ``key recorded -> replayed``
+    for each of :data:`REPLAYED_KEYS` the record holds (empty: the replay is the recorded episode)."""
+    now = result.summary()
+    return [f"{k} {record[k]!r} -> {now[k]!r}" for k in REPLAYED_KEYS if k in record and record[k] != now[k]]

@@ -73,3 +73,21 @@ def test_exported_tank_evaluates_to_the_same_record(tmp_path: Path, capsys: pyte
     assert _measured(exported.episodes[0]) == _measured(family.episodes[4])
     assert cli.main(["scenarios", "--export", "random:1"]) == 1  # --out missing
     assert "go together" in capsys.readouterr().err
+
+
+def test_a_replay_that_differs_from_its_record_is_said(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """show --from compares the replay with the record: the same episode says nothing, a record from other
+    code (here: edited) gets one warning naming what moved, and the figure is still drawn."""
+    pytest.importorskip("matplotlib")
+    js = tmp_path / "e.json"
+    assert cli.main(["evaluate", "--policy", "ibvs", "--scenario", "case1", "--json", str(js)]) == 0
+    capsys.readouterr()
+    assert cli.main(["show", "--from", str(js), "--episode", "0", "--out", str(tmp_path / "same.png")]) == 0
+    assert "warning" not in capsys.readouterr().err
+    doc = json.loads(js.read_text())
+    doc["episodes"][0]["time_s"] += 1.0
+    js.write_text(json.dumps(doc))
+    assert cli.main(["show", "--from", str(js), "--episode", "0", "--out", str(tmp_path / "moved.png")]) == 0
+    warnings = [ln for ln in capsys.readouterr().err.splitlines() if "warning" in ln]
+    assert len(warnings) == 1 and "time_s 39.7 -> 38.7" in warnings[0], warnings
+    assert (tmp_path / "moved.png").stat().st_size > 0
