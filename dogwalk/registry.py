@@ -75,6 +75,9 @@ def get(name: str) -> PolicySpec:
         from dogwalk_policies.learned_team import load_team, parse_team, team_spec
 
         run, learned, partner = parse_team(name)
+        if len(learned) < 2 and partner not in _SCRIPTED:  # a learned partner would bring its own partner along
+            raise UnknownPolicyError(f"the partner in {name!r} must be a scripted policy "
+                                     f"({', '.join(_SCRIPTED)}), got {partner!r}")
         return team_spec(load_team(run), learned, get(partner) if len(learned) < 2 else None)
     if name in LEARNED or is_model_path(name):
         from dogwalk_policies.learned import learned_spec, load_model

@@ -269,3 +269,6 @@ def test_shipped_team_loads_and_crosses_case1() -> None:
     assert result.success  # docs/learned_team.md: case1 in 13.6 s
     mixed = registry.get("learned_team:auv")
     assert mixed.name == "learned_team:auv+dog_walking"
+    for partner in ("learned_auv", "learned_team"):  # a learned partner would bring its own partner along
+        with pytest.raises(registry.UnknownPolicyError, match="must be a scripted policy"):
+            registry.get(f"learned_team:auv:{partner}")
