@@ -303,6 +303,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
             seed=args.seed, sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
             out=args.out, gamma=args.gamma, learning_rate=args.learning_rate, **_preset_kw(args),
         )
+        rollout = config.n_steps * config.n_envs
+        if config.algo == "ppo" and config.timesteps % rollout:  # SB3's PPO learns whole rollouts only
+            print(f"{PROG} train: warning: PPO collects {config.n_steps} steps x {config.n_envs} envs = {rollout} "
+                  f"per update, so --timesteps {config.timesteps} trains {-(-config.timesteps // rollout) * rollout}",
+                  file=sys.stderr)
         out = sb3.train(config, partner=_partner(args.partner))
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0

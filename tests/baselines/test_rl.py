@@ -218,6 +218,8 @@ def test_dogwalk_train_cli_end_to_end(tmp_path):
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert (out / "model.zip").exists() and (out / "learning_curve.csv").exists()
+    # 512 steps are a quarter of PPO's 1024 x 2 rollout, which SB3 learns whole: said, not done silently.
+    assert "--timesteps 512 trains 2048" in done.stderr
     evaluate = subprocess.run([sys.executable, "-m", "dogwalk", "evaluate", "--policy", str(out / "model.zip"),
                                "--scenario", str(short)], capture_output=True, text=True, timeout=300)
     assert evaluate.returncode == 0, evaluate.stderr
