@@ -212,15 +212,26 @@ def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_ti
     return records
 
 
+def _at_least(lo: int) -> Any:
+    """An argparse type: an integer >= ``lo`` (a rate of a run of 0 steps would divide by zero)."""
+    def parse(text: str) -> int:
+        if not text.strip().lstrip("-").isdigit() or int(text) < lo:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {text!r}")
+        return int(text)
+
+    return parse
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="1,64,1024,4096", help="comma-separated N")
     parser.add_argument("--scenario", default="obscured_tank")
     parser.add_argument("--preset", default=None, choices=["ideal", "honest"], help="the env's (default: its default)")
-    parser.add_argument("--threads", type=int, default=int(os.environ.get("NUMBA_NUM_THREADS", "2")))
-    parser.add_argument("--repeats", type=int, default=3, help="alternating runs per side; the best counts")
-    parser.add_argument("--ppo-envs", type=int, default=8, help="N for the PPO rows (0 = skip)")
-    parser.add_argument("--ppo-timesteps", type=int, default=8192)
+    parser.add_argument("--threads", type=_at_least(1), default=int(os.environ.get("NUMBA_NUM_THREADS", "2")))
+    parser.add_argument("--repeats", type=_at_least(1), default=3, help="alternating runs per side; the best counts")
+    parser.add_argument("--ppo-envs", type=_at_least(0), default=8, help="N for the PPO rows (0 = skip)")
+    parser.add_argument("--ppo-timesteps", type=_at_least(1), default=8192,
+                        help="PPO steps per timed run (skip the PPO rows with --ppo-envs 0)")
     parser.add_argument("--json", default=None, help="write the records to this file")
     parser.add_argument("--worker", default=None, choices=["ours", "vmas", "ppo-ours", "ppo-subproc"],
                         help=argparse.SUPPRESS)
@@ -228,7 +239,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.worker:
         _worker(args)
         return 0
-    sizes = [int(s) for s in args.sizes.split(",")]
+    try:
+        sizes = [int(s) for s in args.sizes.split(",")]
+    except ValueError:
+        parser.error(f"--sizes must be comma-separated integers, got {args.sizes!r}")
+    if not sizes or min(sizes) < 1:
+        parser.error(f"--sizes must be integers >= 1, got {args.sizes!r}")
     write_json(args.json, measure(sizes, args.scenario, args.threads, args.ppo_envs, args.ppo_timesteps,
                                   args.repeats, args.preset))
     return 0
