@@ -215,7 +215,7 @@ def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_ti
 def _at_least(lo: int) -> Any:
     """An argparse type: an integer >= ``lo`` (a rate of a run of 0 steps would divide by zero)."""
     def parse(text: str) -> int:
-        if not text.strip().lstrip("-").isdigit() or int(text) < lo:
+        if not (text.isascii() and text.isdigit()) or int(text) < lo:
             raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {text!r}")
         return int(text)
 

@@ -53,6 +53,8 @@ def plotting_choices() -> tuple[str, ...]:
 
 
 def add_common(p: argparse.ArgumentParser, seed_help: str, learned: bool = True) -> None:
+    """``--seed``, ``--noise`` and ``--preset``, shared by evaluate, show and train (``learned``: say how a
+    learned policy's training preset is used)."""
     from dogwalk_env.config import PRESETS, EnvConfig
 
     p.add_argument("--seed", type=int_at_least(0), default=0, metavar="S", help=seed_help)

@@ -26,7 +26,7 @@ from dogwalk import arguments, evaluation, families, registry, stats
 from dogwalk.arguments import FIGURE_SUFFIXES, PROG, SHOW_SUFFIXES, given, refuse_with
 from dogwalk.errors import EvaluationError
 from dogwalk.outputs import Interrupt, check_output_dir, check_output_file
-from dogwalk_baselines.rllib.cluster import check_reachable
+from dogwalk_baselines.ray_cluster import check_reachable
 from dogwalk_env.scenarios import ScenarioError, load, names
 from dogwalk_policies.spec import PolicySpec
 
@@ -71,9 +71,9 @@ def _export_scenario(args: argparse.Namespace) -> int:
 
     if Scenario.from_dict(yaml.safe_load(text)).to_dict() != tank.to_dict():  # pragma: no cover - round-trip bug
         raise EvaluationError("the exported YAML does not load back to the same tank")
-    from dogwalk.study.report import _atomic_write
+    from dogwalk_env.atomic import write_text
 
-    _atomic_write(out, text)
+    write_text(out, text)
     print(f"wrote {out}: tank {args.index} of {args.export} (seed {args.seed}); replay it with "
           f"{PROG} evaluate --scenario {out} --seed {args.seed + args.index}")
     return 0
@@ -253,24 +253,29 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from dogwalk_policies.learned import require_rl
     from dogwalk_policies.learned_team import is_team_run, require_rllib
 
+    team = args.algo in ("ippo", "mappo") or bool(args.resume and is_team_run(args.resume))  # both, on RLlib
     if args.resume:
         refuse_with(args, "train --resume DIR", {
             "agent": "--agent", "algo": "--algo", "partner": "--partner", "scenario": "--scenario",
             "obstacles": "--obstacles", "envs": "--envs", "vec_env": "--vec-env", "seed": "--seed", "noise": "--noise",
             "preset": "--preset", "eval_every": "--eval-every", "eval_episodes": "--eval-episodes", "gamma": "--gamma",
-            "learning_rate": "--learning-rate", "out": "--out"}, "the run goes on with its saved settings; "
-                     "--timesteps sets the new total")
+            "learning_rate": "--learning-rate", "runners": "--runners", "out": "--out"},
+                     "the run goes on with its saved settings; --timesteps sets the new total")
     else:
-        check_reachable(args.ray)
         lo, hi = args.obstacles
         if not lo <= hi <= families.MAX_RANDOM_OBSTACLES:
             raise EvaluationError(f"--obstacles MIN MAX needs 0 <= MIN <= MAX <= {families.MAX_RANDOM_OBSTACLES}, "
                                   f"got {lo} {hi}")
         check_output_dir(args.out, "--out")
-    if args.algo not in ("ippo", "mappo") and not (args.resume and is_team_run(args.resume)):
-        refuse_with(args, f"train --algo {args.algo}", {"runners": "--runners", "ray": "--ray"},
-                     "--runners and --ray are for ippo/mappo on RLlib")
-    if args.algo in ("ippo", "mappo") or (args.resume and is_team_run(args.resume)):  # both robots, on RLlib
+    what = ("train --resume DIR (" + ("a team run" if team else "an SB3 run") + ")" if args.resume
+            else f"train --algo {args.algo}")
+    if team:
+        refuse_with(args, what, {"agent": "--agent", "partner": "--partner", "vec_env": "--vec-env"},
+                     "both robots learn, on RLlib's batched env")
+    else:
+        refuse_with(args, what, {"runners": "--runners", "ray": "--ray"}, "--runners and --ray are for ippo/mappo")
+    check_reachable(args.ray)  # a wrong address is refused now, not after minutes of Ray's retries
+    if team:
         require_rllib()
         from dogwalk_baselines.rllib.train import TeamTrainConfig
         from dogwalk_baselines.rllib.train import train as train_team
@@ -303,12 +308,15 @@ def _cmd_train(args: argparse.Namespace) -> int:
             seed=args.seed, sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
             out=args.out, gamma=args.gamma, learning_rate=args.learning_rate, **_preset_kw(args),
         )
+        partner = _partner(args.partner)
+        sb3.check_new_out(Path(config.out))  # a refused run prints its error alone, without the note below
         rollout = config.n_steps * config.n_envs
-        if config.algo == "ppo" and config.timesteps % rollout:  # SB3's PPO learns whole rollouts only
+        if config.algo == "ppo" and "timesteps" in args.given and config.timesteps % rollout:
+            # SB3's PPO learns whole rollouts only: say so when a number of steps was asked for.
             print(f"{PROG} train: warning: PPO collects {config.n_steps} steps x {config.n_envs} envs = {rollout} "
                   f"per update, so --timesteps {config.timesteps} trains {-(-config.timesteps // rollout) * rollout}",
                   file=sys.stderr)
-        out = sb3.train(config, partner=_partner(args.partner))
+        out = sb3.train(config, partner=partner)
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0
 
@@ -319,7 +327,7 @@ def _preset_kw(args: argparse.Namespace) -> dict[str, str]:
 
 def _partner(name: str) -> PolicySpec:
     """A scripted partner by name (a learned model cannot be a training partner)."""
-    scripted = [n for n in registry.policy_names() if n not in registry.LEARNED]
+    scripted = registry.scripted_names()
     if name in registry.LEARNED or registry.is_model_path(name):
         raise EvaluationError(f"--partner must be a scripted policy ({', '.join(scripted)}), got {name!r}")
     try:

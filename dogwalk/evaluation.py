@@ -37,7 +37,7 @@ from dogwalk import registry
 from dogwalk.errors import EvaluationError
 from dogwalk.families import ScenarioSource, resolve_scenarios, scenario_for
 from dogwalk.stats import summarize
-from dogwalk_env.atomic import atomic_output
+from dogwalk_env.atomic import write_text
 from dogwalk_env.config import PRESETS, EnvConfig
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.runner import BATCH_MAX, EpisodeResult, EpisodesInterrupted, run_episodes
@@ -322,11 +322,8 @@ def write_json(path: str | os.PathLike[str], evaluation: Evaluation) -> None:
     whole or not at all (written beside it, then renamed), so no reader sees a half-written record."""
     import json
 
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
     doc = {"meta": evaluation.meta, "episodes": evaluation.episodes, "summary": evaluation.summary}
-    with atomic_output(p) as tmp, open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(json.dumps(doc, indent=2) + "\n")
+    write_text(path, json.dumps(doc, indent=2) + "\n")
 
 
 @dataclass(kw_only=True)

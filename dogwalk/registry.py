@@ -46,6 +46,11 @@ def register(spec: PolicySpec) -> None:
     _SCRIPTED[spec.name] = spec
 
 
+def scripted_names() -> list[str]:
+    """The registered scripted policies (the ones that can partner a learned robot), sorted."""
+    return sorted(_SCRIPTED)
+
+
 def policy_names() -> list[str]:
     """The registered policy names (scripted, baseline and shipped learned)."""
     return sorted([*_SCRIPTED, *LEARNED])
@@ -77,7 +82,7 @@ def get(name: str) -> PolicySpec:
         run, learned, partner = parse_team(name)
         if len(learned) < 2 and partner not in _SCRIPTED:  # a learned partner would bring its own partner along
             raise UnknownPolicyError(f"the partner in {name!r} must be a scripted policy "
-                                     f"({', '.join(_SCRIPTED)}), got {partner!r}")
+                                     f"({', '.join(scripted_names())}), got {partner!r}")
         return team_spec(load_team(run), learned, get(partner) if len(learned) < 2 else None)
     if name in LEARNED or is_model_path(name):
         from dogwalk_policies.learned import learned_spec, load_model

@@ -1,8 +1,10 @@
 """Files written whole: a file is written beside its target and renamed over it, so a failed or
 interrupted write leaves the previous file (or none) as it was, never a truncated one passed off as whole.
 
-Every output of the package goes through :func:`atomic_output`: figures, animations, the JSON and CSV of
-``dogwalk evaluate`` and ``dogwalk study``, exported scenarios, and a training run's files.
+The files the package writes in one piece go through :func:`atomic_output` (:func:`write_text` for text):
+figures, animations, the JSON and CSV of ``dogwalk evaluate`` and ``dogwalk study``, exported scenarios, a
+training run's config, model and checkpoints. Files that grow a line at a time (a learning curve, RLlib's
+evaluation log) are appended to instead, each line whole.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["atomic_output", "umask"]
+__all__ = ["atomic_output", "umask", "write_text"]
 
 
 @contextlib.contextmanager
@@ -30,6 +32,7 @@ def atomic_output(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
     prefix = f".{path.name}."
     tmp: Path | None = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)  # the output checks make no folders: the writer does
         fd, name = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=path.parent)
         os.close(fd)
         tmp = Path(name)
@@ -43,6 +46,13 @@ def atomic_output(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
         if isinstance(exc, OSError) and (not exc.filename or os.path.basename(str(exc.filename)).startswith(prefix)):
             raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
         raise
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """``text`` as UTF-8 into ``path``, whole or not at all (:func:`atomic_output`); returns the path."""
+    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
+        fh.write(text)
+    return Path(path)
 
 
 def umask() -> int:

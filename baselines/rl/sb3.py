@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from dogwalk_env.atomic import atomic_output
+from dogwalk_env.atomic import atomic_output, write_text
 from dogwalk_env.config import EnvConfig, check_preset
 from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_env.scenarios import Scenario, load, random_scenario
@@ -167,7 +167,7 @@ def write_whole(path: Path, write: Callable[[Path], object]) -> None:
 
 
 def _write_json(path: Path, data: Any) -> None:
-    write_whole(path, lambda tmp: tmp.write_text(json.dumps(data, indent=2)))
+    write_text(path, json.dumps(data, indent=2))
 
 
 def _is_random(config: TrainConfig) -> bool:

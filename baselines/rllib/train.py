@@ -32,6 +32,7 @@ import csv
 import dataclasses
 import json
 import os
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -47,12 +48,12 @@ from dogwalk_baselines.rl.sb3 import (
     check_new_out,
     held_out_tanks,
     plot_learning_curve,
-    write_whole,
 )
 from dogwalk_baselines.rllib import config as rl_config
-from dogwalk_baselines.rllib.cluster import check_reachable
+from dogwalk_baselines.ray_cluster import check_reachable
 from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
 from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
+from dogwalk_env.atomic import write_text
 from dogwalk_env.config import EnvConfig, check_preset
 from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_policies.learned_team import TEAM_FILE, load_team, team_spec
@@ -258,7 +259,7 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
             check_new_out(out)  # again: building the Algorithm can take minutes (a cold kernel cache)
         out.mkdir(parents=True, exist_ok=True)
         text = json.dumps(config.to_json(), indent=2)
-        write_whole(out / "config.json", lambda tmp: tmp.write_text(text))
+        write_text(out / "config.json", text)
         start = time.perf_counter()
         steps = _steps(algo) if done else 0
         next_eval = (steps // config.eval_every + 1) * config.eval_every
@@ -311,10 +312,16 @@ def _checkpoint(algo: Any, config: TeamTrainConfig, out: Path, steps: int, wall:
                 train_stats: dict[str, float], bounds: dict[str, Any]) -> None:
     """Save an RLlib checkpoint, point team.json at it, evaluate it held out and append the curve row."""
     path = out / "checkpoints" / f"step_{steps}"
-    algo.save_to_path(str(path.resolve()))
+    # Saved under a hidden name, then renamed: an interrupted save leaves no step_N that --resume would take
+    # (checkpoints() globs step_*; RLlib's checkpoints are folders that may be moved).
+    tmp = path.with_name(f".{path.name}.tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    algo.save_to_path(str(tmp.resolve()))
+    shutil.rmtree(path, ignore_errors=True)  # a step saved before, by a run resumed from an earlier one
+    os.replace(tmp, path)
     meta = {"algo": config.algo, "checkpoint": str(path.relative_to(out)), "observation_bounds": bounds,
             "observation_fields": {a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS}, "timesteps": steps}
-    write_whole(out / TEAM_FILE, lambda tmp: tmp.write_text(json.dumps(meta, indent=2)))
+    write_text(out / TEAM_FILE, json.dumps(meta, indent=2))
     episodes = evaluate_checkpoint(config, out, path, config.eval_episodes)
     with (out / EVAL_FILE).open("a") as fh:  # per-episode results (the marl-eval export reads them)
         fh.write(json.dumps({"timesteps": steps, "wall_s": round(wall, 2), "seed_offset": EVAL_SEED_OFFSET,

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any, Final
 
 from dogwalk.study.run import StudyResult
-from dogwalk_env.atomic import atomic_output
+from dogwalk_env.atomic import write_text
 
 OUTCOME_COLOURS: Final[dict[str, str]] = {"success_rate": "#2ca02c", "collision_rate": "#d62728",
                                           "formation_break_rate": "#9467bd", "timeout_rate": "#7f7f7f"}
@@ -40,16 +40,10 @@ AXIS_LABELS: Final[dict[str, str]] = {
 }
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    # Whole or not at all, with the umask's mode (dogwalk_env.atomic).
-    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
-        fh.write(text)
-
-
 def write_json(result: StudyResult, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     doc = {"meta": result.meta, "episodes": result.episodes, "summary": result.summary}
-    _atomic_write(path, json.dumps(doc, indent=1) + "\n")
+    write_text(path, json.dumps(doc, indent=1) + "\n")
     return path
 
 
@@ -63,7 +57,7 @@ def write_csv(result: StudyResult, path: Path) -> Path:
     writer.writeheader()
     for row in rows:
         writer.writerow({k: (f"{row[k][0]};{row[k][1]}" if isinstance(row[k], list) else row[k]) for k in keys})
-    _atomic_write(path, buf.getvalue())
+    write_text(path, buf.getvalue())
     return path
 
 

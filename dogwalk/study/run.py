@@ -19,7 +19,7 @@ from dogwalk.families import resolve_scenario, scenario_for
 from dogwalk.replay import replay_info
 from dogwalk.stats import summarize
 from dogwalk.study.spec import Study, Variant
-from dogwalk_baselines.rllib.cluster import check_reachable
+from dogwalk_baselines.ray_cluster import check_reachable
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.runner import run_episodes
 

@@ -449,7 +449,9 @@ def _sweep(entry: Any, where: str) -> list[Variant]:
                       ("policies", "policy(ies)")) or ["dog_walking"]
     without = _names(entry.get("without"), SWITCHES, f"{where}: without", _SWITCH_WORDS)
     env = _mapping(entry.get("env"), f"{where}: env")
-    _check_env(env, f"{where}: env")
+    # Only the values' shapes here: a setting may need the swept value (camera_rate_hz with a swept dt), so
+    # each variant checks its whole env once the value is in (_variant).
+    _check_plain(env, f"{where}: env")
     # A sweep with its own preset says so in its labels, so one study can sweep a parameter in both presets.
     preset = env.get("preset")
     tail = f" ({preset})" if preset is not None else ""

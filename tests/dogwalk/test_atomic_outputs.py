@@ -183,7 +183,7 @@ def test_text_write_that_fails_keeps_the_previous_file(tmp_path: Path, monkeypat
             fh.write("half a record")
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(module, "open", full_disk, raising=False)
+    monkeypatch.setattr(atomic, "open", full_disk, raising=False)  # both write through atomic.write_text
     out = tmp_path / "out.json"
     out.write_bytes(OLD)
     doc = SimpleNamespace(meta={}, episodes=[], summary=[])
@@ -206,11 +206,11 @@ def test_outputs_follow_the_umask(tmp_path: Path, umask: int) -> None:
         animation.write_animation(_frames(), tmp_path / "a.gif")
         doc = SimpleNamespace(meta={}, episodes=[], summary=[])
         evaluation.write_json(tmp_path / "e.json", doc)  # type: ignore[arg-type]
-        report._atomic_write(tmp_path / "s.csv", "a,b\n1,2\n")  # study.json, summary.csv, scenarios --export
+        atomic.write_text(tmp_path / "s.csv", "a,b\n1,2\n")  # study.json, summary.csv, scenarios --export
         stale = tmp_path / "stale.json"
         stale.write_text("{}")
         stale.chmod(0o600)  # as the mkstemp writers left it: written again, it takes the umask's mode
-        report._atomic_write(stale, "{}\n")
+        atomic.write_text(stale, "{}\n")
     finally:
         os.umask(old)
     written += [tmp_path / n for n in ("a.gif", "e.json", "s.csv", "stale.json")]

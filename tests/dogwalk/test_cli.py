@@ -265,6 +265,9 @@ def test_options_that_conflict_or_do_nothing_are_refused(tmp_path: Path, capsys:
     naming it, and nothing is written (no folder made for a run that is refused)."""
     record = tmp_path / "record.json"
     record.write_text("{}")
+    used = tmp_path / "used"  # a run folder with something in it
+    used.mkdir()
+    (used / "config.json").write_text("{}")
     cases = [
         (["scenarios", "--index", "3"], 1, "takes no --index"),
         (["scenarios", "--export", "nope", "--out", str(tmp_path / "new" / "sub" / "x.yaml")], 1, "unknown scenario"),
@@ -281,6 +284,9 @@ def test_options_that_conflict_or_do_nothing_are_refused(tmp_path: Path, capsys:
         (["train", "--resume", str(tmp_path / "run"), "--algo", "sac", "--timesteps", "10"], 1, "takes no --algo"),
         (["train", "--obstacles", "0", "50", "--out", str(tmp_path / "new")], 1, "--obstacles MIN MAX"),
         (["train", "--ray", "auto", "--out", str(tmp_path / "new")], 1, "takes no --ray"),
+        (["train", "--algo", "mappo", "--agent", "asv", "--out", str(tmp_path / "new")], 1, "takes no --agent"),
+        (["train", "--resume", str(tmp_path / "run"), "--runners", "2"], 1, "takes no --runners"),
+        (["train", "--timesteps", "100", "--out", str(used)], 1, "not empty"),  # the error alone, no PPO note
     ]
     for argv, code, needle in cases:
         assert cli.main(argv) == code, argv
@@ -288,7 +294,15 @@ def test_options_that_conflict_or_do_nothing_are_refused(tmp_path: Path, capsys:
         assert captured.out == ""
         lines = [ln for ln in captured.err.strip().splitlines() if "compiling the simulator" not in ln]
         assert len(lines) == 1 and needle in lines[0], (argv, lines)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["record.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["record.json", "used"]
+    assert [p.name for p in used.iterdir()] == ["config.json"]
+
+
+def test_outputs_go_into_new_folders(tmp_path: Path) -> None:
+    """The output checks make no folder, so each writer makes the ones it needs."""
+    out = tmp_path / "new" / "sub" / "tank.yaml"
+    assert cli.main(["scenarios", "--export", "random:1", "--out", str(out)]) == 0
+    assert load(str(out)).name == "random_1_s0_k0"
 
 
 def test_plots_of_labels_with_one_file_name_do_not_overwrite_each_other(tmp_path: Path) -> None:

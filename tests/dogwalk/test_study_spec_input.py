@@ -35,7 +35,7 @@ def _load(tmp_path: Path, text: str) -> tuple[Path, str]:
     (HEAD + SWEEP % ", policies: []", ["sweeps[0]: policies must be a non-empty list"]),
     (HEAD + SWEEP % ", policies: [dw]", ["sweeps[0]: policies: unknown policy(ies) ['dw']"]),
     (HEAD + SWEEP % ", without: weighting", ["sweeps[0]: without must be a list of switches", "(write [weighting])"]),
-    (HEAD + SWEEP % ", env: {preset: real}", ["sweeps[0]: env: preset"]),
+    (HEAD + SWEEP % ", env: {preset: real}", ["sweeps[0] (config.t_o=1): env: preset must be one of"]),
     # variants: wrong containers, non-string names and policies, a falsy non-list
     (HEAD + "variants: [{without: weighting}]\n", ["variants[0]: without must be a list of switches"]),
     (HEAD + "variants: [{without: false}]\n", ["variants[0]: without must be a list", "got bool False"]),
@@ -131,3 +131,14 @@ def test_cli_study_bad_file_is_one_line_and_writes_nothing(tmp_path: Path, capsy
     assert captured.out == "" and "Traceback" not in captured.err
     assert len(lines) == 1 and lines[0].startswith(f"dogwalk study: error: {path}: ") and needle in lines[0], lines
     assert not out.exists()
+
+
+def test_a_sweep_env_that_needs_the_swept_value_is_taken() -> None:
+    """A sweep's own env is checked with each swept value in it: a 4 Hz camera needs dt = 1 / (4 n), which
+    the swept dt gives and the default dt (0.1 s) does not."""
+    study = parse_study({"families": ["case1"], "episodes": 1, "sweeps": [
+        {"parameter": "env.dt", "values": [0.25, 0.125], "env": {"camera_rate_hz": 4}}]})
+    assert [v.label for v in study.variants] == ["dog_walking dt=0.25", "dog_walking dt=0.125"]
+    with pytest.raises(StudyError, match="camera_rate_hz"):  # a swept value that does not fit is still refused
+        parse_study({"families": ["case1"], "sweeps": [
+            {"parameter": "env.dt", "values": [0.25, 0.1], "env": {"camera_rate_hz": 4}}]})

@@ -1,7 +1,7 @@
 """Joining a Ray cluster by address (``dogwalk train --ray``, ``dogwalk study --ray``): refused at once
 when nothing answers there, since ``ray.init`` would otherwise retry its connection for minutes.
 
-Needs no Ray: the check is a TCP connection to the head's port.
+Needs no Ray (the check is a TCP connection to the head's port), so it sits beside the RLlib package, not in it.
 """
 
 from __future__ import annotations
