@@ -213,7 +213,8 @@ def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_ti
 
 
 def _at_least(lo: int) -> Any:
-    """An argparse type: an integer >= ``lo`` (a rate of a run of 0 steps would divide by zero)."""
+    """An argparse type: an integer >= ``lo`` (a rate of a run of 0 steps would divide by zero). Not
+    dogwalk.arguments.int_at_least: that module imports the package, which the VMAS worker must not load."""
     def parse(text: str) -> int:
         if not (text.isascii() and text.isdigit()) or int(text) < lo:
             raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {text!r}")

@@ -365,7 +365,6 @@ def write_animation(frames: Iterator[np.ndarray] | Sequence[np.ndarray], path: s
     if suffix == ".mp4" and importlib.util.find_spec("imageio_ffmpeg") is None:
         raise VizDependencyError("writing .mp4 needs imageio-ffmpeg, which is not installed: "
                                  "pip install imageio-ffmpeg (or write a .gif)")
-    p.parent.mkdir(parents=True, exist_ok=True)
     shrink = ANIMATION_SHRINK
     count = 0
     # Written beside the target and renamed onto it only when whole: a failed or interrupted write (disk

@@ -89,7 +89,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         print(f"{PROG} study: warning: {warning}", file=sys.stderr)
     out = check_output_dir(args.out or str(Path("runs") / "study" / _safe_name(study.name)), "--out")
     assert out is not None
-    check_reachable(args.ray)  # a wrong address is refused now, not after minutes of Ray's retries
+    check_reachable(args.ray)  # before the run's header line, so that a wrong address is the only line
     if not args.no_figures:
         from dogwalk import plotting
 
@@ -215,10 +215,8 @@ def _cmd_show(args: argparse.Namespace) -> int:
         refuse_with(args, "show --from FILE", {"policy": "--policy", "scenario": "--scenario", "seed": "--seed",
                                                 "tank": "--tank", "noise": "--noise", "preset": "--preset"},
                      "the record fixes the episode")
-        record = replay.load_record(args.from_file, args.episode)
-        ep = replay.from_record(record)
+        ep = replay.load_episode(args.from_file, args.episode)
     else:
-        record = None
         if args.episode is not None:
             raise EvaluationError("--episode goes with --from FILE; for a tank of a family use --tank K")
         policy = evaluation.resolve_policy(args.policy)
@@ -229,7 +227,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
         evaluation.check_policy_builds(policy, ep.scenario, preset)
     spec, scenario, seed, noise = ep.policy, ep.scenario, ep.seed, ep.sensor_noise
     result = ep.run(keep_trace=suffix in FIGURE_SUFFIXES)  # an animation's frames come from render_frames
-    changed = [] if record is None else replay.differences(record, result)
+    changed = [] if ep.record is None else replay.differences(ep.record, result)
     if changed:
         print(f"{PROG} show: warning: the replay differs from the record ({'; '.join(changed)}): the file was "
               "written by other code or on another machine; the output shows the replay", file=sys.stderr)
@@ -267,14 +265,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
             raise EvaluationError(f"--obstacles MIN MAX needs 0 <= MIN <= MAX <= {families.MAX_RANDOM_OBSTACLES}, "
                                   f"got {lo} {hi}")
         check_output_dir(args.out, "--out")
-    what = ("train --resume DIR (" + ("a team run" if team else "an SB3 run") + ")" if args.resume
-            else f"train --algo {args.algo}")
+    kind = "a team run" if team else "an SB3 run"
+    what = f"train --resume DIR ({kind})" if args.resume else f"train --algo {args.algo}"
     if team:
         refuse_with(args, what, {"agent": "--agent", "partner": "--partner", "vec_env": "--vec-env"},
                      "both robots learn, on RLlib's batched env")
     else:
         refuse_with(args, what, {"runners": "--runners", "ray": "--ray"}, "--runners and --ray are for ippo/mappo")
-    check_reachable(args.ray)  # a wrong address is refused now, not after minutes of Ray's retries
     if team:
         require_rllib()
         from dogwalk_baselines.rllib.train import TeamTrainConfig
@@ -308,15 +305,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
             seed=args.seed, sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
             out=args.out, gamma=args.gamma, learning_rate=args.learning_rate, **_preset_kw(args),
         )
-        partner = _partner(args.partner)
-        sb3.check_new_out(Path(config.out))  # a refused run prints its error alone, without the note below
-        rollout = config.n_steps * config.n_envs
-        if config.algo == "ppo" and "timesteps" in args.given and config.timesteps % rollout:
-            # SB3's PPO learns whole rollouts only: say so when a number of steps was asked for.
-            print(f"{PROG} train: warning: PPO collects {config.n_steps} steps x {config.n_envs} envs = {rollout} "
-                  f"per update, so --timesteps {config.timesteps} trains {-(-config.timesteps // rollout) * rollout}",
-                  file=sys.stderr)
-        out = sb3.train(config, partner=partner)
+        # PPO's whole rollouts are worth a word when a number of steps was asked for, not for the default.
+        warn = (lambda msg: print(f"{PROG} train: warning: {msg}", file=sys.stderr)) if "timesteps" in args.given \
+            else None
+        out = sb3.train(config, partner=_partner(args.partner), warn=warn)
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0
 

@@ -381,7 +381,6 @@ def save_figure(fig: Any, path: str | Path, dpi: int | None = None) -> Path:
     p = Path(path)
     if p.suffix.lower() not in FIGURE_SUFFIXES:
         raise ValueError(f"figure file must end in {', '.join(FIGURE_SUFFIXES)}, got {p.name!r}")
-    p.parent.mkdir(parents=True, exist_ok=True)
     with (matplotlib.rc_context({"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "path"}),
           atomic_output(p, suffix=f".tmp{p.suffix}") as tmp):
         fig.savefig(tmp, format=p.suffix[1:].lower(), dpi=dpi or DEFAULT_DPI, metadata=_metadata(p.suffix.lower()))

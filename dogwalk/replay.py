@@ -149,12 +149,20 @@ def _replay_count(info: Mapping[str, Any], key: str, where: str) -> int:
 
 def load_record(path: str | Path, episode: int) -> Mapping[str, Any]:
     """Record ``episode`` (its position in ``episodes``) of a JSON file written by evaluate or study, its
-    ``replay`` entry validated.
+    ``replay`` entry validated (:func:`load_episode`).
 
     Raises:
         EvaluationError: the file is missing or unreadable, ``episode`` is out of range, or the record is
             malformed (naming the file, the episode and the field).
     """
+    record = load_episode(path, episode).record
+    assert record is not None
+    return record
+
+
+def load_episode(path: str | Path, episode: int) -> Episode:
+    """The episode that record ``episode`` of a JSON file written by evaluate or study describes, the
+    record kept in ``Episode.record``; errors as :func:`load_record`'s."""
     p = Path(path)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
@@ -169,10 +177,8 @@ def load_record(path: str | Path, episode: int) -> Mapping[str, Any]:
         raise EvaluationError(f"--from {str(p)!r}: no 'episodes' list (a dogwalk evaluate or study JSON)")
     if not 0 <= episode < len(episodes):
         raise EvaluationError(f"--episode must be in 0..{len(episodes) - 1} for {p}, got {episode}")
-    record = episodes[episode]
-    # Checked here, where the file and the index are known, so that an error names them.
-    _read_replay(record, f"--from {str(p)!r}: episodes[{episode}]")
-    return record
+    # Read here, where the file and the index are known, so that an error names them.
+    return from_record(episodes[episode], f"--from {str(p)!r}: episodes[{episode}]")
 
 
 #: The measured keys a replay gives again, bit for bit on one machine and code (README, "Replay any episode").

@@ -302,7 +302,7 @@ def saved_config(run_dir: str | Path) -> TrainConfig:
 
 
 def train(config: TrainConfig | None = None, resume: str | Path | None = None,
-          partner: PolicySpec | None = None) -> Path:
+          partner: PolicySpec | None = None, warn: Callable[[str], None] | None = None) -> Path:
     """Train (or resume) and return the output directory. See the module docstring for its layout.
 
     Args:
@@ -310,6 +310,8 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
         resume: A run directory to continue from its last checkpoint.
         partner: The spec of the scripted partner named by ``config.partner`` (the application resolves
             names: ``dogwalk.registry.get``); None is allowed for the default, dog walking.
+        warn: Told, once the run's checks have passed, when PPO will train more steps than ``timesteps``
+            (it learns whole rollouts of ``n_steps`` x ``n_envs``).
     """
     require_rl()
     import torch
@@ -348,6 +350,10 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
     except Exception:
         venv.close()  # a refused start leaves no worker processes behind
         raise
+    rollout = config.n_steps * config.n_envs
+    if warn is not None and config.algo == "ppo" and config.timesteps % rollout:
+        warn(f"PPO collects {config.n_steps} steps x {config.n_envs} envs = {rollout} per update, so "
+             f"--timesteps {config.timesteps} trains {-(-config.timesteps // rollout) * rollout}")
     # SB3's default logger makes an empty SB3-<time> folder in the temp dir on every learn(); this run
     # logs through its own callback (learning_curve.csv), so SB3's logger gets no outputs and no folder.
     model.set_logger(Logger(folder=None, output_formats=[]))

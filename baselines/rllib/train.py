@@ -177,7 +177,6 @@ def _start_ray(address: str | None, runners: int) -> bool:
         return False
     kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
     if address:
-        check_reachable(address)
         # `ray start` turns token authentication on (RAY_AUTH_MODE=token), but a driver joining it reads the
         # mode from its own environment, so without it every call is refused ("Authentication token is
         # missing"). With the mode unset and a token saved (~/.ray/auth_token, where `ray start` puts it),
@@ -228,6 +227,7 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
     import torch
     from ray.rllib.utils.metrics import ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME
 
+    check_reachable(ray_address)  # first: ray.init would retry a dead address for minutes, after the warm-up
     if resume is not None:
         out = Path(resume)
         saved = saved_config(out)
@@ -258,8 +258,7 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         else:
             check_new_out(out)  # again: building the Algorithm can take minutes (a cold kernel cache)
         out.mkdir(parents=True, exist_ok=True)
-        text = json.dumps(config.to_json(), indent=2)
-        write_text(out / "config.json", text)
+        write_text(out / "config.json", json.dumps(config.to_json(), indent=2))
         start = time.perf_counter()
         steps = _steps(algo) if done else 0
         next_eval = (steps // config.eval_every + 1) * config.eval_every

@@ -41,7 +41,6 @@ AXIS_LABELS: Final[dict[str, str]] = {
 
 
 def write_json(result: StudyResult, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
     doc = {"meta": result.meta, "episodes": result.episodes, "summary": result.summary}
     write_text(path, json.dumps(doc, indent=1) + "\n")
     return path
@@ -215,8 +214,7 @@ def _default_value(param: str) -> float | None:
 
 
 def write_all(result: StudyResult, out_dir: Path, figures: bool = True) -> list[Path]:
-    """Everything under ``out_dir``; returns the paths written."""
-    out_dir.mkdir(parents=True, exist_ok=True)
+    """Everything under ``out_dir`` (made by the first file's writer); returns the paths written."""
     paths = [write_json(result, out_dir / "study.json"), write_csv(result, out_dir / "summary.csv")]
     if figures:
         paths += sweep_figures(result, out_dir)

@@ -53,12 +53,14 @@ def _row(planar: bool) -> np.ndarray:
     return st
 
 
-def _one_substep(p: np.ndarray, st: np.ndarray, mode: int, dense: bool) -> np.ndarray:
+def _one_substep(p: np.ndarray, st: np.ndarray, mode: int, dense: bool,
+                 current: tuple[float, float, float] = (0.05, -0.02, 0.0)) -> np.ndarray:
+    """The state row after one substep from ``st`` in water moving at ``current``."""
     out = st.copy()
     if dense:
-        substeps_dense(p, out, COMMAND, mode, 1, 0.01, np.array([0.05, -0.02, 0.0]))
+        substeps_dense(p, out, COMMAND, mode, 1, 0.01, np.array(current))
     else:
-        substeps_row(p, out, COMMAND, mode, 1, 0.01, 0.05, -0.02, 0.0, np.empty(MAX_THRUSTERS))
+        substeps_row(p, out, COMMAND, mode, 1, 0.01, *current, np.empty(MAX_THRUSTERS))
     return out
 
 
@@ -130,17 +132,6 @@ def test_the_env_physics_step_cannot_tell_either_robot_s_true_velocity(dvl: bool
 
 
 
-def _after_one_substep(p: np.ndarray, st: np.ndarray, mode: int, dense: bool,
-                       current: tuple[float, float, float]) -> np.ndarray:
-    """The state row after one substep from ``st`` in water moving at ``current``."""
-    out = st.copy()
-    if dense:
-        substeps_dense(p, out, COMMAND, mode, 1, 0.01, np.array(current))
-    else:
-        substeps_row(p, out, COMMAND, mode, 1, 0.01, *current, np.empty(MAX_THRUSTERS))
-    return out
-
-
 def _loops(row: np.ndarray) -> bytes:
     """What the onboard loops wrote: the commanded thrusts (the thrusters' state) and the integrators."""
     return np.concatenate([row[THRUST:THRUST + MAX_THRUSTERS], row[INTEGRAL:INTEGRAL + 6]]).tobytes()
@@ -159,14 +150,14 @@ def test_onboard_loops_cannot_tell_the_true_position_heading_or_current(vehicle:
     p = pack(mallard() if vehicle == "asv" else bluerov2_heavy(t200=True))
     st = _row(vehicle == "asv")
     still, other = (0.05, -0.02, 0.0), (-0.08, 0.06, 0.0)
-    base = _after_one_substep(p, st, mode, dense, still)
+    base = _one_substep(p, st, mode, dense, still)
     moved = st.copy()
     moved[0:2] += [1.3, -0.7]  # x, y
     moved[5] += 0.9  # heading
     if vehicle == "auv":
         moved[2] += 0.4  # depth: the loop holds a heave rate, and never reads where it is
-    after_move = _after_one_substep(p, moved, mode, dense, still)
-    after_current = _after_one_substep(p, st, mode, dense, other)
+    after_move = _one_substep(p, moved, mode, dense, still)
+    after_current = _one_substep(p, st, mode, dense, other)
     assert _loops(after_move) == _loops(base)
     assert _loops(after_current) == _loops(base)
     # The physics sees both: the heading turns the step over the ground, the current the drag.
