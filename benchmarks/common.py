@@ -10,7 +10,8 @@ from typing import Any
 
 
 def record(name: str, n_envs: int, ours: float, peer: str, peer_rate: float) -> dict[str, Any]:
-    """One benchmark row: ``{name, n_envs, env_steps_per_s, peer, peer_env_steps_per_s, ratio}``."""
+    """One benchmark row: ``{name, n_envs, env_steps_per_s, peer, peer_env_steps_per_s, ratio, host}``.
+    ``host`` is :func:`cpu_name`: the ratios move with the host, so a results file names its own."""
     return {
         "name": name,
         "n_envs": n_envs,
@@ -18,6 +19,7 @@ def record(name: str, n_envs: int, ours: float, peer: str, peer_rate: float) -> 
         "peer": peer,
         "peer_env_steps_per_s": round(peer_rate, 1),
         "ratio": round(ours / peer_rate, 2),
+        "host": cpu_name(),
     }
 
 
@@ -65,10 +67,11 @@ def steady_batched_env(n: int, scenario: str, preset: str | None = None) -> tupl
 
 
 def write_json(path: str | None, records: list[dict[str, Any]]) -> None:
-    """Write the rows to ``path`` (nothing when it is None)."""
+    """Write the rows to ``path`` whole or not at all (nothing when it is None)."""
     if path:
-        with open(path, "w", encoding="utf-8") as fh:
-            json.dump(records, fh, indent=2)
+        from dogwalk_env.atomic import write_text
+
+        write_text(path, json.dumps(records, indent=2) + "\n")
 
 
 def training_tanks(description: str) -> tuple[dict[str, Any], list[int], list[Any]]:
