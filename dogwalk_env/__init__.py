@@ -76,7 +76,8 @@ def parallel_env(
               frames per second with ``camera_latency`` and dropout bursts of ``tag_dropout_burst``
               frames, the ASV's velocity loop on its localisation estimate filtered with
               ``velocity_filter_tau`` s, the AUV without a DVL unless ``dvl`` (then ``dvl_noise``,
-              ``dvl_dropout``, ``dvl_rate_hz``), T200 thrust and ``thrust_curve``; README "Presets");
+              ``dvl_dropout``, ``dvl_rate_hz``), T200 thrust and ``thrust_curve``, the heave loop's
+              ``heave_feedback``; README "Presets");
             * timing: ``dt``, ``substeps``;
             * cameras: ``camera_width``, ``camera_height``, ``camera_hfov_deg``, ``tag_detection_range``,
               ``safe_area``;

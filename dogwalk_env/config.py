@@ -52,6 +52,8 @@ from dogwalk_env.layout import (
 
 #: Most obstacles per random tank (``random_obstacles``; the ``random:MIN-MAX`` families).
 MAX_RANDOM_OBSTACLES: Final[int] = 10
+#: EnvConfig.heave_feedback's values: the "honest" AUV's heave loop on w, or on its pressure rate.
+HEAVE_FEEDBACKS: Final[tuple[str, ...]] = ("w", "pressure")
 
 
 def check_preset(value: object) -> None:
@@ -123,6 +125,11 @@ class EnvConfig:
             thruster makes the thrust allocated, to within the 1 us command step) or ``"linear"``
             (stock ArduSub, AP_Motors6DOF::calc_thrust_to_pwm: the command is linear in the demand, so
             the thrust follows the curve: none within +-30 us of neutral, then about |u|^1.3).
+        heave_feedback: What the "honest" AUV's heave loop reads (docs/model.md M9): ``"w"`` (the
+            default: the body heave rate, exactly, as an ideal sensor would give it) or ``"pressure"``
+            (the pressure depth's rate over the previous 0.01 s substep, over cos(pitch) cos(roll):
+            what its pressure sensor gives, one substep late). Measured not to move the outcomes
+            beyond noise; not yet the default, since it changes every honest episode.
         camera_rate_hz: Frames per second the "honest" tag detector decodes (engine.camera); frames
             are captured at control steps, so under "honest" it must be 1 / (n dt), n >= 1 (dt = 0.1 s:
             10, 5, 3.33.., 2.5, 2 ... Hz). The authors state no rate: 5 Hz is a documented choice for
@@ -186,6 +193,7 @@ class EnvConfig:
     dvl_dropout: float = 0.02
     dvl_rate_hz: float = 10.0
     thrust_curve: str = "inverted"
+    heave_feedback: str = "w"
     camera_rate_hz: float = 5.0
     camera_latency: float = 0.2
     tag_dropout_burst: float = 3.0
@@ -213,6 +221,9 @@ class EnvConfig:
         if self.thrust_curve not in THRUST_CURVES:
             raise ValueError(f"thrust_curve must be one of {', '.join(map(repr, THRUST_CURVES))}, "
                              f"got {self.thrust_curve!r}")
+        if self.heave_feedback not in HEAVE_FEEDBACKS:
+            raise ValueError(f"heave_feedback must be one of {', '.join(map(repr, HEAVE_FEEDBACKS))}, "
+                             f"got {self.heave_feedback!r}")
         check_number("tag_detection_range", self.tag_detection_range, lo=0.0, lo_open=True)
         if not isinstance(self.safe_area, (tuple, list, np.ndarray)) or len(self.safe_area) != 2:
             raise ValueError(f"safe_area must be a pair (x, y) of fractions in (0, 1], got {self.safe_area!r}")

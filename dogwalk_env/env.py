@@ -205,7 +205,8 @@ class DogWalkParallelEnv(ParallelEnv):
         # thrust_curve "linear", their thrust-command curve (docs/model.md M1.6).
         honest = self.config.preset == "honest"
         self.vehicles = {"asv": mallard(), "auv": bluerov2_heavy(
-            t200=honest, thrust_curve=self.config.thrust_curve if honest else "inverted")}
+            t200=honest, thrust_curve=self.config.thrust_curve if honest else "inverted",
+            heave_from_pressure=honest and self.config.heave_feedback == "pressure")}
         self._physics = make_physics(self.vehicles, control, self.config)
         self._sensor_params = pack_sensors(self.config)
         self._episode_params = pack_episode(self.config, self.terminate_on_formation_break)

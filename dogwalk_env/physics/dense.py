@@ -36,7 +36,7 @@ from dogwalk_env.physics.vehicles import MAX_THRUSTERS, OFFSETS
 _M, _M_INV, _D_LIN, _D_QUAD = OFFSETS["M"], OFFSETS["M_INV"], OFFSETS["D_LIN"], OFFSETS["D_QUAD"]
 _WB, _R_G, _R_B, _MASK = OFFSETS["WB"], OFFSETS["R_G"], OFFSETS["R_B"], OFFSETS["MASK"]
 _KV, _KI, _VMAX, _WMAX = OFFSETS["KV"], OFFSETS["KI"], OFFSETS["VMAX"], OFFSETS["WMAX"]
-_T_THR, _T, _M_SYM = OFFSETS["T_THR"], OFFSETS["T"], OFFSETS["M_SYM"]
+_T_THR, _T, _M_SYM, _HEAVE_P = OFFSETS["T_THR"], OFFSETS["T"], OFFSETS["M_SYM"], OFFSETS["HEAVE_P"]
 _NT = MAX_THRUSTERS
 
 
@@ -48,7 +48,8 @@ def substeps_dense(
     """The substeps for any M, in place on the state row ``st`` (array form of the equations).
 
     In velocity mode the autopilot reads ``nu`` (MODE_VELOCITY); the onboard modes (actuation) read the
-    estimate in ``st[ROW_EST:]`` or, without a DVL, nothing for surge and sway (feed-forward only)."""
+    estimate in ``st[ROW_EST:]`` or, without a DVL, nothing for surge and sway (feed-forward only); with
+    ``heave_from_pressure`` their heave is the pressure depth's rate (integrator._substeps_diagonal)."""
     eta = st[ROW_ETA:ROW_NU]
     nu = st[ROW_NU:ROW_THRUST]
     thrust = st[ROW_THRUST:ROW_INTEGRAL]
@@ -73,6 +74,8 @@ def substeps_dense(
     f_cmd = mem[72 : 72 + _NT]
     onboard = mode != MODE_VELOCITY and mode != MODE_WRENCH
     no_dvl = mode == MODE_VELOCITY_NO_DVL
+    pressure = onboard and mode != MODE_VELOCITY_ESTIMATE and p[_HEAVE_P] > 0.5
+    zd = st[ROW_EST + 2] if pressure else 0.0
     for _ in range(n_substeps):
         # sin/cos of the Euler angles, shared by g(eta), R^T v_c and J(eta) within the substep (eta is
         # updated only at its end). A planar craft keeps roll = pitch = 0 exactly (mask), where
@@ -103,6 +106,9 @@ def substeps_dense(
                         continue
                     nu_ff[i] = command[i] * p[_VMAX + i]
                     nu_ap[i] = nu_ff[i] if no_dvl else st[ROW_EST + (2 if i == 5 else i)]
+                if pressure:
+                    nu_ap[2] = zd / (cth * cphi)
+                    nu_ff[2] = nu_ap[2]
             p_d, q_d = attitude_envelope(command[3] * p[_VMAX + 3], command[4] * p[_VMAX + 4], eta[3], eta[4], sphi,
                                          cphi, sth, cth, nu_ap[4], nu_ap[5])
             for i in range(6):
@@ -135,5 +141,10 @@ def substeps_dense(
         for i in range(6):
             nu[i] = (nu[i] + dt * nu_dot[i]) * mask[i]
         kinematics_cs_into(cphi, sphi, cth, sth, cpsi, spsi, nu, eta_dot)
+        z_old = eta[2]
         for i in range(6):
             eta[i] += dt * eta_dot[i] * mask[i]
+        if pressure:
+            zd = (eta[2] - z_old) / dt
+    if pressure:
+        st[ROW_EST + 2] = zd

@@ -62,6 +62,7 @@ _DIAG = OFFSETS["DIAG"]
 _PLANAR = OFFSETS["PLANAR"]
 _T_PINV_COLS = OFFSETS["T_PINV_COLS"]
 _T_COLS = OFFSETS["T_COLS"]
+_HEAVE_P = OFFSETS["HEAVE_P"]
 _NT = MAX_THRUSTERS
 
 #: The state row's layout (ROW_*, defined in actuation with the modes that read it) is re-exported here.
@@ -217,6 +218,11 @@ def _substeps_diagonal(
     # estimate, or without a DVL its belief, the commanded speed (read once: held over the substeps).
     uo, vo = (ud0, ud1) if no_dvl else (st[ROW_EST], st[ROW_EST + 1])
     ro_est = st[ROW_EST + 2]
+    # Heave from the pressure depth's rate (VehicleModel.heave_from_pressure): the depth's change over
+    # the previous substep, held across control steps in ROW_EST + 2 (the yaw-rate slot of the estimate
+    # mode, which this excludes); at rest it starts at 0.
+    pressure = onboard and not est_r and p[_HEAVE_P] > 0.5
+    zd = st[ROW_EST + 2] if pressure else 0.0
     # Commanded wrench: fixed in wrench mode, the autopilot's in velocity mode (set per substep).
     t0, t1, t2 = command[0] * p[_WMAX], command[1] * p[_WMAX + 1], command[2] * p[_WMAX + 2]
     t3, t4, t5 = command[3] * p[_WMAX + 3], command[4] * p[_WMAX + 4], command[5] * p[_WMAX + 5]
@@ -266,21 +272,22 @@ def _substeps_diagonal(
             # pressure depth rate and the IMU (w, p, q, r; attitude). The dynamics recompute c, h, g.
             ro = ro_est if est_r else n5
             rf = ud5 if est_r else n5
+            wo = zd / (cth * cphi) if pressure else n2  # heave: the pressure rate's, or w
             a0 = a1 = 0.0
             if not no_dvl:
                 a0, i0 = autopilot_rate(x0, kv0, ki0, ud0, uo, i0, dt)
                 a1, i1 = autopilot_rate(x1, kv1, ki1, ud1, vo, i1, dt)
-            a2, i2 = autopilot_dof(x2, kv2, ki2, u2, n2, i2, dt)
+            a2, i2 = autopilot_dof(x2, kv2, ki2, u2, wo, i2, dt)
             p_d, q_d = attitude_envelope(u3 * x3, u4 * x4, e3, e4, sphi, cphi, sth, cth, n4, ro)
             a3, i3 = autopilot_rate(x3, kv3, ki3, p_d, n3, i3, dt)
             a4, i4 = autopilot_rate(x4, kv4, ki4, q_d, n4, i4, dt)
             a5, i5 = autopilot_rate(x5, kv5, ki5, ud5, ro, i5, dt)
-            c0, c1, c2, c3, c4, c5 = coriolis_terms(0.0 + s0 * uo, 0.0 + s1 * vo, 0.0 + s2 * n2, 0.0 + s3 * n3,
-                                                    0.0 + s4 * n4, 0.0 + s5 * ro, uo, vo, n2, n3, n4, ro)
+            c0, c1, c2, c3, c4, c5 = coriolis_terms(0.0 + s0 * uo, 0.0 + s1 * vo, 0.0 + s2 * wo, 0.0 + s3 * n3,
+                                                    0.0 + s4 * n4, 0.0 + s5 * ro, uo, vo, wo, n3, n4, ro)
             g0, g1, g2, g3, g4, g5 = gvect_cs(w, b, sth, cth, sphi, cphi, xg, yg, zg, xb, yb, zb)
             t0 = (c0 + (dl0 + dq0 * abs(ud0)) * ud0 + g0 + m0 * a0) * k0
             t1 = (c1 + (dl1 + dq1 * abs(ud1)) * ud1 + g1 + m1 * a1) * k1
-            t2 = (c2 + (dl2 + dq2 * abs(n2)) * n2 + g2 + m2 * a2) * k2
+            t2 = (c2 + (dl2 + dq2 * abs(wo)) * wo + g2 + m2 * a2) * k2
             t3 = (c3 + (dl3 + dq3 * abs(n3)) * n3 + g3 + m3 * a3) * k3
             t4 = (c4 + (dl4 + dq4 * abs(n4)) * n4 + g4 + m4 * a4) * k4
             t5 = (c5 + (dl5 + dq5 * abs(rf)) * rf + g5 + m5 * a5) * k5
@@ -331,13 +338,18 @@ def _substeps_diagonal(
         d0, d1, d2, d3, d4, d5 = kinematics_cs(cphi, sphi, cth, sth, cpsi, spsi, n0, n1, n2, n3, n4, n5)
         e0 += dt * d0 * k0
         e1 += dt * d1 * k1
+        z_old = e2
         e2 += dt * d2 * k2
+        if pressure:
+            zd = (e2 - z_old) / dt
         e3 += dt * d3 * k3
         e4 += dt * d4 * k4
         e5 += dt * d5 * k5
     st[0], st[1], st[2], st[3], st[4], st[5] = e0, e1, e2, e3, e4, e5
     st[6], st[7], st[8], st[9], st[10], st[11] = n0, n1, n2, n3, n4, n5
     st[j], st[j + 1], st[j + 2], st[j + 3], st[j + 4], st[j + 5] = i0, i1, i2, i3, i4, i5
+    if pressure:
+        st[ROW_EST + 2] = zd
 
 
 @nb.njit(cache=True)

@@ -64,6 +64,10 @@ class VehicleModel:
             Else (deadband, exponents for f > 0, exponents for f < 0): the command is linear in the
             demand, u = f / limit, and the thrust is limit * ((|u| - deadband) / (1 - deadband))^k
             (0 inside the deadband), k per thruster and direction (:func:`t200_thrust`).
+        heave_from_pressure: False (the default): the onboard velocity loops (actuation's
+            MODE_VELOCITY_NO_DVL and MODE_VELOCITY_DVL) read the body heave rate w. True: they read the
+            pressure depth's rate instead, zdot / (cos theta cos phi) over the previous substep, as a
+            pressure sensor gives it (docs/model.md M9). Other modes and planar craft ignore it.
     """
 
     name: str
@@ -86,6 +90,7 @@ class VehicleModel:
     autopilot_integral: np.ndarray
     hull: tuple[float, float, float]
     thrust_curve: tuple[float, np.ndarray, np.ndarray] | None = None
+    heave_from_pressure: bool = False
     # Derived in __post_init__.
     mass_matrix: np.ndarray = field(init=False, repr=False)
     mass_matrix_inv: np.ndarray = field(init=False, repr=False)
@@ -126,6 +131,8 @@ class VehicleModel:
             if np.any(k_pos <= 0) or np.any(k_neg <= 0):
                 raise ValueError("thrust_curve exponents must be > 0")
             object.__setattr__(self, "thrust_curve", (float(dead), k_pos, k_neg))
+        if not isinstance(self.heave_from_pressure, (bool, np.bool_)):
+            raise ValueError(f"heave_from_pressure must be True or False, got {self.heave_from_pressure!r}")
         if self.thruster_time_constant <= 0:
             raise ValueError(f"thruster_time_constant must be > 0 s, got {self.thruster_time_constant}")
         dofs = tuple(int(i) for i in self.controlled_dofs)
@@ -224,7 +231,7 @@ def t200_pwm(thrust: float | np.ndarray, *, forward_sign: int = 1) -> np.ndarray
 
 
 def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False,
-                   thrust_curve: str = "inverted") -> VehicleModel:
+                   thrust_curve: str = "inverted", heave_from_pressure: bool = False) -> VehicleModel:
     """BlueROV2 Heavy, parameters of von Benzon et al., JMSE 10(12):1898 (2022) [vB].
 
     Allocation matrix of the eight T200 thrusters from Wu (2018, Flinders PhD thesis) as transcribed
@@ -233,7 +240,8 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False,
     (T200_FORWARD / T200_REVERSE by T200_FORWARD_SIGN). With ``t200``, ``thrust_curve`` says how the
     autopilot commands them: ``"inverted"`` (it inverts the T200's curve, so each makes the thrust asked
     for, to within the 1 us command step) or ``"linear"`` (stock ArduSub: the command is linear in the
-    demand and the thrust follows the curve). See docs/model.md M1.
+    demand and the thrust follows the curve). ``heave_from_pressure``: VehicleModel's. See docs/model.md
+    M1 and M9.
     """
     if thrust_curve not in THRUST_CURVES:
         raise ValueError(f"thrust_curve must be one of {', '.join(map(repr, THRUST_CURVES))}, got {thrust_curve!r}")
@@ -284,6 +292,7 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False,
         autopilot_integral=np.array([2.0, 2.0, 2.0, 2.0, 2.0, 2.0]),  # 1/s^2 (choice)
         hull=AUV_HULL,
         thrust_curve=curve,
+        heave_from_pressure=heave_from_pressure,
     )
 
 
@@ -364,6 +373,7 @@ _LAYOUT: Final[tuple[tuple[str, int], ...]] = (
     ("F_DEAD", 1),  # that curve's deadband (fraction of the full command)
     ("F_EXP_POS", MAX_THRUSTERS),  # its exponent for f > 0, per thruster
     ("F_EXP_NEG", MAX_THRUSTERS),  # and for f < 0
+    ("HEAVE_P", 1),  # 1.0 when the onboard loops read heave from the pressure rate (VehicleModel.heave_from_pressure)
 )
 
 
@@ -447,6 +457,7 @@ def pack(model: VehicleModel) -> np.ndarray:
         "F_DEAD": np.array([0.0 if model.thrust_curve is None else model.thrust_curve[0]]),
         "F_EXP_POS": exp_pos,
         "F_EXP_NEG": exp_neg,
+        "HEAVE_P": np.array([1.0 if model.heave_from_pressure else 0.0]),
     }
     out = np.concatenate([np.asarray(parts[name], dtype=np.float64) for name, _ in _LAYOUT])
     assert out.shape == (OFFSETS["SIZE"],)

@@ -248,6 +248,7 @@ def test_honest_env_uses_the_no_dvl_auv_and_the_asv_keeps_its_loop() -> None:
     assert make_physics(vehicles, "wrench", EnvConfig(preset="honest")).mode == MODE_WRENCH
 
 
-def test_batched_env_matches_the_single_env_under_honest() -> None:
+@pytest.mark.parametrize("heave_feedback", ["w", "pressure"])
+def test_batched_env_matches_the_single_env_under_honest(heave_feedback: str) -> None:
     compare_batched_with_single("case2", n=2, steps=40, scale=0.6, seed=5, action_seed=1, sensor_noise=True,
-                                preset="honest")
+                                preset="honest", heave_feedback=heave_feedback)

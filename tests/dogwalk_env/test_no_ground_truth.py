@@ -8,7 +8,9 @@ so the test can fail.
 What the onboard loops still read from the state, and why that is allowed (docs/model.md M9):
 - the AUV's roll and pitch (eta) and its body rates p, q, r: its IMU (attitude envelope, g(eta), the
   roll, pitch and yaw loops, and their Coriolis terms);
-- the AUV's heave rate w: the pressure sensor's depth rate (the heave loop);
+- the AUV's heave rate w, by default: an ideal reading of what its pressure sensor's depth rate gives
+  (the heave loop; docs/model.md M9). With ``heave_feedback="pressure"`` it reads the depth's own rate
+  instead, and a perturbed w changes nothing (test_heave_from_pressure_cannot_tell_the_true_heave_rate);
 - the thrusters' own actual thrust (the lag state): the physics of the thruster, not a reading;
 - the held estimate in the state row's EST entries: the ASV's LiDAR-localisation velocity and the
   AUV's DVL reading, written by the sense step from noisy measurements (dogwalk_env.onboard).
@@ -94,9 +96,32 @@ def test_onboard_loops_cannot_tell_the_true_velocity(vehicle: str, mode: int, pe
     assert not np.array_equal(ideal[:MAX_THRUSTERS], ideal_moved[:MAX_THRUSTERS])
 
 
+@pytest.mark.parametrize("mode", [MODE_VELOCITY_NO_DVL, MODE_VELOCITY_DVL])
+@pytest.mark.parametrize("dense", [False, True])
+def test_heave_from_pressure_cannot_tell_the_true_heave_rate(mode: int, dense: bool) -> None:
+    """With ``heave_from_pressure`` the heave loop reads the depth's rate, held in EST + 2 from the substep
+    before: a perturbed true w changes no thrust and no integrator; the default loop, on w, sees it."""
+    def commanded(p: np.ndarray, dw: float) -> np.ndarray:
+        st = _row(False)
+        st[NU + 2] += dw
+        out = _one_substep(p, st, mode, dense)
+        return np.concatenate([out[THRUST:THRUST + MAX_THRUSTERS], out[INTEGRAL:INTEGRAL + 6]])
+
+    pressure = pack(bluerov2_heavy(t200=True, heave_from_pressure=True))
+    assert commanded(pressure, 0.0).tobytes() == commanded(pressure, 0.1).tobytes()
+    on_w = pack(bluerov2_heavy(t200=True))
+    assert not np.array_equal(commanded(on_w, 0.0), commanded(on_w, 0.1))
+    # What it holds for the next substep is the depth's change over this one, as a pressure sensor sees it.
+    st = _row(False)
+    out = _one_substep(pressure, st, mode, dense)
+    assert out[EST + 2] == (out[2] - st[2]) / 0.01
+    assert _one_substep(on_w, st, mode, dense)[EST + 2] == st[EST + 2]  # the default leaves the slot alone
+
+
+@pytest.mark.parametrize("heave_from_pressure", [False, True])
 @pytest.mark.parametrize("mode", [MODE_VELOCITY_ESTIMATE, MODE_VELOCITY_NO_DVL, MODE_VELOCITY_DVL, MODE_VELOCITY])
-def test_dense_loop_matches_the_diagonal_loop_in_every_velocity_mode(mode: int) -> None:
-    p = pack(bluerov2_heavy(t200=True))
+def test_dense_loop_matches_the_diagonal_loop_in_every_velocity_mode(mode: int, heave_from_pressure: bool) -> None:
+    p = pack(bluerov2_heavy(t200=True, heave_from_pressure=heave_from_pressure))
     st = _row(False)
     out_diag = st.copy()
     substeps_row(p, out_diag, COMMAND, mode, 10, 0.01, 0.05, -0.02, 0.0, np.empty(MAX_THRUSTERS))

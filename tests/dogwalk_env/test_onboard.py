@@ -320,3 +320,31 @@ def test_batched_env_matches_the_single_env_with_a_dvl_over_auto_resets() -> Non
     resets = compare_batched_with_single("random", n=3, steps=300, scale=1.0, seed=8, action_seed=4,
                                          sensor_noise=True, preset="honest", dvl=True, dvl_rate_hz=5.0)
     assert resets > 0
+
+
+def test_heave_feedback_is_checked_and_reaches_only_the_honest_auv() -> None:
+    from dogwalk_env.physics.vehicles import OFFSETS
+
+    with pytest.raises(ValueError, match=r"^heave_feedback must be one of 'w', 'pressure', got 'sonar'$"):
+        EnvConfig(heave_feedback="sonar")
+    with pytest.raises(ValueError, match=r"^heave_from_pressure must be True or False, got 'yes'$"):
+        bluerov2_heavy(heave_from_pressure="yes")
+    flag = OFFSETS["HEAVE_P"]
+    for preset, feedback, expected in (("honest", "pressure", 1.0), ("honest", "w", 0.0), ("ideal", "pressure", 0.0)):
+        env = dogwalk_env.parallel_env(scenario="case2", preset=preset, heave_feedback=feedback)
+        assert env._physics.auv[flag] == expected and env._physics.asv[flag] == 0.0
+
+
+@pytest.mark.parametrize("noisy", [False, True])
+def test_heave_on_the_pressure_rate_holds_the_commanded_heave(noisy: bool) -> None:
+    """The AUV commanded to descend at 0.3 of its heave limit (0.15 m/s) settles at it on either heave
+    reading (the PI loop overshoots to 0.164 m/s at 2 s first), and the two readings' tracks stay within
+    a millimetre of each other over 6 s."""
+    auv = (0.0, 0.0, -0.3, 0.0, 0.0, 0.0)  # FLU: heave down
+    on_w, _ = _drive(6.0, auv=auv, noisy=noisy)
+    on_p, _ = _drive(6.0, auv=auv, noisy=noisy, heave_feedback="pressure")
+    rate = (on_p[-1, AUV, 2] - on_p[-11, AUV, 2]) / 1.0  # NED depth, m/s over the last second
+    assert rate == pytest.approx(0.15, rel=0.03)
+    assert np.max(np.abs(on_p[:, AUV, 2] - on_w[:, AUV, 2])) < 1e-3
+    assert not np.array_equal(on_p, on_w)  # a different loop, not the same one
+
