@@ -4,7 +4,7 @@ controller diagnostic runs on."""
 from __future__ import annotations
 
 import argparse
-import json
+import functools
 import platform
 from typing import Any
 
@@ -23,6 +23,7 @@ def record(name: str, n_envs: int, ours: float, peer: str, peer_rate: float) -> 
     }
 
 
+@functools.cache  # every results row names it; the host does not change within a run
 def cpu_name() -> str:
     """The host CPU as the kernel names it and as LLVM targets it (numba compiles for the latter): the
     ratios move with the host (an AVX-512 Xeon and an AVX2 EPYC gave different N = 1,024 ratios for the
@@ -69,9 +70,9 @@ def steady_batched_env(n: int, scenario: str, preset: str | None = None) -> tupl
 def write_json(path: str | None, records: list[dict[str, Any]]) -> None:
     """Write the rows to ``path`` whole or not at all (nothing when it is None)."""
     if path:
-        from dogwalk_env.atomic import write_text
+        from dogwalk_env.atomic import write_json
 
-        write_text(path, json.dumps(records, indent=2) + "\n")
+        write_json(path, records, end="\n")
 
 
 def training_tanks(description: str) -> tuple[dict[str, Any], list[int], list[Any]]:

@@ -21,6 +21,8 @@ from dogwalk_env.config import EnvConfig
 from dogwalk_env.hulls import ASV_HULL, AUV_HULL
 from dogwalk_env.scenarios import Scenario
 
+#: The files :func:`write_animation` writes.
+ANIMATION_SUFFIXES: Final[tuple[str, ...]] = (".gif", ".mp4")
 #: Animation: simulated seconds between frames, and frames per second of playback (5x real time).
 FRAME_EVERY_S: Final[float] = 0.5
 ANIMATION_FPS: Final[int] = 10
@@ -359,7 +361,7 @@ def write_animation(frames: Iterator[np.ndarray] | Sequence[np.ndarray], path: s
     """
     p = Path(path)
     suffix = p.suffix.lower()
-    if suffix not in (".gif", ".mp4"):
+    if suffix not in ANIMATION_SUFFIXES:
         raise ValueError(f"animation file must end in .gif or .mp4, got {p.name!r}")
     imageio = _require("imageio.v2", "writing animations")
     if suffix == ".mp4" and importlib.util.find_spec("imageio_ffmpeg") is None:
@@ -369,7 +371,7 @@ def write_animation(frames: Iterator[np.ndarray] | Sequence[np.ndarray], path: s
     count = 0
     # Written beside the target and renamed onto it only when whole: a failed or interrupted write (disk
     # full, Ctrl-C, an episode that raises) leaves the previous file as it was.
-    with atomic_output(p, suffix=f".tmp{suffix}") as tmp:
+    with atomic_output(p) as tmp:
         if suffix == ".gif":
             # imageio's pillow plugin takes the frame duration in ms; loop=0 repeats forever.
             writer = imageio.get_writer(tmp, mode="I", duration=1000.0 / fps, loop=0)

@@ -12,12 +12,13 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import NoReturn
 
 from dogwalk import evaluation, families
+from dogwalk.animation import ANIMATION_SUFFIXES
 from dogwalk.errors import EvaluationError
+from dogwalk.plotting import FIGURE_SUFFIXES, PLOT_EPISODES
 from dogwalk_env import __version__
 
 PROG = "dogwalk"
-SHOW_SUFFIXES = (".png", ".pdf", ".svg", ".gif", ".mp4")  # figures (raster, vector, vector), animations
-FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+SHOW_SUFFIXES = FIGURE_SUFFIXES + ANIMATION_SUFFIXES  # what `dogwalk show --out` writes
 MAX_DPI = 1200  # a page-wide figure at 1200 dpi is about 10,000 px across: print quality, and memory to spare
 
 
@@ -43,13 +44,6 @@ def int_at_least(lo: int, hi: int | None = None) -> Callable[[str], int]:
 
     parse.__name__ = allowed
     return parse
-
-
-def plotting_choices() -> tuple[str, ...]:
-    """The values of ``evaluate --plots-episodes`` (:data:`dogwalk.plotting.PLOT_EPISODES`)."""
-    from dogwalk.plotting import PLOT_EPISODES
-
-    return PLOT_EPISODES
 
 
 def add_common(p: argparse.ArgumentParser, seed_help: str, learned: bool = True) -> None:
@@ -104,7 +98,7 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]] | N
     p.add_argument("--plots", metavar="DIR",
                    help="write comparison figures (one panel per policy) to DIR: DIR/<scenario>.png for episode 0, "
                         "DIR/<scenario>_ep<i>.png with --plots-episodes failures or all")
-    p.add_argument("--plots-episodes", choices=plotting_choices(), default="first", metavar="{first,failures,all}",
+    p.add_argument("--plots-episodes", choices=PLOT_EPISODES, default="first", metavar="{first,failures,all}",
                    help="which episodes --plots draws: first (episode 0, default), failures (every episode in which "
                         "some policy did not succeed) or all; failures and all re-run those episodes to keep "
                         "their traces")
@@ -192,18 +186,21 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]] | N
     return parser
 
 
-def given(argv: Sequence[str] | None) -> set[str]:
-    """The options given on the command line (their dests), told apart from defaults: the command line
-    parsed again with every default of its command suppressed."""
+def given(argv: Sequence[str] | None) -> dict[str, str]:
+    """The options given on the command line, told apart from defaults (the command line parsed again
+    with every default of its command suppressed): dest -> the option as written in ``--help``."""
     parser = build_parser()
+    options = {}
     for command in parser.get_default("_commands").values():
         for action in command._actions:  # argparse keeps no public list of a parser's actions
             action.default = argparse.SUPPRESS
-    return set(vars(parser.parse_args(argv)))
+            long = [o for o in action.option_strings if o.startswith("--")]
+            options.setdefault(action.dest, long[0] if long else action.dest)
+    return {dest: options[dest] for dest in vars(parser.parse_args(argv)) if dest in options}
 
 
-def refuse_with(args: argparse.Namespace, what: str, dests: dict[str, str], why: str) -> None:
-    """EvaluationError naming the options of ``dests`` (dest -> option) that were given with ``what``."""
-    clash = [opt for dest, opt in dests.items() if dest in args.given]
+def refuse_with(args: argparse.Namespace, what: str, dests: Sequence[str], why: str) -> None:
+    """EvaluationError naming the options of ``dests`` that were given with ``what``."""
+    clash = [args.given[dest] for dest in dests if dest in args.given]
     if clash:
         raise EvaluationError(f"{what} takes no {', '.join(clash)} ({why})")

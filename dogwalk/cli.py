@@ -28,6 +28,7 @@ from dogwalk.errors import EvaluationError
 from dogwalk.outputs import Interrupt, check_output_dir, check_output_file
 from dogwalk_baselines.ray_cluster import check_reachable
 from dogwalk_env.scenarios import ScenarioError, load, names
+from dogwalk_env.scenarios.files import YAML_SUFFIXES
 from dogwalk_policies.spec import PolicySpec
 
 # ---------------------------------------------------------------------------------------------------
@@ -36,8 +37,8 @@ from dogwalk_policies.spec import PolicySpec
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     if args.export is not None or args.out is not None:
         return _export_scenario(args)
-    refuse_with(args, "scenarios without --export", {"index": "--index", "seed": "--seed"},
-                 "--index and --seed choose the tank that --export FAMILY --out FILE writes")
+    refuse_with(args, "scenarios without --export", ("index", "seed"),
+                "--index and --seed choose the tank that --export FAMILY --out FILE writes")
     rows = []
     for name in names():
         sc = load(name)
@@ -60,7 +61,7 @@ def _export_scenario(args: argparse.Namespace) -> int:
 
     if args.export is None or args.out is None:
         raise EvaluationError("--export FAMILY and --out FILE go together")
-    out = check_output_file(args.out, "--out", (".yaml", ".yml"))
+    out = check_output_file(args.out, "--out", YAML_SUFFIXES)
     assert out is not None
     src = families.resolve_scenario(args.export)
     tank = families.scenario_for(src.source, args.seed, args.index)
@@ -117,8 +118,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     json_path = check_output_file(args.json, "--json", (".json",))
     plots_dir = check_output_dir(args.plots, "--plots")
     if plots_dir is None:
-        refuse_with(args, "evaluate without --plots", {"plots_episodes": "--plots-episodes"},
-                     "--plots-episodes chooses the episodes that --plots DIR draws")
+        refuse_with(args, "evaluate without --plots", ("plots_episodes",),
+                    "--plots-episodes chooses the episodes that --plots DIR draws")
     plotting = None
     if plots_dir is not None:
         from dogwalk import plotting
@@ -208,13 +209,12 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if suffix in FIGURE_SUFFIXES:
         plotting._figure((1.0, 1.0))  # fail early if matplotlib is missing
     else:
-        refuse_with(args, f"show --out {suffix}", {"dpi": "--dpi"}, "an animation's frames have a fixed size")
+        refuse_with(args, f"show --out {suffix}", ("dpi",), "an animation's frames have a fixed size")
     if args.from_file is not None:
         if args.episode is None:
             raise EvaluationError("--from FILE needs --episode K (the episode's position in the file)")
-        refuse_with(args, "show --from FILE", {"policy": "--policy", "scenario": "--scenario", "seed": "--seed",
-                                                "tank": "--tank", "noise": "--noise", "preset": "--preset"},
-                     "the record fixes the episode")
+        refuse_with(args, "show --from FILE", ("policy", "scenario", "seed", "tank", "noise", "preset"),
+                    "the record fixes the episode")
         ep = replay.load_episode(args.from_file, args.episode)
     else:
         if args.episode is not None:
@@ -253,12 +253,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
     team = args.algo in ("ippo", "mappo") or bool(args.resume and is_team_run(args.resume))  # both, on RLlib
     if args.resume:
-        refuse_with(args, "train --resume DIR", {
-            "agent": "--agent", "algo": "--algo", "partner": "--partner", "scenario": "--scenario",
-            "obstacles": "--obstacles", "envs": "--envs", "vec_env": "--vec-env", "seed": "--seed", "noise": "--noise",
-            "preset": "--preset", "eval_every": "--eval-every", "eval_episodes": "--eval-episodes", "gamma": "--gamma",
-            "learning_rate": "--learning-rate", "runners": "--runners", "out": "--out"},
-                     "the run goes on with its saved settings; --timesteps sets the new total")
+        refuse_with(args, "train --resume DIR",
+                    ("agent", "algo", "partner", "scenario", "obstacles", "envs", "vec_env", "seed", "noise", "preset",
+                     "eval_every", "eval_episodes", "gamma", "learning_rate", "runners", "out"),
+                    "the run goes on with its saved settings; --timesteps sets the new total")
     else:
         lo, hi = args.obstacles
         if not lo <= hi <= families.MAX_RANDOM_OBSTACLES:
@@ -267,12 +265,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
         check_output_dir(args.out, "--out")
     kind = "a team run" if team else "an SB3 run"
     what = f"train --resume DIR ({kind})" if args.resume else f"train --algo {args.algo}"
-    if team:
-        refuse_with(args, what, {"agent": "--agent", "partner": "--partner", "vec_env": "--vec-env"},
-                     "both robots learn, on RLlib's batched env")
+    if not team:
+        refuse_with(args, what, ("runners", "ray"), "--runners and --ray are for ippo/mappo")
     else:
-        refuse_with(args, what, {"runners": "--runners", "ray": "--ray"}, "--runners and --ray are for ippo/mappo")
-    if team:
+        refuse_with(args, what, ("agent", "partner", "vec_env"), "both robots learn, on RLlib's batched env")
         require_rllib()
         from dogwalk_baselines.rllib.train import TeamTrainConfig
         from dogwalk_baselines.rllib.train import train as train_team

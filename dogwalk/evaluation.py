@@ -37,7 +37,7 @@ from dogwalk import registry
 from dogwalk.errors import EvaluationError
 from dogwalk.families import ScenarioSource, resolve_scenarios, scenario_for
 from dogwalk.stats import summarize
-from dogwalk_env.atomic import write_text
+from dogwalk_env import atomic
 from dogwalk_env.config import PRESETS, EnvConfig
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.runner import BATCH_MAX, EpisodeResult, EpisodesInterrupted, run_episodes
@@ -320,10 +320,8 @@ def _run_in_processes(groups: dict[tuple[str, bool, str], list[EpisodeSpec]], ke
 def write_json(path: str | os.PathLike[str], evaluation: Evaluation) -> None:
     """Write ``{"meta": ..., "episodes": [...], "summary": [...]}`` (parents created). The file appears
     whole or not at all (written beside it, then renamed), so no reader sees a half-written record."""
-    import json
-
     doc = {"meta": evaluation.meta, "episodes": evaluation.episodes, "summary": evaluation.summary}
-    write_text(path, json.dumps(doc, indent=2) + "\n")
+    atomic.write_json(path, doc, end="\n")
 
 
 @dataclass(kw_only=True)

@@ -21,6 +21,7 @@ import numpy as np
 from dogwalk.errors import EvaluationError
 from dogwalk_env.config import MAX_RANDOM_OBSTACLES  # noqa: F401 -- re-exported: the families' bound
 from dogwalk_env.scenarios import Scenario, ScenarioError, load, names, random_current, random_scenario
+from dogwalk_env.scenarios.files import YAML_SUFFIXES
 from dogwalk_env.scenarios.limits import MAX_CURRENT
 from dogwalk_env.scenarios.random_tanks import DEFAULT_MAX_CURRENT
 
@@ -103,7 +104,7 @@ def resolve_scenario(value: str) -> ScenarioSource:
         return ScenarioSource(label=value, source=value)
     if value in names():
         return ScenarioSource(label=value, source=value)
-    if Path(value).suffix.lower() not in (".yaml", ".yml"):  # neither a name nor a file: say every form
+    if Path(value).suffix.lower() not in YAML_SUFFIXES:  # neither a name nor a file: say every form
         raise ScenarioError("scenario", f"unknown scenario {value!r}: give a built-in name ({', '.join(names())}), "
                                         f"a .yaml/.yml file, or a random family: {_FORMS}")
     scenario = load(value)

@@ -155,14 +155,19 @@ def load_record(path: str | Path, episode: int) -> Mapping[str, Any]:
         EvaluationError: the file is missing or unreadable, ``episode`` is out of range, or the record is
             malformed (naming the file, the episode and the field).
     """
-    record = load_episode(path, episode).record
-    assert record is not None
+    record, where = _record_at(path, episode)
+    _read_replay(record, where)  # validated without building the episode's policy
     return record
 
 
 def load_episode(path: str | Path, episode: int) -> Episode:
     """The episode that record ``episode`` of a JSON file written by evaluate or study describes, the
     record kept in ``Episode.record``; errors as :func:`load_record`'s."""
+    return from_record(*_record_at(path, episode))
+
+
+def _record_at(path: str | Path, episode: int) -> tuple[Any, str]:
+    """Record ``episode`` of the JSON file ``path``, not yet validated, and how errors name it."""
     p = Path(path)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
@@ -177,8 +182,8 @@ def load_episode(path: str | Path, episode: int) -> Episode:
         raise EvaluationError(f"--from {str(p)!r}: no 'episodes' list (a dogwalk evaluate or study JSON)")
     if not 0 <= episode < len(episodes):
         raise EvaluationError(f"--episode must be in 0..{len(episodes) - 1} for {p}, got {episode}")
-    # Read here, where the file and the index are known, so that an error names them.
-    return from_record(episodes[episode], f"--from {str(p)!r}: episodes[{episode}]")
+    # Named here, where the file and the index are known, so that an error names them.
+    return episodes[episode], f"--from {str(p)!r}: episodes[{episode}]"
 
 
 #: The measured keys a replay gives again, bit for bit on one machine and code (README, "Replay any episode").

@@ -10,18 +10,20 @@ evaluation log) are appended to instead, each line whole.
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["atomic_output", "umask", "write_text"]
+__all__ = ["atomic_output", "umask", "write_json", "write_text"]
 
 
 @contextlib.contextmanager
-def atomic_output(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[Path]:
-    """A temporary file beside ``path`` (hidden, ending in ``suffix``) to write, renamed onto ``path`` once
-    the block succeeds; on any failure it is removed and ``path`` is left as it was.
+def atomic_output(path: str | os.PathLike[str], suffix: str | None = None) -> Iterator[Path]:
+    """A temporary file beside ``path`` (hidden, ending in ``suffix``: by default ``.tmp`` and ``path``'s
+    own suffix, which writers that pick the format by the extension need) to write, renamed onto ``path``
+    once the block succeeds; on any failure it is removed and ``path`` is left as it was.
 
     The file ends with the mode a plain ``open`` gives (0o666 less the umask), not mkstemp's 0o600. An
     OSError that names no file, or the temporary one, is raised again naming ``path``, so the one-line
@@ -29,6 +31,7 @@ def atomic_output(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
     (checkpoints, figures) matches it.
     """
     path = Path(path)
+    suffix = f".tmp{path.suffix}" if suffix is None else suffix
     prefix = f".{path.name}."
     tmp: Path | None = None
     try:
@@ -53,6 +56,11 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
     with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
         fh.write(text)
     return Path(path)
+
+
+def write_json(path: str | os.PathLike[str], data: object, *, indent: int | None = 2, end: str = "") -> Path:
+    """``json.dumps(data, indent=indent) + end`` into ``path``, whole or not at all (:func:`write_text`)."""
+    return write_text(path, json.dumps(data, indent=indent) + end)
 
 
 def umask() -> int:

@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from dogwalk_env import noise
-from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
+from dogwalk_env.config import EnvConfig, check_flag, pack_episode, pack_sensors
 from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
 from dogwalk_env.env import DogWalkParallelEnv, check_seed, make_physics, make_scene
@@ -169,8 +169,7 @@ class BatchedDogWalkEnv:
         self.control = control
         self.sensor_noise = bool(sensor_noise)
         self.terminate_on_formation_break = bool(terminate_on_formation_break)
-        if not isinstance(auto_reset, (bool, np.bool_)):
-            raise ValueError(f"auto_reset must be True or False, got {auto_reset!r}")
+        check_flag("auto_reset", auto_reset)
         self.auto_reset = bool(auto_reset)
         dofs = {a: np.array([i for _, i in ACTION_DOFS[a]], dtype=np.int64) for a in AGENTS}
         self._physics = make_physics(self._proto.vehicles, control, self.config)

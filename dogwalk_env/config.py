@@ -56,10 +56,21 @@ MAX_RANDOM_OBSTACLES: Final[int] = 10
 HEAVE_FEEDBACKS: Final[tuple[str, ...]] = ("w", "pressure")
 
 
+def check_choice(name: str, value: object, choices: tuple[str, ...]) -> None:
+    """ValueError naming ``name`` and the allowed ``choices`` unless ``value`` is one of them."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+
+
 def check_preset(value: object) -> None:
     """ValueError naming the allowed presets unless ``value`` is one (EnvConfig and the training configs)."""
-    if not isinstance(value, str) or value not in PRESETS:
-        raise ValueError(f"preset must be one of {', '.join(map(repr, PRESETS))}, got {value!r}")
+    check_choice("preset", value, PRESETS)
+
+
+def check_flag(name: str, value: object) -> None:
+    """ValueError naming ``name`` unless ``value`` is a bool (``bool("no")`` is True: refuse, not guess)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
 
 
 def check_number(
@@ -213,17 +224,12 @@ class EnvConfig:
         check_number("camera_hfov_deg", self.camera_hfov_deg, lo=1.0, hi=170.0)
         check_number("tag_size", self.tag_size, lo=0.0, lo_open=True)
         check_number("velocity_filter_tau", self.velocity_filter_tau, lo=0.0, hi=10.0)
-        if not isinstance(self.dvl, (bool, np.bool_)):
-            raise ValueError(f"dvl must be True or False, got {self.dvl!r}")
+        check_flag("dvl", self.dvl)
         check_number("dvl_noise", self.dvl_noise, lo=0.0)
         check_number("dvl_dropout", self.dvl_dropout, lo=0.0, hi=1.0)
         check_number("dvl_rate_hz", self.dvl_rate_hz, lo=0.0, hi=1000.0, lo_open=True)
-        if self.thrust_curve not in THRUST_CURVES:
-            raise ValueError(f"thrust_curve must be one of {', '.join(map(repr, THRUST_CURVES))}, "
-                             f"got {self.thrust_curve!r}")
-        if self.heave_feedback not in HEAVE_FEEDBACKS:
-            raise ValueError(f"heave_feedback must be one of {', '.join(map(repr, HEAVE_FEEDBACKS))}, "
-                             f"got {self.heave_feedback!r}")
+        check_choice("thrust_curve", self.thrust_curve, THRUST_CURVES)
+        check_choice("heave_feedback", self.heave_feedback, HEAVE_FEEDBACKS)
         check_number("tag_detection_range", self.tag_detection_range, lo=0.0, lo_open=True)
         if not isinstance(self.safe_area, (tuple, list, np.ndarray)) or len(self.safe_area) != 2:
             raise ValueError(f"safe_area must be a pair (x, y) of fractions in (0, 1], got {self.safe_area!r}")

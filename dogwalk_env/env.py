@@ -14,7 +14,7 @@ from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
 from dogwalk_env import noise
-from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
+from dogwalk_env.config import EnvConfig, check_flag, pack_episode, pack_sensors
 from dogwalk_env.engine import envstep, scoring, tank
 from dogwalk_env.engine.structs import Physics, Scene
 from dogwalk_env.engine.tank import PITCH_LIMIT
@@ -188,10 +188,8 @@ class DogWalkParallelEnv(ParallelEnv):
             raise ValueError(f"control must be one of {sorted(CONTROL_MODES)}, got {control!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        flags = (("sensor_noise", sensor_noise), ("terminate_on_formation_break", terminate_on_formation_break))
-        for name, flag in flags:
-            if not isinstance(flag, (bool, np.bool_)):  # bool("no") is True: refuse rather than guess
-                raise ValueError(f"{name} must be True or False, got {flag!r}")
+        check_flag("sensor_noise", sensor_noise)
+        check_flag("terminate_on_formation_break", terminate_on_formation_break)
         self.config = EnvConfig(**overrides)
         self.control = control
         self.sensor_noise = bool(sensor_noise)

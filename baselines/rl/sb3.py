@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from dogwalk_env.atomic import atomic_output, write_text
+from dogwalk_env.atomic import atomic_output, write_json
 from dogwalk_env.config import EnvConfig, check_preset
 from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_env.scenarios import Scenario, load, random_scenario
@@ -162,12 +162,8 @@ def write_whole(path: Path, write: Callable[[Path], object]) -> None:
     """``write(tmp)`` to a temporary file beside ``path``, then rename it to ``path``
     (:func:`dogwalk_env.atomic.atomic_output`): a crash or Ctrl-C part-way leaves the old file (or none),
     never a truncated one passed off as whole."""
-    with atomic_output(path, suffix=f".tmp{path.suffix}") as tmp:  # the suffix kept: SB3 adds .zip to a bare name
+    with atomic_output(path) as tmp:  # it keeps the suffix: SB3 adds .zip to a bare name
         write(tmp)
-
-
-def _write_json(path: Path, data: Any) -> None:
-    write_text(path, json.dumps(data, indent=2))
 
 
 def _is_random(config: TrainConfig) -> bool:
@@ -275,7 +271,6 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float, partner: Polic
                    "wall_s": round(wall_offset + time.perf_counter() - self.start, 2), **stats}
             # The checkpoint first, then its curve row: a run stopped between the two leaves a checkpoint
             # whose row is missing, never a row without its checkpoint, which a resume would write twice.
-            (out / "checkpoints").mkdir(exist_ok=True)
             write_whole(out / "checkpoints" / f"step_{self.num_timesteps}.zip", self.model.save)
             write_whole(out / "model.zip", self.model.save)
             path = out / "learning_curve.csv"
@@ -343,10 +338,9 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
         model, wall_offset = _model(config, venv, checkpoints, out)
         if resume is None:
             check_new_out(out)  # again: checking the settings can take minutes (a cold kernel cache)
-        out.mkdir(parents=True, exist_ok=True)
-        _write_json(out / "config.json", config.to_json())
+        write_json(out / "config.json", config.to_json())
         # The fields the model reads, by name, so a later observation layout still feeds it these (issue 11).
-        _write_json(out / FIELDS_FILE, {a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS})
+        write_json(out / FIELDS_FILE, {a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS})
     except Exception:
         venv.close()  # a refused start leaves no worker processes behind
         raise

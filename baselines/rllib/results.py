@@ -31,6 +31,7 @@ import numpy as np
 from scipy import stats
 
 from dogwalk_baselines.rllib.train import EVAL_FILE, checkpoints, evaluate_checkpoint, saved_config
+from dogwalk_env.atomic import write_json
 
 #: Fresh tanks of the absolute metric (neither trained on nor used to pick the checkpoint).
 ABSOLUTE_SEED_OFFSET = 2_000_000
@@ -219,8 +220,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         succ = [np.array(ab["success"], dtype=float) for ab in abl]
         report["absolute"][algo].append({"all_seeds_success_rate": _success(succ),
                                          "success_ci95": bootstrap_ci(succ, _success)})
-    (out / "summary.json").write_text(json.dumps(report, indent=2))
-    (out / "marl_eval.json").write_text(json.dumps(marl_eval(runs, absolutes, args.task)))
+    write_json(out / "summary.json", report)
+    write_json(out / "marl_eval.json", marl_eval(runs, absolutes, args.task), indent=None)
     plot(summary, refs, out / "curves.png", budget)
     for algo, rows in summary.items():
         last = rows[-1]

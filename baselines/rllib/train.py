@@ -53,7 +53,7 @@ from dogwalk_baselines.rllib import config as rl_config
 from dogwalk_baselines.ray_cluster import check_reachable
 from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
 from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
-from dogwalk_env.atomic import write_text
+from dogwalk_env.atomic import write_json
 from dogwalk_env.config import EnvConfig, check_preset
 from dogwalk_env.layout import OBSERVATIONS
 from dogwalk_policies.learned_team import TEAM_FILE, load_team, team_spec
@@ -257,8 +257,7 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
             wall_offset = float(curve_rows[-1]["wall_s"]) if curve_rows else 0.0
         else:
             check_new_out(out)  # again: building the Algorithm can take minutes (a cold kernel cache)
-        out.mkdir(parents=True, exist_ok=True)
-        write_text(out / "config.json", json.dumps(config.to_json(), indent=2))
+        write_json(out / "config.json", config.to_json())
         start = time.perf_counter()
         steps = _steps(algo) if done else 0
         next_eval = (steps // config.eval_every + 1) * config.eval_every
@@ -320,7 +319,7 @@ def _checkpoint(algo: Any, config: TeamTrainConfig, out: Path, steps: int, wall:
     os.replace(tmp, path)
     meta = {"algo": config.algo, "checkpoint": str(path.relative_to(out)), "observation_bounds": bounds,
             "observation_fields": {a: list(OBSERVATIONS[a].names) for a in OBSERVATIONS}, "timesteps": steps}
-    write_text(out / TEAM_FILE, json.dumps(meta, indent=2))
+    write_json(out / TEAM_FILE, meta)
     episodes = evaluate_checkpoint(config, out, path, config.eval_episodes)
     with (out / EVAL_FILE).open("a") as fh:  # per-episode results (the marl-eval export reads them)
         fh.write(json.dumps({"timesteps": steps, "wall_s": round(wall, 2), "seed_offset": EVAL_SEED_OFFSET,

@@ -14,13 +14,13 @@
 from __future__ import annotations
 
 import csv
-import json
 import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Final
 
 from dogwalk.study.run import StudyResult
+from dogwalk_env import atomic
 from dogwalk_env.atomic import write_text
 
 OUTCOME_COLOURS: Final[dict[str, str]] = {"success_rate": "#2ca02c", "collision_rate": "#d62728",
@@ -42,7 +42,7 @@ AXIS_LABELS: Final[dict[str, str]] = {
 
 def write_json(result: StudyResult, path: Path) -> Path:
     doc = {"meta": result.meta, "episodes": result.episodes, "summary": result.summary}
-    write_text(path, json.dumps(doc, indent=1) + "\n")
+    atomic.write_json(path, doc, indent=1, end="\n")
     return path
 
 

@@ -49,6 +49,7 @@ _F_MIN = OFFSETS["F_MIN"]
 _F_MAX = OFFSETS["F_MAX"]
 _CURVE, _F_DEAD = OFFSETS["CURVE"], OFFSETS["F_DEAD"]
 _F_EXP_POS, _F_EXP_NEG = OFFSETS["F_EXP_POS"], OFFSETS["F_EXP_NEG"]
+_HEAVE_P = OFFSETS["HEAVE_P"]
 _NT = MAX_THRUSTERS
 
 #: Bound on the autopilot's integrated velocity error (m or rad), an anti-windup clamp.
@@ -168,3 +169,12 @@ def thruster_output(p: np.ndarray, i: int, f: float) -> float:
     if x <= 0.0:
         return 0.0
     return math.copysign(limit * x**k, f)
+
+
+@nb.njit(cache=True)
+def heave_from_pressure(p: np.ndarray, mode: int) -> bool:
+    """Whether ``mode``'s heave loop reads the pressure depth's rate (VehicleModel.heave_from_pressure):
+    only the AUV's onboard modes, MODE_VELOCITY_NO_DVL and MODE_VELOCITY_DVL. The rate over the previous
+    substep is held in ROW_EST + 2, the yaw-rate slot of MODE_VELOCITY_ESTIMATE, which is left out."""
+    return (mode == MODE_VELOCITY_NO_DVL or mode == MODE_VELOCITY_DVL) and p[_HEAVE_P] > 0.5
+

@@ -22,6 +22,7 @@ from dogwalk_env.physics.actuation import (
     ROW_THRUST,
     allocate_into,
     attitude_envelope,
+    heave_from_pressure,
     thruster_output,
 )
 from dogwalk_env.physics.fossen import (
@@ -36,7 +37,7 @@ from dogwalk_env.physics.vehicles import MAX_THRUSTERS, OFFSETS
 _M, _M_INV, _D_LIN, _D_QUAD = OFFSETS["M"], OFFSETS["M_INV"], OFFSETS["D_LIN"], OFFSETS["D_QUAD"]
 _WB, _R_G, _R_B, _MASK = OFFSETS["WB"], OFFSETS["R_G"], OFFSETS["R_B"], OFFSETS["MASK"]
 _KV, _KI, _VMAX, _WMAX = OFFSETS["KV"], OFFSETS["KI"], OFFSETS["VMAX"], OFFSETS["WMAX"]
-_T_THR, _T, _M_SYM, _HEAVE_P = OFFSETS["T_THR"], OFFSETS["T"], OFFSETS["M_SYM"], OFFSETS["HEAVE_P"]
+_T_THR, _T, _M_SYM = OFFSETS["T_THR"], OFFSETS["T"], OFFSETS["M_SYM"]
 _NT = MAX_THRUSTERS
 
 
@@ -74,7 +75,7 @@ def substeps_dense(
     f_cmd = mem[72 : 72 + _NT]
     onboard = mode != MODE_VELOCITY and mode != MODE_WRENCH
     no_dvl = mode == MODE_VELOCITY_NO_DVL
-    pressure = onboard and mode != MODE_VELOCITY_ESTIMATE and p[_HEAVE_P] > 0.5
+    pressure = heave_from_pressure(p, mode)
     zd = st[ROW_EST + 2] if pressure else 0.0
     for _ in range(n_substeps):
         # sin/cos of the Euler angles, shared by g(eta), R^T v_c and J(eta) within the substep (eta is

@@ -32,6 +32,7 @@ from dogwalk_env.physics.actuation import (
     attitude_envelope,
     autopilot_dof,
     autopilot_rate,
+    heave_from_pressure,
     scaled_thrust,
     thruster_output,
 )
@@ -62,7 +63,6 @@ _DIAG = OFFSETS["DIAG"]
 _PLANAR = OFFSETS["PLANAR"]
 _T_PINV_COLS = OFFSETS["T_PINV_COLS"]
 _T_COLS = OFFSETS["T_COLS"]
-_HEAVE_P = OFFSETS["HEAVE_P"]
 _NT = MAX_THRUSTERS
 
 #: The state row's layout (ROW_*, defined in actuation with the modes that read it) is re-exported here.
@@ -218,10 +218,9 @@ def _substeps_diagonal(
     # estimate, or without a DVL its belief, the commanded speed (read once: held over the substeps).
     uo, vo = (ud0, ud1) if no_dvl else (st[ROW_EST], st[ROW_EST + 1])
     ro_est = st[ROW_EST + 2]
-    # Heave from the pressure depth's rate (VehicleModel.heave_from_pressure): the depth's change over
-    # the previous substep, held across control steps in ROW_EST + 2 (the yaw-rate slot of the estimate
-    # mode, which this excludes); at rest it starts at 0.
-    pressure = onboard and not est_r and p[_HEAVE_P] > 0.5
+    # Heave from the pressure depth's rate: the depth's change over the previous substep, held across
+    # control steps in ROW_EST + 2 (0 at rest).
+    pressure = heave_from_pressure(p, mode)
     zd = st[ROW_EST + 2] if pressure else 0.0
     # Commanded wrench: fixed in wrench mode, the autopilot's in velocity mode (set per substep).
     t0, t1, t2 = command[0] * p[_WMAX], command[1] * p[_WMAX + 1], command[2] * p[_WMAX + 2]

@@ -20,11 +20,12 @@ import yaml
 from dogwalk_env.scenarios.fields import ScenarioError, _describe, _key_text, _short
 from dogwalk_env.scenarios.schema import Scenario
 
-__all__ = ["MAX_FILE_BYTES", "StrictLoader", "from_yaml", "load", "names"]
+__all__ = ["MAX_FILE_BYTES", "YAML_SUFFIXES", "StrictLoader", "from_yaml", "load", "names"]
 
 # Built-in scenario names, in the order the paper presents them (Section VI).
 _BUILTIN_NAMES: Final[tuple[str, ...]] = ("empty", "case1", "case2", "case3", "obscured_tank")
-_YAML_SUFFIXES: Final[tuple[str, ...]] = (".yaml", ".yml")
+#: What a scenario file's name ends in.
+YAML_SUFFIXES: Final[tuple[str, ...]] = (".yaml", ".yml")
 
 
 # Scenario files are a few kilobytes; a larger file is a mistake (or a hostile one) and is refused before
@@ -185,10 +186,10 @@ def load(name_or_path: str | os.PathLike[str] | Scenario) -> Scenario:
     if isinstance(name_or_path, str) and name_or_path in _BUILTIN_NAMES:
         return _builtin(name_or_path)
     path = Path(name_or_path)
-    if path.suffix.lower() in _YAML_SUFFIXES:
+    if path.suffix.lower() in YAML_SUFFIXES:
         return from_yaml(path)
     raise ScenarioError(
         "scenario",
         f"unknown scenario {os.fspath(name_or_path)!r}: give a built-in name ({', '.join(_BUILTIN_NAMES)}) "
-        f"or a path to a {'/'.join(_YAML_SUFFIXES)} file",
+        f"or a path to a {'/'.join(YAML_SUFFIXES)} file",
     )
