@@ -1,8 +1,10 @@
 """What the AUV's heave loop holds against what a pressure sensor measures (docs/model.md, M9).
 
-The onboard heave loop closes on the body heave rate w, the simulator's own; a pressure sensor gives the
-depth z, whose rate is w cos(theta) cos(phi) plus the terms in u and v of the tilt. This script runs
-dog walking on the built-in scenarios (seed 0, honest preset, sensor noise off and on) and prints, per
+With ``heave_feedback="w"`` the onboard heave loop closes on the body heave rate w, the simulator's own;
+a pressure sensor gives the depth z, whose rate is w cos(theta) cos(phi) plus the terms in u and v of
+the tilt. This script measures that gap, the one that made ``"pressure"`` the default (docs/model.md
+M9): it runs dog walking on the built-in scenarios with the loop on w (seed 0, honest preset, sensor
+noise off and on) and prints, per
 episode, the largest |w|, the largest |w - zdot / (cos theta cos phi)| with zdot the control step's
 finite difference of the true depth (so the figure includes that difference's own error), and the
 largest roll and pitch. Ground truth is read from the env's infos, for this measurement only.
@@ -22,7 +24,7 @@ from dogwalk import registry
 
 def measure(scenario: str, noise: bool, seed: int = 0) -> dict[str, float | str]:
     """One dog walking episode: its outcome and the largest |w|, |w - zdot / (cos theta cos phi)|, |roll|, |pitch|."""
-    env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=noise)
+    env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=noise, heave_feedback="w")
     policy = registry.get("dog_walking").make(env)
     obs, infos = env.reset(seed=seed)
     policy.reset(seed)

@@ -136,11 +136,11 @@ class EnvConfig:
             thruster makes the thrust allocated, to within the 1 us command step) or ``"linear"``
             (stock ArduSub, AP_Motors6DOF::calc_thrust_to_pwm: the command is linear in the demand, so
             the thrust follows the curve: none within +-30 us of neutral, then about |u|^1.3).
-        heave_feedback: What the "honest" AUV's heave loop reads (docs/model.md M9): ``"w"`` (the
-            default: the body heave rate, exactly, as an ideal sensor would give it) or ``"pressure"``
-            (the pressure depth's rate over the previous 0.01 s substep, over cos(pitch) cos(roll):
-            what its pressure sensor gives, one substep late). Measured not to move the outcomes
-            beyond noise; not yet the default, since it changes every honest episode.
+        heave_feedback: What the "honest" AUV's heave loop reads (docs/model.md M9): ``"pressure"``
+            (the default: w solved from the pressure depth's rate over the previous 0.01 s substep,
+            its attitude and the surge and sway it believes, so what its own sensors give, one substep
+            late) or ``"w"`` (the true body heave rate, as an ideal sensor would give it; the default
+            before Round 21 of docs/controllers.md).
         camera_rate_hz: Frames per second the "honest" tag detector decodes (engine.camera); frames
             are captured at control steps, so under "honest" it must be 1 / (n dt), n >= 1 (dt = 0.1 s:
             10, 5, 3.33.., 2.5, 2 ... Hz). The authors state no rate: 5 Hz is a documented choice for
@@ -204,7 +204,7 @@ class EnvConfig:
     dvl_dropout: float = 0.02
     dvl_rate_hz: float = 10.0
     thrust_curve: str = "inverted"
-    heave_feedback: str = "w"
+    heave_feedback: str = "pressure"
     camera_rate_hz: float = 5.0
     camera_latency: float = 0.2
     tag_dropout_burst: float = 3.0

@@ -50,7 +50,7 @@ def substeps_dense(
 
     In velocity mode the autopilot reads ``nu`` (MODE_VELOCITY); the onboard modes (actuation) read the
     estimate in ``st[ROW_EST:]`` or, without a DVL, nothing for surge and sway (feed-forward only); with
-    ``heave_from_pressure`` their heave is the pressure depth's rate (integrator._substeps_diagonal)."""
+    ``heave_from_pressure`` their heave is w solved from the pressure depth's rate (integrator._substeps_diagonal)."""
     eta = st[ROW_ETA:ROW_NU]
     nu = st[ROW_NU:ROW_THRUST]
     thrust = st[ROW_THRUST:ROW_INTEGRAL]
@@ -108,7 +108,7 @@ def substeps_dense(
                     nu_ff[i] = command[i] * p[_VMAX + i]
                     nu_ap[i] = nu_ff[i] if no_dvl else st[ROW_EST + (2 if i == 5 else i)]
                 if pressure:
-                    nu_ap[2] = zd / (cth * cphi)
+                    nu_ap[2] = (zd + nu_ap[0] * sth - nu_ap[1] * (cth * sphi)) / (cth * cphi)  # as the diagonal loop
                     nu_ff[2] = nu_ap[2]
             p_d, q_d = attitude_envelope(command[3] * p[_VMAX + 3], command[4] * p[_VMAX + 4], eta[3], eta[4], sphi,
                                          cphi, sth, cth, nu_ap[4], nu_ap[5])

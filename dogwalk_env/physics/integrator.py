@@ -271,7 +271,9 @@ def _substeps_diagonal(
             # pressure depth rate and the IMU (w, p, q, r; attitude). The dynamics recompute c, h, g.
             ro = ro_est if est_r else n5
             rf = ud5 if est_r else n5
-            wo = zd / (cth * cphi) if pressure else n2  # heave: the pressure rate's, or w
+            # Heave from the pressure rate: zdot = -u sin(theta) + v cos(theta) sin(phi) + w cos(theta) cos(phi)
+            # (J1's third row) solved for w with the robot's belief of u, v (docs/model.md M9).
+            wo = (zd + uo * sth - vo * (cth * sphi)) / (cth * cphi) if pressure else n2
             a0 = a1 = 0.0
             if not no_dvl:
                 a0, i0 = autopilot_rate(x0, kv0, ki0, ud0, uo, i0, dt)

@@ -65,9 +65,10 @@ class VehicleModel:
             demand, u = f / limit, and the thrust is limit * ((|u| - deadband) / (1 - deadband))^k
             (0 inside the deadband), k per thruster and direction (:func:`t200_thrust`).
         heave_from_pressure: False (the default): the onboard velocity loops (actuation's
-            MODE_VELOCITY_NO_DVL and MODE_VELOCITY_DVL) read the body heave rate w. True: they read the
-            pressure depth's rate instead, zdot / (cos theta cos phi) over the previous substep, as a
-            pressure sensor gives it (docs/model.md M9). Other modes and planar craft ignore it.
+            MODE_VELOCITY_NO_DVL and MODE_VELOCITY_DVL) read the body heave rate w. True: they read w
+            solved from the pressure depth's rate over the previous substep and the u, v they believe,
+            (zdot + u sin theta - v cos theta sin phi) / (cos theta cos phi), as a pressure sensor and
+            the IMU give it (docs/model.md M9). Other modes and planar craft ignore it.
     """
 
     name: str

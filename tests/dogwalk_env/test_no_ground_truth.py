@@ -1,6 +1,6 @@
 """Issue 11: no ground truth in any onboard control loop under the "honest" preset.
 
-The test perturbs the true linear velocity the physics integrates (two states equal but for nu's u, v)
+The test perturbs the true linear velocity the physics integrates (two states equal but for nu's u, v, w)
 and checks that neither robot's autopilot can tell: the thrusts it commands in the next substep, and
 its integrators, come out bit for bit the same. Under "ideal" (the perfect velocity loop) they differ,
 so the test can fail.
@@ -8,9 +8,10 @@ so the test can fail.
 What the onboard loops still read from the state, and why that is allowed (docs/model.md M9):
 - the AUV's roll and pitch (eta) and its body rates p, q, r: its IMU (attitude envelope, g(eta), the
   roll, pitch and yaw loops, and their Coriolis terms);
-- the AUV's heave rate w, by default: an ideal reading of what its pressure sensor's depth rate gives
-  (the heave loop; docs/model.md M9). With ``heave_feedback="pressure"`` it reads the depth's own rate
-  instead, and a perturbed w changes nothing (test_heave_from_pressure_cannot_tell_the_true_heave_rate);
+- nothing of the AUV's heave rate w: its heave loop reads the depth's own rate, as its pressure sensor
+  gives it (``heave_feedback="pressure"``, the default; docs/model.md M9), so a perturbed w changes
+  nothing either. ``heave_feedback="w"`` keeps the ideal reading of w as an option
+  (test_heave_from_pressure_cannot_tell_the_true_heave_rate);
 - the thrusters' own actual thrust (the lag state): the physics of the thruster, not a reading;
 - the held estimate in the state row's EST entries: the ASV's LiDAR-localisation velocity and the
   AUV's DVL reading, written by the sense step from noisy measurements (dogwalk_env.onboard).
@@ -36,7 +37,7 @@ from dogwalk_env.physics.actuation import (
 )
 from dogwalk_env.physics.dense import substeps_dense
 from dogwalk_env.physics.integrator import ROW_SIZE, substeps_row
-from dogwalk_env.physics.vehicles import MAX_THRUSTERS
+from dogwalk_env.physics.vehicles import MAX_THRUSTERS, OFFSETS
 
 COMMAND = np.array([0.6, -0.4, 0.3, 0.2, -0.3, 0.5])  # FRD, normalised
 
@@ -67,11 +68,12 @@ def _one_substep(p: np.ndarray, st: np.ndarray, mode: int, dense: bool,
 
 
 def _commanded(p: np.ndarray, mode: int, du: float, dv: float, dr: float = 0.0, dense: bool = False,
-               planar: bool = False) -> np.ndarray:
-    """Thrusts and integrators after one substep of a state whose true u, v (and r) are offset."""
+               planar: bool = False, dw: float = 0.0) -> np.ndarray:
+    """Thrusts and integrators after one substep of a state whose true u, v (and w, r) are offset."""
     st = _row(planar)
     st[NU] += du
     st[NU + 1] += dv
+    st[NU + 2] += dw
     st[NU + 5] += dr
     out = _one_substep(p, st, mode, dense)
     return np.concatenate([out[THRUST:THRUST + MAX_THRUSTERS], out[INTEGRAL:INTEGRAL + 6]])
@@ -84,15 +86,18 @@ def _commanded(p: np.ndarray, mode: int, du: float, dv: float, dr: float = 0.0, 
 ])
 @pytest.mark.parametrize("dense", [False, True])
 def test_onboard_loops_cannot_tell_the_true_velocity(vehicle: str, mode: int, perturb_r: bool, dense: bool) -> None:
-    p = pack(mallard() if vehicle == "asv" else bluerov2_heavy(t200=True))
+    # The robots as the default env packs them (honest, heave on the pressure rate).
+    physics = dogwalk_env.parallel_env(scenario="case1")._physics
+    p = physics.asv if vehicle == "asv" else physics.auv
     planar = vehicle == "asv"
     dr = 0.2 if perturb_r else 0.0
+    dw = 0.0 if planar else 0.1
     base = _commanded(p, mode, 0.0, 0.0, dense=dense, planar=planar)
-    moved = _commanded(p, mode, 0.3, -0.25, dr, dense=dense, planar=planar)
+    moved = _commanded(p, mode, 0.3, -0.25, dr, dense=dense, planar=planar, dw=dw)
     assert base.tobytes() == moved.tobytes()
     # The ideal loop reads the true nu: the same perturbation changes its thrusts.
     ideal = _commanded(p, MODE_VELOCITY, 0.0, 0.0, dense=dense, planar=planar)
-    ideal_moved = _commanded(p, MODE_VELOCITY, 0.3, -0.25, dr, dense=dense, planar=planar)
+    ideal_moved = _commanded(p, MODE_VELOCITY, 0.3, -0.25, dr, dense=dense, planar=planar, dw=dw)
     assert not np.array_equal(ideal[:MAX_THRUSTERS], ideal_moved[:MAX_THRUSTERS])
 
 
@@ -100,7 +105,8 @@ def test_onboard_loops_cannot_tell_the_true_velocity(vehicle: str, mode: int, pe
 @pytest.mark.parametrize("dense", [False, True])
 def test_heave_from_pressure_cannot_tell_the_true_heave_rate(mode: int, dense: bool) -> None:
     """With ``heave_from_pressure`` the heave loop reads the depth's rate, held in EST + 2 from the substep
-    before: a perturbed true w changes no thrust and no integrator; the default loop, on w, sees it."""
+    before: a perturbed true w changes no thrust and no integrator; the loop on w (``heave_feedback="w"``)
+    sees it."""
     def commanded(p: np.ndarray, dw: float) -> np.ndarray:
         st = _row(False)
         st[NU + 2] += dw
@@ -115,7 +121,35 @@ def test_heave_from_pressure_cannot_tell_the_true_heave_rate(mode: int, dense: b
     st = _row(False)
     out = _one_substep(pressure, st, mode, dense)
     assert out[EST + 2] == (out[2] - st[2]) / 0.01
-    assert _one_substep(on_w, st, mode, dense)[EST + 2] == st[EST + 2]  # the default leaves the slot alone
+    assert _one_substep(on_w, st, mode, dense)[EST + 2] == st[EST + 2]  # the loop on w leaves the slot alone
+
+
+@pytest.mark.parametrize("mode", [MODE_VELOCITY_NO_DVL, MODE_VELOCITY_DVL])
+@pytest.mark.parametrize("dense", [False, True])
+def test_heave_from_pressure_takes_the_tilt_off_with_the_believed_u_v(mode: int, dense: bool) -> None:
+    """Tilted and moving, the depth's rate is -u sin(theta) + v cos(theta) sin(phi) + w cos(theta) cos(phi):
+    given a depth rate made with the u, v the robot believes (its commanded speed without a DVL, its
+    reading with one), the loop on the pressure rate commands what the loop on w does, to rounding.
+    Without the u, v terms (the depth rate over cos(theta) cos(phi) alone) it would read w tens of mm/s off."""
+    st = _row(False)
+    st[3], st[4] = 0.4, 0.3  # roll, pitch: well tilted, inside the +-60 deg envelope
+    phi, theta, w = st[3], st[4], st[NU + 2]
+    if mode == MODE_VELOCITY_NO_DVL:
+        vmax = pack(bluerov2_heavy(t200=True))[OFFSETS["VMAX"]:OFFSETS["VMAX"] + 2]
+        u_b, v_b = COMMAND[0] * vmax[0], COMMAND[1] * vmax[1]
+    else:
+        u_b, v_b = st[EST], st[EST + 1]
+    st[EST + 2] = (-u_b * np.sin(theta) + v_b * np.cos(theta) * np.sin(phi)
+                   + w * np.cos(theta) * np.cos(phi))
+    assert abs(u_b * np.tan(theta) - v_b * np.tan(phi) / np.cos(phi)) > 0.02  # the terms are not small
+
+    def commanded(p: np.ndarray) -> np.ndarray:
+        out = _one_substep(p, st, mode, dense)
+        return np.concatenate([out[THRUST:THRUST + MAX_THRUSTERS], out[INTEGRAL:INTEGRAL + 6]])
+
+    on_pressure = commanded(pack(bluerov2_heavy(t200=True, heave_from_pressure=True)))
+    on_w = commanded(pack(bluerov2_heavy(t200=True)))
+    np.testing.assert_allclose(on_pressure, on_w, rtol=0.0, atol=1e-9)
 
 
 @pytest.mark.parametrize("heave_from_pressure", [False, True])

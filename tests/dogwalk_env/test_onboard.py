@@ -330,6 +330,8 @@ def test_heave_feedback_is_checked_and_reaches_only_the_honest_auv() -> None:
     with pytest.raises(ValueError, match=r"^heave_from_pressure must be True or False, got 'yes'$"):
         bluerov2_heavy(heave_from_pressure="yes")
     flag = OFFSETS["HEAVE_P"]
+    assert EnvConfig().heave_feedback == "pressure"
+    assert dogwalk_env.parallel_env(scenario="case2")._physics.auv[flag] == 1.0  # the default
     for preset, feedback, expected in (("honest", "pressure", 1.0), ("honest", "w", 0.0), ("ideal", "pressure", 0.0)):
         env = dogwalk_env.parallel_env(scenario="case2", preset=preset, heave_feedback=feedback)
         assert env._physics.auv[flag] == expected and env._physics.asv[flag] == 0.0
@@ -341,8 +343,8 @@ def test_heave_on_the_pressure_rate_holds_the_commanded_heave(noisy: bool) -> No
     reading (the PI loop overshoots to 0.164 m/s at 2 s first), and the two readings' tracks stay within
     a millimetre of each other over 6 s."""
     auv = (0.0, 0.0, -0.3, 0.0, 0.0, 0.0)  # FLU: heave down
-    on_w, _ = _drive(6.0, auv=auv, noisy=noisy)
-    on_p, _ = _drive(6.0, auv=auv, noisy=noisy, heave_feedback="pressure")
+    on_w, _ = _drive(6.0, auv=auv, noisy=noisy, heave_feedback="w")
+    on_p, _ = _drive(6.0, auv=auv, noisy=noisy)  # the default
     rate = (on_p[-1, AUV, 2] - on_p[-11, AUV, 2]) / 1.0  # NED depth, m/s over the last second
     assert rate == pytest.approx(0.15, rel=0.03)
     assert np.max(np.abs(on_p[:, AUV, 2] - on_w[:, AUV, 2])) < 1e-3

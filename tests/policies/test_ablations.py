@@ -117,6 +117,7 @@ def test_no_formation_constraint_lets_an_episode_run_on_after_a_broken_leash() -
     assert on.env_kwargs() == preset and off.env_kwargs() == {"terminate_on_formation_break": False, **preset}
     from dogwalk.study.run import run_unit
 
-    rec_on, rec_off = run_unit(on, "case1", 1, 0)[0], run_unit(off, "case1", 1, 0)[0]
-    assert rec_on["outcome"] == "formation_broken"  # random actions lose the tag within seconds
+    # Seed 3: its random actions lose the tag (17.7 s) before they hit anything (some seeds hit a wall first).
+    rec_on, rec_off = run_unit(on, "case1", 1, 3)[0], run_unit(off, "case1", 1, 3)[0]
+    assert rec_on["outcome"] == "formation_broken"
     assert rec_off["outcome"] != "formation_broken" and rec_off["time_s"] > rec_on["time_s"]
