@@ -85,13 +85,16 @@ def _commanded(p: np.ndarray, mode: int, du: float, dv: float, dr: float = 0.0, 
     ("auv", MODE_VELOCITY_DVL, False),
 ])
 @pytest.mark.parametrize("dense", [False, True])
-def test_onboard_loops_cannot_tell_the_true_velocity(vehicle: str, mode: int, perturb_r: bool, dense: bool) -> None:
-    # The robots as the default env packs them (honest, heave on the pressure rate).
-    physics = dogwalk_env.parallel_env(scenario="case1")._physics
+@pytest.mark.parametrize("heave_feedback", ["pressure", "w"])
+def test_onboard_loops_cannot_tell_the_true_velocity(vehicle: str, mode: int, perturb_r: bool, dense: bool,
+                                                     heave_feedback: str) -> None:
+    # The robots as the env packs them (honest): by default the heave loop on the pressure rate, so the
+    # true w is perturbed too; with heave_feedback="w" the loop reads w by design and only u, v move.
+    physics = dogwalk_env.parallel_env(scenario="case1", heave_feedback=heave_feedback)._physics
     p = physics.asv if vehicle == "asv" else physics.auv
     planar = vehicle == "asv"
     dr = 0.2 if perturb_r else 0.0
-    dw = 0.0 if planar else 0.1
+    dw = 0.1 if not planar and heave_feedback == "pressure" else 0.0
     base = _commanded(p, mode, 0.0, 0.0, dense=dense, planar=planar)
     moved = _commanded(p, mode, 0.3, -0.25, dr, dense=dense, planar=planar, dw=dw)
     assert base.tobytes() == moved.tobytes()
@@ -141,7 +144,8 @@ def test_heave_from_pressure_takes_the_tilt_off_with_the_believed_u_v(mode: int,
         u_b, v_b = st[EST], st[EST + 1]
     st[EST + 2] = (-u_b * np.sin(theta) + v_b * np.cos(theta) * np.sin(phi)
                    + w * np.cos(theta) * np.cos(phi))
-    assert abs(u_b * np.tan(theta) - v_b * np.tan(phi) / np.cos(phi)) > 0.02  # the terms are not small
+    # The first form's error, the tilt terms over cos(theta) cos(phi), is not small here.
+    assert abs((-u_b * np.sin(theta) + v_b * np.cos(theta) * np.sin(phi)) / (np.cos(theta) * np.cos(phi))) > 0.02
 
     def commanded(p: np.ndarray) -> np.ndarray:
         out = _one_substep(p, st, mode, dense)
@@ -202,11 +206,13 @@ def _loops(row: np.ndarray) -> bytes:
     ("auv", MODE_VELOCITY_DVL),
 ])
 @pytest.mark.parametrize("dense", [False, True])
-def test_onboard_loops_cannot_tell_the_true_position_heading_or_current(vehicle: str, mode: int, dense: bool) -> None:
+@pytest.mark.parametrize("pressure", [True, False])
+def test_onboard_loops_cannot_tell_the_true_position_heading_or_current(vehicle: str, mode: int, dense: bool,
+                                                                        pressure: bool) -> None:
     """Neither robot localises itself onboard beyond its sensors: moving the true x, y, depth or heading,
     or the water, changes no thrust and no integrator, while the same substep's physics does move with
-    them (so the perturbations are ones the simulator integrates)."""
-    p = pack(mallard() if vehicle == "asv" else bluerov2_heavy(t200=True))
+    them (so the perturbations are ones the simulator integrates). The AUV with either heave loop."""
+    p = pack(mallard() if vehicle == "asv" else bluerov2_heavy(t200=True, heave_from_pressure=pressure))
     st = _row(vehicle == "asv")
     still, other = (0.05, -0.02, 0.0), (-0.08, 0.06, 0.0)
     base = _one_substep(p, st, mode, dense, still)
@@ -214,7 +220,7 @@ def test_onboard_loops_cannot_tell_the_true_position_heading_or_current(vehicle:
     moved[0:2] += [1.3, -0.7]  # x, y
     moved[5] += 0.9  # heading
     if vehicle == "auv":
-        moved[2] += 0.4  # depth: the loop holds a heave rate, and never reads where it is
+        moved[2] += 0.4  # depth: the loop holds a heave rate (w, or the depth's held rate), never the depth
     after_move = _one_substep(p, moved, mode, dense, still)
     after_current = _one_substep(p, st, mode, dense, other)
     assert _loops(after_move) == _loops(base)
