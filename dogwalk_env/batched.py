@@ -18,7 +18,8 @@ import numpy as np
 from gymnasium import spaces
 
 from dogwalk_env import noise
-from dogwalk_env.config import EnvConfig, check_flag, pack_episode, pack_sensors
+from dogwalk_env.checks import check_flag
+from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
 from dogwalk_env.env import DogWalkParallelEnv, check_seed, make_physics, make_scene

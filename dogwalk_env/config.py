@@ -13,6 +13,7 @@ from typing import Any, Final
 import numpy as np
 
 from dogwalk_env import honest, sensors
+from dogwalk_env.checks import check_choice, check_flag
 from dogwalk_env.physics.vehicles import THRUST_CURVES
 from dogwalk_env.layout import (
     CAMERA_FRAMES,
@@ -56,21 +57,9 @@ MAX_RANDOM_OBSTACLES: Final[int] = 10
 HEAVE_FEEDBACKS: Final[tuple[str, ...]] = ("w", "pressure")
 
 
-def check_choice(name: str, value: object, choices: tuple[str, ...]) -> None:
-    """ValueError naming ``name`` and the allowed ``choices`` unless ``value`` is one of them."""
-    if not isinstance(value, str) or value not in choices:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
-
-
 def check_preset(value: object) -> None:
     """ValueError naming the allowed presets unless ``value`` is one (EnvConfig and the training configs)."""
     check_choice("preset", value, PRESETS)
-
-
-def check_flag(name: str, value: object) -> None:
-    """ValueError naming ``name`` unless ``value`` is a bool (``bool("no")`` is True: refuse, not guess)."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
 
 
 def check_number(

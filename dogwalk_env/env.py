@@ -14,7 +14,8 @@ from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
 from dogwalk_env import noise
-from dogwalk_env.config import EnvConfig, check_flag, pack_episode, pack_sensors
+from dogwalk_env.checks import check_flag
+from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine import envstep, scoring, tank
 from dogwalk_env.engine.structs import Physics, Scene
 from dogwalk_env.engine.tank import PITCH_LIMIT

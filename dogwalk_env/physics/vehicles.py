@@ -14,6 +14,7 @@ from typing import Final
 
 import numpy as np
 
+from dogwalk_env.checks import check_choice, check_flag
 from dogwalk_env.hulls import ASV_HULL, AUV_HULL
 from dogwalk_env.physics.fossen import GRAVITY, mass_matrix_rigid_body
 from dogwalk_env.physics.frames import FLU_FROM_FRD
@@ -132,8 +133,7 @@ class VehicleModel:
             if np.any(k_pos <= 0) or np.any(k_neg <= 0):
                 raise ValueError("thrust_curve exponents must be > 0")
             object.__setattr__(self, "thrust_curve", (float(dead), k_pos, k_neg))
-        if not isinstance(self.heave_from_pressure, (bool, np.bool_)):
-            raise ValueError(f"heave_from_pressure must be True or False, got {self.heave_from_pressure!r}")
+        check_flag("heave_from_pressure", self.heave_from_pressure)
         if self.thruster_time_constant <= 0:
             raise ValueError(f"thruster_time_constant must be > 0 s, got {self.thruster_time_constant}")
         dofs = tuple(int(i) for i in self.controlled_dofs)
@@ -244,8 +244,7 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False,
     demand and the thrust follows the curve). ``heave_from_pressure``: VehicleModel's. See docs/model.md
     M1 and M9.
     """
-    if thrust_curve not in THRUST_CURVES:
-        raise ValueError(f"thrust_curve must be one of {', '.join(map(repr, THRUST_CURVES))}, got {thrust_curve!r}")
+    check_choice("thrust_curve", thrust_curve, THRUST_CURVES)
     if thrust_curve == "linear" and not t200:
         raise ValueError("thrust_curve='linear' needs t200=True (the curve is the T200's)")
     curve = None

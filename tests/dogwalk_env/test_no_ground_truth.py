@@ -67,6 +67,11 @@ def _one_substep(p: np.ndarray, st: np.ndarray, mode: int, dense: bool,
     return out
 
 
+def _written(row: np.ndarray) -> np.ndarray:
+    """What the onboard loops wrote: the commanded thrusts (the thrusters' state) and the integrators."""
+    return np.concatenate([row[THRUST:THRUST + MAX_THRUSTERS], row[INTEGRAL:INTEGRAL + 6]])
+
+
 def _commanded(p: np.ndarray, mode: int, du: float, dv: float, dr: float = 0.0, dense: bool = False,
                planar: bool = False, dw: float = 0.0) -> np.ndarray:
     """Thrusts and integrators after one substep of a state whose true u, v (and w, r) are offset."""
@@ -76,7 +81,7 @@ def _commanded(p: np.ndarray, mode: int, du: float, dv: float, dr: float = 0.0, 
     st[NU + 2] += dw
     st[NU + 5] += dr
     out = _one_substep(p, st, mode, dense)
-    return np.concatenate([out[THRUST:THRUST + MAX_THRUSTERS], out[INTEGRAL:INTEGRAL + 6]])
+    return _written(out)
 
 
 @pytest.mark.parametrize(("vehicle", "mode", "perturb_r"), [
@@ -114,7 +119,7 @@ def test_heave_from_pressure_cannot_tell_the_true_heave_rate(mode: int, dense: b
         st = _row(False)
         st[NU + 2] += dw
         out = _one_substep(p, st, mode, dense)
-        return np.concatenate([out[THRUST:THRUST + MAX_THRUSTERS], out[INTEGRAL:INTEGRAL + 6]])
+        return _written(out)
 
     pressure = pack(bluerov2_heavy(t200=True, heave_from_pressure=True))
     assert commanded(pressure, 0.0).tobytes() == commanded(pressure, 0.1).tobytes()
@@ -149,7 +154,7 @@ def test_heave_from_pressure_takes_the_tilt_off_with_the_believed_u_v(mode: int,
 
     def commanded(p: np.ndarray) -> np.ndarray:
         out = _one_substep(p, st, mode, dense)
-        return np.concatenate([out[THRUST:THRUST + MAX_THRUSTERS], out[INTEGRAL:INTEGRAL + 6]])
+        return _written(out)
 
     on_pressure = commanded(pack(bluerov2_heavy(t200=True, heave_from_pressure=True)))
     on_w = commanded(pack(bluerov2_heavy(t200=True)))
@@ -196,8 +201,8 @@ def test_the_env_physics_step_cannot_tell_either_robot_s_true_velocity(dvl: bool
 
 
 def _loops(row: np.ndarray) -> bytes:
-    """What the onboard loops wrote: the commanded thrusts (the thrusters' state) and the integrators."""
-    return np.concatenate([row[THRUST:THRUST + MAX_THRUSTERS], row[INTEGRAL:INTEGRAL + 6]]).tobytes()
+    """:func:`_written`, as bytes to compare bit for bit."""
+    return _written(row).tobytes()
 
 
 @pytest.mark.parametrize(("vehicle", "mode"), [
