@@ -167,12 +167,12 @@ def _write_plots(plotting: Any, ev: evaluation.Evaluation, args: argparse.Namesp
     traces were kept by the run; for ``--plots-episodes failures/all`` the chosen episodes are run again
     (same seeds, same records) with their traces, a few at a time."""
     which = args.plots_episodes
-    out_dir.mkdir(parents=True, exist_ok=True)
     chosen = plotting.episodes_to_plot(ev.episodes, which)
-    if not chosen:
+    if not chosen:  # nothing to write: no folder is made
         print(f"{PROG} evaluate: no episodes to plot (--plots-episodes {which}: every episode succeeded)",
               file=sys.stderr)
         return
+    out_dir.mkdir(parents=True, exist_ok=True)
     sources = {s.scenario: s.source for s in ev.specs}
     # File names by label, made unique: two labels may shorten to one name ('random:1' and 'random_1').
     stems: dict[str, str] = {}

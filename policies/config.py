@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, Final
 
+from dogwalk_env.checks import check_flag
 from dogwalk_env.config import check_number
 
 #: Readings of the weighting mechanism (docs/paper.md R6).
@@ -352,8 +353,7 @@ class DogWalkingConfig:
             raise ValueError(f"memory_push_pool must be 'max' or 'sum', got {self.memory_push_pool!r}")
         for name in ("sector_memory", "memory_map", "launch_latch", "current_walls", "current_recarry",
                      "match_vehicle"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
+            check_flag(name, getattr(self, name))
         for name, size in (("memory_box", 3), ("auv_speed", 2)):
             values = getattr(self, name)
             if not isinstance(values, tuple) or len(values) != size:

@@ -37,7 +37,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Final
 
-import yaml
 
 from dogwalk import registry
 from dogwalk.errors import EvaluationError
@@ -45,7 +44,7 @@ from dogwalk.families import resolve_scenario
 from dogwalk_baselines.ibvs import BASELINE_OFF
 from dogwalk_env.config import EnvConfig
 from dogwalk_env.scenarios.fields import ScenarioError, describe_value, key_text, short_repr
-from dogwalk_env.scenarios.files import MAX_FILE_BYTES, StrictLoader
+from dogwalk_env.scenarios.files import MAX_FILE_BYTES, parse_yaml
 from dogwalk_env.scenarios.limits import MAX_CURRENT
 from dogwalk_policies.config import DogWalkingConfig
 from dogwalk_policies.dog_walking import MECHANISMS, PAPER_CONFIG, dog_walking_spec
@@ -200,17 +199,12 @@ def load_study(value: str) -> Study:
 
 
 def _read_yaml(text: str, where: str) -> Any:
-    """The YAML document in ``text``, read as strictly as a scenario file (a repeated key is refused, not
-    silently dropped), or a one-line StudyError naming ``where``."""
+    """The YAML document in ``text``, read as strictly as a scenario file (:func:`parse_yaml`), or a
+    one-line StudyError naming ``where``."""
     try:
-        return yaml.load(text, Loader=StrictLoader)  # noqa: S506 -- a SafeLoader subclass
-    except ScenarioError as exc:  # a repeated key or a scalar that cannot be built, with its line
+        return parse_yaml(text, "a study needs 5 levels: variants, a variant, its env, current")
+    except ScenarioError as exc:
         raise StudyError(f"{where}: {' '.join((exc.detail or exc.field).split())}") from None
-    except yaml.YAMLError as exc:
-        raise StudyError(f"{where}: not valid YAML ({' '.join(str(exc).split())})") from None
-    except RecursionError:  # PyYAML composes nested collections recursively
-        raise StudyError(f"{where}: lists or mappings are nested too deeply to read (a study needs 5 levels: "
-                         "variants, a variant, its env, current)") from None
 
 
 def parse_study(data: Any, where: str = "study") -> Study:
@@ -340,10 +334,9 @@ def _variant(entry: Any, where: str, label: str | None = None, swept: tuple[str,
                    env=tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in env.items())), swept=swept)
 
 
-def variant_from_overrides(overrides: Mapping[str, Any], label: str, where: str | None = None) -> Variant:
+def variant_from_overrides(overrides: Mapping[str, Any], label: str, where: str) -> Variant:
     """A variant back from :meth:`Variant.overrides` (what a record's ``replay`` carries), validated;
-    ``where`` names it in errors (default ``variant 'label'``)."""
-    where = f"variant {label!r}" if where is None else where
+    ``where`` names it in errors (the record and its field)."""
     if not isinstance(overrides, Mapping):
         raise StudyError(f"{where}: variant overrides must be a mapping, got {describe_value(overrides)}")
     return _variant({"name": label, **overrides}, where)

@@ -20,7 +20,7 @@ import yaml
 from dogwalk_env.scenarios.fields import ScenarioError, _describe, _key_text, _short
 from dogwalk_env.scenarios.schema import Scenario
 
-__all__ = ["MAX_FILE_BYTES", "YAML_SUFFIXES", "StrictLoader", "from_yaml", "load", "names"]
+__all__ = ["MAX_FILE_BYTES", "YAML_SUFFIXES", "from_yaml", "load", "names", "parse_yaml"]
 
 # Built-in scenario names, in the order the paper presents them (Section VI).
 _BUILTIN_NAMES: Final[tuple[str, ...]] = ("empty", "case1", "case2", "case3", "obscured_tank")
@@ -75,8 +75,6 @@ def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool
 
 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-#: The strict loader under a public name, for the other YAML files the package reads (study specs).
-StrictLoader = _StrictLoader
 
 
 def _mark(mark: yaml.Mark | None) -> str:
@@ -96,8 +94,10 @@ def _yaml_message(err: yaml.YAMLError, text: str) -> str:
     return " ".join(str(err).split())
 
 
-def _parse(text: str) -> object:
-    """The YAML document in ``text``, or a ScenarioError (source not yet set) for anything that fails."""
+def parse_yaml(text: str, levels: str = "a scenario needs 3 levels") -> object:
+    """The YAML document in ``text``, read strictly (a repeated key is refused, not silently dropped), or a
+    one-line ScenarioError (source not yet set) for anything that fails; ``levels`` says how deep the
+    caller's documents nest (the study files read theirs here too)."""
     try:
         return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 -- a SafeLoader subclass
     except ScenarioError:
@@ -106,7 +106,7 @@ def _parse(text: str) -> object:
         raise ScenarioError("<yaml>", f"not valid YAML: {_yaml_message(err, text)}") from None
     except RecursionError:  # PyYAML composes nested collections recursively
         raise ScenarioError(
-            "<yaml>", "lists or mappings are nested too deeply to read (a scenario needs 3 levels)"
+            "<yaml>", f"lists or mappings are nested too deeply to read ({levels})"
         ) from None
     except Exception as err:  # noqa: BLE001 -- whatever else PyYAML lets through: still a content error
         raise ScenarioError("<yaml>", f"not valid YAML: {type(err).__name__}: {_short(str(err))}") from None
@@ -132,7 +132,7 @@ def _decode(raw: bytes) -> str:
 
 def _from_text(text: str, source: str) -> Scenario:
     try:
-        data = _parse(text)
+        data = parse_yaml(text)
     except ScenarioError as err:
         raise err.from_source(source) from None
     return Scenario.from_dict(data, source=source)

@@ -235,6 +235,15 @@ def test_evaluate_plots_every_failure(short_yaml: str, tmp_path: Path) -> None:
     assert sorted(p.name for p in first.iterdir()) == ["short.png"]  # the default stays cheap: episode 0
 
 
+def test_evaluate_plots_no_failures_makes_no_folder(short_yaml: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "plots"
+    monkeypatch.setattr(plotting, "episodes_to_plot", lambda episodes, which: {})  # as if every episode succeeded
+    assert cli.main(["evaluate", "--policy", "random", "--scenario", short_yaml, "--episodes", "1", "--plots",
+                     str(out), "--plots-episodes", "failures"]) == 0
+    assert "no episodes to plot" in capsys.readouterr().err and not out.exists()
+
+
 def test_plot_selection() -> None:
     recs = [{"policy": p, "scenario": "s", "episode": i, "success": ok}
             for p, i, ok in (("a", 0, True), ("b", 0, True), ("a", 1, False), ("b", 1, True), ("a", 2, True),

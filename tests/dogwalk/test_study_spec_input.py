@@ -56,7 +56,8 @@ def _load(tmp_path: Path, text: str) -> tuple[Path, str]:
     # the loader: a repeated key at any depth, nesting too deep to read
     (HEAD + "variants: [{}]\nvariants: [{name: b}]\n", ["duplicate key 'variants' (line 3)"]),
     (HEAD + "variants: [{name: a, name: b}]\n", ["duplicate key 'name' (line 2)"]),
-    (HEAD + "variants: " + "[" * 5000 + "]" * 5000 + "\n", ["nested too deeply"]),
+    (HEAD + "variants: " + "[" * 5000 + "]" * 5000 + "\n", ["nested too deeply", "a study needs 5 levels"]),
+    (HEAD + "variants: [{name: a}\n", ["not valid YAML", "line 3"]),  # the scenario files' reader, its lines
 ])
 def test_bad_study_files_are_one_line_naming_the_field(tmp_path: Path, text: str, needles: list[str]) -> None:
     path, msg = _load(tmp_path, text)

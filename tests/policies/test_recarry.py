@@ -161,3 +161,4 @@ def test_the_controller_moves_each_point_by_the_estimates_change_times_its_age()
 def test_the_config_field_is_a_bool() -> None:
     with pytest.raises(ValueError, match="current_recarry must be True or False"):
         DogWalkingConfig(current_recarry=1)
+    assert DogWalkingConfig(current_recarry=np.bool_(False)).current_recarry == np.False_  # as EnvConfig's flags
