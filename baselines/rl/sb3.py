@@ -237,11 +237,17 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float, partner: Polic
     from stable_baselines3.common.callbacks import BaseCallback
 
     class _Tracker(BaseCallback):
-        """Periodic held-out evaluation, checkpoints, the CSV curve and a tqdm bar on a terminal."""
+        """Periodic held-out evaluation, checkpoints, the CSV curve and a tqdm bar on a terminal.
+
+        SB3 calls ``_on_step`` while it collects a rollout, before that rollout's update, so a checkpoint
+        taken there would hold the weights from before the update (and a resume from it would lose that
+        rollout). Reaching ``eval_every`` only marks a checkpoint due; it is taken when the next rollout
+        starts, after the update, or by :func:`train` after the last one."""
 
         def __init__(self) -> None:
             super().__init__()
             self.next_eval = 0
+            self.due = False
             self.last_checkpoint = -1
             self.start = time.perf_counter()
             self.bar: Any = None
@@ -258,11 +264,17 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float, partner: Polic
                 self.bar.n = self.num_timesteps
                 self.bar.refresh()
             if self.num_timesteps >= self.next_eval:
-                self.next_eval += config.eval_every
-                self.checkpoint()
+                while self.next_eval <= self.num_timesteps:
+                    self.next_eval += config.eval_every
+                self.due = True
             return True
 
+        def _on_rollout_start(self) -> None:  # the previous rollout's update is done
+            if self.due:
+                self.checkpoint()
+
         def checkpoint(self) -> None:
+            self.due = False
             if self.num_timesteps == self.last_checkpoint:
                 return
             self.last_checkpoint = self.num_timesteps
@@ -286,6 +298,14 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float, partner: Polic
                 self.bar.close()
 
     return _Tracker()
+
+
+def check_resume_total(timesteps: int, trained: int, out: Path) -> None:
+    """ValueError unless a resume's new total ``timesteps`` is above the ``trained`` steps of its last
+    checkpoint: with nothing left to train the run folder is left as it is (its config, curve, model)."""
+    if timesteps <= trained:
+        raise ValueError(f"cannot resume: --timesteps is the new total and must be above the {trained} steps "
+                         f"{out} has trained, got {timesteps}")
 
 
 def saved_config(run_dir: str | Path) -> TrainConfig:
@@ -319,6 +339,7 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
         checkpoints = sorted((out / "checkpoints").glob("step_*.zip"), key=lambda p: int(p.stem.split("_")[1]))
         if not checkpoints:
             raise FileNotFoundError(f"cannot resume: no checkpoints in {out / 'checkpoints'}")
+        check_resume_total(config.timesteps, int(checkpoints[-1].stem.split("_")[1]), out)
     else:
         if config is None:
             config = TrainConfig()
@@ -357,7 +378,7 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
         model.learn(total_timesteps=remaining, callback=tracker, reset_num_timesteps=False)
     tracker.init_callback(model)
     tracker.num_timesteps = model.num_timesteps
-    tracker.checkpoint()  # final evaluation and model.zip (skipped if the last step was just checkpointed)
+    tracker.checkpoint()  # final evaluation and model.zip, after the last update (a due checkpoint is this one)
     venv.close()
     plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
     return out

@@ -46,6 +46,7 @@ from dogwalk_baselines.rl.sb3 import (
     LEGACY_PRESET,
     JsonConfig,
     check_new_out,
+    check_resume_total,
     held_out_tanks,
     plot_learning_curve,
 )
@@ -235,6 +236,7 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         done = checkpoints(out)
         if not done:
             raise FileNotFoundError(f"cannot resume: no checkpoints in {out / 'checkpoints'}")
+        check_resume_total(config.timesteps, int(done[-1].name.split("_")[1]), out)
     else:
         config = config if config is not None else TeamTrainConfig()
         out = Path(config.out)

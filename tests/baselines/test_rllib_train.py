@@ -74,6 +74,10 @@ def test_train_resume_evaluate_in_process(algo: str, tmp_path: Path) -> None:
     _check_run(out, algo, [2048])
     assert main(["train", "--resume", str(out), "--timesteps", "4096"]) == 0  # the saved config; new total
     _check_run(out, algo, [2048, 4096])
+    config = (out / "config.json").read_bytes()
+    assert main(["train", "--resume", str(out), "--timesteps", "4096"]) == 1  # nothing left to train: refused
+    assert (out / "config.json").read_bytes() == config
+    _check_run(out, algo, [2048, 4096])
     spec = registry.get(str(out))
     assert spec.compiled_batch and spec.name == f"{algo}:{out}"
     assert parse_team(f"{out}:auv") == (str(out), ("auv",), "dog_walking")

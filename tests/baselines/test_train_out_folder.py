@@ -100,6 +100,31 @@ def test_resume_continues_the_run_in_its_own_folder(run: Path) -> None:
     assert [p.name for p in run.rglob(".*")] == []  # no temporary files left beside the outputs
 
 
+def test_checkpoints_hold_their_rollouts_update(run: Path) -> None:
+    """The checkpoint at a rollout's end is taken after that rollout's update, and a resume goes on from it."""
+    ppo = pytest.importorskip("stable_baselines3").PPO
+    epochs = ppo.load(run / "model.zip", device="cpu").n_epochs
+    assert ppo.load(run / "checkpoints" / "step_32.zip", device="cpu")._n_updates == epochs  # one rollout: one update
+    assert ppo.load(run / "model.zip", device="cpu")._n_updates == epochs
+    train(TrainConfig(timesteps=64), resume=run)
+    for name in ("checkpoints/step_64.zip", "model.zip"):
+        assert ppo.load(run / name, device="cpu")._n_updates == 2 * epochs, name
+
+
+@pytest.mark.parametrize("total", [32, 16])
+def test_resume_to_a_total_already_trained_is_refused_and_changes_nothing(run: Path, total: int,
+                                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    from dogwalk.cli import main
+
+    before = _snapshot(run)
+    with pytest.raises(ValueError, match=rf"must be above the 32 steps {re.escape(str(run))} has trained, got {total}"):
+        train(TrainConfig(timesteps=total), resume=run)
+    assert main(["train", "--resume", str(run), "--timesteps", str(total)]) == 1
+    err = capsys.readouterr().err
+    assert "--timesteps is the new total" in err and "Traceback" not in err and err.count("\n") == 1, err
+    assert _snapshot(run) == before  # config.json keeps its total, the curve gains no row
+
+
 def test_write_whole_keeps_the_old_file_when_the_write_fails(tmp_path: Path) -> None:
     target = tmp_path / "model.zip"
     target.write_bytes(b"old")
