@@ -22,7 +22,7 @@ from dogwalk_env.checks import check_flag
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
-from dogwalk_env.env import DogWalkParallelEnv, check_seed, make_physics, make_scene
+from dogwalk_env.env import DogWalkParallelEnv, check_scenario_name, check_seed, make_physics, make_scene
 from dogwalk_env.layout import (
     ACTION_DOFS,
     AGENTS,
@@ -66,6 +66,13 @@ def tank_seed(seed: int | None, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed, spawn_key=(index,))
 
 
+
+def _named(scenario: Any) -> Any:
+    """``scenario``, a string checked first against every form the env takes (the single env's message)."""
+    if isinstance(scenario, str):
+        check_scenario_name(scenario)
+    return scenario
+
 class BatchedDogWalkEnv:
     """N independent dog-walking tanks stepped per call; arrays shaped ``[N, ...]`` per agent.
 
@@ -90,7 +97,7 @@ class BatchedDogWalkEnv:
     | ``clearance``, ``wall_clearance`` | {agent: [N]} | hull distances (m) |
     | ``final_obs`` | {agent: [N, obs_dim]} | step only: the last observation of the episode that ended |
     | ``final_info`` | dict as above | step only: that step's infos (before the reset) |
-    | ``_final_obs`` | [N] bool | step only: which tanks ended this step (rows valid there) |
+    | ``_final_obs``, ``_final_info`` | [N] bool | step only: which tanks ended this step (rows valid there; one mask, under both of Gymnasium's names) |
 
     ## Auto-reset (Gymnasium's same-step convention)
     A tank whose episode ended in a step is reset inside that same step: the returned ``obs`` row is
@@ -157,11 +164,14 @@ class BatchedDogWalkEnv:
         if isinstance(scenario, (list, tuple)):
             if len(scenario) != self.n_envs:
                 raise ValueError(f"scenario list must have n_envs = {self.n_envs} entries, got {len(scenario)}")
-            scenarios = [load(s) for s in scenario]
+            if "random" in [s for s in scenario if isinstance(s, str)]:
+                raise ValueError("scenario list entries are built-in names, YAML paths or Scenarios; 'random' is "
+                                 "for the whole batch: scenario='random'")
+            scenarios = [load(_named(s)) for s in scenario]
         elif self._random:
             scenarios = []
         else:
-            scenarios = [load(scenario)] * self.n_envs
+            scenarios = [load(_named(scenario))] * self.n_envs
         # The single env validates the options and defines the spaces (the same objects every call).
         self._proto = DogWalkParallelEnv(
             scenario="random" if self._random else scenarios[0], control=control, sensor_noise=sensor_noise,
@@ -371,6 +381,7 @@ class BatchedDogWalkEnv:
         infos["final_info"] = self._infos(final)
         # Tanks that ended in this step (without auto-reset, not those frozen before it).
         infos["_final_obs"] = done if self.auto_reset else done & (before.ended == OUTCOME_RUNNING)
+        infos["_final_info"] = infos["_final_obs"].copy()  # Gymnasium's vector envs give both masks
         return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
             {"asv": truncated, "auv": truncated.copy()}, infos
 

@@ -3,9 +3,15 @@ models (:mod:`dogwalk_env.physics.vehicles`), which config itself imports: a lea
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+from typing import Any, TypeVar
+
 import numpy as np
 
-__all__ = ["check_choice", "check_flag"]
+__all__ = ["check_choice", "check_flag", "named_fields"]
+
+_C = TypeVar("_C")
 
 
 def check_choice(name: str, value: object, choices: tuple[str, ...]) -> None:
@@ -18,3 +24,21 @@ def check_flag(name: str, value: object) -> None:
     """ValueError naming ``name`` unless ``value`` is a bool (``bool("no")`` is True: refuse, not guess)."""
     if not isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{name} must be True or False, got {value!r}")
+
+
+def named_fields(cls: type[_C]) -> type[_C]:
+    """A keyword-only dataclass whose constructor names a misspelt field and lists the allowed ones
+    (a TypeError, as the dataclass's own, but ``EnvConfig(presett=...)`` then says what ``preset`` is)."""
+    init = cls.__init__
+    allowed = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+
+    @functools.wraps(init)
+    def checked_init(self: Any, **kwargs: Any) -> None:
+        unknown = [k for k in kwargs if k not in allowed]
+        if unknown:
+            raise TypeError(f"unknown {cls.__name__} field(s) {', '.join(map(repr, unknown))}; allowed: "
+                            f"{', '.join(allowed)}")
+        init(self, **kwargs)
+
+    cls.__init__ = checked_init  # type: ignore[method-assign]
+    return cls

@@ -13,7 +13,7 @@ from typing import Any, Final
 import numpy as np
 
 from dogwalk_env import honest, sensors
-from dogwalk_env.checks import check_choice, check_flag
+from dogwalk_env.checks import check_choice, check_flag, named_fields
 from dogwalk_env.physics.vehicles import THRUST_CURVES
 from dogwalk_env.layout import (
     CAMERA_FRAMES,
@@ -75,6 +75,7 @@ def check_number(
         raise ValueError(f"{name} must be {'<' if hi_open else '<='} {hi}, got {value!r}")
 
 
+@named_fields
 @dataclass(frozen=True, kw_only=True)
 class EnvConfig:
     """Simulator, sensor and reward parameters (SI units unless the name says otherwise).

@@ -6,6 +6,7 @@ import math
 import textwrap
 from collections import deque
 from collections.abc import Mapping
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Final
 
@@ -48,13 +49,29 @@ from dogwalk_env.layout import (
 )
 from dogwalk_env.physics import MODE_VELOCITY, MODE_WRENCH, VehicleModel, bluerov2_heavy, mallard, pack
 from dogwalk_env.physics.actuation import MODE_VELOCITY_HONEST, MODE_VELOCITY_HONEST_DVL
-from dogwalk_env.scenarios import Scenario, load, random_scenario
+from dogwalk_env.scenarios import Scenario, ScenarioError, load, names, random_scenario
+from dogwalk_env.scenarios.files import YAML_SUFFIXES
 
 __all__ = ["ACTION_DOFS", "AGENTS", "CONTROL_MODES", "OUTCOMES", "PITCH_LIMIT", "DogWalkParallelEnv", "PhysicsError",
            "check_seed", "make_physics", "make_scene"]
 
 CONTROL_MODES: Final[Mapping[str, int]] = MappingProxyType({"velocity": MODE_VELOCITY, "wrench": MODE_WRENCH})
 _FIELDS: Final[Mapping[str, Mapping[str, slice]]] = MappingProxyType({a: OBSERVATIONS[a].slices for a in AGENTS})
+
+
+
+def check_scenario_name(value: str) -> None:
+    """ScenarioError naming every form the env takes, for a string that is none of them (a built-in
+    name, a .yaml/.yml path, "random"); the CLI's random families (``random:1+current``) are named with
+    their env equivalent."""
+    if value in names() or Path(value).suffix.lower() in YAML_SUFFIXES:
+        return
+    forms = (f"a built-in name ({', '.join(names())}), a path to a {'/'.join(YAML_SUFFIXES)} file, 'random' (a new "
+             "random tank at every reset; random_obstacles=(MIN, MAX) sets its obstacles) or a Scenario")
+    if value.startswith("random"):
+        raise ScenarioError("scenario", f"{value!r} is a dogwalk CLI family, not an env scenario: the env takes {forms}; "
+                            "dogwalk.families.scenario_for(family, seed, i) builds that family's tank i as a Scenario")
+    raise ScenarioError("scenario", f"unknown scenario {value!r}: give {forms}")
 
 
 class PhysicsError(RuntimeError):
@@ -197,6 +214,8 @@ class DogWalkParallelEnv(ParallelEnv):
         self.terminate_on_formation_break = bool(terminate_on_formation_break)
         self.render_mode = render_mode
         self._random_scenarios = isinstance(scenario, str) and scenario == "random"
+        if isinstance(scenario, str) and not self._random_scenarios:
+            check_scenario_name(scenario)
         self.scenario: Scenario = (
             random_scenario(0, n_obstacles=self.config.random_obstacles) if self._random_scenarios else load(scenario)
         )

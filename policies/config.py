@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, Final
 
-from dogwalk_env.checks import check_flag
+from dogwalk_env.checks import check_flag, named_fields
 from dogwalk_env.config import check_number
 
 #: Readings of the weighting mechanism (docs/paper.md R6).
@@ -22,6 +22,7 @@ WEIGHTING_MODES: Final[tuple[str, ...]] = ("window", "counter")
 MAX_MEMORY_POINTS: Final[int] = 24
 
 
+@named_fields
 @dataclass(frozen=True, kw_only=True)
 class DogWalkingConfig:
     """Every parameter of the controllers. Units: s, m, rad; commands normalised to [-1, 1].

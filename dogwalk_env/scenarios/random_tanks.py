@@ -51,8 +51,10 @@ def _generator(seed: int | np.random.Generator) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
     if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        if seed < 0:  # numpy's own message would not say which argument
+            raise ValueError(f"seed must be a non-negative int or a numpy Generator, got {int(seed)}")
         return np.random.default_rng(int(seed))
-    raise TypeError(f"seed must be an int or a numpy Generator, got {_describe(seed)}")
+    raise TypeError(f"seed must be a non-negative int or a numpy Generator, got {_describe(seed)}")
 
 
 def random_current(seed: int | np.random.Generator,

@@ -236,6 +236,7 @@ def test_reset_seeds_equals_single_envs_over_full_episodes(scenario):
                     _assert_rows_equal(obs, infos, i, o, info)
                     assert rew["asv"][i] == r["asv"] and term["asv"][i] == te["asv"] and tr["asv"] == trunc["asv"][i]
                     assert bool(infos["_final_obs"][i]) == (not env.agents)
+                    assert bool(infos["_final_info"][i]) == (not env.agents)  # Gymnasium's second mask
                     if not env.agents:
                         assert infos["outcome"][i] == dogwalk_env.OUTCOMES.index(env.outcome)
                         last[i] = (o, info, te["asv"], tr["asv"])

@@ -331,6 +331,38 @@ def test_a_wrong_type_is_refused_naming_the_argument(kwargs: dict, needle: str) 
     assert needle in str(info.value) and len(str(info.value).splitlines()) == 1
 
 
+@pytest.mark.parametrize(("scenario", "needles"), [
+    ("case4", ["unknown scenario 'case4'", "case1", ".yaml/.yml file", "'random'", "random_obstacles", "a Scenario"]),
+    ("random:1", ["'random:1' is a dogwalk CLI family", "'random'", "random_obstacles=(MIN, MAX)",
+                  "dogwalk.families.scenario_for"]),
+    ("random+current", ["'random+current' is a dogwalk CLI family"]),
+])
+def test_an_unknown_scenario_names_every_form_the_env_takes(scenario: str, needles: list[str]) -> None:
+    from dogwalk_env.batched import BatchedDogWalkEnv
+
+    for make in (lambda: dogwalk_env.parallel_env(scenario=scenario), lambda: BatchedDogWalkEnv(2, scenario=scenario),
+                 lambda: BatchedDogWalkEnv(2, scenario=["case1", scenario])):
+        with pytest.raises(dogwalk_env.ScenarioError) as info:
+            make()
+        assert len(str(info.value).splitlines()) == 1
+        for needle in needles:
+            assert needle in str(info.value), (needle, str(info.value))
+    with pytest.raises(ValueError, match="'random' is for the whole batch: scenario='random'"):
+        BatchedDogWalkEnv(2, scenario=["case1", "random"])
+
+
+def test_a_misspelt_config_field_is_named_with_the_allowed_ones() -> None:
+    from dogwalk_policies.config import DogWalkingConfig
+
+    with pytest.raises(TypeError, match=r"^unknown EnvConfig field\(s\) 'presett'; allowed: dt, .*preset"):
+        dogwalk_env.EnvConfig(presett="ideal")
+    with pytest.raises(TypeError, match=r"^unknown EnvConfig field\(s\) 'nope'"):
+        dogwalk_env.EnvConfig().replace(nope=1)
+    with pytest.raises(TypeError, match=r"^unknown DogWalkingConfig field\(s\) 'd_saf'; allowed: .*d_safe"):
+        DogWalkingConfig(d_saf=1.0)
+    assert dogwalk_env.EnvConfig(preset="ideal").replace(dvl=True).dvl  # the fields themselves still pass
+
+
 @pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
 def test_reset_names_a_bad_seed_and_keeps_the_episode(seed: object) -> None:
     env = dogwalk_env.parallel_env()

@@ -660,6 +660,9 @@ def test_random_current_is_horizontal_bounded_and_seeded() -> None:
             random_current(3, bad)  # type: ignore[arg-type]
     with pytest.raises(TypeError):
         random_current(1.5)  # type: ignore[arg-type]
+    for draw in (random_current, random_scenario):  # numpy's own message would not name the seed
+        with pytest.raises(ValueError, match=r"^seed must be a non-negative int or a numpy Generator, got -1$"):
+            draw(-1)
 
 
 def test_random_gives_up_with_runtime_error(monkeypatch: pytest.MonkeyPatch) -> None:
