@@ -21,9 +21,11 @@ stands for its folder.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
-from collections.abc import Mapping, Sequence
+import logging
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -109,6 +111,25 @@ def module_dir(checkpoint: str | Path, agent: str) -> Path:
 
 
 @functools.lru_cache(maxsize=8)
+class _RLModuleConfigNotice(logging.Filter):
+    """Drops RLlib's notice that ``RLModule(config=...)`` is deprecated: RLModule's own constructor builds
+    that config (ray 2.60), so every load printed it although nothing here uses it."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "RLModule(config=[RLModuleConfig object])" not in record.getMessage()
+
+
+@contextlib.contextmanager
+def _quiet_rlmodule_config() -> Iterator[None]:
+    log = logging.getLogger("ray._common.deprecation")
+    notice = _RLModuleConfigNotice()
+    log.addFilter(notice)
+    try:
+        yield
+    finally:
+        log.removeFilter(notice)
+
+
 def load_team(run_dir: str, checkpoint: str | None = None) -> LearnedTeam:
     """The modules of ``run_dir``'s chosen checkpoint (``team.json``'s, or ``checkpoint``), loaded once."""
     meta = read_meta(run_dir)
@@ -121,7 +142,8 @@ def load_team(run_dir: str, checkpoint: str | None = None) -> LearnedTeam:
         path = module_dir(ckpt, a)
         if not path.is_dir():
             raise FileNotFoundError(f"no module of {a} in checkpoint {ckpt} (looked for {path})")
-        module = RLModule.from_checkpoint(str(path.resolve()))  # RLlib takes absolute paths (or URIs)
+        with _quiet_rlmodule_config():
+            module = RLModule.from_checkpoint(str(path.resolve()))  # RLlib takes absolute paths (or URIs)
         module.eval()
         modules[a] = module
     bounds = {a: (np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64))

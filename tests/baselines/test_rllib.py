@@ -272,3 +272,26 @@ def test_shipped_team_loads_and_crosses_case1() -> None:
     for partner in ("learned_auv", "learned_team"):  # a learned partner would bring its own partner along
         with pytest.raises(registry.UnknownPolicyError, match="must be a scripted policy"):
             registry.get(f"learned_team:auv:{partner}")
+
+
+def test_loading_the_team_prints_no_rllib_notice_of_its_own(caplog: pytest.LogCaptureFixture) -> None:
+    """RLModule's constructor builds the config it calls deprecated (ray 2.60): its notice would be one
+    more line on every evaluate and show. The notice is logged once per process, so it is reset first,
+    and shown to come from a plain from_checkpoint, so that this test can fail."""
+    import logging
+
+    from ray.rllib.core.rl_module.rl_module import RLModule
+    from ray.util import debug
+
+    from dogwalk_policies.learned_team import SHIPPED, load_team, module_dir, read_meta
+
+    key = "RLModule(config=[RLModuleConfig object])"
+    run = SHIPPED["learned_team"]
+    with caplog.at_level(logging.WARNING, logger="ray"):
+        debug._logged.discard(key)
+        RLModule.from_checkpoint(str(module_dir(run / read_meta(str(run))["checkpoint"], "auv").resolve()))
+        assert any(key in r.getMessage() for r in caplog.records)
+        caplog.clear()
+        debug._logged.discard(key)
+        load_team(str(run))
+    assert not [r.getMessage() for r in caplog.records if key in r.getMessage()]
