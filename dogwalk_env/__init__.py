@@ -114,7 +114,9 @@ def parallel_env(
         random tank is 2.5 m deep), so its normalised readings mean the same in all of them. To keep metres
         across tanks, normalise with the training env's bounds (``normalize_observation(raw, low, high -
         low)`` with the training ``observation_space``'s ``low``/``high``); readings outside them clip
-        to +-1.
+        to +-1. A batched env whose tanks differ in size declares the Box that spans them all (every row
+        lies in it) and gives each tank's own bounds with ``tank_observation_bounds(agent)``; its VecEnv
+        and a learned policy in it normalise each tank with its own, as in that tank's single env.
 
     Raises:
         TypeError: an unknown keyword (the message lists the ``EnvConfig`` fields).

@@ -48,6 +48,7 @@ from dogwalk_env.layout import (
     X_AUV_VEL,
     X_CLEARANCE,
     X_WALL_CLEARANCE,
+    observation_bounds,
 )
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 
@@ -201,11 +202,36 @@ class BatchedDogWalkEnv:
                 self._write_scenario(i, s, sc)
             self.scenarios[i] = sc
         self._tanks: Tanks | None = None  # every tank's state between calls, after the first reset()
+        # Position-like bounds depend on the tank's size (layout.observation_bounds): each tank's are its
+        # single env's; random tanks share the default tank. Where the sizes differ, the declared space
+        # spans them all, so that every row lies in it.
+        tanks = [sc.tank for sc in scenarios] if scenarios else [self._proto.scenario.tank]
+        self._bounds = {a: tuple(np.stack([observation_bounds(a, self.config, t)[j] for t in tanks])
+                                 for j in (0, 1)) for a in AGENTS}
+        self._mixed = any(bool((lo != lo[0]).any() or (hi != hi[0]).any()) for lo, hi in self._bounds.values())
+        self._spaces = {a: spaces.Box(self._bounds[a][0].min(axis=0), self._bounds[a][1].max(axis=0),
+                                      dtype=np.float32) if self._mixed else self._proto.observation_space(a)
+                        for a in AGENTS}
 
     # ------------------------------------------------------------------------------------- spaces
     def observation_space(self, agent: str) -> spaces.Box:
-        """One tank's observation space of ``agent`` (the single env's)."""
-        return self._proto.observation_space(agent)
+        """The observation space of ``agent`` in every tank: the single env's, or, when the tanks differ
+        in size, the Box that spans theirs (:meth:`tank_observation_bounds` gives each tank's own)."""
+        self._proto.observation_space(agent)  # the single env's check of the name
+        return self._spaces[agent]
+
+    def tank_observation_bounds(self, agent: str) -> tuple[np.ndarray, np.ndarray]:
+        """Each tank's observation bounds of ``agent``, float32 (low, high) of shape [N, obs_dim]: row i
+        is the single env's of tank i (what a learned policy there normalises with)."""
+        self._proto.observation_space(agent)
+        lo, hi = self._bounds[agent]
+        n = self.n_envs
+        return (np.broadcast_to(lo, (n, lo.shape[1])).copy(), np.broadcast_to(hi, (n, hi.shape[1])).copy())
+
+    @property
+    def tanks_differ(self) -> bool:
+        """Whether the tanks differ in size (then their observation bounds differ)."""
+        return self._mixed
 
     def action_space(self, agent: str) -> spaces.Box:
         """One tank's action space of ``agent`` (the single env's)."""

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
+from gymnasium import spaces
 
 from dogwalk_policies.base import ControllerRecord, MultiAgentPolicy, RandomController
 
@@ -68,7 +69,28 @@ class PolicySpec:
         n = int(n_envs if n_envs is not None else env.n_envs)
         if self.batched is not None:
             return self.batched(env, n)
+        if getattr(env, "tanks_differ", False):  # each copy sees its own tank's spaces, as in its own env
+            bounds = {a: env.tank_observation_bounds(a) for a in env.possible_agents}
+            views = [TankView(env, {a: spaces.Box(lo[i], hi[i], dtype=np.float32) for a, (lo, hi) in bounds.items()})
+                     for i in range(n)]
+            return PerTankPolicy([self.single(view) for view in views], name=self.name)
         return PerTankPolicy([self.single(env) for _ in range(n)], name=self.name)
+
+
+class TankView:
+    """One tank of a batched env as a single env's factory sees it: the batched env's attributes, with
+    that tank's observation spaces (its own bounds where the batch's tanks differ in size)."""
+
+    def __init__(self, env: Any, observation_spaces: Mapping[str, Any]) -> None:
+        self._env = env
+        self._spaces = dict(observation_spaces)
+
+    def observation_space(self, agent: str) -> Any:
+        self._env.observation_space(agent)  # the batched env's check of the name
+        return self._spaces[agent]
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._env, name)
 
     @property
     def compiled_batch(self) -> bool:

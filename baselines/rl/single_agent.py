@@ -88,7 +88,9 @@ class SingleAgentEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         obs, infos = self.par_env.reset(seed=seed, options=options)
-        self.partner.reset(seed)
+        # Unseeded resets draw the partner's seed from the env's generator, so a random partner stays
+        # reproducible over a run seeded once (Gymnasium's convention; SB3's auto-resets pass no seed).
+        self.partner.reset(seed if seed is not None else int(self.np_random.integers(2**63)))
         self._partner_obs = obs[self.partner_agent]
         return self._obs(obs[self.agent]), infos[self.agent]
 
@@ -125,7 +127,7 @@ def register_envs() -> None:
     no-op). Gymnasium 1.x has no plugin entry points: an id from outside Gymnasium is registered by
     importing its module, e.g. through ``gymnasium.make("<module>:<id>")``."""
     if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point=SingleAgentEnv)
+        gym.register(id=ENV_ID, entry_point=f"{__name__}:SingleAgentEnv")  # a string: the spec serialises
 
 
 register_envs()

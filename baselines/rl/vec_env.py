@@ -69,8 +69,11 @@ class DogWalkVecEnv(VecEnv):
         self._partner_dim = self.batched.action_space(self.partner_agent).shape[0]
         self.normalize_observations = bool(normalize_observations)
         raw = self.batched.observation_space(learner)
-        self._lo = raw.low.astype(np.float64)
-        self._span = (raw.high - raw.low).astype(np.float64)
+        # Each tank from its own bounds ([N, dim] rows where the tanks differ in size), as SingleAgentEnv
+        # and a learned policy in that tank's own env normalise it.
+        lo, hi = self.batched.tank_observation_bounds(learner) if self.batched.tanks_differ else (raw.low, raw.high)
+        self._lo = lo.astype(np.float64)
+        self._span = (hi - lo).astype(np.float64)
         obs_space = spaces.Box(-1.0, 1.0, raw.shape, dtype=np.float32) if self.normalize_observations else raw
         self.render_mode = None
         super().__init__(n_envs, obs_space, self.batched.action_space(learner))
@@ -161,11 +164,22 @@ class DogWalkVecEnv(VecEnv):
         value = getattr(self.batched, attr_name)
         return [value for _ in self._indices(indices)]
 
+    def _every_tank(self, call: str, indices: VecEnvIndices) -> None:
+        """ValueError unless ``indices`` name every tank: they share one engine, so a change to some of
+        them would reach them all."""
+        if sorted(set(self._indices(indices))) != list(range(self.num_envs)):
+            raise ValueError(f"DogWalkVecEnv.{call} acts on the batched env that all {self.num_envs} tanks share; "
+                             f"pass indices=None (every tank), got {indices!r}")
+
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set the batched env's attribute (for every tank: they share one object)."""
+        self._every_tank("set_attr", indices)
         setattr(self.batched, attr_name, value)
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
                    **method_kwargs: Any) -> list[Any]:
+        """Call the batched env's method once (for every tank: they share one object); its result per index."""
+        self._every_tank("env_method", indices)
         result = getattr(self.batched, method_name)(*method_args, **method_kwargs)
         return [result for _ in self._indices(indices)]
 

@@ -113,6 +113,48 @@ def test_gymnasium_make_single_agent_view(capsys):
     assert ENV_ID in capsys.readouterr().out
 
 
+def test_the_registered_spec_serialises_and_remakes():
+    spec = gymnasium.spec(ENV_ID)
+    assert isinstance(spec.entry_point, str)  # a class there made to_json raise
+    again = gymnasium.envs.registration.EnvSpec.from_json(spec.to_json())
+    env = gymnasium.make(again, scenario="case1")
+    assert isinstance(env.unwrapped, SingleAgentEnv)
+    env.close()
+
+
+def test_a_random_partner_stays_reproducible_over_unseeded_resets():
+    """Seeded once, then reset without a seed (as SB3's auto-resets do): the second episode repeats too."""
+    from dogwalk_policies.spec import RANDOM
+
+    def run() -> np.ndarray:
+        env = SingleAgentEnv(agent="auv", partner=RANDOM, scenario="case1")
+        env.reset(seed=0)
+        rows = []
+        for _ in range(2):
+            for _ in range(15):
+                rows.append(env.step(np.zeros(6, np.float32))[0])
+            env.reset()
+        return np.array(rows)
+
+    first, second = run(), run()
+    np.testing.assert_array_equal(first, second)
+    assert not np.array_equal(first[:15], first[15:])  # the episodes differ: the partner's draws moved on
+
+
+def test_vec_env_attribute_calls_cover_every_tank():
+    from dogwalk_baselines.rl.vec_env import DogWalkVecEnv
+
+    venv = DogWalkVecEnv(3, learner="auv", scenario="case1")
+    venv.set_attr("probe", 3)
+    assert venv.get_attr("probe", indices=[1]) == [3]
+    assert venv.env_method("observation_fields", "auv", indices=[0, 1, 2])[2] == venv.batched.observation_fields("auv")
+    for call in (lambda: venv.set_attr("probe", 4, indices=[1]), lambda: venv.env_method("reset", indices=0)):
+        with pytest.raises(ValueError, match="all 3 tanks share; pass indices=None"):
+            call()
+    assert venv.get_attr("probe") == [3, 3, 3]  # the refused call changed nothing
+    venv.close()
+
+
 def test_gymnasium_make_with_the_module_prefix():
     """Gymnasium 1.x's own habit for third-party ids: ``"module:Id"`` imports the module that registers."""
     env = gymnasium.make(f"dogwalk_baselines.rl.single_agent:{ENV_ID}", agent="asv", scenario="case1")

@@ -71,6 +71,36 @@ def test_vec_env_equals_single_envs_across_auto_resets(partner):
     assert min(resets) >= 2
 
 
+def test_vec_env_normalises_each_tank_with_its_own_bounds():
+    """Tanks of different sizes (the ASV's pose, waypoint and target bounds follow the tank): each row is
+    normalised as SingleAgentEnv in that tank would, not with tank 0's bounds (which saturated the 12 m tank)."""
+    tanks = [load("case1").replace(time_limit=3.0), load("obscured_tank").replace(time_limit=3.0)]
+    venv = DogWalkVecEnv(2, learner="asv", partner=DOG_WALKING, scenario=tanks)
+    venv.seed(3)
+    obs = venv.reset()
+    singles = [dogwalk_env.parallel_env(scenario=t) for t in tanks]
+    partners = [DOG_WALKING.make(e) for e in singles]
+    raw = [e.reset(seed=tank_seed(3, i))[0] for i, e in enumerate(singles)]
+    for p in partners:
+        p.reset(0)
+    bounds = [(e.observation_space("asv").low.astype(np.float64),
+               (e.observation_space("asv").high - e.observation_space("asv").low).astype(np.float64)) for e in singles]
+    assert not np.array_equal(bounds[0][1], bounds[1][1])
+    rng = np.random.default_rng(1)
+    for _ in range(40):  # past both tanks' ends and restarts
+        for i in range(2):
+            np.testing.assert_array_equal(obs[i], normalize_observation(raw[i]["asv"], *bounds[i]))
+        learner = rng.uniform(-0.5, 0.5, (2, 3)).astype(np.float32)
+        obs, _, dones, infos = venv.step(learner)
+        for i, (e, p) in enumerate(zip(singles, partners)):
+            raw[i] = e.step({"asv": learner[i], "auv": p.act({"auv": raw[i]["auv"]})["auv"]})[0]
+            if dones[i]:
+                np.testing.assert_array_equal(infos[i]["terminal_observation"],
+                                              normalize_observation(raw[i]["asv"], *bounds[i]))
+                raw[i] = e.reset()[0]
+                p.reset(0)
+
+
 def test_vec_env_conventions_and_ppo_smoke(tmp_path, monkeypatch):
     """SB3 conventions: a time-limit end is a truncation with the terminal observation; PPO learns on it."""
     from stable_baselines3 import PPO

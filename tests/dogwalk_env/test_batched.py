@@ -355,3 +355,31 @@ def test_a_diverging_tank_ends_alone_in_wrench_mode():
             assert np.all(infos["time"][hit] == 0.0)  # auto-reset: a new episode started
         assert np.all(np.isfinite(obs["auv"])) and np.all(np.isfinite(obs["asv"]))
     assert errors > 0  # the case happened (8 % of batch steps at N = 256 in the probe)
+
+
+def test_tanks_of_different_sizes_keep_every_row_in_the_declared_space() -> None:
+    """Position-like bounds follow the tank's size: the declared space spans the tanks', each tank's own
+    bounds are its single env's, and a policy built per tank (a learned one) sees its own tank's."""
+    from dogwalk_policies.spec import PolicySpec
+
+    names = ["case1", "obscured_tank"]  # 5 x 4 m and 12 x 6 m
+    batch = BatchedDogWalkEnv(2, scenario=names, seed=0)
+    singles = [dogwalk_env.parallel_env(scenario=s) for s in names]
+    same = BatchedDogWalkEnv(2, scenario="case1")
+    assert batch.tanks_differ and not same.tanks_differ
+    assert same.observation_space("asv") is same._proto.observation_space("asv")  # unchanged where the tanks agree
+    rng = np.random.default_rng(0)
+    for a in AGENTS:
+        lo, hi = batch.tank_observation_bounds(a)
+        for i, single in enumerate(singles):
+            np.testing.assert_array_equal(lo[i], single.observation_space(a).low)
+            np.testing.assert_array_equal(hi[i], single.observation_space(a).high)
+    obs, _ = batch.reset()
+    for _ in range(30):
+        for a in AGENTS:
+            assert all(batch.observation_space(a).contains(obs[a][i]) for i in range(2)), a
+        obs = batch.step(_random_actions(batch, rng, 1.0))[0]
+    seen = []  # the ASV space each per-tank copy is built with
+    PolicySpec("probe", lambda env: seen.append(env.observation_space("asv"))).make_batched(batch)
+    assert [s.high[0] for s in seen] == [singles[0].observation_space("asv").high[0],
+                                         singles[1].observation_space("asv").high[0]]
