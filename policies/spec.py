@@ -76,6 +76,11 @@ class PolicySpec:
             return PerTankPolicy([self.single(view) for view in views], name=self.name)
         return PerTankPolicy([self.single(env) for _ in range(n)], name=self.name)
 
+    @property
+    def compiled_batch(self) -> bool:
+        """Whether the batched form steps every tank in one compiled call."""
+        return self.batched is not None
+
 
 class TankView:
     """One tank of a batched env as a single env's factory sees it: the batched env's attributes, with
@@ -91,11 +96,6 @@ class TankView:
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._env, name)
-
-    @property
-    def compiled_batch(self) -> bool:
-        """Whether the batched form steps every tank in one compiled call."""
-        return self.batched is not None
 
 
 class PerTankPolicy:
