@@ -69,8 +69,8 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]] | N
 
     p = sub.add_parser("scenarios", help="list the built-in scenarios, or export a random tank as YAML",
                        description="List the built-in scenarios; with --export, write one tank as a YAML file.")
-    p.add_argument("--export", metavar="FAMILY", help="a random family (random, random:K, random:MIN-MAX) or a "
-                   "built-in name to write as YAML")
+    p.add_argument("--export", metavar="FAMILY", help="a random family (random, random:K, random:MIN-MAX, each "
+                   "with an optional +current or +current=SPEED), a built-in name or a YAML file to write as YAML")
     p.add_argument("--index", type=int_at_least(0), default=0, metavar="K",
                    help="tank K of the family (evaluate's episode K; default 0)")
     p.add_argument("--seed", type=int_at_least(0), default=0, metavar="S",
@@ -162,7 +162,8 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]] | N
                    help="training scenario(s), repeatable (default: random single-obstacle tanks)")
     p.add_argument("--obstacles", type=int_at_least(0), nargs=2, default=(1, 1), metavar=("MIN", "MAX"),
                    help="obstacles per random tank (default 1 1)")
-    p.add_argument("--timesteps", type=int_at_least(1), default=200_000, metavar="N", help="total steps")
+    p.add_argument("--timesteps", type=int_at_least(1), default=200_000, metavar="N",
+                   help="total steps (default 200000; with --resume the new total)")
     p.add_argument("--envs", type=int_at_least(1), default=None, metavar="K",
                    help="tanks stepped together by the batched engine (default 8; ippo/mappo: 64 per runner)")
     p.add_argument("--vec-env", choices=("batched", "subproc", "dummy"), default="batched",

@@ -4,7 +4,9 @@ Commands:
     dogwalk scenarios                 the built-in scenarios, one line each
     dogwalk evaluate [options]        policies x scenarios x episodes -> table, JSON, comparison plots
     dogwalk show --out FILE [opts]    one episode as a Figs. 5/6-like PNG/PDF/SVG, or a GIF/MP4 animation
-    dogwalk train --agent auv ...     train a learned agent with stable-baselines3 (the rl extra)
+    dogwalk study NAME|FILE [opts]    ablations and sweeps: variants x families -> table, JSON, CSV, figures
+    dogwalk train --agent auv ...     train a learned agent with stable-baselines3 (the rl extra), or both
+                                      robots with RLlib (--algo ippo|mappo)
 
 Bad input (option, policy, scenario name or file, output suffix) ends with one line on stderr naming the
 problem and exit status 1 (2 for a malformed command line, as argparse does). ``DOGWALK_DEBUG=1``
@@ -83,7 +85,7 @@ def _export_scenario(args: argparse.Namespace) -> int:
 def _cmd_study(args: argparse.Namespace) -> int:
     from dogwalk import study as study_pkg
     from dogwalk.study import report
-    from dogwalk.study.run import run_study
+    from dogwalk.study.run import StudyInterrupted, run_study
 
     study = study_pkg.load_study(args.spec).with_episodes(args.episodes, args.seed)
     for warning in filter(None, (v.preset_warning() for v in study.variants)):
@@ -98,9 +100,14 @@ def _cmd_study(args: argparse.Namespace) -> int:
     where = "locally" if args.ray is None else (f"on Ray at {args.ray}" if args.ray else "on Ray in this process")
     print(f"{study.name}: {len(study.variants)} variant(s) x {len(study.families)} family(ies) x {study.episodes} "
           f"episode(s) = {study.total_episodes} episodes, {where}", file=sys.stderr)
-    result = run_study(study, ray_address=args.ray or None, local_ray=args.ray == "")
+    with Interrupt() as interrupt:  # Ctrl-C stops between steps (raised inside a parallel kernel it crashed)
+        try:
+            result = run_study(study, ray_address=args.ray or None, local_ray=args.ray == "", cancel=interrupt)
+        except StudyInterrupted:
+            print(f"{PROG} study: interrupted; nothing was written to {out}", file=sys.stderr)
+            return 130
     rows = [{**r, "policy": r["variant"], "scenario": r["family"]} for r in result.summary]
-    print(stats.format_table(rows))
+    print(stats.format_table(rows, heads=("variant", "family")))
     paths = report.write_all(result, out, figures=not args.no_figures)
     print(f"wrote {len(paths)} file(s) to {out} in {result.meta['wall_s']:.1f} s", file=sys.stderr)
     return 0
@@ -247,6 +254,18 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    try:
+        return _train(args)
+    except KeyboardInterrupt:  # say where the run can go on from
+        folder = args.resume or args.out
+        kept = folder is not None and any(Path(folder, "checkpoints").glob("step_*"))
+        hint = f"; its checkpoints stay in {folder}: go on with {PROG} train --resume {folder} --timesteps N" \
+            if kept else ""
+        print(f"{PROG} train: interrupted{hint}", file=sys.stderr)
+        return _settled(130)
+
+
+def _train(args: argparse.Namespace) -> int:
     from dogwalk_baselines.rl import sb3
     from dogwalk_policies.learned import require_rl
     from dogwalk_policies.learned_team import is_team_run, require_rllib
@@ -273,10 +292,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         from dogwalk_baselines.rllib.train import TeamTrainConfig
         from dogwalk_baselines.rllib.train import train as train_team
 
-        scenarios = sb3.parse_scenarios(args.scenario)
-        for sc in scenarios:
-            if sc != families.RANDOM:
-                load(sc)
+        scenarios = _training_scenarios(args.scenario)
         config = TeamTrainConfig(
             algo=args.algo if args.algo in ("ippo", "mappo") else "mappo", scenarios=scenarios,
             n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs or 64, runners=args.runners,
@@ -286,10 +302,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         print(f"wrote {out} (evaluate it with: {PROG} evaluate --policy {out})")
         return 0
     require_rl()
-    scenarios = sb3.parse_scenarios(args.scenario)
-    for sc in scenarios:
-        if sc != families.RANDOM:
-            load(sc)  # a bad name or file fails here, with the core's message
+    scenarios = _training_scenarios(args.scenario)
     if args.resume:
         saved = sb3.saved_config(args.resume)
         out = sb3.train(sb3.TrainConfig(timesteps=args.timesteps), resume=args.resume,
@@ -307,6 +320,21 @@ def _cmd_train(args: argparse.Namespace) -> int:
         out = sb3.train(config, partner=_partner(args.partner), warn=warn)
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0
+
+
+def _training_scenarios(values: list[str] | None) -> tuple[str, ...]:
+    """train's --scenario values (default random), each checked: a bad name or file fails here with the
+    core's message; an evaluate family (random:K, +current) is named with train's own form."""
+    from dogwalk_baselines.rl import sb3
+
+    scenarios = sb3.parse_scenarios(values)
+    for sc in scenarios:
+        if sc != families.RANDOM and sc.startswith(families.RANDOM) and not Path(sc).suffix:
+            raise EvaluationError(f"--scenario {sc!r}: train takes 'random' with --obstacles MIN MAX (random:K and "
+                                  "+current are evaluate's families), a built-in name or a YAML file")
+        if sc != families.RANDOM:
+            load(sc)
+    return scenarios
 
 
 def _preset_kw(args: argparse.Namespace) -> dict[str, str]:

@@ -99,10 +99,12 @@ def _cell(row: Mapping[str, Any], key: str) -> str:
     return str(value)
 
 
-def format_table(rows: Sequence[Mapping[str, Any]], preset: str | None = None) -> str:
+def format_table(rows: Sequence[Mapping[str, Any]], preset: str | None = None,
+                 heads: tuple[str, str] = ("policy", "scenario")) -> str:
     """The summary as a plain-text table (rates as fractions; '-' where undefined), under a line naming
-    the EnvConfig ``preset`` when one is given (the rows stay as they were before presets existed)."""
-    cells = [[head for _, head in _COLUMNS]] + [[_cell(r, k) for k, _ in _COLUMNS] for r in rows]
+    the EnvConfig ``preset`` when one is given (the rows stay as they were before presets existed);
+    ``heads`` name the first two columns (a study's rows are variants and families)."""
+    cells = [[*heads, *(head for _, head in _COLUMNS[2:])]] + [[_cell(r, k) for k, _ in _COLUMNS] for r in rows]
     widths = [max(len(line[c]) for line in cells) for c in range(len(_COLUMNS))]
     left = {0, 1}  # text columns
 

@@ -312,7 +312,8 @@ def saved_config(run_dir: str | Path) -> TrainConfig:
     """The :class:`TrainConfig` a run directory was trained with."""
     cfg_path = Path(run_dir) / "config.json"
     if not cfg_path.exists():
-        raise FileNotFoundError(f"cannot resume: {cfg_path} does not exist")
+        raise FileNotFoundError(f"cannot resume: {run_dir} is not a run folder (no config.json in it; "
+                                "--resume takes the --out folder of an earlier dogwalk train)")
     return TrainConfig.from_json({"preset": LEGACY_PRESET, **json.loads(cfg_path.read_text())})
 
 

@@ -148,7 +148,8 @@ def saved_config(run_dir: str | Path) -> TeamTrainConfig:
     """The :class:`TeamTrainConfig` a run directory was trained with."""
     path = Path(run_dir) / "config.json"
     if not path.exists():
-        raise FileNotFoundError(f"cannot resume: {path} does not exist")
+        raise FileNotFoundError(f"cannot resume: {run_dir} is not a run folder (no config.json in it; "
+                                "--resume takes the --out folder of an earlier dogwalk train)")
     return TeamTrainConfig.from_json({"preset": LEGACY_PRESET, **json.loads(path.read_text())})
 
 

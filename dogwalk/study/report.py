@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Final
@@ -213,11 +214,23 @@ def _default_value(param: str) -> float | None:
     return _numeric(defaults.get(name))
 
 
+#: The names a study writes (``study.json``, ``summary.csv``, the figures).
+_OUTPUT = re.compile(r"(study\.json|summary\.csv|(outcomes|variants|sweep_.+)\.(pdf|png))")
+
+
 def write_all(result: StudyResult, out_dir: Path, figures: bool = True) -> list[Path]:
-    """Everything under ``out_dir`` (made by the first file's writer); returns the paths written."""
+    """Everything under ``out_dir`` (made by the first file's writer); returns the paths written. Where
+    ``out_dir`` held an earlier study (its ``study.json``), that study's outputs that this one does not
+    write are removed, so the folder is one study's; files a study never writes are left alone."""
+    earlier = (out_dir / "study.json").is_file()
     paths = [write_json(result, out_dir / "study.json"), write_csv(result, out_dir / "summary.csv")]
     if figures:
         paths += sweep_figures(result, out_dir)
         paths += variant_figure(result, out_dir)
         paths += outcome_figure(result, out_dir)
+    if earlier:
+        written = {p.name for p in paths}
+        for stale in out_dir.iterdir():
+            if stale.is_file() and _OUTPUT.fullmatch(stale.name) and stale.name not in written:
+                stale.unlink()
     return paths

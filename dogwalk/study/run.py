@@ -20,8 +20,9 @@ from dogwalk.replay import replay_info
 from dogwalk.stats import summarize
 from dogwalk.study.spec import Study, Variant
 from dogwalk_baselines.ray_cluster import check_reachable
+from dogwalk_env import __version__
 from dogwalk_env.scenarios import Scenario
-from dogwalk_policies.runner import run_episodes
+from dogwalk_policies.runner import EpisodesInterrupted, run_episodes
 
 
 @dataclass(kw_only=True)
@@ -48,17 +49,24 @@ def unit_tanks(family: str, seed: int, episodes: int, variant: Variant) -> list[
     return tanks
 
 
+class StudyInterrupted(Exception):
+    """``cancel()`` returned True: the study stopped between steps (nothing is written for it)."""
+
+
 def run_unit(variant: Variant, family: str, episodes: int, seed: int,
-             on_done: Callable[[int], None] | None = None, threads: int | None = None) -> list[dict[str, Any]]:
+             on_done: Callable[[int], None] | None = None, threads: int | None = None,
+             cancel: Callable[[], bool] | None = None) -> list[dict[str, Any]]:
     """The records of ``variant`` on ``episodes`` episodes of ``family`` (base seed ``seed``); ``threads``
-    caps numba's threads (a Ray task holds one CPU: more threads than that only contend)."""
+    caps numba's threads (a Ray task holds one CPU: more threads than that only contend); ``cancel`` is
+    polled between steps (:class:`~dogwalk_policies.runner.EpisodesInterrupted` when it returns True)."""
     if threads is not None:
         import numba
 
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     tanks = unit_tanks(family, seed, episodes, variant)
     results = run_episodes(variant.policy_spec(), tanks, [seed + i for i in range(episodes)],
-                           sensor_noise=variant.sensor_noise, env_kwargs=variant.env_kwargs(), on_done=on_done)
+                           sensor_noise=variant.sensor_noise, env_kwargs=variant.env_kwargs(), on_done=on_done,
+                           cancel=cancel)
     source = resolve_scenario(family).source
     records = []
     for i, res in enumerate(results):
@@ -79,7 +87,7 @@ def _units(study: Study) -> list[tuple[Variant, str]]:
 
 
 def run_study(study: Study, *, progress: bool | None = None, ray_address: str | None = None,
-              local_ray: bool = False) -> StudyResult:
+              local_ray: bool = False, cancel: Callable[[], bool] | None = None) -> StudyResult:
     """Run every unit and summarise.
 
     Args:
@@ -87,6 +95,11 @@ def run_study(study: Study, *, progress: bool | None = None, ray_address: str | 
         progress: A progress bar over all episodes, with an ETA (None: when stderr is a terminal).
         ray_address: Fan the units out over this Ray cluster (``"auto"``: the one ``ray start`` made here).
         local_ray: Start a Ray runtime in this process instead of joining one (``--ray`` without address).
+        cancel: Polled between steps (locally) or while waiting for Ray's tasks; when it returns True
+            the run stops (Ray's tasks are cancelled) and raises :class:`StudyInterrupted`.
+
+    Raises:
+        StudyInterrupted: ``cancel()`` returned True.
     """
     from tqdm import tqdm
 
@@ -97,13 +110,16 @@ def run_study(study: Study, *, progress: bool | None = None, ray_address: str | 
     start = time.perf_counter()
     try:
         if ray_address is None and not local_ray:
-            chunks = [run_unit(v, f, study.episodes, study.seed, bar.update) for v, f in units]
+            chunks = [run_unit(v, f, study.episodes, study.seed, bar.update, cancel=cancel) for v, f in units]
         else:
-            chunks = _run_on_ray(units, study, ray_address, bar)
+            chunks = _run_on_ray(units, study, ray_address, bar, cancel)
+    except EpisodesInterrupted:
+        raise StudyInterrupted("interrupted") from None
     finally:
         bar.close()
     records = [rec for chunk in chunks for rec in chunk]
-    meta = {"study": study.name, "description": study.description, "families": list(study.families),
+    meta = {"dogwalk_env_version": __version__, "study": study.name, "description": study.description,
+            "families": list(study.families),
             "episodes_per_unit": study.episodes, "seed": study.seed,
             "variants": {v.label: v.overrides() for v in study.variants},
             "wall_s": round(time.perf_counter() - start, 2), "ray": ray_address or ("local" if local_ray else None)}
@@ -112,7 +128,8 @@ def run_study(study: Study, *, progress: bool | None = None, ray_address: str | 
     return StudyResult(study=study, episodes=records, summary=summary, meta=meta)
 
 
-def _run_on_ray(units: Sequence[tuple[Variant, str]], study: Study, address: str | None, bar: Any) -> list[list[dict]]:
+def _run_on_ray(units: Sequence[tuple[Variant, str]], study: Study, address: str | None, bar: Any,
+                cancel: Callable[[], bool] | None = None) -> list[list[dict]]:
     """One Ray task per unit; results gathered in unit order (the order does not change a record)."""
     try:
         import ray
@@ -130,7 +147,13 @@ def _run_on_ray(units: Sequence[tuple[Variant, str]], study: Study, address: str
         index = {ref: k for k, ref in enumerate(refs)}
         pending = list(refs)
         while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
+            ready, pending = ray.wait(pending, num_returns=1, timeout=0.25)
+            if cancel is not None and cancel():
+                for ref in pending:
+                    ray.cancel(ref, force=True)
+                raise StudyInterrupted("interrupted")
+            if not ready:
+                continue
             k = index[ready[0]]
             out[k] = ray.get(ready[0])
             bar.update(len(out[k]))

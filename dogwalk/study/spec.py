@@ -320,8 +320,9 @@ def _variant(entry: Any, where: str, label: str | None = None, swept: tuple[str,
     if not isinstance(policy, str):
         raise StudyError(f"{where}: policy must be a policy name from {registry.policy_names()}, "
                          f"got {describe_value(policy)}")
-    if policy not in registry.policy_names():
-        raise StudyError(f"{where}: policy {short_repr(policy)} unknown; known: {registry.policy_names()}")
+    if policy not in registry.policy_names() and not _trained_run(policy):
+        raise StudyError(f"{where}: policy {short_repr(policy)} unknown; known: {registry.policy_names()}, or the "
+                         "path of a trained model.zip or team run folder that exists")
     off = _names(entry.get("without"), SWITCHES, f"{where}: without", _SWITCH_WORDS)
     config = _mapping(entry.get("config"), f"{where}: config")
     env = _mapping(entry.get("env"), f"{where}: env")
@@ -332,6 +333,14 @@ def _variant(entry: Any, where: str, label: str | None = None, swept: tuple[str,
     name = label or _text(entry, "name", where) or _auto_label(policy, off, config, env)
     return Variant(label=name, policy=policy, off=tuple(sorted(set(off))), config=tuple(sorted(config.items())),
                    env=tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in env.items())), swept=swept)
+
+
+def _trained_run(policy: str) -> bool:
+    """Whether ``policy`` is a trained model file or a team run (folder, or folder:robot[:partner]) that
+    exists here, as ``dogwalk evaluate --policy`` takes them."""
+    from dogwalk_policies.learned_team import is_team_run
+
+    return (registry.is_model_path(policy) and Path(policy).is_file()) or is_team_run(policy)
 
 
 def variant_from_overrides(overrides: Mapping[str, Any], label: str, where: str) -> Variant:

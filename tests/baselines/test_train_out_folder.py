@@ -125,6 +125,29 @@ def test_resume_to_a_total_already_trained_is_refused_and_changes_nothing(run: P
     assert _snapshot(run) == before  # config.json keeps its total, the curve gains no row
 
 
+def test_a_trained_models_records_replay_and_it_runs_in_a_study(run: Path, tmp_path: Path,
+                                                                capsys: pytest.CaptureFixture[str]) -> None:
+    """evaluate --policy RUN/model.zip writes records that show --from replays (the study variant check
+    took registered names only), and a study names the model as evaluate does."""
+    from dogwalk.cli import main
+
+    short = write_short_scenario(tmp_path, 2.0)
+    model = str(run / "model.zip")
+    report = tmp_path / "ev.json"
+    assert main(["evaluate", "--policy", model, "--scenario", short, "--episodes", "2", "--json", str(report)]) == 0
+    capsys.readouterr()
+    assert main(["show", "--from", str(report), "--episode", "1", "--out", str(tmp_path / "ep.png")]) == 0
+    assert "warning" not in capsys.readouterr().err  # the replay gave the record's values
+    spec = tmp_path / "study.yaml"
+    spec.write_text(f"families: [{short}]\nepisodes: 1\nvariants: [{{policy: {model}}}]\n")
+    assert main(["study", str(spec), "--out", str(tmp_path / "st"), "--no-figures"]) == 0
+    rec = json.loads((tmp_path / "st" / "study.json").read_text())["episodes"][0]
+    assert rec["replay"]["variant"]["policy"] == model
+    spec.write_text(f"families: [{short}]\nepisodes: 1\nvariants: [{{policy: {tmp_path / 'gone.zip'}}}]\n")
+    assert main(["study", str(spec), "--out", str(tmp_path / "st2")]) == 1
+    assert "or the path of a trained model.zip or team run folder that exists" in capsys.readouterr().err
+
+
 def test_write_whole_keeps_the_old_file_when_the_write_fails(tmp_path: Path) -> None:
     target = tmp_path / "model.zip"
     target.write_bytes(b"old")

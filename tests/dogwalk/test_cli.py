@@ -287,6 +287,9 @@ def test_options_that_conflict_or_do_nothing_are_refused(tmp_path: Path, capsys:
         (["train", "--algo", "mappo", "--agent", "asv", "--out", str(tmp_path / "new")], 1, "takes no --agent"),
         (["train", "--resume", str(tmp_path / "run"), "--runners", "2"], 1, "takes no --runners"),
         (["train", "--timesteps", "100", "--out", str(used)], 1, "not empty"),  # the error alone, no PPO note
+        (["train", "--scenario", "random:2", "--out", str(tmp_path / "new")], 1,
+         "train takes 'random' with --obstacles MIN MAX"),
+        (["train", "--resume", str(record), "--timesteps", "10"], 1, "is not a run folder (no config.json in it"),
     ]
     for argv, code, needle in cases:
         assert cli.main(argv) == code, argv

@@ -188,9 +188,55 @@ def test_cli_study_with_overrides(tmp_path: Path, capsys: pytest.CaptureFixture)
                      "--no-figures"]) == 0
     doc = json.loads((tmp_path / "out" / "study.json").read_text())
     assert len(doc["episodes"]) == 2 * 2 * 2 and doc["meta"]["seed"] == 3
-    assert "dw" in capsys.readouterr().out
+    assert doc["meta"]["dogwalk_env_version"] == __import__("dogwalk_env").__version__
+    table = capsys.readouterr().out
+    assert "dw" in table and table.split()[:2] == ["variant", "family"]  # the rows are variants and families
     assert cli.main(["study", str(tmp_path / "missing.yaml")]) == 1
     assert "unknown study" in capsys.readouterr().err
+
+
+def test_an_interrupted_study_stops_between_steps_and_writes_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                     capsys: pytest.CaptureFixture) -> None:
+    """Ctrl-C raised inside the parallel kernel crashed the process (exit 139); the study now polls a flag
+    as evaluate does, ends with one line and status 130, and makes no output folder."""
+    import yaml
+
+    from dogwalk.study.run import StudyInterrupted
+
+    polls = iter(range(10**6))
+    with pytest.raises(StudyInterrupted):
+        run_study(parse_study(SMALL), progress=False, cancel=lambda: next(polls) >= 5)
+
+    class SoonInterrupted:  # the CLI's Ctrl-C flag, set a few steps in
+        def __enter__(self) -> SoonInterrupted:
+            self.calls = 0
+            return self
+
+        def __exit__(self, *exc: object) -> None:
+            pass
+
+        def __call__(self) -> bool:
+            self.calls += 1
+            return self.calls > 5
+
+    monkeypatch.setattr(cli, "Interrupt", SoonInterrupted)
+    spec = tmp_path / "s.yaml"
+    spec.write_text(yaml.safe_dump(SMALL))
+    out = tmp_path / "out"
+    assert cli.main(["study", str(spec), "--out", str(out)]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == f"dogwalk study: interrupted; nothing was written to {out}" and not out.exists()
+
+
+def test_a_second_study_into_a_folder_replaces_the_first_ones_outputs(small_result, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    (out / "sweep_t_o.png").write_bytes(b"an earlier study's figure")
+    report.write_all(small_result, out, figures=False)  # no earlier study.json: nothing removed
+    assert (out / "sweep_t_o.png").exists()
+    report.write_all(small_result, out, figures=False)  # now the folder held a study: its stale figure goes
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "study.json", "summary.csv"]
 
 
 # ------------------------------------------------------------------------------------------------ Ray
@@ -206,6 +252,13 @@ def ray_cluster():
     yield "auto"
     if not up:
         subprocess.run([ray_exe, "stop", "--force"], capture_output=True, timeout=120)
+
+
+def test_an_interrupted_ray_study_cancels_its_tasks(ray_cluster: str) -> None:
+    from dogwalk.study.run import StudyInterrupted
+
+    with pytest.raises(StudyInterrupted):
+        run_study(parse_study(SMALL), progress=False, ray_address=ray_cluster, cancel=lambda: True)
 
 
 def test_ray_run_equals_the_local_run(ray_cluster: str, small_result) -> None:
