@@ -30,7 +30,7 @@ import sys
 import time
 from typing import Any
 
-from common import STEADY_BANK, STEADY_WARMUP, cpu_name, record, steady_batched_env, write_json
+from common import STEADY_BANK, STEADY_WARMUP, at_least, cpu_name, record, steady_batched_env, write_json
 
 #: Batch steps timed per N (about 0.2-1 s each on 2 cores); both sides run STEADY_WARMUP steps first and
 #: cycle STEADY_BANK pre-drawn action sets (common.py).
@@ -212,26 +212,16 @@ def measure(sizes: list[int], scenario: str, threads: int, ppo_envs: int, ppo_ti
     return records
 
 
-def _at_least(lo: int) -> Any:
-    """An argparse type: an integer >= ``lo`` (a rate of a run of 0 steps would divide by zero). Not
-    dogwalk.arguments.int_at_least: that module imports the package, which the VMAS worker must not load."""
-    def parse(text: str) -> int:
-        if not (text.isascii() and text.isdigit()) or int(text) < lo:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {text!r}")
-        return int(text)
-
-    return parse
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", default="1,64,1024,4096", help="comma-separated N")
-    parser.add_argument("--scenario", default="obscured_tank")
+    parser.add_argument("--sizes", default="1,64,1024,4096", help="comma-separated N (default 1,64,1024,4096)")
+    parser.add_argument("--scenario", default="obscured_tank", help="the tank of our rows (default obscured_tank)")
     parser.add_argument("--preset", default=None, choices=["ideal", "honest"], help="the env's (default: its default)")
-    parser.add_argument("--threads", type=_at_least(1), default=int(os.environ.get("NUMBA_NUM_THREADS", "2")))
-    parser.add_argument("--repeats", type=_at_least(1), default=3, help="alternating runs per side; the best counts")
-    parser.add_argument("--ppo-envs", type=_at_least(0), default=8, help="N for the PPO rows (0 = skip)")
-    parser.add_argument("--ppo-timesteps", type=_at_least(1), default=8192,
+    parser.add_argument("--threads", type=at_least(1), default=int(os.environ.get("NUMBA_NUM_THREADS", "2")),
+                        help="threads for each side (default NUMBA_NUM_THREADS, else 2)")
+    parser.add_argument("--repeats", type=at_least(1), default=3, help="alternating runs per side; the best counts")
+    parser.add_argument("--ppo-envs", type=at_least(0), default=8, help="N for the PPO rows (0 = skip)")
+    parser.add_argument("--ppo-timesteps", type=at_least(1), default=8192,
                         help="PPO steps per timed run (skip the PPO rows with --ppo-envs 0)")
     parser.add_argument("--json", default=None, help="write the records to this file")
     parser.add_argument("--worker", default=None, choices=["ours", "vmas", "ppo-ours", "ppo-subproc"],

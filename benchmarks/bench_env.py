@@ -19,7 +19,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from common import cpu_name, record, write_json
+from common import at_least, cpu_name, record, write_json
 
 
 def _time_steps(make_env: Callable[[], Any], steps: int, seed: int) -> float:
@@ -32,7 +32,7 @@ def _time_steps(make_env: Callable[[], Any], steps: int, seed: int) -> float:
         bank.append({a: _sample(env.action_space(a), rng) for a in env.possible_agents})
     # Warm-up (JIT compilation, caches).
     for i in range(200):
-        env.step({a: bank[i][a] for a in env.agents})
+        env.step({a: bank[i % len(bank)][a] for a in env.agents})
         if not env.agents:
             env.reset()
     env.reset(seed=seed)
@@ -72,9 +72,10 @@ def _simple_spread() -> tuple[Any, str]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20000, help="timed steps per env (default 20000)")
-    parser.add_argument("--repeats", type=int, default=3, help="alternating repeats; the best of each is kept")
-    parser.add_argument("--scenario", default="obscured_tank")
+    parser.add_argument("--steps", type=at_least(1), default=20000, help="timed steps per env (default 20000)")
+    parser.add_argument("--repeats", type=at_least(1), default=3,
+                        help="alternating repeats; the best of each is kept (default 3)")
+    parser.add_argument("--scenario", default="obscured_tank", help="the tank of our rows (default obscured_tank)")
     parser.add_argument("--preset", default=None, choices=["ideal", "honest"],
                         help="the env's preset (default: EnvConfig's, honest)")
     parser.add_argument("--batched", action="store_true", help="also run bench_batched.py's rows (needs vmas, torch)")

@@ -9,6 +9,17 @@ import platform
 from typing import Any
 
 
+def at_least(lo: int) -> Any:
+    """An argparse type: an integer >= ``lo`` (a rate of a run of 0 steps would divide by zero). Not
+    dogwalk.arguments.int_at_least: that module imports the package, which the VMAS worker must not load."""
+    def parse(text: str) -> int:
+        if not (text.isascii() and text.isdigit()) or int(text) < lo:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {text!r}")
+        return int(text)
+
+    return parse
+
+
 def record(name: str, n_envs: int, ours: float, peer: str, peer_rate: float) -> dict[str, Any]:
     """One benchmark row: ``{name, n_envs, env_steps_per_s, peer, peer_env_steps_per_s, ratio, host}``.
     ``host`` is :func:`cpu_name`: the ratios move with the host, so a results file names its own."""

@@ -19,7 +19,7 @@ from collections.abc import Callable
 import numba as nb
 import numpy as np
 
-from common import cpu_name, steady_batched_env
+from common import at_least, cpu_name, steady_batched_env
 from dogwalk_env import noise
 from dogwalk_env.batched import _CHUNKS_PER_THREAD
 from dogwalk_env.engine import batch, scoring, tank
@@ -135,9 +135,9 @@ def _best(run: Callable[[], None], rounds: int) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--n", type=int, default=1024, help="tanks")
-    parser.add_argument("--repeats", type=int, default=20, help="passes over the tanks per timing")
-    parser.add_argument("--rounds", type=int, default=5, help="timings per part; the best counts")
+    parser.add_argument("--n", type=at_least(1), default=1024, help="tanks (default 1024)")
+    parser.add_argument("--repeats", type=at_least(1), default=20, help="passes over the tanks per timing (default 20)")
+    parser.add_argument("--rounds", type=at_least(1), default=5, help="timings per part; the best counts (default 5)")
     args = parser.parse_args(argv)
     n, reps = args.n, args.repeats
 

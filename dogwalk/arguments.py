@@ -97,7 +97,9 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]] | N
     p.add_argument("--json", metavar="FILE", help="write {'meta', 'episodes', 'summary'} as JSON")
     p.add_argument("--plots", metavar="DIR",
                    help="write comparison figures (one panel per policy) to DIR: DIR/<scenario>.png for episode 0, "
-                        "DIR/<scenario>_ep<i>.png with --plots-episodes failures or all")
+                        "DIR/<scenario>_ep<i>.png with --plots-episodes failures or all (--plots-format: the type)")
+    p.add_argument("--plots-format", choices=("png", "pdf", "svg"), default="png",
+                   help="file type of the --plots figures: png (default) or vector pdf / svg")
     p.add_argument("--plots-episodes", choices=PLOT_EPISODES, default="first", metavar="{first,failures,all}",
                    help="which episodes --plots draws: first (episode 0, default), failures (every episode in which "
                         "some policy did not succeed) or all; failures and all re-run those episodes to keep "

@@ -125,8 +125,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     json_path = check_output_file(args.json, "--json", (".json",))
     plots_dir = check_output_dir(args.plots, "--plots")
     if plots_dir is None:
-        refuse_with(args, "evaluate without --plots", ("plots_episodes",),
-                    "--plots-episodes chooses the episodes that --plots DIR draws")
+        refuse_with(args, "evaluate without --plots", ("plots_episodes", "plots_format"),
+                    "--plots-episodes and --plots-format choose what --plots DIR draws")
     plotting = None
     if plots_dir is not None:
         from dogwalk import plotting
@@ -202,7 +202,8 @@ def _write_plots(plotting: Any, ev: evaluation.Evaluation, args: argparse.Namesp
                 results = [traces[s.index] for s in specs if s.episode == i]
                 scenario = families.scenario_for(sources[label], args.seed, i)
                 fig = plotting.comparison_figure(results, scenario, label=label, episode=i)
-                name = f"{stems[label]}.png" if which == "first" else f"{stems[label]}_ep{i}.png"
+                ext = args.plots_format
+                name = f"{stems[label]}.{ext}" if which == "first" else f"{stems[label]}_ep{i}.{ext}"
                 path = plotting.save_figure(fig, out_dir / name)
                 print(f"wrote {path}", file=sys.stderr)
 

@@ -34,6 +34,8 @@ VIZ_HINT: Final[str] = "pip install -e \".[viz]\" (from the repository's folder)
 LEVEL_COLOURS: Final[dict[int, str]] = {0: "#2ca02c", 1: "#1f77b4", 2: "#8e44ad"}
 #: What each level is (paper Section V).
 LEVEL_NAMES: Final[dict[int, str]] = {0: "visual connection", 1: "obstacle avoidance", 2: "avoidance-side cue"}
+#: Opacity of the Level 1/2 background spans in the time plots (and of their legend patches).
+SPAN_ALPHA: Final[float] = 0.15
 #: Figure suffixes ``save_figure`` writes: raster PNG, vector PDF and SVG.
 FIGURE_SUFFIXES: Final[tuple[str, ...]] = (".png", ".pdf", ".svg")
 #: Which episodes ``evaluate --plots`` draws (see :func:`episodes_to_plot`).
@@ -146,9 +148,10 @@ def _draw_tank(ax: Any, scenario: Scenario, handles: _Handles) -> None:
     ax.set_ylabel("$y$ (m)")
 
 
-def _level_handles(handles: _Handles) -> None:
+def _level_handles(handles: _Handles, present: set[int]) -> None:
+    """Legend entries of the levels the trajectories are coloured by (only those drawn)."""
     lines = _require("matplotlib.lines", "drawing figures")
-    for k in sorted(LEVEL_COLOURS):
+    for k in sorted(set(LEVEL_COLOURS) & present):
         handles.add(lines.Line2D([], [], color=LEVEL_COLOURS[k], lw=3, label=f"Level {k}: {LEVEL_NAMES[k]}"))
 
 
@@ -181,7 +184,7 @@ def _draw_trajectories(ax: Any, result: Any, handles: _Handles) -> None:
                                                          capstyle="round", zorder=4))
         ax.plot(xy[0, 0], xy[0, 1], marker=marker, ms=7, mfc="white", mec="black", ls="none", zorder=5)
         ax.plot(xy[-1, 0], xy[-1, 1], marker=marker, ms=7, mfc="black", mec="black", ls="none", zorder=5)
-    _level_handles(handles)
+    _level_handles(handles, {int(lv) for lv in levels[: max(len(result.asv_poses), len(result.auv_poses)) - 1]})
     handles.add(lines.Line2D([], [], color="0.3", lw=4.0, alpha=0.45, marker="s", mfc="white", mec="black",
                              label="ASV (thick line, square)"))
     handles.add(lines.Line2D([], [], color="0.3", lw=1.6, marker="o", mfc="white", mec="black",
@@ -240,7 +243,7 @@ def _shade_levels(ax: Any, times: np.ndarray, levels: np.ndarray) -> set[int]:
             j += 1
         if levels[k] > 0:
             ax.axvspan(times[k], times[min(j + 1, len(times) - 1)], color=LEVEL_COLOURS.get(int(levels[k]), "0.5"),
-                       alpha=0.12, lw=0)
+                       alpha=SPAN_ALPHA, lw=0)
             shaded.add(int(levels[k]))
         k = j + 1
     return shaded
@@ -293,13 +296,14 @@ def episode_figure(result: Any, scenario: Scenario, config: EnvConfig | None = N
     for bound, colour, axis in ((sx, "tab:blue", "x"), (sy, "tab:orange", "y")):
         ax.axhline(bound, color=colour, ls="--", lw=0.8, label=rf"$\Omega_S$ bound in ${axis}$ ($\pm${bound:.0f} px)")
         ax.axhline(-bound, color=colour, ls="--", lw=0.8)
-    for k, bound in enumerate((cx, cy)):
-        ax.axhline(bound, color="0.4", ls=":", lw=0.8, label=r"image edge ($\Omega_I$ bound)" if k == 0 else None)
-        ax.axhline(-bound, color="0.4", ls=":", lw=0.8)
+    for bound, dash, axis in ((cx, ":", "x"), (cy, (0, (1, 3)), "y")):
+        ax.axhline(bound, color="0.4", ls=dash, lw=0.8,
+                   label=rf"image edge in ${axis}$ ($\Omega_I$ bound, $\pm${bound:.0f} px)")
+        ax.axhline(-bound, color="0.4", ls=dash, lw=0.8)
     ax.set_ylabel("$u - c_x$, $v - c_y$ (px)")
     ax.set_title(f"ASV camera ({cfg.camera_width}x{cfg.camera_height} px): AUV tag offset from the image centre "
                  "(gaps: tag not detected)", fontsize=8)
-    extra = [patches.Patch(color=LEVEL_COLOURS[k], alpha=0.25, lw=0,
+    extra = [patches.Patch(color=LEVEL_COLOURS[k], alpha=SPAN_ALPHA, lw=0,
                            label=f"Level {k} active (shaded, all time plots)") for k in sorted(shaded)]
     ax.legend(handles=ax.get_legend_handles_labels()[0] + extra, **small)
 
@@ -311,7 +315,7 @@ def episode_figure(result: Any, scenario: Scenario, config: EnvConfig | None = N
     axes[1].set_title("AUV sonar: distance to the nearest obstacle ahead", fontsize=8)
     axes[1].legend(**small)
     axes[2].plot(t, asv[:, fa["wall_distance"]][:, 0], color="tab:brown", lw=1.2, label="$d_W$, nearest wall")
-    axes[2].axhline(0.0, color="0.5", lw=0.6)
+    axes[2].axhline(0.0, color="0.5", lw=0.6, label="$d_W = 0$ (left / right)")
     axes[2].set_ylabel("$d_W$ (m)")
     axes[2].set_title("ASV LiDAR: signed wall distance ($d_W < 0$: wall on the left, $> 0$: on the right)",
                       fontsize=8)

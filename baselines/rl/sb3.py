@@ -381,7 +381,8 @@ def train(config: TrainConfig | None = None, resume: str | Path | None = None,
     tracker.num_timesteps = model.num_timesteps
     tracker.checkpoint()  # final evaluation and model.zip, after the last update (a due checkpoint is this one)
     venv.close()
-    plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
+    plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png",
+                        curve_title(f"the {config.agent.upper()} learning beside {config.partner}", config))
     return out
 
 
@@ -409,30 +410,48 @@ def _model(config: TrainConfig, venv: Any, checkpoints: list[Path], out: Path) -
     return algo("MlpPolicy", venv, **kwargs), 0.0
 
 
-def plot_learning_curve(csv_path: Path, png_path: Path) -> bool:
-    """Plot success rate and return against timesteps; False (and nothing written) without matplotlib."""
+def plot_learning_curve(csv_path: Path, png_path: Path, title: str | None = None) -> bool:
+    """Plot the held-out success rate and return against timesteps into ``png_path`` (150 dpi) and, as a
+    vector figure, the same name with ``.pdf``; False (and nothing written) without matplotlib."""
     try:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import EngFormatter
     except ImportError:
         return False
     rows = list(csv.DictReader(Path(csv_path).open()))
     if not rows:
         return False
     steps = [int(r["timesteps"]) for r in rows]
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
-    ax1.plot(steps, [float(r["eval_success_rate"]) for r in rows], marker="o")
-    ax1.set_ylabel("held-out success rate")
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6, 5), sharex=True, layout="constrained")
+    ax1.plot(steps, [float(r["eval_success_rate"]) for r in rows], marker="o", label="held-out success rate")
+    ax1.set_ylabel("success rate")
     ax1.set_ylim(-0.05, 1.05)
-    ax2.plot(steps, [float(r["eval_return"]) for r in rows], marker="o", color="tab:orange")
-    ax2.set_ylabel("held-out return")
-    ax2.set_xlabel("timesteps")
-    fig.tight_layout()
-    write_whole(Path(png_path), lambda tmp: fig.savefig(tmp, dpi=100, format="png"))
+    ax1.grid(alpha=0.3)
+    ax1.legend(fontsize=8, loc="lower right")
+    ax2.plot(steps, [float(r["eval_return"]) for r in rows], marker="o", color="tab:orange",
+             label="held-out return (team reward per episode)")
+    ax2.set_ylabel("return")
+    ax2.set_xlabel("timesteps (tank steps of 0.1 s)")
+    ax2.xaxis.set_major_formatter(EngFormatter(sep=""))  # 500k, 1M: no bare 1e6 offset
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=8, loc="lower right")
+    if title:
+        fig.suptitle(title, fontsize=9)
+    png = Path(png_path)
+    write_whole(png, lambda tmp: fig.savefig(tmp, dpi=150, format="png"))
+    with matplotlib.rc_context({"pdf.fonttype": 42}):  # fonts embedded as TrueType, as dogwalk's figures
+        write_whole(png.with_suffix(".pdf"), lambda tmp: fig.savefig(tmp, format="pdf"))
     plt.close(fig)
     return True
+
+
+def curve_title(what: str, config: Any) -> str:
+    """A learning curve's title: what learned, and the run's algorithm, preset, noise, seed and evaluation size."""
+    return (f"{what}: {config.algo.upper()}, preset {config.preset}, sensor noise {'on' if config.sensor_noise else 'off'}, "
+            f"seed {config.seed}\neach point: {config.eval_episodes} held-out episodes")
 
 
 def parse_scenarios(values: Sequence[str] | None) -> tuple[str, ...]:

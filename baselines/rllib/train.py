@@ -47,6 +47,7 @@ from dogwalk_baselines.rl.sb3 import (
     JsonConfig,
     check_new_out,
     check_resume_total,
+    curve_title,
     held_out_tanks,
     plot_learning_curve,
 )
@@ -294,7 +295,8 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
             import ray
 
             ray.shutdown()
-    plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
+    plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png",
+                        curve_title("both robots learning", config))
     return out
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import csv
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Final
 
@@ -78,6 +78,18 @@ def _rows(result: StudyResult) -> dict[tuple[str, str], Mapping[str, Any]]:
     return {(r["variant"], r["family"]): r for r in result.summary}
 
 
+#: Per line of a sweep figure (cycled): markers and dashes that tell overlapping lines apart.
+_MARKERS, _DASHES = ("o", "s", "^", "D", "v"), ("-", "--", "-.", ":")
+
+
+def _conditions(variants: Sequence[Any]) -> str:
+    """The presets and the sensor noise of ``variants``, for a figure's title."""
+    presets = sorted({v.preset for v in variants})
+    noise = sorted({v.sensor_noise for v in variants})
+    said = " and ".join(presets) + (" preset" if len(presets) == 1 else " presets")
+    return f"{said}, sensor noise {'on' if noise == [True] else 'off' if noise == [False] else 'on and off'}"
+
+
 def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
     """One figure per swept parameter: success rate vs value, band = Wilson 95% interval."""
     study, rows = result.study, _rows(result)
@@ -85,23 +97,26 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
     paths: list[Path] = []
     for param in params:
         variants = [v for v in study.variants if v.swept is not None and v.swept[0] == param]
-        # One line per (policy, preset); the preset is named only when the sweep runs in several.
-        policies = list(dict.fromkeys((v.policy, v.preset) for v in variants))
-        several = len({p for _, p in policies}) > 1
+        # One line per (policy, preset, noise); the preset and the noise are named only where they vary.
+        lines = list(dict.fromkeys((v.policy, v.preset, v.sensor_noise) for v in variants))
+        presets, noises = {p for _, p, _ in lines}, {n for _, _, n in lines}
         fams = list(study.families)
         fig = _figure((max(5.5, 3.6 * len(fams)), 4.0))
         axes = [fig.add_subplot(1, len(fams), k + 1) for k in range(len(fams))]
         for ax, fam in zip(axes, fams):
-            for pol, preset in policies:
+            for k, (pol, preset, noisy) in enumerate(lines):
                 pts = sorted((_numeric(v.swept[1]), rows[(v.label, fam)]) for v in variants
-                             if (v.policy, v.preset) == (pol, preset))
-                name = f"{pol}, {preset}" if several else pol
+                             if (v.policy, v.preset, v.sensor_noise) == (pol, preset, noisy))
+                name = ", ".join([pol] + ([preset] if len(presets) > 1 else [])
+                                 + (["noise" if noisy else "no noise"] if len(noises) > 1 else []))
                 xs = [x for x, _ in pts]
                 ys = [r["success_rate"] for _, r in pts]
                 lo = [r["success_ci95"][0] for _, r in pts]
                 hi = [r["success_ci95"][1] for _, r in pts]
-                (line,) = ax.plot(xs, ys, marker="o", label=f"{name} (success rate)")
-                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2, label=f"{name} (Wilson 95% interval)")
+                # Marker and dash differ per line, so a line lying on another still shows.
+                (line,) = ax.plot(xs, ys, marker=_MARKERS[k % len(_MARKERS)], ls=_DASHES[k % len(_DASHES)],
+                                  mfc="none" if k % 2 else None, label=f"{name} (success rate)")
+                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15, label=f"{name} (Wilson 95% interval)")
             default = _default_value(param)
             if default is not None:
                 ax.axvline(default, color="black", ls=":", lw=1, label="default value")
@@ -112,7 +127,7 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
         axes[0].set_ylabel("success rate")
         handles, names = axes[0].get_legend_handles_labels()
         fig.legend(handles, names, loc="outside lower center", ncols=min(3, len(names)), fontsize=7)
-        fig.suptitle(f"{study.name}, seed {study.seed}", fontsize=10)
+        fig.suptitle(f"{study.name}, seed {study.seed}; {_conditions(variants)}", fontsize=10)
         paths += _save(fig, out_dir / f"sweep_{param.split('.')[-1]}")
     return paths
 
@@ -146,8 +161,8 @@ def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     ax.set_xticks(range(len(fams)), fams)
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("success rate (bars: Wilson 95% interval)")
-    ax.set_title(f"{study.name}: success rate per variant, n = {study.episodes} episodes per bar (seed {study.seed})",
-                 fontsize=9)
+    ax.set_title(f"{study.name}: success rate per variant, n = {study.episodes} episodes per bar (seed {study.seed}; "
+                 f"{_conditions(study.variants)})", fontsize=9)
     fig.legend(*ax.get_legend_handles_labels(), fontsize=7, ncols=ncols, loc="outside lower center")
     ax.grid(axis="y", alpha=0.3)
     return _save(fig, out_dir / "variants")
@@ -175,7 +190,7 @@ def outcome_figure(result: StudyResult, out_dir: Path) -> list[Path]:
             ax.set_ylabel("fraction of episodes")
     # one legend for every panel, below them (inside a panel it would cover the bars)
     fig.legend(*ax.get_legend_handles_labels(), fontsize=7, ncols=len(OUTCOME_COLOURS), loc="outside lower center")
-    fig.suptitle(f"{study.name}: outcome breakdown (seed {study.seed})", fontsize=10)
+    fig.suptitle(f"{study.name}: outcome breakdown (seed {study.seed}; {_conditions(study.variants)})", fontsize=10)
     return _save(fig, out_dir / "outcomes")
 
 

@@ -454,9 +454,11 @@ def _sweep(entry: Any, where: str) -> list[Variant]:
     # Only the values' shapes here: a setting may need the swept value (camera_rate_hz with a swept dt), so
     # each variant checks its whole env once the value is in (_variant).
     _check_plain(env, f"{where}: env")
-    # A sweep with its own preset says so in its labels, so one study can sweep a parameter in both presets.
+    # A sweep with its own preset or sensor noise says so in its labels, so one study can sweep a parameter
+    # in both presets, or with and without noise.
     preset = env.get("preset")
-    tail = f" ({preset})" if preset is not None else ""
+    tags = ([str(preset)] if preset is not None else []) + (["noise"] if env.get("sensor_noise") is True else [])
+    tail = f" ({', '.join(tags)})" if tags else ""
     out = []
     for policy in policies:
         for value in values:

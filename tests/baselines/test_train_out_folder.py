@@ -100,6 +100,12 @@ def test_resume_continues_the_run_in_its_own_folder(run: Path) -> None:
     assert [p.name for p in run.rglob(".*")] == []  # no temporary files left beside the outputs
 
 
+def test_the_learning_curve_is_written_as_png_and_vector_pdf(run: Path) -> None:
+    assert (run / "learning_curve.png").read_bytes().startswith(b"\x89PNG")
+    pdf = (run / "learning_curve.pdf").read_bytes()
+    assert pdf.startswith(b"%PDF") and b"/FontFile2" in pdf  # fonts embedded as TrueType: text stays text
+
+
 def test_checkpoints_hold_their_rollouts_update(run: Path) -> None:
     """The checkpoint at a rollout's end is taken after that rollout's update, and a resume goes on from it."""
     ppo = pytest.importorskip("stable_baselines3").PPO

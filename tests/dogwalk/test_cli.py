@@ -272,6 +272,7 @@ def test_options_that_conflict_or_do_nothing_are_refused(tmp_path: Path, capsys:
         (["scenarios", "--index", "3"], 1, "takes no --index"),
         (["scenarios", "--export", "nope", "--out", str(tmp_path / "new" / "sub" / "x.yaml")], 1, "unknown scenario"),
         (["evaluate", "--plots-episodes", "all"], 1, "takes no --plots-episodes"),
+        (["evaluate", "--plots-format", "pdf"], 1, "takes no --plots-format"),
         (["evaluate", "--json", str(tmp_path / "out.csv")], 1, "must end in .json"),
         (["evaluate", "--scenario", "nope", "--json", str(tmp_path / "new" / "x.json")], 1, "random family"),
         (["evaluate", "--episodes", "100001"], 2, "from 1 to 100000"),

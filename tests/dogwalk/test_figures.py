@@ -180,7 +180,9 @@ def test_legend_lists_only_obstacle_kinds_present(short_yaml: str) -> None:
     labels = _legend_labels(plotting.episode_figure(res, load(short_yaml)).axes[0])
     kinds = [st["label"] for st in plotting.OBSTACLE_STYLES.values()]
     assert not set(kinds) & set(labels), labels  # the empty tank has none
-    assert any(lab.startswith("Level 1") for lab in labels)
+    drawn = set(plotting.step_levels(res).tolist())
+    assert [lab for lab in labels if lab.startswith("Level")] == \
+        [f"Level {k}: {plotting.LEVEL_NAMES[k]}" for k in sorted(drawn)]  # only the levels the lines show
 
 
 def test_obstacle_kind_follows_depth() -> None:
@@ -233,6 +235,11 @@ def test_evaluate_plots_every_failure(short_yaml: str, tmp_path: Path) -> None:
     assert cli.main(["evaluate", "--policy", "random", "--scenario", short_yaml, "--episodes", "2",
                      "--plots", str(first)]) == 0
     assert sorted(p.name for p in first.iterdir()) == ["short.png"]  # the default stays cheap: episode 0
+    vector = tmp_path / "vector"
+    assert cli.main(["evaluate", "--policy", "random", "--scenario", short_yaml, "--episodes", "1",
+                     "--plots", str(vector), "--plots-format", "pdf"]) == 0
+    (pdf,) = vector.iterdir()
+    assert pdf.name == "short.pdf" and pdf.read_bytes().startswith(b"%PDF")
 
 
 def test_evaluate_plots_no_failures_makes_no_folder(short_yaml: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,

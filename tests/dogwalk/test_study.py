@@ -179,6 +179,28 @@ def test_sweep_figure_is_drawn(tmp_path: Path) -> None:
     assert [p.name for p in paths] == ["sweep_t_o.pdf", "sweep_t_o.png"]
 
 
+def test_a_sweep_with_and_without_noise_keeps_two_lines_and_says_so(tmp_path: Path,
+                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same sweep with and without sensor noise: distinct labels (they collided, so the spec was refused
+    when the values agreed), one line each in the figure (they merged into one), and the title says the
+    presets and the noise."""
+    sweep = {"parameter": "config.path_kp", "values": [1.0, 2.0], "policies": ["ibvs"]}
+    study = parse_study({"families": ["case1"], "episodes": 1, "sweeps": [
+        {**sweep, "env": {"preset": "honest", "sensor_noise": True}}, {**sweep, "env": {"preset": "honest"}}]})
+    assert [v.label for v in study.variants] == ["ibvs path_kp=1 (honest, noise)", "ibvs path_kp=2 (honest, noise)",
+                                                 "ibvs path_kp=1 (honest)", "ibvs path_kp=2 (honest)"]
+    summary = [{"variant": v.label, "family": "case1", "success_rate": 0.5, "success_ci95": [0.1, 0.9]}
+               for v in study.variants]
+    figures = []
+    monkeypatch.setattr(report, "_save", lambda fig, stem: figures.append(fig) or [])
+    report.sweep_figures(StudyResult(study=study, episodes=[], summary=summary), tmp_path)
+    (fig,) = figures
+    names = [line.get_label() for line in fig.axes[0].get_lines() if not line.get_label().startswith("_")]
+    assert names == ["ibvs, noise (success rate)", "ibvs, no noise (success rate)", "default value"]
+    assert [line.get_linestyle() for line in fig.axes[0].get_lines()[:2]] == ["-", "--"]  # one on the other shows
+    assert fig.get_suptitle().endswith("honest preset, sensor noise on and off")
+
+
 def test_cli_study_with_overrides(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     spec = tmp_path / "s.yaml"
     import yaml
