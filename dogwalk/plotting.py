@@ -217,7 +217,9 @@ def _legend(ax: Any, handles: _Handles, fontsize: float = 8) -> None:
 
 
 def _noise(result: Any) -> str:
-    return "noise on" if getattr(result, "noise", False) else "noise off"
+    """The episode's conditions for a title: its preset (where known) and the sensor noise."""
+    preset = getattr(result, "preset", "")
+    return (f"{preset} preset, " if preset else "") + ("noise on" if getattr(result, "noise", False) else "noise off")
 
 
 def _outcome(result: Any) -> str:

@@ -57,6 +57,7 @@ class EpisodeResult:
         observations: {agent: [T, obs_dim]} what each controller saw (kept traces only, else empty).
         records: {agent: [ControllerRecord per action]} (kept traces only, else empty).
         fields: {agent: observation field map} (kept traces only).
+        preset: The ``EnvConfig`` preset the episode ran in ("" where not known).
     """
 
     policy: str
@@ -77,6 +78,7 @@ class EpisodeResult:
     observations: dict[str, np.ndarray] = field(default_factory=dict)
     records: dict[str, list[ControllerRecord]] = field(default_factory=dict)
     fields: dict[str, dict[str, slice]] = field(default_factory=dict)
+    preset: str = ""
 
     @property
     def success(self) -> bool:
@@ -288,7 +290,7 @@ def _run_batch(spec: PolicySpec, scenarios: list[Scenario], seeds: list[int], no
             continue
         m = int(steps[k]) + 1
         results.append(EpisodeResult(
-            policy=policy.name, scenario=scenarios[k].name, seed=seeds[k], noise=noise,
+            policy=policy.name, scenario=scenarios[k].name, seed=seeds[k], noise=noise, preset=env.config.preset,
             outcome=names[k] if names[k] is not None else "timeout", time_s=float(times[m - 1, k]),
             times=times[:m, k].copy(), asv_poses=xyz["asv"][:m, k].copy(), auv_poses=xyz["auv"][:m, k].copy(),
             clearance=clearance[:m, k].copy(), tag_in_safe={a: seen[a][:m, k].copy() for a in agents},
