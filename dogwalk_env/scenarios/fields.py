@@ -127,7 +127,9 @@ def _angle(value: object, name: str) -> float:
         raise ScenarioError(
             name, f"must be in [-pi, pi] rad (angles are not wrapped: write 4.71 as -1.571), got {out!r}"
         )
-    return max(-math.pi, min(math.pi, out))
+    if abs(abs(out) - math.pi) <= YAW_SLACK:  # a rounded pi (3.1415926, 3.14159265359) on either side
+        return math.copysign(math.pi, out)
+    return out
 
 
 def _check_keys(data: object, where: str, required: Sequence[str], optional: Sequence[str] = ()) -> Mapping:

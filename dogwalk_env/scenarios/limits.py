@@ -2,7 +2,7 @@
 
 A value outside these bounds is refused with a :class:`~dogwalk_env.scenarios.fields.ScenarioError` that
 names the field and the allowed range; nothing is clipped, except a yaw within :data:`YAW_SLACK` of
-+-pi (a rounded pi such as 3.14159265359), which is stored as exactly +-pi.
++-pi on either side (a rounded pi such as 3.1415926 or 3.14159265359), which is stored as exactly +-pi.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ __all__ = [
     "MAX_WAYPOINTS",
     "MIN_TANK_DEPTH",
     "MIN_TANK_SIDE",
+    "START_CLEARANCE",
     "YAW_SLACK",
 ]
 
@@ -60,3 +61,7 @@ MAX_DESCRIPTION_CHARS: Final[int] = 10_000
 # Yaws (rad) are angles in [-pi, pi] and are not wrapped: 4.71 is refused (write -1.571), so a file says
 # what it means. A value within YAW_SLACK of +-pi (pi rounded to a few decimals) is stored as +-pi.
 YAW_SLACK: Final[float] = 1e-6
+#: Water kept at the start between the AUV's hull and the floor, and between its top and the ASV's hull
+#: when it starts under it (m): a hull that starts touching either settles into it within the first step
+#: and the episode ends in a collision nobody asked for.
+START_CLEARANCE: Final[float] = 0.01

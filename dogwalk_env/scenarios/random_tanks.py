@@ -11,7 +11,7 @@ import numpy as np
 from dogwalk_env.hulls import AUV_HULL
 from dogwalk_env.scenarios.corridor import corridor_exists
 from dogwalk_env.scenarios.fields import ScenarioError, _describe, _is_sequence
-from dogwalk_env.scenarios.limits import MAX_CURRENT
+from dogwalk_env.scenarios.limits import MAX_CURRENT, MAX_NAME_CHARS, MAX_OBSTACLES
 from dogwalk_env.scenarios.schema import (
     AUV_HALF_HEIGHT,
     ASVStart,
@@ -150,14 +150,21 @@ def random_scenario(
         RuntimeError: no feasible draw within a bounded number of attempts.
     """
     rng = _generator(seed)
-    if isinstance(n_obstacles, (int, np.integer)) and not isinstance(n_obstacles, bool):
-        low = high = int(n_obstacles)
-    elif _is_sequence(n_obstacles) and len(n_obstacles) == 2:
+    def whole(v: object) -> bool:
+        return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+
+    if whole(n_obstacles):
+        low = high = int(n_obstacles)  # type: ignore[arg-type]
+    elif _is_sequence(n_obstacles) and len(n_obstacles) == 2 and all(whole(v) for v in n_obstacles):
         low, high = (int(v) for v in n_obstacles)
-    else:
-        raise ValueError(f"n_obstacles must be an int or a (low, high) pair, got {n_obstacles!r}")
-    if not 0 <= low <= high:
-        raise ValueError(f"n_obstacles must satisfy 0 <= low <= high, got {n_obstacles!r}")
+    else:  # "1" or 2.7 would be read as a count: refuse, not guess
+        raise ValueError(f"n_obstacles must be an int or a (low, high) pair of ints, got {n_obstacles!r}")
+    if not 0 <= low <= high <= MAX_OBSTACLES:
+        raise ValueError(f"n_obstacles must satisfy 0 <= low <= high <= {MAX_OBSTACLES}, got {n_obstacles!r}")
+    # Checked here: the draw loop below redraws on any ScenarioError, so a bad name would read as "no
+    # feasible scenario".
+    if not isinstance(name, str) or not name.strip() or len(name) > MAX_NAME_CHARS:
+        raise ValueError(f"name must be a non-empty string of at most {MAX_NAME_CHARS} characters, got {name!r}")
     tank = _DEFAULT_RANDOM_TANK if tank is None else tank
     if not isinstance(tank, Tank):
         raise TypeError(f"tank must be a Tank or None, got {_describe(tank)}")

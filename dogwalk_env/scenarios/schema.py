@@ -55,6 +55,7 @@ from dogwalk_env.scenarios.limits import (
     MAX_OBSTACLES,
     MAX_TIME_LIMIT,
     MAX_WAYPOINTS,
+    START_CLEARANCE,
 )
 from dogwalk_env.scenarios.shapes import (
     _GEOM_EPS,
@@ -234,7 +235,7 @@ class Scenario:
                 continue
             gap = float(obstacle.footprint_distance(x, y))
             if gap <= radius:
-                state = "inside" if gap <= 0.0 else "touching"
+                state = "inside" if gap <= 0.0 else ("touching" if gap >= radius - _GEOM_EPS else "overlapping")
                 raise ScenarioError(
                     who,
                     f"{who.upper()} start ({x}, {y}) is {state} obstacles[{i}] ({obstacle.shape}): "
@@ -243,12 +244,25 @@ class Scenario:
                 )
 
     def _check_auv_depth(self) -> None:
-        lo, hi = -self.tank.depth + AUV_HALF_HEIGHT, -AUV_HALF_HEIGHT
+        # The floor bound keeps START_CLEARANCE of water under the hull: a hull resting on the floor at its
+        # start would settle into it in the first step and end the episode as a floor collision.
+        lo, hi = -self.tank.depth + AUV_HALF_HEIGHT + START_CLEARANCE, -AUV_HALF_HEIGHT
         if not lo - _GEOM_EPS <= self.auv.z <= hi + _GEOM_EPS:
             raise ScenarioError(
                 "auv.z",
-                f"must keep the hull (half height {AUV_HALF_HEIGHT:.3f} m) between floor and surface: "
-                f"z in [{lo:.3f}, {hi:.3f}], got {self.auv.z!r}",
+                f"must keep the hull (half height {AUV_HALF_HEIGHT:.3f} m) between floor and surface, "
+                f"{START_CLEARANCE} m off the floor: z in [{lo:.3f}, {hi:.3f}], got {self.auv.z!r}",
+            )
+        # Under the ASV the AUV's top must be below the ASV's hull, or the two touch at the first step.
+        under = math.hypot(self.auv.x - self.asv.x, self.auv.y - self.asv.y) < ASV_RADIUS + AUV_RADIUS
+        top = self.auv.z + AUV_HALF_HEIGHT
+        if under and top > -ASV_DRAFT - START_CLEARANCE + _GEOM_EPS:
+            deepest = -ASV_DRAFT - START_CLEARANCE - AUV_HALF_HEIGHT
+            raise ScenarioError(
+                "auv.z",
+                f"the AUV starts under the ASV (their footprints, radii {ASV_RADIUS:.3f} and {AUV_RADIUS:.3f} m, "
+                f"overlap) with its top at z = {top:.3f} m, at or above the ASV's draft ({-ASV_DRAFT} m): start it "
+                f"at z <= {deepest:.3f}, or away from the ASV, got {self.auv.z!r}",
             )
 
     def _check_path(self, auv_band: Sequence[bool]) -> None:

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 import yaml
 
+import dogwalk_env
 from dogwalk_env import scenarios
 from dogwalk_env.hulls import ASV_DRAFT, ASV_HULL, AUV_HULL, footprint_radius
 from dogwalk_env.scenarios import random_tanks
@@ -296,7 +297,7 @@ ACCEPTED: list[tuple[str, Callable[[dict], None]]] = [
         {"shape": "cylinder", "x": 1.2, "y": 2.0, "radius": 0.3, "z_min": -0.3, "z_max": -0.11})),
     ("rotated box that fits", _append_obstacle({**_BOX, "x": 4.65, "size_x": 0.2, "size_y": 0.8})),
     ("robots at the exact wall clearance", _move_robots(max(R_AUV, R_ASV), 2.0)),
-    ("AUV at its deepest", _put(-2.5 + 0.5 * AUV_HULL[2], "auv", "z")),
+    ("AUV at its deepest", _put(-2.5 + 0.5 * AUV_HULL[2] + 0.01, "auv", "z")),  # 0.01 m off the floor
     ("empty obstacles", _put([], "obstacles")),
     ("integers accepted", _put(120, "time_limit")),
 ]
@@ -1039,3 +1040,59 @@ def test_reachability_in_the_largest_tank(monkeypatch: pytest.MonkeyPatch) -> No
     with pytest.raises(ScenarioError, match="cut off"):
         Scenario.from_dict({**base, "obstacles": [wall]})
     assert grids and all(shape == (400, 400) for shape in grids), grids
+
+
+# --------------------------------------------------------------------------------------------------
+# Starts that would end at the first step, YAML merge keys, rounded pi (a scenario review)
+# --------------------------------------------------------------------------------------------------
+def _case1_with(**changes: dict) -> dict:
+    data = load("case1").to_dict()
+    for key, values in changes.items():
+        data[key] = {**data[key], **values}
+    return data
+
+
+@pytest.mark.parametrize(("auv", "needle"), [
+    ({"z": -0.15}, "the AUV starts under the ASV"),  # touched the ASV's hull at step 0
+    ({"z": -0.23}, "the AUV starts under the ASV"),  # 3 mm below the draft: inside the 0.01 m clearance
+    ({"z": -2.373}, "0.01 m off the floor"),  # the floor bound itself: it settled into the floor at step 0
+])
+def test_a_start_that_collides_at_the_first_step_is_refused(auv: dict, needle: str) -> None:
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_dict(_case1_with(auv=auv))
+    assert needle in str(info.value) and "auv.z" in str(info.value)
+
+
+def test_starts_just_clear_of_the_asv_and_the_floor_run_without_a_collision() -> None:
+    for auv in ({"z": -0.237}, {"z": -2.363}, {"x": 1.5, "z": -0.15}):  # below the draft; off the floor; aside
+        env = dogwalk_env.parallel_env(scenario=Scenario.from_dict(_case1_with(auv=auv)))
+        env.reset(seed=0)
+        infos = env.step({a: np.zeros(env.action_space(a).shape, np.float32) for a in env.agents})[4]
+        assert infos["auv"]["outcome"] != "collision", (auv, infos["auv"])
+
+
+def test_yaml_merge_keys_are_read_and_repeated_keys_still_refused(tmp_path: Path) -> None:
+    text = ("name: merged\ntank: {length: 5.0, width: 4.0, depth: 2.5}\nobstacles: []\n"
+            "asv: &start {x: 0.6, y: 2.0, yaw: 0.0}\nauv: {<<: *start, z: -1.5}\npath: [[4.4, 2.0]]\n"
+            "time_limit: 60.0\n")
+    (tmp_path / "m.yaml").write_text(text)
+    assert from_yaml(tmp_path / "m.yaml").auv == AUVStart(x=0.6, y=2.0, z=-1.5, yaw=0.0)
+    (tmp_path / "d.yaml").write_text(text.replace("z: -1.5}", "z: -1.5, x: 0.7, x: 0.8}"))
+    with pytest.raises(ScenarioError, match="duplicate key 'x'"):
+        from_yaml(tmp_path / "d.yaml")
+
+
+def test_a_rounded_pi_is_stored_as_pi_on_either_side() -> None:
+    for written, stored in ((3.1415926, math.pi), (-3.1415926, -math.pi), (3.14159265359, math.pi), (3.1415, 3.1415)):
+        assert Scenario.from_dict(_case1_with(asv={"yaw": written})).asv.yaw == stored
+
+
+@pytest.mark.parametrize(("kwargs", "needle"), [
+    ({"name": ""}, "name must be a non-empty string"), ({"name": 5}, "name must be a non-empty string"),
+    ({"n_obstacles": 101}, "<= 100"), ({"n_obstacles": ("1", "2")}, "pair of ints"),
+    ({"n_obstacles": (0.5, 2.7)}, "pair of ints"),
+])
+def test_random_scenario_names_a_bad_argument(kwargs: dict, needle: str) -> None:
+    """They read as "no feasible scenario in 200 attempts": the draw loop redraws on any ScenarioError."""
+    with pytest.raises(ValueError, match=needle):
+        random_scenario(0, **kwargs)
