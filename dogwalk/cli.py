@@ -299,15 +299,17 @@ def _train(args: argparse.Namespace) -> int:
             n_obstacles=tuple(args.obstacles), timesteps=args.timesteps, n_envs=args.envs or 64, runners=args.runners,
             seed=args.seed, sensor_noise=args.noise, eval_every=args.eval_every, eval_episodes=args.eval_episodes,
             gamma=args.gamma, lr=args.learning_rate, out=args.out, **_preset_kw(args))
-        out = train_team(config, resume=args.resume, ray_address=args.ray)
+        # A resume without --timesteps goes on to the run's own total (not the option's default).
+        resumed = None if args.resume and "timesteps" not in args.given else config
+        out = train_team(resumed, resume=args.resume, ray_address=args.ray)
         print(f"wrote {out} (evaluate it with: {PROG} evaluate --policy {out})")
         return 0
     require_rl()
     scenarios = _training_scenarios(args.scenario)
     if args.resume:
         saved = sb3.saved_config(args.resume)
-        out = sb3.train(sb3.TrainConfig(timesteps=args.timesteps), resume=args.resume,
-                        partner=_partner(saved.partner))
+        total = sb3.TrainConfig(timesteps=args.timesteps) if "timesteps" in args.given else None  # None: its own
+        out = sb3.train(total, resume=args.resume, partner=_partner(saved.partner))
     else:
         config = sb3.TrainConfig(
             agent=args.agent, algo=args.algo, partner=args.partner, scenarios=scenarios,

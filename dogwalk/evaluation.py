@@ -101,7 +101,8 @@ def check_policy_builds(value: str, scenario: Scenario, preset: str | None = Non
     except Exception as exc:  # a user's model file can fail in many ways (zip, torch, config): name it
         if value in registry.policy_names() and value not in registry.LEARNED:
             raise
-        raise EvaluationError(f"cannot load the learned policy {value!r}: {exc}") from None
+        # Some loaders raise without a message (io.UnsupportedOperation on a damaged checkpoint): name its type.
+        raise EvaluationError(f"cannot load the learned policy {value!r}: {str(exc) or type(exc).__name__}") from None
     finally:
         env.close()
 

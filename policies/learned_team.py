@@ -97,12 +97,29 @@ def require_rllib() -> None:
         raise ImportError(f"{' and '.join(missing)} not installed: learned teams need RLlib: {RLLIB_HINT}")
 
 
+#: The entries of ``team.json`` that loading a team reads.
+_META_KEYS: tuple[str, ...] = ("algo", "checkpoint", "observation_bounds")
+
+
 def read_meta(run_dir: str | Path) -> dict[str, Any]:
-    """The run's ``team.json``."""
+    """The run's ``team.json`` (ValueError naming the file and what is wrong when it cannot be used)."""
     path = Path(run_dir) / TEAM_FILE
     if not path.is_file():
         raise FileNotFoundError(f"{path} does not exist: not a team run of 'dogwalk train --algo ippo|mappo'")
-    return json.loads(path.read_text())
+    written = "written by dogwalk train --algo ippo|mappo"
+    try:
+        meta = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc}); a team.json is {written}") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path}: must hold a JSON object ({written}), got {type(meta).__name__}")
+    missing = [k for k in _META_KEYS if k not in meta]
+    if missing:
+        raise ValueError(f"{path}: missing {', '.join(map(repr, missing))} ({written})")
+    bounds = meta["observation_bounds"]
+    if not isinstance(bounds, dict) or set(bounds) != set(AGENTS):
+        raise ValueError(f"{path}: observation_bounds must map each of {list(AGENTS)} to [low, high]")
+    return meta
 
 
 def module_dir(checkpoint: str | Path, agent: str) -> Path:

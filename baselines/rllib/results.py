@@ -123,6 +123,11 @@ def marl_eval(runs: dict[str, list[Run]], absolutes: dict[str, list[dict]], task
     algos: dict[str, Any] = {}
     for algo, group in runs.items():
         algos[algo] = {}
+        seeds = [run.seed for run in group]
+        repeated = sorted({x for x in seeds if seeds.count(x) > 1})
+        if repeated:  # marl-eval keys runs by seed: a second run of one seed would overwrite the first
+            raise ValueError(f"{algo}: runs of the same seed {repeated}; marl-eval keys each run by its seed, "
+                             "so give each run its own --seed")
         for run, ab in zip(group, absolutes.get(algo, [{}] * len(group))):
             entry: dict[str, Any] = {
                 f"step_{k}": {"step_count": int(run.steps[k]), "success_rate": run.success[k].tolist(),

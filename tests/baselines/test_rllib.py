@@ -295,3 +295,28 @@ def test_loading_the_team_prints_no_rllib_notice_of_its_own(caplog: pytest.LogCa
         debug._logged.discard(key)
         load_team(str(run))
     assert not [r.getMessage() for r in caplog.records if key in r.getMessage()]
+
+
+@pytest.mark.parametrize(("text", "needle"), [
+    ('{"algo": "mappo",\n', "not valid JSON"),
+    ('[1, 2]', "must hold a JSON object"),
+    ('{"algo": "mappo"}', "missing 'checkpoint', 'observation_bounds'"),
+    ('{"algo": "mappo", "checkpoint": "c", "observation_bounds": {"asv": [[0], [1]]}}', "observation_bounds must map"),
+])
+def test_a_broken_team_json_is_named_with_what_is_wrong(tmp_path, capsys, text: str, needle: str) -> None:
+    from dogwalk.cli import main
+
+    (tmp_path / "team.json").write_text(text)
+    assert main(["evaluate", "--policy", str(tmp_path), "--scenario", "case1", "--episodes", "1"]) == 1
+    err = capsys.readouterr().err
+    assert f"{tmp_path / 'team.json'}: " in err and needle in err and err.count("\n") == 1, err
+
+
+def test_marl_eval_refuses_two_runs_of_one_seed(tmp_path) -> None:
+    from dogwalk_baselines.rllib.results import Run, marl_eval
+
+    one = np.zeros((1, 2))
+    runs = [Run(path=tmp_path / name, algo="mappo", seed=0, steps=np.array([10]), wall=np.array([1.0]), success=one,
+                returns=one) for name in ("a", "b")]
+    with pytest.raises(ValueError, match=r"runs of the same seed \[0\]"):
+        marl_eval({"mappo": runs}, {}, "task")

@@ -117,6 +117,19 @@ def test_checkpoints_hold_their_rollouts_update(run: Path) -> None:
         assert ppo.load(run / name, device="cpu")._n_updates == 2 * epochs, name
 
 
+def test_resume_without_timesteps_goes_on_to_the_runs_own_total(run: Path) -> None:
+    """An interrupted run (its config asks for 64 steps, its last checkpoint is at 32): --resume alone goes
+    on to 64, not to --timesteps's default of 200,000; a finished run is refused, naming --timesteps."""
+    from dogwalk.cli import main
+
+    config = json.loads((run / "config.json").read_text())
+    (run / "config.json").write_text(json.dumps({**config, "timesteps": 64}))
+    assert main(["train", "--resume", str(run)]) == 0
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["step_32.zip", "step_64.zip"]
+    assert json.loads((run / "config.json").read_text())["timesteps"] == 64
+    assert main(["train", "--resume", str(run)]) == 1  # done: a new total is needed
+
+
 @pytest.mark.parametrize("total", [32, 16])
 def test_resume_to_a_total_already_trained_is_refused_and_changes_nothing(run: Path, total: int,
                                                                           capsys: pytest.CaptureFixture[str]) -> None:
