@@ -122,8 +122,12 @@ class TeamTrainConfig(JsonConfig):
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
         if isinstance(self.runners, bool) or not isinstance(self.runners, int) or self.runners < 0:
             raise ValueError(f"runners must be an integer >= 0, got {self.runners!r}")
-        if not (0.0 < self.gamma < 1.0) or not (0.0 < self.lambda_ <= 1.0) or not (0.0 < self.lr < 1.0):
-            raise ValueError(f"need 0 < gamma < 1, 0 < lambda_ <= 1, 0 < lr < 1; got {self.gamma}, {self.lambda_}, {self.lr}")
+        # Each named as the command line names it (--gamma, --learning-rate), one at a time, as the SB3 config does.
+        for name, value, ok, allowed in (("gamma", self.gamma, 0.0 < self.gamma < 1.0, "(0, 1)"),
+                                         ("lr (--learning-rate)", self.lr, 0.0 < self.lr < 1.0, "(0, 1)"),
+                                         ("lambda_", self.lambda_, 0.0 < self.lambda_ <= 1.0, "(0, 1]")):
+            if not ok:  # also refuses nan
+                raise ValueError(f"{name} must be in {allowed}, got {value!r}")
         if not self.scenarios or ("random" in self.scenarios and len(self.scenarios) > 1):
             raise ValueError("scenarios must be ('random',) or scenario names, not both")
         lo, hi = self.n_obstacles

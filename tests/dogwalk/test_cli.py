@@ -291,6 +291,8 @@ def test_options_that_conflict_or_do_nothing_are_refused(tmp_path: Path, capsys:
         (["train", "--scenario", "random:2", "--out", str(tmp_path / "new")], 1,
          "train takes 'random' with --obstacles MIN MAX"),
         (["train", "--resume", str(record), "--timesteps", "10"], 1, "is not a run folder (no config.json in it"),
+        (["train", "--algo", "mappo", "--learning-rate", "0", "--out", str(tmp_path / "new")], 1,
+         "lr (--learning-rate) must be in (0, 1), got 0.0"),
     ]
     for argv, code, needle in cases:
         assert cli.main(argv) == code, argv
