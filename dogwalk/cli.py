@@ -260,7 +260,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:  # say where the run can go on from
         folder = args.resume or args.out
         kept = folder is not None and any(Path(folder, "checkpoints").glob("step_*"))
-        hint = f"; its checkpoints stay in {folder}: go on with {PROG} train --resume {folder} --timesteps N" \
+        hint = f"; its checkpoints stay in {folder}: go on with {PROG} train --resume {folder} (to its own total)" \
             if kept else ""
         print(f"{PROG} train: interrupted{hint}", file=sys.stderr)
         return _settled(130)

@@ -130,6 +130,20 @@ def test_resume_without_timesteps_goes_on_to_the_runs_own_total(run: Path) -> No
     assert main(["train", "--resume", str(run)]) == 1  # done: a new total is needed
 
 
+def test_an_interrupted_train_names_the_folder_to_resume(run: Path, monkeypatch: pytest.MonkeyPatch,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    from dogwalk import cli
+
+    def stopped(args: object) -> int:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_train", stopped)
+    assert cli.main(["train", "--resume", str(run)]) == 130
+    err = capsys.readouterr().err.strip()
+    assert err == f"dogwalk train: interrupted; its checkpoints stay in {run}: go on with dogwalk train --resume {run} " \
+                  "(to its own total)"
+
+
 @pytest.mark.parametrize("total", [32, 16])
 def test_resume_to_a_total_already_trained_is_refused_and_changes_nothing(run: Path, total: int,
                                                                           capsys: pytest.CaptureFixture[str]) -> None:
