@@ -175,16 +175,18 @@ def _draw_trajectories(ax: Any, result: Any, handles: _Handles) -> None:
     levels = step_levels(result)
     colours = [LEVEL_COLOURS.get(int(lv), "black") for lv in levels]
     robots = {"asv": (result.asv_poses, 4.0, 0.45, "s"), "auv": (result.auv_poses, 1.6, 1.0, "o")}
+    drawn: set[int] = set()  # the levels the segments are coloured by
     for poses, lw, alpha, marker in robots.values():
         xy = poses[:, :2]
         n = min(len(xy) - 1, len(colours))
+        drawn.update(int(lv) for lv in levels[:n])
         if n > 0:
             segs = np.stack([xy[:n], xy[1 : n + 1]], axis=1)
             ax.add_collection(collections.LineCollection(segs, colors=colours[:n], linewidths=lw, alpha=alpha,
                                                          capstyle="round", zorder=4))
         ax.plot(xy[0, 0], xy[0, 1], marker=marker, ms=7, mfc="white", mec="black", ls="none", zorder=5)
         ax.plot(xy[-1, 0], xy[-1, 1], marker=marker, ms=7, mfc="black", mec="black", ls="none", zorder=5)
-    _level_handles(handles, {int(lv) for lv in levels[: max(len(result.asv_poses), len(result.auv_poses)) - 1]})
+    _level_handles(handles, drawn)
     handles.add(lines.Line2D([], [], color="0.3", lw=4.0, alpha=0.45, marker="s", mfc="white", mec="black",
                              label="ASV (thick line, square)"))
     handles.add(lines.Line2D([], [], color="0.3", lw=1.6, marker="o", mfc="white", mec="black",

@@ -67,12 +67,16 @@ def tank_seed(seed: int | None, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed, spawn_key=(index,))
 
 
-
-def _named(scenario: Any) -> Any:
-    """``scenario``, a string checked first against every form the env takes (the single env's message)."""
+def _named(scenario: Any, listed: bool = False) -> Any:
+    """``scenario``, a string checked first against every form the env takes (the single env's message);
+    an entry of a per-tank list cannot be "random", which is for the whole batch."""
     if isinstance(scenario, str):
+        if listed and scenario == "random":
+            raise ValueError("scenario list entries are built-in names, YAML paths or Scenarios; 'random' is "
+                             "for the whole batch: scenario='random'")
         check_scenario_name(scenario)
     return scenario
+
 
 class BatchedDogWalkEnv:
     """N independent dog-walking tanks stepped per call; arrays shaped ``[N, ...]`` per agent.
@@ -165,10 +169,7 @@ class BatchedDogWalkEnv:
         if isinstance(scenario, (list, tuple)):
             if len(scenario) != self.n_envs:
                 raise ValueError(f"scenario list must have n_envs = {self.n_envs} entries, got {len(scenario)}")
-            if "random" in [s for s in scenario if isinstance(s, str)]:
-                raise ValueError("scenario list entries are built-in names, YAML paths or Scenarios; 'random' is "
-                                 "for the whole batch: scenario='random'")
-            scenarios = [load(_named(s)) for s in scenario]
+            scenarios = [load(_named(s, listed=True)) for s in scenario]
         elif self._random:
             scenarios = []
         else:
@@ -205,9 +206,10 @@ class BatchedDogWalkEnv:
         # Position-like bounds depend on the tank's size (layout.observation_bounds): each tank's are its
         # single env's; random tanks share the default tank. Where the sizes differ, the declared space
         # spans them all, so that every row lies in it.
-        tanks = [sc.tank for sc in scenarios] if scenarios else [self._proto.scenario.tank]
-        self._bounds = {a: tuple(np.stack([observation_bounds(a, self.config, t)[j] for t in tanks])
-                                 for j in (0, 1)) for a in AGENTS}
+        tanks = [sc.tank for sc in scenarios] if scenarios else [self._proto.scenario.tank] * self.n_envs
+        each = {t: {a: observation_bounds(a, self.config, t) for a in AGENTS} for t in dict.fromkeys(tanks)}
+        self._bounds = {a: (np.stack([each[t][a][0] for t in tanks]), np.stack([each[t][a][1] for t in tanks]))
+                        for a in AGENTS}
         self._mixed = any(bool((lo != lo[0]).any() or (hi != hi[0]).any()) for lo, hi in self._bounds.values())
         self._spaces = {a: spaces.Box(self._bounds[a][0].min(axis=0), self._bounds[a][1].max(axis=0),
                                       dtype=np.float32) if self._mixed else self._proto.observation_space(a)
@@ -225,8 +227,7 @@ class BatchedDogWalkEnv:
         is the single env's of tank i (what a learned policy there normalises with)."""
         self._proto.observation_space(agent)
         lo, hi = self._bounds[agent]
-        n = self.n_envs
-        return (np.broadcast_to(lo, (n, lo.shape[1])).copy(), np.broadcast_to(hi, (n, hi.shape[1])).copy())
+        return lo.copy(), hi.copy()
 
     @property
     def tanks_differ(self) -> bool:

@@ -59,7 +59,6 @@ CONTROL_MODES: Final[Mapping[str, int]] = MappingProxyType({"velocity": MODE_VEL
 _FIELDS: Final[Mapping[str, Mapping[str, slice]]] = MappingProxyType({a: OBSERVATIONS[a].slices for a in AGENTS})
 
 
-
 def check_scenario_name(value: str) -> None:
     """ScenarioError naming every form the env takes, for a string that is none of them (a built-in
     name, a .yaml/.yml path, "random"); the CLI's random families (``random:1+current``) are named with

@@ -127,26 +127,23 @@ def module_dir(checkpoint: str | Path, agent: str) -> Path:
     return Path(checkpoint) / "learner_group" / "learner" / "rl_module" / agent
 
 
-@functools.lru_cache(maxsize=8)
-class _RLModuleConfigNotice(logging.Filter):
-    """Drops RLlib's notice that ``RLModule(config=...)`` is deprecated: RLModule's own constructor builds
-    that config (ray 2.60), so every load printed it although nothing here uses it."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        return "RLModule(config=[RLModuleConfig object])" not in record.getMessage()
+def _not_rlmodule_config_notice(record: logging.LogRecord) -> bool:
+    """False for RLlib's notice that ``RLModule(config=...)`` is deprecated: RLModule's own constructor
+    builds that config (ray 2.60), so every load printed it although nothing here uses it."""
+    return "RLModule(config=[RLModuleConfig object])" not in record.getMessage()
 
 
 @contextlib.contextmanager
 def _quiet_rlmodule_config() -> Iterator[None]:
     log = logging.getLogger("ray._common.deprecation")
-    notice = _RLModuleConfigNotice()
-    log.addFilter(notice)
+    log.addFilter(_not_rlmodule_config_notice)
     try:
         yield
     finally:
-        log.removeFilter(notice)
+        log.removeFilter(_not_rlmodule_config_notice)
 
 
+@functools.lru_cache(maxsize=8)
 def load_team(run_dir: str, checkpoint: str | None = None) -> LearnedTeam:
     """The modules of ``run_dir``'s chosen checkpoint (``team.json``'s, or ``checkpoint``), loaded once."""
     meta = read_meta(run_dir)

@@ -274,6 +274,12 @@ def test_shipped_team_loads_and_crosses_case1() -> None:
             registry.get(f"learned_team:auv:{partner}")
 
 
+def test_a_team_is_loaded_once() -> None:
+    from dogwalk_policies.learned_team import SHIPPED, load_team
+
+    assert load_team(str(SHIPPED["learned_team"])) is load_team(str(SHIPPED["learned_team"]))
+
+
 def test_loading_the_team_prints_no_rllib_notice_of_its_own(caplog: pytest.LogCaptureFixture) -> None:
     """RLModule's constructor builds the config it calls deprecated (ray 2.60): its notice would be one
     more line on every evaluate and show. The notice is logged once per process, so it is reset first,
@@ -293,7 +299,7 @@ def test_loading_the_team_prints_no_rllib_notice_of_its_own(caplog: pytest.LogCa
         assert any(key in r.getMessage() for r in caplog.records)
         caplog.clear()
         debug._logged.discard(key)
-        load_team(str(run))
+        load_team.__wrapped__(str(run))  # past load_team's cache: a cached team would load nothing
     assert not [r.getMessage() for r in caplog.records if key in r.getMessage()]
 
 
