@@ -108,6 +108,9 @@ def _cmd_study(args: argparse.Namespace) -> int:
             return 130
     rows = [{**r, "policy": r["variant"], "scenario": r["family"]} for r in result.summary]
     print(stats.format_table(rows, heads=("variant", "family")))
+    repeats = stats.repeat_note(result.episodes, by=("variant", "family"))
+    if repeats is not None:
+        print(f"{PROG} study: note: {repeats}", file=sys.stderr)
     paths = report.write_all(result, out, figures=not args.no_figures)
     print(f"wrote {len(paths)} file(s) to {out} in {result.meta['wall_s']:.1f} s", file=sys.stderr)
     return 0
@@ -161,6 +164,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     note = stats.collision_note(ev.episodes)
     if note is not None:
         print(note)
+    repeats = stats.repeat_note(ev.episodes)
+    if repeats is not None:
+        print(f"{PROG} evaluate: note: {repeats}", file=sys.stderr)
     if json_path is not None:
         evaluation.write_json(json_path, ev)
         print(f"wrote {json_path}", file=sys.stderr)

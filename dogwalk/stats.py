@@ -116,6 +116,37 @@ def format_table(rows: Sequence[Mapping[str, Any]], preset: str | None = None,
     return "\n".join([*title, fmt(cells[0]), rule, *(fmt(line) for line in cells[1:])])
 
 
+#: Record keys that differ between the episodes of one run repeated (what names the episode, not the run).
+_EPISODE_KEYS: Final[frozenset[str]] = frozenset({"episode", "seed", "base_seed", "replay"})
+
+
+def repeated_runs(records: Sequence[Mapping[str, Any]],
+                  by: tuple[str, str] = ("policy", "scenario")) -> list[tuple[str, str, int]]:
+    """``(by[0], by[1], n)`` of each group of ``n > 1`` episodes whose records are all alike but for the
+    episode and seed: one run repeated (a fixed tank without sensor noise is deterministic), so its
+    interval counts copies of one outcome as ``n`` independent ones."""
+    groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+    for rec in records:
+        groups.setdefault((rec[by[0]], rec[by[1]]), []).append(rec)
+    out = []
+    for (a, b), recs in groups.items():
+        runs = {repr(sorted((k, v) for k, v in r.items() if k not in _EPISODE_KEYS)) for r in recs}
+        if len(recs) > 1 and len(runs) == 1:
+            out.append((a, b, len(recs)))
+    return out
+
+
+def repeat_note(records: Sequence[Mapping[str, Any]], by: tuple[str, str] = ("policy", "scenario")) -> str | None:
+    """One line naming the rows whose episodes are one run repeated (:func:`repeated_runs`); None if none."""
+    rows = repeated_runs(records, by)
+    if not rows:
+        return None
+    named = ", ".join(f"{a} on {b}" for a, b, _ in rows[:4]) + (f" and {len(rows) - 4} more" if len(rows) > 4 else "")
+    return (f"{len(rows)} row(s) repeat one run in every episode ({named}): a fixed tank without sensor noise is "
+            f"deterministic, so n and the interval count copies of one outcome; sensor noise or a random family "
+            f"makes the episodes differ")
+
+
 def collision_note(records: Sequence[Mapping[str, Any]]) -> str | None:
     """One line saying what the collisions were with (the table's "min clear m" is the AUV's clearance to
     obstacles, so a wall or robot hit would otherwise look like a contradiction); None without any."""

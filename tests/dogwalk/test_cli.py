@@ -190,6 +190,14 @@ def test_evaluate_plots_in_process(short_yaml: str, tmp_path: Path, capsys: pyte
     assert "test_levels" in capsys.readouterr().out
 
 
+def test_evaluate_notes_rows_whose_episodes_repeat_one_run(short_yaml: str, capsys: pytest.CaptureFixture) -> None:
+    assert cli.main(["evaluate", "--policy", "test_levels", "--scenario", short_yaml, "--episodes", "2"]) == 0
+    err = capsys.readouterr().err
+    assert "note: 1 row(s) repeat one run" in err and "test_levels on short" in err
+    assert cli.main(["evaluate", "--policy", "random", "--scenario", short_yaml, "--episodes", "2"]) == 0
+    assert "repeat one run" not in capsys.readouterr().err  # a seeded random policy differs per episode
+
+
 # ------------------------------------------------------------------------------------- bad input
 def _one_line_error(proc: subprocess.CompletedProcess, rc: int, *needles: str) -> None:
     assert proc.returncode == rc, (proc.returncode, proc.stdout, proc.stderr)

@@ -21,7 +21,7 @@ from dogwalk import evaluation, families, registry
 from dogwalk.errors import EvaluationError
 from dogwalk.evaluation import make_specs, resolve_policy, run_specs
 from dogwalk.families import ScenarioSource, random_tank
-from dogwalk.stats import format_table, summarize, wilson_interval
+from dogwalk.stats import format_table, repeat_note, repeated_runs, summarize, wilson_interval
 from dogwalk_env.hulls import AUV_HULL, footprint_radius
 from dogwalk_env.scenarios import corridor_exists, load
 from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
@@ -122,6 +122,19 @@ def test_summarize_counts_rates_and_means() -> None:
     lines = table.splitlines()
     assert len(lines) == 4 and "success [95% CI]" in lines[0]
     assert "0.40 [" in lines[2] and lines[2].split()[:3] == ["p", "s", "5"]
+
+
+def test_one_run_repeated_is_named_and_different_runs_are_not() -> None:
+    same = [{**_rec("success", 10.0, 0.5), "episode": i, "seed": 7 + i, "replay": {"seed": 7 + i}} for i in range(3)]
+    differ = [{**r, "scenario": "t"} for r in same]
+    differ[2]["time_s"] = 10.1
+    alone = [{**same[0], "scenario": "u"}]
+    assert repeated_runs(same + differ + alone) == [("p", "s", 3)]
+    note = repeat_note(same + differ + alone)
+    assert note is not None and "1 row(s)" in note and "p on s" in note and "p on t" not in note
+    assert repeat_note(differ + alone) is None
+    study = [{**r, "variant": "v", "family": "case1"} for r in same]
+    assert repeated_runs(study, by=("variant", "family")) == [("v", "case1", 3)]
 
 
 # -------------------------------------------------------------------------------- specs and seeds

@@ -211,8 +211,11 @@ def test_cli_study_with_overrides(tmp_path: Path, capsys: pytest.CaptureFixture)
     doc = json.loads((tmp_path / "out" / "study.json").read_text())
     assert len(doc["episodes"]) == 2 * 2 * 2 and doc["meta"]["seed"] == 3
     assert doc["meta"]["dogwalk_env_version"] == __import__("dogwalk_env").__version__
-    table = capsys.readouterr().out
+    captured = capsys.readouterr()
+    table = captured.out
     assert "dw" in table and table.split()[:2] == ["variant", "family"]  # the rows are variants and families
+    # Only the noise-free variant on the fixed tank repeats one run: the note names it alone.
+    assert "note: 1 row(s) repeat one run in every episode (no memory on case1)" in captured.err
     assert cli.main(["study", str(tmp_path / "missing.yaml")]) == 1
     assert "unknown study" in capsys.readouterr().err
 
