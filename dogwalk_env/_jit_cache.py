@@ -24,7 +24,6 @@ import hashlib
 import io
 import json
 import os
-import pickle
 import pickletools
 import shutil
 import sys

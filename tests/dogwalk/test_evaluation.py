@@ -7,7 +7,6 @@ a 5 s time limit and tiny stand-in policies registered here, so nothing depends 
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 from collections.abc import Mapping

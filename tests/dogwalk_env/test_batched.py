@@ -7,7 +7,7 @@ import pytest
 
 import dogwalk_env
 from dogwalk_env.layout import REWARD_TERMS
-from dogwalk_env.batched import BatchedDogWalkEnv, tank_seed
+from dogwalk_env.batched import BatchedDogWalkEnv
 from dogwalk_env.scenarios import load, random_scenario
 from dogwalk_env.sensors import lidar_nearest_wall, lidar_wall_distance
 from tests.helpers import compare_batched_with_single
