@@ -3,7 +3,8 @@
 The test perturbs the true linear velocity the physics integrates (two states equal but for nu's u, v, w)
 and checks that neither robot's autopilot can tell: the thrusts it commands in the next substep, and
 its integrators, come out bit for bit the same. Under "ideal" (the perfect velocity loop) they differ,
-so the test can fail.
+so the test can fail. Over a whole control step (test_no_truth_is_carried_from_one_substep_to_the_next)
+the same holds for the pose and the ASV's velocity, which a substep could otherwise keep for the next.
 
 What the onboard loops still read from the state, and why that is allowed (docs/model.md M9):
 - the AUV's roll and pitch (eta) and its body rates p, q, r: its IMU (attitude envelope, g(eta), the
@@ -258,3 +259,48 @@ def test_the_walker_s_planner_steps_on_its_own_pose_reading() -> None:
         disagree += by_reading != by_truth
         waypoint, steps = infos["asv"]["waypoint_index"], steps + 1
     assert waypoint > 0 and disagree > 0, (waypoint, disagree)
+
+
+def _step(p: np.ndarray, st: np.ndarray, mode: int, dense: bool, n: int = 10) -> np.ndarray:
+    """The state row after a whole control step (``n`` substeps) in still water."""
+    out = st.copy()
+    if dense:
+        substeps_dense(p, out, COMMAND, mode, n, 0.01, np.zeros(3))
+    else:
+        substeps_row(p, out, COMMAND, mode, n, 0.01, 0.0, 0.0, 0.0, np.empty(MAX_THRUSTERS))
+    return out
+
+
+@pytest.mark.parametrize(("vehicle", "mode"), [
+    ("asv", MODE_VELOCITY_ESTIMATE),
+    ("auv", MODE_VELOCITY_NO_DVL),
+    ("auv", MODE_VELOCITY_DVL),
+])
+@pytest.mark.parametrize("dense", [False, True])
+def test_no_truth_is_carried_from_one_substep_to_the_next(vehicle: str, mode: int, dense: bool) -> None:
+    """The one-substep tests above cannot see a truth value that a substep keeps for the next. Over a whole
+    control step (10 substeps) in still water, where the body-frame dynamics do not depend on where the
+    robot is or which way it heads, a moved x, y and heading (and the AUV's depth) must leave every thrust
+    and integrator as it was; so must the ASV's true u, v and r, which its loop reads only as its LiDAR
+    estimate, held over the step. (The AUV's true u, v would tilt it through the hull's coupling, which its
+    IMU legitimately reads, so they are left to the one-substep test.)"""
+    p = pack(mallard() if vehicle == "asv" else bluerov2_heavy(t200=True, heave_from_pressure=True))
+    st = _row(vehicle == "asv")
+    base = _step(p, st, mode, dense)
+    moved = st.copy()
+    moved[0:2] += [1.3, -0.7]
+    moved[5] += 0.9
+    if vehicle == "auv":
+        moved[2] += 0.4
+    assert _loops(_step(p, moved, mode, dense)) == _loops(base)
+    if vehicle == "asv":
+        fast = st.copy()
+        fast[NU:NU + 2] += [0.3, -0.25]
+        fast[NU + 5] += 0.2
+        after = _step(p, fast, mode, dense)
+        assert _loops(after) == _loops(base)
+        assert not np.array_equal(after[NU:NU + 6], base[NU:NU + 6])  # the physics did integrate it
+    # The test can fail: the ideal loop reads the true velocity, and carries its effect from substep to substep.
+    ideal, ideal_fast = _step(p, st, MODE_VELOCITY, dense), st.copy()
+    ideal_fast[NU:NU + 2] += [0.3, -0.25]
+    assert _loops(_step(p, ideal_fast, MODE_VELOCITY, dense)) != _loops(ideal)
