@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable, Mapping, Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from dogwalk import evaluation, families
 from dogwalk.animation import ANIMATION_SUFFIXES
@@ -44,6 +44,34 @@ def int_at_least(lo: int, hi: int | None = None) -> Callable[[str], int]:
 
     parse.__name__ = allowed
     return parse
+
+
+def float_between(lo: float, hi: float) -> Callable[[str], float]:
+    """An argparse type: a number strictly between ``lo`` and ``hi`` (nan and inf are not)."""
+    allowed = f"a number in ({lo:g}, {hi:g})"
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {allowed}, got {text!r}") from None
+        if not lo < value < hi:  # False for nan too
+            raise argparse.ArgumentTypeError(f"must be {allowed}, got {text!r}")
+        return value
+
+    parse.__name__ = allowed
+    return parse
+
+
+class _Range(argparse.Action):
+    """``MIN MAX`` with ``MIN <= MAX`` (each already parsed by the option's type)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
+        lo, hi = values
+        if lo > hi:
+            parser.error(f"argument {option_string}: MIN must be at most MAX, got {lo} {hi}")
+        setattr(namespace, self.dest, tuple(values))
 
 
 def add_common(p: argparse.ArgumentParser, seed_help: str, learned: bool = True) -> None:
@@ -162,7 +190,8 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]] | N
                    help="scripted controller of the other robot (default dog_walking; ppo/sac)")
     p.add_argument("--scenario", action="append", metavar="NAME_OR_FILE|random",
                    help="training scenario(s), repeatable (default: random single-obstacle tanks)")
-    p.add_argument("--obstacles", type=int_at_least(0), nargs=2, default=(1, 1), metavar=("MIN", "MAX"),
+    p.add_argument("--obstacles", type=int_at_least(0, families.MAX_RANDOM_OBSTACLES), nargs=2, default=(1, 1), action=_Range,
+                   metavar=("MIN", "MAX"),
                    help="obstacles per random tank (default 1 1)")
     p.add_argument("--timesteps", type=int_at_least(1), default=200_000, metavar="N",
                    help="total steps (default 200000; with --resume the new total)")
@@ -175,8 +204,8 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]] | N
                    help="held-out evaluation and checkpoint period in steps (default 20000)")
     p.add_argument("--eval-episodes", type=int_at_least(1), default=10, metavar="N",
                    help="held-out episodes per evaluation (default 10)")
-    p.add_argument("--gamma", type=float, default=0.99, metavar="G", help="discount factor (default 0.99)")
-    p.add_argument("--learning-rate", type=float, default=3e-4, metavar="LR", help="learning rate (default 3e-4)")
+    p.add_argument("--gamma", type=float_between(0.0, 1.0), default=0.99, metavar="G", help="discount factor (default 0.99)")
+    p.add_argument("--learning-rate", type=float_between(0.0, 1.0), default=3e-4, metavar="LR", help="learning rate (default 3e-4)")
     p.add_argument("--runners", type=int_at_least(0), default=0, metavar="K",
                    help="ippo/mappo: remote RLlib env runners (default 0: sample in this process)")
     p.add_argument("--ray", default=None, metavar="ADDRESS",

@@ -244,7 +244,8 @@ def _cmd_show(args: argparse.Namespace) -> int:
     changed = [] if ep.record is None else replay.differences(ep.record, result)
     if changed:
         print(f"{PROG} show: warning: the replay differs from the record ({'; '.join(changed)}): the file was "
-              "written by other code or on another machine; the output shows the replay", file=sys.stderr)
+              "written by other code or on another machine, or a scenario or model file it names has changed; "
+              "the output shows the replay", file=sys.stderr)
     if suffix in FIGURE_SUFFIXES:
         plotting.save_figure(plotting.episode_figure(result, scenario, label=ep.label), out, dpi=args.dpi)
         print(f"wrote {out}: {result.policy} on {ep.label}, {result.outcome} at t = {result.time_s:.1f} s")
@@ -284,10 +285,6 @@ def _train(args: argparse.Namespace) -> int:
                      "eval_every", "eval_episodes", "gamma", "learning_rate", "runners", "out"),
                     "the run goes on with its saved settings; --timesteps sets the new total")
     else:
-        lo, hi = args.obstacles
-        if not lo <= hi <= families.MAX_RANDOM_OBSTACLES:
-            raise EvaluationError(f"--obstacles MIN MAX needs 0 <= MIN <= MAX <= {families.MAX_RANDOM_OBSTACLES}, "
-                                  f"got {lo} {hi}")
         check_output_dir(args.out, "--out")
     kind = "a team run" if team else "an SB3 run"
     what = f"train --resume DIR ({kind})" if args.resume else f"train --algo {args.algo}"

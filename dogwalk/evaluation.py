@@ -25,6 +25,7 @@ from __future__ import annotations
 import concurrent.futures
 import multiprocessing
 import os
+import queue
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -60,6 +61,9 @@ class EvaluationInterrupted(Exception):
         super().__init__("interrupted")
         self.partial = partial
         self.records = records or []
+
+    def __reduce__(self) -> tuple[Any, ...]:  # from a worker process, with its records
+        return type(self), (self.partial, self.records)
 
 
 def resolve_policy(value: str) -> str:
@@ -232,7 +236,8 @@ def run_specs(
         progress: Progress bar on stderr; None shows it for several episodes when stderr is a terminal.
         keep_trace: Which specs' full :class:`EpisodeResult` to return (for plots).
         batch: Step up to ``BATCH_MAX`` tanks together (False: one tank per env; same records).
-        cancel: Polled between steps (and between finished chunks with ``workers > 1``); True stops the run.
+        cancel: Polled between steps; True stops the run (worker processes stop at their next step and
+            hand back the episodes they ended).
 
     Returns:
         (records in spec order, {spec index: EpisodeResult} for the kept traces).
@@ -284,10 +289,36 @@ def run_specs(
     return [records[s.index] for s in sorted(specs)], traces
 
 
-def _ignore_sigint() -> None:
+#: Seconds a cancelled run waits for its worker processes to stop at a step (one still compiling the
+#: kernels, or a second Ctrl-C, ends the wait; its chunk's episodes are then lost).
+STOP_WAIT_S: Final[float] = 30.0
+#: In a worker process: the parent's stop event (set on Ctrl-C) and the queue of ended-episode counts
+#: (its progress bar), from :func:`_init_worker`.
+_STOP: Any = None
+_ENDED: Any = None
+
+
+def _init_worker(stop: Any, ended: Any) -> None:
     import signal
 
+    global _STOP, _ENDED
+    _STOP, _ENDED = stop, ended
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what an interrupt does
+
+
+def _ended(n: int) -> None:
+    _ENDED.put(n)
+
+
+def _stopped() -> bool:
+    return _STOP is not None and _STOP.is_set()
+
+
+def _run_chunk(specs: Sequence[EpisodeSpec], keep: Sequence[bool],
+               batch_size: int) -> list[tuple[dict[str, Any], EpisodeResult | None]]:
+    """:func:`run_group` in a worker, stopping between steps once the parent sets the stop event (its
+    EvaluationInterrupted carries the chunk's ended episodes back)."""
+    return run_group(specs, keep, batch_size, on_done=_ended, cancel=_stopped)
 
 
 def _run_in_processes(groups: dict[tuple[str, bool, str], list[EpisodeSpec]], keep: Callable[[EpisodeSpec], bool],
@@ -298,21 +329,49 @@ def _run_in_processes(groups: dict[tuple[str, bool, str], list[EpisodeSpec]], ke
     # Spawned, not forked: a fork after numba's OpenMP threads started aborts the child. Workers look
     # policies up by name, so a policy registered at run time in this process is not seen there.
     ctx = multiprocessing.get_context("spawn")
+    stop, ended = ctx.Event(), ctx.Queue()
     pool = concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=ctx,
-                                                  initializer=_ignore_sigint)
-    futures = {pool.submit(run_group, c, [keep(s) for s in c], batch_size): c for c in chunks}
+                                                  initializer=_init_worker, initargs=(stop, ended))
+
+    def count_ended() -> None:
+        while True:
+            try:
+                bar.update(ended.get_nowait())
+            except queue.Empty:
+                return
+
+    futures = {pool.submit(_run_chunk, c, [keep(s) for s in c], batch_size): c for c in chunks}
     pending = set(futures)
     try:
         while pending:
             finished, pending = concurrent.futures.wait(pending, timeout=0.2,
                                                         return_when=concurrent.futures.FIRST_COMPLETED)
+            count_ended()
             for fut in finished:
                 collect(futures[fut], fut.result())
-                bar.update(len(futures[fut]))
             if pending and cancel is not None and cancel():
-                raise EvaluationInterrupted(None)
+                break
+        else:
+            return
+        # Cancelled: the running chunks stop at their next step and hand back the episodes they ended (a
+        # chunk not started yet is dropped); a chunk that ended meanwhile is kept whole.
+        stop.set()
+        for fut in pending:
+            fut.cancel()
+        ended_chunks, pending = concurrent.futures.wait(pending, timeout=STOP_WAIT_S)  # the rest are terminated
+        for fut in ended_chunks:
+            if fut.cancelled():
+                continue
+            error = fut.exception()
+            if isinstance(error, EvaluationInterrupted):
+                by_episode = {(r["episode"], r["scenario"]): r for r in error.records}
+                ended = [s for s in futures[fut] if (s.episode, s.scenario) in by_episode]
+                collect(ended, [(by_episode[(s.episode, s.scenario)], None) for s in ended])
+            elif error is None:
+                collect(futures[fut], fut.result())
+        raise EvaluationInterrupted(None)
     finally:
-        for proc in list(getattr(pool, "_processes", {}).values()):  # running chunks are dropped, not awaited
+        for proc in list(getattr(pool, "_processes", {}).values()):  # chunks still running are dropped
             if pending:
                 proc.terminate()
         pool.shutdown(wait=True, cancel_futures=True)

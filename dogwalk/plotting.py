@@ -389,7 +389,8 @@ def save_figure(fig: Any, path: str | Path, dpi: int | None = None) -> Path:
     p = Path(path)
     if p.suffix.lower() not in FIGURE_SUFFIXES:
         raise ValueError(f"figure file must end in {', '.join(FIGURE_SUFFIXES)}, got {p.name!r}")
-    with (matplotlib.rc_context({"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "path"}),
+    with (matplotlib.rc_context({"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "path",
+                                 "svg.hashsalt": "dogwalk"}),
           atomic_output(p) as tmp):
         fig.savefig(tmp, format=p.suffix[1:].lower(), dpi=dpi or DEFAULT_DPI, metadata=_metadata(p.suffix.lower()))
     return p

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, Final
 from dogwalk.errors import EvaluationError
 from dogwalk.families import parse_random, resolve_scenario, scenario_for
 from dogwalk_env.scenarios import Scenario
+from dogwalk_env.scenarios import names as scenario_names
 from dogwalk_env.scenarios.fields import describe_value
 from dogwalk_policies.runner import EpisodeResult, run_episode
 from dogwalk_policies.spec import PolicySpec
@@ -51,9 +52,29 @@ class Episode:
 
 
 def replay_info(family: str, source: str, episode: int, base_seed: int, variant: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``replay`` entry of a record (see the module docstring)."""
+    """The ``replay`` entry of a record (see the module docstring); a policy given as a path is kept absolute."""
+    variant = dict(variant)
+    if isinstance(variant.get("policy"), str):
+        variant["policy"] = replay_policy(variant["policy"])
     return {"family": family, "source": source, "tank": episode if parse_random(family) is not None else None,
-            "episode": episode, "base_seed": base_seed, "seed": base_seed + episode, "variant": dict(variant)}
+            "episode": episode, "base_seed": base_seed, "seed": base_seed + episode, "variant": variant}
+
+
+def replay_policy(policy: str) -> str:
+    """``policy`` as a replay keeps it: a registered name as it is, a model file or a team run folder
+    (``RUN_DIR[:robot[:partner]]``) made absolute, as scenario files are: a relative path replayed from
+    another folder names another file, or none."""
+    from dogwalk import registry
+    from dogwalk_policies.learned_team import TEAM_FILE
+
+    if policy in registry.policy_names():
+        return policy
+    if Path(policy).is_file() or Path(policy, TEAM_FILE).is_file():
+        return str(Path(policy).resolve())
+    head, sep, tail = policy.partition(":")
+    if sep and Path(head, TEAM_FILE).is_file():
+        return f"{Path(head).resolve()}:{tail}"
+    return policy
 
 
 def from_family(policy: str, family: str, tank: int, base_seed: int, noise: bool,
@@ -116,13 +137,39 @@ def _read_replay(record: Any, where: str) -> tuple[Variant, Scenario, int, str]:
     # A record written before records carried a preset ran in the legacy one.
     overrides["env"] = {"preset": LEGACY_PRESET, **(env or {})}
     variant = variant_from_overrides(overrides, label or overrides["policy"], where=f"{where}: replay.variant")
+    _check_agrees(record, info, family, source, overrides["policy"], where)
     try:
         scenario = scenario_for(source, base_seed, episode)
     except (ValueError, OSError) as exc:  # ScenarioError is a ValueError; a scenario file may be gone
         raise EvaluationError(f"{where}: replay.source {source!r}: {' '.join(str(exc).split())}") from None
     if variant.current is not None:
         scenario = scenario.replace(current=variant.current)
-    return variant, scenario, seed, family
+    return variant, scenario, seed, f"{family} tank {episode}" if parse_random(family) is not None else family
+
+
+def _check_agrees(record: Mapping[str, Any], info: Mapping[str, Any], family: str, source: str, policy: str,
+                  where: str) -> None:
+    """Refuse a record whose fields contradict each other (an edited file): replayed, it would run and be
+    titled as an episode the file never recorded."""
+    from dogwalk.registry import policy_names
+
+    seed, episode, base_seed = info["seed"], info["episode"], info["base_seed"]
+    if seed != base_seed + episode:
+        raise EvaluationError(f"{where}: replay.seed {seed} is not replay.base_seed + replay.episode "
+                              f"({base_seed} + {episode}); the record was edited")
+    # A built-in or random source is its own family; a file's family is the tank's name, which is not checked.
+    if (source in scenario_names() or parse_random(source) is not None) and family != source:
+        raise EvaluationError(f"{where}: replay.family {family!r} is not replay.source {source!r}, which it is "
+                              "for a built-in or random family; the record was edited")
+    top = {"seed": seed, "episode": episode,
+           # An evaluate record names its scenario by the family's label; a study's by the family.
+           "scenario": family, "family": family}
+    if record.get("policy") in policy_names():
+        top["policy"] = policy
+    for key, value in top.items():
+        if key in record and record[key] != value:
+            raise EvaluationError(f"{where}: the record's {key} {record[key]!r} is not its replay's {value!r}; "
+                                  "the record was edited")
 
 
 def _replay_field(info: Mapping[str, Any], key: str, where: str) -> Any:

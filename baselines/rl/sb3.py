@@ -443,7 +443,8 @@ def plot_learning_curve(csv_path: Path, png_path: Path, title: str | None = None
     png = Path(png_path)
     write_whole(png, lambda tmp: fig.savefig(tmp, dpi=150, format="png"))
     with matplotlib.rc_context({"pdf.fonttype": 42}):  # fonts embedded as TrueType, as dogwalk's figures
-        write_whole(png.with_suffix(".pdf"), lambda tmp: fig.savefig(tmp, format="pdf"))
+        # No creation date: the same curve gives the same file.
+        write_whole(png.with_suffix(".pdf"), lambda tmp: fig.savefig(tmp, format="pdf", metadata={"CreationDate": None}))
     plt.close(fig)
     return True
 

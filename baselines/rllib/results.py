@@ -13,7 +13,7 @@ groups the runs by algorithm (one run per seed) and writes:
 - ``DIR/marl_eval.json``: the same episodes in marl-eval's raw-data format
   (``{env: {task: {algo: {run: {"step_i": {"step_count", metric: [per episode]}, "absolute_metrics"}}}}}``)
   with metrics ``success_rate`` (0/1 per episode) and ``episode_return``.
-- ``DIR/curves.png``: success rate and return against env steps and against wall-clock, with the
+- ``DIR/curves.png`` (and ``curves.pdf``, vector): success rate and return against env steps and against wall-clock, with the
   intervals and the reference policies of ``--reference`` (a ``dogwalk evaluate --json`` file) as lines.
 """
 
@@ -187,7 +187,9 @@ def plot(summary: dict[str, list[dict]], refs: dict[str, dict[str, float]], png:
     fig.suptitle(f"Both robots learning on random single-obstacle tanks ({budget})\nheld-out tanks; bands: 95% "
                  "bootstrap intervals over seeds and episodes; lines: the scripted policies", fontsize=9)
     fig.tight_layout()
-    fig.savefig(png, dpi=110)
+    fig.savefig(png, dpi=150)
+    with matplotlib.rc_context({"pdf.fonttype": 42}):  # vector beside it, fonts embedded, no creation date
+        fig.savefig(png.with_suffix(".pdf"), metadata={"CreationDate": None})
     plt.close(fig)
     return True
 

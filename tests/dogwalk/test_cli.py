@@ -291,7 +291,8 @@ def test_options_that_conflict_or_do_nothing_are_refused(tmp_path: Path, capsys:
         (["show", "--from", str(record), "--episode", "0", "--policy", "dog_walking", "--out", str(tmp_path / "a.png")],
          1, "takes no --policy"),  # given, though it is the default
         (["train", "--resume", str(tmp_path / "run"), "--algo", "sac", "--timesteps", "10"], 1, "takes no --algo"),
-        (["train", "--obstacles", "0", "50", "--out", str(tmp_path / "new")], 1, "--obstacles MIN MAX"),
+        (["train", "--obstacles", "0", "50", "--out", str(tmp_path / "new")], 2,
+         "--obstacles: must be an integer from 0 to 10, got '50'"),
         (["train", "--ray", "auto", "--out", str(tmp_path / "new")], 1, "takes no --ray"),
         (["train", "--algo", "mappo", "--agent", "asv", "--out", str(tmp_path / "new")], 1, "takes no --agent"),
         (["train", "--resume", str(tmp_path / "run"), "--runners", "2"], 1, "takes no --runners"),
@@ -299,8 +300,10 @@ def test_options_that_conflict_or_do_nothing_are_refused(tmp_path: Path, capsys:
         (["train", "--scenario", "random:2", "--out", str(tmp_path / "new")], 1,
          "train takes 'random' with --obstacles MIN MAX"),
         (["train", "--resume", str(record), "--timesteps", "10"], 1, "is not a run folder (no config.json in it"),
-        (["train", "--algo", "mappo", "--learning-rate", "0", "--out", str(tmp_path / "new")], 1,
-         "lr (--learning-rate) must be in (0, 1), got 0.0"),
+        (["train", "--algo", "mappo", "--learning-rate", "0", "--out", str(tmp_path / "new")], 2,
+         "argument --learning-rate: must be a number in (0, 1), got '0'"),
+        (["train", "--gamma", "nan", "--out", str(tmp_path / "new")], 2, "--gamma: must be a number in (0, 1)"),
+        (["train", "--obstacles", "3", "1", "--out", str(tmp_path / "new")], 2, "MIN must be at most MAX, got 3 1"),
     ]
     for argv, code, needle in cases:
         assert cli.main(argv) == code, argv
@@ -329,8 +332,11 @@ def test_plots_of_labels_with_one_file_name_do_not_overwrite_each_other(tmp_path
     assert sorted(p.name for p in out.iterdir()) == ["random_1.png", "random_1_2.png"]
 
 
-def test_interrupted_evaluate_exits_130_and_keeps_finished_episodes(tmp_path: Path) -> None:
-    """SIGINT during a run: one line on stderr, exit 130, and the JSON holds only whole episodes.
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_interrupted_evaluate_exits_130_and_keeps_finished_episodes(tmp_path: Path, workers: str) -> None:
+    """SIGINT during a run: one line on stderr, exit 130, and the JSON holds only whole episodes, every
+    episode the bar counted among them (with worker processes too: they stop at a step and hand back what
+    ended; they once lost every chunk still running).
 
     The signal goes once the run's progress bar (shown: stderr is a terminal here) counts an ended
     episode, so the partial file is always there to check, whatever the machine's speed."""
@@ -350,7 +356,7 @@ def test_interrupted_evaluate_exits_130_and_keeps_finished_episodes(tmp_path: Pa
     main_fd, tty_fd = pty.openpty()
     fcntl.ioctl(tty_fd, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # a new pty is 0 columns wide
     proc = subprocess.Popen([*exe, "evaluate", "--policy", "dog_walking", "--scenario", "random:1", "--episodes",
-                             "2000", "--json", str(out)], stdout=subprocess.PIPE, stderr=tty_fd, text=True)
+                             "2000", "--workers", workers, "--json", str(out)], stdout=subprocess.PIPE, stderr=tty_fd, text=True)
     os.close(tty_fd)
     err = b""
 

@@ -113,6 +113,11 @@ def test_show_writes_vector_pdf_and_svg(short_yaml: str, tmp_path: Path) -> None
             text = data.decode("utf-8")
             assert "<svg" in text and "<image" not in text
             assert text.count("<path") > 20
+        # The same episode gives the same file, byte for byte (no date; SVG's clip and marker ids from a
+        # fixed salt, not a random one).
+        again = tmp_path / f"again{suffix}"
+        assert cli.main(["show", "--policy", "random", "--scenario", short_yaml, "--out", str(again)]) == 0
+        assert again.read_bytes() == data
 
 
 def test_show_dpi_scales_png(short_yaml: str, tmp_path: Path) -> None:

@@ -54,6 +54,7 @@ def test_cli_show_from_a_record_and_bad_requests(tmp_path: Path, capsys: pytest.
     line = capsys.readouterr().out
     record = json.loads(out.read_text())["episodes"][1]
     assert png.read_bytes()[:4] == b"\x89PNG" and record["outcome"] in line
+    assert "random on random:1 tank 1," in line  # titled with its tank, as show --scenario random:1 --tank 1 is
     for argv, needle in ((["show", "--from", str(out), "--out", str(png)], "needs --episode"),
                          (["show", "--from", str(out), "--episode", "9", "--out", str(png)], "0..1"),
                          (["show", "--from", str(tmp_path / "none.json"), "--episode", "0", "--out", str(png)],
@@ -91,3 +92,17 @@ def test_a_replay_that_differs_from_its_record_is_said(tmp_path: Path, capsys: p
     warnings = [ln for ln in capsys.readouterr().err.splitlines() if "warning" in ln]
     assert len(warnings) == 1 and "time_s 39.7 -> 38.7" in warnings[0], warnings
     assert (tmp_path / "moved.png").stat().st_size > 0
+
+
+def test_a_policy_given_as_a_path_is_recorded_absolute(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Replayed from another folder, a relative model path would name another file or none."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "m.zip").write_bytes(b"")
+    (tmp_path / "team").mkdir()
+    (tmp_path / "team" / "team.json").write_text("{}")
+    assert replay.replay_policy("m.zip") == str(tmp_path / "m.zip")
+    assert replay.replay_policy("team") == str(tmp_path / "team")
+    assert replay.replay_policy("team:auv:ibvs") == f"{tmp_path / 'team'}:auv:ibvs"
+    assert replay.replay_policy("dog_walking") == "dog_walking"
+    info = replay.replay_info("case1", "case1", 0, 0, {"policy": "m.zip", "without": [], "config": {}, "env": {}})
+    assert info["variant"]["policy"] == str(tmp_path / "m.zip")

@@ -56,6 +56,12 @@ def _write(tmp_path: Path, episodes: Any) -> Path:
     (_changed(("replay", "variant", "without"), "weighting"), ["replay.variant: without must be a list"]),
     (_changed(("replay", "variant", "config"), []), ["replay.variant: config must be a mapping"]),
     (_changed(("variant",), ["a"]), ["variant (the variant's name) must be a string", "got list ['a']"]),
+    # Fields that contradict each other: an edited record would replay, and be titled as, another episode.
+    (_changed(("replay", "seed"), 7), ["replay.seed 7 is not replay.base_seed + replay.episode (3 + 0)", "edited"]),
+    (_changed(("replay", "family"), "case3"), ["replay.family 'case3' is not replay.source 'case1'", "edited"]),
+    (_changed(("scenario",), "case3"), ["the record's scenario 'case3' is not its replay's 'case1'", "edited"]),
+    (_changed(("policy",), "ibvs"), ["the record's policy 'ibvs' is not its replay's 'random'", "edited"]),
+    ({**RECORD, "seed": 9}, ["the record's seed 9 is not its replay's 3", "edited"]),
 ])
 def test_malformed_records_name_the_file_the_episode_and_the_field(tmp_path: Path, record: Any,
                                                                    needles: list[str]) -> None:
