@@ -142,7 +142,8 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]] | N
 
     p = sub.add_parser(
         "show", help="draw one episode (PNG, PDF, SVG) or animate it (GIF, MP4)",
-        description="Run one episode (episode 0 of seed S) and draw it (.png raster; .pdf, .svg vector) or "
+        description="Run one episode (episode K of 'evaluate --seed S', K from --tank, default 0; or a recorded one, "
+                    "--from FILE --episode K) and draw it (.png raster; .pdf, .svg vector) or "
                     "animate it (.gif, .mp4; annotated with a clock, scale bar, robot labels and a legend).",
     )
     p.add_argument("--policy", default="dog_walking", metavar="NAME_OR_PATH", help="policy (default dog_walking)")

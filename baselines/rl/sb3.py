@@ -304,8 +304,8 @@ def check_resume_total(timesteps: int, trained: int, out: Path) -> None:
     """ValueError unless a resume's new total ``timesteps`` is above the ``trained`` steps of its last
     checkpoint: with nothing left to train the run folder is left as it is (its config, curve, model)."""
     if timesteps <= trained:
-        raise ValueError(f"cannot resume: --timesteps is the new total and must be above the {trained} steps "
-                         f"{out} has trained, got {timesteps}")
+        raise ValueError(f"cannot resume: {out} has trained {trained} steps, not fewer than the total of {timesteps} "
+                         f"(the run's own, or --timesteps); give --timesteps N above {trained} to train on")
 
 
 def saved_config(run_dir: str | Path) -> TrainConfig:

@@ -150,11 +150,12 @@ def test_resume_to_a_total_already_trained_is_refused_and_changes_nothing(run: P
     from dogwalk.cli import main
 
     before = _snapshot(run)
-    with pytest.raises(ValueError, match=rf"must be above the 32 steps {re.escape(str(run))} has trained, got {total}"):
+    with pytest.raises(ValueError, match=rf"{re.escape(str(run))} has trained 32 steps, not fewer than the total of "
+                                         rf"{total} .*give --timesteps N above 32 to train on"):
         train(TrainConfig(timesteps=total), resume=run)
     assert main(["train", "--resume", str(run), "--timesteps", str(total)]) == 1
     err = capsys.readouterr().err
-    assert "--timesteps is the new total" in err and "Traceback" not in err and err.count("\n") == 1, err
+    assert "give --timesteps N above 32" in err and "Traceback" not in err and err.count("\n") == 1, err
     assert _snapshot(run) == before  # config.json keeps its total, the curve gains no row
 
 

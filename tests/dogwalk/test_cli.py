@@ -228,7 +228,9 @@ def test_bad_policy_and_scenario(tmp_path: Path) -> None:
                     1, str(bad_file), "obstacles[0].radus")
     model = tmp_path / "agent.zip"
     model.write_bytes(b"PK")
-    _one_line_error(_run("evaluate", "--policy", str(model), "--scenario", "empty"), 1, str(model))
+    for command in (["evaluate"], ["show", "--out", str(tmp_path / "x.png")]):  # named alike by both
+        _one_line_error(_run(*command, "--policy", str(model), "--scenario", "empty"), 1,
+                        f"cannot load the learned policy {str(model)!r}")
 
 
 def test_bad_outputs_in_process(tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch) -> None:
