@@ -20,6 +20,17 @@ def _zero(env):
 @pytest.mark.parametrize("scenario", ["case1", "obscured_tank"])
 def test_pettingzoo_parallel_api(scenario):
     parallel_api_test(dogwalk_env.parallel_env(scenario=scenario, sensor_noise=True), num_cycles=200)
+    # PettingZoo's checker does not test that observations lie in their spaces: every reset and step here.
+    env = dogwalk_env.parallel_env(scenario=scenario, sensor_noise=True)
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=5)
+    steps = 0
+    while env.agents and steps < 300:
+        assert all(env.observation_space(a).contains(o) for a, o in obs.items()), steps
+        actions = {a: rng.uniform(-1, 1, env.action_space(a).shape).astype(np.float32) for a in env.agents}
+        obs, *_ = env.step(actions)
+        steps += 1
+    assert steps > 10 and all(env.observation_space(a).contains(o) for a, o in obs.items())
 
 
 def test_pettingzoo_parallel_seed_test():

@@ -168,6 +168,36 @@ def test_tag_decodes_only_with_its_four_corners_in_the_image() -> None:
         assert aux_i[X_TAG_SEEN] == aux_h[X_TAG_SEEN] == float(ideal)  # ground truth (scoring) unchanged
 
 
+def _both_detect(preset: str, dx: float, dy: float) -> tuple[bool, bool]:
+    """(the ASV's camera decodes the AUV's tag, the AUV's camera the ASV's), the AUV ``dx`` ahead of and
+    ``dy`` left of the ASV (tank frame), 1.5 m below it, both heading +x."""
+    from dogwalk_env.engine.tank import sense, start_state_into
+    from dogwalk_env.env import make_scene
+    from dogwalk_env.layout import AUV_OBSERVATION, N_DROPOUT, NOISE_DIM, STATE_DIM
+    from dogwalk_env.scenarios import load
+
+    state = np.zeros((2, STATE_DIM))
+    start_state_into(np.array([[2.5, 2.0, 0.0, 0.0, 0.0, 0.0], [2.5 + dx, 2.0 + dy, -1.5, 0.0, 0.0, 0.0]]), state)
+    row = np.zeros(NOISE_DIM)
+    row[N_DROPOUT:] = 0.5  # no dropout
+    obs_asv, obs_auv, _ = sense(state, pack_sensors(EnvConfig(preset=preset)), tuple(make_scene(load("case1"))), 0,
+                                row, False)
+    return (bool(obs_asv[ASV_OBSERVATION["tag_detected"]][0] > 0.5),
+            bool(obs_auv[AUV_OBSERVATION["tag_detected"]][0] > 0.5))
+
+
+@pytest.mark.parametrize(("dx", "dy"), [(0.70, 0.0), (-0.70, 0.0), (0.0, 0.9), (0.0, -0.9)])
+def test_both_cameras_need_the_four_corners_at_every_image_edge(dx: float, dy: float) -> None:
+    """Ahead, behind, left and right (each image edge of both cameras): with the tag well inside both
+    presets decode it; moved out until its centre is still in the image but its outer corners are not
+    (0.78 m ahead or behind, 1.05 m to a side at 1.29 m range), only the ideal point tag is seen, by
+    either robot's camera."""
+    assert _both_detect("ideal", dx, dy) == _both_detect("honest", dx, dy) == (True, True)
+    out = (dx * 0.78 / 0.70, dy * 1.05 / 0.9)
+    assert _both_detect("ideal", *out) == (True, True)
+    assert _both_detect("honest", *out) == (False, False)
+
+
 def test_tag_yaw_noise_grows_with_range_and_viewing_angle() -> None:
     f = EnvConfig().focal_px
     base = tag_yaw_sigma(2.0, 1.0, f, TAG_SIZE, 1.0)

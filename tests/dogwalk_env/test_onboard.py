@@ -154,7 +154,13 @@ def test_asv_loop_on_the_estimate_tracks_its_command_and_stays_stable(noisy: boo
     assert np.abs(got.mean(axis=0) - want).max() < (0.003 if noisy else 1e-4)
     assert got.std(axis=0).max() < (0.006 if noisy else 1e-4)
     # The transient stays bounded (the filter's lag costs overshoot, not stability).
-    assert np.abs(states[:, ASV, NU]).max() < 1.5 * 0.2
+    peak = np.abs(states[:, ASV, NU]).max()
+    assert peak < 1.5 * 0.2
+    # And it is the estimate's loop, not one on the true velocity (that one overshoots 0.221 m/s and, under
+    # noise, holds its speed to 1e-7 m/s): the lag's overshoot, and the noise of the estimate it reads.
+    assert peak > 1.2 * 0.2
+    if noisy:
+        assert got.std(axis=0).min() > 1e-3
 
 
 # --------------------------------------------------------------------------------------------------
@@ -171,16 +177,31 @@ def test_uncommanded_auv_drifts_with_the_current_unless_it_has_a_dvl(dvl: bool) 
 
 
 @pytest.mark.parametrize("dvl", [False, True])
+def test_uncommanded_auv_drifts_with_the_current_on_both_tank_axes(dvl: bool) -> None:
+    """The ground track in the tank frame (the pose, not the body velocity): a current with a y component
+    catches a sign or axis slip between the tank frame and NED, which one along the heading cannot."""
+    from dogwalk_env.physics.frames import tank_from_fossen
+
+    states, _ = _drive(40.0, current=(0.05, 0.03, 0.0), preset="honest", dvl=dvl)
+    xy = np.array([tank_from_fossen(st[AUV, 0:6])[:2] for st in states])
+    ground = (xy[-1] - xy[-51]) / 5.0  # m/s over the last 5 s
+    if dvl:  # it holds its commanded (zero) ground velocity
+        np.testing.assert_allclose(ground, 0.0, atol=1e-4)
+    else:  # across the hull the quadratic sway drag takes longest: within 10 % after 40 s
+        np.testing.assert_allclose(ground, [0.05, 0.03], atol=3e-3)
+
+
+@pytest.mark.parametrize("dvl", [False, True])
 def test_feed_forward_surge_reaches_the_model_speed_in_still_water_and_another_in_a_current(dvl: bool) -> None:
     auv = (0.6, 0.0, 0.0, 0.0, 0.0, 0.0)  # 0.3 m/s
     still, _ = _drive(30.0, auv=auv, preset="honest", dvl=dvl)
     assert still[-50:, AUV, NU].mean() == pytest.approx(0.3, abs=1e-3)
     flow, _ = _drive(30.0, auv=auv, current=(0.1, 0.0, 0.0), preset="honest", dvl=dvl, sensor_noise=False)
-    error = abs(flow[-50:, AUV, NU].mean() - 0.3)
+    ground = flow[-50:, AUV, NU].mean()  # heading +x, the current along it
     if dvl:  # the DVL closes the loop: the ground speed is the commanded one
-        assert error < 3e-3
+        assert ground == pytest.approx(0.3, abs=3e-3)
     else:  # feed-forward only: the water speed is the model's, the ground speed adds the current
-        assert error == pytest.approx(0.1, abs=3e-3)
+        assert ground == pytest.approx(0.4, abs=3e-3)
 
 
 def test_dvl_reading_is_noisy_held_between_pings_and_on_dropouts() -> None:
