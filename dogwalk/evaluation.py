@@ -23,12 +23,11 @@ JSON schema (:func:`write_json`; keep it stable, documented in ``docs/cli.md``):
 from __future__ import annotations
 
 import concurrent.futures
-import contextlib
 import multiprocessing
 import os
 import queue
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final
@@ -43,7 +42,6 @@ from dogwalk_env import atomic
 from dogwalk_env.config import PRESETS, EnvConfig
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.runner import BATCH_MAX, EpisodeResult, EpisodesInterrupted, run_episodes
-from dogwalk_policies.spec import PolicySpec
 
 #: Defaults of ``dogwalk evaluate`` (the paper's comparison, Section VI).
 DEFAULT_POLICIES: Final[tuple[str, ...]] = ("dog_walking", "ibvs")
@@ -101,30 +99,10 @@ def check_policy_builds(value: str, scenario: Scenario, preset: str | None = Non
 
     env = dogwalk_env.parallel_env(scenario=scenario, preset=preset or EnvConfig().preset)
     try:
-        with _load_errors(value):
+        with registry.load_errors(value):
             registry.get(value).make(env)
     finally:
         env.close()
-
-
-def load_policy(value: str) -> PolicySpec:
-    """``registry.get(value)``; errors as :func:`check_policy_builds`'."""
-    with _load_errors(value):
-        return registry.get(value)
-
-
-@contextlib.contextmanager
-def _load_errors(value: str) -> Iterator[None]:
-    """A learned policy's failure to load, as one EvaluationError line naming it."""
-    try:
-        yield
-    except ImportError as exc:
-        raise EvaluationError(f"cannot load the learned policy {value!r}: {exc}") from None
-    except Exception as exc:  # a user's model file can fail in many ways (zip, torch, config): name it
-        if value in registry.policy_names() and value not in registry.LEARNED:
-            raise
-        # Some loaders raise without a message (io.UnsupportedOperation on a damaged checkpoint): name its type.
-        raise EvaluationError(f"cannot load the learned policy {value!r}: {str(exc) or type(exc).__name__}") from None
 
 
 @dataclass(frozen=True, kw_only=True, order=True)

@@ -12,11 +12,14 @@ user asks for another one (:func:`run_preset`); scripted policies run in the req
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Final
 
+from dogwalk.errors import EvaluationError
 from dogwalk_baselines.ibvs import IBVS
 from dogwalk_env.config import EnvConfig
 from dogwalk_policies.dog_walking import DOG_WALKING, DOG_WALKING_PAPER
@@ -132,3 +135,23 @@ def run_preset(name: str, requested: str | None = None) -> tuple[str, str | None
         return requested, (f"{name} was trained in preset {trained!r} and runs in {requested!r} as asked; "
                            f"its results there measure a policy outside its training conditions")
     return requested, None
+
+
+def load_policy(value: str) -> PolicySpec:
+    """``get(value)``, a learned model that fails to load named in one line (:func:`load_errors`)."""
+    with load_errors(value):
+        return get(value)
+
+
+@contextlib.contextmanager
+def load_errors(value: str) -> Iterator[None]:
+    """A learned policy's failure to load (or to build), as one EvaluationError line naming it."""
+    try:
+        yield
+    except ImportError as exc:
+        raise EvaluationError(f"cannot load the learned policy {value!r}: {exc}") from None
+    except Exception as exc:  # a user's model file can fail in many ways (zip, torch, config): name it
+        if value in policy_names() and value not in LEARNED:
+            raise
+        # Some loaders raise without a message (io.UnsupportedOperation on a damaged checkpoint): name its type.
+        raise EvaluationError(f"cannot load the learned policy {value!r}: {str(exc) or type(exc).__name__}") from None

@@ -82,10 +82,9 @@ def from_family(policy: str, family: str, tank: int, base_seed: int, noise: bool
     """Episode ``tank`` of ``dogwalk evaluate --scenario family --seed base_seed [--preset preset]``: tank
     (S, K), seed S + K, in :func:`dogwalk.registry.run_preset` ``(policy, preset)``."""
     from dogwalk import registry
-    from dogwalk.evaluation import load_policy
 
     src = resolve_scenario(family)
-    return Episode(policy=load_policy(policy), scenario=scenario_for(src.source, base_seed, tank),
+    return Episode(policy=registry.load_policy(policy), scenario=scenario_for(src.source, base_seed, tank),
                    seed=base_seed + tank, sensor_noise=noise,
                    env_kwargs={"preset": registry.run_preset(policy, preset)[0]}, label=f"{src.label} tank {tank}" if parse_random(family) is not None else src.label)
 
