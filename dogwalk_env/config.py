@@ -81,12 +81,13 @@ class EnvConfig:
     """Simulator, sensor and reward parameters (SI units unless the name says otherwise).
 
     Timing:
-        dt: Control step (s); the paper's controllers run at 10 Hz or faster.
+        dt: Control step (s). The paper gives no control rate (its eq. (5) runs at 1 Hz; the authors'
+            code loops at 50 Hz); 10 Hz is this project's choice (docs/model.md).
         substeps: Physics steps per control step (physics step = dt / substeps; 10 gives 0.01 s).
     Cameras (both robots, pinhole; docs/model.md M3):
         camera_width, camera_height: Resolution (px). 640 x 480 as the authors' simulation.
         camera_hfov_deg: Horizontal field of view (deg). Not stated by the authors; 80 deg is a
-            documented choice (f = 381 px) that sees about +-1.07 m across at 1.3 m range.
+            documented choice (f = 381 px) that sees about +-1.1 m across at 1.3 m range.
         tag_detection_range: Largest camera-to-tag distance at which the AprilTag is decoded (m).
         safe_area: Half-extent of the safe area Omega_S in normalised image coordinates (x, y);
             the rest of the image is the integration area Omega_I. The default is the authors'

@@ -286,7 +286,8 @@ def bluerov2_heavy(*, water_density: float = RHO_FRESH, t200: bool = False,
         thruster_time_constant=0.1,  # s; propeller lag as PythonVehicleSimulator's vehicles (estimate)
         controlled_dofs=(0, 1, 2, 3, 4, 5),
         # Thrust-drag balance with 4 x 40 N (docs/model.md M1): surge ~0.85, sway ~0.72, heave ~0.83 m/s.
-        # The velocity mode commands at most ~60 % of it so combined motions stay achievable.
+        # The velocity mode commands at most ~60 % of it so combined motions stay achievable; its rates are
+        # lower shares of theirs (yaw ~1/5, roll and pitch ~1/10).
         max_velocity=np.array([0.5, 0.45, 0.5, 0.5, 0.5, 1.0]),
         autopilot_bandwidth=np.array([4.0, 4.0, 4.0, 6.0, 6.0, 4.0]),  # 1/s: ~0.25 s tracking (choice)
         autopilot_integral=np.array([2.0, 2.0, 2.0, 2.0, 2.0, 2.0]),  # 1/s^2 (choice)
@@ -332,7 +333,8 @@ def mallard() -> VehicleModel:
         thruster_time_constant=0.1,  # s (estimate, as the AUV)
         controlled_dofs=(0, 1, 5),
         # Thrust-drag balance: surge sqrt(2*10/120) = 0.41 m/s forward, sqrt(14/120) = 0.34 back; yaw
-        # ~1.9 rad/s (docs/model.md M2). The velocity mode commands at most ~75 % of the weaker direction.
+        # ~1.9 rad/s (docs/model.md M2). The velocity mode commands at most ~75 % of the weaker direction
+        # in surge and sway, and about 45 % of the yaw rate.
         max_velocity=np.array([0.25, 0.25, 0.8]),
         autopilot_bandwidth=np.array([4.0, 4.0, 0.0, 0.0, 0.0, 4.0]),
         autopilot_integral=np.array([2.0, 2.0, 0.0, 0.0, 0.0, 2.0]),
