@@ -323,6 +323,11 @@ def _train(args: argparse.Namespace) -> int:
         # PPO's whole rollouts are worth a word when a number of steps was asked for, not for the default.
         warn = (lambda msg: print(f"{PROG} train: warning: {msg}", file=sys.stderr)) if "timesteps" in args.given \
             else None
+        rollout = config.n_steps * config.n_envs
+        if config.algo == "ppo" and "eval_every" in args.given and config.eval_every < rollout:
+            print(f"{PROG} train: warning: PPO updates every {rollout} steps ({config.n_steps} x {config.n_envs} "
+                  f"envs) and evaluates at the first update past each --eval-every step, so --eval-every "
+                  f"{config.eval_every} evaluates once per update", file=sys.stderr)
         out = sb3.train(config, partner=_partner(args.partner), warn=warn)
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0

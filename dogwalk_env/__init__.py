@@ -11,6 +11,7 @@ Cooperative Multi-agent Underwater Obstacle Avoidance"). Quick start::
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 from dogwalk_env.threads import apply_wait_policy
@@ -163,3 +164,7 @@ def env(**kwargs: Any) -> Any:
     from dogwalk_env import dogwalk_v0
 
     return dogwalk_v0.env(**kwargs)
+
+
+# help(env) and editors show parallel_env's arguments, which env takes (with an AECEnv returned).
+env.__signature__ = inspect.signature(parallel_env).replace(return_annotation=Any)  # type: ignore[attr-defined]

@@ -233,10 +233,11 @@ def _default_value(param: str) -> float | None:
 _OUTPUT = re.compile(r"(study\.json|summary\.csv|(outcomes|variants|sweep_.+)\.(pdf|png))")
 
 
-def write_all(result: StudyResult, out_dir: Path, figures: bool = True) -> list[Path]:
+def write_all(result: StudyResult, out_dir: str | Path, figures: bool = True) -> list[Path]:
     """Everything under ``out_dir`` (made by the first file's writer); returns the paths written. Where
     ``out_dir`` held an earlier study (its ``study.json``), that study's outputs that this one does not
     write are removed, so the folder is one study's; files a study never writes are left alone."""
+    out_dir = Path(out_dir)
     earlier = (out_dir / "study.json").is_file()
     paths = [write_json(result, out_dir / "study.json"), write_csv(result, out_dir / "summary.csv")]
     if figures:

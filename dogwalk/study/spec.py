@@ -17,7 +17,7 @@ file::
       - {name: dog_walking, policy: dog_walking}
       - {name: no weighting, policy: dog_walking, without: [weighting]}
     sweeps:                           # one parameter over values, once per listed policy
-      - {parameter: config.t_o, values: [1, 2, 4, 8], policies: [dog_walking, ibvs]}
+      - {parameter: config.t_o, values: [1, 2, 4, 8], policies: [dog_walking]}   # the baseline has no t_o
     grid:                             # or the full product of several parameters
       policy: [dog_walking, ibvs]
       env.sensor_noise: [false, true]

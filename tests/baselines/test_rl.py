@@ -250,6 +250,7 @@ def test_dogwalk_train_cli_end_to_end(tmp_path):
     assert (out / "model.zip").exists() and (out / "learning_curve.csv").exists()
     # 512 steps are a quarter of PPO's 1024 x 2 rollout, which SB3 learns whole: said, not done silently.
     assert "--timesteps 512 trains 2048" in done.stderr
+    assert "--eval-every 256 evaluates once per update" in done.stderr  # likewise its evaluations
     evaluate = subprocess.run([sys.executable, "-m", "dogwalk", "evaluate", "--policy", str(out / "model.zip"),
                                "--scenario", str(short)], capture_output=True, text=True, timeout=300)
     assert evaluate.returncode == 0, evaluate.stderr
