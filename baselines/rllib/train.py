@@ -31,6 +31,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import logging
 import os
 import shutil
 import sys
@@ -221,6 +222,18 @@ def _bar(config: TeamTrainConfig, initial: int) -> Any:
                 disable=not sys.stderr.isatty(), desc=config.algo)
 
 
+#: RLlib's notices that say nothing about a run here (logger: words of the message): the new API stack,
+#: which config.py asks for; the ``RLModule(config=...)`` deprecation, which RLlib's own constructor
+#: triggers (policies/learned_team.py); GPU monitoring, on a CPU run.
+_NOTICES: dict[str, str] = {"ray.rllib.algorithms.algorithm_config": "on the new API stack!",
+                            "ray._common.deprecation": "RLModule(config=[RLModuleConfig object])",
+                            "ray.tune.utils.util": "Install gputil"}
+
+
+def _not_a_notice(record: logging.LogRecord) -> bool:
+    return _NOTICES.get(record.name, "\0") not in record.getMessage()
+
+
 def train(config: TeamTrainConfig | None = None, resume: str | Path | None = None,
           ray_address: str | None = None) -> Path:
     """Train (or resume) and return the output directory (module docstring).
@@ -256,6 +269,8 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
     started = _start_ray(ray_address, config.runners)
     algo: Any = None
     bar: Any = None
+    for name in _NOTICES:
+        logging.getLogger(name).addFilter(_not_a_notice)
     try:
         algo = config.algorithm_config().build_algo()
         wall_offset = 0.0
@@ -291,6 +306,8 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         if steps != last_ckpt:
             _checkpoint(algo, config, out, steps, wall_offset + time.perf_counter() - start, train_stats, bounds)
     finally:
+        for name in _NOTICES:
+            logging.getLogger(name).removeFilter(_not_a_notice)
         if bar is not None:
             bar.close()
         if algo is not None:

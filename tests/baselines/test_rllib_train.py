@@ -68,9 +68,11 @@ def _evaluate(out: Path, tmp_path: Path) -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ippo", "mappo"])
-def test_train_resume_evaluate_in_process(algo: str, tmp_path: Path) -> None:
+def test_train_resume_evaluate_in_process(algo: str, tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / algo
     _train(out, algo, 2048)
+    err = capfd.readouterr().err  # RLlib's notices that say nothing about the run are not shown
+    assert "Install gputil" not in err and "RLModule(config=" not in err and "new API stack" not in err, err
     _check_run(out, algo, [2048])
     assert main(["train", "--resume", str(out), "--timesteps", "4096"]) == 0  # the saved config; new total
     _check_run(out, algo, [2048, 4096])
