@@ -86,6 +86,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     from dogwalk import study as study_pkg
     from dogwalk.study import report
     from dogwalk.study.run import StudyInterrupted, run_study
+    from dogwalk.study.spec import CONFIGURABLE
 
     study = study_pkg.load_study(args.spec).with_episodes(args.episodes, args.seed)
     for warning in filter(None, (v.preset_warning() for v in study.variants)):
@@ -93,6 +94,10 @@ def _cmd_study(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out or str(Path("runs") / "study" / _safe_name(study.name)), "--out")
     assert out is not None
     check_reachable(args.ray)  # before the run's header line, so that a wrong address is the only line
+    first = families.resolve_scenario(study.families[0])
+    for policy, preset in sorted({(v.policy, v.preset) for v in study.variants if v.policy not in CONFIGURABLE}):
+        # A damaged model fails here, in one line, before any variant runs (not in a task, mid-study).
+        evaluation.check_policy_builds(policy, families.scenario_for(first.source, study.seed, 0), preset)
     if not args.no_figures:
         from dogwalk import plotting
 

@@ -283,8 +283,9 @@ def run_specs(
     return [records[s.index] for s in sorted(specs)], traces
 
 
-#: Seconds a cancelled run waits for its worker processes to stop at a step (one still compiling the
-#: kernels, or a second Ctrl-C, ends the wait; its chunk's episodes are then lost).
+#: Seconds a cancelled run waits for its worker processes to stop at a step; one still building its tanks
+#: or compiling the kernels by then is terminated, and its chunk's episodes are lost (a second Ctrl-C
+#: stops at once, and keeps nothing).
 STOP_WAIT_S: Final[float] = 30.0
 #: In a worker process: the parent's stop event (set on Ctrl-C) and the queue of ended-episode counts
 #: (its progress bar), from :func:`_init_worker`.
@@ -334,7 +335,7 @@ def _run_in_processes(groups: dict[tuple[str, bool, str], list[EpisodeSpec]], ke
             except queue.Empty:
                 return
 
-    futures = {pool.submit(_run_chunk, c, [keep(s) for s in c], batch_size): c for c in chunks}
+    futures = _submit_ignoring_sigint(pool, [(c, [keep(s) for s in c], batch_size) for c in chunks])
     pending = set(futures)
     try:
         while pending:
@@ -342,7 +343,12 @@ def _run_in_processes(groups: dict[tuple[str, bool, str], list[EpisodeSpec]], ke
                                                         return_when=concurrent.futures.FIRST_COMPLETED)
             count_ended()
             for fut in finished:
-                collect(futures[fut], fut.result())
+                try:
+                    collect(futures[fut], fut.result())
+                except concurrent.futures.process.BrokenProcessPool:
+                    if cancel is None or not cancel():  # a worker killed by the interrupt: one line, as any
+                        raise
+                    pending.add(fut)
             if pending and cancel is not None and cancel():
                 break
         else:
@@ -369,6 +375,23 @@ def _run_in_processes(groups: dict[tuple[str, bool, str], list[EpisodeSpec]], ke
             if pending:
                 proc.terminate()
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _submit_ignoring_sigint(pool: concurrent.futures.ProcessPoolExecutor,
+                            calls: list[tuple[Any, ...]]) -> dict[concurrent.futures.Future[Any], list[EpisodeSpec]]:
+    """Submit the chunks with SIGINT ignored here meanwhile: the pool spawns its workers as chunks are
+    submitted, and a spawned worker starts with this process's disposition, so a Ctrl-C while it still
+    imports (before :func:`_init_worker`) cannot kill it with a traceback of its own."""
+    import signal
+    import threading
+
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return {pool.submit(_run_chunk, *call): call[0] for call in calls}
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 def write_json(path: str | os.PathLike[str], evaluation: Evaluation) -> None:

@@ -108,7 +108,19 @@ def resolve_scenario(value: str) -> ScenarioSource:
         raise ScenarioError("scenario", f"unknown scenario {value!r}: give a built-in name ({', '.join(names())}), "
                                         f"a .yaml/.yml file, or a random family: {_FORMS}")
     scenario = load(value)
-    return ScenarioSource(label=scenario.name, source=str(Path(value).resolve()))
+    # A file is labelled by its tank's name, unless that reads as a built-in or a random family (an
+    # exported random tank is named "random"): then by the path given, so no row passes for another tank.
+    label = value if _names_another(scenario.name) else scenario.name
+    return ScenarioSource(label=label, source=str(Path(value).resolve()))
+
+
+def _names_another(label: str) -> bool:
+    if label in names():
+        return True
+    try:
+        return parse_random(label) is not None
+    except Exception:  # noqa: BLE001 -- a malformed family ("random+x") still reads as one
+        return label.startswith((f"{RANDOM}:", f"{RANDOM}+"))
 
 
 def resolve_scenarios(values: Iterable[str]) -> list[ScenarioSource]:
@@ -120,6 +132,8 @@ def resolve_scenarios(values: Iterable[str]) -> list[ScenarioSource]:
             continue
         if any(s.label == src.label for s in out):
             src = ScenarioSource(label=value, source=src.source)
+        if any(s.label == src.label for s in out):  # the same path given twice in two spellings
+            src = ScenarioSource(label=src.source, source=src.source)
         out.append(src)
     return out
 

@@ -56,7 +56,8 @@ def replay_info(family: str, source: str, episode: int, base_seed: int, variant:
     variant = dict(variant)
     if isinstance(variant.get("policy"), str):
         variant["policy"] = replay_policy(variant["policy"])
-    return {"family": family, "source": source, "tank": episode if parse_random(family) is not None else None,
+    # A random family's source is its family; a file's family is the tank's name, whatever it reads.
+    return {"family": family, "source": source, "tank": episode if parse_random(source) is not None else None,
             "episode": episode, "base_seed": base_seed, "seed": base_seed + episode, "variant": variant}
 
 
@@ -144,7 +145,7 @@ def _read_replay(record: Any, where: str) -> tuple[Variant, Scenario, int, str]:
         raise EvaluationError(f"{where}: replay.source {source!r}: {' '.join(str(exc).split())}") from None
     if variant.current is not None:
         scenario = scenario.replace(current=variant.current)
-    return variant, scenario, seed, f"{family} tank {episode}" if parse_random(family) is not None else family
+    return variant, scenario, seed, f"{family} tank {episode}" if parse_random(source) is not None else family
 
 
 def _check_agrees(record: Mapping[str, Any], info: Mapping[str, Any], family: str, source: str, policy: str,

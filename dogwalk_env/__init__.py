@@ -166,5 +166,8 @@ def env(**kwargs: Any) -> Any:
     return dogwalk_v0.env(**kwargs)
 
 
-# help(env) and editors show parallel_env's arguments, which env takes (with an AECEnv returned).
-env.__signature__ = inspect.signature(parallel_env).replace(return_annotation=Any)  # type: ignore[attr-defined]
+# help(env) and editors show parallel_env's arguments, which env takes by keyword (an AECEnv returned).
+env.__signature__ = inspect.signature(parallel_env).replace(  # type: ignore[attr-defined]
+    parameters=[p if p.kind is p.VAR_KEYWORD else p.replace(kind=p.KEYWORD_ONLY)
+                for p in inspect.signature(parallel_env).parameters.values()],
+    return_annotation=Any)

@@ -109,7 +109,7 @@ class Variant:
         """The policy, built fresh (configurable policies get the config and mechanism overrides)."""
         mech = tuple(o for o in self.off if o in MECHANISMS)
         if self.policy not in CONFIGURABLE:
-            return registry.get(self.policy)
+            return registry.load_policy(self.policy)  # a damaged model file: one line naming it
         cfg = BASE_CONFIG.get(self.policy, DogWalkingConfig()).replace(**dict(self.config))
         off = tuple(sorted(set(mech) | (set(BASELINE_OFF) if self.policy == "ibvs" else set())))
         return dog_walking_spec(cfg, off, name=self.label)

@@ -246,3 +246,36 @@ def test_team_run_with_bad_settings_leaves_no_folder(tmp_path: Path) -> None:
         rl.train(rl.TeamTrainConfig(n_obstacles=(0, 50), out=str(empty)))
     assert list(empty.iterdir()) == []
     assert not ray.is_initialized()
+
+
+def test_a_damaged_model_is_named_in_one_line_by_show_from_and_study(run: Path, tmp_path: Path,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """Its zip whole, its weights garbage: evaluate named it; show --from and study printed tracebacks."""
+    import subprocess
+    import sys
+    import zipfile
+
+    from dogwalk.cli import main
+
+    short = write_short_scenario(tmp_path, 2.0)
+    folder = tmp_path / "dmg"
+    shutil.copytree(run, folder)
+    model = folder / "model.zip"
+    report = tmp_path / "ev.json"
+    assert main(["evaluate", "--policy", str(model), "--scenario", short, "--json", str(report)]) == 0
+    with zipfile.ZipFile(model) as z:
+        members = {name: z.read(name) for name in z.namelist()}
+    with zipfile.ZipFile(model, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, b"garbage" * 10 if name == "policy.pth" else data)
+    capsys.readouterr()
+    spec = tmp_path / "study.yaml"
+    spec.write_text(f"families: [{short}]\nepisodes: 1\nvariants: [{{policy: {model}}}]\n")
+    for argv in (["show", "--from", str(report), "--episode", "0", "--out", str(tmp_path / "x.png")],
+                 ["study", str(spec), "--out", str(tmp_path / "st")]):
+        # In a fresh process: this one holds the model loaded before the damage.
+        done = subprocess.run([sys.executable, "-m", "dogwalk", *argv], capture_output=True, text=True, timeout=300)
+        err = [ln for ln in done.stderr.strip().splitlines() if "compiling the simulator" not in ln]
+        assert done.returncode == 1 and len(err) == 1, (argv, done.stderr)
+        assert f"cannot load the learned policy {str(model)!r}" in err[0], (argv, err)
+    assert not (tmp_path / "x.png").exists() and not (tmp_path / "st").exists()

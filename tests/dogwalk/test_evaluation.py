@@ -171,6 +171,26 @@ def test_resolve_scenarios_dedupes_and_labels(short_yaml: str) -> None:
     assert Path(scs[1].source).is_absolute()
 
 
+
+def test_a_file_tank_named_like_a_built_in_or_a_family_is_labelled_by_its_path(tmp_path: Path) -> None:
+    """Two different tanks never share a row (a file named case1 beside case1 made one row of n = 2), and
+    a file's tank is not titled as a random family's tank K when replayed."""
+    from dogwalk import replay
+
+    named: dict[str, str] = {}
+    for k, name in enumerate(("case1", "random", "random:2", "random+x")):  # names that are not file names
+        folder = tmp_path / f"d{k}"
+        folder.mkdir()
+        path = write_short_scenario(folder, 2.0)
+        Path(path).write_text(Path(path).read_text().replace("name: short", f"name: '{name}'"))
+        named[name] = path
+    scs = families.resolve_scenarios([named["case1"], "case1", *(named[n] for n in ("random", "random:2", "random+x"))])
+    assert [s.label for s in scs] == [named["case1"], "case1", named["random"], named["random:2"], named["random+x"]]
+    ev = evaluation.evaluate(["random"], [named["random"]], episodes=2, seed=4, progress=False)
+    assert ev.episodes[1]["replay"]["tank"] is None
+    assert replay.from_record(ev.episodes[1]).label == named["random"]
+
+
 # ---------------------------------------------------------------------------------- random tanks
 def test_random_tanks_feasible_and_deterministic() -> None:
     r_auv = footprint_radius(AUV_HULL)
