@@ -165,6 +165,10 @@ class BatchedDogWalkEnv:
         if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
             raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
         self.n_envs = int(n_envs)
+        if "render_mode" in overrides:  # the single env would take it, and nothing here would draw
+            raise TypeError("BatchedDogWalkEnv takes no render_mode: it draws one tank on request, "
+                            "render_tank(k, asv_trail, auv_trail); a rendered env is dogwalk_env.parallel_env("
+                            "render_mode='rgb_array' or 'human')")
         self._random = isinstance(scenario, str) and scenario == "random"
         if isinstance(scenario, (list, tuple)):
             if len(scenario) != self.n_envs:
@@ -313,14 +317,19 @@ class BatchedDogWalkEnv:
 
         Args:
             seed: Re-seeds every tank: tank i gets ``default_rng(tank_seed(seed, i))``.
-            options: Unused (Gymnasium signature).
+            options: Unused (Gymnasium signature), but for Gymnasium's ``reset_mask``, which is refused:
+                every tank is reset here (``auto_reset=True`` resets each tank as its episode ends).
             seeds: N integers >= 0, one per tank: tank i gets ``default_rng(seeds[i])``, as a single env
                 reset with ``seed=seeds[i]``. Not together with ``seed``.
 
         Raises:
-            ValueError: ``seeds`` is not N integers >= 0, or both ``seed`` and ``seeds`` are given.
+            ValueError: ``seeds`` is not N integers >= 0, both ``seed`` and ``seeds`` are given, or
+                ``options`` holds a ``reset_mask`` (a partial reset would silently reset every tank).
         """
         n = self.n_envs
+        if options and "reset_mask" in options:
+            raise ValueError("BatchedDogWalkEnv.reset resets every tank; a partial reset (options['reset_mask']) "
+                             "is not supported: auto_reset=True resets each tank as its episode ends")
         if seeds is not None:
             if seed is not None:
                 raise ValueError("pass either seed (one seed for the batch) or seeds (one per tank), not both")

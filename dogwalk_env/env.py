@@ -242,6 +242,10 @@ class DogWalkParallelEnv(ParallelEnv):
         self._state: np.ndarray | None = None
         self._viewer: Any = None
         self._set_scenario(self.scenario)
+        if render_mode == "human":  # no display, no matplotlib: refused here, before any state exists
+            from dogwalk_env.render import HumanViewer
+
+            self._viewer = HumanViewer()
 
     # ----------------------------------------------------------------------------------------- spaces
     def _make_observation_space(self, agent: str) -> spaces.Box:
@@ -255,6 +259,16 @@ class DogWalkParallelEnv(ParallelEnv):
     def action_space(self, agent: str) -> spaces.Box:
         """The agent's action space (the same object every call)."""
         return self._action_spaces[self._check_agent(agent)]
+
+    @property
+    def observation_spaces(self) -> dict[str, spaces.Box]:
+        """``{agent: observation_space(agent)}``, the attribute PettingZoo's ``ParallelEnv`` declares."""
+        return dict(self._observation_spaces)
+
+    @property
+    def action_spaces(self) -> dict[str, spaces.Box]:
+        """``{agent: action_space(agent)}``, the attribute PettingZoo's ``ParallelEnv`` declares."""
+        return dict(self._action_spaces)
 
     def observation_fields(self, agent: str) -> Mapping[str, slice]:
         """Ordered mapping from observation field name to its slice in the agent's observation."""

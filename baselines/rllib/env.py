@@ -128,6 +128,14 @@ class DogWalkMultiAgentEnv(MultiAgentEnv):
         self.observation_spaces, self.action_spaces, self._bounds = _agent_spaces(self.env, self.global_state)
         self.observation_space = gym.spaces.Dict(self.observation_spaces)
         self.action_space = gym.spaces.Dict(self.action_spaces)
+        # Rendering is the tank's (render_mode in the config: "rgb_array" or "human").
+        self.render_mode = self.env.render_mode
+        self.metadata = {**self.metadata, "render_modes": list(self.env.metadata["render_modes"]),
+                         "render_fps": self.env.metadata["render_fps"]}
+
+    def render(self) -> Any:
+        """The tank as the single env draws it (:meth:`DogWalkParallelEnv.render`)."""
+        return self.env.render()
 
     def _obs(self, raw: Mapping[str, np.ndarray]) -> dict[str, Any]:
         own = {a: normalize_observation(raw[a], *self._bounds[a]) for a in AGENTS}

@@ -326,3 +326,14 @@ def test_marl_eval_refuses_two_runs_of_one_seed(tmp_path) -> None:
                 returns=one) for name in ("a", "b")]
     with pytest.raises(ValueError, match=r"runs of the same seed \[0\]"):
         marl_eval({"mappo": runs}, {}, "task")
+
+
+def test_the_rllib_env_renders_its_tank() -> None:
+    from dogwalk_baselines.rllib.env import DogWalkMultiAgentEnv
+
+    env = DogWalkMultiAgentEnv({"scenario": "case1", "render_mode": "rgb_array"})
+    env.reset(seed=0)
+    frame = env.render()
+    assert env.render_mode == "rgb_array" and "rgb_array" in env.metadata["render_modes"]
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert np.array_equal(frame, env.env.render())  # the single env's own frame

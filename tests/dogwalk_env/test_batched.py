@@ -383,3 +383,16 @@ def test_tanks_of_different_sizes_keep_every_row_in_the_declared_space() -> None
     PolicySpec("probe", lambda env: seen.append(env.observation_space("asv"))).make_batched(batch)
     assert [s.high[0] for s in seen] == [singles[0].observation_space("asv").high[0],
                                          singles[1].observation_space("asv").high[0]]
+
+
+def test_a_render_mode_is_refused_not_ignored() -> None:
+    """The single env takes render_mode, and the batched env passed it on to a prototype nothing draws."""
+    with pytest.raises(TypeError, match="takes no render_mode: it draws one tank on request, render_tank"):
+        BatchedDogWalkEnv(2, scenario="case1", render_mode="rgb_array")
+
+
+def test_a_partial_reset_is_refused_not_done_whole() -> None:
+    env = BatchedDogWalkEnv(3, scenario="case1", auto_reset=False)
+    with pytest.raises(ValueError, match="partial reset"):
+        env.reset(seed=0, options={"reset_mask": np.array([True, False, True])})
+    env.reset(seed=0, options={"other": 1})  # other options are not read, as the single env's

@@ -387,3 +387,12 @@ def test_reset_names_a_bad_seed_and_keeps_the_episode(seed: object) -> None:
     assert all(np.array_equal(again[a], expected[a]) for a in again)  # the refused reset changed nothing
     env.reset(seed=np.int64(4))
     env.reset(seed=np.random.SeedSequence(4))
+
+
+def test_the_space_dicts_pettingzoo_declares_hold_the_same_spaces() -> None:
+    """PettingZoo's ParallelEnv declares observation_spaces / action_spaces (RLlib's vector env reads them)."""
+    env = dogwalk_env.parallel_env(scenario="case1")
+    assert set(env.observation_spaces) == set(env.action_spaces) == set(env.possible_agents)
+    for a in env.possible_agents:
+        assert env.observation_spaces[a] is env.observation_space(a)
+        assert env.action_spaces[a] is env.action_space(a)

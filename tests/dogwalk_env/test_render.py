@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 
+import dogwalk_env
 from dogwalk_env import render
 from dogwalk_env.hulls import ASV_HULL, AUV_HULL
 from dogwalk_env.render import HumanViewer, RenderFrame, render_layout, render_rgb
@@ -316,6 +317,15 @@ def test_human_viewer_needs_a_display(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(RuntimeError, match="display"):
         HumanViewer()
+
+
+def test_a_human_env_without_a_display_is_refused_when_made(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Before any state exists: refused at the first reset, it had reset, and every step moved on, then raised."""
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="needs a display"):
+        dogwalk_env.parallel_env(scenario="case1", render_mode="human")
 
 
 def test_human_viewer_needs_matplotlib(monkeypatch: pytest.MonkeyPatch) -> None:
