@@ -19,6 +19,8 @@ What the onboard loops still read from the state, and why that is allowed (docs/
 Nothing else: without a DVL the AUV's surge and sway use its commanded speed as its belief. (The
 integrator's choice between its planar, diagonal and dense loops looks at the state, but every loop
 gives the same bits: test_dense_loop_matches_the_diagonal_loop_in_every_velocity_mode.)
+The observations themselves (test_the_auv_s_observation_holds_no_position_heading_or_velocity): the
+AUV's holds neither its position, its heading nor its velocity (but a DVL's reading when it carries one).
 """
 
 from __future__ import annotations
@@ -304,3 +306,74 @@ def test_no_truth_is_carried_from_one_substep_to_the_next(vehicle: str, mode: in
     ideal, ideal_fast = _step(p, st, MODE_VELOCITY, dense), st.copy()
     ideal_fast[NU:NU + 2] += [0.3, -0.25]
     assert _loops(_step(p, ideal_fast, MODE_VELOCITY, dense)) != _loops(ideal)
+
+
+def _big_tank_env(dvl: bool):
+    """A mid-episode env in a 40 m empty tank: every wall beyond the sonar's range, so moving both robots
+    together changes nothing any AUV sensor can see."""
+    import dataclasses
+
+    from dogwalk_env.scenarios import load
+
+    sc = load("empty")
+    sc = dataclasses.replace(sc, tank=dataclasses.replace(sc.tank, length=40.0, width=40.0),
+                             asv=dataclasses.replace(sc.asv, x=20.0, y=20.0),
+                             auv=dataclasses.replace(sc.auv, x=20.0, y=20.0), path=[[30.0, 20.0]])
+    env = dogwalk_env.parallel_env(scenario=sc, dvl=dvl, sensor_noise=True)
+    env.reset(seed=2)
+    for _ in range(20):
+        env.step({"asv": np.array([0.6, 0.1, 0.2], np.float32),
+                  "auv": np.array([0.5, -0.2, 0.1, 0.1, 0.0, 0.3], np.float32)})
+    return env
+
+
+def _observed(env, state: np.ndarray) -> dict[str, set[str]]:
+    """Each agent's observation fields as the sense step reads them from ``state`` with one fixed noise row."""
+    from dogwalk_env import noise
+    from dogwalk_env.engine.tank import sense
+    from dogwalk_env.layout import NOISE_DIM, OBSERVATIONS
+
+    row = np.zeros(NOISE_DIM)
+    noise.layout_row_into(env._noise_key, 7, row)
+    obs = sense(state.copy(), env._sensor_params, tuple(env._scene), 0, row, True)[:2]
+    return {agent: {name: o[OBSERVATIONS[agent][name]].tobytes() for name in OBSERVATIONS[agent].names}
+            for agent, o in zip(("asv", "auv"), obs)}
+
+
+def _changed(a: dict, b: dict, agent: str) -> set[str]:
+    return {name for name in a[agent] if a[agent][name] != b[agent][name]}
+
+
+@pytest.mark.parametrize("dvl", [False, True])
+def test_the_auv_s_observation_holds_no_position_heading_or_velocity(dvl: bool) -> None:
+    """The observations themselves (the sense step, not the loops): the AUV's observation is the same for
+    two states that differ in its true u, v, w (but for its DVL's reading when it carries one), or in
+    where both robots are and which way they head, moved together with nothing in sonar range. Moving
+    the AUV alone changes what its camera sees, so the sense step does read the moved state."""
+    from dogwalk_env.engine.tank import world_pose
+    from dogwalk_env.layout import ETA
+    from dogwalk_env.physics.frames import fossen_from_tank_into
+
+    env = _big_tank_env(dvl)
+    s0 = env._state.copy()
+    base = _observed(env, s0)
+    fast = s0.copy()
+    fast[AUV, NU:NU + 3] += [0.3, -0.2, 0.1]
+    assert _changed(base, _observed(env, fast), "auv") == ({"dvl_velocity"} if dvl else set())
+    shifted = s0.copy()
+    shifted[:, ETA] += 1.7
+    shifted[:, ETA + 1] -= 2.3
+    turned = s0.copy()  # both robots turned 0.9 rad about the AUV
+    pivot, c, s = world_pose(s0, AUV), np.cos(0.9), np.sin(0.9)
+    for k in (ASV, AUV):
+        q = world_pose(s0, k).copy()
+        dx, dy = q[0] - pivot[0], q[1] - pivot[1]
+        q[0], q[1], q[5] = pivot[0] + c * dx - s * dy, pivot[1] + s * dx + c * dy, q[5] + 0.9
+        fossen_from_tank_into(q, turned[k, ETA:ETA + 6])
+    for moved in (shifted, turned):
+        after = _observed(env, moved)
+        assert _changed(base, after, "auv") == set()
+        assert "pose" in _changed(base, after, "asv")  # the ASV localises itself: its reading moves
+    alone = s0.copy()
+    alone[AUV, ETA:ETA + 2] += [0.2, -0.1]
+    assert _changed(base, _observed(env, alone), "auv")
