@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from dogwalk_env import noise
-from dogwalk_env.checks import check_flag
+from dogwalk_env.checks import check_flag, real_array
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
@@ -437,8 +437,8 @@ class BatchedDogWalkEnv:
             dofs = ACTION_DOFS[agent]
             shape = (self.n_envs, len(dofs))
             try:
-                a = np.asarray(actions[agent], dtype=np.float64)
-            except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: e.g. 10**400
+                a = real_array(actions[agent])
+            except ValueError as exc:
                 raise ValueError(f"actions for agent {agent!r} must be a numeric array of shape {shape}: {exc}") from None
             if a.shape != shape:
                 raise ValueError(f"actions for agent {agent!r} must have shape {shape} (n_envs, "

@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["check_choice", "check_flag", "named_fields"]
+__all__ = ["check_choice", "check_flag", "named_fields", "real_array"]
 
 _C = TypeVar("_C")
 
@@ -24,6 +24,20 @@ def check_flag(name: str, value: object) -> None:
     """ValueError naming ``name`` unless ``value`` is a bool (``bool("no")`` is True: refuse, not guess)."""
     if not isinstance(value, (bool, np.bool_)):
         raise ValueError(f"{name} must be True or False, got {value!r}")
+
+
+def real_array(value: object) -> np.ndarray:
+    """``value`` as a float64 array; ValueError unless its numbers are real (bool, int or float: a string
+    such as "0.5", which numpy would parse, or a complex number, whose imaginary part it would drop, is
+    refused rather than guessed at)."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # a ragged list
+        raise ValueError(str(exc)) from None
+    if a.dtype.kind not in "biuf":
+        what = {"U": "strings", "S": "bytes", "c": "complex numbers"}.get(a.dtype.kind, f"{a.dtype} values")
+        raise ValueError(f"got {what}, not real numbers")
+    return a.astype(np.float64, copy=False)
 
 
 def named_fields(cls: type[_C]) -> type[_C]:

@@ -55,8 +55,12 @@ class DogWalkAECEnv(parallel_to_aec_wrapper):
 
     def step(self, action: Any) -> None:
         agent = self.agent_selection
-        if not (self.terminations[agent] or self.truncations[agent]):  # a dead step takes None, as PettingZoo's
+        if not (self.terminations[agent] or self.truncations[agent]):
             check_action(self.env, agent, action)
+        elif action is not None:  # PettingZoo's rule for a dead step; its wrapper's bare assert would fire after
+            # it had dropped the buffered action, and not at all under python -O
+            raise ValueError(f"agent {agent!r} is done (terminated or truncated): the only valid action is None, "
+                             f"got {type(action).__name__}")
         super().step(action)
 
 

@@ -15,7 +15,7 @@ from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
 from dogwalk_env import noise
-from dogwalk_env.checks import check_flag
+from dogwalk_env.checks import check_flag, real_array
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine import envstep, scoring, tank
 from dogwalk_env.engine.structs import Physics, Scene
@@ -365,8 +365,8 @@ class DogWalkParallelEnv(ParallelEnv):
             dofs = ACTION_DOFS[agent]
             raw = actions[agent]
             try:
-                a = np.asarray(raw, dtype=np.float64)
-            except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: e.g. 10**400
+                a = real_array(raw)
+            except ValueError as exc:
                 raise ValueError(f"action for agent {agent!r} must be a numeric array of shape ({len(dofs)},): {exc}") from None
             if a.shape != (len(dofs),):
                 raise ValueError(

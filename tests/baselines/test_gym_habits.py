@@ -96,6 +96,26 @@ def test_aec_rejects_a_wrong_shape_when_given():
     env.step(np.zeros(6, np.float32))  # the auv's step runs the env; it must not see the rejected action
 
 
+def test_aec_dead_step_takes_only_none():
+    """A finished agent's step takes None (PettingZoo's rule): anything else is refused in one line and
+    the None step after it still works (PettingZoo's wrapper asserted after dropping the buffered action,
+    so the refusal broke the env until reset)."""
+    env = dogwalk_env.env(scenario="case1", formation_grace=0.0)
+    env.reset(seed=0)
+    refused = 0
+    for agent in env.agent_iter(max_iter=6000):
+        _, _, term, trunc, _ = env.last()
+        if term or trunc:
+            with pytest.raises(ValueError, match=rf"agent '{agent}' is done .* the only valid action is None"):
+                env.step(np.zeros(env.action_space(agent).shape, np.float32))
+            refused += 1
+            assert env.agent_selection == agent
+            env.step(None)
+            continue
+        env.step(np.ones(env.action_space(agent).shape, np.float32))
+    assert refused == 2 and not env.agents
+
+
 def test_aec_api_still_passes():
     api_test(dogwalk_env.env(scenario="case3"), num_cycles=100)
 

@@ -106,6 +106,8 @@ def test_action_validation_names_tank_agent_and_element():
         env.step(bad)
     with pytest.raises(ValueError, match=r"shape \(3, 3\)"):
         env.step(dict(good, asv=np.zeros(3)))
+    with pytest.raises(ValueError, match="'asv' must be a numeric array .* got strings, not real numbers"):
+        env.step(dict(good, asv=good["asv"].astype(str)))  # numpy would parse "0.0"
     with pytest.raises(ValueError, match="missing actions for agent 'auv'"):
         env.step({"asv": good["asv"]})
     with pytest.raises(ValueError, match="unknown agent"):

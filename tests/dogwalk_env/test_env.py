@@ -221,6 +221,8 @@ def test_observations_are_fresh_arrays():
         ({"asv": np.zeros(3), "auv": np.zeros(6), "dog": np.zeros(6)}, r"unknown agent key\(s\) \['dog'\]"),
         ({"asv": np.zeros(3)}, r"missing action for agent 'auv'"),
         ({"asv": ["a", "b", "c"], "auv": np.zeros(6)}, r"'asv' must be a numeric array"),
+        ({"asv": ["0.5", "0", "0"], "auv": np.zeros(6)}, r"'asv' must be a numeric array .* got strings"),
+        ({"asv": np.zeros(3), "auv": np.full(6, 0.2 + 0.1j)}, r"'auv' must be a numeric array .* complex numbers"),
         ([np.zeros(3), np.zeros(6)], r"actions must be a dict"),
     ],
 )
