@@ -22,7 +22,8 @@ from dogwalk_env.checks import check_flag, real_array
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
-from dogwalk_env.env import DogWalkParallelEnv, check_scenario_name, check_seed, make_physics, make_scene
+from dogwalk_env.env import DogWalkParallelEnv, check_keywords, check_scenario_name, check_seed, make_physics
+from dogwalk_env.env import make_scene
 from dogwalk_env.layout import (
     ACTION_DOFS,
     AGENTS,
@@ -52,7 +53,11 @@ from dogwalk_env.layout import (
 )
 from dogwalk_env.scenarios import Scenario, load, random_scenario
 
-__all__ = ["OUTCOME_RUNNING", "BatchedDogWalkEnv", "tank_seed"]
+__all__ = ["BATCHED_PARAMETERS", "OUTCOME_RUNNING", "BatchedDogWalkEnv", "tank_seed"]
+
+#: The constructor's named parameters (the rest are EnvConfig fields).
+BATCHED_PARAMETERS: Final = ("n_envs", "scenario", "control", "sensor_noise", "terminate_on_formation_break", "seed",
+                             "auto_reset")
 
 #: Chunks of tanks per thread in the batch step's parallel loop (balances uneven resets).
 _CHUNKS_PER_THREAD: Final[int] = 4
@@ -169,6 +174,8 @@ class BatchedDogWalkEnv:
             raise TypeError("BatchedDogWalkEnv takes no render_mode: it draws one tank on request, "
                             "render_tank(k, asv_trail, auv_trail); a rendered env is dogwalk_env.parallel_env("
                             "render_mode='rgb_array' or 'human')")
+        check_keywords("BatchedDogWalkEnv", overrides, BATCHED_PARAMETERS)
+        check_seed(seed)
         self._random = isinstance(scenario, str) and scenario == "random"
         if isinstance(scenario, (list, tuple)):
             if len(scenario) != self.n_envs:
@@ -421,6 +428,11 @@ class BatchedDogWalkEnv:
         return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
             {"asv": truncated, "auv": truncated.copy()}, infos
 
+    def check_actions(self, actions: Mapping[str, Any]) -> None:
+        """Raise the ValueError that :meth:`step` would raise for ``actions``, non-finite values included;
+        change nothing (a wrapper checks its learner's actions before a partner acts on the step)."""
+        self._raise_bad_action(*self._action_arrays(actions))
+
     def _action_arrays(self, actions: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """The per-agent [N, act_dim] float64 arrays, keys, types and shapes checked (ValueError naming the
         problem). Non-finite values are found by the batch kernel (:meth:`_raise_bad_action`)."""
@@ -465,8 +477,8 @@ class BatchedDogWalkEnv:
         tanks = self._tanks
         if tanks is None:
             raise RuntimeError("render_tank() called before reset()")
-        if not 0 <= int(k) < self.n_envs:
-            raise ValueError(f"tank must be in 0..{self.n_envs - 1}, got {k}")
+        if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or not 0 <= k < self.n_envs:
+            raise ValueError(f"tank must be an integer in 0..{self.n_envs - 1}, got {k!r}")
         scenario = self.scenarios[int(k)]
         assert scenario is not None
         code = int(tanks.ended[k]) if not self.auto_reset else OUTCOME_RUNNING

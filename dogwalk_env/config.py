@@ -203,6 +203,15 @@ class EnvConfig:
     random_obstacles: tuple[int, int] = (1, 3)
 
     def __post_init__(self) -> None:
+        # numpy scalars (a value read from an array) become Python's, and safe_area a tuple, so a config
+        # compares, hashes and prints as the same values given as Python numbers do.
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, (np.integer, np.floating, np.bool_)):
+                object.__setattr__(self, f.name, value.item())
+        if isinstance(self.safe_area, (list, tuple, np.ndarray)) and len(self.safe_area) == 2:
+            object.__setattr__(self, "safe_area", tuple(
+                v.item() if isinstance(v, (np.integer, np.floating)) else v for v in self.safe_area))
         check_number("dt", self.dt, lo=0.0, hi=1.0, lo_open=True)
         check_preset(self.preset)
         for name, lo in (("substeps", 1), ("camera_width", 16), ("camera_height", 16), ("sonar_beams", 2),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import textwrap
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Final
@@ -53,7 +53,7 @@ from dogwalk_env.scenarios import Scenario, ScenarioError, load, names, random_s
 from dogwalk_env.scenarios.files import YAML_SUFFIXES
 
 __all__ = ["ACTION_DOFS", "AGENTS", "CONTROL_MODES", "OUTCOMES", "PITCH_LIMIT", "DogWalkParallelEnv", "PhysicsError",
-           "check_seed", "make_physics", "make_scene"]
+           "check_keywords", "check_seed", "make_physics", "make_scene"]
 
 CONTROL_MODES: Final[Mapping[str, int]] = MappingProxyType({"velocity": MODE_VELOCITY, "wrench": MODE_WRENCH})
 _FIELDS: Final[Mapping[str, Mapping[str, slice]]] = MappingProxyType({a: OBSERVATIONS[a].slices for a in AGENTS})
@@ -102,6 +102,18 @@ def make_scene(scenario: Scenario) -> Scene:
         start=np.array([[asv.x, asv.y, 0.0, 0.0, 0.0, asv.yaw], [auv.x, auv.y, auv.z, 0.0, 0.0, auv.yaw]]),
         time_limit=float(scenario.time_limit),
     )
+
+
+ENV_PARAMETERS: Final = ("scenario", "control", "sensor_noise", "terminate_on_formation_break", "render_mode")
+
+
+def check_keywords(owner: str, given: Mapping[str, Any], own: Sequence[str]) -> None:
+    """TypeError unless every key of ``given`` is an EnvConfig field or among ``own`` (the caller's named
+    parameters, listed in the message so that a wrapper's misspelt argument is named with the wrapper's)."""
+    unknown = sorted(set(given) - set(own) - set(EnvConfig.field_names()))
+    if unknown:
+        raise TypeError(f"unknown keyword argument(s) {', '.join(map(repr, unknown))} for {owner}; allowed: "
+                        f"{', '.join(own)}, and the EnvConfig fields {', '.join(EnvConfig.field_names())}")
 
 
 def check_seed(seed: object, name: str = "seed") -> None:
@@ -195,12 +207,7 @@ class DogWalkParallelEnv(ParallelEnv):
         render_mode: str | None = None,
         **overrides: Any,
     ) -> None:
-        unknown = sorted(set(overrides) - set(EnvConfig.field_names()))
-        if unknown:
-            raise TypeError(
-                f"unknown keyword argument(s) {', '.join(map(repr, unknown))}; allowed: the named parameters "
-                f"and EnvConfig fields {', '.join(EnvConfig.field_names())}"
-            )
+        check_keywords("parallel_env", overrides, ENV_PARAMETERS)
         if control not in CONTROL_MODES:
             raise ValueError(f"control must be one of {sorted(CONTROL_MODES)}, got {control!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -208,6 +215,9 @@ class DogWalkParallelEnv(ParallelEnv):
         check_flag("sensor_noise", sensor_noise)
         check_flag("terminate_on_formation_break", terminate_on_formation_break)
         self.config = EnvConfig(**overrides)
+        # Frames come once per control step: a video tool (Gymnasium's RecordVideo) plays them in real time.
+        fps = 1.0 / self.config.dt
+        self.metadata = dict(type(self).metadata, render_fps=round(fps) if abs(fps - round(fps)) < 1e-9 else fps)
         self.control = control
         self.sensor_noise = bool(sensor_noise)
         self.terminate_on_formation_break = bool(terminate_on_formation_break)
@@ -285,7 +295,9 @@ class DogWalkParallelEnv(ParallelEnv):
         self._scene = make_scene(scenario)
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        """Start an episode at the scenario's start poses; ``seed`` seeds the one generator of the env."""
+        """Start an episode at the scenario's start poses; ``seed`` seeds the one generator of the env.
+        ``options`` is taken and unused (PettingZoo's API test passes one): the scenario and the config are
+        the constructor's."""
         check_seed(seed)
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)

@@ -22,8 +22,9 @@ import gymnasium as gym
 import numpy as np
 
 import dogwalk_env
+from dogwalk_env.checks import check_flag
 from dogwalk_env.dogwalk_v0 import check_action
-from dogwalk_env.env import AGENTS
+from dogwalk_env.env import AGENTS, ENV_PARAMETERS, check_keywords
 from dogwalk_policies.dog_walking import DOG_WALKING
 from dogwalk_policies.learned import normalize_observation
 from dogwalk_policies.spec import PolicySpec
@@ -61,12 +62,15 @@ class SingleAgentEnv(gym.Env):
     ) -> None:
         if agent not in AGENTS:
             raise ValueError(f"agent must be one of {list(AGENTS)}, got {agent!r}")
+        check_keywords("SingleAgentEnv", env_kwargs, ("agent", "partner", "normalize_observations", *ENV_PARAMETERS))
+        if not isinstance(partner, PolicySpec):
+            raise TypeError(f"partner must be a PolicySpec (e.g. dogwalk.registry.get('ibvs')), got {partner!r}")
+        check_flag("normalize_observations", normalize_observations)
         self.agent = agent
         self.partner_agent = AGENTS[1 - AGENTS.index(agent)]
         self.par_env = dogwalk_env.parallel_env(**env_kwargs)
         self.render_mode = self.par_env.render_mode
-        if not isinstance(partner, PolicySpec):
-            raise TypeError(f"partner must be a PolicySpec (e.g. dogwalk.registry.get('ibvs')), got {partner!r}")
+        self.metadata = dict(type(self).metadata, render_fps=self.par_env.metadata["render_fps"])
         self.partner_name = partner.name
         self.partner = partner.make(self.par_env).controllers[self.partner_agent]
         self.normalize_observations = bool(normalize_observations)

@@ -28,8 +28,9 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
-from dogwalk_env.batched import BatchedDogWalkEnv
-from dogwalk_env.env import AGENTS
+from dogwalk_env.batched import BATCHED_PARAMETERS, BatchedDogWalkEnv
+from dogwalk_env.checks import check_flag
+from dogwalk_env.env import AGENTS, check_keywords, check_seed
 from dogwalk_policies.dog_walking import DOG_WALKING
 from dogwalk_policies.learned import normalize_observation
 from dogwalk_policies.spec import PolicySpec
@@ -61,12 +62,18 @@ class DogWalkVecEnv(VecEnv):
         if "auto_reset" in env_kwargs:
             raise TypeError("DogWalkVecEnv always auto-resets finished tanks (SB3's VecEnv convention); "
                             "do not pass auto_reset")
+        check_keywords("DogWalkVecEnv", env_kwargs, ("learner", "partner", "normalize_observations",
+                                                     *(p for p in BATCHED_PARAMETERS if p != "auto_reset")))
+        if partner is not None and not isinstance(partner, PolicySpec):
+            raise TypeError(f"partner must be a PolicySpec (e.g. dogwalk.registry.get('ibvs')) or None, got {partner!r}")
+        check_flag("normalize_observations", normalize_observations)
         self.batched = BatchedDogWalkEnv(n_envs, **env_kwargs)
         self.learner = learner
         self.partner_agent = AGENTS[1 - AGENTS.index(learner)]
         self.partner_spec = partner
         self.partner = partner.make_batched(self.batched, n_envs) if partner is not None else None
         self._partner_dim = self.batched.action_space(self.partner_agent).shape[0]
+        self._partner_zeros = np.zeros((n_envs, self._partner_dim))
         self.normalize_observations = bool(normalize_observations)
         raw = self.batched.observation_space(learner)
         # Each tank from its own bounds ([N, dim] rows where the tanks differ in size), as SingleAgentEnv
@@ -103,6 +110,7 @@ class DogWalkVecEnv(VecEnv):
     # ---------------------------------------------------------------------------------------- core
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
         """Seed the next ``reset()`` (one batch seed; tank i draws from its own child seed)."""
+        check_seed(seed)
         self._batch_seed = seed
         return [seed] * self.num_envs
 
@@ -122,6 +130,9 @@ class DogWalkVecEnv(VecEnv):
         act = np.asarray(actions)
         if act.shape != self._act_shape:  # a transposed or flattened array would mix tanks' actions
             raise ValueError(f"actions must have shape {self._act_shape} (n_envs, act_dim), got {act.shape}")
+        # The batched env's own check, here: step_wait's partner acts (and moves its timers and draws) before
+        # the batched step would find a bad action.
+        self.batched.check_actions({self.learner: act, self.partner_agent: self._partner_zeros})
         self._actions = act
 
     def step_wait(self) -> VecEnvStepReturn:

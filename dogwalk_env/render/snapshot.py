@@ -36,6 +36,12 @@ def camera_footprint(sensor_params: np.ndarray, pose: np.ndarray, offset: np.nda
     return np.array(corners)
 
 
+def _rows(trail: Sequence[np.ndarray]) -> np.ndarray:
+    """A trail as [m, 3] rows; an empty one (the first frame) as [0, 3]."""
+    rows = np.asarray(trail, dtype=np.float64)
+    return rows.reshape(0, 3) if rows.size == 0 else rows
+
+
 def tank_frame(scene: Scene, config: EnvConfig, sensor_params: np.ndarray, aux: np.ndarray,
                asv_trail: Sequence[np.ndarray], auv_trail: Sequence[np.ndarray], time: float,
                status: str) -> RenderFrame:
@@ -55,8 +61,8 @@ def tank_frame(scene: Scene, config: EnvConfig, sensor_params: np.ndarray, aux: 
         path=scene.path,
         asv_pose=asv.copy(),
         auv_pose=auv.copy(),
-        asv_trail=np.array(asv_trail)[:, :2],
-        auv_trail=np.array(auv_trail),
+        asv_trail=_rows(asv_trail)[:, :2],
+        auv_trail=_rows(auv_trail),
         asv_footprint=camera_footprint(sensor_params, asv, tank.ASV_CAMERA_OFFSET, "asv",
                                        auv[2] + tank.AUV_TAG_OFFSET[2]),
         auv_footprint=camera_footprint(sensor_params, auv, tank.AUV_CAMERA_OFFSET, "auv", tank.ASV_TAG_OFFSET[2]),

@@ -200,3 +200,74 @@ def test_parallel_env_docstring_is_the_manual():
         assert needle in doc, needle
     for field in dogwalk_env.EnvConfig.field_names():
         assert field in doc, f"EnvConfig field {field!r} missing from the parallel_env manual"
+
+
+# --------------------------------------------- the wrappers' own arguments (an API review, issue 11's stop)
+@pytest.mark.parametrize(("make", "owner", "own"), [
+    (lambda: dogwalk_env.parallel_env(learner="auv"), "parallel_env", "scenario, control"),
+    (lambda: SingleAgentEnv(learner="auv"), "SingleAgentEnv", "agent, partner, normalize_observations"),
+    (lambda: _vec(2, agent="auv"), "DogWalkVecEnv", "learner, partner, normalize_observations, n_envs"),
+    (lambda: _batched(2, learner="auv"), "BatchedDogWalkEnv", "n_envs, scenario"),
+])
+def test_an_unknown_keyword_is_named_with_the_constructor_s_own_parameters(make, owner, own):
+    """SingleAgentEnv says ``agent`` where DogWalkVecEnv says ``learner``: the message names the class that
+    was called and its own parameters (it listed parallel_env's EnvConfig fields only)."""
+    with pytest.raises(TypeError, match=rf"^unknown keyword argument\(s\) '\w+' for {owner}; allowed: {own}.*"
+                                        r"EnvConfig fields dt, "):
+        make()
+
+
+def _vec(*args, **kwargs):
+    from dogwalk_baselines.rl.vec_env import DogWalkVecEnv
+
+    return DogWalkVecEnv(*args, **kwargs)
+
+
+def _batched(*args, **kwargs):
+    from dogwalk_env.batched import BatchedDogWalkEnv
+
+    return BatchedDogWalkEnv(*args, **kwargs)
+
+
+@pytest.mark.parametrize(("make", "match"), [
+    (lambda: _batched(2, seed=-1), "seed must be None or an integer >= 0, got -1"),
+    (lambda: _batched(2, seed="x"), "seed must be None or an integer >= 0, got 'x'"),
+    (lambda: _vec(2, seed=1.5), "seed must be None or an integer >= 0, got 1.5"),
+    (lambda: _vec(2, partner="ibvs"), "partner must be a PolicySpec .* or None, got 'ibvs'"),
+    (lambda: _vec(2, normalize_observations="no"), "normalize_observations must be True or False, got 'no'"),
+    (lambda: SingleAgentEnv(normalize_observations="no"), "normalize_observations must be True or False"),
+])
+def test_the_batched_wrappers_refuse_bad_arguments_when_made(make, match):
+    with pytest.raises((TypeError, ValueError), match=match):
+        make()
+
+
+def test_vec_env_refuses_a_bad_seed_and_a_bad_action_before_anything_moves():
+    """A seed() or step() the VecEnv refuses leaves the run as it was: the trajectory after it is the one
+    without it (the random partner acted on a refused NaN step, so the twins parted at step 43)."""
+    from dogwalk_policies.spec import RANDOM
+
+    def run(refuse: bool) -> np.ndarray:
+        venv = _vec(2, partner=RANDOM, seed=0, scenario="case2")
+        rows = [venv.reset()]
+        for k in range(60):
+            if refuse and k == 3:
+                with pytest.raises(ValueError, match="seed must be None or an integer >= 0"):
+                    venv.seed(-1)
+                bad = np.full((2, 6), 0.2)
+                bad[1, 2] = np.nan
+                with pytest.raises(ValueError, match=r"'auv': tank 1 element 2 \(heave\) is nan"):
+                    venv.step(bad)
+            rows.append(venv.step(np.full((2, 6), 0.2))[0])
+        venv.close()
+        return np.array(rows)
+
+    np.testing.assert_array_equal(run(True), run(False))
+
+
+def test_render_fps_is_the_control_rate():
+    """Frames come once per control step; RecordVideo plays them at metadata['render_fps']."""
+    assert dogwalk_env.parallel_env().metadata["render_fps"] == 10
+    assert dogwalk_env.parallel_env(dt=0.05).metadata["render_fps"] == 20
+    assert SingleAgentEnv(dt=0.2).metadata["render_fps"] == 5
+    assert dogwalk_env.DogWalkParallelEnv.metadata["render_fps"] == 10  # the class's own is left as it was

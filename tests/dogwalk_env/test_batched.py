@@ -398,3 +398,20 @@ def test_a_partial_reset_is_refused_not_done_whole() -> None:
     with pytest.raises(ValueError, match="partial reset"):
         env.reset(seed=0, options={"reset_mask": np.array([True, False, True])})
     env.reset(seed=0, options={"other": 1})  # other options are not read, as the single env's
+
+
+def test_render_tank_draws_the_single_env_s_frame_and_names_a_bad_tank() -> None:
+    """Tank k is drawn as the single env draws it (an RGB frame of its size); a tank index that is not an
+    integer in range is named (1.7 and "1" raised numpy's IndexError)."""
+    batch = BatchedDogWalkEnv(2, scenario=["case1", "case3"], seed=0)
+    with pytest.raises(RuntimeError, match="before reset"):
+        batch.render_tank(0, [], [])
+    batch.reset()
+    single = dogwalk_env.parallel_env(scenario="case3", render_mode="rgb_array")
+    single.reset(seed=0)
+    frame = batch.render_tank(1, [], [])
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+    assert frame.shape == single.render().shape
+    for bad in (1.7, "1", 2, -1, True):
+        with pytest.raises(ValueError, match=r"tank must be an integer in 0\.\.1, got "):
+            batch.render_tank(bad, [], [])

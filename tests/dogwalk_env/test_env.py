@@ -376,6 +376,22 @@ def test_a_misspelt_config_field_is_named_with_the_allowed_ones() -> None:
     assert dogwalk_env.EnvConfig(preset="ideal").replace(dvl=True).dvl  # the fields themselves still pass
 
 
+def test_config_takes_numpy_scalars_and_keeps_python_values() -> None:
+    """A value read from an array (np.float32, np.int64, np.bool_) is taken as the number it is (np.float32
+    was refused as 'not a finite number'), and a list or array safe_area becomes a tuple (a list made the
+    config unhashable, an array made == raise)."""
+    c = dogwalk_env.EnvConfig(dt=np.float32(0.05), formation_grace=np.int64(3), dvl=np.bool_(True),
+                              safe_area=np.array([0.3, 0.4], np.float32))
+    assert type(c.dt) is float and type(c.formation_grace) is int and c.dvl is True
+    assert type(c.safe_area) is tuple and all(type(v) is float for v in c.safe_area)
+    hash(c)
+    default = dogwalk_env.EnvConfig()
+    assert dogwalk_env.EnvConfig(safe_area=list(default.safe_area)) == default
+    assert dogwalk_env.EnvConfig(safe_area=np.array(default.safe_area)) == default
+    with pytest.raises(ValueError, match="dt must be a finite number, got nan"):
+        dogwalk_env.EnvConfig(dt=np.float32("nan"))
+
+
 @pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
 def test_reset_names_a_bad_seed_and_keeps_the_episode(seed: object) -> None:
     env = dogwalk_env.parallel_env()
