@@ -308,6 +308,13 @@ def check_resume_total(timesteps: int, trained: int, out: Path) -> None:
                          f"(the run's own, or --timesteps); give --timesteps N above {trained} to train on")
 
 
+def resume_seed(seed: int, trained: int) -> int:
+    """The seed a run resumed after ``trained`` steps draws its tanks, noise and exploration from: new ones
+    (the run's own seed would train again on the tanks and noise of its start, at every resume), and the
+    same ones for every resume from that checkpoint."""
+    return int(np.random.SeedSequence([seed, trained]).generate_state(1)[0])
+
+
 def saved_config(run_dir: str | Path) -> TrainConfig:
     """The :class:`TrainConfig` a run directory was trained with."""
     cfg_path = Path(run_dir) / "config.json"
@@ -392,6 +399,7 @@ def _model(config: TrainConfig, venv: Any, checkpoints: list[Path], out: Path) -
     algo = algo_class(config.algo)
     if checkpoints:
         model = algo.load(checkpoints[-1], env=venv, device="cpu")
+        model.set_random_seed(resume_seed(config.seed, model.num_timesteps))  # load re-seeds with the run's seed
         curve = out / "learning_curve.csv"
         rows = list(csv.DictReader(curve.open())) if curve.exists() else []
         return model, float(rows[-1]["wall_s"]) if rows else 0.0

@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ray.rllib.algorithms.ppo import PPOConfig
+from ray.rllib.algorithms.ppo.torch.ppo_torch_learner import PPOTorchLearner
 from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
 from ray.rllib.core.rl_module.rl_module import RLModuleSpec
 
@@ -32,6 +33,20 @@ RUNNERS = ("batched", "stock")
 def agent_to_module(agent_id: str, *args: Any, **kwargs: Any) -> str:
     """Each robot trains its own module, named as the agent."""
     return agent_id
+
+
+class OrderedPPOLearner(PPOTorchLearner):
+    """RLlib's torch PPO learner, with the train batch's modules in a fixed order (``asv``, ``auv``).
+
+    RLlib builds the batch's module dict in an order that follows Python's string hashing, and its
+    minibatch iterator shuffles each module's batch from numpy's global generator in that order: the two
+    modules' draws swapped with ``PYTHONHASHSEED``, so a seeded run gave one of two results."""
+
+    def _make_batch_if_necessary(self, training_data: Any) -> Any:
+        batch = super()._make_batch_if_necessary(training_data)
+        if batch is not None:
+            batch.policy_batches = {m: batch.policy_batches[m] for m in sorted(batch.policy_batches)}
+        return batch
 
 
 def env_config(algo: str, scenario: str = "random", n_obstacles: tuple[int, int] = (1, 1),
@@ -81,10 +96,11 @@ def ppo_config(algo: str, env_cfg: Mapping[str, Any], *, n_envs: int = 64, runne
         .environment(DogWalkMultiAgentEnv, env_config=dict(env_cfg), disable_env_checking=True)
         .env_runners(num_env_runners=runners, num_envs_per_env_runner=n_envs, rollout_fragment_length=fragment,
                      num_cpus_per_env_runner=1, **({"env_runner_cls": BatchedEnvRunner} if runner == "batched" else {}))
-        .multi_agent(policies=set(AGENTS), policy_mapping_fn=agent_to_module)
+        # A list: a set's order follows PYTHONHASHSEED, and RLlib builds (and seeds) the modules in this order.
+        .multi_agent(policies=list(AGENTS), policy_mapping_fn=agent_to_module)
         .rl_module(rl_module_spec=module_specs(algo, env_cfg, hidden))
         .training(train_batch_size_per_learner=batch, minibatch_size=min(minibatch, batch), num_epochs=epochs,
-                  lr=lr, gamma=gamma, lambda_=lambda_)
+                  lr=lr, gamma=gamma, lambda_=lambda_, learner_class=OrderedPPOLearner)
         .reporting(metrics_num_episodes_for_smoothing=100)
         .debugging(seed=seed)
     )

@@ -22,8 +22,10 @@ Output directory::
                                   return, length and outcome
 
 Reproducibility: RLlib seeds each env runner (``seed + runner index``: its tanks and torch) and the
-learner. With the default ``runners=0`` a run is repeatable in the same environment; with remote
-runners the order in which their samples arrive, and so the result, can vary.
+learner. With the default ``runners=0`` a run is repeatable in the same environment, whatever the hash
+seed (:class:`~dogwalk_baselines.rllib.config.OrderedPPOLearner`); with remote runners the order in
+which their samples arrive, and so the result, can vary. A resume is seeded with
+``resume_seed(seed, steps trained)``: new tanks and noise, the same for every resume from one checkpoint.
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ from dogwalk_baselines.rl.sb3 import (
     curve_title,
     held_out_tanks,
     plot_learning_curve,
+    resume_seed,
 )
 from dogwalk_baselines.rllib import config as rl_config
 from dogwalk_baselines.ray_cluster import check_reachable
@@ -143,11 +146,12 @@ class TeamTrainConfig(JsonConfig):
         scenario: Any = "random" if self.scenarios == ("random",) else list(self.scenarios)
         return {**rl_config.env_config(self.algo, scenario, self.n_obstacles, self.sensor_noise), "preset": self.preset}
 
-    def algorithm_config(self) -> Any:
-        """The run's RLlib ``PPOConfig``."""
+    def algorithm_config(self, seed: int | None = None) -> Any:
+        """The run's RLlib ``PPOConfig`` (``seed``: RLlib's, if not the run's own; a resume's)."""
         return rl_config.ppo_config(self.algo, self.env_config(), n_envs=self.n_envs, runners=self.runners,
                                     fragment=self.fragment, minibatch=self.minibatch, epochs=self.epochs, lr=self.lr,
-                                    gamma=self.gamma, lambda_=self.lambda_, hidden=self.hidden, seed=self.seed)
+                                    gamma=self.gamma, lambda_=self.lambda_, hidden=self.hidden,
+                                    seed=self.seed if seed is None else seed)
 
 
 def saved_config(run_dir: str | Path) -> TeamTrainConfig:
@@ -272,7 +276,9 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
     for name in _NOTICES:
         logging.getLogger(name).addFilter(_not_a_notice)
     try:
-        algo = config.algorithm_config().build_algo()
+        # A resume draws new tanks and noise (its own seed would replay those of the run's start).
+        trained = int(done[-1].name.split("_")[1]) if done else 0
+        algo = config.algorithm_config(resume_seed(config.seed, trained) if done else None).build_algo()
         wall_offset = 0.0
         if done:
             algo.restore_from_path(str(done[-1].resolve()))

@@ -68,7 +68,14 @@ def _evaluate(out: Path, tmp_path: Path) -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ippo", "mappo"])
-def test_train_resume_evaluate_in_process(algo: str, tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+def test_train_resume_evaluate_in_process(algo: str, tmp_path: Path, capfd: pytest.CaptureFixture[str],
+                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    from dogwalk_baselines.rl.sb3 import resume_seed
+    from dogwalk_baselines.rllib import config as rl_config
+
+    seeds: list[int | None] = []  # RLlib's seed of each run: a resume draws new tanks and noise
+    ppo_config = rl_config.ppo_config
+    monkeypatch.setattr(rl_config, "ppo_config", lambda *a, **k: seeds.append(k["seed"]) or ppo_config(*a, **k))
     out = tmp_path / algo
     _train(out, algo, 2048)
     err = capfd.readouterr().err  # RLlib's notices that say nothing about the run are not shown
@@ -76,6 +83,7 @@ def test_train_resume_evaluate_in_process(algo: str, tmp_path: Path, capfd: pyte
     _check_run(out, algo, [2048])
     assert main(["train", "--resume", str(out), "--timesteps", "4096"]) == 0  # the saved config; new total
     _check_run(out, algo, [2048, 4096])
+    assert seeds == [3, resume_seed(3, 2048)]
     config = (out / "config.json").read_bytes()
     assert main(["train", "--resume", str(out), "--timesteps", "4096"]) == 1  # nothing left to train: refused
     assert (out / "config.json").read_bytes() == config
@@ -133,3 +141,35 @@ def test_train_resume_evaluate_on_a_ray_cluster(ray_cluster: str, tmp_path: Path
     assert main(["train", "--resume", str(out), "--timesteps", "4096", "--ray", ray_cluster]) == 0
     _check_run(out, "mappo", [2048, 4096])
     _evaluate(out, tmp_path)
+
+
+def _module_weights(out: Path, step: int) -> dict[str, dict]:
+    import pickle
+
+    root = out / "checkpoints" / f"step_{step}" / "learner_group" / "learner" / "rl_module"
+    return {a: pickle.loads((root / a / "module_state.pkl").read_bytes()) for a in ("asv", "auv")}
+
+
+@pytest.mark.slow
+def test_a_seeded_team_run_repeats_whatever_python_s_hash_seed(tmp_path: Path) -> None:
+    """The same command in two processes whose string hashing differs gives the same weights and curve
+    (RLlib ordered the modules by a set, then by its batch's dict: the two robots swapped their initial
+    weights and their minibatch shuffles, so a run gave one of two results)."""
+    import numpy as np
+
+    runs = []
+    for hash_seed in ("0", "4"):  # two seeds that ordered {'asv', 'auv'} differently
+        out = tmp_path / f"hash{hash_seed}"
+        args = ["train", "--algo", "ippo", "--scenario", "case1", "--envs", "4", "--timesteps", "512",
+                "--eval-every", "512", "--eval-episodes", "1", "--seed", "3", "--out", str(out)]
+        subprocess.run([sys.executable, "-c", f"from dogwalk.cli import main; raise SystemExit(main({args!r}))"],
+                       check=True, env={**os.environ, "PYTHONHASHSEED": hash_seed}, capture_output=True, timeout=600)
+        runs.append(out)
+    curves = [[{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader((o / "learning_curve.csv").open())]
+              for o in runs]
+    assert curves[0] == curves[1]
+    first, second = (_module_weights(o, 512) for o in runs)
+    for agent in ("asv", "auv"):
+        assert list(first[agent]) == list(second[agent])
+        for name, value in first[agent].items():
+            np.testing.assert_array_equal(np.asarray(value), np.asarray(second[agent][name]), err_msg=f"{agent} {name}")

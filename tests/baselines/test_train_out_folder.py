@@ -100,6 +100,32 @@ def test_resume_continues_the_run_in_its_own_folder(run: Path) -> None:
     assert [p.name for p in run.rglob(".*")] == []  # no temporary files left beside the outputs
 
 
+def test_a_resume_draws_new_tanks_and_noise(run: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The resumed run's envs are seeded from the run's seed and the steps trained (the run's own seed
+    replayed the tanks and noise of its start at every resume); the same for every resume from there."""
+    from dogwalk_baselines.rl.sb3 import resume_seed
+    from dogwalk_baselines.rl.vec_env import DogWalkVecEnv
+
+    seeds: list[Any] = []
+    reset = DogWalkVecEnv.reset
+
+    def recording(self: DogWalkVecEnv) -> Any:
+        seeds.append(self._batch_seed)
+        return reset(self)
+
+    monkeypatch.setattr(DogWalkVecEnv, "reset", recording)
+    before = _snapshot(run)
+    train(TrainConfig(timesteps=64), resume=run)
+    assert seeds[0] == resume_seed(0, 32) != 0
+    again = run.parent / "again"
+    for name, data in before.items():  # the run as it was, resumed a second time: the same new seed
+        (again / name).parent.mkdir(parents=True, exist_ok=True)
+        (again / name).write_bytes(data)
+    seeds.clear()
+    train(TrainConfig(timesteps=64), resume=again)
+    assert seeds[0] == resume_seed(0, 32)
+
+
 def test_the_learning_curve_is_written_as_png_and_vector_pdf(run: Path) -> None:
     assert (run / "learning_curve.png").read_bytes().startswith(b"\x89PNG")
     pdf = (run / "learning_curve.pdf").read_bytes()
