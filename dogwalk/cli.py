@@ -299,6 +299,7 @@ def _train(args: argparse.Namespace) -> int:
         refuse_with(args, what, ("agent", "partner", "vec_env"), "both robots learn, on RLlib's batched env")
         require_rllib()
         from dogwalk_baselines.rllib.train import TeamTrainConfig
+        from dogwalk_baselines.rllib.train import saved_config as saved_team
         from dogwalk_baselines.rllib.train import train as train_team
 
         scenarios = _training_scenarios(args.scenario)
@@ -309,6 +310,11 @@ def _train(args: argparse.Namespace) -> int:
             gamma=args.gamma, lr=args.learning_rate, out=args.out, **_preset_kw(args))
         # A resume without --timesteps goes on to the run's own total (not the option's default).
         resumed = None if args.resume and "timesteps" not in args.given else config
+        runners = saved_team(args.resume).runners if args.resume else config.runners
+        if args.ray is not None and runners == 0:  # joining a cluster to use none of it is worth a word
+            check_reachable(args.ray)  # first: a wrong address is then the only line
+            print(f"{PROG} train: warning: --ray joins the cluster, but with --runners 0 this process samples and "
+                  "learns alone; --runners K puts K env runners on the cluster", file=sys.stderr)
         out = train_team(resumed, resume=args.resume, ray_address=args.ray)
         print(f"wrote {out} (evaluate it with: {PROG} evaluate --policy {out})")
         return 0

@@ -245,7 +245,7 @@ class BatchedDogWalkVectorEnv(VectorMultiAgentEnv):
 
     # ----------------------------------------------------------------------------------- core
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> dict[str, Any]:  # type: ignore[override]
-        obs, infos = self.batched.reset(seed=seed)
+        obs, infos = self.batched.reset(seed=seed, options=options)  # which refuses a partial reset_mask
         self._refresh(range(self.num_envs))
         return self._obs(obs, infos)
 

@@ -196,6 +196,14 @@ def test_episode_ends_for_both_when_only_the_auv_collides() -> None:
     assert info["collision_with"]["auv"][i] != 0 and info["collision_with"]["asv"][i] == 0  # the AUV alone
 
 
+def test_the_vector_env_refuses_a_partial_reset() -> None:
+    """RLlib's vector envs take a reset_mask; this one resets every tank, so it refuses one (it ignored it)."""
+    venv = BatchedDogWalkVectorEnv(2, scenario="case1", seed=3)
+    with pytest.raises(ValueError, match="partial reset"):
+        venv.reset(options={"reset_mask": np.array([True, False])})
+    venv.reset(options={"other": 1})
+
+
 # ------------------------------------------------------------------------------------------ MAPPO
 def test_global_state_is_the_single_envs_state() -> None:
     venv = BatchedDogWalkVectorEnv(2, scenario="random", random_obstacles=(1, 1), seed=3, global_state=True)

@@ -417,3 +417,20 @@ def test_a_ray_address_where_nothing_answers_is_refused_at_once(tmp_path: Path,
         lines = [ln for ln in capsys.readouterr().err.strip().splitlines() if "compiling the simulator" not in ln]
         assert len(lines) == 1 and needle in lines[0], (argv, lines)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]
+
+
+def test_joining_a_cluster_without_runners_is_worth_a_warning(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                              capsys: pytest.CaptureFixture) -> None:
+    """--ray with --runners 0 joins the cluster and then samples and learns in this process alone."""
+    pytest.importorskip("ray.rllib")
+    from dogwalk_baselines.rllib import train
+
+    monkeypatch.setattr(cli, "check_reachable", lambda address: None)  # as if a cluster answered there
+    monkeypatch.setattr(train, "train", lambda config, resume=None, ray_address=None: Path(config.out))
+    for runners, warned in (("0", True), ("1", False)):
+        argv = ["train", "--algo", "ippo", "--ray", "127.0.0.1:6379", "--runners", runners,
+                "--out", str(tmp_path / f"r{runners}")]
+        assert cli.main(argv) == 0
+        err = capsys.readouterr().err
+        assert ("warning: --ray joins the cluster, but with --runners 0 this process samples and learns alone"
+                in err) is warned, err
