@@ -195,7 +195,7 @@ class DogWalkingConfig:
     """
 
     # --- path following
-    path_kp: float = 2.5  # saturates beyond 0.2 m of cross-track error: laterally stiff (docs/controllers.md)
+    path_kp: float = 2.5  # saturates beyond p_max / path_kp = 0.22 m of cross-track error: laterally stiff (docs/controllers.md)
     path_kd: float = 0.5
     p_max: float = 0.55  # 0.1375 m/s = asv_xi_max (the paper's balance); training tanks (round 4, docs/controllers.md)
     path_yaw_kp: float = 0.5

@@ -167,7 +167,7 @@ def test_weighting_hysteresis_holds_through_omega_s() -> None:
     pattern = [ZONE_INTEGRATION] * 40 + ([ZONE_SAFE] * 15 + [ZONE_INTEGRATION] * 5) * 5
     states = [timer.update(z) for z in pattern]
     assert all(states[39:])
-    # release = 0 (the default, chosen on the training tanks): released within 1 s, the pulses of eq. (5).
+    # release = 0 (WeightingTimer's own default; the config's is 0.5 s): released within 1 s, the pulses of eq. (5).
     bare = WeightingTimer(4.0, DT, 1.0, "window")
     states = [bare.update(z) for z in [ZONE_INTEGRATION] * 40 + [ZONE_SAFE] * 15]
     assert states[39] and not any(states[50:])
