@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from dogwalk_env import noise
-from dogwalk_env.checks import check_flag, real_array
+from dogwalk_env.checks import check_flag, check_index, real_array
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
@@ -477,8 +477,7 @@ class BatchedDogWalkEnv:
         tanks = self._tanks
         if tanks is None:
             raise RuntimeError("render_tank() called before reset()")
-        if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or not 0 <= k < self.n_envs:
-            raise ValueError(f"tank must be an integer in 0..{self.n_envs - 1}, got {k!r}")
+        k = check_index("tank", k, self.n_envs)
         scenario = self.scenarios[int(k)]
         assert scenario is not None
         code = int(tanks.ended[k]) if not self.auto_reset else OUTCOME_RUNNING

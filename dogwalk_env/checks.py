@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import operator
 from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["check_choice", "check_flag", "named_fields", "real_array"]
+__all__ = ["check_choice", "check_flag", "check_index", "named_fields", "real_array"]
 
 _C = TypeVar("_C")
 
@@ -26,6 +27,18 @@ def check_flag(name: str, value: object) -> None:
         raise ValueError(f"{name} must be True or False, got {value!r}")
 
 
+def check_index(name: str, value: object, n: int) -> int:
+    """``value`` as an index in 0..n-1 (an int, a numpy integer or a 0-d integer array; never a bool);
+    ValueError naming ``name`` otherwise."""
+    try:
+        i = -1 if isinstance(value, (bool, np.bool_)) else operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        i = -1
+    if not 0 <= i < n:
+        raise ValueError(f"{name} must be an integer in 0..{n - 1}, got {value!r}")
+    return i
+
+
 def real_array(value: object) -> np.ndarray:
     """``value`` as a float64 array; ValueError unless its numbers are real (bool, int or float: a string
     such as "0.5", which numpy would parse, or a complex number, whose imaginary part it would drop, is
@@ -34,6 +47,14 @@ def real_array(value: object) -> np.ndarray:
         a = np.asarray(value)
     except (TypeError, ValueError) as exc:  # a ragged list
         raise ValueError(str(exc)) from None
+    if a.dtype.kind == "O":  # Python objects: numbers (Fraction, a float beside a numpy float) pass
+        odd = next((v for v in a.flat if isinstance(v, (str, bytes, complex, np.complexfloating))), None)
+        if odd is not None:
+            raise ValueError(f"got {type(odd).__name__} {odd!r}, not a real number")
+        try:
+            return a.astype(np.float64)
+        except (TypeError, ValueError, OverflowError) as exc:  # None; OverflowError: e.g. 10**400
+            raise ValueError(str(exc)) from None
     if a.dtype.kind not in "biuf":
         what = {"U": "strings", "S": "bytes", "c": "complex numbers"}.get(a.dtype.kind, f"{a.dtype} values")
         raise ValueError(f"got {what}, not real numbers")

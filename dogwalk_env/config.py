@@ -75,6 +75,14 @@ def check_number(
         raise ValueError(f"{name} must be {'<' if hi_open else '<='} {hi}, got {value!r}")
 
 
+def _python_number(value: Any) -> Any:
+    """A numpy scalar as Python's number (a float32 as the shortest decimal it rounds to: np.float32(0.05)
+    is 0.05, not 0.0500000007); anything else as it is."""
+    if isinstance(value, np.floating) and value.dtype != np.float64:
+        return float(str(value))
+    return value.item() if isinstance(value, (np.integer, np.floating, np.bool_)) else value
+
+
 @named_fields
 @dataclass(frozen=True, kw_only=True)
 class EnvConfig:
@@ -206,12 +214,9 @@ class EnvConfig:
         # numpy scalars (a value read from an array) become Python's, and safe_area a tuple, so a config
         # compares, hashes and prints as the same values given as Python numbers do.
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, (np.integer, np.floating, np.bool_)):
-                object.__setattr__(self, f.name, value.item())
+            object.__setattr__(self, f.name, _python_number(getattr(self, f.name)))
         if isinstance(self.safe_area, (list, tuple, np.ndarray)) and len(self.safe_area) == 2:
-            object.__setattr__(self, "safe_area", tuple(
-                v.item() if isinstance(v, (np.integer, np.floating)) else v for v in self.safe_area))
+            object.__setattr__(self, "safe_area", tuple(_python_number(v) for v in self.safe_area))
         check_number("dt", self.dt, lo=0.0, hi=1.0, lo_open=True)
         check_preset(self.preset)
         for name, lo in (("substeps", 1), ("camera_width", 16), ("camera_height", 16), ("sonar_beams", 2),

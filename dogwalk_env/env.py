@@ -217,7 +217,7 @@ class DogWalkParallelEnv(ParallelEnv):
         self.config = EnvConfig(**overrides)
         # Frames come once per control step: a video tool (Gymnasium's RecordVideo) plays them in real time.
         fps = 1.0 / self.config.dt
-        self.metadata = dict(type(self).metadata, render_fps=round(fps) if abs(fps - round(fps)) < 1e-9 else fps)
+        self.metadata = dict(type(self).metadata, render_fps=round(fps) if math.isclose(fps, round(fps)) else fps)
         self.control = control
         self.sensor_noise = bool(sensor_noise)
         self.terminate_on_formation_break = bool(terminate_on_formation_break)

@@ -312,7 +312,8 @@ def resume_seed(seed: int, trained: int) -> int:
     """The seed a run resumed after ``trained`` steps draws its tanks, noise and exploration from: new ones
     (the run's own seed would train again on the tanks and noise of its start, at every resume), and the
     same ones for every resume from that checkpoint."""
-    return int(np.random.SeedSequence([seed, trained]).generate_state(1)[0])
+    # Below 2**31: RLlib seeds runner k with seed + k, and numpy takes seeds below 2**32.
+    return int(np.random.SeedSequence([seed, trained]).generate_state(1)[0] >> 1)
 
 
 def saved_config(run_dir: str | Path) -> TrainConfig:

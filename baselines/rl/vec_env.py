@@ -62,8 +62,10 @@ class DogWalkVecEnv(VecEnv):
         if "auto_reset" in env_kwargs:
             raise TypeError("DogWalkVecEnv always auto-resets finished tanks (SB3's VecEnv convention); "
                             "do not pass auto_reset")
-        check_keywords("DogWalkVecEnv", env_kwargs, ("learner", "partner", "normalize_observations",
-                                                     *(p for p in BATCHED_PARAMETERS if p != "auto_reset")))
+        # render_mode goes on to the batched env, whose refusal says what to use instead.
+        named = {k: v for k, v in env_kwargs.items() if k != "render_mode"}
+        check_keywords("DogWalkVecEnv", named, ("learner", "partner", "normalize_observations",
+                                                *(p for p in BATCHED_PARAMETERS if p != "auto_reset")))
         if partner is not None and not isinstance(partner, PolicySpec):
             raise TypeError(f"partner must be a PolicySpec (e.g. dogwalk.registry.get('ibvs')) or None, got {partner!r}")
         check_flag("normalize_observations", normalize_observations)

@@ -100,7 +100,8 @@ def ppo_config(algo: str, env_cfg: Mapping[str, Any], *, n_envs: int = 64, runne
         .multi_agent(policies=list(AGENTS), policy_mapping_fn=agent_to_module)
         .rl_module(rl_module_spec=module_specs(algo, env_cfg, hidden))
         .training(train_batch_size_per_learner=batch, minibatch_size=min(minibatch, batch), num_epochs=epochs,
-                  lr=lr, gamma=gamma, lambda_=lambda_, learner_class=OrderedPPOLearner)
+                  lr=lr, gamma=gamma, lambda_=lambda_)
+        .learners(learner_class=OrderedPPOLearner)
         .reporting(metrics_num_episodes_for_smoothing=100)
         .debugging(seed=seed)
     )

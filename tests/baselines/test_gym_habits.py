@@ -236,6 +236,7 @@ def _batched(*args, **kwargs):
     (lambda: _vec(2, partner="ibvs"), "partner must be a PolicySpec .* or None, got 'ibvs'"),
     (lambda: _vec(2, normalize_observations="no"), "normalize_observations must be True or False, got 'no'"),
     (lambda: SingleAgentEnv(normalize_observations="no"), "normalize_observations must be True or False"),
+    (lambda: _vec(2, render_mode="rgb_array"), "takes no render_mode: it draws one tank on request"),
 ])
 def test_the_batched_wrappers_refuse_bad_arguments_when_made(make, match):
     with pytest.raises((TypeError, ValueError), match=match):

@@ -80,6 +80,7 @@ def test_train_resume_evaluate_in_process(algo: str, tmp_path: Path, capfd: pyte
     _train(out, algo, 2048)
     err = capfd.readouterr().err  # RLlib's notices that say nothing about the run are not shown
     assert "Install gputil" not in err and "RLModule(config=" not in err and "new API stack" not in err, err
+    assert "deprecated" not in err, err  # the config's own calls are RLlib 2.60's current ones
     _check_run(out, algo, [2048])
     assert main(["train", "--resume", str(out), "--timesteps", "4096"]) == 0  # the saved config; new total
     _check_run(out, algo, [2048, 4096])

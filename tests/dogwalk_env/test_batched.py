@@ -412,6 +412,7 @@ def test_render_tank_draws_the_single_env_s_frame_and_names_a_bad_tank() -> None
     frame = batch.render_tank(1, [], [])
     assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
     assert frame.shape == single.render().shape
-    for bad in (1.7, "1", 2, -1, True):
+    assert batch.render_tank(np.array(1), [], []).shape == frame.shape  # a 0-d integer array is an index
+    for bad in (1.7, "1", 2, -1, True, np.array(1.0)):
         with pytest.raises(ValueError, match=r"tank must be an integer in 0\.\.1, got "):
             batch.render_tank(bad, [], [])

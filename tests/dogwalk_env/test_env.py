@@ -236,6 +236,22 @@ def test_malformed_actions_raise_and_lose_nothing(actions, match):
     env.step(_zero(env))  # the env still works
 
 
+def test_numbers_in_python_objects_are_actions_too():
+    """Object arrays of real numbers (a Fraction, a float beside a numpy float, 0-d arrays) are taken as
+    numpy takes them, as the same values given as floats."""
+    from fractions import Fraction
+
+    envs = [dogwalk_env.parallel_env(scenario="case1") for _ in range(2)]
+    for env in envs:
+        env.reset(seed=0)
+    a = envs[0].step({"asv": np.array([Fraction(1, 2), np.float32(0.25), 0], dtype=object),
+                      "auv": [np.array(0.5), 0, 0, 0, 0, 0]})[0]
+    b = envs[1].step({"asv": np.array([0.5, 0.25, 0.0]), "auv": np.array([0.5, 0, 0, 0, 0, 0])})[0]
+    assert a["asv"].tobytes() == b["asv"].tobytes() and a["auv"].tobytes() == b["auv"].tobytes()
+    with pytest.raises(ValueError, match="got str 'a', not a real number"):
+        envs[0].step({"asv": np.array(["a", 0, 0], dtype=object), "auv": np.zeros(6)})
+
+
 def test_out_of_range_actions_are_clipped():
     envs = [dogwalk_env.parallel_env(scenario="empty") for _ in range(2)]
     for env in envs:
@@ -390,6 +406,9 @@ def test_config_takes_numpy_scalars_and_keeps_python_values() -> None:
     assert dogwalk_env.EnvConfig(safe_area=np.array(default.safe_area)) == default
     with pytest.raises(ValueError, match="dt must be a finite number, got nan"):
         dogwalk_env.EnvConfig(dt=np.float32("nan"))
+    # A float32 is the decimal it was written as (0.05, not 0.0500000007, which substeps=1 refused).
+    assert dogwalk_env.EnvConfig(dt=np.float32(0.05), substeps=1) == dogwalk_env.EnvConfig(dt=0.05, substeps=1)
+    assert dogwalk_env.parallel_env(dt=np.float32(0.05)).metadata["render_fps"] == 20
 
 
 @pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
