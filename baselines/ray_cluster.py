@@ -7,9 +7,9 @@ Needs no Ray (the check is a TCP connection to the head's port), so it sits besi
 from __future__ import annotations
 
 import socket
-from typing import Final
+from typing import Any, Final
 
-__all__ = ["check_reachable"]
+__all__ = ["check_reachable", "init_ray"]
 
 #: How long a head's port may take to accept a connection (s): a head on this machine or the LAN takes
 #: milliseconds, so this only bounds how long a wrong address takes to be refused.
@@ -30,3 +30,17 @@ def check_reachable(address: str | None, option: str = "--ray") -> None:
     except OSError as exc:
         raise ConnectionError(f"{option} {address!r}: no Ray cluster answers there ({exc.strerror or exc}); start "
                               "one with `ray start --head`, or give its head's address") from None
+
+
+def init_ray(address: str | None, option: str = "--ray", **kwargs: Any) -> None:
+    """``ray.init(address=address, **kwargs)``, with Ray's "no running instance" for ``auto`` said in this
+    tool's words (Ray's names its own ``--address`` flag)."""
+    import ray
+
+    try:
+        ray.init(address=address, **kwargs)
+    except ConnectionError as exc:
+        if address != "auto" or "Could not find any running Ray instance" not in str(exc):
+            raise
+        raise ConnectionError(f"{option} auto: no Ray cluster runs on this machine; start one with `ray start "
+                              "--head`, or give a head's HOST:PORT") from None

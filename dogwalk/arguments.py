@@ -8,6 +8,7 @@ command would ignore (docs/cli.md, "Errors").
 from __future__ import annotations
 
 import argparse
+import difflib
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, NoReturn
 
@@ -27,6 +28,19 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+    def parse_args(self, args: Sequence[str] | None = None,  # type: ignore[override]
+                   namespace: argparse.Namespace | None = None) -> argparse.Namespace:
+        """argparse's, but an unknown option is refused by the command it was given to (argparse
+        refuses it at the top, pointing at ``dogwalk --help``), with the closest option it has."""
+        ns, extras = self.parse_known_args(args, namespace)
+        if extras:
+            command = (self.get_default("_commands") or {}).get(getattr(ns, "command", None), self)
+            known = [o for a in command._actions for o in a.option_strings]  # no public list of them
+            close = difflib.get_close_matches(extras[0].split("=")[0], known, n=1)
+            hint = f"; did you mean {close[0]}?" if close else ""
+            command.error(f"unrecognized arguments: {' '.join(extras)}{hint}")
+        return ns
 
 
 def int_at_least(lo: int, hi: int | None = None) -> Callable[[str], int]:

@@ -310,7 +310,13 @@ def _train(args: argparse.Namespace) -> int:
             gamma=args.gamma, lr=args.learning_rate, out=args.out, **_preset_kw(args))
         # A resume without --timesteps goes on to the run's own total (not the option's default).
         resumed = None if args.resume and "timesteps" not in args.given else config
-        runners = saved_team(args.resume).runners if args.resume else config.runners
+        run = saved_team(args.resume) if args.resume else config
+        runners = run.runners
+        batch = max(runners, 1) * run.n_envs * run.fragment  # PPO's update: whole batches, as SB3's rollouts
+        if "timesteps" in args.given and args.timesteps % batch:
+            print(f"{PROG} train: warning: an update takes {batch:,} steps ({max(runners, 1)} runner(s) x "
+                  f"{run.n_envs} tanks x {run.fragment}), so --timesteps {args.timesteps} trains "
+                  f"{-(-args.timesteps // batch) * batch:,}", file=sys.stderr)
         if args.ray is not None and runners == 0:  # joining a cluster to use none of it is worth a word
             check_reachable(args.ray)  # first: a wrong address is then the only line
             print(f"{PROG} train: warning: --ray joins the cluster, but with --runners 0 this process samples and "

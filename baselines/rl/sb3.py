@@ -292,6 +292,13 @@ def _callback(config: TrainConfig, out: Path, wall_offset: float, partner: Polic
                 if new:
                     writer.writeheader()
                 writer.writerow(row)
+            # A line per evaluation, as team runs print: a run logged to a file says how it goes.
+            line = (f"{config.algo} {config.agent} step {self.num_timesteps:,}: held-out success "
+                    f"{stats['eval_success_rate']:.2f}, return {stats['eval_return']:.2f} ({row['wall_s']:.0f} s)")
+            if self.bar is not None:
+                self.bar.write(line, file=sys.stderr)
+            else:
+                print(line, file=sys.stderr, flush=True)
 
         def _on_training_end(self) -> None:
             if self.bar is not None:

@@ -56,7 +56,7 @@ from dogwalk_baselines.rl.sb3 import (
     resume_seed,
 )
 from dogwalk_baselines.rllib import config as rl_config
-from dogwalk_baselines.ray_cluster import check_reachable
+from dogwalk_baselines.ray_cluster import check_reachable, init_ray
 from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
 from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
 from dogwalk_env.atomic import write_json
@@ -203,7 +203,7 @@ def _start_ray(address: str | None, runners: int) -> bool:
         except ImportError:  # another Ray version: the variable, read by whatever starts after it
             if "RAY_AUTH_MODE" not in os.environ and (Path.home() / ".ray" / "auth_token").is_file():
                 os.environ["RAY_AUTH_MODE"] = "token"
-        ray.init(address=address, **kwargs)
+        init_ray(address, **kwargs)
     else:
         # "local": a Ray of this process's own, even where another one runs on this machine (a bare
         # ray.init() would join that one).

@@ -19,7 +19,7 @@ from dogwalk.families import resolve_scenario, scenario_for
 from dogwalk.replay import replay_info
 from dogwalk.stats import summarize
 from dogwalk.study.spec import Study, Variant
-from dogwalk_baselines.ray_cluster import check_reachable
+from dogwalk_baselines.ray_cluster import check_reachable, init_ray
 from dogwalk_env import __version__
 from dogwalk_env.scenarios import Scenario
 from dogwalk_policies.runner import EpisodesInterrupted, run_episodes
@@ -139,7 +139,7 @@ def _run_on_ray(units: Sequence[tuple[Variant, str]], study: Study, address: str
     if started_here:
         check_reachable(address)
         # address None starts a Ray runtime in this process; "auto" joins the one `ray start --head` made.
-        ray.init(address=address, log_to_driver=False, include_dashboard=False, configure_logging=False)
+        init_ray(address, log_to_driver=False, include_dashboard=False, configure_logging=False)
     try:
         task = ray.remote(num_cpus=1)(run_unit)
         refs = [task.remote(v, f, study.episodes, study.seed, None, 1) for v, f in units]

@@ -156,6 +156,15 @@ def test_resume_without_timesteps_goes_on_to_the_runs_own_total(run: Path) -> No
     assert main(["train", "--resume", str(run)]) == 1  # done: a new total is needed
 
 
+def test_each_evaluation_prints_a_line(run: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Off a terminal (no progress bar) a run says how it goes, one line per held-out evaluation, as team
+    runs do (a run logged to a file sat silent until its end)."""
+    train(TrainConfig(timesteps=64), resume=run)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and re.fullmatch(r"ppo auv step 64: held-out success \d\.\d\d, return -?\d+\.\d\d "
+                                            r"\(\d+ s\)", lines[0]), lines
+
+
 def test_an_interrupted_train_names_the_folder_to_resume(run: Path, monkeypatch: pytest.MonkeyPatch,
                                                          capsys: pytest.CaptureFixture[str]) -> None:
     from dogwalk import cli

@@ -434,3 +434,44 @@ def test_joining_a_cluster_without_runners_is_worth_a_warning(tmp_path: Path, mo
         err = capsys.readouterr().err
         assert ("warning: --ray joins the cluster, but with --runners 0 this process samples and learns alone"
                 in err) is warned, err
+
+
+def test_ray_auto_without_a_cluster_is_said_in_this_tool_s_words(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Ray's own refusal names its --address flag, which dogwalk does not have (CI runs a cluster, so
+    Ray's init is stood in for)."""
+    ray = pytest.importorskip("ray")
+    from dogwalk_baselines.ray_cluster import init_ray
+
+    def no_cluster(**kwargs: object) -> None:
+        raise ConnectionError("Could not find any running Ray instance. Please specify the one to connect to by "
+                              "setting `--address` flag or `RAY_ADDRESS` environment variable.")
+
+    monkeypatch.setattr(ray, "init", no_cluster)
+    with pytest.raises(ConnectionError, match=r"^--ray auto: no Ray cluster runs on this machine; start one with "
+                                              r"`ray start --head`, or give a head's HOST:PORT$"):
+        init_ray("auto")
+    with pytest.raises(ConnectionError, match="^Could not find"):  # another address: Ray's own words
+        init_ray("127.0.0.1:6379")
+
+
+def test_a_team_total_that_is_not_whole_updates_is_worth_a_warning(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                   capsys: pytest.CaptureFixture) -> None:
+    """PPO trains whole batches (runners x tanks x 128 steps): --timesteps 600 with 4 tanks trains 1,024,
+    which SB3 runs already said and team runs did not."""
+    pytest.importorskip("ray.rllib")
+    from dogwalk_baselines.rllib import train
+
+    monkeypatch.setattr(train, "train", lambda config, resume=None, ray_address=None: Path(config.out))
+    for total, warned in (("600", True), ("1024", False)):
+        assert cli.main(["train", "--algo", "mappo", "--envs", "4", "--timesteps", total,
+                         "--out", str(tmp_path / total)]) == 0
+        err = capsys.readouterr().err
+        assert ("warning: an update takes 512 steps (1 runner(s) x 4 tanks x 128), so --timesteps 600 trains 1,024"
+                in err) is warned, err
+
+
+def test_an_unknown_option_is_refused_by_its_command_with_the_closest_one(capsys: pytest.CaptureFixture) -> None:
+    """argparse refused it at the top ('see dogwalk --help'); the command's own help has the option."""
+    assert cli.main(["evaluate", "--episods", "5"]) == 2
+    assert capsys.readouterr().err == ("dogwalk evaluate: error: unrecognized arguments: --episods 5; did you mean "
+                                       "--episodes? (see 'dogwalk evaluate --help')\n")
