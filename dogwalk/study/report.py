@@ -148,7 +148,9 @@ def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     # layout a legend wider than the figure collapses the axes.
     ncols = max(1, math.ceil(n / max(1, math.ceil(n / 4))))
     row = ncols * (LEGEND_ENTRY_IN + LEGEND_CHAR_IN * max(map(len, labels), default=0)) + 0.3
-    fig = _figure((max(6.0, 1.1 * len(fams) * max(1.0, n / 5), row), 3.8))
+    # Taller for every legend row past two, so a study of many variants keeps its axes readable.
+    legend_rows = math.ceil(n / ncols)
+    fig = _figure((max(6.0, 1.1 * len(fams) * max(1.0, n / 5), row), 3.8 + 0.16 * max(0, legend_rows - 2)))
     ax = fig.add_subplot(1, 1, 1)
     cmap = _colours(n)
     for k, lab in enumerate(labels):

@@ -138,10 +138,13 @@ def test_output_files(small_result, tmp_path: Path) -> None:
     assert all(p.exists() for p in paths)
 
 
-def test_figures_keep_their_axes_and_legends_in_the_figure(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("name", ["dvl", "sensitivity"])
+def test_figures_keep_their_axes_and_legends_in_the_figure(name: str, tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
     """Six long variant labels (the dvl study's) used to make the variants legend wider than the figure,
-    which constrained layout answers by collapsing the axes; the outcome legend sat on the bars."""
-    study = load_study("dvl")
+    which constrained layout answers by collapsing the axes; the outcome legend sat on the bars. The
+    sensitivity study's 76 variants made a legend of 19 rows that left the axes a sliver."""
+    study = load_study(name)
     summary = [{"variant": v.label, "family": fam, "success_rate": 0.6, "success_ci95": [0.55, 0.65],
                 "collision_rate": 0.05, "formation_break_rate": 0.05, "timeout_rate": 0.3}
                for v in study.variants for fam in study.families]
