@@ -298,6 +298,7 @@ def _train(args: argparse.Namespace) -> int:
     else:
         refuse_with(args, what, ("agent", "partner", "vec_env"), "both robots learn, on RLlib's batched env")
         require_rllib()
+        from dogwalk_baselines.rllib.config import train_batch_size
         from dogwalk_baselines.rllib.train import TeamTrainConfig
         from dogwalk_baselines.rllib.train import saved_config as saved_team
         from dogwalk_baselines.rllib.train import train as train_team
@@ -311,13 +312,12 @@ def _train(args: argparse.Namespace) -> int:
         # A resume without --timesteps goes on to the run's own total (not the option's default).
         resumed = None if args.resume and "timesteps" not in args.given else config
         run = saved_team(args.resume) if args.resume else config
-        runners = run.runners
-        batch = max(runners, 1) * run.n_envs * run.fragment  # PPO's update: whole batches, as SB3's rollouts
+        batch = train_batch_size(run.runners, run.n_envs, run.fragment)  # PPO trains whole batches, as SB3
         if "timesteps" in args.given and args.timesteps % batch:
-            print(f"{PROG} train: warning: an update takes {batch:,} steps ({max(runners, 1)} runner(s) x "
+            print(f"{PROG} train: warning: an update takes {batch:,} steps ({max(run.runners, 1)} runner(s) x "
                   f"{run.n_envs} tanks x {run.fragment}), so --timesteps {args.timesteps} trains "
                   f"{-(-args.timesteps // batch) * batch:,}", file=sys.stderr)
-        if args.ray is not None and runners == 0:  # joining a cluster to use none of it is worth a word
+        if args.ray is not None and run.runners == 0:  # joining a cluster to use none of it is worth a word
             check_reachable(args.ray)  # first: a wrong address is then the only line
             print(f"{PROG} train: warning: --ray joins the cluster, but with --runners 0 this process samples and "
                   "learns alone; --runners K puts K env runners on the cluster", file=sys.stderr)

@@ -407,7 +407,8 @@ class BatchedDogWalkEnv:
                          actions_auv, _CHUNKS_PER_THREAD * nb.get_num_threads())
         status = out.status
         if status.any():  # a bad action: nothing is kept, the batch's state, generators and noise stay as they were
-            self._raise_bad_action(actions_asv, actions_auv)
+            self._raise_if_not_finite("asv", actions_asv)
+            self._raise_if_not_finite("auv", actions_auv)
         now, final = out.now(), out.final
         outcome = final.outcome
         done = outcome != OUTCOME_RUNNING
@@ -428,45 +429,49 @@ class BatchedDogWalkEnv:
         return obs, rewards, {"asv": terminated, "auv": terminated.copy()}, \
             {"asv": truncated, "auv": truncated.copy()}, infos
 
-    def check_actions(self, actions: Mapping[str, Any]) -> None:
-        """Raise the ValueError that :meth:`step` would raise for ``actions``, non-finite values included;
-        change nothing (a wrapper checks its learner's actions before a partner acts on the step)."""
-        self._raise_bad_action(*self._action_arrays(actions))
+    def check_actions(self, agent: str, actions: Any) -> np.ndarray:
+        """``agent``'s actions as :meth:`step` takes them ([N, act_dim] float64), or the ValueError it would
+        raise for them, non-finite values included; changes nothing (a wrapper checks its learner's actions
+        before a partner acts on the step, and steps with the array returned, which is not converted again)."""
+        a = self._action_array(agent, actions)
+        self._raise_if_not_finite(agent, a)
+        return a
 
     def _action_arrays(self, actions: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """The per-agent [N, act_dim] float64 arrays, keys, types and shapes checked (ValueError naming the
-        problem). Non-finite values are found by the batch kernel (:meth:`_raise_bad_action`)."""
+        problem). Non-finite values are found by the batch kernel (:meth:`_raise_if_not_finite`)."""
         if not isinstance(actions, Mapping):
             raise ValueError(f"actions must be a dict {{agent: [N, act_dim] array}} for agents {list(AGENTS)}, "
                              f"got {type(actions).__name__}")
         unknown = [k for k in actions if k not in AGENTS]
         if unknown:
             raise ValueError(f"unknown agent key(s) {unknown} in actions; agents are {list(AGENTS)}")
-        arrays = []
         for agent in AGENTS:
             if agent not in actions:
                 raise ValueError(f"missing actions for agent {agent!r}; every agent {list(AGENTS)} needs an array")
-            dofs = ACTION_DOFS[agent]
-            shape = (self.n_envs, len(dofs))
-            try:
-                a = real_array(actions[agent])
-            except ValueError as exc:
-                raise ValueError(f"actions for agent {agent!r} must be a numeric array of shape {shape}: {exc}") from None
-            if a.shape != shape:
-                raise ValueError(f"actions for agent {agent!r} must have shape {shape} (n_envs, "
-                                 f"{', '.join(n for n, _ in dofs)}), got shape {a.shape}")
-            arrays.append(np.ascontiguousarray(a))
-        return arrays[0], arrays[1]
+        return self._action_array("asv", actions["asv"]), self._action_array("auv", actions["auv"])
+
+    def _action_array(self, agent: str, actions: Any) -> np.ndarray:
+        """One agent's [N, act_dim] contiguous float64 array, its type and shape checked."""
+        dofs = ACTION_DOFS[agent]
+        shape = (self.n_envs, len(dofs))
+        try:
+            a = real_array(actions)
+        except ValueError as exc:
+            raise ValueError(f"actions for agent {agent!r} must be a numeric array of shape {shape}: {exc}") from None
+        if a.shape != shape:
+            raise ValueError(f"actions for agent {agent!r} must have shape {shape} (n_envs, "
+                             f"{', '.join(n for n, _ in dofs)}), got shape {a.shape}")
+        return np.ascontiguousarray(a)
 
     @staticmethod
-    def _raise_bad_action(actions_asv: np.ndarray, actions_auv: np.ndarray) -> None:
-        """ValueError naming the first non-finite action (agent, tank, element)."""
-        for agent, a in zip(AGENTS, (actions_asv, actions_auv)):
-            finite = np.isfinite(a)
-            if not finite.all():
-                i, j = map(int, np.argwhere(~finite)[0])
-                raise ValueError(f"actions for agent {agent!r}: tank {i} element {j} ({ACTION_DOFS[agent][j][0]}) "
-                                 f"is {a[i, j]}; actions must be finite, in [-1, 1]")
+    def _raise_if_not_finite(agent: str, a: np.ndarray) -> None:
+        """ValueError naming the agent's first non-finite action (tank, element)."""
+        finite = np.isfinite(a)
+        if not finite.all():
+            i, j = map(int, np.argwhere(~finite)[0])
+            raise ValueError(f"actions for agent {agent!r}: tank {i} element {j} ({ACTION_DOFS[agent][j][0]}) "
+                             f"is {a[i, j]}; actions must be finite, in [-1, 1]")
 
     def render_tank(self, k: int, asv_trail: Sequence[np.ndarray], auv_trail: Sequence[np.ndarray]) -> np.ndarray:
         """Tank k as the single env's ``rgb_array`` frame (the same drawing; the trails are the robots' past
@@ -478,7 +483,7 @@ class BatchedDogWalkEnv:
         if tanks is None:
             raise RuntimeError("render_tank() called before reset()")
         k = check_index("tank", k, self.n_envs)
-        scenario = self.scenarios[int(k)]
+        scenario = self.scenarios[k]
         assert scenario is not None
         code = int(tanks.ended[k]) if not self.auto_reset else OUTCOME_RUNNING
         status = OUTCOMES[code] if code != OUTCOME_RUNNING else "running"

@@ -28,7 +28,7 @@ import logging
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 
@@ -127,15 +127,18 @@ def module_dir(checkpoint: str | Path, agent: str) -> Path:
     return Path(checkpoint) / "learner_group" / "learner" / "rl_module" / agent
 
 
+#: RLlib's notice that ``RLModule(config=...)`` is deprecated (logger, words of the message): RLModule's
+#: own constructor builds that config (ray 2.60), so every load printed it although nothing here uses it.
+RLMODULE_CONFIG_NOTICE: Final[tuple[str, str]] = ("ray._common.deprecation", "RLModule(config=[RLModuleConfig object])")
+
+
 def _not_rlmodule_config_notice(record: logging.LogRecord) -> bool:
-    """False for RLlib's notice that ``RLModule(config=...)`` is deprecated: RLModule's own constructor
-    builds that config (ray 2.60), so every load printed it although nothing here uses it."""
-    return "RLModule(config=[RLModuleConfig object])" not in record.getMessage()
+    return RLMODULE_CONFIG_NOTICE[1] not in record.getMessage()
 
 
 @contextlib.contextmanager
 def _quiet_rlmodule_config() -> Iterator[None]:
-    log = logging.getLogger("ray._common.deprecation")
+    log = logging.getLogger(RLMODULE_CONFIG_NOTICE[0])
     log.addFilter(_not_rlmodule_config_notice)
     try:
         yield

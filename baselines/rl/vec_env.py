@@ -75,7 +75,6 @@ class DogWalkVecEnv(VecEnv):
         self.partner_spec = partner
         self.partner = partner.make_batched(self.batched, n_envs) if partner is not None else None
         self._partner_dim = self.batched.action_space(self.partner_agent).shape[0]
-        self._partner_zeros = np.zeros((n_envs, self._partner_dim))
         self.normalize_observations = bool(normalize_observations)
         raw = self.batched.observation_space(learner)
         # Each tank from its own bounds ([N, dim] rows where the tanks differ in size), as SingleAgentEnv
@@ -134,8 +133,7 @@ class DogWalkVecEnv(VecEnv):
             raise ValueError(f"actions must have shape {self._act_shape} (n_envs, act_dim), got {act.shape}")
         # The batched env's own check, here: step_wait's partner acts (and moves its timers and draws) before
         # the batched step would find a bad action.
-        self.batched.check_actions({self.learner: act, self.partner_agent: self._partner_zeros})
-        self._actions = act
+        self._actions = self.batched.check_actions(self.learner, act)
 
     def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None or self._partner_obs is None:

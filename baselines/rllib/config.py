@@ -49,6 +49,11 @@ class OrderedPPOLearner(PPOTorchLearner):
         return batch
 
 
+def train_batch_size(runners: int, n_envs: int, fragment: int) -> int:
+    """Env steps per PPO update: each runner's (one in the driver without remote runners) tanks x fragment."""
+    return max(runners, 1) * n_envs * fragment
+
+
 def env_config(algo: str, scenario: str = "random", n_obstacles: tuple[int, int] = (1, 1),
                sensor_noise: bool = False) -> dict[str, Any]:
     """The ``env_config`` of a run: the engine's keywords and ``global_state`` for MAPPO."""
@@ -90,7 +95,7 @@ def ppo_config(algo: str, env_cfg: Mapping[str, Any], *, n_envs: int = 64, runne
     """
     if runner not in RUNNERS:
         raise ValueError(f"runner must be one of {RUNNERS}, got {runner!r}")
-    batch = max(runners, 1) * n_envs * fragment
+    batch = train_batch_size(runners, n_envs, fragment)
     cfg = (
         PPOConfig()
         .environment(DogWalkMultiAgentEnv, env_config=dict(env_cfg), disable_env_checking=True)

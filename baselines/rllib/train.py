@@ -62,7 +62,7 @@ from dogwalk_baselines.rllib.env_runner import SUCCESS_KEY
 from dogwalk_env.atomic import write_json
 from dogwalk_env.config import EnvConfig, check_preset
 from dogwalk_env.layout import OBSERVATIONS
-from dogwalk_policies.learned_team import TEAM_FILE, load_team, team_spec
+from dogwalk_policies.learned_team import RLMODULE_CONFIG_NOTICE, TEAM_FILE, load_team, team_spec
 from dogwalk_policies.runner import run_episodes
 
 #: Per-checkpoint held-out episodes, one JSON line per evaluation.
@@ -166,7 +166,12 @@ def saved_config(run_dir: str | Path) -> TeamTrainConfig:
 def checkpoints(run_dir: str | Path) -> list[Path]:
     """The run's checkpoints, oldest first."""
     found = [p for p in (Path(run_dir) / "checkpoints").glob("step_*") if p.is_dir()]
-    return sorted(found, key=lambda p: int(p.name.split("_")[1]))
+    return sorted(found, key=_step_of)
+
+
+def _step_of(checkpoint: Path) -> int:
+    """The env steps a checkpoint ``step_N`` holds."""
+    return int(checkpoint.name.split("_")[1])
 
 
 def evaluate_checkpoint(config: TeamTrainConfig, run_dir: Path, checkpoint: Path, episodes: int,
@@ -230,7 +235,7 @@ def _bar(config: TeamTrainConfig, initial: int) -> Any:
 #: which config.py asks for; the ``RLModule(config=...)`` deprecation, which RLlib's own constructor
 #: triggers (policies/learned_team.py); GPU monitoring, on a CPU run.
 _NOTICES: dict[str, str] = {"ray.rllib.algorithms.algorithm_config": "on the new API stack!",
-                            "ray._common.deprecation": "RLModule(config=[RLModuleConfig object])",
+                            RLMODULE_CONFIG_NOTICE[0]: RLMODULE_CONFIG_NOTICE[1],
                             "ray.tune.utils.util": "Install gputil"}
 
 
@@ -259,12 +264,13 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         done = checkpoints(out)
         if not done:
             raise FileNotFoundError(f"cannot resume: no checkpoints in {out / 'checkpoints'}")
-        check_resume_total(config.timesteps, int(done[-1].name.split("_")[1]), out)
+        trained = _step_of(done[-1])
+        check_resume_total(config.timesteps, trained, out)
     else:
         config = config if config is not None else TeamTrainConfig()
         out = Path(config.out)
         check_new_out(out)
-        done = []
+        done, trained = [], 0
     # Everything that can refuse the run (env settings, Ray, the Algorithm) runs before anything is written.
     env_cfg = config.env_config()
     bounds = BatchedDogWalkVectorEnv(1, **env_cfg).observation_bounds()
@@ -277,7 +283,6 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         logging.getLogger(name).addFilter(_not_a_notice)
     try:
         # A resume draws new tanks and noise (its own seed would replay those of the run's start).
-        trained = int(done[-1].name.split("_")[1]) if done else 0
         algo = config.algorithm_config(resume_seed(config.seed, trained) if done else None).build_algo()
         wall_offset = 0.0
         if done:
@@ -290,7 +295,7 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         start = time.perf_counter()
         steps = _steps(algo) if done else 0
         next_eval = (steps // config.eval_every + 1) * config.eval_every
-        last_ckpt = int(done[-1].name.split("_")[1]) if done else -1
+        last_ckpt = trained if done else -1
         bar = _bar(config, steps)
         train_stats: dict[str, float] = {}
         while steps < config.timesteps:
