@@ -105,7 +105,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
     where = "locally" if args.ray is None else (f"on Ray at {args.ray}" if args.ray else "on Ray in this process")
     print(f"{study.name}: {len(study.variants)} variant(s) x {len(study.families)} family(ies) x {study.episodes} "
           f"episode(s) = {study.total_episodes} episodes, {where}", file=sys.stderr)
-    with Interrupt() as interrupt:  # Ctrl-C stops between steps (raised inside a parallel kernel it crashed)
+    # Ctrl-C stops between steps (raised inside a parallel kernel it crashed)
+    with Interrupt(f"{PROG} study: stopping at the next step; nothing will be written") as interrupt:
         try:
             result = run_study(study, ray_address=args.ray or None, local_ray=args.ray == "", cancel=interrupt)
         except StudyInterrupted:
@@ -140,7 +141,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         from dogwalk import plotting
 
         plotting._figure((1.0, 1.0))  # fail before running anything if matplotlib is missing
-    with Interrupt() as interrupt:
+    # The first Ctrl-C is answered at once: the stop waits for a step (a worker still compiling, longer).
+    starting = f" (a worker still starting: up to {evaluation.STOP_WAIT_S:.0f} s)" if args.workers > 1 else ""
+    kept = f", keeping the finished episodes in {json_path}; Ctrl-C again stops at once and keeps none" \
+        if json_path is not None else "; Ctrl-C again stops at once"
+    stopping = f"{PROG} evaluate: stopping after the current step{starting}{kept}"
+    with Interrupt(stopping) as interrupt:
         try:
             ev = evaluation.evaluate(
                 policies=args.policy or evaluation.DEFAULT_POLICIES,

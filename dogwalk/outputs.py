@@ -66,10 +66,16 @@ def _check_writable_dir(folder: Path, option: str, value: str) -> None:
 
 class Interrupt:
     """While active, Ctrl-C sets a flag that the run polls between steps (no traceback from inside a
-    compiled kernel); a second Ctrl-C stops at once."""
+    compiled kernel); a second Ctrl-C stops at once.
 
-    def __init__(self) -> None:
+    Args:
+        notice: Printed on stderr at the first Ctrl-C, so that the wait for the step (up to
+            :data:`~dogwalk.evaluation.STOP_WAIT_S` while workers still compile) is not silent.
+    """
+
+    def __init__(self, notice: str | None = None) -> None:
         self.requested = False
+        self.notice = notice
         self._previous: Any = None
 
     def __enter__(self) -> Interrupt:
@@ -79,6 +85,10 @@ class Interrupt:
             if self.requested:
                 raise KeyboardInterrupt
             self.requested = True
+            if self.notice is not None:
+                import sys
+
+                print(f"\n{self.notice}", file=sys.stderr, flush=True)  # \n: off the progress bar's line
 
         try:
             self._previous = signal.signal(signal.SIGINT, handler)

@@ -387,14 +387,37 @@ def test_interrupted_evaluate_exits_130_and_keeps_finished_episodes(tmp_path: Pa
         os.close(main_fd)
     text = err.decode(errors="replace")
     assert proc.returncode == 130, text
-    # The terminal gets the bar's redraws (carriage returns, erase codes), then the one message.
+    # The terminal gets the bar's redraws (carriage returns, erase codes), the Ctrl-C's answer at once (the
+    # stop waits for a step), then the one message.
     lines = [ln.strip() for ln in re.split(r"[\r\n]+", re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", text))]
     message = [ln for ln in lines if ln and not ln.startswith("episodes:")]
     assert stdout == "" and "Traceback" not in text
-    assert len(message) == 1 and "interrupted" in message[0] and "meta.partial = true" in message[0], message
+    assert len(message) == 2, message
+    assert message[0].startswith("dogwalk evaluate: stopping after the current step") and str(out) in message[0]
+    assert ("a worker still starting" in message[0]) == (workers == "2"), message
+    assert "interrupted" in message[1] and "meta.partial = true" in message[1], message
     doc = json.loads(out.read_text())
     assert doc["meta"]["partial"] is True and ended <= len(doc["episodes"]) < 2000
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_the_first_ctrl_c_is_answered_at_once_and_the_second_stops(capsys: pytest.CaptureFixture) -> None:
+    """The first SIGINT sets the flag and prints the notice (the run may take a step, or a worker's start,
+    to stop); a second raises KeyboardInterrupt; leaving restores the previous handler."""
+    import os
+    import signal
+
+    from dogwalk.outputs import Interrupt
+
+    before = signal.getsignal(signal.SIGINT)
+    with Interrupt("stopping at the next step") as interrupt:
+        assert not interrupt()
+        os.kill(os.getpid(), signal.SIGINT)
+        assert interrupt() and capsys.readouterr().err == "\nstopping at the next step\n"
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+        assert capsys.readouterr().err == ""  # the second says nothing: main's "interrupted" line follows
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 def test_a_ray_address_where_nothing_answers_is_refused_at_once(tmp_path: Path,

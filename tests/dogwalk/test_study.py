@@ -236,6 +236,9 @@ def test_an_interrupted_study_stops_between_steps_and_writes_nothing(tmp_path: P
         run_study(parse_study(SMALL), progress=False, cancel=lambda: next(polls) >= 5)
 
     class SoonInterrupted:  # the CLI's Ctrl-C flag, set a few steps in
+        def __init__(self, notice: str | None = None) -> None:
+            self.notice = notice
+
         def __enter__(self) -> SoonInterrupted:
             self.calls = 0
             return self
