@@ -6,7 +6,8 @@
 * ``summary.csv``: the summary rows, one per (variant, family).
 * ``sweep_<parameter>.pdf/.png``: success rate against each swept parameter with its Wilson 95% band,
   one line per policy, one panel per family.
-* ``variants.pdf/.png``: success rate per variant and family (grouped bars with 95% intervals).
+* ``variants.pdf/.png``: success rate per variant and family with 95% intervals (grouped bars; past 20
+  variants a dot plot, a row per variant).
 * ``outcomes.pdf/.png``: the outcome breakdown (success / collision / formation broken / timeout) stacked,
   one panel per family.
 """
@@ -136,12 +137,20 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
 LEGEND_ENTRY_IN, LEGEND_CHAR_IN = 0.5, 0.045
 
 
+#: Past this many variants the variants figure is a dot plot with a row per variant (bars would repeat
+#: tab20's colours, and a legend of that many entries cannot be matched to the bars by eye).
+MAX_BAR_VARIANTS: Final[int] = 20
+
+
 def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
-    """Success rate of every variant on every family: grouped bars with Wilson 95% intervals."""
+    """Success rate of every variant on every family, with Wilson 95% intervals: grouped bars, or for more
+    than :data:`MAX_BAR_VARIANTS` variants a dot plot with each variant named on its own row."""
     study, rows = result.study, _rows(result)
     labels = [v.label for v in study.variants]
     fams = list(study.families)
     n = len(labels)
+    if n > MAX_BAR_VARIANTS:
+        return _variant_dots(result, out_dir)
     width = 0.8 / n
     # The legend in as few rows of at most 4 entries as hold it, filled evenly, and the figure at least as
     # wide as a row of its longest label (about LEGEND_CHAR_IN per character at 7 pt): with constrained
@@ -167,6 +176,38 @@ def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
                  f"{_conditions(study.variants)})", fontsize=9)
     fig.legend(*ax.get_legend_handles_labels(), fontsize=7, ncols=ncols, loc="outside lower center")
     ax.grid(axis="y", alpha=0.3)
+    return _save(fig, out_dir / "variants")
+
+
+def _variant_dots(result: StudyResult, out_dir: Path) -> list[Path]:
+    """The variants figure for many variants: a row per variant (top to bottom in the study's order), a
+    marker per family, the Wilson 95% interval as a horizontal bar."""
+    study, rows = result.study, _rows(result)
+    labels = [v.label for v in study.variants]
+    fams = list(study.families)
+    n, width = len(labels), max(map(len, labels), default=0)
+    fig = _figure((max(6.0, 3.5 + LEGEND_CHAR_IN * width), 1.4 + 0.17 * n))
+    ax = fig.add_subplot(1, 1, 1)
+    colours = _colours(len(fams))
+    for f, fam in enumerate(fams):
+        # The families of one variant within a band of 0.36 about its row, the first on top.
+        offset = (f - (len(fams) - 1) / 2) * 0.36 / (len(fams) - 1) if len(fams) > 1 else 0.0
+        ys = [n - 1 - k - offset for k in range(n)]
+        rates = [rows[(lab, fam)]["success_rate"] for lab in labels]
+        lo = [r - rows[(lab, fam)]["success_ci95"][0] for lab, r in zip(labels, rates)]
+        hi = [rows[(lab, fam)]["success_ci95"][1] - r for lab, r in zip(labels, rates)]
+        ax.errorbar(rates, ys, xerr=[lo, hi], fmt=_MARKERS[f % len(_MARKERS)], color=colours[f], ms=4,
+                    elinewidth=0.9, capsize=2, label=f"{fam} (bar: Wilson 95% interval)")
+    ax.set_yticks(range(n), labels[::-1], fontsize=7)
+    for y in range(n - 1):  # rows told apart where several families share one
+        ax.axhline(y + 0.5, color="0.85", lw=0.5, zorder=0)
+    ax.set_ylim(-0.5, n - 0.5)
+    ax.set_xlim(0, 1.02)
+    ax.set_xlabel("success rate")
+    ax.grid(axis="x", alpha=0.3)
+    fig.suptitle(f"{study.name}: success rate per variant\nn = {study.episodes} episodes per point (seed "
+                 f"{study.seed}; {_conditions(study.variants)})", fontsize=9)
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, ncols=min(3, len(fams)), loc="outside lower center")
     return _save(fig, out_dir / "variants")
 
 

@@ -165,6 +165,39 @@ def test_figures_keep_their_axes_and_legends_in_the_figure(name: str, tmp_path: 
             assert not ab.overlaps(lb)
 
 
+def test_many_variants_get_a_row_each_and_no_shared_colours(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Past MAX_BAR_VARIANTS (the sensitivity study's 76) the variants figure names each variant on its own
+    row, in the study's order, and tells the families apart by colour and marker (bars repeated tab20's
+    colours, and a 76-entry legend could not be matched to them); a few variants keep the grouped bars."""
+    import dataclasses
+
+    import matplotlib.colors as mcolors
+
+    figures = []
+    monkeypatch.setattr(report, "_save", lambda fig, stem: figures.append(fig) or [])
+    study = load_study("sensitivity")
+    study = dataclasses.replace(study, families=("random:1", "random"))
+    assert len(study.variants) > report.MAX_BAR_VARIANTS
+    summary = [{"variant": v.label, "family": fam, "success_rate": 0.5 + 0.004 * k, "success_ci95": [0.4, 0.9]}
+               for k, v in enumerate(study.variants) for fam in study.families]
+    report.variant_figure(StudyResult(study=study, episodes=[], summary=summary), tmp_path)
+    (ax,) = figures[0].axes
+    figures[0].draw_without_rendering()
+    assert [t.get_text() for t in ax.get_yticklabels()][::-1] == [v.label for v in study.variants]
+    assert not ax.patches  # no bars
+    series = [c for c in ax.containers]  # one errorbar per family
+    assert len(series) == 2
+    styles = {(mcolors.to_hex(c.lines[0].get_color()), c.lines[0].get_marker()) for c in series}
+    assert len(styles) == 2 and len({m for _, m in styles}) == 2
+    for c, fam in zip(series, study.families):
+        assert list(c.lines[0].get_xdata()) == [r["success_rate"] for r in summary if r["family"] == fam]
+    (legend,) = figures[0].legends
+    assert [t.get_text() for t in legend.get_texts()] == [f"{f} (bar: Wilson 95% interval)" for f in study.families]
+    few = dataclasses.replace(study, variants=study.variants[:report.MAX_BAR_VARIANTS])
+    report.variant_figure(StudyResult(study=few, episodes=[], summary=summary), tmp_path)
+    assert len(figures[1].axes[0].patches) == 2 * report.MAX_BAR_VARIANTS
+
+
 def test_cli_help_names_every_builtin_study(capsys: pytest.CaptureFixture) -> None:
     assert cli.main(["study", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
