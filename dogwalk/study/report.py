@@ -9,7 +9,7 @@
 * ``variants.pdf/.png``: success rate per variant and family with 95% intervals (grouped bars; past 20
   variants a dot plot, a row per variant).
 * ``outcomes.pdf/.png``: the outcome breakdown (success / collision / formation broken / timeout) stacked,
-  one panel per family.
+  one panel per family (past 20 variants, stacked along a row per variant).
 """
 
 from __future__ import annotations
@@ -218,17 +218,33 @@ def outcome_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     fams = list(study.families)
     cols = min(3, len(fams))
     nrows = -(-len(fams) // cols)
-    fig = _figure((max(3.2, 0.35 * len(labels) + 1.2) * cols, 3.0 * nrows + 0.6))
+    # Many variants: a horizontal bar per variant, named on its row (as the variants figure's dot plot).
+    across = len(labels) > MAX_BAR_VARIANTS
+    if across:
+        width = LEGEND_CHAR_IN * max(map(len, labels), default=0)
+        fig = _figure((width + 2.6 * cols, (1.0 + 0.17 * len(labels)) * nrows + 0.8))
+    else:
+        fig = _figure((max(3.2, 0.35 * len(labels) + 1.2) * cols, 3.0 * nrows + 0.6))
+    places = range(len(labels))[::-1] if across else range(len(labels))  # across: the first on top
     for k, fam in enumerate(fams):
         ax = fig.add_subplot(nrows, cols, k + 1)
         bottom = [0.0] * len(labels)
         for key, colour in OUTCOME_COLOURS.items():
             vals = [rows[(lab, fam)][key] for lab in labels]
-            ax.bar(range(len(labels)), vals, bottom=bottom, color=colour, label=OUTCOME_LABELS[key])
+            if across:
+                ax.barh(places, vals, left=bottom, color=colour, label=OUTCOME_LABELS[key])
+            else:
+                ax.bar(places, vals, bottom=bottom, color=colour, label=OUTCOME_LABELS[key])
             bottom = [b + v for b, v in zip(bottom, vals)]
-        ax.set_ylim(0, 1.02)
         ax.set_title(f"{fam}, n = {study.episodes}", fontsize=9)
-        ax.set_xticks(range(len(labels)), labels, rotation=60, ha="right", fontsize=7)
+        if across:
+            ax.set_xlim(0, 1.02)
+            ax.set_ylim(-0.6, len(labels) - 0.4)
+            ax.set_yticks(places, labels if k % cols == 0 else [""] * len(labels), fontsize=7)
+            ax.set_xlabel("fraction of episodes")
+            continue
+        ax.set_ylim(0, 1.02)
+        ax.set_xticks(places, labels, rotation=60, ha="right", fontsize=7)
         if k % cols == 0:
             ax.set_ylabel("fraction of episodes")
     # one legend for every panel, below them (inside a panel it would cover the bars)

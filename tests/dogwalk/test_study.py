@@ -165,10 +165,17 @@ def test_figures_keep_their_axes_and_legends_in_the_figure(name: str, tmp_path: 
             assert not ab.overlaps(lb)
 
 
+def _top_to_bottom(ax) -> list[str]:  # noqa: ANN001
+    """An axes' y tick labels from the top row down."""
+    ticks = sorted(zip(ax.get_yticks(), (t.get_text() for t in ax.get_yticklabels())), reverse=True)
+    return [text for _, text in ticks]
+
+
 def test_many_variants_get_a_row_each_and_no_shared_colours(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Past MAX_BAR_VARIANTS (the sensitivity study's 76) the variants figure names each variant on its own
     row, in the study's order, and tells the families apart by colour and marker (bars repeated tab20's
-    colours, and a 76-entry legend could not be matched to them); a few variants keep the grouped bars."""
+    colours, and a 76-entry legend could not be matched to them); the outcome figure stacks its bars along
+    the rows (76 upright bars made a panel 27 in wide); a few variants keep the grouped bars."""
     import dataclasses
 
     import matplotlib.colors as mcolors
@@ -183,7 +190,7 @@ def test_many_variants_get_a_row_each_and_no_shared_colours(tmp_path: Path, monk
     report.variant_figure(StudyResult(study=study, episodes=[], summary=summary), tmp_path)
     (ax,) = figures[0].axes
     figures[0].draw_without_rendering()
-    assert [t.get_text() for t in ax.get_yticklabels()][::-1] == [v.label for v in study.variants]
+    assert _top_to_bottom(ax) == [v.label for v in study.variants]
     assert not ax.patches  # no bars
     series = [c for c in ax.containers]  # one errorbar per family
     assert len(series) == 2
@@ -193,9 +200,17 @@ def test_many_variants_get_a_row_each_and_no_shared_colours(tmp_path: Path, monk
         assert list(c.lines[0].get_xdata()) == [r["success_rate"] for r in summary if r["family"] == fam]
     (legend,) = figures[0].legends
     assert [t.get_text() for t in legend.get_texts()] == [f"{f} (bar: Wilson 95% interval)" for f in study.families]
+    # The outcome breakdown the same way: a horizontal stack per variant, named on the first panel's rows.
+    for row in summary:
+        row.update(collision_rate=0.1, formation_break_rate=0.0, timeout_rate=0.9 - row["success_rate"])
+    report.outcome_figure(StudyResult(study=study, episodes=[], summary=summary), tmp_path)
+    first, second = figures[1].axes
+    assert _top_to_bottom(first) == [v.label for v in study.variants]
+    top = max(first.patches, key=lambda p: (p.get_y(), -p.get_x()))  # the first variant's success bar
+    assert top.get_width() == summary[0]["success_rate"] and top.get_height() < 1
     few = dataclasses.replace(study, variants=study.variants[:report.MAX_BAR_VARIANTS])
     report.variant_figure(StudyResult(study=few, episodes=[], summary=summary), tmp_path)
-    assert len(figures[1].axes[0].patches) == 2 * report.MAX_BAR_VARIANTS
+    assert len(figures[2].axes[0].patches) == 2 * report.MAX_BAR_VARIANTS
 
 
 def test_cli_help_names_every_builtin_study(capsys: pytest.CaptureFixture) -> None:
