@@ -18,6 +18,7 @@ Animations (GIF, MP4) are in :mod:`dogwalk.animation`.
 from __future__ import annotations
 
 import importlib
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Final
@@ -379,16 +380,87 @@ def comparison_figure(results: Sequence[Any], scenario: Scenario, label: str | N
     return fig
 
 
+def _words(line: str) -> list[tuple[str, str]]:
+    """``line`` as (joiner, piece) pairs to break between: its words (joined by a space), a path's parts
+    after each "/" (joined by nothing), and a mathtext span (``$...$``) kept whole."""
+    words: list[str] = []
+    for word in line.split(" "):
+        if words and words[-1].count("$") % 2:  # inside a $...$ span: no break here
+            words[-1] += " " + word
+        else:
+            words.append(word)
+    pieces: list[tuple[str, str]] = []
+    for word in words:
+        parts = [word] if "$" in word else re.split(r"(?<=/)(?=.)", word)
+        pieces += [(" " if k == 0 and pieces else "", part) for k, part in enumerate(parts)]
+    return pieces
+
+
+def _greedy(pieces: list[tuple[str, str]], room: float, width: Any) -> list[str]:
+    """``pieces`` filled into lines no wider than ``room`` (a piece wider than it alone on its line)."""
+    lines: list[str] = []
+    for joiner, piece in pieces:
+        if lines and width(lines[-1] + joiner + piece) <= room:
+            lines[-1] += joiner + piece
+        else:
+            lines.append(piece)
+    return lines
+
+
+def fit_titles(fig: Any) -> None:
+    """Break every title (the figure's and each axes') at spaces, or after a path's "/", where it would run
+    past the figure's edge, measured as drawn: a long scenario path or study condition once cut a title at
+    the border. Each broken line is filled as evenly as the breaks allow."""
+    fig.draw_without_rendering()
+    renderer = fig._get_renderer()
+    edge = fig.bbox
+    titles = [(getattr(fig, "_suptitle", None), None)] + [(ax.title, ax) for ax in fig.axes]
+    changed = False
+    for text, ax in titles:
+        if text is None or not text.get_visible() or not text.get_text():
+            continue
+        box = text.get_window_extent(renderer)
+        if box.x0 >= edge.x0 and box.x1 <= edge.x1:
+            continue
+        # Centred on its axes (or the figure): room on both sides as far as the nearer edge.
+        mid = 0.5 * (box.x0 + box.x1) if ax is None else 0.5 * sum(ax.get_window_extent(renderer).intervalx)
+        room = 2 * min(mid - edge.x0, edge.x1 - mid) - 6
+        original = text.get_text()
+
+        def width(s: str) -> float:
+            text.set_text(s)
+            return float(text.get_window_extent(renderer).width)
+
+        lines = []
+        for line in original.split("\n"):
+            words, whole = _words(line), width(line)
+            if whole <= room:
+                lines.append(line)
+                continue
+            # As many lines as the room needs, then as even as they go (no one-word last line).
+            wanted = len(_greedy(words, room, width))
+            even = whole / wanted
+            while len(_greedy(words, min(even, room), width)) > wanted:
+                even *= 1.05
+            lines += _greedy(words, min(even, room), width)
+        text.set_text("\n".join(lines))
+        changed |= text.get_text() != original
+    if changed:
+        fig.draw_without_rendering()  # constrained layout makes room for the added lines
+
+
 def save_figure(fig: Any, path: str | Path, dpi: int | None = None) -> Path:
     """Save a figure (parents created) and return the path.
 
     ``.png`` is raster at ``dpi`` dots per inch (default :data:`DEFAULT_DPI`); ``.pdf`` and ``.svg`` are
-    vector (lines, patches and text; PDF fonts embedded as TrueType, SVG text as paths).
+    vector (lines, patches and text; PDF fonts embedded as TrueType, SVG text as paths). A title that
+    would run past the figure's edge is broken into lines first (:func:`fit_titles`).
     """
     matplotlib = _require("matplotlib", "drawing figures")
     p = Path(path)
     if p.suffix.lower() not in FIGURE_SUFFIXES:
         raise ValueError(f"figure file must end in {', '.join(FIGURE_SUFFIXES)}, got {p.name!r}")
+    fit_titles(fig)
     with (matplotlib.rc_context({"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "path",
                                  "svg.hashsalt": "dogwalk"}),
           atomic_output(p) as tmp):

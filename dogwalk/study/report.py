@@ -91,6 +91,12 @@ def _conditions(variants: Sequence[Any]) -> str:
     return f"{said}, sensor noise {'on' if noise == [True] else 'off' if noise == [False] else 'on and off'}"
 
 
+def _legend_columns(labels: Sequence[str], width_in: float, most: int = 3) -> int:
+    """As many legend columns (at most ``most``) as fit ``width_in`` at fontsize 7."""
+    entry = LEGEND_ENTRY_IN + LEGEND_CHAR_IN * max(map(len, labels), default=0)
+    return max(1, min(most, len(labels), int((width_in - 0.3) // entry)))
+
+
 def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
     """One figure per swept parameter: success rate vs value, band = Wilson 95% interval."""
     study, rows = result.study, _rows(result)
@@ -207,7 +213,8 @@ def _variant_dots(result: StudyResult, out_dir: Path) -> list[Path]:
     ax.grid(axis="x", alpha=0.3)
     fig.suptitle(f"{study.name}: success rate per variant\nn = {study.episodes} episodes per point (seed "
                  f"{study.seed}; {_conditions(study.variants)})", fontsize=9)
-    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, ncols=min(3, len(fams)), loc="outside lower center")
+    handles, names = ax.get_legend_handles_labels()
+    fig.legend(handles, names, fontsize=7, ncols=_legend_columns(names, fig.get_figwidth()), loc="outside lower center")
     return _save(fig, out_dir / "variants")
 
 

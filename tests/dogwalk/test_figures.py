@@ -286,6 +286,28 @@ def test_titles_carry_label_seed_and_noise(tmp_path: Path, monkeypatch: pytest.M
     assert "random:2" in sup and "episode 5" in sup and f"seed {res.seed}" in sup and "noise off" in sup, sup
 
 
+def test_a_long_title_is_broken_to_fit_the_figure(short_yaml: str, tmp_path: Path) -> None:
+    """A file tank is labelled by its path: a long one ran the episode title past the figure's left edge.
+    As saved, the title is broken at spaces and after a path's "/" (never inside $...$), the text is
+    otherwise the same, and a title that fits is left as it was."""
+    res = episode("random", short_yaml)
+    long = "/home/someone/experiments/2026-12/tanks/a_rather_long_folder_name/obstacle_course_number_seventeen.yaml"
+    fig = plotting.episode_figure(res, load(short_yaml), label=long)
+    before = fig.axes[0].get_title()
+    plotting.save_figure(fig, tmp_path / "long.pdf")
+    after = fig.axes[0].get_title()
+    assert after.count("\n") > before.count("\n")
+    assert re.sub(r"\s+", "", after) == re.sub(r"\s+", "", before)  # only breaks added
+    assert all(line.count("$") % 2 == 0 for line in after.split("\n"))
+    fig.draw_without_rendering()
+    box, title = fig.bbox, fig.axes[0].title.get_window_extent()
+    assert box.x0 <= title.x0 and title.x1 <= box.x1, after
+    short = plotting.episode_figure(res, load(short_yaml), label="case1")
+    kept = short.axes[0].get_title()
+    plotting.fit_titles(short)
+    assert short.axes[0].get_title() == kept
+
+
 # ------------------------------------------------------------------------------- 6. animations
 def test_annotated_frames_show_clock_scale_labels_and_legend(short_yaml: str) -> None:
     sc = load(short_yaml)

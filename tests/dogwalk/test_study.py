@@ -138,27 +138,35 @@ def test_output_files(small_result, tmp_path: Path) -> None:
     assert all(p.exists() for p in paths)
 
 
-@pytest.mark.parametrize("name", ["dvl", "sensitivity"])
-def test_figures_keep_their_axes_and_legends_in_the_figure(name: str, tmp_path: Path,
-                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("name", ["dvl", "sensitivity", "honest", "stiffness", "paper_presets"])
+def test_figures_keep_their_axes_legends_and_titles_in_the_figure(name: str, tmp_path: Path,
+                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     """Six long variant labels (the dvl study's) used to make the variants legend wider than the figure,
     which constrained layout answers by collapsing the axes; the outcome legend sat on the bars. The
-    sensitivity study's 76 variants made a legend of 19 rows that left the axes a sliver."""
+    sensitivity study's 76 variants made a legend of 19 rows that left the axes a sliver. The honest and
+    dvl variants figures' titles ran past the figure's edge (as saved, through plotting.fit_titles)."""
+    from dogwalk.plotting import fit_titles
+
     study = load_study(name)
     summary = [{"variant": v.label, "family": fam, "success_rate": 0.6, "success_ci95": [0.55, 0.65],
                 "collision_rate": 0.05, "formation_break_rate": 0.05, "timeout_rate": 0.3}
                for v in study.variants for fam in study.families]
     figures = []
-    monkeypatch.setattr(report, "_save", lambda fig, stem: figures.append(fig) or [])
+    monkeypatch.setattr(report, "_save", lambda fig, stem: fit_titles(fig) or figures.append(fig) or [])
     result = StudyResult(study=study, episodes=[], summary=summary)
     report.variant_figure(result, tmp_path)
     report.outcome_figure(result, tmp_path)
+    report.sweep_figures(result, tmp_path)
     for fig in figures:
         fig.draw_without_rendering()
         box = fig.bbox
         (legend,) = fig.legends + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
         lb = legend.get_window_extent()
         assert box.x0 <= lb.x0 and lb.x1 <= box.x1 and box.y0 <= lb.y0 and lb.y1 <= box.y1
+        for title in [fig._suptitle] + [ax.title for ax in fig.axes]:
+            if title is not None and title.get_text():
+                tb = title.get_window_extent()
+                assert box.x0 <= tb.x0 and tb.x1 <= box.x1 and tb.y1 <= box.y1, title.get_text()
         for ax in fig.axes:
             ab = ax.get_window_extent()
             assert ab.height > 0.15 * box.height and ab.width > 0.2 * box.width / 3
