@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from dogwalk_baselines.rl.sb3 import write_whole
 from dogwalk_baselines.rllib.train import EVAL_FILE, checkpoints, evaluate_checkpoint, saved_config
 from dogwalk_env.atomic import write_json
 
@@ -153,43 +154,53 @@ def reference_lines(path: str | Path | None) -> dict[str, dict[str, float]]:
 
 
 def plot(summary: dict[str, list[dict]], refs: dict[str, dict[str, float]], png: Path, budget: str) -> bool:
-    """Success and return against env steps and wall-clock; False without matplotlib."""
+    """Success and return against env steps and wall-clock into ``png`` (150 dpi) and, as a vector figure,
+    the same name with ``.pdf`` (each written whole); False without matplotlib."""
     try:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import EngFormatter
     except ImportError:
         return False
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharey="row")
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharey="row", layout="constrained")
     colours = {"ippo": "tab:blue", "mappo": "tab:red"}
     for algo, rows in summary.items():
         for col, xkey in enumerate(("timesteps", "wall_s_mean")):
             x = np.array([r[xkey] for r in rows])
-            for row, (key, ci) in enumerate((("success_rate", "success_ci95"), ("return_iqm", "return_ci95"))):
+            for row, (key, ci, what) in enumerate((("success_rate", "success_ci95", "mean over seeds"),
+                                                   ("return_iqm", "return_ci95", "IQM of all episodes"))):
                 ax = axes[row, col]
                 y = np.array([r[key] for r in rows])
                 lo, hi = np.array([r[ci] for r in rows]).T
-                ax.plot(x, y, marker="o", color=colours.get(algo), label=algo.upper())
-                ax.fill_between(x, lo, hi, color=colours.get(algo), alpha=0.2)
+                ax.plot(x, y, marker="o", color=colours.get(algo), label=f"{algo.upper()} ({what})")
+                ax.fill_between(x, lo, hi, color=colours.get(algo), alpha=0.2,
+                                label=f"{algo.upper()}: 95% bootstrap interval")
     styles = {"dog_walking": ("black", "--"), "ibvs": ("grey", ":")}
     for name, ref in refs.items():
         colour, style = styles.get(name, ("green", "-."))
+        label = f"{name} (scripted, {ref['episodes']} tanks)"
         for col in (0, 1):
-            axes[0, col].axhline(ref["success_rate"], color=colour, ls=style, label=f"{name} (scripted)")
-            axes[1, col].axhline(ref["return_iqm"], color=colour, ls=style, label=f"{name} (scripted)")
+            axes[0, col].axhline(ref["success_rate"], color=colour, ls=style, label=label)
+            axes[1, col].axhline(ref["return_iqm"], color=colour, ls=style, label=label)
     axes[0, 0].set_ylabel("held-out success rate")
-    axes[1, 0].set_ylabel("held-out return (IQM)")
-    axes[1, 0].set_xlabel("env steps")
+    axes[1, 0].set_ylabel("held-out return per episode (IQM)")
+    axes[1, 0].set_xlabel("env steps (tank steps of 0.1 s)")
     axes[1, 1].set_xlabel("training wall-clock (s, mean over seeds)")
+    for ax in axes[:, 0]:
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 500k, 1M: no bare 1e6 offset
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
     axes[0, 0].set_ylim(-0.02, 1.02)
-    axes[0, 0].legend(fontsize=8, loc="upper left")
-    fig.suptitle(f"Both robots learning on random single-obstacle tanks ({budget})\nheld-out tanks; bands: 95% "
-                 "bootstrap intervals over seeds and episodes; lines: the scripted policies", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    with matplotlib.rc_context({"pdf.fonttype": 42}):  # vector beside it, fonts embedded, no creation date
-        fig.savefig(png.with_suffix(".pdf"), metadata={"CreationDate": None})
+    for row in (0, 1):
+        axes[row, 1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+    fig.suptitle(f"Both robots learning on random single-obstacle tanks ({budget}), evaluated on held-out tanks\n"
+                 "bands: 95% bootstrap intervals over seeds and episodes; lines: the scripted policies", fontsize=9)
+    write_whole(png, lambda tmp: fig.savefig(tmp, dpi=150, format="png"))
+    with matplotlib.rc_context({"pdf.fonttype": 42}):  # fonts embedded as TrueType, no creation date
+        write_whole(png.with_suffix(".pdf"),
+                    lambda tmp: fig.savefig(tmp, format="pdf", metadata={"CreationDate": None}))
     plt.close(fig)
     return True
 

@@ -336,6 +336,39 @@ def test_marl_eval_refuses_two_runs_of_one_seed(tmp_path) -> None:
         marl_eval({"mappo": runs}, {}, "task")
 
 
+def test_team_curves_figure_explains_what_it_draws(tmp_path, monkeypatch) -> None:
+    """results.plot: a PNG and a vector PDF, each written whole; the legend names each line and band and the
+    scripted lines' tank counts; step counts as 200k / 1M, not a bare 1e6 offset."""
+    pytest.importorskip("matplotlib")
+    import matplotlib.figure
+
+    from dogwalk_baselines.rllib import results
+
+    rows = [{"timesteps": t, "wall_s_mean": t / 1e4, "success_rate": 0.1, "success_ci95": [0.0, 0.2],
+             "return_iqm": -5.0, "return_ci95": [-6.0, -4.0]} for t in (100_000, 600_000, 1_000_000)]
+    refs = {"dog_walking": {"success_rate": 0.5, "return_iqm": -2.0, "episodes": 200}}
+    figures = []
+    real_savefig = matplotlib.figure.Figure.savefig
+
+    def savefig(fig, *args, **kwargs):  # noqa: ANN001, ANN202
+        figures.append(fig)
+        return real_savefig(fig, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", savefig)
+    assert results.plot({"ippo": rows, "mappo": rows}, refs, tmp_path / "curves.png", "budget")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["curves.pdf", "curves.png"]
+    assert (tmp_path / "curves.pdf").read_bytes()[:4] == b"%PDF"
+    fig = figures[0]
+    labels = {t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()}
+    for needle in ("IPPO (mean over seeds)", "IPPO: 95% bootstrap interval", "MAPPO (IQM of all episodes)",
+                   "dog_walking (scripted, 200 tanks)"):
+        assert needle in labels, labels
+    fig.draw_without_rendering()
+    steps_axis = fig.axes[2].xaxis
+    assert steps_axis.get_offset_text().get_text() == ""
+    assert "1M" in [t.get_text() for t in steps_axis.get_ticklabels()]
+
+
 def test_the_rllib_env_renders_its_tank() -> None:
     from dogwalk_baselines.rllib.env import DogWalkMultiAgentEnv
 
