@@ -407,17 +407,30 @@ def _greedy(pieces: list[tuple[str, str]], room: float, width: Any) -> list[str]
     return lines
 
 
+def _titles(fig: Any) -> list[tuple[Any, Any]]:
+    """(title text, its axes or None for the figure's) of every title ``fig`` may carry, in a fixed order."""
+    return [(getattr(fig, "_suptitle", None), None)] + [(ax.title, ax) for ax in fig.axes]
+
+
 def fit_titles(fig: Any) -> None:
     """Break every title (the figure's and each axes') at spaces, or after a path's "/", where it would run
     past the figure's edge, measured as drawn: a long scenario path or study condition once cut a title at
-    the border. Each broken line is filled as evenly as the breaks allow."""
-    fig.draw_without_rendering()
-    renderer = fig._get_renderer()
-    edge = fig.bbox
-    titles = [(getattr(fig, "_suptitle", None), None)] + [(ax.title, ax) for ax in fig.axes]
-    changed = False
-    for text, ax in titles:
-        if text is None or not text.get_visible() or not text.get_text():
+    the border. Each broken line is filled as evenly as the breaks allow.
+
+    The measuring draw is made on a copy: a second constrained-layout pass moves a figure's axes by a
+    pixel, so drawing ``fig`` itself would change every saved figure, not only those whose titles break.
+    """
+    import pickle
+
+    try:
+        probe = pickle.loads(pickle.dumps(fig))
+    except Exception:  # an artist that does not pickle (a lambda formatter): measure on the figure itself
+        probe = fig
+    probe.draw_without_rendering()
+    renderer = probe._get_renderer()
+    edge = probe.bbox
+    for (text, ax), (target, _) in zip(_titles(probe), _titles(fig)):
+        if text is None or target is None or not text.get_visible() or not text.get_text():
             continue
         box = text.get_window_extent(renderer)
         if box.x0 >= edge.x0 and box.x1 <= edge.x1:
@@ -425,14 +438,13 @@ def fit_titles(fig: Any) -> None:
         # Centred on its axes (or the figure): room on both sides as far as the nearer edge.
         mid = 0.5 * (box.x0 + box.x1) if ax is None else 0.5 * sum(ax.get_window_extent(renderer).intervalx)
         room = 2 * min(mid - edge.x0, edge.x1 - mid) - 6
-        original = text.get_text()
 
         def width(s: str) -> float:
             text.set_text(s)
             return float(text.get_window_extent(renderer).width)
 
         lines = []
-        for line in original.split("\n"):
+        for line in target.get_text().split("\n"):
             words, whole = _words(line), width(line)
             if whole <= room:
                 lines.append(line)
@@ -443,10 +455,7 @@ def fit_titles(fig: Any) -> None:
             while len(_greedy(words, min(even, room), width)) > wanted:
                 even *= 1.05
             lines += _greedy(words, min(even, room), width)
-        text.set_text("\n".join(lines))
-        changed |= text.get_text() != original
-    if changed:
-        fig.draw_without_rendering()  # constrained layout makes room for the added lines
+        target.set_text("\n".join(lines))  # savefig's own draw lays the figure out for the new lines
 
 
 def save_figure(fig: Any, path: str | Path, dpi: int | None = None) -> Path:

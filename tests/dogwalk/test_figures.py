@@ -286,10 +286,12 @@ def test_titles_carry_label_seed_and_noise(tmp_path: Path, monkeypatch: pytest.M
     assert "random:2" in sup and "episode 5" in sup and f"seed {res.seed}" in sup and "noise off" in sup, sup
 
 
-def test_a_long_title_is_broken_to_fit_the_figure(short_yaml: str, tmp_path: Path) -> None:
+def test_a_long_title_is_broken_to_fit_the_figure(short_yaml: str, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     """A file tank is labelled by its path: a long one ran the episode title past the figure's left edge.
     As saved, the title is broken at spaces and after a path's "/" (never inside $...$), the text is
-    otherwise the same, and a title that fits is left as it was."""
+    otherwise the same, and a figure whose titles fit is saved byte for byte as without the fitting (its
+    measuring draw once moved every figure's axes by a pixel)."""
     res = episode("random", short_yaml)
     long = "/home/someone/experiments/2026-12/tanks/a_rather_long_folder_name/obstacle_course_number_seventeen.yaml"
     fig = plotting.episode_figure(res, load(short_yaml), label=long)
@@ -304,8 +306,11 @@ def test_a_long_title_is_broken_to_fit_the_figure(short_yaml: str, tmp_path: Pat
     assert box.x0 <= title.x0 and title.x1 <= box.x1, after
     short = plotting.episode_figure(res, load(short_yaml), label="case1")
     kept = short.axes[0].get_title()
-    plotting.fit_titles(short)
+    plotting.save_figure(short, tmp_path / "fitted.png")
     assert short.axes[0].get_title() == kept
+    monkeypatch.setattr(plotting, "fit_titles", lambda fig: None)
+    plotting.save_figure(plotting.episode_figure(res, load(short_yaml), label="case1"), tmp_path / "plain.png")
+    assert (tmp_path / "fitted.png").read_bytes() == (tmp_path / "plain.png").read_bytes()
 
 
 # ------------------------------------------------------------------------------- 6. animations
