@@ -106,7 +106,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
     print(f"{study.name}: {len(study.variants)} variant(s) x {len(study.families)} family(ies) x {study.episodes} "
           f"episode(s) = {study.total_episodes} episodes, {where}", file=sys.stderr)
     # Ctrl-C stops between steps (raised inside a parallel kernel it crashed)
-    with Interrupt(f"{PROG} study: stopping at the next step; nothing will be written") as interrupt:
+    stopping = f"{PROG} study: stopping at the next step, writing nothing; Ctrl-C again stops at once"
+    with Interrupt(stopping) as interrupt:
         try:
             result = run_study(study, ray_address=args.ray or None, local_ray=args.ray == "", cancel=interrupt)
         except StudyInterrupted:
@@ -143,7 +144,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         plotting._figure((1.0, 1.0))  # fail before running anything if matplotlib is missing
     # The first Ctrl-C is answered at once: the stop waits for a step (a worker still compiling, longer).
     starting = f" (a worker still starting: up to {evaluation.STOP_WAIT_S:.0f} s)" if args.workers > 1 else ""
-    kept = f", keeping the finished episodes in {json_path}; Ctrl-C again stops at once and keeps none" \
+    kept = f", keeping any finished episodes in {json_path}; Ctrl-C again stops at once and keeps none" \
         if json_path is not None else "; Ctrl-C again stops at once"
     stopping = f"{PROG} evaluate: stopping after the current step{starting}{kept}"
     with Interrupt(stopping) as interrupt:

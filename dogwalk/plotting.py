@@ -380,18 +380,24 @@ def comparison_figure(results: Sequence[Any], scenario: Scenario, label: str | N
     return fig
 
 
+#: An unescaped "$": where mathtext begins or ends.
+_DOLLAR = re.compile(r"(?<!\\)\$")
+
+
 def _words(line: str) -> list[tuple[str, str]]:
     """``line`` as (joiner, piece) pairs to break between: its words (joined by a space), a path's parts
-    after each "/" (joined by nothing), and a mathtext span (``$...$``) kept whole."""
+    after each "/" (joined by nothing), and a mathtext span (``$...$``) kept whole. Matplotlib reads a line
+    as mathtext only where its unescaped "$" are even in number; otherwise a "$" is plain text."""
+    math = len(_DOLLAR.findall(line)) % 2 == 0
     words: list[str] = []
     for word in line.split(" "):
-        if words and words[-1].count("$") % 2:  # inside a $...$ span: no break here
+        if math and words and len(_DOLLAR.findall(words[-1])) % 2:  # inside a $...$ span: no break here
             words[-1] += " " + word
         else:
             words.append(word)
     pieces: list[tuple[str, str]] = []
     for word in words:
-        parts = [word] if "$" in word else re.split(r"(?<=/)(?=.)", word)
+        parts = [word] if math and _DOLLAR.search(word) else re.split(r"(?<=/)(?=.)", word)
         pieces += [(" " if k == 0 and pieces else "", part) for k, part in enumerate(parts)]
     return pieces
 
@@ -407,9 +413,20 @@ def _greedy(pieces: list[tuple[str, str]], room: float, width: Any) -> list[str]
     return lines
 
 
-def _titles(fig: Any) -> list[tuple[Any, Any]]:
-    """(title text, its axes or None for the figure's) of every title ``fig`` may carry, in a fixed order."""
-    return [(getattr(fig, "_suptitle", None), None)] + [(ax.title, ax) for ax in fig.axes]
+def _titles(fig: Any) -> list[Any]:
+    """Every title ``fig`` may carry (its own and each axes' centre, left and right ones), in a fixed order."""
+    return [getattr(fig, "_suptitle", None)] + [getattr(ax, name, None) for ax in fig.axes
+                                                for name in ("title", "_left_title", "_right_title")]
+
+
+def _room(box: Any, edge: Any, align: str) -> float:
+    """The width a title of extent ``box`` and horizontal alignment ``align`` has inside ``edge``."""
+    if align == "left":
+        return edge.x1 - box.x0 - 6
+    if align == "right":
+        return box.x1 - edge.x0 - 6
+    mid = 0.5 * (box.x0 + box.x1)  # centred: as far as the nearer edge on both sides
+    return 2 * min(mid - edge.x0, edge.x1 - mid) - 6
 
 
 def fit_titles(fig: Any) -> None:
@@ -419,25 +436,29 @@ def fit_titles(fig: Any) -> None:
 
     The measuring draw is made on a copy: a second constrained-layout pass moves a figure's axes by a
     pixel, so drawing ``fig`` itself would change every saved figure, not only those whose titles break.
+    A figure that cannot be copied (an artist that does not pickle) is measured itself, and takes that
+    pixel's move.
     """
     import pickle
 
     try:
         probe = pickle.loads(pickle.dumps(fig))
-    except Exception:  # an artist that does not pickle (a lambda formatter): measure on the figure itself
+    except Exception:
         probe = fig
+    if probe is not fig and getattr(probe.canvas, "manager", None) is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(probe)  # a pyplot figure's copy registered itself with pyplot: not another open figure
     probe.draw_without_rendering()
     renderer = probe._get_renderer()
     edge = probe.bbox
-    for (text, ax), (target, _) in zip(_titles(probe), _titles(fig)):
+    for text, target in zip(_titles(probe), _titles(fig)):
         if text is None or target is None or not text.get_visible() or not text.get_text():
             continue
         box = text.get_window_extent(renderer)
         if box.x0 >= edge.x0 and box.x1 <= edge.x1:
             continue
-        # Centred on its axes (or the figure): room on both sides as far as the nearer edge.
-        mid = 0.5 * (box.x0 + box.x1) if ax is None else 0.5 * sum(ax.get_window_extent(renderer).intervalx)
-        room = 2 * min(mid - edge.x0, edge.x1 - mid) - 6
+        room = _room(box, edge, text.get_horizontalalignment())
 
         def width(s: str) -> float:
             text.set_text(s)
@@ -458,18 +479,20 @@ def fit_titles(fig: Any) -> None:
         target.set_text("\n".join(lines))  # savefig's own draw lays the figure out for the new lines
 
 
-def save_figure(fig: Any, path: str | Path, dpi: int | None = None) -> Path:
+def save_figure(fig: Any, path: str | Path, dpi: int | None = None, *, fit: bool = True) -> Path:
     """Save a figure (parents created) and return the path.
 
     ``.png`` is raster at ``dpi`` dots per inch (default :data:`DEFAULT_DPI`); ``.pdf`` and ``.svg`` are
-    vector (lines, patches and text; PDF fonts embedded as TrueType, SVG text as paths). A title that
-    would run past the figure's edge is broken into lines first (:func:`fit_titles`).
+    vector (lines, patches and text; PDF fonts embedded as TrueType, SVG text as paths). With ``fit`` a
+    title that would run past the figure's edge is broken into lines first (:func:`fit_titles`; pass False
+    for a second format of a figure already fitted).
     """
     matplotlib = _require("matplotlib", "drawing figures")
     p = Path(path)
     if p.suffix.lower() not in FIGURE_SUFFIXES:
         raise ValueError(f"figure file must end in {', '.join(FIGURE_SUFFIXES)}, got {p.name!r}")
-    fit_titles(fig)
+    if fit:
+        fit_titles(fig)
     with (matplotlib.rc_context({"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "path",
                                  "svg.hashsalt": "dogwalk"}),
           atomic_output(p) as tmp):

@@ -30,9 +30,8 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from dogwalk_baselines.rl.sb3 import write_whole
 from dogwalk_baselines.rllib.train import EVAL_FILE, checkpoints, evaluate_checkpoint, saved_config
-from dogwalk_env.atomic import write_json
+from dogwalk_env.atomic import atomic_output, write_json
 
 #: Fresh tanks of the absolute metric (neither trained on nor used to pick the checkpoint).
 ABSOLUTE_SEED_OFFSET = 2_000_000
@@ -197,10 +196,10 @@ def plot(summary: dict[str, list[dict]], refs: dict[str, dict[str, float]], png:
         axes[row, 1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     fig.suptitle(f"Both robots learning on random single-obstacle tanks ({budget}), evaluated on held-out tanks\n"
                  "bands: 95% bootstrap intervals over seeds and episodes; lines: the scripted policies", fontsize=9)
-    write_whole(png, lambda tmp: fig.savefig(tmp, dpi=150, format="png"))
-    with matplotlib.rc_context({"pdf.fonttype": 42}):  # fonts embedded as TrueType, no creation date
-        write_whole(png.with_suffix(".pdf"),
-                    lambda tmp: fig.savefig(tmp, format="pdf", metadata={"CreationDate": None}))
+    with atomic_output(png) as tmp:  # written whole: a crash part-way leaves no truncated figure
+        fig.savefig(tmp, dpi=150, format="png")
+    with matplotlib.rc_context({"pdf.fonttype": 42}), atomic_output(png.with_suffix(".pdf")) as tmp:
+        fig.savefig(tmp, format="pdf", metadata={"CreationDate": None})  # fonts embedded, no creation date
     plt.close(fig)
     return True
 

@@ -70,9 +70,10 @@ def _figure(figsize: tuple[float, float]) -> Any:
 
 def _save(fig: Any, stem: Path) -> list[Path]:
     # Through plotting.save_figure: written whole, fonts embedded as TrueType, no creation date.
-    from dogwalk.plotting import save_figure
+    from dogwalk.plotting import fit_titles, save_figure
 
-    return [save_figure(fig, stem.with_suffix(suffix), dpi=150) for suffix in (".pdf", ".png")]
+    fit_titles(fig)  # once for both formats
+    return [save_figure(fig, stem.with_suffix(suffix), dpi=150, fit=False) for suffix in (".pdf", ".png")]
 
 
 def _rows(result: StudyResult) -> dict[tuple[str, str], Mapping[str, Any]]:

@@ -313,6 +313,39 @@ def test_a_long_title_is_broken_to_fit_the_figure(short_yaml: str, tmp_path: Pat
     assert (tmp_path / "fitted.png").read_bytes() == (tmp_path / "plain.png").read_bytes()
 
 
+def test_title_breaks_keep_mathtext_whole_and_read_a_lone_dollar_as_text() -> None:
+    """Breaks fall between words and after a path's "/", never inside a $...$ span; a line with an odd
+    number of unescaped "$" is plain text to matplotlib, so its "$" holds nothing together."""
+    pieces = plotting._words(r"ASV LiDAR ($d_W < 0$: wall on the left) at runs/a/b.yaml")
+    assert [p for _, p in pieces] == ["ASV", "LiDAR", "($d_W < 0$:", "wall", "on", "the", "left)", "at", "runs/",
+                                      "a/", "b.yaml"]
+    assert "".join(j + p for j, p in pieces) == r"ASV LiDAR ($d_W < 0$: wall on the left) at runs/a/b.yaml"
+    lone = plotting._words("each tank costs $5 to build")
+    assert [p for _, p in lone] == ["each", "tank", "costs", "$5", "to", "build"]
+    escaped = plotting._words(r"costs \$5 per tank, $\lambda$ each")
+    assert [p for _, p in escaped] == ["costs", r"\$5", "per", "tank,", r"$\lambda$", "each"]
+
+
+def test_left_titles_and_pyplot_figures_are_fitted_too(tmp_path: Path) -> None:
+    """A left-aligned axes title is fitted from its own left edge; fitting a pyplot figure leaves no second
+    pyplot figure open (the measuring copy registers itself with pyplot)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(3, 2), layout="constrained")
+    ax.set_title("a left title that is far too long for a figure three inches wide", loc="left")
+    before = plt.get_fignums()
+    plotting.save_figure(fig, tmp_path / "left.png")
+    assert plt.get_fignums() == before
+    title = ax._left_title
+    assert "\n" in title.get_text()
+    fig.draw_without_rendering()
+    assert title.get_window_extent().x1 <= fig.bbox.x1
+    plt.close(fig)
+
+
 # ------------------------------------------------------------------------------- 6. animations
 def test_annotated_frames_show_clock_scale_labels_and_legend(short_yaml: str) -> None:
     sc = load(short_yaml)
