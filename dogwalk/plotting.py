@@ -301,12 +301,14 @@ def episode_figure(result: Any, scenario: Scenario, config: EnvConfig | None = N
     for bound, colour, axis in ((sx, "tab:blue", "x"), (sy, "tab:orange", "y")):
         ax.axhline(bound, color=colour, ls="--", lw=0.8, label=rf"$\Omega_S$ bound in ${axis}$ ($\pm${bound:.0f} px)")
         ax.axhline(-bound, color=colour, ls="--", lw=0.8)
-    for bound, dash, axis in ((cx, ":", "x"), (cy, (0, (1, 3)), "y")):
-        ax.axhline(bound, color="0.4", ls=dash, lw=0.8,
+    # Colour by image axis as the Omega_S bounds; dotted: the image edge (two greys of two dash patterns
+    # were one swatch in the legend).
+    for bound, colour, axis in ((cx, "tab:blue", "x"), (cy, "tab:orange", "y")):
+        ax.axhline(bound, color=colour, ls=":", lw=0.9,
                    label=rf"image edge in ${axis}$ ($\Omega_I$ bound, $\pm${bound:.0f} px)")
-        ax.axhline(-bound, color="0.4", ls=dash, lw=0.8)
+        ax.axhline(-bound, color=colour, ls=":", lw=0.9)
     ax.set_ylabel("$u - c_x$, $v - c_y$ (px)")
-    ax.set_title(f"ASV camera ({cfg.camera_width}x{cfg.camera_height} px): AUV tag offset from the image centre "
+    ax.set_title(f"ASV camera ({cfg.camera_width}\u00d7{cfg.camera_height} px): AUV tag offset from the image centre "
                  "(gaps: tag not detected)", fontsize=8)
     extra = [patches.Patch(color=LEVEL_COLOURS[k], alpha=SPAN_ALPHA, lw=0,
                            label=f"Level {k} active (shaded, all time plots)") for k in sorted(shaded)]

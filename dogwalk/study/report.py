@@ -33,10 +33,11 @@ OUTCOME_LABELS: Final[dict[str, str]] = {"success_rate": "success", "collision_r
 AXIS_LABELS: Final[dict[str, str]] = {
     "config.t_o": r"interval time $t_o$ (s)", "config.beta": r"weighting coefficient $\beta$",
     "config.d_wall_safe": r"wall safe distance $d^S_S$ (m)", "config.d_safe": r"obstacle safe distance $d^U_S$ (m)",
-    "env.safe_area": r"$\Omega_S$ half-size (normalised image x)", "env.noise_scale": "sensor noise (x default levels)",
+    "env.safe_area": r"$\Omega_S$ half-size (normalised image x)",
+    "env.noise_scale": r"sensor noise ($\times$ default levels)",
     "env.current": r"current along the tank $x$ (m/s)",
     "config.path_kp": r"ASV path gain path_kp (1/m)",
-    "config.p_max": r"walker path command $P u^S_{max}$ (normalised)",
+    "config.p_max": r"walker path command $P u^S_{\max}$ (normalised)",
     "env.camera_latency": "camera latency, capture to controller (s)",
     "env.camera_rate_hz": "camera frame rate (Hz)",
 }
@@ -92,6 +93,14 @@ def _conditions(variants: Sequence[Any]) -> str:
     return f"{said}, sensor noise {'on' if noise == [True] else 'off' if noise == [False] else 'on and off'}"
 
 
+def _grid(panels: int, most: int = 3) -> tuple[int, int]:
+    """(rows, columns) of a grid of ``panels`` with at most ``most`` columns, its rows as even as they go
+    (4 panels are 2 x 2, not 3 + 1 with two empty cells; 5 are 3 + 2, not a strip 18 in wide)."""
+    rows = max(1, math.ceil(panels / most))
+    cols = max(1, math.ceil(panels / rows))
+    return rows, cols
+
+
 def _legend_columns(labels: Sequence[str], width_in: float, most: int = 3) -> int:
     """As many legend columns (at most ``most``) as fit ``width_in`` at fontsize 7."""
     entry = LEGEND_ENTRY_IN + LEGEND_CHAR_IN * max(map(len, labels), default=0)
@@ -109,8 +118,9 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
         lines = list(dict.fromkeys((v.policy, v.preset, v.sensor_noise) for v in variants))
         presets, noises = {p for _, p, _ in lines}, {n for _, _, n in lines}
         fams = list(study.families)
-        fig = _figure((max(5.5, 3.6 * len(fams)), 4.0))
-        axes = [fig.add_subplot(1, len(fams), k + 1) for k in range(len(fams))]
+        nrows, cols = _grid(len(fams))
+        fig = _figure((max(5.5, 3.6 * cols), 3.2 * nrows + 0.5 + 0.15 * (len(lines) + 1)))
+        axes = [fig.add_subplot(nrows, cols, k + 1) for k in range(len(fams))]
         for ax, fam in zip(axes, fams):
             for k, (pol, preset, noisy) in enumerate(lines):
                 pts = sorted((_numeric(v.swept[1]), rows[(v.label, fam)]) for v in variants
@@ -132,9 +142,17 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
             ax.set_xlabel(AXIS_LABELS.get(param, param))
             ax.set_ylim(-0.02, 1.02)
             ax.grid(alpha=0.3)
-        axes[0].set_ylabel("success rate")
+        for k, ax in enumerate(axes):
+            if k % cols == 0:
+                ax.set_ylabel("success rate")
+        # One row per line: its success rate, then its interval (the legend fills column by column, so the
+        # rates and the default marker go first, the intervals second).
         handles, names = axes[0].get_legend_handles_labels()
-        fig.legend(handles, names, loc="outside lower center", ncols=min(3, len(names)), fontsize=7)
+        rates = [k for k, n in enumerate(names) if not n.endswith("(Wilson 95% interval)")]
+        bands = [k for k, n in enumerate(names) if n.endswith("(Wilson 95% interval)")]
+        order = rates + bands
+        fig.legend([handles[k] for k in order], [names[k] for k in order], loc="outside lower center",
+                   ncols=2 if bands else 1, fontsize=7)
         fig.suptitle(f"{study.name}, seed {study.seed}; {_conditions(variants)}", fontsize=10)
         paths += _save(fig, out_dir / f"sweep_{param.split('.')[-1]}")
     return paths
@@ -178,7 +196,7 @@ def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
         ax.errorbar(xs, rates, yerr=[lo, hi], fmt="none", ecolor="black", elinewidth=0.8, capsize=2)
     ax.set_xticks(range(len(fams)), fams)
     ax.set_ylim(0, 1.05)
-    ax.set_ylabel("success rate (bars: Wilson 95% interval)")
+    ax.set_ylabel("success rate (whiskers: Wilson 95% interval)")
     ax.set_title(f"{study.name}: success rate per variant, n = {study.episodes} episodes per bar (seed {study.seed}; "
                  f"{_conditions(study.variants)})", fontsize=9)
     fig.legend(*ax.get_legend_handles_labels(), fontsize=7, ncols=ncols, loc="outside lower center")
@@ -224,15 +242,15 @@ def outcome_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     study, rows = result.study, _rows(result)
     labels = [v.label for v in study.variants]
     fams = list(study.families)
-    cols = min(3, len(fams))
-    nrows = -(-len(fams) // cols)
+    nrows, cols = _grid(len(fams))
     # Many variants: a horizontal bar per variant, named on its row (as the variants figure's dot plot).
     across = len(labels) > MAX_BAR_VARIANTS
     if across:
         width = LEGEND_CHAR_IN * max(map(len, labels), default=0)
         fig = _figure((width + 2.6 * cols, (1.0 + 0.17 * len(labels)) * nrows + 0.8))
-    else:
-        fig = _figure((max(3.2, 0.35 * len(labels) + 1.2) * cols, 3.0 * nrows + 0.6))
+    else:  # at least as wide as the legend's one row (a narrow study's cut it at both edges)
+        legend = sum(LEGEND_ENTRY_IN + LEGEND_CHAR_IN * len(name) for name in OUTCOME_LABELS.values()) + 0.3
+        fig = _figure((max(max(3.2, 0.35 * len(labels) + 1.2) * cols, legend), 3.0 * nrows + 0.6))
     places = range(len(labels))[::-1] if across else range(len(labels))  # across: the first on top
     for k, fam in enumerate(fams):
         ax = fig.add_subplot(nrows, cols, k + 1)
@@ -252,7 +270,10 @@ def outcome_figure(result: StudyResult, out_dir: Path) -> list[Path]:
             ax.set_xlabel("fraction of episodes")
             continue
         ax.set_ylim(0, 1.02)
-        ax.set_xticks(places, labels, rotation=60, ha="right", fontsize=7)
+        ax.set_yticks([0, 0.25, 0.5, 0.75, 1])
+        # Every panel has the same variants: named under the lowest panel of each column only.
+        lowest = k + cols >= len(fams)
+        ax.set_xticks(places, labels if lowest else [""] * len(labels), rotation=60, ha="right", fontsize=7)
         if k % cols == 0:
             ax.set_ylabel("fraction of episodes")
     # one legend for every panel, below them (inside a panel it would cover the bars)

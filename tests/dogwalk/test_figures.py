@@ -166,12 +166,18 @@ def test_legends_explain_everything_drawn(obstacle_yaml: str) -> None:
     cam_labels = _legend_labels(cam)
     for needle in (r"$u - c_x$", r"$v - c_y$", r"$\Omega_S$", "image edge", "Level 1 active", "Level 2 active"):
         assert any(needle in lab for lab in cam_labels), (needle, cam_labels)
+    # No two of the camera panel's legend entries look alike (the two image edges were one grey dotted swatch).
+    import matplotlib.colors as mcolors
+    import matplotlib.lines as mlines
+
+    swatches = [(mcolors.to_hex(h.get_color()), str(h.get_linestyle())) for h in cam.get_legend().legend_handles
+                if isinstance(h, mlines.Line2D)]
+    assert len(set(swatches)) == len(swatches), swatches
     assert any("max range" in lab for lab in _legend_labels(sonar))
     assert any(r"$d_W$" in lab for lab in _legend_labels(wall))
     gain_labels = _legend_labels(gains)
     assert any(r"$\lambda$" in lab for lab in gain_labels) and any(r"$K_P/K_V$" in lab for lab in gain_labels)
     # Every obstacle kind drawn has its own fill colour, and the legend's patch shows that colour.
-    import matplotlib.colors as mcolors
     import matplotlib.patches as mpatches
 
     drawn = {mcolors.to_hex(p.get_facecolor()) for p in top.patches if isinstance(p, mpatches.Circle)}

@@ -221,6 +221,39 @@ def test_many_variants_get_a_row_each_and_no_shared_colours(tmp_path: Path, monk
     assert len(figures[2].axes[0].patches) == 2 * report.MAX_BAR_VARIANTS
 
 
+def test_study_figure_grids_legends_and_labels(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Panels in rows of at most 3, as even as they go (4 families 2 x 2, 5 as 3 + 2: a strip of 5 was 18 in
+    wide); a sweep legend's rows pair each line's rate with its interval; the outcome figure names the
+    variants under the lowest panel of each column, and is at least as wide as its legend (a one-family,
+    two-variant study's was cut at both edges)."""
+    import dataclasses
+
+    assert [report._grid(n) for n in (1, 2, 3, 4, 5, 6, 7)] == [(1, 1), (1, 2), (1, 3), (2, 2), (2, 3), (2, 3),
+                                                                 (3, 3)]
+    figures = []
+    monkeypatch.setattr(report, "_save", lambda fig, stem: figures.append(fig) or [])
+    study = load_study("noise")  # five families, a sweep of two policies
+    summary = [{"variant": v.label, "family": fam, "success_rate": 0.6, "success_ci95": [0.55, 0.65],
+                "collision_rate": 0.05, "formation_break_rate": 0.05, "timeout_rate": 0.3}
+               for v in study.variants for fam in study.families]
+    report.sweep_figures(StudyResult(study=study, episodes=[], summary=summary), tmp_path)
+    (sweep,) = figures
+    assert [ax.get_subplotspec().get_geometry()[:2] for ax in sweep.axes] == [(2, 3)] * 5
+    (legend,) = sweep.legends
+    names = [t.get_text() for t in legend.get_texts()]
+    assert legend._ncols == 2 and names == ["dog_walking (success rate)", "ibvs (success rate)", "default value",
+                                            "dog_walking (Wilson 95% interval)", "ibvs (Wilson 95% interval)"]
+    narrow = dataclasses.replace(study, families=study.families[:1], variants=study.variants[:2])
+    for s in (dataclasses.replace(study, families=study.families[:4]), narrow):
+        report.outcome_figure(StudyResult(study=s, episodes=[], summary=summary), tmp_path)
+        fig = figures[-1]
+        fig.draw_without_rendering()
+        named = [any(t.get_text() for t in ax.get_xticklabels()) for ax in fig.axes]
+        assert named == ([False, False, True, True] if len(fig.axes) == 4 else [True])
+        box, lb = fig.bbox, fig.legends[0].get_window_extent()
+        assert box.x0 <= lb.x0 and lb.x1 <= box.x1, (lb, box)
+
+
 def test_cli_help_names_every_builtin_study(capsys: pytest.CaptureFixture) -> None:
     assert cli.main(["study", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
