@@ -442,13 +442,20 @@ def plot_learning_curve(csv_path: Path, png_path: Path, title: str | None = None
         return False
     steps = [int(r["timesteps"]) for r in rows]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6, 5), sharex=True, layout="constrained")
-    ax1.plot(steps, [float(r["eval_success_rate"]) for r in rows], marker="o", label="held-out success rate")
+    success = [float(r["eval_success_rate"]) for r in rows]
+    returns = [float(r["eval_return"]) for r in rows]
+    ax1.plot(steps, success, marker="o", label="held-out success rate")
+    ax2.plot(steps, returns, marker="o", color="tab:orange", label="held-out return (team reward per episode)")
+    # The run's last evaluation, after its final update, can fall just past the last periodic one: said so,
+    # or the two close points read as one evaluation drawn twice.
+    if len(steps) >= 3 and steps[-1] - steps[-2] < 0.5 * (steps[-2] - steps[-3]):
+        for ax, ys, colour in ((ax1, success, "tab:blue"), (ax2, returns, "tab:orange")):
+            ax.plot(steps[-1:], ys[-1:], ls="none", marker="D", ms=7, mfc="white", color=colour,
+                    label=f"after the final update ({steps[-1]:,} steps)")
     ax1.set_ylabel("success rate")
     ax1.set_ylim(-0.05, 1.05)
     ax1.grid(alpha=0.3)
     ax1.legend(fontsize=8, loc="lower right")
-    ax2.plot(steps, [float(r["eval_return"]) for r in rows], marker="o", color="tab:orange",
-             label="held-out return (team reward per episode)")
     ax2.set_ylabel("return")
     ax2.set_xlabel("timesteps (tank steps of 0.1 s)")
     ax2.xaxis.set_major_formatter(EngFormatter(sep=""))  # 500k, 1M: no bare 1e6 offset
