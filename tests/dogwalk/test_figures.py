@@ -26,7 +26,7 @@ import yaml
 pytest.importorskip("matplotlib")
 pytest.importorskip("imageio")
 
-from dogwalk import animation, cli, plotting  # noqa: E402
+from dogwalk import animation, cli, figure_text, plotting  # noqa: E402
 from dogwalk import registry  # noqa: E402
 from dogwalk_env.hulls import ASV_DRAFT  # noqa: E402
 from dogwalk_env.scenarios import load  # noqa: E402
@@ -322,13 +322,13 @@ def test_a_long_title_is_broken_to_fit_the_figure(short_yaml: str, tmp_path: Pat
 def test_title_breaks_keep_mathtext_whole_and_read_a_lone_dollar_as_text() -> None:
     """Breaks fall between words and after a path's "/", never inside a $...$ span; a line with an odd
     number of unescaped "$" is plain text to matplotlib, so its "$" holds nothing together."""
-    pieces = plotting._words(r"ASV LiDAR ($d_W < 0$: wall on the left) at runs/a/b.yaml")
+    pieces = figure_text._words(r"ASV LiDAR ($d_W < 0$: wall on the left) at runs/a/b.yaml")
     assert [p for _, p in pieces] == ["ASV", "LiDAR", "($d_W < 0$:", "wall", "on", "the", "left)", "at", "runs/",
                                       "a/", "b.yaml"]
     assert "".join(j + p for j, p in pieces) == r"ASV LiDAR ($d_W < 0$: wall on the left) at runs/a/b.yaml"
-    lone = plotting._words("each tank costs $5 to build")
+    lone = figure_text._words("each tank costs $5 to build")
     assert [p for _, p in lone] == ["each", "tank", "costs", "$5", "to", "build"]
-    escaped = plotting._words(r"costs \$5 per tank, $\lambda$ each")
+    escaped = figure_text._words(r"costs \$5 per tank, $\lambda$ each")
     assert [p for _, p in escaped] == ["costs", r"\$5", "per", "tank,", r"$\lambda$", "each"]
 
 
