@@ -444,13 +444,17 @@ def plot_learning_curve(csv_path: Path, png_path: Path, title: str | None = None
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6, 5), sharex=True, layout="constrained")
     success = [float(r["eval_success_rate"]) for r in rows]
     returns = [float(r["eval_return"]) for r in rows]
-    ax1.plot(steps, success, marker="o", label="held-out success rate")
-    ax2.plot(steps, returns, marker="o", color="tab:orange", label="held-out return (team reward per episode)")
     # The run's last evaluation, after its final update, can fall just past the last periodic one: said so,
-    # or the two close points read as one evaluation drawn twice.
-    if len(steps) >= 3 and steps[-1] - steps[-2] < 0.5 * (steps[-2] - steps[-3]):
+    # or the two close points read as one evaluation drawn twice. Hollow, so a periodic dot of the same
+    # value shows through it. (No evaluation at step 0: the first gap is the first step.)
+    final = len(steps) >= 2 and steps[-1] - steps[-2] < 0.5 * (steps[-2] - (steps[-3] if len(steps) > 2 else 0))
+    marked = range(len(steps) - 1) if final else range(len(steps))
+    ax1.plot(steps, success, marker="o", markevery=list(marked), label="held-out success rate")
+    ax2.plot(steps, returns, marker="o", markevery=list(marked), color="tab:orange",
+             label="held-out return (team reward per episode)")
+    if final:
         for ax, ys, colour in ((ax1, success, "tab:blue"), (ax2, returns, "tab:orange")):
-            ax.plot(steps[-1:], ys[-1:], ls="none", marker="D", ms=7, mfc="white", color=colour,
+            ax.plot(steps[-1:], ys[-1:], ls="none", marker="D", ms=7, mfc="none", color=colour,
                     label=f"after the final update ({steps[-1]:,} steps)")
     ax1.set_ylabel("success rate")
     ax1.set_ylim(-0.05, 1.05)

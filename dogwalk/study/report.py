@@ -117,16 +117,19 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
         # One line per (policy, preset, noise); the preset and the noise are named only where they vary.
         lines = list(dict.fromkeys((v.policy, v.preset, v.sensor_noise) for v in variants))
         presets, noises = {p for _, p, _ in lines}, {n for _, _, n in lines}
+        names = [", ".join([pol] + ([preset] if len(presets) > 1 else [])
+                           + (["noise" if noisy else "no noise"] if len(noises) > 1 else []))
+                 for pol, preset, noisy in lines]
         fams = list(study.families)
         nrows, cols = _grid(len(fams))
-        fig = _figure((max(5.5, 3.6 * cols), 3.2 * nrows + 0.5 + 0.15 * (len(lines) + 1)))
+        # At least as wide as the legend's two columns: "<name> (success rate)" | "<name> (Wilson 95% interval)".
+        legend = 2 * LEGEND_ENTRY_IN + LEGEND_CHAR_IN * (2 * max(map(len, names)) + 37) + 0.3
+        fig = _figure((max(5.5, 3.6 * cols, legend), 3.2 * nrows + 0.5 + 0.15 * (len(lines) + 1)))
         axes = [fig.add_subplot(nrows, cols, k + 1) for k in range(len(fams))]
         for ax, fam in zip(axes, fams):
-            for k, (pol, preset, noisy) in enumerate(lines):
+            for k, ((pol, preset, noisy), name) in enumerate(zip(lines, names)):
                 pts = sorted((_numeric(v.swept[1]), rows[(v.label, fam)]) for v in variants
                              if (v.policy, v.preset, v.sensor_noise) == (pol, preset, noisy))
-                name = ", ".join([pol] + ([preset] if len(presets) > 1 else [])
-                                 + (["noise" if noisy else "no noise"] if len(noises) > 1 else []))
                 xs = [x for x, _ in pts]
                 ys = [r["success_rate"] for _, r in pts]
                 lo = [r["success_ci95"][0] for _, r in pts]
@@ -245,11 +248,12 @@ def outcome_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     nrows, cols = _grid(len(fams))
     # Many variants: a horizontal bar per variant, named on its row (as the variants figure's dot plot).
     across = len(labels) > MAX_BAR_VARIANTS
+    # At least as wide as the legend's one row (a narrow study's cut it at both edges).
+    legend = sum(LEGEND_ENTRY_IN + LEGEND_CHAR_IN * len(name) for name in OUTCOME_LABELS.values()) + 0.3
     if across:
         width = LEGEND_CHAR_IN * max(map(len, labels), default=0)
-        fig = _figure((width + 2.6 * cols, (1.0 + 0.17 * len(labels)) * nrows + 0.8))
-    else:  # at least as wide as the legend's one row (a narrow study's cut it at both edges)
-        legend = sum(LEGEND_ENTRY_IN + LEGEND_CHAR_IN * len(name) for name in OUTCOME_LABELS.values()) + 0.3
+        fig = _figure((max(width + 2.6 * cols, legend), (1.0 + 0.17 * len(labels)) * nrows + 0.8))
+    else:
         fig = _figure((max(max(3.2, 0.35 * len(labels) + 1.2) * cols, legend), 3.0 * nrows + 0.6))
     places = range(len(labels))[::-1] if across else range(len(labels))  # across: the first on top
     for k, fam in enumerate(fams):
@@ -271,9 +275,10 @@ def outcome_figure(result: StudyResult, out_dir: Path) -> list[Path]:
             continue
         ax.set_ylim(0, 1.02)
         ax.set_yticks([0, 0.25, 0.5, 0.75, 1])
-        # Every panel has the same variants: named under the lowest panel of each column only.
-        lowest = k + cols >= len(fams)
-        ax.set_xticks(places, labels if lowest else [""] * len(labels), rotation=60, ha="right", fontsize=7)
+        # Every panel has the same variants in the same order: named under the last row's panels only (a row
+        # keeps one bottom margin for all its panels, so labels under one panel of a row cost the whole row).
+        last_row = k >= (nrows - 1) * cols
+        ax.set_xticks(places, labels if last_row else [""] * len(labels), rotation=60, ha="right", fontsize=7)
         if k % cols == 0:
             ax.set_ylabel("fraction of episodes")
     # one legend for every panel, below them (inside a panel it would cover the bars)

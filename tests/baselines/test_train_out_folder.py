@@ -135,7 +135,8 @@ def test_the_learning_curve_is_written_as_png_and_vector_pdf(run: Path) -> None:
 def test_the_final_evaluation_just_past_the_last_periodic_one_is_marked(tmp_path: Path,
                                                                         monkeypatch: pytest.MonkeyPatch) -> None:
     """The run's last evaluation, after the final update, 7,328 steps past the 1.5 M one, has its own
-    legend entry (two close dots read as one evaluation drawn twice); evenly spaced ones get none."""
+    legend entry (two close dots read as one evaluation drawn twice), hollow over the periodic dot; evenly
+    spaced ones get none; a run of one periodic evaluation and a close final one too."""
     pytest.importorskip("matplotlib")
     import matplotlib.figure
 
@@ -145,14 +146,18 @@ def test_the_final_evaluation_just_past_the_last_periodic_one_is_marked(tmp_path
     real = matplotlib.figure.Figure.savefig
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
                         lambda fig, *a, **k: figures.append(fig) or real(fig, *a, **k))
-    for name, steps in (("close", (1_300_000, 1_400_000, 1_500_000, 1_507_328)), ("even", (100, 200, 300))):
+    for name, steps in (("close", (1_300_000, 1_400_000, 1_500_000, 1_507_328)), ("even", (100, 200, 300)),
+                        ("two", (100_000, 101_184))):
         csv_path = tmp_path / f"{name}.csv"
         csv_path.write_text("timesteps,wall_s,eval_success_rate,eval_return,eval_length\n"
                             + "".join(f"{s},1.0,0.5,1.0,100\n" for s in steps))
         assert plot_learning_curve(csv_path, tmp_path / f"{name}.png")
     labels = [[t.get_text() for t in fig.axes[0].get_legend().get_texts()] for fig in figures[::2]]
     assert labels == [["held-out success rate", "after the final update (1,507,328 steps)"],
-                      ["held-out success rate"]]
+                      ["held-out success rate"], ["held-out success rate", "after the final update (101,184 steps)"]]
+    # The periodic dot beside the final one stays drawn (the same value would hide under a filled marker).
+    line, final = figures[0].axes[0].get_lines()[:2]
+    assert list(line.get_markevery()) == [0, 1, 2] and final.get_markerfacecolor() == "none"
 
 
 def test_checkpoints_hold_their_rollouts_update(run: Path) -> None:

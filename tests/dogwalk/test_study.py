@@ -224,8 +224,8 @@ def test_many_variants_get_a_row_each_and_no_shared_colours(tmp_path: Path, monk
 def test_study_figure_grids_legends_and_labels(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Panels in rows of at most 3, as even as they go (4 families 2 x 2, 5 as 3 + 2: a strip of 5 was 18 in
     wide); a sweep legend's rows pair each line's rate with its interval; the outcome figure names the
-    variants under the lowest panel of each column, and is at least as wide as its legend (a one-family,
-    two-variant study's was cut at both edges)."""
+    variants under its last row's panels only (a row keeps one bottom margin), and is at least as wide as
+    its legend (a one-family, two-variant study's was cut at both edges)."""
     import dataclasses
 
     assert [report._grid(n) for n in (1, 2, 3, 4, 5, 6, 7)] == [(1, 1), (1, 2), (1, 3), (2, 2), (2, 3), (2, 3),
@@ -252,6 +252,16 @@ def test_study_figure_grids_legends_and_labels(tmp_path: Path, monkeypatch: pyte
         assert named == ([False, False, True, True] if len(fig.axes) == 4 else [True])
         box, lb = fig.bbox, fig.legends[0].get_window_extent()
         assert box.x0 <= lb.x0 and lb.x1 <= box.x1, (lb, box)
+    report.outcome_figure(StudyResult(study=study, episodes=[], summary=summary), tmp_path)  # 3 + 2 panels
+    assert [any(t.get_text() for t in ax.get_xticklabels()) for ax in figures[-1].axes] == [False] * 3 + [True] * 2
+    # Many short variants (the across layout) on one family: the legend still fits.
+    many = dataclasses.replace(study, families=study.families[:1], variants=tuple(
+        dataclasses.replace(study.variants[0], label=f"v{k}") for k in range(report.MAX_BAR_VARIANTS + 1)))
+    rows = [{**summary[0], "variant": v.label, "family": many.families[0]} for v in many.variants]
+    report.outcome_figure(StudyResult(study=many, episodes=[], summary=rows), tmp_path)
+    figures[-1].draw_without_rendering()
+    box, lb = figures[-1].bbox, figures[-1].legends[0].get_window_extent()
+    assert box.x0 <= lb.x0 and lb.x1 <= box.x1, (lb, box)
 
 
 def test_cli_help_names_every_builtin_study(capsys: pytest.CaptureFixture) -> None:
