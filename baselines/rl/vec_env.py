@@ -85,7 +85,6 @@ class DogWalkVecEnv(VecEnv):
         obs_space = spaces.Box(-1.0, 1.0, raw.shape, dtype=np.float32) if self.normalize_observations else raw
         self.render_mode = None
         super().__init__(n_envs, obs_space, self.batched.action_space(learner))
-        self._act_shape = (self.num_envs, *self.action_space.shape)
         self._batch_seed: int | None = None
         self._base_seed: int | None = env_kwargs.get("seed")  # the batch seed behind the partner seeds
         self._episodes = np.zeros(n_envs, dtype=np.int64)  # episodes begun per tank (partner seeds)
@@ -128,12 +127,10 @@ class DogWalkVecEnv(VecEnv):
         return self._obs(obs[self.learner])
 
     def step_async(self, actions: np.ndarray) -> None:
-        act = np.asarray(actions)
-        if act.shape != self._act_shape:  # a transposed or flattened array would mix tanks' actions
-            raise ValueError(f"actions must have shape {self._act_shape} (n_envs, act_dim), got {act.shape}")
-        # The batched env's own check, here: step_wait's partner acts (and moves its timers and draws) before
-        # the batched step would find a bad action.
-        self._actions = self.batched.check_actions(self.learner, act)
+        # The batched env's own check (type, the exact [N, act_dim] shape: a transposed or flattened array
+        # would mix tanks' actions, finiteness), here: step_wait's partner acts (and moves its timers and
+        # draws) before the batched step would find a bad action.
+        self._actions = self.batched.check_actions(self.learner, actions)
 
     def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None or self._partner_obs is None:

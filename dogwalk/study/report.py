@@ -81,6 +81,8 @@ def _rows(result: StudyResult) -> dict[tuple[str, str], Mapping[str, Any]]:
     return {(r["variant"], r["family"]): r for r in result.summary}
 
 
+#: What a sweep figure's legend says of a line and of its band.
+_RATE, _BAND = "(success rate)", "(Wilson 95% interval)"
 #: Per line of a sweep figure (cycled): markers and dashes that tell overlapping lines apart.
 _MARKERS, _DASHES = ("o", "s", "^", "D", "v"), ("-", "--", "-.", ":")
 
@@ -103,8 +105,8 @@ def _grid(panels: int, most: int = 3) -> tuple[int, int]:
 
 def _legend_columns(labels: Sequence[str], width_in: float, most: int = 3) -> int:
     """As many legend columns (at most ``most``) as fit ``width_in`` at fontsize 7."""
-    entry = LEGEND_ENTRY_IN + LEGEND_CHAR_IN * max(map(len, labels), default=0)
-    return max(1, min(most, len(labels), int((width_in - 0.3) // entry)))
+    fits = [k for k in range(1, min(most, len(labels)) + 1) if _legend_width([labels] * k) <= width_in]
+    return max(fits, default=1)
 
 
 def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
@@ -123,7 +125,7 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
         fams = list(study.families)
         nrows, cols = _grid(len(fams))
         # At least as wide as the legend's two columns: "<name> (success rate)" | "<name> (Wilson 95% interval)".
-        legend = 2 * LEGEND_ENTRY_IN + LEGEND_CHAR_IN * (2 * max(map(len, names)) + 37) + 0.3
+        legend = _legend_width([[f"{n} {_RATE}" for n in names], [f"{n} {_BAND}" for n in names]])
         fig = _figure((max(5.5, 3.6 * cols, legend), 3.2 * nrows + 0.5 + 0.15 * (len(lines) + 1)))
         axes = [fig.add_subplot(nrows, cols, k + 1) for k in range(len(fams))]
         for ax, fam in zip(axes, fams):
@@ -136,8 +138,8 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
                 hi = [r["success_ci95"][1] for _, r in pts]
                 # Marker and dash differ per line, so a line lying on another still shows.
                 (line,) = ax.plot(xs, ys, marker=_MARKERS[k % len(_MARKERS)], ls=_DASHES[k % len(_DASHES)],
-                                  mfc="none" if k % 2 else None, label=f"{name} (success rate)")
-                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15, label=f"{name} (Wilson 95% interval)")
+                                  mfc="none" if k % 2 else None, label=f"{name} {_RATE}")
+                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15, label=f"{name} {_BAND}")
             default = _default_value(param)
             if default is not None:
                 ax.axvline(default, color="black", ls=":", lw=1, label="default value")
@@ -151,8 +153,8 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
         # One row per line: its success rate, then its interval (the legend fills column by column, so the
         # rates and the default marker go first, the intervals second).
         handles, names = axes[0].get_legend_handles_labels()
-        rates = [k for k, n in enumerate(names) if not n.endswith("(Wilson 95% interval)")]
-        bands = [k for k, n in enumerate(names) if n.endswith("(Wilson 95% interval)")]
+        rates = [k for k, n in enumerate(names) if not n.endswith(_BAND)]
+        bands = [k for k, n in enumerate(names) if n.endswith(_BAND)]
         order = rates + bands
         fig.legend([handles[k] for k in order], [names[k] for k in order], loc="outside lower center",
                    ncols=2 if bands else 1, fontsize=7)
@@ -163,6 +165,12 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
 
 #: A legend entry's width at fontsize 7 (in): the handle and padding, and per label character (DejaVu Sans).
 LEGEND_ENTRY_IN, LEGEND_CHAR_IN = 0.5, 0.045
+
+
+def _legend_width(columns: Sequence[Sequence[str]]) -> float:
+    """The width (in) of a legend whose columns hold these labels: each column as wide as its longest
+    entry, and the frame's padding (a figure narrower than its legend cuts it, or collapses its axes)."""
+    return sum(LEGEND_ENTRY_IN + LEGEND_CHAR_IN * max(map(len, col), default=0) for col in columns) + 0.3
 
 
 #: Past this many variants the variants figure is a dot plot with a row per variant (bars would repeat
@@ -184,7 +192,7 @@ def variant_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     # wide as a row of its longest label (about LEGEND_CHAR_IN per character at 7 pt): with constrained
     # layout a legend wider than the figure collapses the axes.
     ncols = max(1, math.ceil(n / max(1, math.ceil(n / 4))))
-    row = ncols * (LEGEND_ENTRY_IN + LEGEND_CHAR_IN * max(map(len, labels), default=0)) + 0.3
+    row = _legend_width([labels] * ncols)
     # Taller for every legend row past two, so a study of many variants keeps its axes readable.
     legend_rows = math.ceil(n / ncols)
     fig = _figure((max(6.0, 1.1 * len(fams) * max(1.0, n / 5), row), 3.8 + 0.16 * max(0, legend_rows - 2)))
@@ -249,7 +257,7 @@ def outcome_figure(result: StudyResult, out_dir: Path) -> list[Path]:
     # Many variants: a horizontal bar per variant, named on its row (as the variants figure's dot plot).
     across = len(labels) > MAX_BAR_VARIANTS
     # At least as wide as the legend's one row (a narrow study's cut it at both edges).
-    legend = sum(LEGEND_ENTRY_IN + LEGEND_CHAR_IN * len(name) for name in OUTCOME_LABELS.values()) + 0.3
+    legend = _legend_width([[name] for name in OUTCOME_LABELS.values()])
     if across:
         width = LEGEND_CHAR_IN * max(map(len, labels), default=0)
         fig = _figure((max(width + 2.6 * cols, legend), (1.0 + 0.17 * len(labels)) * nrows + 0.8))
