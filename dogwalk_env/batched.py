@@ -22,8 +22,15 @@ from dogwalk_env.checks import check_flag, check_index, real_array
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
-from dogwalk_env.env import DogWalkParallelEnv, check_keywords, check_scenario_name, check_seed, make_physics
-from dogwalk_env.env import make_scene
+from dogwalk_env.env import (
+    DogWalkParallelEnv,
+    check_keywords,
+    check_options,
+    check_scenario_name,
+    check_seed,
+    make_physics,
+    make_scene,
+)
 from dogwalk_env.layout import (
     ACTION_DOFS,
     AGENTS,
@@ -331,9 +338,11 @@ class BatchedDogWalkEnv:
 
         Raises:
             ValueError: ``seeds`` is not N integers >= 0, both ``seed`` and ``seeds`` are given, or
-                ``options`` holds a ``reset_mask`` (a partial reset would silently reset every tank).
+                ``options`` is not a dict or holds a ``reset_mask`` (a partial reset would silently reset
+                every tank).
         """
         n = self.n_envs
+        check_options(options)
         if options and "reset_mask" in options:
             raise ValueError("BatchedDogWalkEnv.reset resets every tank; a partial reset (options['reset_mask']) "
                              "is not supported: auto_reset=True resets each tank as its episode ends")
@@ -383,10 +392,10 @@ class BatchedDogWalkEnv:
         return obs, infos
 
     def _keep(self, tanks: Tanks) -> None:
-        """Keep the tanks for the next call; without auto-reset, with copies of the observations returned
-        (a frozen tank repeats its last, and the caller may write into the arrays it was given)."""
+        """Keep the tanks for the next call; without auto-reset, with copies of the observations and ground
+        truth returned (a frozen tank repeats its last, and the caller may write into the arrays it was given)."""
         if not self.auto_reset:  # with auto-reset no tank is ever frozen: they are never read
-            tanks = tanks._replace(obs_asv=tanks.obs_asv.copy(), obs_auv=tanks.obs_auv.copy())
+            tanks = tanks._replace(obs_asv=tanks.obs_asv.copy(), obs_auv=tanks.obs_auv.copy(), aux=tanks.aux.copy())
         self._tanks = tanks
 
     @property
@@ -492,14 +501,16 @@ class BatchedDogWalkEnv:
 
     @staticmethod
     def _infos(rows: Rows) -> dict[str, Any]:
-        """The infos dict of one set of rows (arrays and views of them, no copies)."""
+        """The infos dict of one set of rows: views of arrays the kernels write afresh each step, and copies
+        of the time and waypoint, which the next step reads (a caller writing into its infos must not move
+        the episodes)."""
         aux, flags = rows.aux, rows.flags
         return {
             "true_pose": {"asv": aux[:, X_ASV_POSE : X_ASV_POSE + 6], "auv": aux[:, X_AUV_POSE : X_AUV_POSE + 6]},
             "true_velocity": {"asv": aux[:, X_ASV_VEL : X_ASV_VEL + 6], "auv": aux[:, X_AUV_VEL : X_AUV_VEL + 6]},
             "reward_terms": {name: rows.terms[:, k] for k, name in enumerate(REWARD_TERMS)},
-            "time": rows.time,
-            "waypoint_index": rows.waypoint,
+            "time": rows.time.copy(),
+            "waypoint_index": rows.waypoint.copy(),
             "outcome": rows.outcome,
             "collision_with": {"asv": flags[:, F_COLLISION + ASV], "auv": flags[:, F_COLLISION + AUV]},
             "tag_visible": {"asv": flags[:, F_TAG_VISIBLE + ASV] != 0, "auv": flags[:, F_TAG_VISIBLE + AUV] != 0},

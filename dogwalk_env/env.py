@@ -125,6 +125,12 @@ def check_seed(seed: object, name: str = "seed") -> None:
         raise ValueError(f"{name} must be None or an integer >= 0, got {seed!r}")
 
 
+def check_options(options: object) -> None:
+    """ValueError unless reset's ``options`` is None or a dict (Gymnasium's and PettingZoo's type)."""
+    if options is not None and not isinstance(options, dict):
+        raise ValueError(f"options must be None or a dict, got {type(options).__name__} {options!r}")
+
+
 class DogWalkParallelEnv(ParallelEnv):
     """Fully distributed cooperative obstacle avoidance: a surface robot guides an underwater robot.
 
@@ -143,21 +149,25 @@ class DogWalkParallelEnv(ParallelEnv):
     speed limit. ``control="wrench"``: normalised body force/torque, 1.0 is the largest wrench the
     thrusters can give in that DoF alone; the allocation scales a saturating demand down as a whole.
 
-    | agent | idx | DoF   | velocity mode: 1.0 means | wrench mode: 1.0 means |
-    |-------|-----|-------|--------------------------|------------------------|
-    | asv   | 0   | surge | 0.25 m/s forward         | 14.0 N                 |
-    | asv   | 1   | sway  | 0.25 m/s to the left     | 14.0 N                 |
-    | asv   | 2   | yaw   | 0.8 rad/s CCW            | 5.86 N m               |
-    | auv   | 0   | surge | 0.5 m/s forward          | 113 N                  |
-    | auv   | 1   | sway  | 0.45 m/s to the left     | 113 N                  |
-    | auv   | 2   | heave | 0.5 m/s up               | 160 N                  |
-    | auv   | 3   | roll  | 0.5 rad/s                | 34.9 N m               |
-    | auv   | 4   | pitch | 0.5 rad/s (nose down)    | 19.2 N m               |
-    | auv   | 5   | yaw   | 1.0 rad/s CCW            | 30.2 N m               |
+    | agent | idx | DoF   | velocity mode: 1.0 means | wrench mode: 1.0 means (honest; ideal) |
+    |-------|-----|-------|--------------------------|----------------------------------------|
+    | asv   | 0   | surge | 0.25 m/s forward         | 14.0 N                                 |
+    | asv   | 1   | sway  | 0.25 m/s to the left     | 14.0 N                                 |
+    | asv   | 2   | yaw   | 0.8 rad/s CCW            | 5.86 N m                               |
+    | auv   | 0   | surge | 0.5 m/s forward          | 97.6 N; 113 N                          |
+    | auv   | 1   | sway  | 0.45 m/s to the left     | 97.6 N; 113 N                          |
+    | auv   | 2   | heave | 0.5 m/s up               | 138 N; 160 N                           |
+    | auv   | 3   | roll  | 0.5 rad/s                | 30.1 N m; 34.9 N m                     |
+    | auv   | 4   | pitch | 0.5 rad/s (nose down)    | 16.6 N m; 19.2 N m                     |
+    | auv   | 5   | yaw   | 1.0 rad/s CCW            | 26.1 N m; 30.2 N m                     |
+
+    Honest: the T200's reverse thrust binds (``env.vehicles["auv"].wrench_max`` gives the values in use).
 
     ## Observation space
     ``Box(float32)`` per agent; ``observation_fields(agent)`` maps each name to its slice. Only what the
-    agent's own sensors measure. A tag that is not detected reads pixel (0, 0), yaw 0, detected 0.
+    agent's own sensors measure. A tag that is not detected reads detected 0; its pixel and yaw read
+    (0, 0) and 0 under ``ideal``, and under ``honest`` hold the last decoded frame (0 before the first),
+    with ``tag_age`` saying how old it is.
     The fields are defined once, in :mod:`dogwalk_env.layout`:
 
     {observation_table}
@@ -299,6 +309,7 @@ class DogWalkParallelEnv(ParallelEnv):
         ``options`` is taken and unused (PettingZoo's API test passes one): the scenario and the config are
         the constructor's."""
         check_seed(seed)
+        check_options(options)
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
             self._noise_rng, self._scenario_rng = self._rng.spawn(2)
@@ -449,11 +460,15 @@ class DogWalkParallelEnv(ParallelEnv):
     @property
     def time(self) -> float:
         """Simulated time since reset (s)."""
+        if self._state is None:
+            raise RuntimeError("time read before reset(); call reset() first")
         return self._episode.time
 
     @property
     def outcome(self) -> str | None:
         """How the episode ended, or None while it runs."""
+        if self._state is None:
+            raise RuntimeError("outcome read before reset(); call reset() first")
         return self._outcome
 
     # ------------------------------------------------------------------------------------------ render

@@ -166,10 +166,14 @@ class DogWalkVecEnv(VecEnv):
         return list(indices)
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """The batched env's attribute, once per requested index (the tanks share one object)."""
+        """The batched env's attribute, once per requested index (the tanks share one object); the spaces
+        are this VecEnv's (the learner's, normalised), as SB3's VecEnvs give each env's Space."""
         if attr_name == "render_mode":
             return [None for _ in self._indices(indices)]
-        value = getattr(self.batched, attr_name)
+        if attr_name in ("observation_space", "action_space"):
+            value = getattr(self, attr_name)
+        else:
+            value = getattr(self.batched, attr_name)
         return [value for _ in self._indices(indices)]
 
     def _every_tank(self, call: str, indices: VecEnvIndices) -> None:

@@ -172,6 +172,9 @@ def test_vec_env_attribute_calls_cover_every_tank():
         with pytest.raises(ValueError, match="all 3 tanks share; pass indices=None"):
             call()
     assert venv.get_attr("probe") == [3, 3, 3]  # the refused call changed nothing
+    # SB3's VecEnvs give each env's Space: here the learner's normalised one, not the batched env's method
+    assert venv.get_attr("observation_space", indices=[2]) == [venv.observation_space]
+    assert venv.get_attr("action_space") == [venv.action_space] * 3
     venv.close()
 
 

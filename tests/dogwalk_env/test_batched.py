@@ -398,6 +398,31 @@ def test_a_partial_reset_is_refused_not_done_whole() -> None:
     with pytest.raises(ValueError, match="partial reset"):
         env.reset(seed=0, options={"reset_mask": np.array([True, False, True])})
     env.reset(seed=0, options={"other": 1})  # other options are not read, as the single env's
+    for reset in (env.reset, dogwalk_env.parallel_env(scenario="case1").reset):
+        with pytest.raises(ValueError, match="options must be None or a dict, got str 'x'"):
+            reset(seed=0, options="x")
+
+
+@pytest.mark.parametrize("auto_reset", [True, False])
+def test_writing_into_the_returned_infos_moves_no_episode(auto_reset) -> None:
+    """The infos' time and waypoint arrays are copies: the next step reads the env's own (they were the
+    engine's, and a caller zeroing its infos moved every tank's clock and planner)."""
+    actions = {"asv": np.full((2, 3), 0.3), "auv": np.full((2, 6), 0.1)}
+    runs = []
+    for write in (False, True):
+        env = BatchedDogWalkEnv(2, scenario="case3", seed=0, auto_reset=auto_reset)
+        _, infos = env.reset()
+        rewards = []
+        for _ in range(40):
+            if write:
+                infos["time"][:] = 50.0
+                infos["waypoint_index"][:] = 1
+                infos["true_pose"]["asv"][:] = 0.0
+            _, reward, _, _, infos = env.step(actions)
+            rewards.append(reward["asv"].copy())
+        runs.append((env.time, np.array(rewards), infos["waypoint_index"].copy()))
+    for fresh, written in zip(*runs):
+        np.testing.assert_array_equal(fresh, written)
 
 
 def test_render_tank_draws_the_single_env_s_frame_and_names_a_bad_tank() -> None:

@@ -276,6 +276,9 @@ def test_constructor_errors_name_the_problem():
     env = dogwalk_env.parallel_env()
     with pytest.raises(RuntimeError, match="before reset"):
         env.step({"asv": np.zeros(3), "auv": np.zeros(6)})
+    for read in ("time", "outcome"):  # not an AttributeError naming a private field
+        with pytest.raises(RuntimeError, match=f"{read} read before reset"):
+            getattr(env, read)
 
 
 def test_diverging_attitude_raises_physics_error_and_keeps_the_state():
