@@ -1,11 +1,9 @@
 """A batched simulator: N independent tanks stepped by one compiled, thread-parallel call.
 
-Every tank runs the same per-tank kernels as :class:`dogwalk_env.env.DogWalkParallelEnv`
-(:func:`dogwalk_env.engine.tank.step_into` for physics and sensors,
-:func:`dogwalk_env.engine.scoring.episode_step_into` for rewards, formation timers, the waypoint planner
-and episode ends), inside one ``numba.prange`` loop over tanks (:mod:`dogwalk_env.engine.batch`). Tank
-i, seeded as documented in :class:`BatchedDogWalkEnv`, gives the same trajectory as a single env reset
-with the corresponding seed (``tests/test_batched.py`` checks it).
+Every tank runs the single env's per-tank kernels (:func:`dogwalk_env.engine.tank.step_into`: physics and sensors;
+:func:`dogwalk_env.engine.scoring.episode_step_into`: rewards, formation timers, the planner, episode ends) in one
+``numba.prange`` loop over tanks (:mod:`dogwalk_env.engine.batch`). Tank i, seeded as :class:`BatchedDogWalkEnv`
+says, follows a single env reset with the corresponding seed (``tests/dogwalk_env/test_batched.py`` checks it).
 """
 
 from __future__ import annotations
@@ -22,15 +20,8 @@ from dogwalk_env.checks import check_flag, check_index, real_array
 from dogwalk_env.config import EnvConfig, pack_episode, pack_sensors
 from dogwalk_env.engine.batch import batch_reset, batch_step, info_flags
 from dogwalk_env.engine.structs import BatchParams, Rows, Slots, Tanks
-from dogwalk_env.env import (
-    DogWalkParallelEnv,
-    check_keywords,
-    check_options,
-    check_scenario_name,
-    check_seed,
-    make_physics,
-    make_scene,
-)
+from dogwalk_env.env import DogWalkParallelEnv, check_keywords, check_options, check_scenario_name, check_seed
+from dogwalk_env.env import make_physics, make_scene
 from dogwalk_env.layout import (
     ACTION_DOFS,
     AGENTS,
@@ -338,8 +329,7 @@ class BatchedDogWalkEnv:
 
         Raises:
             ValueError: ``seeds`` is not N integers >= 0, both ``seed`` and ``seeds`` are given, or
-                ``options`` is not a dict or holds a ``reset_mask`` (a partial reset would silently reset
-                every tank).
+                ``options`` is not a dict or holds a ``reset_mask`` (a partial reset would reset every tank).
         """
         n = self.n_envs
         check_options(options)
@@ -501,9 +491,8 @@ class BatchedDogWalkEnv:
 
     @staticmethod
     def _infos(rows: Rows) -> dict[str, Any]:
-        """The infos dict of one set of rows: views of arrays the kernels write afresh each step, and copies
-        of the time and waypoint, which the next step reads (a caller writing into its infos must not move
-        the episodes)."""
+        """The infos dict of one set of rows: views of arrays the kernels write afresh, and copies of the time
+        and waypoint, which the next step reads (a caller writing into its infos must not move the episodes)."""
         aux, flags = rows.aux, rows.flags
         return {
             "true_pose": {"asv": aux[:, X_ASV_POSE : X_ASV_POSE + 6], "auv": aux[:, X_AUV_POSE : X_AUV_POSE + 6]},
