@@ -16,6 +16,7 @@ from dogwalk import evaluation, families
 from dogwalk.animation import ANIMATION_SUFFIXES
 from dogwalk.errors import EvaluationError
 from dogwalk.plotting import FIGURE_SUFFIXES, PLOT_EPISODES
+from dogwalk_baselines.rl.run_config import SEED_MAX
 from dogwalk_env import __version__
 
 PROG = "dogwalk"
@@ -88,12 +89,12 @@ class _Range(argparse.Action):
         setattr(namespace, self.dest, tuple(values))
 
 
-def add_common(p: argparse.ArgumentParser, seed_help: str, learned: bool = True) -> None:
-    """``--seed``, ``--noise`` and ``--preset``, shared by evaluate, show and train (``learned``: say how a
-    learned policy's training preset is used)."""
+def add_common(p: argparse.ArgumentParser, seed_help: str, learned: bool = True, seed_max: int | None = None) -> None:
+    """``--seed`` (at most ``seed_max``, if given), ``--noise`` and ``--preset``, shared by evaluate, show and
+    train (``learned``: say how a learned policy's training preset is used)."""
     from dogwalk_env.config import PRESETS, EnvConfig
 
-    p.add_argument("--seed", type=int_at_least(0), default=0, metavar="S", help=seed_help)
+    p.add_argument("--seed", type=int_at_least(0, seed_max), default=0, metavar="S", help=seed_help)
     p.add_argument("--noise", action="store_true", help="turn on sensor noise and tag dropout")
     p.add_argument("--preset", choices=PRESETS, default=None, help=f"the EnvConfig preset (default "
                    f"{EnvConfig().preset}" + ("; a learned policy runs in the preset it was trained in unless "
@@ -214,7 +215,7 @@ def build_parser(commands: Mapping[str, Callable[[argparse.Namespace], int]] | N
                    help="tanks stepped together by the batched engine (default 8; ippo/mappo: 64 per runner)")
     p.add_argument("--vec-env", choices=("batched", "subproc", "dummy"), default="batched",
                    help="batched engine (default), or SB3's SubprocVecEnv / DummyVecEnv of single envs")
-    add_common(p, "seed (default 0)", learned=False)
+    add_common(p, f"seed, 0 to {SEED_MAX} (default 0)", learned=False, seed_max=SEED_MAX)
     p.add_argument("--eval-every", type=int_at_least(1), default=20_000, metavar="N",
                    help="held-out evaluation and checkpoint period in steps (default 20000)")
     p.add_argument("--eval-episodes", type=int_at_least(1), default=10, metavar="N",

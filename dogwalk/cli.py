@@ -91,7 +91,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
     study = study_pkg.load_study(args.spec).with_episodes(args.episodes, args.seed)
     for warning in filter(None, (v.preset_warning() for v in study.variants)):
         print(f"{PROG} study: warning: {warning}", file=sys.stderr)
-    out = check_output_dir(args.out or str(Path("runs") / "study" / _safe_name(study.name)), "--out")
+    default = str(Path("runs") / "study" / _safe_name(study.name))
+    out = check_output_dir(default if args.out is None else args.out, "--out")  # "" is refused, not the default
     assert out is not None
     check_reachable(args.ray)  # before the run's header line, so that a wrong address is the only line
     first = families.resolve_scenario(study.families[0])
@@ -118,7 +119,11 @@ def _cmd_study(args: argparse.Namespace) -> int:
     repeats = stats.repeat_note(result.episodes, by=("variant", "family"))
     if repeats is not None:
         print(f"{PROG} study: note: {repeats}", file=sys.stderr)
-    paths = report.write_all(result, out, figures=not args.no_figures)
+    try:
+        paths = report.write_all(result, out, figures=not args.no_figures)
+    except KeyboardInterrupt:  # while the figures were drawn: write_all moves nothing in unless all are done
+        print(f"{PROG} study: interrupted while writing; {out} is as it was", file=sys.stderr)
+        return 130
     print(f"wrote {len(paths)} file(s) to {out} in {result.meta['wall_s']:.1f} s", file=sys.stderr)
     return 0
 
@@ -307,7 +312,6 @@ def _train(args: argparse.Namespace) -> int:
         require_rllib()
         from dogwalk_baselines.rllib.config import train_batch_size
         from dogwalk_baselines.rllib.train import TeamTrainConfig
-        from dogwalk_baselines.rllib.train import saved_config as saved_team
         from dogwalk_baselines.rllib.train import train as train_team
 
         scenarios = _training_scenarios(args.scenario)
@@ -318,17 +322,18 @@ def _train(args: argparse.Namespace) -> int:
             gamma=args.gamma, lr=args.learning_rate, out=args.out, **_preset_kw(args))
         # A resume without --timesteps goes on to the run's own total (not the option's default).
         resumed = None if args.resume and "timesteps" not in args.given else config
-        run = saved_team(args.resume) if args.resume else config
-        batch = train_batch_size(run.runners, run.n_envs, run.fragment)  # PPO trains whole batches, as SB3
-        if "timesteps" in args.given and args.timesteps % batch:
-            print(f"{PROG} train: warning: an update takes {batch:,} steps ({max(run.runners, 1)} runner(s) x "
-                  f"{run.n_envs} tanks x {run.fragment}), so --timesteps {args.timesteps} trains "
-                  f"{-(-args.timesteps // batch) * batch:,}", file=sys.stderr)
-        if args.ray is not None and run.runners == 0:  # joining a cluster to use none of it is worth a word
-            check_reachable(args.ray)  # first: a wrong address is then the only line
-            print(f"{PROG} train: warning: --ray joins the cluster, but with --runners 0 this process samples and "
-                  "learns alone; --runners K puts K env runners on the cluster", file=sys.stderr)
-        out = train_team(resumed, resume=args.resume, ray_address=args.ray)
+
+        def warn(run: TeamTrainConfig) -> None:  # told once the run's checks have passed (a refusal is one line)
+            batch = train_batch_size(run.runners, run.n_envs, run.fragment)  # PPO trains whole batches, as SB3
+            if "timesteps" in args.given and args.timesteps % batch:
+                print(f"{PROG} train: warning: an update takes {batch:,} steps ({max(run.runners, 1)} runner(s) x "
+                      f"{run.n_envs} tanks x {run.fragment}), so --timesteps {args.timesteps} trains "
+                      f"{-(-args.timesteps // batch) * batch:,}", file=sys.stderr)
+            if args.ray is not None and run.runners == 0:  # joining a cluster to use none of it is worth a word
+                print(f"{PROG} train: warning: --ray joins the cluster, but with --runners 0 this process samples "
+                      "and learns alone; --runners K puts K env runners on the cluster", file=sys.stderr)
+
+        out = train_team(resumed, resume=args.resume, ray_address=args.ray, warn=warn)
         print(f"wrote {out} (evaluate it with: {PROG} evaluate --policy {out})")
         return 0
     require_rl()
@@ -348,11 +353,13 @@ def _train(args: argparse.Namespace) -> int:
         warn = (lambda msg: print(f"{PROG} train: warning: {msg}", file=sys.stderr)) if "timesteps" in args.given \
             else None
         rollout = config.n_steps * config.n_envs
+        partner = _partner(args.partner)  # these two before the note below: a refusal is then the only line
+        sb3.check_new_out(Path(config.out))
         if config.algo == "ppo" and "eval_every" in args.given and config.eval_every < rollout:
             print(f"{PROG} train: warning: PPO updates every {rollout} steps ({config.n_steps} x {config.n_envs} "
                   f"envs) and evaluates at the first update past each --eval-every step, so --eval-every "
                   f"{config.eval_every} evaluates once per update", file=sys.stderr)
-        out = sb3.train(config, partner=_partner(args.partner), warn=warn)
+        out = sb3.train(config, partner=partner, warn=warn)
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0
 

@@ -76,7 +76,8 @@ def resolve_policy(value: str) -> str:
 
     if value in registry.policy_names() or os.path.isfile(value) or is_team_run(value):  # team: a run folder
         return value
-    hint = " (no such file)" if Path(value).suffix.lower() in registry.MODEL_SUFFIXES else ""
+    model = Path(value).suffix.lower() in registry.MODEL_SUFFIXES
+    hint = (" (a folder, not a model file)" if os.path.isdir(value) else " (no such file)") if model else ""
     raise registry.UnknownPolicyError(f"unknown policy {value!r}{hint}; known policies: "
                                       f"{', '.join(registry.policy_names())}, or a path to a model file")
 

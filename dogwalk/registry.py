@@ -21,7 +21,7 @@ from typing import Final
 
 from dogwalk.errors import EvaluationError
 from dogwalk_baselines.ibvs import IBVS
-from dogwalk_env.config import EnvConfig
+from dogwalk_env.config import PRESETS, EnvConfig
 from dogwalk_policies.dog_walking import DOG_WALKING, DOG_WALKING_PAPER
 from dogwalk_policies.spec import RANDOM, PolicySpec
 
@@ -91,7 +91,8 @@ def get(name: str) -> PolicySpec:
         from dogwalk_policies.learned import learned_spec, load_model
 
         if name not in LEARNED and not os.path.isfile(name):
-            raise FileNotFoundError(f"model file {name} does not exist")
+            raise FileNotFoundError(f"model file {name} does not exist" + (" (it is a folder)" if os.path.isdir(name)
+                                                                           else ""))
         model = load_model(name)
         return learned_spec(model, get(model.partner))
     raise UnknownPolicyError(f"unknown policy {name!r}; known policies: {', '.join(policy_names())} "
@@ -100,12 +101,18 @@ def get(name: str) -> PolicySpec:
 
 def trained_preset(name: str) -> str | None:
     """The preset a learned policy (shipped name, ``model.zip`` path or team run) was trained in, read from
-    its ``config.json`` (:data:`LEGACY_PRESET` where it records none); None for any other policy."""
+    its ``config.json`` (:data:`LEGACY_PRESET` where it records none); None for any other policy.
+
+    Raises:
+        FileNotFoundError: a team run without its ``config.json``.
+        ValueError: a ``config.json`` that is not a JSON object, or names no known preset (each naming the file).
+    """
     if name in _SCRIPTED:
         return None
     from dogwalk_policies.learned_team import is_team_run, parse_team
 
-    if is_team_run(name):
+    team = is_team_run(name)
+    if team:
         path = Path(parse_team(name)[0]) / "config.json"
     elif name in LEARNED or is_model_path(name):
         from dogwalk_policies.learned import resolve
@@ -115,11 +122,22 @@ def trained_preset(name: str) -> str | None:
                     model.parent / "config.json")
     else:
         return None
+    if not path.is_file():
+        if team:  # every team run writes one: without it the preset would be a guess
+            raise FileNotFoundError(f"no config.json in the team run {path.parent}: it records the preset the "
+                                    "team was trained in")
+        return LEGACY_PRESET  # get() names a model's missing config when the policy is built
     try:
         config = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return LEGACY_PRESET  # get() names a missing or broken config when the policy is built
-    return str(config.get("preset", LEGACY_PRESET)) if isinstance(config, dict) else LEGACY_PRESET
+    except (OSError, ValueError) as exc:  # UnicodeDecodeError is a ValueError
+        raise ValueError(f"{path} is not a training config (JSON: {exc})") from None
+    if not isinstance(config, dict):
+        raise ValueError(f"{path} is not a training config: a JSON object of the run's settings, got "
+                         f"{type(config).__name__}")
+    preset = config.get("preset", LEGACY_PRESET)
+    if preset not in PRESETS:
+        raise ValueError(f"{path}: preset must be one of {', '.join(map(repr, PRESETS))}, got {preset!r}")
+    return str(preset)
 
 
 def run_preset(name: str, requested: str | None = None) -> tuple[str, str | None]:
@@ -153,5 +171,11 @@ def load_errors(value: str) -> Iterator[None]:
     except Exception as exc:  # a user's model file can fail in many ways (zip, torch, config): name it
         if value in policy_names() and value not in LEARNED:
             raise
-        # Some loaders raise without a message (io.UnsupportedOperation on a damaged checkpoint): name its type.
-        raise EvaluationError(f"cannot load the learned policy {value!r}: {str(exc) or type(exc).__name__}") from None
+        raise EvaluationError(f"cannot load the learned policy {value!r}: {_reason(exc)}") from None
+
+
+def _reason(exc: BaseException) -> str:
+    """An exception's message inside ours: a KeyError's without its quotes, SB3's without its own "Error: ",
+    and a message-less one's type (io.UnsupportedOperation on a damaged checkpoint)."""
+    text = str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc)
+    return text.removeprefix("Error: ") or type(exc).__name__

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from dogwalk_env.layout import AGENTS
 from dogwalk_policies.base import Controller, ControllerRecord, MultiAgentPolicy
 from dogwalk_policies.spec import PolicySpec
 
@@ -143,6 +144,10 @@ def load_config(model_path: Path) -> dict[str, Any]:
             if missing:
                 raise ValueError(f"{candidate} is not a training config: it needs the string field(s) "
                                  f"{', '.join(missing)} (the algorithm, the learning robot, its partner)")
+            for key, allowed in (("agent", AGENTS), ("algo", ALGORITHMS)):
+                if config[key] not in allowed:
+                    raise ValueError(f"{candidate}: {key} must be one of {', '.join(map(repr, allowed))}, "
+                                     f"got {config[key]!r}")
             return config
     raise FileNotFoundError(f"no config.json beside {model_path}: it records the agent, algorithm and partner")
 

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -39,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from dogwalk_baselines.rl.run_config import JsonConfig, check_train_seed
 from dogwalk_env.atomic import atomic_output, write_json
 from dogwalk_env.config import EnvConfig, check_preset
 from dogwalk_env.layout import OBSERVATIONS
@@ -54,21 +54,6 @@ EVAL_SEED_OFFSET = 1_000_000
 VEC_ENVS = ("batched", "subproc", "dummy")
 #: The preset of a run whose config.json predates the field (the only preset there was).
 LEGACY_PRESET = "ideal"
-
-
-class JsonConfig:
-    """``config.json`` for a frozen dataclass of a training run: tuples as lists, unknown fields refused."""
-
-    def to_json(self) -> dict[str, Any]:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}  # type: ignore[call-overload]
-
-    @classmethod
-    def from_json(cls, data: dict[str, Any]) -> Any:
-        known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"unknown {cls.__name__} field(s) {unknown}; known: {sorted(known)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -128,7 +113,8 @@ class TrainConfig(JsonConfig):
             raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
         if self.vec_env == "batched" and "random" in self.scenarios and len(set(self.scenarios)) > 1:
             raise ValueError("the batched engine runs either random tanks or named scenarios, not both; "
-                             "use vec_env='subproc' to mix them")
+                             "use vec_env 'subproc' (--vec-env subproc) to mix them")
+        check_train_seed(self.seed)
         for name in ("timesteps", "n_envs", "eval_every", "eval_episodes", "n_steps", "batch_size"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -139,6 +125,8 @@ class TrainConfig(JsonConfig):
             raise ValueError(f"learning_rate must be in (0, 1), got {self.learning_rate!r}")
         if not self.scenarios:
             raise ValueError("scenarios must name at least one scenario (or 'random')")
+        if len(self.n_obstacles) != 2:
+            raise ValueError(f"n_obstacles must be (min, max), got {self.n_obstacles}")
         lo, hi = self.n_obstacles
         if not 0 <= lo <= hi:
             raise ValueError(f"n_obstacles must be (min, max) with 0 <= min <= max, got {self.n_obstacles}")
@@ -329,7 +317,7 @@ def saved_config(run_dir: str | Path) -> TrainConfig:
     if not cfg_path.exists():
         raise FileNotFoundError(f"cannot resume: {run_dir} is not a run folder (no config.json in it; "
                                 "--resume takes the --out folder of an earlier dogwalk train)")
-    return TrainConfig.from_json({"preset": LEGACY_PRESET, **json.loads(cfg_path.read_text())})
+    return TrainConfig.load(cfg_path, {"preset": LEGACY_PRESET})
 
 
 def train(config: TrainConfig | None = None, resume: str | Path | None = None,

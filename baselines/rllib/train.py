@@ -38,16 +38,17 @@ import os
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from dogwalk_baselines.rl.run_config import JsonConfig, check_train_seed
 from dogwalk_baselines.rl.sb3 import (
     EVAL_SEED_OFFSET,
     LEGACY_PRESET,
-    JsonConfig,
     check_new_out,
     check_resume_total,
     curve_title,
@@ -124,6 +125,7 @@ class TeamTrainConfig(JsonConfig):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        check_train_seed(self.seed)
         if isinstance(self.runners, bool) or not isinstance(self.runners, int) or self.runners < 0:
             raise ValueError(f"runners must be an integer >= 0, got {self.runners!r}")
         # Each named as the command line names it (--gamma, --learning-rate), one at a time, as the SB3 config does.
@@ -134,6 +136,8 @@ class TeamTrainConfig(JsonConfig):
                 raise ValueError(f"{name} must be in {allowed}, got {value!r}")
         if not self.scenarios or ("random" in self.scenarios and len(self.scenarios) > 1):
             raise ValueError("scenarios must be ('random',) or scenario names, not both")
+        if len(self.n_obstacles) != 2:
+            raise ValueError(f"n_obstacles must be (min, max), got {self.n_obstacles}")
         lo, hi = self.n_obstacles
         if not 0 <= lo <= hi:
             raise ValueError(f"n_obstacles must be (min, max) with 0 <= min <= max, got {self.n_obstacles}")
@@ -160,7 +164,7 @@ def saved_config(run_dir: str | Path) -> TeamTrainConfig:
     if not path.exists():
         raise FileNotFoundError(f"cannot resume: {run_dir} is not a run folder (no config.json in it; "
                                 "--resume takes the --out folder of an earlier dogwalk train)")
-    return TeamTrainConfig.from_json({"preset": LEGACY_PRESET, **json.loads(path.read_text())})
+    return TeamTrainConfig.load(path, {"preset": LEGACY_PRESET})
 
 
 def checkpoints(run_dir: str | Path) -> list[Path]:
@@ -244,7 +248,7 @@ def _not_a_notice(record: logging.LogRecord) -> bool:
 
 
 def train(config: TeamTrainConfig | None = None, resume: str | Path | None = None,
-          ray_address: str | None = None) -> Path:
+          ray_address: str | None = None, warn: Callable[[TeamTrainConfig], None] | None = None) -> Path:
     """Train (or resume) and return the output directory (module docstring).
 
     Args:
@@ -252,6 +256,8 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         resume: A run directory to continue from its last checkpoint.
         ray_address: A running Ray cluster to join (``ray start --head`` prints it; ``"auto"`` finds a local
             one); None starts Ray in this process.
+        warn: Given the run's config once its address, folder and total have been checked (the command
+            line's notes then never precede a refusal).
     """
     import torch
     from ray.rllib.utils.metrics import ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME
@@ -271,6 +277,8 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         out = Path(config.out)
         check_new_out(out)
         done, trained = [], 0
+    if warn is not None:
+        warn(config)
     # Everything that can refuse the run (env settings, Ray, the Algorithm) runs before anything is written.
     env_cfg = config.env_config()
     bounds = BatchedDogWalkVectorEnv(1, **env_cfg).observation_bounds()

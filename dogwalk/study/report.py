@@ -14,10 +14,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
+import os
 import re
-from collections.abc import Mapping, Sequence
+import shutil
+import signal
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Final
 
@@ -335,19 +340,55 @@ _OUTPUT = re.compile(r"(study\.json|summary\.csv|(outcomes|variants|sweep_.+)\.(
 
 
 def write_all(result: StudyResult, out_dir: str | Path, figures: bool = True) -> list[Path]:
-    """Everything under ``out_dir`` (made by the first file's writer); returns the paths written. Where
-    ``out_dir`` held an earlier study (its ``study.json``), that study's outputs that this one does not
-    write are removed, so the folder is one study's; files a study never writes are left alone."""
+    """Everything under ``out_dir`` (made if missing); returns the paths written. Where ``out_dir`` held an
+    earlier study (its ``study.json``), that study's outputs that this one does not write are removed, so
+    the folder is one study's; files a study never writes are left alone.
+
+    All or nothing: the files are drawn in a hidden folder inside ``out_dir`` and moved in together once
+    all are drawn (Ctrl-C ignored for those renames), so an interrupted or failed write leaves ``out_dir``
+    as it was, not one study's figures beside another's JSON.
+    """
     out_dir = Path(out_dir)
-    earlier = (out_dir / "study.json").is_file()
-    paths = [write_json(result, out_dir / "study.json"), write_csv(result, out_dir / "summary.csv")]
-    if figures:
-        paths += sweep_figures(result, out_dir)
-        paths += variant_figure(result, out_dir)
-        paths += outcome_figure(result, out_dir)
-    if earlier:
-        written = {p.name for p in paths}
-        for stale in out_dir.iterdir():
-            if stale.is_file() and _OUTPUT.fullmatch(stale.name) and stale.name not in written:
-                stale.unlink()
+    made = not out_dir.exists()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".study.", dir=out_dir))
+    try:
+        staged = [write_json(result, stage / "study.json"), write_csv(result, stage / "summary.csv")]
+        if figures:
+            staged += sweep_figures(result, stage)
+            staged += variant_figure(result, stage)
+            staged += outcome_figure(result, stage)
+        with _holding_interrupts():
+            earlier = (out_dir / "study.json").is_file()
+            paths = []
+            for path in staged:
+                os.replace(path, out_dir / path.name)
+                paths.append(out_dir / path.name)
+            if earlier:
+                written = {p.name for p in paths}
+                for stale in out_dir.iterdir():
+                    if stale.is_file() and _OUTPUT.fullmatch(stale.name) and stale.name not in written:
+                        stale.unlink()
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        if made:
+            with contextlib.suppress(OSError):  # only if empty: nothing else is removed
+                out_dir.rmdir()
+        raise
+    stage.rmdir()
     return paths
+
+
+@contextlib.contextmanager
+def _holding_interrupts() -> Iterator[None]:
+    """Ctrl-C is ignored in the block (milliseconds of renames): the study is then written whole, and the
+    program ends right after."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: Ctrl-C is not delivered here anyway
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -224,7 +224,8 @@ def parse_study(data: Any, where: str = "study") -> Study:
         try:
             resolve_scenario(fam)
         except Exception as exc:  # noqa: BLE001 -- any bad scenario value gets the study's one-line form
-            raise StudyError(f"{where}: families[{k}] {fam!r}: {' '.join(str(exc).split())}") from None
+            text = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)  # not "[Errno 2] ..."
+            raise StudyError(f"{where}: families[{k}] {fam!r}: {' '.join(text.split())}") from None
     variants: list[Variant] = []
     for k, entry in enumerate(_as_list(data.get("variants"), f"{where}: variants")):
         variants.append(_variant(entry, f"{where}: variants[{k}]"))

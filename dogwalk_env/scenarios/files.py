@@ -144,12 +144,14 @@ def from_yaml(path: str | os.PathLike[str]) -> Scenario:
     """Read and validate a scenario YAML file (UTF-8, at most :data:`MAX_FILE_BYTES`).
 
     Raises:
-        FileNotFoundError: naming the path when the file does not exist.
+        FileNotFoundError: naming the path when the file does not exist (IsADirectoryError: a folder).
         ScenarioError: naming the file and the field when the content is invalid: whatever the bytes
             are (not UTF-8, not YAML, nested too deeply, a key that is a list, a 400-digit number...),
             nothing else is raised for the content.
     """
     p = Path(path)
+    if p.is_dir():
+        raise IsADirectoryError(21, "scenario path is a folder, not a YAML file", str(p))
     if not p.is_file():
         raise FileNotFoundError(2, "scenario file not found", str(p))
     with p.open("rb") as file:

@@ -321,6 +321,7 @@ def test_a_broken_team_json_is_named_with_what_is_wrong(tmp_path, capsys, text: 
     from dogwalk.cli import main
 
     (tmp_path / "team.json").write_text(text)
+    (tmp_path / "config.json").write_text('{"preset": "honest"}')  # a team run has one: its preset is read first
     assert main(["evaluate", "--policy", str(tmp_path), "--scenario", "case1", "--episodes", "1"]) == 1
     err = capsys.readouterr().err
     assert f"{tmp_path / 'team.json'}: " in err and needle in err and err.count("\n") == 1, err

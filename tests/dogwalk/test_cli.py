@@ -442,6 +442,13 @@ def test_a_ray_address_where_nothing_answers_is_refused_at_once(tmp_path: Path,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]
 
 
+def _stand_in(config, resume=None, ray_address=None, warn=None) -> Path:
+    """The team train, its checks passed: the notes are given the run's config, and nothing trains."""
+    if warn is not None:
+        warn(config)
+    return Path(config.out)
+
+
 def test_joining_a_cluster_without_runners_is_worth_a_warning(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                               capsys: pytest.CaptureFixture) -> None:
     """--ray with --runners 0 joins the cluster and then samples and learns in this process alone."""
@@ -449,7 +456,7 @@ def test_joining_a_cluster_without_runners_is_worth_a_warning(tmp_path: Path, mo
     from dogwalk_baselines.rllib import train
 
     monkeypatch.setattr(cli, "check_reachable", lambda address: None)  # as if a cluster answered there
-    monkeypatch.setattr(train, "train", lambda config, resume=None, ray_address=None: Path(config.out))
+    monkeypatch.setattr(train, "train", _stand_in)
     for runners, warned in (("0", True), ("1", False)):
         argv = ["train", "--algo", "ippo", "--ray", "127.0.0.1:6379", "--runners", runners,
                 "--out", str(tmp_path / f"r{runners}")]
@@ -484,7 +491,7 @@ def test_a_team_total_that_is_not_whole_updates_is_worth_a_warning(tmp_path: Pat
     pytest.importorskip("ray.rllib")
     from dogwalk_baselines.rllib import train
 
-    monkeypatch.setattr(train, "train", lambda config, resume=None, ray_address=None: Path(config.out))
+    monkeypatch.setattr(train, "train", _stand_in)
     for total, warned in (("600", True), ("1024", False)):
         assert cli.main(["train", "--algo", "mappo", "--envs", "4", "--timesteps", total,
                          "--out", str(tmp_path / total)]) == 0

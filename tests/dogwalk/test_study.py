@@ -369,6 +369,38 @@ def test_a_second_study_into_a_folder_replaces_the_first_ones_outputs(small_resu
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "study.json", "summary.csv"]
 
 
+@pytest.mark.parametrize("earlier", [True, False])
+def test_a_write_stopped_while_drawing_leaves_the_folder_as_it_was(small_result, tmp_path: Path, earlier: bool,
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    """A Ctrl-C while the last figure is drawn: the JSON and the first figures were new and the rest the
+    earlier study's, with the stale ones kept. Now nothing moves in, and a folder made for it goes again."""
+    out = tmp_path / "out"
+    if earlier:
+        out.mkdir()
+        (out / "study.json").write_text("the earlier study")
+        (out / "outcomes.png").write_bytes(b"its figure")
+
+    def stopped(*args: object) -> list[Path]:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(report, "outcome_figure", stopped)
+    with pytest.raises(KeyboardInterrupt):
+        report.write_all(small_result, out)
+    if earlier:
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == {"study.json": b"the earlier study",
+                                                                    "outcomes.png": b"its figure"}
+    else:
+        assert not out.exists()
+
+
+def test_an_empty_out_is_refused_not_read_as_the_default(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["study", "dvl", "--episodes", "1", "--out", ""]) == 1
+    assert capsys.readouterr().err.strip() == "dogwalk study: error: --out needs a folder name, got an empty string"
+    assert not (tmp_path / "runs").exists()
+
+
 # ------------------------------------------------------------------------------------------------ Ray
 @pytest.fixture(scope="module")
 def ray_cluster():
