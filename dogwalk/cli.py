@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
 import re
 import sys
@@ -293,9 +294,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _train(args: argparse.Namespace) -> int:
     from dogwalk_baselines.rl import sb3
     from dogwalk_policies.learned import require_rl
-    from dogwalk_policies.learned_team import is_team_run, require_rllib
+    from dogwalk_policies.learned_team import require_rllib
 
-    team = args.algo in ("ippo", "mappo") or bool(args.resume and is_team_run(args.resume))  # both, on RLlib
+    team = args.algo in ("ippo", "mappo") or bool(args.resume and _team_folder(args.resume))  # both, on RLlib
     if args.resume:
         refuse_with(args, "train --resume DIR",
                     ("agent", "algo", "partner", "scenario", "obstacles", "envs", "vec_env", "seed", "noise", "preset",
@@ -362,6 +363,20 @@ def _train(args: argparse.Namespace) -> int:
         out = sb3.train(config, partner=partner, warn=warn)
     print(f"wrote {out / 'model.zip'} (evaluate it with: {PROG} evaluate --policy {out / 'model.zip'})")
     return 0
+
+
+def _team_folder(run: str) -> bool:
+    """Whether ``run`` is a team run's folder: its team.json (written at the first checkpoint), or a
+    config.json of ippo or mappo (a run stopped before its first checkpoint, refused as such on resume)."""
+    from dogwalk_policies.learned_team import is_team_run
+
+    if is_team_run(run):
+        return True
+    try:
+        config = json.loads((Path(run) / "config.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):  # none, or unreadable: the resume names it
+        return False
+    return isinstance(config, dict) and config.get("algo") in ("ippo", "mappo")
 
 
 def _training_scenarios(values: list[str] | None) -> tuple[str, ...]:

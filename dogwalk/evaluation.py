@@ -72,14 +72,23 @@ def resolve_policy(value: str) -> str:
     Raises:
         UnknownPolicyError: anything else; the message lists the known names.
     """
-    from dogwalk_policies.learned_team import is_team_run
+    from dogwalk_policies.learned_team import TEAM_FILE, is_team_run
 
     if value in registry.policy_names() or os.path.isfile(value) or is_team_run(value):  # team: a run folder
         return value
     model = Path(value).suffix.lower() in registry.MODEL_SUFFIXES
-    hint = (" (a folder, not a model file)" if os.path.isdir(value) else " (no such file)") if model else ""
+    head = value.partition(":")[0]
+    if model:
+        hint = " (a folder, not a model file)" if os.path.isdir(value) else " (no such file)"
+    elif ":" in value and is_team_run(head):
+        hint = f" ({head} is a team run: :auv or :asv may follow it, then an optional :PARTNER)"
+    elif os.path.isdir(value):
+        hint = f" (a folder with no {TEAM_FILE}: not a team run)"
+    else:
+        hint = ""
     raise registry.UnknownPolicyError(f"unknown policy {value!r}{hint}; known policies: "
-                                      f"{', '.join(registry.policy_names())}, or a path to a model file")
+                                      f"{', '.join(registry.policy_names())}, a model file's path, or a team run's "
+                                      "folder (RUN_DIR, RUN_DIR:auv, RUN_DIR:asv:PARTNER)")
 
 
 def check_preset(preset: str | None) -> str | None:

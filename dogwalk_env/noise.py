@@ -12,7 +12,7 @@ code with no Python call per reset or step.
 - Episode keys: the env draws the first key from its noise generator when it is seeded and moves to
   :func:`next_key` at every reset, so episode ``e``'s noise is a function of the seed and ``e`` only.
 
-``tests/test_noise.py`` checks the moments and distribution of both outputs and the independence of
+``tests/dogwalk_env/test_noise.py`` checks the moments and distribution of both outputs and the independence of
 rows, keys and channels.
 """
 

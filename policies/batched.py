@@ -4,7 +4,7 @@ A batched controller holds one state row per tank and steps every row with one c
 controller kernel in :mod:`dogwalk_policies.kernels`, the same code the single controllers run: the single
 :class:`dogwalk_policies.dog_walking.ASVController` / ``AUVController`` are N = 1 views of these classes, so
 row i of a batch gives bit for bit the actions and records of a single controller fed tank i's
-observations (``tests/test_batched_controllers.py``).
+observations (``tests/policies/test_batched_controllers.py``).
 
 Use with :class:`dogwalk_env.batched.BatchedDogWalkEnv`::
 

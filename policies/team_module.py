@@ -1,15 +1,16 @@
 """The RLlib module of one learned robot: a Gaussian actor on its own observation and a PPO critic.
 
 :class:`TeamPPOModule` is an RLlib (new API stack) ``TorchRLModule`` with RLlib's ``ValueFunctionAPI``
-(what PPO's learner needs) and ``InferenceOnlyAPI`` (env runners and evaluation build the actor only).
+(what PPO's learner needs) and ``InferenceOnlyAPI`` (an inference-only copy is the actor alone; the
+env runners here hold the full module, critic included, and call only its actor to act).
 Both team algorithms of :mod:`dogwalk_baselines.rllib` use it, so they differ in one thing only, the
 critic's input (``model_config["critic"]``):
 
 - ``"local"`` (IPPO): the critic reads the robot's own observation, like the actor.
 - ``"central"`` (MAPPO): the observation is ``Dict(obs=own, state=global)``; the critic reads both (the
   "agent-specific global state" of Yu et al. 2022, MAPPO). The actor reads ``obs`` only, whatever
-  ``state`` holds (``tests/test_rllib.py`` checks it), and the inference-only module has no critic, so
-  acting never needs the ground truth.
+  ``state`` holds (``tests/baselines/test_rllib.py`` checks it), so acting never reads the ground truth:
+  only the learner's critic does.
 
 It lives on the policies floor because loading a trained team (:mod:`dogwalk_policies.learned_team`)
 rebuilds this class from the checkpoint; training (a floor above) only configures it. Needs torch and

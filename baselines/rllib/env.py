@@ -19,12 +19,10 @@ actor). The one team reward goes to both robots.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
-import numba
 import numpy as np
 from ray.rllib.env.multi_agent_env import MultiAgentEnv
 from ray.rllib.env.vector.vector_multi_agent_env import VectorMultiAgentEnv
@@ -39,14 +37,6 @@ from dogwalk_policies.learned import normalize_observation
 STATE_DIM = 29
 #: Speeds that map to 1 in the scaled state (m/s and rad/s; faster saturates).
 _LIN_SCALE, _ANG_SCALE = 0.5, 1.0
-
-
-def use_workqueue_beside_torch() -> None:
-    """numba's workqueue threading layer unless one was chosen: torch in the same process brings its own
-    OpenMP runtime, and two of them spin against each other on few cores (measured and explained at
-    :func:`dogwalk_baselines.rl.vec_env.use_workqueue_beside_torch`, which needs SB3 to import)."""
-    if numba.config.THREADING_LAYER == "default" and "NUMBA_THREADING_LAYER" not in os.environ:
-        numba.config.THREADING_LAYER = "workqueue"
 
 
 def team_ends(terminated: Mapping[str, bool], truncated: Mapping[str, bool]) -> tuple[dict, dict]:
@@ -115,13 +105,18 @@ class DogWalkMultiAgentEnv(MultiAgentEnv):
     Args:
         config: RLlib's ``env_config``: the keywords of :class:`dogwalk_env.env.DogWalkParallelEnv`
             (scenario, control, sensor_noise, terminate_on_formation_break, EnvConfig overrides) and
-            ``global_state`` (bool, MAPPO's Dict observation).
+            ``global_state`` (bool, MAPPO's Dict observation). A list of scenarios (a team run's named
+            scenarios) is cycled over RLlib's vector index: env k of a runner gets ``scenario[k % len]``,
+            as tank k of :class:`BatchedDogWalkVectorEnv` does.
     """
 
     def __init__(self, config: Mapping[str, Any] | None = None) -> None:
         super().__init__()
         cfg = dict(config or {})
         self.global_state = bool(cfg.pop("global_state", False))
+        scenario = cfg.get("scenario")
+        if isinstance(scenario, (list, tuple)) and scenario:
+            cfg["scenario"] = scenario[int(getattr(config, "vector_index", 0)) % len(scenario)]
         self.env = DogWalkParallelEnv(**cfg)
         self.possible_agents = list(AGENTS)
         self.agents = []
@@ -194,7 +189,6 @@ class BatchedDogWalkVectorEnv(VectorMultiAgentEnv):
         super().__init__()
         if "auto_reset" in env_kwargs:
             raise TypeError("BatchedDogWalkVectorEnv always auto-resets finished tanks; do not pass auto_reset")
-        use_workqueue_beside_torch()
         scenario = env_kwargs.get("scenario")
         if isinstance(scenario, (list, tuple)):  # names or scenarios, cycled over the tanks
             env_kwargs["scenario"] = [load(scenario[i % len(scenario)]) for i in range(int(num_envs))]

@@ -223,7 +223,7 @@ class BatchedEnvRunner(MultiAgentEnvRunner):
         is most of a sample's time at these rates. So the chunk is made by the constructor from its first
         observation only, and each robot's ``SingleAgentEpisode`` from the arrays (RLlib's
         ``InfiniteLookbackBuffer``s, numpy'd as ``to_numpy()`` makes them), with the env-to-agent step map
-        of agents that act every step. ``tests/test_rllib.py`` checks the result equals the constructor's,
+        of agents that act every step. ``tests/baselines/test_rllib.py`` checks the result equals the constructor's,
         state for state."""
         tr = self._track
         env_t, length = int(tr["env_t"][i]), t1 - t0

@@ -17,7 +17,7 @@ Output directory::
     DIR/checkpoints/step_N/       RLlib Algorithm checkpoints (modules under learner_group/learner/rl_module/)
     DIR/learning_curve.csv        timesteps, wall_s (training time, evaluations excluded), eval_* (held-out),
                                   train_* (training episodes: success rate, team return, episodes so far)
-    DIR/learning_curve.png        the curve (needs matplotlib)
+    DIR/learning_curve.png, .pdf  the curve (needs matplotlib)
     DIR/evaluations.jsonl         per evaluation: timesteps, wall_s and each held-out episode's success,
                                   return, length and outcome
 
@@ -162,8 +162,8 @@ def saved_config(run_dir: str | Path) -> TeamTrainConfig:
     """The :class:`TeamTrainConfig` a run directory was trained with."""
     path = Path(run_dir) / "config.json"
     if not path.exists():
-        raise FileNotFoundError(f"cannot resume: {run_dir} is not a run folder (no config.json in it; "
-                                "--resume takes the --out folder of an earlier dogwalk train)")
+        raise FileNotFoundError(f"{run_dir} is not a run folder (no config.json in it; give the --out folder of "
+                                "an earlier dogwalk train)")
     return TeamTrainConfig.load(path, {"preset": LEGACY_PRESET})
 
 

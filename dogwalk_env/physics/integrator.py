@@ -128,7 +128,7 @@ def vehicle_step_into(
     :func:`_substeps_diagonal`, which allocates nothing, and a planar craft at rest in heave, roll and
     pitch (zero roll, pitch and heave/roll/pitch rates) with no vertical current its 3-DoF reduction
     :func:`_substeps_planar`; any other M runs the
-    dense loop. All give the same results bit for bit (tests/test_batched.py compares them).
+    dense loop. All give the same results bit for bit (tests/dogwalk_env/test_batched.py compares them).
     """
     for i in range(6):
         out[ROW_ETA + i] = eta[i]

@@ -50,6 +50,19 @@ def test_rllib_env_check_passes(global_state: bool) -> None:
     assert env.action_spaces["asv"].shape != env.action_spaces["auv"].shape
 
 
+def test_the_stock_runner_s_env_takes_a_team_run_s_named_scenarios() -> None:
+    """A team run's env_config lists its scenarios (for the batched runner's tanks); the one-tank env
+    passed the list to the single env, a TypeError, so ``runner="stock"`` could not run named tanks."""
+    from ray.rllib.env.env_context import EnvContext
+
+    from dogwalk_baselines.rllib.train import TeamTrainConfig
+
+    cfg = TeamTrainConfig(scenarios=("case1", "case3")).env_config()
+    names = [DogWalkMultiAgentEnv(EnvContext(cfg, worker_index=0, vector_index=k)).env.scenario.name
+             for k in range(3)]
+    assert names == ["case1", "case3", "case1"]
+
+
 def test_team_ends_one_done_dict_for_mixed_flags() -> None:
     # RLlib's PettingZoo wrapper: __all__ = all(...) per dict, so this episode would never end.
     term, trunc = team_ends({"asv": True, "auv": False}, {"asv": False, "auv": True})

@@ -62,13 +62,16 @@ def test_a_damaged_team_config_is_named_in_one_line_on_resume(tmp_path: Path, ca
     assert str(tmp_path / "config.json") in line and needle in line, line
 
 
-def test_a_team_resume_with_no_checkpoint_prints_no_note_first(tmp_path: Path,
-                                                              capsys: pytest.CaptureFixture[str]) -> None:
-    """--timesteps 10 is not a whole PPO batch: that note came before the refusal, two lines for one."""
+@pytest.mark.parametrize("team_json", [True, False])
+def test_a_team_resume_with_no_checkpoint_prints_no_note_first(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                              team_json: bool) -> None:
+    """--timesteps 10 is not a whole PPO batch: that note came before the refusal, two lines for one. A
+    team run stopped before its first checkpoint has no team.json: it was read as an SB3 run's folder."""
     pytest.importorskip("ray.rllib")
     from dogwalk_baselines.rllib.train import TeamTrainConfig
 
-    (tmp_path / "team.json").write_text("{}")
+    if team_json:
+        (tmp_path / "team.json").write_text("{}")
     (tmp_path / "config.json").write_text(json.dumps(TeamTrainConfig().to_json()))
     line = _refusal(["train", "--resume", str(tmp_path), "--timesteps", "10"], capsys)
     assert "cannot resume: no checkpoints in" in line, line
@@ -149,3 +152,15 @@ def test_ray_auto_is_checked_where_ray_would_look(monkeypatch: pytest.MonkeyPatc
     answers = r"--ray auto \(the local cluster at 127.0.0.1:1\): no Ray cluster answers there"
     with pytest.raises(ConnectionError, match=answers):
         check_reachable("auto")
+
+
+@pytest.mark.parametrize("value, hint", [
+    ("learned_team:AUV", "(learned_team is a team run: :auv or :asv may follow it, then an optional :PARTNER)"),
+    ("learned_team:auv:ibvs:x", "(learned_team is a team run: :auv or :asv may follow it"),
+    (".", "(a folder with no team.json: not a team run)"),
+])
+def test_a_malformed_team_policy_is_named_as_one(value: str, hint: str, capsys: pytest.CaptureFixture[str]) -> None:
+    """The message spoke of model files only, never of team runs or their RUN_DIR:agent form."""
+    line = _refusal(["evaluate", "--policy", value, "--scenario", "case1"], capsys)
+    assert f"unknown policy {value!r} {hint}" in line, line
+    assert line.endswith("or a team run's folder (RUN_DIR, RUN_DIR:auv, RUN_DIR:asv:PARTNER)"), line

@@ -53,6 +53,17 @@ def test_building_a_vec_env_leaves_the_threading_layer_alone() -> None:
     assert numba.config.THREADING_LAYER == before
 
 
+def test_building_the_rllib_env_leaves_the_threading_layer_alone() -> None:
+    """The RLlib env switched the process to workqueue, which ran its sampling at about 0.7 of OpenMP's
+    pace beside a passive OpenMP (38,000 vs 53,000 env-steps/s, benchmarks/bench_rllib.py)."""
+    pytest.importorskip("ray.rllib")
+    from dogwalk_baselines.rllib.env import BatchedDogWalkVectorEnv
+
+    before = numba.config.THREADING_LAYER
+    BatchedDogWalkVectorEnv(2, scenario="case1")
+    assert numba.config.THREADING_LAYER == before
+
+
 def test_openmp_waits_passively_unless_chosen() -> None:
     code = "import os; os.environ['OMP_WAIT_POLICY'] = 'ACTIVE'; import dogwalk_env; print(os.environ['OMP_WAIT_POLICY'])"
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
