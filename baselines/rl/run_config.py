@@ -13,8 +13,11 @@ from typing import Any
 
 __all__ = ["SEED_MAX", "JsonConfig", "check_train_seed"]
 
-#: The largest training seed: numpy takes seeds below 2**32, and env i (SB3) or runner k (RLlib) gets seed + i.
+#: The largest seed ``dogwalk train --seed`` takes: numpy takes seeds below 2**32, and env i (SB3) or runner k
+#: (RLlib) gets seed + i, so a new run keeps half the range free for them.
 SEED_MAX = 2**31 - 1
+#: What a config's seed may be (numpy's seeds): a run saved with a seed past SEED_MAX trained, and resumes.
+SEED_LIMIT = 2**32 - 1
 
 
 class JsonConfig:
@@ -58,9 +61,9 @@ class JsonConfig:
 
 
 def check_train_seed(seed: Any) -> None:
-    """ValueError unless ``seed`` is an integer from 0 to :data:`SEED_MAX`."""
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_MAX:
-        raise ValueError(f"seed must be an integer from 0 to {SEED_MAX}, got {seed!r}")
+    """ValueError unless ``seed`` is an integer from 0 to :data:`SEED_LIMIT`."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_LIMIT:
+        raise ValueError(f"seed must be an integer from 0 to {SEED_LIMIT}, got {seed!r}")
 
 
 def _json_kind(value: Any) -> str:

@@ -105,9 +105,10 @@ class DogWalkMultiAgentEnv(MultiAgentEnv):
     Args:
         config: RLlib's ``env_config``: the keywords of :class:`dogwalk_env.env.DogWalkParallelEnv`
             (scenario, control, sensor_noise, terminate_on_formation_break, EnvConfig overrides) and
-            ``global_state`` (bool, MAPPO's Dict observation). A list of scenarios (a team run's named
-            scenarios) is cycled over RLlib's vector index: env k of a runner gets ``scenario[k % len]``,
-            as tank k of :class:`BatchedDogWalkVectorEnv` does.
+            ``global_state`` (bool, MAPPO's Dict observation). ``scenario`` may be a team run's list of
+            one name; several are refused (RLlib's stock runner gives every env of a runner the same
+            config, so they cannot be cycled here; :class:`BatchedDogWalkVectorEnv` cycles them over
+            its tanks).
     """
 
     def __init__(self, config: Mapping[str, Any] | None = None) -> None:
@@ -115,8 +116,11 @@ class DogWalkMultiAgentEnv(MultiAgentEnv):
         cfg = dict(config or {})
         self.global_state = bool(cfg.pop("global_state", False))
         scenario = cfg.get("scenario")
-        if isinstance(scenario, (list, tuple)) and scenario:
-            cfg["scenario"] = scenario[int(getattr(config, "vector_index", 0)) % len(scenario)]
+        if isinstance(scenario, (list, tuple)):
+            if len(scenario) != 1:
+                raise ValueError(f"DogWalkMultiAgentEnv runs one scenario, got {len(scenario)}: {list(scenario)!r}; "
+                                 "the batched runner (BatchedDogWalkVectorEnv) cycles several over its tanks")
+            cfg["scenario"] = scenario[0]
         self.env = DogWalkParallelEnv(**cfg)
         self.possible_agents = list(AGENTS)
         self.agents = []

@@ -256,8 +256,8 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         resume: A run directory to continue from its last checkpoint.
         ray_address: A running Ray cluster to join (``ray start --head`` prints it; ``"auto"`` finds a local
             one); None starts Ray in this process.
-        warn: Given the run's config once its address, folder and total have been checked (the command
-            line's notes then never precede a refusal).
+        warn: Given the run's config once everything that can refuse the run has passed (its address,
+            folder, total, env settings, Ray, the Algorithm and its checkpoint), just before training.
     """
     import torch
     from ray.rllib.utils.metrics import ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME
@@ -277,8 +277,6 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
         out = Path(config.out)
         check_new_out(out)
         done, trained = [], 0
-    if warn is not None:
-        warn(config)
     # Everything that can refuse the run (env settings, Ray, the Algorithm) runs before anything is written.
     env_cfg = config.env_config()
     bounds = BatchedDogWalkVectorEnv(1, **env_cfg).observation_bounds()
@@ -299,6 +297,8 @@ def train(config: TeamTrainConfig | None = None, resume: str | Path | None = Non
             wall_offset = float(curve_rows[-1]["wall_s"]) if curve_rows else 0.0
         else:
             check_new_out(out)  # again: building the Algorithm can take minutes (a cold kernel cache)
+        if warn is not None:  # every check that can refuse the run has passed: the notes never precede one
+            warn(config)
         write_json(out / "config.json", config.to_json())
         start = time.perf_counter()
         steps = _steps(algo) if done else 0

@@ -5,7 +5,8 @@
   is the evaluate summary row keyed by ``variant`` and ``family``.
 * ``summary.csv``: the summary rows, one per (variant, family).
 * ``sweep_<parameter>.pdf/.png``: success rate against each swept parameter with its Wilson 95% band,
-  one line per policy, one panel per family.
+  one line per policy, one panel per family (``sweep_t_o``: the field's name; ``sweep_config_sonar_beams``
+  in full where two swept parameters share a field name).
 * ``variants.pdf/.png``: success rate per variant and family with 95% intervals (grouped bars; past 20
   variants a dot plot, a row per variant).
 * ``outcomes.pdf/.png``: the outcome breakdown (success / collision / formation broken / timeout) stacked,
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import math
 import os
 import re
@@ -119,7 +121,10 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
     study, rows = result.study, _rows(result)
     params = sorted({v.swept[0] for v in study.variants if v.swept is not None and _numeric(v.swept[1])})
     paths: list[Path] = []
+    short = [p.split(".")[-1] for p in params]
     for param in params:
+        # Named by the field (sweep_t_o), or in full where two sweeps share one (config. and env.sonar_beams).
+        stem = param.split(".")[-1] if short.count(param.split(".")[-1]) == 1 else param.replace(".", "_")
         variants = [v for v in study.variants if v.swept is not None and v.swept[0] == param]
         # One line per (policy, preset, noise); the preset and the noise are named only where they vary.
         lines = list(dict.fromkeys((v.policy, v.preset, v.sensor_noise) for v in variants))
@@ -164,7 +169,7 @@ def sweep_figures(result: StudyResult, out_dir: Path) -> list[Path]:
         fig.legend([handles[k] for k in order], [names[k] for k in order], loc="outside lower center",
                    ncols=2 if bands else 1, fontsize=7)
         fig.suptitle(f"{study.name}, seed {study.seed}; {_conditions(variants)}", fontsize=10)
-        paths += _save(fig, out_dir / f"sweep_{param.split('.')[-1]}")
+        paths += _save(fig, out_dir / f"sweep_{stem}")
     return paths
 
 
@@ -349,34 +354,58 @@ def write_all(result: StudyResult, out_dir: str | Path, figures: bool = True) ->
     as it was, not one study's figures beside another's JSON.
     """
     out_dir = Path(out_dir)
-    made = not out_dir.exists()
+    made = _first_missing(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=".study.", dir=out_dir))
     try:
-        staged = [write_json(result, stage / "study.json"), write_csv(result, stage / "summary.csv")]
-        if figures:
-            staged += sweep_figures(result, stage)
-            staged += variant_figure(result, stage)
-            staged += outcome_figure(result, stage)
+        try:
+            staged = [write_json(result, stage / "study.json"), write_csv(result, stage / "summary.csv")]
+            if figures:
+                staged += sweep_figures(result, stage)
+                staged += variant_figure(result, stage)
+                staged += outcome_figure(result, stage)
+        except OSError as exc:  # a writer names its file in the hidden folder: name the one it was to be
+            if exc.filename and Path(exc.filename).parent == stage:
+                raise type(exc)(exc.errno, exc.strerror, str(out_dir / Path(exc.filename).name)) from None
+            raise
+        targets = [out_dir / path.name for path in staged]
+        blocked = next((t for t in targets if t.is_dir()), None)
+        if blocked is not None:  # checked before any file moves: the renames below cannot fail half-way
+            raise IsADirectoryError(errno.EISDIR, "a folder stands where the study writes a file", str(blocked))
         with _holding_interrupts():
             earlier = (out_dir / "study.json").is_file()
-            paths = []
-            for path in staged:
-                os.replace(path, out_dir / path.name)
-                paths.append(out_dir / path.name)
+            for path, target in zip(staged, targets):
+                os.replace(path, target)
             if earlier:
-                written = {p.name for p in paths}
+                written = {t.name for t in targets}
                 for stale in out_dir.iterdir():
                     if stale.is_file() and _OUTPUT.fullmatch(stale.name) and stale.name not in written:
                         stale.unlink()
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
-        if made:
-            with contextlib.suppress(OSError):  # only if empty: nothing else is removed
-                out_dir.rmdir()
+        _remove_made(out_dir, made)
         raise
-    stage.rmdir()
-    return paths
+    shutil.rmtree(stage, ignore_errors=True)
+    return targets
+
+
+def _first_missing(folder: Path) -> Path | None:
+    """The outermost of ``folder`` and its parents that does not exist (what ``mkdir(parents=True)`` makes)."""
+    missing = None
+    while not folder.exists() and folder != folder.parent:
+        missing, folder = folder, folder.parent
+    return missing
+
+
+def _remove_made(folder: Path, made: Path | None) -> None:
+    """Remove the folders a failed write made, from ``folder`` up to ``made``, each only if it is empty."""
+    if made is None:
+        return
+    for path in [folder, *folder.parents]:
+        with contextlib.suppress(OSError):
+            path.rmdir()
+        if path == made:
+            return
 
 
 @contextlib.contextmanager

@@ -50,17 +50,16 @@ def test_rllib_env_check_passes(global_state: bool) -> None:
     assert env.action_spaces["asv"].shape != env.action_spaces["auv"].shape
 
 
-def test_the_stock_runner_s_env_takes_a_team_run_s_named_scenarios() -> None:
+def test_the_stock_runner_s_env_takes_a_team_run_s_named_scenario() -> None:
     """A team run's env_config lists its scenarios (for the batched runner's tanks); the one-tank env
-    passed the list to the single env, a TypeError, so ``runner="stock"`` could not run named tanks."""
-    from ray.rllib.env.env_context import EnvContext
-
+    passed the list to the single env, a TypeError, so ``runner="stock"`` could not run a named tank.
+    Several are refused: the stock runner gives every env the same config, so all would run the first."""
     from dogwalk_baselines.rllib.train import TeamTrainConfig
 
-    cfg = TeamTrainConfig(scenarios=("case1", "case3")).env_config()
-    names = [DogWalkMultiAgentEnv(EnvContext(cfg, worker_index=0, vector_index=k)).env.scenario.name
-             for k in range(3)]
-    assert names == ["case1", "case3", "case1"]
+    cfg = TeamTrainConfig(scenarios=("case3",)).env_config()
+    assert DogWalkMultiAgentEnv(cfg).env.scenario.name == "case3"
+    with pytest.raises(ValueError, match=r"runs one scenario, got 2: \['case1', 'case3'\]; the batched runner"):
+        DogWalkMultiAgentEnv(TeamTrainConfig(scenarios=("case1", "case3")).env_config())
 
 
 def test_team_ends_one_done_dict_for_mixed_flags() -> None:

@@ -35,7 +35,7 @@ def _refusal(argv: list[str], capsys: pytest.CaptureFixture[str], status: int = 
     ('{"n_obstacles": [5]}', "n_obstacles must be (min, max), got (5,)"),
     ('{"scenarios": ["random", 3]}', "field 'scenarios' must be a list like [\"random\"]"),
     ('{"agent": "fish"}', "agent must be 'auv' or 'asv', got 'fish'"),
-    ('{"seed": 5000000000}', f"seed must be an integer from 0 to {SEED_MAX}"),
+    ('{"seed": 5000000000}', f"seed must be an integer from 0 to {2**32 - 1}"),
     ("{", "is not a readable JSON file (Expecting property name"),
 ])
 def test_a_damaged_sb3_config_is_named_in_one_line_on_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str],
@@ -133,6 +133,7 @@ def test_train_seed_is_bounded_on_the_command_line(tmp_path: Path, capsys: pytes
     assert f"argument --seed: must be an integer from 0 to {SEED_MAX}" in line, line
     with pytest.raises(ValueError, match="seed must be an integer from 0"):
         TrainConfig(seed=-1)
+    assert TrainConfig(seed=SEED_MAX + 1).seed == 2**31  # a run saved with one (it trained) still resumes
     assert not (tmp_path / "r").exists()
 
 
@@ -142,6 +143,8 @@ def test_ray_auto_is_checked_where_ray_would_look(monkeypatch: pytest.MonkeyPatc
     services = pytest.importorskip("ray._private.services")
     from dogwalk_baselines.ray_cluster import check_reachable
 
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+
     def none(address: str) -> str:
         raise ConnectionError("Could not find any running Ray instance.")
 
@@ -149,8 +152,16 @@ def test_ray_auto_is_checked_where_ray_would_look(monkeypatch: pytest.MonkeyPatc
     with pytest.raises(ConnectionError, match=r"--ray auto: no Ray cluster runs on this machine; start one"):
         check_reachable("auto")
     monkeypatch.setattr(services, "canonicalize_bootstrap_address_or_die", lambda address: "127.0.0.1:1")
-    answers = r"--ray auto \(the local cluster at 127.0.0.1:1\): no Ray cluster answers there"
+    answers = r"--ray auto \(the cluster `ray start --head` recorded here, 127.0.0.1:1\): no Ray cluster answers"
     with pytest.raises(ConnectionError, match=answers):
+        check_reachable("auto")
+    # With RAY_ADDRESS set, ray.init's auto is that address (a ray:// client one too), not the local record.
+    for env in ("127.0.0.1:1", "ray://127.0.0.1:1"):
+        monkeypatch.setenv("RAY_ADDRESS", env)
+        with pytest.raises(ConnectionError, match=rf"--ray auto \(RAY_ADDRESS={env}\): no Ray cluster answers"):
+            check_reachable("auto")
+    for env in ("local", "not an address"):  # Ray's own to resolve: passed on
+        monkeypatch.setenv("RAY_ADDRESS", env)
         check_reachable("auto")
 
 

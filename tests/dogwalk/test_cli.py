@@ -455,8 +455,7 @@ def test_joining_a_cluster_without_runners_is_worth_a_warning(tmp_path: Path, mo
     pytest.importorskip("ray.rllib")
     from dogwalk_baselines.rllib import train
 
-    monkeypatch.setattr(cli, "check_reachable", lambda address: None)  # as if a cluster answered there
-    monkeypatch.setattr(train, "train", _stand_in)
+    monkeypatch.setattr(train, "train", _stand_in)  # as if a cluster answered there: the address is train's to check
     for runners, warned in (("0", True), ("1", False)):
         argv = ["train", "--algo", "ippo", "--ray", "127.0.0.1:6379", "--runners", runners,
                 "--out", str(tmp_path / f"r{runners}")]

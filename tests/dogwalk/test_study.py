@@ -374,7 +374,7 @@ def test_a_write_stopped_while_drawing_leaves_the_folder_as_it_was(small_result,
                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
     """A Ctrl-C while the last figure is drawn: the JSON and the first figures were new and the rest the
     earlier study's, with the stale ones kept. Now nothing moves in, and a folder made for it goes again."""
-    out = tmp_path / "out"
+    out = tmp_path / "out" if earlier else tmp_path / "made" / "out"
     if earlier:
         out.mkdir()
         (out / "study.json").write_text("the earlier study")
@@ -390,7 +390,26 @@ def test_a_write_stopped_while_drawing_leaves_the_folder_as_it_was(small_result,
         assert {p.name: p.read_bytes() for p in out.iterdir()} == {"study.json": b"the earlier study",
                                                                     "outcomes.png": b"its figure"}
     else:
-        assert not out.exists()
+        assert not (tmp_path / "made").exists()  # the folders it made for the study go again
+
+
+def test_a_folder_where_a_figure_goes_is_named_before_any_file_moves(small_result, tmp_path: Path) -> None:
+    """The renames stopped at the folder: the new JSON sat beside no outcome figure."""
+    (tmp_path / "outcomes.png").mkdir()
+    with pytest.raises(IsADirectoryError, match="a folder stands where the study writes a file") as err:
+        report.write_all(small_result, tmp_path)
+    assert err.value.filename == str(tmp_path / "outcomes.png")
+    assert [p.name for p in tmp_path.iterdir()] == ["outcomes.png"]
+
+
+def test_two_sweeps_of_one_field_name_get_a_figure_each(tmp_path: Path) -> None:
+    """config.sonar_beams and env.sonar_beams both drew sweep_sonar_beams: the second replaced the first."""
+    doc = {"name": "beams", "episodes": 1, "seed": 0, "families": ["case1"],
+           "sweeps": [{"parameter": f"{where}.sonar_beams", "values": [8, 16], "policies": ["dog_walking"],
+                       "env": {"preset": preset}} for where, preset in (("config", "honest"), ("env", "ideal"))]}
+    report.write_all(run_study(parse_study(doc), progress=False), tmp_path)
+    assert sorted(p.name for p in tmp_path.glob("sweep_*.pdf")) == ["sweep_config_sonar_beams.pdf",
+                                                                  "sweep_env_sonar_beams.pdf"]
 
 
 def test_an_empty_out_is_refused_not_read_as_the_default(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
