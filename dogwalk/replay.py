@@ -138,11 +138,17 @@ def _read_replay(record: Any, where: str) -> tuple[Variant, Scenario, int, str]:
     # A record written before records carried a preset ran in the legacy one.
     overrides["env"] = {"preset": LEGACY_PRESET, **(env or {})}
     variant = variant_from_overrides(overrides, label or overrides["policy"], where=f"{where}: replay.variant")
-    _check_agrees(record, info, family, source, overrides["policy"], where)
-    try:
+    try:  # first: a malformed source (random:zz) is then named as the record's field
         scenario = scenario_for(source, base_seed, episode)
     except (ValueError, OSError) as exc:  # ScenarioError is a ValueError; a scenario file may be gone
         raise EvaluationError(f"{where}: replay.source {source!r}: {' '.join(str(exc).split())}") from None
+    _check_agrees(record, info, family, source, overrides["policy"], where)
+    # The record's own preset and noise are what ran: a replay entry saying otherwise was edited (or lost
+    # its env, which then reads as the legacy preset).
+    for key, value in (("preset", variant.preset), ("noise", variant.sensor_noise)):
+        if key in record and record[key] != value:
+            raise EvaluationError(f"{where}: the record's {key} {record[key]!r} is not its replay's {value!r} "
+                                  "(replay.variant.env); the record was edited")
     if variant.current is not None:
         scenario = scenario.replace(current=variant.current)
     return variant, scenario, seed, f"{family} tank {episode}" if parse_random(source) is not None else family

@@ -62,6 +62,12 @@ def _write(tmp_path: Path, episodes: Any) -> Path:
     (_changed(("scenario",), "case3"), ["the record's scenario 'case3' is not its replay's 'case1'", "edited"]),
     (_changed(("policy",), "ibvs"), ["the record's policy 'ibvs' is not its replay's 'random'", "edited"]),
     ({**RECORD, "seed": 9}, ["the record's seed 9 is not its replay's 3", "edited"]),
+    # A replay entry that lost its env read as the legacy preset, and replayed an episode never recorded.
+    ({**_changed(("replay", "variant", "env"), ...), "preset": "honest"},
+     ["the record's preset 'honest' is not its replay's 'ideal' (replay.variant.env)", "edited"]),
+    ({**RECORD, "noise": True}, ["the record's noise True is not its replay's False", "edited"]),
+    # Parsed before the fields are compared: it was a bare "bad random scenario" line, no file or field.
+    (_changed(("replay", "source"), "random:zz"), ["replay.source 'random:zz': bad random scenario"]),
 ])
 def test_malformed_records_name_the_file_the_episode_and_the_field(tmp_path: Path, record: Any,
                                                                    needles: list[str]) -> None:
