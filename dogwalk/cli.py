@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import re
 import sys
@@ -368,12 +367,13 @@ def _train(args: argparse.Namespace) -> int:
 def _team_folder(run: str) -> bool:
     """Whether ``run`` is a team run's folder: its team.json (written at the first checkpoint), or a
     config.json of ippo or mappo (a run stopped before its first checkpoint, refused as such on resume)."""
+    from dogwalk_policies.learned import read_config
     from dogwalk_policies.learned_team import is_team_run
 
     if is_team_run(run):
         return True
     try:
-        config = json.loads((Path(run) / "config.json").read_text(encoding="utf-8"))
+        config = read_config(Path(run) / "config.json")
     except (OSError, ValueError):  # none, or unreadable: the resume names it
         return False
     return isinstance(config, dict) and config.get("algo") in ("ippo", "mappo")

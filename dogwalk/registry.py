@@ -13,7 +13,6 @@ user asks for another one (:func:`run_preset`); scripted policies run in the req
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -109,6 +108,7 @@ def trained_preset(name: str) -> str | None:
     """
     if name in _SCRIPTED:
         return None
+    from dogwalk_policies.learned import read_config
     from dogwalk_policies.learned_team import is_team_run, parse_team
 
     team = is_team_run(name)
@@ -127,10 +127,7 @@ def trained_preset(name: str) -> str | None:
             raise FileNotFoundError(f"no config.json in the team run {path.parent}: it records the preset the "
                                     "team was trained in")
         return LEGACY_PRESET  # get() names a model's missing config when the policy is built
-    try:
-        config = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:  # UnicodeDecodeError is a ValueError
-        raise ValueError(f"{path} is not a training config (JSON: {exc})") from None
+    config = read_config(path)
     if not isinstance(config, dict):
         raise ValueError(f"{path} is not a training config: a JSON object of the run's settings, got "
                          f"{type(config).__name__}")

@@ -421,7 +421,7 @@ class BatchedDogWalkEnv:
         rewards = {"asv": out.reward, "auv": out.reward.copy()}
         infos = self._infos(now)
         infos["final_obs"] = {"asv": final.obs_asv, "auv": final.obs_auv}
-        infos["final_info"] = self._infos(final)
+        infos["final_info"] = self._infos(final, kept=False)  # the step's own arrays, never read again
         # Tanks that ended in this step (without auto-reset, not those frozen before it).
         infos["_final_obs"] = done if self.auto_reset else done & (before.ended == OUTCOME_RUNNING)
         infos["_final_info"] = infos["_final_obs"].copy()  # Gymnasium's vector envs give both masks
@@ -490,16 +490,16 @@ class BatchedDogWalkEnv:
                                      asv_trail, auv_trail, float(tanks.time[k]), status))
 
     @staticmethod
-    def _infos(rows: Rows) -> dict[str, Any]:
-        """The infos dict of one set of rows: views of arrays the kernels write afresh, and copies of the time
-        and waypoint, which the next step reads (a caller writing into its infos must not move the episodes)."""
+    def _infos(rows: Rows, kept: bool = True) -> dict[str, Any]:
+        """The infos of a set of rows: views, but copies of the time and waypoint of rows the next step reads
+        (``kept``: the tanks' own; a caller writing into its infos must not move the episodes)."""
         aux, flags = rows.aux, rows.flags
         return {
             "true_pose": {"asv": aux[:, X_ASV_POSE : X_ASV_POSE + 6], "auv": aux[:, X_AUV_POSE : X_AUV_POSE + 6]},
             "true_velocity": {"asv": aux[:, X_ASV_VEL : X_ASV_VEL + 6], "auv": aux[:, X_AUV_VEL : X_AUV_VEL + 6]},
             "reward_terms": {name: rows.terms[:, k] for k, name in enumerate(REWARD_TERMS)},
-            "time": rows.time.copy(),
-            "waypoint_index": rows.waypoint.copy(),
+            "time": rows.time.copy() if kept else rows.time,
+            "waypoint_index": rows.waypoint.copy() if kept else rows.waypoint,
             "outcome": rows.outcome,
             "collision_with": {"asv": flags[:, F_COLLISION + ASV], "auv": flags[:, F_COLLISION + AUV]},
             "tag_visible": {"asv": flags[:, F_TAG_VISIBLE + ASV] != 0, "auv": flags[:, F_TAG_VISIBLE + AUV] != 0},

@@ -131,14 +131,20 @@ def resolve(name_or_path: str) -> Path:
     return Path(name_or_path)
 
 
+def read_config(path: Path) -> Any:
+    """A run's ``config.json`` parsed (any JSON value; the caller checks its fields); ValueError naming the
+    file where it is not JSON text (UnicodeDecodeError is a ValueError)."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        raise ValueError(f"{path} is not a training config (JSON: {exc})") from None
+
+
 def load_config(model_path: Path) -> dict[str, Any]:
     """The ``config.json`` saved beside (or one level above) a model file."""
     for candidate in (model_path.parent / "config.json", model_path.parent.parent / "config.json"):
         if candidate.exists():
-            try:
-                config = json.loads(candidate.read_text(encoding="utf-8"))
-            except (UnicodeDecodeError, ValueError) as exc:
-                raise ValueError(f"{candidate} is not a training config (JSON: {exc})") from None
+            config = read_config(candidate)
             missing = [k for k in ("algo", "agent", "partner") if not isinstance(config, dict)
                        or not isinstance(config.get(k), str)]
             if missing:
